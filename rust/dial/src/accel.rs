@@ -1,0 +1,241 @@
+//! Ray–triangle intersection and the BVH (obvhs' compressed wide BVH) behind two queries:
+//! closest hit and occlusion (stops at the first hit).
+//!
+//! Triangles are intersected with the watertight algorithm of Woop, Benthin and Wald (2013),
+//! so rays through shared edges and vertices never slip between neighbouring triangles.
+use glam::{Vec3, Vec3A};
+use obvhs::{cwbvh::builder::build_cwbvh, cwbvh::CwBvh, ray::Ray as BvhRay, BvhBuildParams};
+
+#[derive(Clone, Copy, Debug)]
+pub struct Ray {
+    pub origin: Vec3,
+    /// Need not be normalised; `t` is in units of its length.
+    pub dir: Vec3,
+    pub tmin: f32,
+    pub tmax: f32,
+}
+
+impl Ray {
+    pub fn new(origin: Vec3, dir: Vec3) -> Ray {
+        Ray { origin, dir, tmin: 0.0, tmax: f32::INFINITY }
+    }
+
+    pub fn at(&self, t: f32) -> Vec3 {
+        self.origin + self.dir * t
+    }
+}
+
+/// A triangle's vertices in world space.
+#[derive(Clone, Copy, Debug)]
+pub struct TriangleVerts {
+    pub p0: Vec3,
+    pub p1: Vec3,
+    pub p2: Vec3,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Hit {
+    pub t: f32,
+    pub prim: u32,
+    /// Barycentric weights of p1 and p2 (p0 has 1 - b1 - b2).
+    pub b1: f32,
+    pub b2: f32,
+}
+
+/// Watertight ray–triangle test; returns (t, b1, b2) for tmin < t < tmax.
+pub fn intersect_triangle(ray: &Ray, tri: &TriangleVerts) -> Option<(f32, f32, f32)> {
+    let d = ray.dir;
+    // Permute so that z is the dimension where the ray direction is largest.
+    let kz = d.abs().max_position();
+    let mut kx = (kz + 1) % 3;
+    let mut ky = (kx + 1) % 3;
+    if d[kz] < 0.0 {
+        std::mem::swap(&mut kx, &mut ky);
+    }
+    let sx = d[kx] / d[kz];
+    let sy = d[ky] / d[kz];
+    let sz = 1.0 / d[kz];
+
+    let a = tri.p0 - ray.origin;
+    let b = tri.p1 - ray.origin;
+    let c = tri.p2 - ray.origin;
+    let (ax, ay) = (a[kx] - sx * a[kz], a[ky] - sy * a[kz]);
+    let (bx, by) = (b[kx] - sx * b[kz], b[ky] - sy * b[kz]);
+    let (cx, cy) = (c[kx] - sx * c[kz], c[ky] - sy * c[kz]);
+
+    let mut u = cx * by - cy * bx;
+    let mut v = ax * cy - ay * cx;
+    let mut w = bx * ay - by * ax;
+    // Edge functions exactly on zero are recomputed in double so edges are shared consistently.
+    if u == 0.0 || v == 0.0 || w == 0.0 {
+        u = (cx as f64 * by as f64 - cy as f64 * bx as f64) as f32;
+        v = (ax as f64 * cy as f64 - ay as f64 * cx as f64) as f32;
+        w = (bx as f64 * ay as f64 - by as f64 * ax as f64) as f32;
+    }
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + v + w;
+    if det == 0.0 {
+        return None;
+    }
+    let (az, bz, cz) = (sz * a[kz], sz * b[kz], sz * c[kz]);
+    let t_scaled = u * az + v * bz + w * cz;
+    let inv_det = 1.0 / det;
+    let t = t_scaled * inv_det;
+    if !(t > ray.tmin && t < ray.tmax) {
+        return None;
+    }
+    // u weighs p0, v weighs p1, w weighs p2.
+    Some((t, v * inv_det, w * inv_det))
+}
+
+/// The triangle BVH. An empty scene has no BVH and every ray misses.
+pub struct Accel {
+    bvh: Option<CwBvh>,
+    tris: Vec<TriangleVerts>,
+}
+
+impl Accel {
+    pub fn build(tris: Vec<TriangleVerts>) -> Accel {
+        if tris.is_empty() {
+            return Accel { bvh: None, tris };
+        }
+        let aabbs: Vec<obvhs::aabb::Aabb> = tris
+            .iter()
+            .map(|t| {
+                let mut bb = obvhs::aabb::Aabb::from_point(Vec3A::from(t.p0));
+                bb.extend(Vec3A::from(t.p1));
+                bb.extend(Vec3A::from(t.p2));
+                bb
+            })
+            .collect();
+        let bvh = build_cwbvh(&aabbs, BvhBuildParams::medium_build(), &mut std::time::Duration::default());
+        Accel { bvh: Some(bvh), tris }
+    }
+
+    pub fn triangles(&self) -> &[TriangleVerts] {
+        &self.tris
+    }
+
+    fn bvh_ray(ray: &Ray) -> BvhRay {
+        BvhRay::new(Vec3A::from(ray.origin), Vec3A::from(ray.dir), ray.tmin, ray.tmax)
+    }
+
+    /// Closest hit along the ray within (tmin, tmax).
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let bvh = self.bvh.as_ref()?;
+        let mut best: Option<Hit> = None;
+        let mut tmax = ray.tmax;
+        let mut hit = obvhs::ray::RayHit::none();
+        bvh.ray_traverse(Self::bvh_ray(ray), &mut hit, |_r, id| {
+            let prim = bvh.primitive_indices[id];
+            let local = Ray { tmax, ..*ray };
+            match intersect_triangle(&local, &self.tris[prim as usize]) {
+                Some((t, b1, b2)) => {
+                    tmax = t;
+                    best = Some(Hit { t, prim, b1, b2 });
+                    t
+                }
+                None => f32::INFINITY,
+            }
+        });
+        best
+    }
+
+    /// True when anything lies on the ray within (tmin, tmax).
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        let Some(bvh) = self.bvh.as_ref() else { return false };
+        !bvh.ray_traverse_miss(Self::bvh_ray(ray), |_r, id| {
+            let prim = bvh.primitive_indices[id];
+            intersect_triangle(ray, &self.tris[prim as usize]).map_or(f32::INFINITY, |h| h.0)
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{rng::Purpose, Sampler};
+
+    fn tri(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> TriangleVerts {
+        TriangleVerts { p0: Vec3::from(a), p1: Vec3::from(b), p2: Vec3::from(c) }
+    }
+
+    #[test]
+    fn rays_through_shared_edges_and_vertices_always_hit() {
+        // A fan of triangles around the origin: rays aimed at shared edges and the shared
+        // vertex must hit at least one triangle of the fan, never slip through.
+        let n = 7;
+        let tris: Vec<TriangleVerts> = (0..n)
+            .map(|i| {
+                let a0 = i as f32 / n as f32 * std::f32::consts::TAU;
+                let a1 = (i + 1) as f32 / n as f32 * std::f32::consts::TAU;
+                tri([0.0, 0.0, 0.0], [a0.cos(), a0.sin(), 0.0], [a1.cos(), a1.sin(), 0.0])
+            })
+            .collect();
+        let mut s = Sampler::new(3, 0, Purpose::Pixel, 0);
+        for k in 0..2000 {
+            let i = k % n;
+            let a = i as f32 / n as f32 * std::f32::consts::TAU;
+            // A point exactly on the shared edge (or the centre vertex), from a random origin.
+            let r = if k % 10 == 0 { 0.0 } else { s.next_f32() * 0.99 };
+            let target = Vec3::new(a.cos() * r, a.sin() * r, 0.0);
+            let origin = Vec3::new(s.next_f32() - 0.5, s.next_f32() - 0.5, 1.0 + s.next_f32()) * 3.0;
+            let ray = Ray::new(origin, target - origin);
+            let hits = tris.iter().filter(|t| intersect_triangle(&ray, t).is_some()).count();
+            assert!(hits >= 1, "ray {k} through a shared edge/vertex slipped through");
+        }
+    }
+
+    #[test]
+    fn hit_distance_and_barycentrics_reconstruct_the_point() {
+        let t = tri([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        let ray = Ray::new(Vec3::new(0.25, 0.5, 2.0), Vec3::new(0.0, 0.0, -1.0));
+        let (d, b1, b2) = intersect_triangle(&ray, &t).unwrap();
+        assert!((d - 2.0).abs() < 1e-6 && (b1 - 0.25).abs() < 1e-6 && (b2 - 0.5).abs() < 1e-6);
+        let back = Ray::new(Vec3::new(0.25, 0.5, -2.0), Vec3::new(0.0, 0.0, 1.0));
+        assert!(intersect_triangle(&back, &t).is_some(), "triangles are hit from both sides");
+    }
+
+    #[test]
+    fn bvh_answers_equal_brute_force_on_random_soups() {
+        for (seed, count) in [(1u64, 1usize), (2, 17), (3, 500), (4, 3000)] {
+            let mut s = Sampler::new(seed, 0, Purpose::Pixel, 0);
+            let mut rnd = || Vec3::new(s.next_f32(), s.next_f32(), s.next_f32()) * 10.0 - 5.0;
+            let tris: Vec<TriangleVerts> = (0..count)
+                .map(|_| {
+                    let c = rnd();
+                    let (e1, e2) = (rnd() * 0.1, rnd() * 0.1);
+                    TriangleVerts { p0: c, p1: c + e1, p2: c + e2 }
+                })
+                .collect();
+            let accel = Accel::build(tris.clone());
+            for _ in 0..2000 {
+                let o = rnd() * 1.5;
+                let ray = Ray::new(o, (rnd() - o).normalize());
+                let brute = tris
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, t)| intersect_triangle(&ray, t).map(|h| (h.0, i)))
+                    .min_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+                let bvh = accel.intersect(&ray);
+                match (brute, bvh) {
+                    (None, None) => {}
+                    (Some((t, _)), Some(h)) => assert!((t - h.t).abs() <= 1e-5 * t.max(1.0), "{t} vs {}", h.t),
+                    (a, b) => panic!("brute force {a:?} but BVH {b:?}"),
+                }
+                assert_eq!(accel.occluded(&ray), brute.is_some());
+                let short = Ray { tmax: 0.5, ..ray };
+                assert_eq!(accel.occluded(&short), brute.is_some_and(|b| b.0 < 0.5));
+            }
+        }
+    }
+
+    #[test]
+    fn empty_scene_misses_everything() {
+        let accel = Accel::build(Vec::new());
+        let ray = Ray::new(Vec3::ZERO, Vec3::X);
+        assert!(accel.intersect(&ray).is_none() && !accel.occluded(&ray));
+    }
+}

@@ -1,0 +1,291 @@
+//! Emitters: emissive triangles, Blender's point, spot, sun and area lights, and the world's
+//! constant background. All of them are one closed `enum Light`.
+//!
+//! Units follow Blender so a scene lit in Cycles is as bright in Dial: mesh emission is
+//! radiance (Emission Color × Strength, from both faces); point, spot and area lights take
+//! their power in watts (a point light of P watts has intensity P/4π W/sr, a spot the same
+//! before its cone mask, an area light of P watts radiance P/(π·area) from its front);
+//! the sun takes irradiance in W/m² on a surface facing it.
+//!
+//! Next-event estimation picks one light with probability proportional to its power
+//! (built once per scene: the paper's area × intensity PDF for triangles, extended to lights).
+pub mod area;
+pub mod point;
+pub mod sun;
+pub mod triangle;
+
+use crate::accel::{Ray, TriangleVerts};
+use crate::error::{DialError, Result};
+use crate::material::Material;
+use crate::math::{luminance, sampling::Distribution1D};
+use glam::{Vec2, Vec3};
+use std::f32::consts::PI;
+
+pub use area::AreaLight;
+pub use point::PointLight;
+pub use sun::SunLight;
+pub use triangle::TriangleLight;
+
+/// Blender's light types as the add-on describes them (world space).
+#[derive(Clone, Debug, PartialEq)]
+pub enum LightShape {
+    /// A sphere of `radius` (0: a true point).
+    Point { radius: f32 },
+    /// A point light masked by a cone of full angle `spot_size`, softened by `blend`.
+    Spot { radius: f32, spot_size: f32, blend: f32 },
+    /// A distant light of angular diameter `angle` (radians).
+    Sun { angle: f32 },
+    /// A one-sided rectangle or ellipse of full extents `size_u` × `size_v`.
+    Area { ellipse: bool, size_u: f32, size_v: f32 },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightDesc {
+    pub shape: LightShape,
+    /// Watts per channel (W/m² for the sun): colour × energy × 2^exposure.
+    pub power: Vec3,
+    pub position: Vec3,
+    /// The direction the light points along (the light object's −Z).
+    pub direction: Vec3,
+    /// The light object's X and Y axes (area lights' extents, spot orientation).
+    pub axis_u: Vec3,
+    pub axis_v: Vec3,
+}
+
+impl LightDesc {
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        let finite = self.power.is_finite() && self.position.is_finite() && self.direction.is_finite() && self.axis_u.is_finite() && self.axis_v.is_finite();
+        if !finite {
+            return Err("has a non-finite value".into());
+        }
+        if self.power.min_element() < 0.0 {
+            return Err(format!("power {:?} is negative", self.power));
+        }
+        if self.direction.length_squared() < 1e-12 {
+            return Err("has no direction".into());
+        }
+        let ok = match self.shape {
+            LightShape::Point { radius } => radius >= 0.0 && radius.is_finite(),
+            LightShape::Spot { radius, spot_size, blend } => radius >= 0.0 && radius.is_finite() && spot_size.is_finite() && spot_size >= 0.0 && blend.is_finite(),
+            LightShape::Sun { angle } => angle.is_finite() && angle >= 0.0,
+            LightShape::Area { size_u, size_v, .. } => size_u.is_finite() && size_v.is_finite() && size_u >= 0.0 && size_v >= 0.0,
+        };
+        if ok { Ok(()) } else { Err(format!("{:?} has an out-of-range size or angle", self.shape)) }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub enum Light {
+    Triangle(TriangleLight),
+    Point(PointLight),
+    Sun(SunLight),
+    Area(AreaLight),
+    /// Constant background radiance from every direction.
+    World { radiance: Vec3 },
+}
+
+/// A sampled connection from a shading point to a light.
+#[derive(Clone, Copy, Debug)]
+pub struct LightSample {
+    /// Unit direction from the shading point towards the light.
+    pub wi: Vec3,
+    /// Point on the light (for distant lights: the shading point's far direction is used instead).
+    pub p: Vec3,
+    /// Normal at `p` for surface lights (offsets the shadow ray's end), zero otherwise.
+    pub n: Vec3,
+    /// Whether the light is at infinity (shadow ray along `wi` without end).
+    pub distant: bool,
+    /// Incident radiance (for delta lights: irradiance-like intensity / d², already in units
+    /// that make `li · f · cos / pdf` the estimate).
+    pub li: Vec3,
+    /// Solid-angle pdf, including the light-selection probability; for delta lights the
+    /// selection probability alone.
+    pub pdf: f32,
+    pub delta: bool,
+}
+
+/// Where a ray met an analytic light (point spheres and area lights are not in the BVH).
+#[derive(Clone, Copy, Debug)]
+pub struct LightHit {
+    pub light: usize,
+    pub t: f32,
+    pub radiance: Vec3,
+}
+
+pub struct Emitters {
+    pub lights: Vec<Light>,
+    /// Light index of each emissive triangle (by primitive id), for MIS when a ray hits it.
+    triangle_light: Vec<u32>,
+    selection: Distribution1D,
+    world: Option<usize>,
+    distant: Vec<usize>,
+    analytic_surfaces: Vec<usize>,
+}
+
+const NO_LIGHT: u32 = u32::MAX;
+
+impl Emitters {
+    pub fn build(
+        tris: &[TriangleVerts],
+        material_ids: &[u32],
+        materials: &[Material],
+        descs: &[LightDesc],
+        world: Option<Vec3>,
+        scene_center: Vec3,
+        scene_radius: f32,
+    ) -> Result<Emitters> {
+        let mut lights = Vec::new();
+        let mut triangle_light = vec![NO_LIGHT; tris.len()];
+        for (prim, t) in tris.iter().enumerate() {
+            let radiance = materials[material_ids[prim] as usize].emission;
+            if radiance.max_element() <= 0.0 {
+                continue;
+            }
+            if let Some(l) = TriangleLight::new(prim as u32, t, radiance) {
+                triangle_light[prim] = lights.len() as u32;
+                lights.push(Light::Triangle(l));
+            }
+        }
+        for d in descs {
+            if d.power.max_element() <= 0.0 {
+                continue;
+            }
+            let light = match d.shape {
+                LightShape::Point { radius } => Light::Point(PointLight::new(d, radius, None)),
+                LightShape::Spot { radius, spot_size, blend } => Light::Point(PointLight::new(d, radius, Some((spot_size, blend)))),
+                LightShape::Sun { angle } => Light::Sun(SunLight::new(d, angle)),
+                LightShape::Area { ellipse, size_u, size_v } => match AreaLight::new(d, ellipse, size_u, size_v) {
+                    Some(a) => Light::Area(a),
+                    None => continue,
+                },
+            };
+            lights.push(light);
+        }
+        let world_index = match world {
+            Some(w) if w.max_element() > 0.0 => {
+                lights.push(Light::World { radiance: w });
+                Some(lights.len() - 1)
+            }
+            _ => None,
+        };
+        let weights: Vec<f32> = lights.iter().map(|l| selection_weight(l, scene_radius)).collect();
+        if weights.iter().any(|w| !w.is_finite()) {
+            return Err(DialError::InvalidScene("an emitter's power is not finite (absurdly large strength?)".into()));
+        }
+        let distant = lights.iter().enumerate().filter(|(_, l)| matches!(l, Light::Sun(_) | Light::World { .. })).map(|(i, _)| i).collect();
+        let analytic_surfaces =
+            lights.iter().enumerate().filter(|(_, l)| matches!(l, Light::Point(p) if p.radius > 0.0) || matches!(l, Light::Area(_))).map(|(i, _)| i).collect();
+        let _ = scene_center;
+        Ok(Emitters { lights, triangle_light, selection: Distribution1D::new(&weights), world: world_index, distant, analytic_surfaces })
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.selection.is_empty()
+    }
+
+    pub fn len(&self) -> usize {
+        self.lights.len()
+    }
+
+    pub fn world_radiance(&self) -> Vec3 {
+        match self.world.map(|i| &self.lights[i]) {
+            Some(Light::World { radiance }) => *radiance,
+            _ => Vec3::ZERO,
+        }
+    }
+
+    /// Probability that next-event estimation picks light `i`.
+    pub fn selection_pmf(&self, i: usize) -> f32 {
+        if self.selection.is_empty() { 0.0 } else { self.selection.pmf(i) }
+    }
+
+    /// Picks a light by power and samples a direction to it from `p`.
+    pub fn sample_li(&self, p: Vec3, u_select: f32, u: Vec2) -> Option<LightSample> {
+        if self.selection.is_empty() {
+            return None;
+        }
+        let (i, pmf, _) = self.selection.sample(u_select);
+        let mut s = match &self.lights[i] {
+            Light::Triangle(t) => t.sample_li(p, u)?,
+            Light::Point(l) => l.sample_li(p, u)?,
+            Light::Sun(l) => l.sample_li(u)?,
+            Light::Area(l) => l.sample_li(p, u)?,
+            Light::World { radiance } => {
+                let wi = crate::math::sampling::uniform_sphere(u);
+                LightSample { wi, p: Vec3::ZERO, n: Vec3::ZERO, distant: true, li: *radiance, pdf: 1.0 / (4.0 * PI), delta: false }
+            }
+        };
+        s.pdf *= pmf;
+        (s.pdf > 0.0 && s.li.is_finite()).then_some(s)
+    }
+
+    /// The emissive-triangle light of primitive `prim`, if it emits.
+    pub fn triangle_light(&self, prim: u32) -> Option<usize> {
+        let i = *self.triangle_light.get(prim as usize)?;
+        (i != NO_LIGHT).then_some(i as usize)
+    }
+
+    /// Solid-angle pdf (with selection) that `sample_li` from `p` produces the direction to the
+    /// point `hit_p` on emissive triangle light `light`.
+    pub fn pdf_li_triangle(&self, light: usize, p: Vec3, hit_p: Vec3) -> f32 {
+        match &self.lights[light] {
+            Light::Triangle(t) => self.selection_pmf(light) * t.pdf_li(p, hit_p),
+            _ => 0.0,
+        }
+    }
+
+    /// The closest analytic surface light (sphere or area light) along the ray before `tmax`.
+    pub fn intersect_analytic(&self, ray: &Ray, tmax: f32) -> Option<LightHit> {
+        let mut best: Option<LightHit> = None;
+        for &i in &self.analytic_surfaces {
+            let limit = best.map_or(tmax, |b| b.t);
+            let hit = match &self.lights[i] {
+                Light::Point(l) => l.intersect(ray, limit),
+                Light::Area(l) => l.intersect(ray, limit),
+                _ => None,
+            };
+            if let Some((t, radiance)) = hit {
+                best = Some(LightHit { light: i, t, radiance });
+            }
+        }
+        best
+    }
+
+    /// Pdf (with selection) of sampling the analytic light `hit.light` from `p` in `dir`.
+    pub fn pdf_li_analytic(&self, hit: &LightHit, p: Vec3, dir: Vec3) -> f32 {
+        let pmf = self.selection_pmf(hit.light);
+        pmf * match &self.lights[hit.light] {
+            Light::Point(l) => l.pdf_li(p),
+            Light::Area(l) => l.pdf_li(p, p + dir * hit.t),
+            _ => 0.0,
+        }
+    }
+
+    /// Radiance from lights at infinity in unit direction `dir` (world and sun discs), and the
+    /// pdf (with selection) `sample_li` has for that direction, summed over those lights.
+    pub fn escaped(&self, dir: Vec3) -> Vec<(Vec3, f32)> {
+        self.distant
+            .iter()
+            .filter_map(|&i| {
+                let pmf = self.selection_pmf(i);
+                match &self.lights[i] {
+                    Light::World { radiance } => Some((*radiance, pmf / (4.0 * PI))),
+                    Light::Sun(s) => s.le(dir).map(|(l, pdf)| (l, pmf * pdf)),
+                    _ => None,
+                }
+            })
+            .collect()
+    }
+}
+
+fn selection_weight(light: &Light, scene_radius: f32) -> f32 {
+    let disc = PI * scene_radius * scene_radius;
+    match light {
+        Light::Triangle(t) => luminance(t.power()),
+        Light::Point(l) => luminance(l.power),
+        Light::Sun(l) => luminance(l.irradiance) * disc,
+        Light::Area(l) => luminance(l.power()),
+        Light::World { radiance } => luminance(*radiance) * PI * disc,
+    }
+    .max(0.0)
+}

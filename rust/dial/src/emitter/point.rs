@@ -1,0 +1,143 @@
+//! Blender's point and spot lights: a sphere of the light's radius (a true point at radius 0)
+//! emitting P watts in all, so intensity P/4π W/sr and, for a sphere, radiance P/(4π²r²).
+//! A spot masks that with Cycles' smoothstep cone (full angle `spot_size`, softness
+//! `spot_blend`); its energy is given as if the cone did not limit it.
+//!
+//! Blender's "soft falloff" (on by default) changes the falloff only very close to a sphere
+//! light; Dial models the plain sphere, so points within a few radii of a soft point light
+//! differ from Cycles.
+use super::{LightDesc, LightSample};
+use crate::accel::Ray;
+use crate::math::sampling::{uniform_cone, uniform_cone_pdf};
+use crate::math::Frame;
+use glam::{Vec2, Vec3};
+use std::f32::consts::PI;
+
+#[derive(Clone, Debug)]
+pub struct Spot {
+    pub axis: Vec3,
+    pub cos_half_angle: f32,
+    /// (1 - cos_half_angle) · blend: the cosine range over which the edge softens.
+    pub smooth: f32,
+}
+
+#[derive(Clone, Debug)]
+pub struct PointLight {
+    pub center: Vec3,
+    pub radius: f32,
+    /// Watts.
+    pub power: Vec3,
+    pub spot: Option<Spot>,
+}
+
+fn smoothstep(x: f32) -> f32 {
+    let t = x.clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+impl PointLight {
+    pub fn new(d: &LightDesc, radius: f32, spot: Option<(f32, f32)>) -> PointLight {
+        let spot = spot.map(|(size, blend)| {
+            let cos_half_angle = (0.5 * size.min(PI)).cos();
+            Spot { axis: d.direction.normalize(), cos_half_angle, smooth: (1.0 - cos_half_angle) * blend.clamp(0.0, 1.0) }
+        });
+        PointLight { center: d.position, radius, power: d.power, spot }
+    }
+
+    /// The cone mask for light leaving the centre in unit direction `w`.
+    pub fn spot_mask(&self, w: Vec3) -> f32 {
+        match &self.spot {
+            None => 1.0,
+            Some(s) => {
+                let c = w.dot(s.axis);
+                if c <= s.cos_half_angle {
+                    0.0
+                } else if s.smooth > 0.0 {
+                    smoothstep((c - s.cos_half_angle) / s.smooth)
+                } else {
+                    1.0
+                }
+            }
+        }
+    }
+
+    pub fn intensity(&self) -> Vec3 {
+        self.power / (4.0 * PI)
+    }
+
+    pub fn radiance(&self) -> Vec3 {
+        self.power / (4.0 * PI * PI * self.radius * self.radius)
+    }
+
+    pub fn sample_li(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
+        let to_center = self.center - p;
+        let d2 = to_center.length_squared();
+        let d = d2.sqrt();
+        let mask = self.spot_mask(-to_center / d);
+        if mask <= 0.0 {
+            return None;
+        }
+        if self.radius == 0.0 {
+            let wi = to_center / d;
+            return Some(LightSample { wi, p: self.center, n: Vec3::ZERO, distant: false, li: self.intensity() * mask / d2, pdf: 1.0, delta: true });
+        }
+        // Inside the sphere there is no cone of directions to sample; such points get no light
+        // from it (Blender users keep shading points outside their light spheres).
+        if d <= self.radius * 1.0001 {
+            return None;
+        }
+        let sin2 = (self.radius * self.radius / d2).min(1.0);
+        let cos_max = (1.0 - sin2).max(0.0).sqrt();
+        let frame = Frame::from_normal(to_center / d);
+        let wi = frame.to_world(uniform_cone(u, cos_max));
+        let t = sphere_hit(p, wi, self.center, self.radius).unwrap_or(d);
+        let q = p + wi * t;
+        Some(LightSample { wi, p: q, n: (q - self.center) / self.radius, distant: false, li: self.radiance() * mask, pdf: uniform_cone_pdf(cos_max), delta: false })
+    }
+
+    /// Solid-angle pdf of `sample_li` from `p` for any direction that hits the sphere.
+    pub fn pdf_li(&self, p: Vec3) -> f32 {
+        let d2 = (self.center - p).length_squared();
+        if self.radius == 0.0 || d2 <= self.radius * self.radius {
+            return 0.0;
+        }
+        let cos_max = (1.0 - self.radius * self.radius / d2).max(0.0).sqrt();
+        uniform_cone_pdf(cos_max)
+    }
+
+    pub fn intersect(&self, ray: &Ray, tmax: f32) -> Option<(f32, Vec3)> {
+        if self.radius == 0.0 {
+            return None;
+        }
+        let dir = ray.dir.normalize();
+        let t = sphere_hit(ray.origin, dir, self.center, self.radius)?;
+        let t = t / ray.dir.length();
+        if t <= ray.tmin || t >= tmax {
+            return None;
+        }
+        let mask = self.spot_mask((ray.origin - self.center).normalize());
+        Some((t, self.radiance() * mask))
+    }
+}
+
+/// Distance along unit `dir` from `o` to the near side of the sphere, if in front.
+fn sphere_hit(o: Vec3, dir: Vec3, c: Vec3, r: f32) -> Option<f32> {
+    let oc = o - c;
+    let b = oc.dot(dir);
+    // Subtract the projection first: stable when the sphere is far compared to its radius.
+    let perp = oc - b * dir;
+    let h = r * r - perp.length_squared();
+    if h < 0.0 {
+        return None;
+    }
+    let h = h.sqrt();
+    let t0 = -b - h;
+    let t1 = -b + h;
+    if t0 > 0.0 {
+        Some(t0)
+    } else if t1 > 0.0 {
+        Some(t1)
+    } else {
+        None
+    }
+}

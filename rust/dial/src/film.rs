@@ -1,0 +1,108 @@
+//! The film: the image is the running average of the passes. Memory is constant whatever the
+//! pass count: two sums (even and odd passes) per pixel, so that two independent half-images
+//! are always at hand for a noise estimate.
+use glam::Vec3;
+
+pub struct Film {
+    width: u32,
+    height: u32,
+    /// Sums of even (index 0) and odd (index 1) passes, RGB per pixel, top row first.
+    sums: [Vec<Vec3>; 2],
+    passes: [u32; 2],
+    /// Samples the integrator returned non-finite, replaced by zero (should stay 0).
+    pub rejected_samples: u64,
+}
+
+impl Film {
+    pub fn new(width: u32, height: u32) -> Film {
+        let n = width as usize * height as usize;
+        Film { width, height, sums: [vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]], passes: [0, 0], rejected_samples: 0 }
+    }
+
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    pub fn pass_count(&self) -> u32 {
+        self.passes[0] + self.passes[1]
+    }
+
+    /// Adds one pass: one estimate per pixel. Non-finite or negative estimates become zero so
+    /// that the image stays finite whatever the input.
+    pub fn add_pass(&mut self, estimates: &[Vec3]) {
+        assert_eq!(estimates.len(), self.sums[0].len(), "pass has the wrong pixel count");
+        let half = (self.pass_count() % 2) as usize;
+        let mut rejected = 0;
+        for (sum, &e) in self.sums[half].iter_mut().zip(estimates) {
+            if e.is_finite() {
+                *sum += e.max(Vec3::ZERO);
+            } else {
+                rejected += 1;
+            }
+        }
+        self.rejected_samples += rejected;
+        self.passes[half] += 1;
+    }
+
+    /// The average of all passes, RGBA float32 (alpha 1), top row first.
+    pub fn rgba(&self) -> Vec<f32> {
+        let n = self.pass_count().max(1) as f32;
+        let mut out = Vec::with_capacity(self.sums[0].len() * 4);
+        for (a, b) in self.sums[0].iter().zip(&self.sums[1]) {
+            let c = (*a + *b) / n;
+            out.extend_from_slice(&[c.x, c.y, c.z, 1.0]);
+        }
+        out
+    }
+
+    /// The average over even passes and over odd passes: two independent estimates of the
+    /// image (None until each half has a pass).
+    pub fn halves(&self) -> Option<[Vec<Vec3>; 2]> {
+        if self.passes[0] == 0 || self.passes[1] == 0 {
+            return None;
+        }
+        Some([0, 1].map(|h| self.sums[h].iter().map(|s| *s / self.passes[h] as f32).collect()))
+    }
+
+    pub fn mean(&self) -> Vec<Vec3> {
+        let n = self.pass_count().max(1) as f32;
+        self.sums[0].iter().zip(&self.sums[1]).map(|(a, b)| (*a + *b) / n).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_image_is_the_average_of_the_passes() {
+        let mut f = Film::new(2, 1);
+        f.add_pass(&[Vec3::splat(1.0), Vec3::splat(2.0)]);
+        f.add_pass(&[Vec3::splat(3.0), Vec3::splat(4.0)]);
+        f.add_pass(&[Vec3::splat(5.0), Vec3::new(f32::NAN, 0.0, 0.0)]);
+        assert_eq!(f.pass_count(), 3);
+        let img = f.rgba();
+        assert_eq!(&img[0..4], &[3.0, 3.0, 3.0, 1.0]);
+        assert_eq!(img[4], 2.0, "the NaN sample counts as zero");
+        assert_eq!(f.rejected_samples, 1);
+        let [even, odd] = f.halves().unwrap();
+        assert_eq!(even[0], Vec3::splat(3.0));
+        assert_eq!(odd[0], Vec3::splat(3.0));
+        assert_eq!(odd[1], Vec3::splat(4.0));
+    }
+
+    #[test]
+    fn memory_does_not_grow_with_passes() {
+        let mut f = Film::new(8, 8);
+        let cap = f.sums[0].capacity() + f.sums[1].capacity();
+        for _ in 0..1000 {
+            f.add_pass(&vec![Vec3::ONE; 64]);
+        }
+        assert_eq!(f.sums[0].capacity() + f.sums[1].capacity(), cap);
+        assert!(f.mean().iter().all(|c| (*c - Vec3::ONE).length() < 1e-6));
+    }
+}

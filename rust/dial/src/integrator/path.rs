@@ -1,0 +1,144 @@
+//! `path`: the unbiased reference. Paths E(S|D)*L from the camera; next-event estimation at
+//! every non-delta vertex combined with BSDF sampling by multiple importance sampling (power
+//! heuristic); Russian roulette on the throughput after three bounces.
+//!
+//! Settings: `max_bounces` (default 12, as Cycles' Total bounces: scattering events after the
+//! camera hit). Blender's point, spot and area lights are invisible to camera rays and seen
+//! by every later ray, as in Cycles.
+use super::PassContext;
+use crate::accel::Ray;
+use crate::camera::ViewPlane;
+use crate::material::LayerKind;
+use crate::math::rng::Purpose;
+use crate::math::sampling::power_heuristic;
+use crate::math::{max_component, Frame, Sampler};
+use crate::scene::Scene;
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+/// Depth from which Russian roulette may end a path.
+const RR_START: u32 = 3;
+
+pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut [Vec3]) -> u64 {
+    let vp = scene.camera.view_plane(ctx.width, ctx.height);
+    let width = ctx.width as usize;
+    out.par_chunks_mut(width)
+        .enumerate()
+        .map(|(y, row)| {
+            let mut rays = 0u64;
+            for (x, px) in row.iter_mut().enumerate() {
+                let index = (y * width + x) as u64;
+                let mut sampler = Sampler::new(ctx.seed, ctx.pass, Purpose::Pixel, index);
+                *px = pixel(scene, ctx, &vp, x as u32, y as u32, &mut sampler, &mut rays);
+            }
+            rays
+        })
+        .sum()
+}
+
+fn pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+    let raster = Vec2::new(x as f32, y as f32) + s.next_2d();
+    let cam = scene.camera.generate_ray(vp, ctx.width, ctx.height, raster, s.next_2d());
+    li(scene, cam.ray, ctx.max_bounces, s, rays)
+}
+
+/// The previous scattering vertex, for weighting emission found by BSDF sampling.
+struct Previous {
+    p: Vec3,
+    pdf: f32,
+    delta: bool,
+}
+
+/// Radiance arriving along `ray` (the camera ray; its tmin/tmax are the clipping range).
+pub fn li(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+    let emitters = &scene.emitters;
+    let mut radiance = Vec3::ZERO;
+    let mut beta = Vec3::ONE;
+    let mut prev: Option<Previous> = None;
+    for depth in 0..=max_bounces + 1 {
+        *rays += 1;
+        let hit = scene.intersect(&ray);
+        let t_surface = hit.map_or(ray.tmax, |h| h.0.t);
+        // Emission reached by BSDF sampling, weighted against next-event estimation's pdf.
+        let mis = |pdf_light: f32| match &prev {
+            Some(p) if !p.delta => power_heuristic(p.pdf, pdf_light),
+            _ => 1.0,
+        };
+        if let Some(p) = &prev {
+            if let Some(lh) = emitters.intersect_analytic(&ray, t_surface) {
+                radiance += beta * lh.radiance * mis(emitters.pdf_li_analytic(&lh, p.p, ray.dir.normalize()));
+            }
+        }
+        let Some((_, sp)) = hit else {
+            let dir = ray.dir.normalize();
+            for (le, pdf) in emitters.escaped(dir) {
+                radiance += beta * le * mis(pdf);
+            }
+            break;
+        };
+        let material = scene.material(&sp);
+        if material.is_emissive() {
+            let w = match (&prev, emitters.triangle_light(sp.prim)) {
+                (Some(p), Some(light)) => mis(emitters.pdf_li_triangle(light, p.p, sp.p)),
+                _ => 1.0,
+            };
+            radiance += beta * material.emission * w;
+        }
+        if depth > max_bounces {
+            break;
+        }
+        let wo_world = -ray.dir.normalize();
+        let frame = Frame::from_normal(sp.ns);
+        let wo = frame.to_local(wo_world);
+        if !same_side(wo_world, sp.ng, sp.ns) {
+            break;
+        }
+        radiance += beta * next_event(scene, &sp, &frame, wo, s, rays);
+
+        let Some(bs) = material.sample(wo, s.next_f32(), s.next_2d()) else { break };
+        let wi_world = frame.to_world(bs.wi);
+        let transmits = (wi_world.dot(sp.ng) > 0.0) != (wo_world.dot(sp.ng) > 0.0);
+        if transmits != (bs.kind == LayerKind::Transmit) || !same_side(wi_world, sp.ng, sp.ns) {
+            break; // the shading normal sent the sample through the geometric surface
+        }
+        beta *= bs.weight;
+        prev = Some(Previous { p: sp.p, pdf: bs.pdf, delta: bs.delta });
+        if depth >= RR_START {
+            let survive = max_component(beta).min(0.95);
+            if s.next_f32() >= survive {
+                break;
+            }
+            beta /= survive;
+        }
+        ray = scene.spawn_ray(&sp, wi_world);
+    }
+    radiance
+}
+
+/// Whether `w` is on the same side of the geometric and the shading normal.
+fn same_side(w: Vec3, ng: Vec3, ns: Vec3) -> bool {
+    (w.dot(ng) > 0.0) == (w.dot(ns) > 0.0)
+}
+
+/// One light sample from the surface point, MIS-weighted against BSDF sampling.
+fn next_event(scene: &Scene, sp: &crate::scene::SurfacePoint, frame: &Frame, wo: Vec3, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+    let u_select = s.next_f32();
+    let u = s.next_2d();
+    let Some(ls) = scene.emitters.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };
+    if !same_side(ls.wi, sp.ng, sp.ns) {
+        return Vec3::ZERO;
+    }
+    let material = scene.material(sp);
+    let wi = frame.to_local(ls.wi);
+    let f = material.eval(wo, wi) * wi.z.abs();
+    if f.max_element() <= 0.0 {
+        return Vec3::ZERO;
+    }
+    *rays += 1;
+    let blocked = if ls.distant { scene.occluded_dir(sp, ls.wi) } else { scene.occluded(sp, ls.p, ls.n) };
+    if blocked {
+        return Vec3::ZERO;
+    }
+    let w = if ls.delta { 1.0 } else { power_heuristic(ls.pdf, material.pdf(wo, wi)) };
+    f * ls.li * (w / ls.pdf)
+}

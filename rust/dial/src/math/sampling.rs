@@ -1,0 +1,154 @@
+//! Sampling warps from the unit square, each with the pdf it realises.
+use glam::{Vec2, Vec3};
+use std::f32::consts::{FRAC_1_PI, PI};
+
+/// Concentric map (Shirley-Chiu) of the unit square onto the unit disk.
+pub fn concentric_disk(u: Vec2) -> Vec2 {
+    let o = 2.0 * u - Vec2::ONE;
+    if o.x == 0.0 && o.y == 0.0 {
+        return Vec2::ZERO;
+    }
+    let (r, theta) = if o.x.abs() > o.y.abs() {
+        (o.x, std::f32::consts::FRAC_PI_4 * (o.y / o.x))
+    } else {
+        (o.y, std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (o.x / o.y))
+    };
+    r * Vec2::new(theta.cos(), theta.sin())
+}
+
+/// Cosine-weighted direction about +z; pdf = cos θ / π.
+pub fn cosine_hemisphere(u: Vec2) -> Vec3 {
+    let d = concentric_disk(u);
+    let z = (1.0 - d.length_squared()).max(0.0).sqrt();
+    Vec3::new(d.x, d.y, z)
+}
+
+#[inline]
+pub fn cosine_hemisphere_pdf(cos_theta: f32) -> f32 {
+    cos_theta.max(0.0) * FRAC_1_PI
+}
+
+/// Uniform direction on the unit sphere; pdf = 1 / 4π.
+pub fn uniform_sphere(u: Vec2) -> Vec3 {
+    let z = 1.0 - 2.0 * u.x;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let phi = 2.0 * PI * u.y;
+    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+/// Uniform direction in the cone of directions within `cos_max` of +z; pdf = 1 / (2π (1 - cos_max)).
+pub fn uniform_cone(u: Vec2, cos_max: f32) -> Vec3 {
+    let cos_theta = 1.0 - u.x * (1.0 - cos_max);
+    let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+    let phi = 2.0 * PI * u.y;
+    Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), cos_theta)
+}
+
+#[inline]
+pub fn uniform_cone_pdf(cos_max: f32) -> f32 {
+    1.0 / (2.0 * PI * (1.0 - cos_max))
+}
+
+/// Uniform barycentrics on a triangle (the square-root parametrisation).
+pub fn uniform_triangle(u: Vec2) -> (f32, f32) {
+    let su = u.x.sqrt();
+    (1.0 - su, u.y * su)
+}
+
+/// Uniform point in a regular polygon with `blades` corners of circumradius 1, rotated by
+/// `rotation` radians: pick a wedge, then a uniform point in that triangle.
+pub fn regular_polygon(u: Vec2, blades: u32, rotation: f32) -> Vec2 {
+    let n = blades as f32;
+    let scaled = u.x * n;
+    let wedge = scaled.floor().min(n - 1.0);
+    let u0 = scaled - wedge;
+    let a0 = rotation + 2.0 * PI * wedge / n;
+    let a1 = a0 + 2.0 * PI / n;
+    let (b1, b2) = uniform_triangle(Vec2::new(u0, u.y));
+    let p1 = Vec2::new(a0.cos(), a0.sin());
+    let p2 = Vec2::new(a1.cos(), a1.sin());
+    p1 * b1 + p2 * b2
+}
+
+/// Power heuristic (β = 2) weight of technique `a` against `b`.
+#[inline]
+pub fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
+    let a2 = pdf_a * pdf_a;
+    let b2 = pdf_b * pdf_b;
+    if a2 + b2 == 0.0 || !a2.is_finite() {
+        return if pdf_a > 0.0 { 1.0 } else { 0.0 };
+    }
+    a2 / (a2 + b2)
+}
+
+/// A discrete distribution over n items, sampled by binary search on the CDF (power PDFs).
+#[derive(Clone, Debug, Default)]
+pub struct Distribution1D {
+    cdf: Vec<f32>,
+    total: f64,
+}
+
+impl Distribution1D {
+    /// `weights` must be finite and non-negative; all-zero gives an empty distribution.
+    pub fn new(weights: &[f32]) -> Distribution1D {
+        let total: f64 = weights.iter().map(|&w| w.max(0.0) as f64).sum();
+        if total <= 0.0 {
+            return Distribution1D { cdf: Vec::new(), total: 0.0 };
+        }
+        let mut acc = 0.0f64;
+        let cdf = weights
+            .iter()
+            .map(|&w| {
+                acc += w.max(0.0) as f64;
+                (acc / total) as f32
+            })
+            .collect();
+        Distribution1D { cdf, total }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.cdf.is_empty()
+    }
+
+    pub fn total(&self) -> f64 {
+        self.total
+    }
+
+    /// Index with probability weight/total, and u rescaled to [0,1) within the chosen bucket.
+    pub fn sample(&self, u: f32) -> (usize, f32, f32) {
+        let i = self.cdf.partition_point(|&c| c <= u).min(self.cdf.len() - 1);
+        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
+        let p = self.cdf[i] - lo;
+        let remapped = if p > 0.0 { ((u - lo) / p).clamp(0.0, 0.99999994) } else { 0.0 };
+        (i, p, remapped)
+    }
+
+    pub fn pmf(&self, i: usize) -> f32 {
+        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
+        self.cdf[i] - lo
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distribution_samples_in_proportion_to_weights() {
+        let d = Distribution1D::new(&[1.0, 0.0, 3.0]);
+        assert_eq!(d.sample(0.1).0, 0);
+        assert_eq!(d.sample(0.3).0, 2);
+        assert!((d.pmf(2) - 0.75).abs() < 1e-6);
+        assert_eq!(d.pmf(1), 0.0);
+        assert!(Distribution1D::new(&[0.0, 0.0]).is_empty());
+    }
+
+    #[test]
+    fn polygon_samples_stay_inside_the_circumcircle() {
+        let mut s = crate::math::Sampler::new(1, 0, crate::math::rng::Purpose::Pixel, 0);
+        for _ in 0..1000 {
+            let p = regular_polygon(s.next_2d(), 6, 0.3);
+            assert!(p.length() <= 1.0 + 1e-5);
+        }
+    }
+}

@@ -1,0 +1,213 @@
+//! The scene: [`SceneDesc`] holds plain owned arrays as the binding receives them;
+//! [`Scene::build`] validates them and builds the BVH, the shading data and the emitters.
+use crate::accel::{Accel, Hit, Ray, TriangleVerts};
+use crate::camera::{Camera, CameraDesc};
+use crate::emitter::{Emitters, LightDesc};
+use crate::error::{DialError, Result};
+use crate::material::Material;
+use glam::Vec3;
+
+#[derive(Clone, Debug)]
+pub struct SceneDesc {
+    /// World-space vertex positions, metres.
+    pub positions: Vec<[f32; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+    /// Optional per-corner shading normals (world space), one triple per triangle.
+    pub normals: Option<Vec<[[f32; 3]; 3]>>,
+    pub material_ids: Vec<u32>,
+    pub materials: Vec<Material>,
+    pub lights: Vec<LightDesc>,
+    /// Constant background radiance (colour × strength), W/(m² sr).
+    pub world: Option<Vec3>,
+    pub camera: CameraDesc,
+}
+
+/// Geometry and shading data at a ray hit.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfacePoint {
+    pub p: Vec3,
+    /// Unit geometric normal from the triangle's winding (p1-p0)×(p2-p0).
+    pub ng: Vec3,
+    /// Unit shading normal, on the same side as `ng`.
+    pub ns: Vec3,
+    pub prim: u32,
+    pub material: u32,
+    /// Distance scale for spawning rays off this point without self-intersection.
+    pub offset: f32,
+}
+
+pub struct Scene {
+    pub accel: Accel,
+    shading_normals: Option<Vec<[Vec3; 3]>>,
+    pub material_ids: Vec<u32>,
+    pub materials: Vec<Material>,
+    pub emitters: Emitters,
+    pub camera: Camera,
+    /// Centre and radius of a sphere bounding all geometry (for distant lights).
+    pub bounds_center: Vec3,
+    pub bounds_radius: f32,
+}
+
+fn finite3(v: &[f32; 3]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// Relative size of the spawn offset: about ten times the float error of a point
+/// interpolated from barycentrics (pbrt's γ7 bound is ≈ 4e-7 of the coordinates' magnitude).
+const OFFSET_RELATIVE: f32 = 4e-6;
+/// Floor for points at the origin, far below any scale a Blender scene uses (1e-3 m is 1e6 times larger).
+const OFFSET_FLOOR: f32 = 1e-9;
+
+pub fn spawn_offset(p: Vec3) -> f32 {
+    (p.abs().max_element() * OFFSET_RELATIVE).max(OFFSET_FLOOR)
+}
+
+impl Scene {
+    pub fn build(desc: SceneDesc) -> Result<Scene> {
+        validate(&desc)?;
+        let pos = |i: u32| Vec3::from(desc.positions[i as usize]);
+        let tris: Vec<TriangleVerts> = desc
+            .triangles
+            .iter()
+            .map(|t| TriangleVerts { p0: pos(t[0]), p1: pos(t[1]), p2: pos(t[2]) })
+            .collect();
+        let shading_normals = desc.normals.as_ref().map(|ns| {
+            ns.iter()
+                .map(|c| c.map(|n| Vec3::from(n).try_normalize().unwrap_or(Vec3::ZERO)))
+                .collect()
+        });
+        let (bounds_center, bounds_radius) = bounding_sphere(&tris);
+        let camera = Camera::new(&desc.camera)?;
+        let emitters = Emitters::build(&tris, &desc.material_ids, &desc.materials, &desc.lights, desc.world, bounds_center, bounds_radius)?;
+        Ok(Scene {
+            accel: Accel::build(tris),
+            shading_normals,
+            material_ids: desc.material_ids,
+            materials: desc.materials,
+            emitters,
+            camera,
+            bounds_center,
+            bounds_radius,
+        })
+    }
+
+    pub fn intersect(&self, ray: &Ray) -> Option<(Hit, SurfacePoint)> {
+        let hit = self.accel.intersect(ray)?;
+        Some((hit, self.surface_point(&hit)))
+    }
+
+    /// Whether the segment from `a` (on a surface with normal `na`) to `b` (normal `nb`, or
+    /// zero for a point in space) is blocked. Both ends are offset off their surfaces.
+    pub fn occluded(&self, a: &SurfacePoint, target: Vec3, target_normal: Vec3) -> bool {
+        let d = target - a.p;
+        let origin = offset_origin(a.p, a.ng, a.offset, d);
+        let end = if target_normal == Vec3::ZERO { target } else { offset_origin(target, target_normal, spawn_offset(target), -d) };
+        let dir = end - origin;
+        self.accel.occluded(&Ray { origin, dir, tmin: 0.0, tmax: 1.0 })
+    }
+
+    /// Whether anything lies from the surface point along `dir` (a direction to a distant light).
+    pub fn occluded_dir(&self, a: &SurfacePoint, dir: Vec3) -> bool {
+        let origin = offset_origin(a.p, a.ng, a.offset, dir);
+        self.accel.occluded(&Ray::new(origin, dir))
+    }
+
+    pub fn surface_point(&self, hit: &Hit) -> SurfacePoint {
+        let tri = &self.accel.triangles()[hit.prim as usize];
+        let b0 = 1.0 - hit.b1 - hit.b2;
+        // Interpolated from the vertices, not o + t·d: its error then scales with the
+        // vertices' magnitude only, which is what the spawn offset assumes.
+        let p = tri.p0 * b0 + tri.p1 * hit.b1 + tri.p2 * hit.b2;
+        let cross = (tri.p1 - tri.p0).cross(tri.p2 - tri.p0);
+        let ng = cross.try_normalize().unwrap_or(Vec3::Z);
+        let mut ns = ng;
+        if let Some(normals) = &self.shading_normals {
+            let n = normals[hit.prim as usize];
+            if let Some(interp) = (n[0] * b0 + n[1] * hit.b1 + n[2] * hit.b2).try_normalize() {
+                ns = if interp.dot(ng) < 0.0 { -interp } else { interp };
+            }
+        }
+        let err = tri.p0.abs().max(tri.p1.abs()).max(tri.p2.abs());
+        SurfacePoint {
+            p,
+            ng,
+            ns,
+            prim: hit.prim,
+            material: self.material_ids[hit.prim as usize],
+            offset: spawn_offset(err.max(p.abs())),
+        }
+    }
+
+    pub fn material(&self, sp: &SurfacePoint) -> &Material {
+        &self.materials[sp.material as usize]
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.accel.triangles().len()
+    }
+
+    /// A ray leaving the surface point in `dir`, offset to the side `dir` points to.
+    pub fn spawn_ray(&self, sp: &SurfacePoint, dir: Vec3) -> Ray {
+        Ray::new(offset_origin(sp.p, sp.ng, sp.offset, dir), dir)
+    }
+}
+
+/// Moves `p` off its surface along ±n, to the side of `dir`.
+pub fn offset_origin(p: Vec3, n: Vec3, offset: f32, dir: Vec3) -> Vec3 {
+    if dir.dot(n) >= 0.0 {
+        p + n * offset
+    } else {
+        p - n * offset
+    }
+}
+
+fn bounding_sphere(tris: &[TriangleVerts]) -> (Vec3, f32) {
+    if tris.is_empty() {
+        return (Vec3::ZERO, 1.0);
+    }
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for t in tris {
+        lo = lo.min(t.p0).min(t.p1).min(t.p2);
+        hi = hi.max(t.p0).max(t.p1).max(t.p2);
+    }
+    let c = (lo + hi) * 0.5;
+    (c, ((hi - lo).length() * 0.5).max(1e-6))
+}
+
+fn validate(desc: &SceneDesc) -> Result<()> {
+    let bad = |m: String| Err(DialError::InvalidScene(m));
+    let n_verts = desc.positions.len() as u64;
+    if let Some(i) = desc.positions.iter().position(|p| !finite3(p)) {
+        return bad(format!("positions[{i}] is not finite: {:?}", desc.positions[i]));
+    }
+    if let Some((i, t)) = desc.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&v| v as u64 >= n_verts)) {
+        return bad(format!("triangles[{i}] = {t:?} indexes past the {n_verts} positions"));
+    }
+    if desc.material_ids.len() != desc.triangles.len() {
+        return bad(format!("material_ids has {} entries for {} triangles", desc.material_ids.len(), desc.triangles.len()));
+    }
+    if let Some((i, m)) = desc.material_ids.iter().enumerate().find(|(_, &m)| m as usize >= desc.materials.len()) {
+        return bad(format!("material_ids[{i}] = {m} but there are {} materials", desc.materials.len()));
+    }
+    if let Some(ns) = &desc.normals {
+        if ns.len() != desc.triangles.len() {
+            return bad(format!("normals has {} triangles' corners for {} triangles", ns.len(), desc.triangles.len()));
+        }
+        if let Some(i) = ns.iter().position(|c| !c.iter().all(finite3)) {
+            return bad(format!("normals[{i}] is not finite"));
+        }
+    }
+    for m in &desc.materials {
+        crate::material::validate(m).map_err(|e| DialError::InvalidScene(format!("material '{}': {e}", m.name)))?;
+    }
+    if let Some(w) = desc.world {
+        if !w.is_finite() || w.min_element() < 0.0 {
+            return bad(format!("world colour {w:?} must be finite and non-negative"));
+        }
+    }
+    for (i, l) in desc.lights.iter().enumerate() {
+        l.validate().map_err(|e| DialError::InvalidScene(format!("light {i}: {e}")))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,199 @@
+//! The render session: a thread running passes until a halt condition (pass count, time
+//! limit or a stop request), accumulating them in the film. The caller polls the image and
+//! stats while it runs. A panic inside a pass ends the session with an error instead of
+//! unwinding into the host.
+use crate::error::{DialError, Result};
+use crate::film::Film;
+use crate::integrator::{render_pass, IntegratorKind, PassContext};
+use crate::scene::Scene;
+use glam::Vec3;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+#[derive(Clone, Debug)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    pub integrator: IntegratorKind,
+    pub seed: u64,
+    /// 0: no limit.
+    pub max_passes: u32,
+    /// Seconds; 0: no limit.
+    pub time_limit: f64,
+    /// Worker threads; 0: all cores.
+    pub threads: usize,
+    pub max_bounces: u32,
+}
+
+impl RenderSettings {
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(DialError::InvalidSettings(m));
+        if self.width == 0 || self.height == 0 || self.width > 65536 || self.height > 65536 {
+            return bad(format!("resolution {}x{} must be between 1 and 65536 on each side", self.width, self.height));
+        }
+        if (self.width as u64) * (self.height as u64) > 1 << 28 {
+            return bad(format!("resolution {}x{} is too large", self.width, self.height));
+        }
+        if !self.time_limit.is_finite() || self.time_limit < 0.0 {
+            return bad(format!("time limit {} must be ≥ 0", self.time_limit));
+        }
+        if self.max_passes == 0 && self.time_limit == 0.0 {
+            return bad("a render needs a pass count or a time limit".into());
+        }
+        if self.max_bounces > 1024 {
+            return bad(format!("max bounces {} is absurd (at most 1024)", self.max_bounces));
+        }
+        Ok(())
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct SessionStats {
+    pub passes: u32,
+    pub seconds_per_pass: f64,
+    pub rays_per_second: f64,
+    pub elapsed: f64,
+    pub running: bool,
+    pub error: Option<String>,
+    pub rejected_samples: u64,
+}
+
+struct Shared {
+    film: Mutex<Film>,
+    stats: Mutex<SessionStats>,
+    stop: AtomicBool,
+}
+
+pub struct Session {
+    shared: Arc<Shared>,
+    settings: RenderSettings,
+    scene: Option<Arc<Scene>>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl Session {
+    pub fn new(scene: Arc<Scene>, settings: RenderSettings) -> Result<Session> {
+        settings.validate()?;
+        let shared = Arc::new(Shared {
+            film: Mutex::new(Film::new(settings.width, settings.height)),
+            stats: Mutex::new(SessionStats::default()),
+            stop: AtomicBool::new(false),
+        });
+        Ok(Session { shared, settings, scene: Some(scene), thread: None })
+    }
+
+    /// Starts the render thread; a second call does nothing.
+    pub fn start(&mut self) -> Result<()> {
+        let Some(scene) = self.scene.take() else { return Ok(()) };
+        let shared = self.shared.clone();
+        let settings = self.settings.clone();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(settings.threads)
+            .thread_name(|i| format!("dial-worker-{i}"))
+            .build()
+            .map_err(|e| DialError::Internal(format!("cannot start worker threads: {e}")))?;
+        shared.stats.lock().unwrap().running = true;
+        let handle = std::thread::Builder::new()
+            .name("dial-session".into())
+            .spawn(move || {
+                let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| pool.install(|| run(&scene, &settings, &shared))));
+                let mut stats = shared.stats.lock().unwrap_or_else(|e| e.into_inner());
+                stats.running = false;
+                if let Err(payload) = outcome {
+                    stats.error = Some(panic_message(&payload));
+                }
+            })
+            .map_err(|e| DialError::Internal(format!("cannot start the render thread: {e}")))?;
+        self.thread = Some(handle);
+        Ok(())
+    }
+
+    pub fn stop(&self) {
+        self.shared.stop.store(true, Ordering::SeqCst);
+    }
+
+    /// Waits for the thread to finish, up to `timeout`; true when it has finished.
+    pub fn wait(&mut self, timeout: Option<Duration>) -> Result<bool> {
+        let deadline = timeout.map(|t| Instant::now() + t);
+        while self.thread.as_ref().is_some_and(|t| !t.is_finished()) {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                return Ok(false);
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+        match self.stats().error {
+            Some(e) => Err(DialError::Internal(e)),
+            None => Ok(true),
+        }
+    }
+
+    pub fn stats(&self) -> SessionStats {
+        self.shared.stats.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+
+    pub fn image_rgba(&self) -> Vec<f32> {
+        self.shared.film.lock().unwrap_or_else(|e| e.into_inner()).rgba()
+    }
+
+    pub fn with_film<R>(&self, f: impl FnOnce(&Film) -> R) -> R {
+        f(&self.shared.film.lock().unwrap_or_else(|e| e.into_inner()))
+    }
+
+    pub fn settings(&self) -> &RenderSettings {
+        &self.settings
+    }
+}
+
+impl Drop for Session {
+    fn drop(&mut self) {
+        self.stop();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
+    let start = Instant::now();
+    let mut estimates = vec![Vec3::ZERO; settings.width as usize * settings.height as usize];
+    let mut total_rays = 0u64;
+    let mut pass = 0u32;
+    loop {
+        if shared.stop.load(Ordering::SeqCst) || (settings.max_passes > 0 && pass >= settings.max_passes) {
+            break;
+        }
+        if settings.time_limit > 0.0 && start.elapsed().as_secs_f64() >= settings.time_limit {
+            break;
+        }
+        let ctx = PassContext { width: settings.width, height: settings.height, seed: settings.seed, pass: pass as u64, max_bounces: settings.max_bounces };
+        total_rays += render_pass(settings.integrator, scene, &ctx, &mut estimates);
+        let rejected = {
+            let mut film = shared.film.lock().unwrap_or_else(|e| e.into_inner());
+            film.add_pass(&estimates);
+            film.rejected_samples
+        };
+        pass += 1;
+        let elapsed = start.elapsed().as_secs_f64();
+        let mut stats = shared.stats.lock().unwrap_or_else(|e| e.into_inner());
+        stats.passes = pass;
+        stats.elapsed = elapsed;
+        stats.seconds_per_pass = elapsed / pass as f64;
+        stats.rays_per_second = total_rays as f64 / elapsed.max(1e-9);
+        stats.rejected_samples = rejected;
+    }
+}
+
+fn panic_message(payload: &Box<dyn std::any::Any + Send>) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "the render thread panicked".to_string()
+    }
+}
