@@ -199,7 +199,7 @@ fn validate(desc: &SceneDesc) -> Result<()> {
         }
     }
     for m in &desc.materials {
-        crate::material::validate(m).map_err(|e| DialError::InvalidScene(format!("material '{}': {e}", m.name)))?;
+        validate_material(m).map_err(|e| DialError::InvalidScene(format!("material '{}': {e}", m.name)))?;
     }
     if let Some(w) = desc.world {
         if !w.is_finite() || w.min_element() < 0.0 {
@@ -208,6 +208,25 @@ fn validate(desc: &SceneDesc) -> Result<()> {
     }
     for (i, l) in desc.lights.iter().enumerate() {
         l.validate().map_err(|e| DialError::InvalidScene(format!("light {i}: {e}")))?;
+    }
+    Ok(())
+}
+
+/// Rejects material values no lobe can work with (non-finite, negative).
+fn validate_material(m: &Material) -> std::result::Result<(), String> {
+    if !m.emission.is_finite() || m.emission.min_element() < 0.0 {
+        return Err(format!("emission {:?} must be finite and non-negative", m.emission));
+    }
+    for c in &m.components {
+        if !c.weight.is_finite() || c.weight < 0.0 {
+            return Err(format!("component weight {} must be finite and non-negative", c.weight));
+        }
+        for l in &c.layers {
+            let finite = l.color.is_finite() && l.kappa.is_finite() && l.ior.is_finite() && l.weight.is_finite();
+            if !finite || l.color.min_element() < 0.0 || l.ior <= 0.0 || l.weight < 0.0 {
+                return Err(format!("layer {l:?} has a non-finite or out-of-range value"));
+            }
+        }
     }
     Ok(())
 }
