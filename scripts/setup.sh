@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Sets up everything Dial needs on a fresh machine, idempotently:
+#   .venv/ with bpy 5.0.1 (Blender as a Python module), numpy, pytest, maturin;
+#   the Rust binding dial_core built in release mode into .venv;
+#   the add-on installed into .venv as the package `dial` (console script `dial`).
+# Needs only CPython 3.11 and a Rust toolchain (cargo) on PATH.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PYTHON=${PYTHON:-python3.11}
+command -v "$PYTHON" >/dev/null || PYTHON=python3
+"$PYTHON" -c 'import sys; assert sys.version_info[:2] == (3, 11), "bpy 5.0.1 needs CPython 3.11, found " + sys.version' 
+
+if [ ! -x .venv/bin/python ]; then
+    "$PYTHON" -m venv .venv
+fi
+PIP=".venv/bin/python -m pip"
+if ! .venv/bin/python -c 'import bpy, numpy, pytest, maturin' 2>/dev/null; then
+    $PIP install --quiet --upgrade pip
+    $PIP install --quiet "bpy==5.0.1" "numpy<2" "pytest>=7" "maturin>=1.5,<2"
+fi
+
+# The binding, built in release mode (the renderer is far too slow unoptimised).
+VIRTUAL_ENV="$PWD/.venv" .venv/bin/maturin develop --release --quiet -m rust/dial-py/Cargo.toml
+
+# The add-on as the package `dial`, editable so the working tree is what runs.
+$PIP install --quiet --no-deps --no-build-isolation -e . 2>/dev/null || $PIP install --quiet --no-deps -e .
+echo "setup done: $(.venv/bin/python -c 'import dial_core; print("dial_core", dial_core.__version__)')"

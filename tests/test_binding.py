@@ -1,0 +1,96 @@
+"""The dial_core binding on its own: validation messages, panics, stop, stats."""
+import time
+
+import numpy as np
+import pytest
+
+import dial_core
+
+CAMERA = {"type": "persp", "matrix": [1, 0, 0, 0, 0, 0, -1, -3.5, 0, 1, 0, 1, 0, 0, 0, 1], "lens": 40.0}
+
+
+def lambert(name, color, emission=(0.0, 0.0, 0.0)):
+    return {"name": name, "emission": emission,
+            "components": [{"weight": 1.0, "layers": [
+                {"kind": "reflect", "kappa": 0.0, "color": color, "ior": 1.5, "weight": 1.0, "fresnel": False}]}]}
+
+
+def quad_scene(emission=(5.0, 5.0, 5.0)):
+    positions = np.array([[-1, 0, 0], [1, 0, 0], [1, 0, 2], [-1, 0, 2]], np.float32)
+    triangles = np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
+    return positions, triangles, np.zeros(2, np.uint32), [lambert("glow", (0.5, 0.5, 0.5), emission)]
+
+
+def test_a_small_scene_renders_finite_and_lit():
+    scene = dial_core.Scene(*quad_scene(), camera=CAMERA)
+    assert scene.triangle_count == 2 and scene.emitter_count == 2
+    session = dial_core.Session(scene, 16, 12, max_passes=2)
+    session.start()
+    assert session.wait(30)
+    image = session.image()
+    assert image.shape == (12, 16, 4) and image.dtype == np.float32
+    assert np.isfinite(image).all()
+    # The emitting quad fills the middle of the view with radiance 5.
+    assert image[6, 8, 0] == pytest.approx(5.0, rel=1e-5)
+    stats = session.stats()
+    assert stats["passes"] == 2 and not stats["running"] and stats["error"] is None
+    assert stats["rays_per_second"] > 0
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda a: a.update(positions=a["positions"].astype(np.float64)), "positions must be a float32"),
+    (lambda a: a.update(positions=a["positions"][:, :2].copy()), "positions must have shape (N, 3)"),
+    (lambda a: a["positions"].__setitem__((1, 2), np.nan), "positions holds a non-finite value at row 1"),
+    (lambda a: a["triangles"].__setitem__((1, 2), 99), "triangles[1]"),
+    (lambda a: a.update(material_ids=np.array([0, 5], np.uint32)), "material_ids[1] = 5"),
+    (lambda a: a.update(materials=[{"name": "bad", "components": [{"layers": [{"kind": "glow", "kappa": 0, "color": (1, 1, 1)}]}]}]), "kind 'glow'"),
+    (lambda a: a.update(camera={"matrix": [0.0] * 16}), "singular"),
+    (lambda a: a.update(lights=[{"type": "laser", "power": (1, 1, 1)}]), "unknown light type 'laser'"),
+    (lambda a: a.update(lights=[{"type": "point", "power": (float("inf"), 1, 1)}]), "not finite"),
+])
+def test_bad_scenes_raise_an_error_naming_what_is_wrong(change, message):
+    positions, triangles, material_ids, materials = quad_scene()
+    args = dict(positions=positions, triangles=triangles, material_ids=material_ids, materials=materials, camera=dict(CAMERA))
+    change(args)
+    with pytest.raises(dial_core.InvalidSceneError, match=None) as info:
+        dial_core.Scene(**args)
+    assert message in str(info.value)
+    assert isinstance(info.value, dial_core.DialError)
+
+
+def test_bad_settings_raise():
+    scene = dial_core.Scene(*quad_scene(), camera=CAMERA)
+    with pytest.raises(dial_core.InvalidSettingsError, match="unknown integrator"):
+        dial_core.Session(scene, 8, 8, integrator="magic")
+    with pytest.raises(dial_core.InvalidSettingsError, match="pass count or a time limit"):
+        dial_core.Session(scene, 8, 8, max_passes=0, time_limit=0.0)
+    with pytest.raises(dial_core.InvalidSettingsError, match="resolution"):
+        dial_core.Session(scene, 0, 8)
+
+
+def test_a_rust_panic_becomes_a_python_exception():
+    with pytest.raises(dial_core.InternalError, match="deliberate test panic"):
+        dial_core._panic_for_tests()
+
+
+def test_empty_scene_and_no_lights_give_a_black_finite_image():
+    empty = dial_core.Scene(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32), np.zeros(0, np.uint32), [], camera=CAMERA)
+    session = dial_core.Session(empty, 8, 8, max_passes=1)
+    session.start()
+    session.wait()
+    assert np.all(session.image()[..., :3] == 0)
+
+
+def test_stop_ends_the_render_within_a_pass_and_keeps_the_image():
+    scene = dial_core.Scene(*quad_scene(), camera=CAMERA)
+    session = dial_core.Session(scene, 64, 64, max_passes=0, time_limit=60.0)
+    session.start()
+    while session.stats()["passes"] < 1:
+        time.sleep(0.005)
+    started = time.monotonic()
+    session.stop()
+    assert session.wait(10)
+    assert time.monotonic() - started < 5
+    stats = session.stats()
+    assert 1 <= stats["passes"] and not stats["running"]
+    assert session.image()[32, 32, 0] == pytest.approx(5.0, rel=1e-4)
