@@ -16,7 +16,38 @@
 //! Mix Shader), each a top-to-bottom stack of [`Layer`]s: a layer takes `weight` (× Fresnel
 //! if `fresnel`) of the probability mass that the layers above it left; mass left after the
 //! last layer is absorbed.
+//!
+//! Lobes (`layer` picks one from kind and κ; n = 1024κ + 1):
+//! - reflect κ = 0: Lambertian, f = colour/π, in the hemisphere of `wo` on either side
+//!   (`lambert`); transmit κ = 0: the same lobe on the far side (translucency);
+//! - 0 < κ < 1: Blinn-Phong half vectors, reflected (`blinn_phong`) or refracted with the
+//!   Walter et al. Jacobian (`glossy_transmission`), with f = colour · pdf / |cos θi| so
+//!   that every sample's weight is the colour (energy conserving, not reciprocal);
+//! - κ = 1: the delta mirror and Snell refraction (`specular`).
+//!
+//! Transmission uses η = ior entering from the front and 1/ior leaving from the back, and
+//! so does Fresnel (`fresnel`). A material's `eval`/`pdf` are the layer-probability
+//! weighted sums over its non-delta layers, and `sample` is one-sample MIS (balance
+//! heuristic) over them. Unusable parameters (NaN, ior ≤ 0, κ outside [0, 1], negative
+//! weights) are clamped or make a layer inert; no query returns NaN or infinity.
 use glam::{Vec2, Vec3};
+
+mod blinn_phong;
+mod fresnel;
+mod glossy_transmission;
+mod lambert;
+mod layer;
+mod specular;
+
+#[cfg(test)]
+mod chi2;
+#[cfg(test)]
+mod tests;
+
+pub use blinn_phong::exponent as blinn_phong_exponent;
+pub use fresnel::{fresnel_dielectric, relative_eta, MAX_IOR};
+pub use layer::LayerSample;
+pub use specular::{mirror, refract};
 
 /// Layers with κ above this are specular (the paper uses 0.2).
 pub const SPECULAR_THRESHOLD: f32 = 0.2;
@@ -59,19 +90,45 @@ pub struct Material {
     pub emission: Vec3,
 }
 
+/// Which layers a query sees: the paper's integrator handles diffuse layers
+/// (κ ≤ [`SPECULAR_THRESHOLD`]) and specular ones (κ above it) by different techniques.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LayerFilter {
+    #[default]
+    All,
+    Diffuse,
+    Specular,
+}
+
+impl LayerFilter {
+    pub fn accepts(self, layer: &Layer) -> bool {
+        match self {
+            LayerFilter::All => true,
+            LayerFilter::Diffuse => !layer.is_specular(),
+            LayerFilter::Specular => layer.is_specular(),
+        }
+    }
+}
+
 /// One sampled direction.
 #[derive(Clone, Copy, Debug)]
 pub struct BsdfSample {
     pub wi: Vec3,
-    /// f · |cos θi| / pdf, over the whole material (one-sample MIS over its non-delta layers).
+    /// f · |cos θi| / pdf, over the whole material (one-sample MIS over its non-delta layers;
+    /// over the filter's layers for [`Material::sample_filtered`]). For a delta sample, the
+    /// chosen layer's colour (its probability cancels).
     pub weight: Vec3,
-    /// Solid-angle pdf of `wi` over the whole material's non-delta layers; for a delta
-    /// sample, the probability of having chosen that delta layer.
+    /// Solid-angle pdf of `wi` over the whole material's non-delta layers (the filter's, for
+    /// [`Material::sample_filtered`]), including the layer choice, so it integrates to at
+    /// most 1; for a delta sample, the probability of having chosen that delta layer.
     pub pdf: f32,
     /// The chosen layer is a perfect mirror or perfect refraction (κ = 1).
     pub delta: bool,
     /// κ of the chosen layer (the paper's diffuse/specular classification uses it).
     pub kappa: f32,
+    /// Whether `wi` is on `wo`'s side (`Reflect`) or across the surface (`Transmit`): the
+    /// chosen layer's kind, except that a perfectly refracting layer reports `Reflect` when
+    /// total internal reflection sent its sample to the mirror direction.
     pub kind: LayerKind,
 }
 
@@ -92,39 +149,122 @@ impl Material {
         self.emission.max_element() > 0.0
     }
 
+    /// Some layer transmits. Opaque materials are two-sided for reflection, but seen from
+    /// the back their Fresnel layers use 1/ior (as for the inside of glass); a renderer
+    /// may prefer to flip the shading frame of opaque materials to their front instead.
+    pub fn is_transmissive(&self) -> bool {
+        self.layers().any(|l| l.kind == LayerKind::Transmit)
+    }
+
+    /// All layers, flattened over components in order (the order of
+    /// [`Material::layer_probabilities`]).
+    pub fn layers(&self) -> impl Iterator<Item = &Layer> + '_ {
+        self.components.iter().flat_map(|c| c.layers.iter())
+    }
+
     /// Probability of each layer (flattened over components, in order) being chosen for `wo`.
+    ///
+    /// Component weights are normalised if they sum to more than 1 (a smaller sum absorbs
+    /// the rest); within a component, each layer takes its [`Layer::selection_fraction`]
+    /// of the mass the layers above it left. Degenerate `wo` gives all zeros.
     pub fn layer_probabilities(&self, wo: Vec3) -> Vec<f32> {
-        let _ = wo;
-        self.components.iter().flat_map(|c| c.layers.iter().map(move |l| c.weight * l.weight)).collect()
+        self.weighted_layers(wo).map(|(_, p)| p).collect()
+    }
+
+    /// Total probability of choosing a layer that `filter` accepts. To sample only within
+    /// the filter (no `None` for the other layers' mass), pass `u_layer × mass` to
+    /// [`Material::sample_filtered`], then divide the returned pdf by the mass and
+    /// multiply the returned weight by it.
+    pub fn layer_mass(&self, wo: Vec3, filter: LayerFilter) -> f32 {
+        self.weighted_layers(wo).filter(|(l, _)| filter.accepts(l)).map(|(_, p)| p).sum()
+    }
+
+    /// Layers with their probabilities for `wo`, without allocating.
+    fn weighted_layers(&self, wo: Vec3) -> impl Iterator<Item = (&Layer, f32)> + '_ {
+        let usable = |w: f32| if w.is_finite() && w > 0.0 { w } else { 0.0 };
+        let total: f32 = self.components.iter().map(|c| usable(c.weight)).sum();
+        let valid = wo.is_finite() && wo.z != 0.0 && total.is_finite() && total > 0.0;
+        let scale = if valid { 1.0 / total.max(1.0) } else { 0.0 };
+        self.components.iter().flat_map(move |c| {
+            let mut left = usable(c.weight) * scale;
+            c.layers.iter().map(move |l| {
+                let p = if left > 0.0 { left * l.selection_fraction(wo) } else { 0.0 };
+                left = (left - p).max(0.0);
+                (l, p)
+            })
+        })
     }
 
     /// BSDF summed over all non-delta layers, each weighted by its probability.
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Vec3 {
-        if wo.z * wi.z <= 0.0 {
-            return Vec3::ZERO;
-        }
-        self.components[0].layers[0].color * std::f32::consts::FRAC_1_PI
+        self.eval_pdf_filtered(wo, wi, LayerFilter::All).0
     }
 
     /// Solid-angle pdf of sampling `wi` (non-delta layers only).
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        if wo.z * wi.z <= 0.0 {
-            return 0.0;
+        self.eval_pdf_filtered(wo, wi, LayerFilter::All).1
+    }
+
+    /// [`Material::eval`] restricted to the layers `filter` accepts.
+    pub fn eval_filtered(&self, wo: Vec3, wi: Vec3, filter: LayerFilter) -> Vec3 {
+        self.eval_pdf_filtered(wo, wi, filter).0
+    }
+
+    /// [`Material::pdf`] restricted to the layers `filter` accepts: the density of
+    /// [`Material::sample_filtered`] with the same filter.
+    pub fn pdf_filtered(&self, wo: Vec3, wi: Vec3, filter: LayerFilter) -> f32 {
+        self.eval_pdf_filtered(wo, wi, filter).1
+    }
+
+    /// BSDF and pdf in one pass over the layers (what next-event estimation needs).
+    pub fn eval_pdf_filtered(&self, wo: Vec3, wi: Vec3, filter: LayerFilter) -> (Vec3, f32) {
+        let (mut f, mut pdf) = (Vec3::ZERO, 0.0);
+        for (layer, p) in self.weighted_layers(wo) {
+            if p > 0.0 && filter.accepts(layer) && !layer.is_delta() {
+                let (layer_f, layer_pdf) = layer.eval_pdf(wo, wi);
+                f += p * layer_f;
+                pdf += p * layer_pdf;
+            }
         }
-        wi.z.abs() * std::f32::consts::FRAC_1_PI
+        if f.is_finite() && pdf.is_finite() {
+            (f, pdf)
+        } else {
+            (Vec3::ZERO, 0.0)
+        }
     }
 
     /// Chooses a layer with `u_layer`, then a direction with `u`.
     pub fn sample(&self, wo: Vec3, u_layer: f32, u: Vec2) -> Option<BsdfSample> {
-        let _ = u_layer;
-        let mut wi = crate::math::sampling::cosine_hemisphere(u);
-        if wo.z < 0.0 {
-            wi.z = -wi.z;
+        self.sample_filtered(wo, u_layer, u, LayerFilter::All)
+    }
+
+    /// [`Material::sample`] among the layers `filter` accepts: layer j is chosen with its
+    /// probability P_j(wo) and the mass of the other layers (and the absorbed mass) gives
+    /// `None`, so the sample stays unbiased for the filtered part of the BSDF. Non-delta
+    /// samples are weighted by the one-sample MIS (balance heuristic) over the filter's
+    /// non-delta layers.
+    pub fn sample_filtered(&self, wo: Vec3, u_layer: f32, u: Vec2, filter: LayerFilter) -> Option<BsdfSample> {
+        let mut cumulative = 0.0;
+        let (layer, p) = self.weighted_layers(wo).filter(|(l, _)| filter.accepts(l)).find(|&(_, p)| {
+            cumulative += p;
+            p > 0.0 && u_layer < cumulative
+        })?;
+        let chosen = layer.sample(wo, u)?;
+        let kappa = layer.clamped_kappa();
+        // The side wi ended on, which differs from the layer's kind only when perfect
+        // refraction falls back to the mirror direction under total internal reflection.
+        let kind = if chosen.wi.z * wo.z > 0.0 { LayerKind::Reflect } else { LayerKind::Transmit };
+        if chosen.delta {
+            return Some(BsdfSample { wi: chosen.wi, weight: chosen.weight, pdf: p, delta: true, kappa, kind });
         }
-        let pdf = self.pdf(wo, wi);
-        if pdf <= 0.0 {
+        let (f, pdf) = self.eval_pdf_filtered(wo, chosen.wi, filter);
+        if pdf.is_nan() || pdf <= 0.0 {
             return None;
         }
-        Some(BsdfSample { wi, weight: self.components[0].layers[0].color, pdf, delta: false, kappa: 0.0, kind: LayerKind::Reflect })
+        let weight = f * chosen.wi.z.abs() / pdf;
+        if !weight.is_finite() || weight.min_element() < 0.0 {
+            return None;
+        }
+        Some(BsdfSample { wi: chosen.wi, weight, pdf, delta: false, kappa, kind })
     }
 }

@@ -1,0 +1,67 @@
+//! Glossy reflection (0 < κ < 1): half vectors drawn from a normalised Blinn-Phong
+//! distribution D(h) = (n+1)/(2π) cos^n θh, n = 1024κ + 1, and `wo` reflected about them.
+//!
+//! The BSDF is *defined* from the sampler, f = colour · pdf(wi) / |cos θi|, so a sample's
+//! weight f·|cos θi|/pdf is exactly the colour whenever `wi` stays above the horizon (and
+//! the sample is lost otherwise). That makes the lobe energy conserving by construction
+//! (albedo = colour × P(wi above the horizon)) and sample/eval/pdf consistent by
+//! construction. It is not reciprocal (f(wo,wi) ≠ f(wi,wo) because of the 1/|cos θi|);
+//! the paper does not need reciprocity since each path-space partition is sampled from
+//! one end only.
+use glam::{Vec2, Vec3};
+use std::f32::consts::{FRAC_1_PI, PI};
+
+use crate::math::reflect;
+
+/// Blinn-Phong exponent of a (clamped) κ.
+#[inline]
+pub fn exponent(kappa: f32) -> f32 {
+    1024.0 * kappa + 1.0
+}
+
+/// A half vector about +z with density [`half_pdf`].
+pub(super) fn sample_half(u: Vec2, n: f32) -> Vec3 {
+    // cos θh = u^(1/(n+1)); computing 1 − cos θh through expm1 keeps resolution next to the
+    // pole, where the sharp lobes live and cos θh rounds to 1.
+    let one_minus_cos = -(u.x.ln() / (n + 1.0)).exp_m1();
+    let cos_theta = 1.0 - one_minus_cos;
+    let sin_theta = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt();
+    let phi = 2.0 * PI * u.y;
+    Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), cos_theta)
+}
+
+/// Solid-angle density of [`sample_half`] at a half vector with z component `cos_h`.
+#[inline]
+pub(super) fn half_pdf(cos_h: f32, n: f32) -> f32 {
+    if cos_h > 0.0 {
+        (n + 1.0) * 0.5 * FRAC_1_PI * cos_h.min(1.0).powf(n)
+    } else {
+        0.0
+    }
+}
+
+/// `wo` (z > 0) reflected about a sampled half vector; `None` if it would leave below
+/// the horizon.
+pub(super) fn sample_reflection(wo: Vec3, u: Vec2, n: f32) -> Option<Vec3> {
+    let h = sample_half(u, n);
+    if wo.dot(h) <= 0.0 {
+        return None;
+    }
+    let wi = reflect(wo, h);
+    (wi.z > 0.0).then_some(wi)
+}
+
+/// Solid-angle density of [`sample_reflection`]: D(h) / (4 |wo·h|).
+pub(super) fn reflection_pdf(wo: Vec3, wi: Vec3, n: f32) -> f32 {
+    if wi.z <= 0.0 {
+        return 0.0;
+    }
+    let Some(h) = (wo + wi).try_normalize() else {
+        return 0.0;
+    };
+    let cos_oh = wo.dot(h);
+    if cos_oh <= 0.0 {
+        return 0.0;
+    }
+    half_pdf(h.z, n) / (4.0 * cos_oh)
+}

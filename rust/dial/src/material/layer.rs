@@ -1,0 +1,203 @@
+//! One layer on its own: its sanitised parameters, the lobe they select, and the layer's
+//! BSDF, pdf and sampling, which [`Material`](super::Material) mixes.
+//!
+//! The lobes are written for `wo` on the +z side. A layer mirrors both directions through
+//! the tangent plane when `wo.z < 0`: that makes reflection two-sided (as in Blender) and
+//! puts the back side's relative index 1/ior into the transmitting lobes.
+use glam::{Vec2, Vec3};
+
+use super::fresnel::{fresnel_dielectric, relative_eta, MAX_IOR};
+use super::{blinn_phong, glossy_transmission, lambert, specular, Layer, LayerKind, SPECULAR_THRESHOLD};
+
+/// Closer to 1 than this, rough refraction has no usable half vector (every microfacet
+/// passes light straight through, so the lobe is a delta), and a transmitting layer is
+/// treated as perfect refraction whatever its κ.
+const INDEX_MATCHED: f32 = 1e-3;
+
+/// One direction sampled from a single layer.
+#[derive(Clone, Copy, Debug)]
+pub struct LayerSample {
+    pub wi: Vec3,
+    /// f · |cos θi| / pdf: the layer colour for every lobe.
+    pub weight: Vec3,
+    /// Solid-angle pdf of the layer's sampler; 1 (a discrete choice) for a delta lobe.
+    pub pdf: f32,
+    pub delta: bool,
+}
+
+/// The shape of a layer's lobe, for `wo` on the +z side.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Lobe {
+    Diffuse,
+    Translucent,
+    Glossy { exponent: f32 },
+    GlossyTransmission { exponent: f32, eta: f32 },
+    Mirror,
+    Refraction { eta: f32 },
+}
+
+impl Lobe {
+    fn is_delta(self) -> bool {
+        matches!(self, Lobe::Mirror | Lobe::Refraction { .. })
+    }
+
+    /// BSDF per unit colour and pdf; both directions on the lobe's side convention.
+    fn eval_pdf(self, wo: Vec3, wi: Vec3) -> (f32, f32) {
+        // The glossy lobes define f = pdf / |cos θi| per unit colour (see `blinn_phong`).
+        let from_pdf = |pdf: f32| if pdf > 0.0 { (pdf / wi.z.abs(), pdf) } else { (0.0, 0.0) };
+        match self {
+            Lobe::Diffuse => lambert::eval_pdf(wi.z),
+            Lobe::Translucent => lambert::eval_pdf(-wi.z),
+            Lobe::Glossy { exponent } => from_pdf(blinn_phong::reflection_pdf(wo, wi, exponent)),
+            Lobe::GlossyTransmission { exponent, eta } => from_pdf(glossy_transmission::pdf(wo, wi, exponent, eta)),
+            Lobe::Mirror | Lobe::Refraction { .. } => (0.0, 0.0),
+        }
+    }
+
+    fn sample(self, wo: Vec3, u: Vec2) -> Option<Vec3> {
+        match self {
+            Lobe::Diffuse => lambert::sample(u),
+            Lobe::Translucent => lambert::sample(u).map(|w| Vec3::new(w.x, w.y, -w.z)),
+            Lobe::Glossy { exponent } => blinn_phong::sample_reflection(wo, u, exponent),
+            Lobe::GlossyTransmission { exponent, eta } => glossy_transmission::sample(wo, u, exponent, eta),
+            Lobe::Mirror => Some(specular::mirror(wo)),
+            // Total internal reflection keeps the energy in the mirror direction; with a
+            // Fresnel-weighted reflect layer above, this layer rarely gets mass there.
+            Lobe::Refraction { eta } => Some(specular::refract(wo, Vec3::Z, eta).unwrap_or_else(|| specular::mirror(wo))),
+        }
+    }
+}
+
+/// The side `wo` is on (±1), or `None` for directions no lobe can handle.
+#[inline]
+fn side(wo: Vec3) -> Option<f32> {
+    (wo.is_finite() && wo.z != 0.0).then(|| wo.z.signum())
+}
+
+/// Mirrors `v` through the tangent plane when `side` is −1 (an involution).
+#[inline]
+fn orient(v: Vec3, side: f32) -> Vec3 {
+    Vec3::new(v.x, v.y, v.z * side)
+}
+
+#[inline]
+fn unit_interval(x: f32) -> f32 {
+    if x.is_nan() {
+        0.0
+    } else {
+        x.clamp(0.0, 1.0)
+    }
+}
+
+impl Layer {
+    /// κ clamped to [0, 1] (NaN counts as 0): the value every lobe decision uses.
+    pub fn clamped_kappa(&self) -> f32 {
+        unit_interval(self.kappa)
+    }
+
+    /// The colour with negative and non-finite channels replaced by 0.
+    pub fn albedo(&self) -> Vec3 {
+        let clean = |c: f32| if c.is_finite() && c > 0.0 { c } else { 0.0 };
+        Vec3::new(clean(self.color.x), clean(self.color.y), clean(self.color.z))
+    }
+
+    /// κ > [`SPECULAR_THRESHOLD`]: the paper's "specular" part of path space.
+    pub fn is_specular(&self) -> bool {
+        self.clamped_kappa() > SPECULAR_THRESHOLD
+    }
+
+    /// A perfect mirror or perfect refraction, which `eval`/`pdf` cannot see.
+    pub fn is_delta(&self) -> bool {
+        self.lobe(false).is_some_and(Lobe::is_delta)
+    }
+
+    /// The index of refraction if it is usable (finite, > 0), clamped to a sane range.
+    fn usable_ior(&self) -> Option<f32> {
+        (self.ior > 0.0 && self.ior.is_finite()).then(|| self.ior.clamp(1.0 / MAX_IOR, MAX_IOR))
+    }
+
+    /// `None` marks an inert layer: one whose lobe needs an unusable index of refraction.
+    fn lobe(&self, back: bool) -> Option<Lobe> {
+        let kappa = self.clamped_kappa();
+        let exponent = blinn_phong::exponent(kappa);
+        match self.kind {
+            LayerKind::Reflect if kappa <= 0.0 => Some(Lobe::Diffuse),
+            LayerKind::Reflect if kappa >= 1.0 => Some(Lobe::Mirror),
+            LayerKind::Reflect => Some(Lobe::Glossy { exponent }),
+            LayerKind::Transmit if kappa <= 0.0 => Some(Lobe::Translucent),
+            LayerKind::Transmit => {
+                let ior = self.usable_ior()?;
+                let eta = if back { 1.0 / ior } else { ior };
+                if kappa >= 1.0 || (ior - 1.0).abs() < INDEX_MATCHED {
+                    Some(Lobe::Refraction { eta })
+                } else {
+                    Some(Lobe::GlossyTransmission { exponent, eta })
+                }
+            }
+        }
+    }
+
+    /// Fraction of the mass left by the layers above that this layer takes at `wo`:
+    /// `weight` (clamped to [0, 1]) × Fresnel if `fresnel`. Inert layers take none and
+    /// leave it to the layers below.
+    pub fn selection_fraction(&self, wo: Vec3) -> f32 {
+        let weight = unit_interval(self.weight);
+        if weight == 0.0 || self.lobe(false).is_none() {
+            return 0.0;
+        }
+        if !self.fresnel {
+            return weight;
+        }
+        match self.usable_ior() {
+            Some(ior) => weight * fresnel_dielectric(wo.z.abs(), relative_eta(ior, wo.z)),
+            None => 0.0,
+        }
+    }
+
+    /// This layer's BSDF alone (1/sr, not multiplied by cos, not by the layer's probability).
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+        self.eval_pdf(wo, wi).0
+    }
+
+    /// Solid-angle pdf of [`Layer::sample`]; 0 for delta lobes.
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        self.eval_pdf(wo, wi).1
+    }
+
+    /// [`Layer::eval`] and [`Layer::pdf`] at once (they share the half vector).
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Vec3, f32) {
+        const NONE: (Vec3, f32) = (Vec3::ZERO, 0.0);
+        let Some(s) = side(wo) else { return NONE };
+        if !wi.is_finite() || wi.z == 0.0 {
+            return NONE;
+        }
+        let Some(lobe) = self.lobe(s < 0.0) else { return NONE };
+        let (f, pdf) = lobe.eval_pdf(orient(wo, s), orient(wi, s));
+        let f = self.albedo() * f;
+        if f.is_finite() && pdf.is_finite() {
+            (f, pdf)
+        } else {
+            NONE
+        }
+    }
+
+    /// A direction from this layer's lobe; `None` when the sample is lost (below the
+    /// horizon, total internal reflection of a rough refraction) or the input degenerate.
+    pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<LayerSample> {
+        let s = side(wo)?;
+        let lobe = self.lobe(s < 0.0)?;
+        let local_wo = orient(wo, s);
+        let local_wi = lobe.sample(local_wo, u)?;
+        if !local_wi.is_finite() {
+            return None;
+        }
+        let wi = orient(local_wi, s);
+        if lobe.is_delta() {
+            return Some(LayerSample { wi, weight: self.albedo(), pdf: 1.0, delta: true });
+        }
+        // Re-derived from (wo, wi) rather than from the sampled half vector, so it is
+        // bit-for-bit what `pdf` returns for this direction.
+        let (_, pdf) = lobe.eval_pdf(local_wo, local_wi);
+        (pdf > 0.0 && pdf.is_finite()).then_some(LayerSample { wi, weight: self.albedo(), pdf, delta: false })
+    }
+}
