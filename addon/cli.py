@@ -1,0 +1,259 @@
+"""``dial render``: render a .blend headlessly through the same RenderEngine as F12.
+
+    dial render FILE.blend --output OUT.{exr,png,npy} [--passes N] [--time-limit S]
+                [--integrator path] [--resolution WxH] [--seed K] [--frame F]
+                [--scene NAME] [--threads N]
+    dial render --factory-startup --output OUT.png      # Blender's default cube scene
+
+.npy is the engine's own linear float32 H x W x 3 scene-referred RGB, top row first.
+.exr (32-bit float, linear) and .png (8-bit RGB, through the scene's view transform) are
+written by Blender's image pipeline (``bpy.ops.render.render(write_still=True)``).
+Exit status: 0 on success, 1 when the render failed, 2 for bad arguments or input files.
+"""
+
+import argparse
+import os
+import re
+import sys
+
+OUTPUT_FORMATS = {".exr": "OPEN_EXR", ".png": "PNG", ".npy": None}
+RESOLUTION_PATTERN = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
+MAX_RESOLUTION = 65536
+
+
+class UsageError(Exception):
+    """Bad arguments or input: reported as 'dial: error: ...' with exit status 2."""
+
+
+def _integrator_ids():
+    from .properties import INTEGRATOR_IDS
+
+    return INTEGRATOR_IDS
+
+
+def parse_resolution(text):
+    match = RESOLUTION_PATTERN.match(text)
+    if not match:
+        raise UsageError(f"bad --resolution {text!r}: expected WIDTHxHEIGHT, e.g. 640x480")
+    width, height = int(match.group(1)), int(match.group(2))
+    if not (1 <= width <= MAX_RESOLUTION and 1 <= height <= MAX_RESOLUTION):
+        raise UsageError(f"bad --resolution {text!r}: width and height must be between 1 and {MAX_RESOLUTION}")
+    return width, height
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(prog="dial", description="Dial renderer command line")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND")
+    commands.required = True
+
+    render = commands.add_parser(
+        "render",
+        help="render a .blend file to an image",
+        description="Render a .blend file through Dial's RenderEngine (the same code path as F12).",
+    )
+    render.add_argument("file", nargs="?", metavar="FILE.blend", help="the .blend file to render")
+    render.add_argument(
+        "--factory-startup",
+        action="store_true",
+        help="render Blender's factory startup scene (cube, light, camera) instead of a file",
+    )
+    render.add_argument(
+        "-o", "--output", required=True, metavar="OUT", help="output image: .exr (linear float), .png (view transform), .npy (linear float32 HxWx3)"
+    )
+    render.add_argument("--passes", type=int, metavar="N", help="number of passes (0 = no pass limit)")
+    render.add_argument("--time-limit", type=float, metavar="S", help="time limit in seconds (0 = none)")
+    render.add_argument("--integrator", metavar="NAME", help="integrator: " + ", ".join(_integrator_ids()))
+    render.add_argument("--resolution", metavar="WxH", help="render size in pixels (percentage set to 100)")
+    render.add_argument("--seed", type=int, metavar="K", help="random seed")
+    render.add_argument("--frame", type=int, metavar="F", help="frame to render")
+    render.add_argument("--scene", metavar="NAME", help="scene to render (default: the file's active scene)")
+    render.add_argument("--threads", type=int, metavar="N", help="render threads (default: all cores)")
+    return parser
+
+
+def validate(args):
+    """Check the arguments before Blender is touched; returns (resolution, output path, format)."""
+    if args.factory_startup and args.file:
+        raise UsageError("give either FILE.blend or --factory-startup, not both")
+    if not args.factory_startup and not args.file:
+        raise UsageError("no input: give FILE.blend or --factory-startup")
+    if args.file and not os.path.isfile(args.file):
+        raise UsageError(f"no such file: {args.file}")
+    output = os.path.abspath(args.output)
+    extension = os.path.splitext(output)[1].lower()
+    if extension not in OUTPUT_FORMATS:
+        raise UsageError(f"unsupported output {args.output!r}: use .exr, .png or .npy")
+    if "#" in os.path.basename(output):
+        raise UsageError("the output file name may not contain '#'")
+    resolution = parse_resolution(args.resolution) if args.resolution is not None else None
+    if args.passes is not None and args.passes < 0:
+        raise UsageError("--passes must be 0 or more")
+    if args.time_limit is not None and not (args.time_limit >= 0.0):
+        raise UsageError("--time-limit must be 0 or more")
+    if args.seed is not None and args.seed < 0:
+        raise UsageError("--seed must be 0 or more")
+    if args.threads is not None and args.threads < 0:
+        raise UsageError("--threads must be 0 or more")
+    if args.integrator is not None and args.integrator not in _integrator_ids():
+        raise UsageError(f"unknown integrator {args.integrator!r}: choose from {', '.join(_integrator_ids())}")
+    return resolution, output, extension
+
+
+def load_scene(args):
+    import bpy
+
+    from . import is_registered, register
+
+    if not is_registered():
+        register()  # before loading, so Blender knows the file's render engine
+    if args.factory_startup:
+        bpy.ops.wm.read_homefile(use_factory_startup=True)
+    else:
+        try:
+            bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.file))
+        except RuntimeError as error:
+            raise UsageError(f"cannot open {args.file}: {str(error).strip()}") from error
+    if not is_registered():
+        register()
+
+    if args.scene is not None:
+        scene = bpy.data.scenes.get(args.scene)
+        if scene is None:
+            names = ", ".join(s.name for s in bpy.data.scenes)
+            raise UsageError(f"no scene named {args.scene!r} (scenes: {names})")
+    else:
+        scene = bpy.context.scene
+    return scene
+
+
+def apply_overrides(scene, args, resolution):
+    scene.render.engine = 'DIAL'
+    dial = scene.dial
+    if args.passes is not None:
+        dial.passes = args.passes
+    if args.time_limit is not None:
+        dial.time_limit = args.time_limit
+    if args.integrator is not None:
+        dial.integrator = args.integrator
+    if args.seed is not None:
+        dial.seed = args.seed
+    if args.threads is not None:
+        if args.threads == 0:
+            scene.render.threads_mode = 'AUTO'
+        else:
+            scene.render.threads_mode = 'FIXED'
+            scene.render.threads = args.threads
+    if resolution is not None:
+        scene.render.resolution_x, scene.render.resolution_y = resolution
+        scene.render.resolution_percentage = 100
+    if args.frame is not None:
+        scene.frame_set(args.frame)
+
+
+def configure_image_output(scene, output, extension):
+    settings = scene.render.image_settings
+    if hasattr(settings, "media_type"):
+        settings.media_type = 'IMAGE'
+    settings.file_format = OUTPUT_FORMATS[extension]
+    settings.color_mode = 'RGB'
+    if extension == ".exr":
+        settings.color_depth = '32'
+        settings.exr_codec = 'ZIP'
+    else:
+        settings.color_depth = '8'
+    scene.render.filepath = output
+    scene.render.use_file_extension = True
+
+
+def render(args):
+    resolution, output, extension = validate(args)
+    scene = load_scene(args)
+    if scene.camera is None:
+        raise UsageError(f"scene {scene.name!r} has no active camera")
+    apply_overrides(scene, args, resolution)
+
+    import bpy
+    import numpy as np
+
+    from . import engine
+    from .engine import render_resolution
+
+    width, height = render_resolution(scene)
+    passes = scene.dial.passes
+    limit = scene.dial.time_limit
+    source = "factory startup" if args.factory_startup else args.file
+    halt = []
+    if passes > 0:
+        halt.append(f"{passes} passes")
+    if limit > 0:
+        halt.append(f"{limit:g} s")
+    print(
+        f"Dial: rendering {source} scene '{scene.name}' frame {scene.frame_current} at {width}x{height}, "
+        f"integrator {scene.dial.integrator}, {' or '.join(halt) or 'no halt condition'}",
+        flush=True,
+    )
+
+    os.makedirs(os.path.dirname(output), exist_ok=True)
+    existed_before = os.path.exists(output)
+    engine.last_outcome = None
+    engine.outcomes_by_view_layer.clear()
+    write_still = extension != ".npy"
+    if write_still:
+        configure_image_output(scene, output, extension)
+    try:
+        bpy.ops.render.render(write_still=write_still, scene=scene.name)
+    except RuntimeError as error:  # Blender raises when the engine reported an error
+        if engine.last_outcome is None or not engine.last_outcome.error:
+            print(f"dial: error: Blender could not render: {str(error).strip()}", file=sys.stderr)
+            return 1
+
+    outcome = engine.last_outcome
+    if outcome is None:
+        print("dial: error: the render did not run (is a view layer enabled for rendering?)", file=sys.stderr)
+        return 1
+    failed = [o for o in engine.outcomes_by_view_layer.values() if o.error]
+    if failed:
+        for failure in failed:
+            print(f"dial: error: {failure.error}", file=sys.stderr)
+        if write_still and not existed_before and os.path.exists(output):
+            os.remove(output)  # a black image must not pass for a render
+        return 1
+
+    if extension == ".npy":
+        chosen = _npy_outcome(bpy, scene, engine)
+        if len(engine.outcomes_by_view_layer) > 1:
+            print(f"Dial: {len(engine.outcomes_by_view_layer)} view layers rendered; the .npy holds '{chosen.view_layer}'")
+        np.save(output, np.ascontiguousarray(chosen.image, dtype=np.float32))
+    elif not os.path.exists(output):
+        print(f"dial: error: Blender did not write {output}", file=sys.stderr)
+        return 1
+    print(f"Dial: wrote {output}", flush=True)
+    return 0
+
+
+def _npy_outcome(bpy, scene, engine):
+    """With several view layers rendered: the active one when it was rendered, else the first."""
+    outcomes = engine.outcomes_by_view_layer
+    context_layer = bpy.context.view_layer
+    if bpy.context.scene == scene and context_layer is not None and context_layer.name in outcomes:
+        return outcomes[context_layer.name]
+    for view_layer in scene.view_layers:
+        if view_layer.name in outcomes:
+            return outcomes[view_layer.name]
+    return engine.last_outcome
+
+
+def main(argv=None):
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "render":
+            return render(args)
+    except UsageError as error:
+        parser.exit(2, f"dial: error: {error}\n")
+    parser.error(f"unknown command {args.command!r}")
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,366 @@
+"""Final renders: sync the depsgraph, run a dial_core session, fill Blender's render result.
+
+The same path serves F12, ``bpy.ops.render.render()`` in background mode (the CLI) and
+code that wants pixels without a RenderEngine (``render_scene`` / ``render_scene_to_array``).
+"""
+
+import sys
+import time
+import traceback
+from dataclasses import dataclass, field, replace
+
+import bpy
+import numpy as np
+
+from . import sync
+from .properties import BACKGROUND_FALLBACK_PASSES
+
+# A render without a pass limit runs until Esc; dial_core wants some halt condition, so
+# "unlimited" is a pass count nobody waits for.
+UNLIMITED_PASSES = 1 << 30
+
+POLL_SECONDS = 0.02  # how often the session's stats are read
+IMAGE_UPDATE_SECONDS = 0.25  # the interactive render result is refreshed at most this often
+MAX_WARNING_REPORTS = 25  # more sync warnings than this are summarised in one line
+
+
+@dataclass
+class RenderSettings:
+    integrator: str = "path"
+    passes: int = 64
+    time_limit: float = 0.0
+    seed: int = 0
+    max_bounces: int = 12
+    threads: int = 0  # 0: all cores
+
+    @classmethod
+    def from_scene(cls, scene):
+        dial = scene.dial
+        threads = scene.render.threads if scene.render.threads_mode == 'FIXED' else 0
+        return cls(
+            integrator=dial.integrator,
+            passes=int(dial.passes),
+            time_limit=float(dial.time_limit),
+            seed=int(dial.seed),
+            max_bounces=int(dial.max_bounces),
+            threads=int(threads),
+        )
+
+    def has_halt_condition(self):
+        return self.passes > 0 or self.time_limit > 0.0
+
+
+@dataclass
+class RenderOutcome:
+    """The result of one render: the image and what happened on the way."""
+
+    image: np.ndarray  # float32 (H, W, 3), linear scene-referred RGB, top row first
+    passes: int = 0
+    elapsed: float = 0.0
+    stats: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
+    error: str = ""
+    cancelled: bool = False
+    view_layer: str = ""
+
+
+# The most recent outcomes of final renders through the RenderEngine: in background mode
+# Blender's "Render Result" has no readable pixels, so the CLI takes the image from here.
+last_outcome = None
+outcomes_by_view_layer = {}
+
+
+def render_resolution(scene):
+    """Render size in pixels, resolution percentage applied (as Blender computes it)."""
+    render = scene.render
+    percentage = render.resolution_percentage
+    width = max(1, render.resolution_x * percentage // 100)
+    height = max(1, render.resolution_y * percentage // 100)
+    return width, height
+
+
+class CoreMissingError(RuntimeError):
+    """dial_core cannot be imported."""
+
+
+def import_core():
+    try:
+        import dial_core
+    except ImportError as error:
+        raise CoreMissingError(
+            "Dial's core module dial_core is not installed (the add-on ships it as a wheel): " + str(error)
+        ) from error
+    return dial_core
+
+
+def build_core_scene(data):
+    """SceneData -> dial_core.Scene."""
+    dial_core = import_core()
+    geometry = data.geometry
+    return dial_core.Scene(
+        geometry.positions,
+        geometry.triangles,
+        geometry.material_ids,
+        data.materials,
+        normals=geometry.normals if geometry.triangle_count else None,
+        lights=data.lights,
+        world=data.world,
+        camera=data.camera,
+    )
+
+
+def _stat(stats, key, default=0):
+    value = stats.get(key, default)
+    return default if value is None else value
+
+
+def run_session(core_scene, width, height, settings, on_progress=None, on_image=None, should_stop=None):
+    """Render passes until a halt condition or ``should_stop()``; returns (rgba, stats, cancelled).
+
+    ``on_progress(stats)`` is called whenever the pass count rises; ``on_image(rgba, stats)``
+    at most every IMAGE_UPDATE_SECONDS while rendering (the final image is returned instead).
+    """
+    dial_core = import_core()
+    passes = settings.passes if settings.passes > 0 else (0 if settings.time_limit > 0.0 else UNLIMITED_PASSES)
+    session = dial_core.Session(
+        core_scene,
+        width,
+        height,
+        integrator=settings.integrator,
+        seed=settings.seed,
+        max_passes=passes,
+        time_limit=settings.time_limit,
+        threads=settings.threads,
+        max_bounces=settings.max_bounces,
+    )
+    shown_passes = 0
+    last_image_time = time.monotonic()
+    cancelled = False
+    session.start()
+    try:
+        while True:
+            time.sleep(POLL_SECONDS)
+            stats = session.stats()
+            if _stat(stats, "passes") > shown_passes:
+                shown_passes = _stat(stats, "passes")
+                if on_progress is not None:
+                    on_progress(stats)
+                now = time.monotonic()
+                if on_image is not None and now - last_image_time >= IMAGE_UPDATE_SECONDS and stats.get("running"):
+                    on_image(session.image(), stats)
+                    last_image_time = now
+            if not stats.get("running", False):
+                break
+            if should_stop is not None and should_stop():
+                cancelled = True
+                break
+    finally:
+        session.stop()
+        session.wait()  # re-raises an error of the render thread
+    stats = session.stats()
+    if on_progress is not None and _stat(stats, "passes") > shown_passes:
+        on_progress(stats)
+    return session.image(), stats, cancelled
+
+
+def resolve_halt_condition(settings, can_be_stopped, warn):
+    """Settings with a halt condition: a render nobody can stop gets a fallback pass count."""
+    if settings.has_halt_condition() or can_be_stopped:
+        return settings
+    warn(
+        f"Neither a pass count nor a time limit is set and this render cannot be stopped: "
+        f"rendering {BACKGROUND_FALLBACK_PASSES} passes"
+    )
+    return replace(settings, passes=BACKGROUND_FALLBACK_PASSES)
+
+
+def render_scene(
+    depsgraph,
+    settings=None,
+    width=None,
+    height=None,
+    on_progress=None,
+    on_image=None,
+    should_stop=None,
+    on_warning=None,
+):
+    """Sync ``depsgraph`` and render it; returns a RenderOutcome. Exceptions propagate."""
+    scene = depsgraph.scene
+    if settings is None:
+        settings = RenderSettings.from_scene(scene)
+    if width is None or height is None:
+        width, height = render_resolution(scene)
+    warnings = []
+
+    def warn(message):
+        warnings.append(message)
+        if on_warning is not None:
+            on_warning(message)
+
+    data = sync.sync_depsgraph(depsgraph)
+    for message in data.warnings:
+        warn(message)
+    can_be_stopped = should_stop is not None and not bpy.app.background
+    settings = resolve_halt_condition(settings, can_be_stopped, warn)
+    core_scene = build_core_scene(data)
+    rgba, stats, cancelled = run_session(core_scene, width, height, settings, on_progress, on_image, should_stop)
+    return RenderOutcome(
+        image=rgba_to_rgb(rgba),
+        passes=int(_stat(stats, "passes")),
+        elapsed=float(_stat(stats, "elapsed", 0.0)),
+        stats=dict(stats),
+        warnings=warnings,
+        cancelled=cancelled,
+        view_layer=depsgraph.view_layer.name,
+    )
+
+
+def render_scene_to_array(depsgraph, settings=None, width=None, height=None, on_progress=None):
+    """Render without a RenderEngine: float32 (H, W, 3) linear RGB, top row first."""
+    return render_scene(depsgraph, settings, width, height, on_progress=on_progress).image
+
+
+def rgba_to_rgb(rgba):
+    image = np.asarray(rgba, dtype=np.float32)[..., :3]
+    return np.ascontiguousarray(np.nan_to_num(image, nan=0.0, posinf=0.0, neginf=0.0))
+
+
+# ---------------------------------------------------------------------------
+# The RenderEngine side
+
+
+def stats_line(stats, max_passes):
+    passes = int(_stat(stats, "passes"))
+    seconds = float(_stat(stats, "seconds_per_pass", 0.0))
+    mrays = float(_stat(stats, "rays_per_second", 0.0)) / 1e6
+    of = f"/{max_passes}" if max_passes > 0 else ""
+    return f"Dial | Pass {passes}{of} | {seconds:.2f} s/pass | {mrays:.1f} M rays/s"
+
+
+def console_progress_line(stats, max_passes):
+    passes = int(_stat(stats, "passes"))
+    seconds = float(_stat(stats, "seconds_per_pass", 0.0))
+    mrays = float(_stat(stats, "rays_per_second", 0.0)) / 1e6
+    of = f"/{max_passes}" if max_passes > 0 else ""
+    return f"Dial: pass {passes}{of} {seconds:.2f} s/pass {mrays:.1f} Mrays/s"
+
+
+def progress_fraction(stats, settings):
+    if settings.passes > 0:
+        return min(_stat(stats, "passes") / settings.passes, 1.0)
+    if settings.time_limit > 0.0:
+        return min(float(_stat(stats, "elapsed", 0.0)) / settings.time_limit, 1.0)
+    return 0.0
+
+
+def border_offset(scene, width, height):
+    """Pixel offset (x, y from the bottom) of the render border, which Blender's result covers."""
+    render = scene.render
+    if not render.use_border:
+        return 0, 0
+    return int(render.border_min_x * width), int(render.border_min_y * height)
+
+
+def write_render_result(result, rgb, offset=(0, 0)):
+    """Write a top-row-first RGB image into the Combined pass (Blender's row 0 is the bottom).
+
+    The result may cover only the render border: the region at ``offset`` (x, y from the
+    bottom) of the full image is written then.
+    """
+    combined = result.layers[0].passes["Combined"]
+    width, height = result.resolution_x, result.resolution_y
+    bottom_up = rgb[::-1]
+    x0, y0 = offset
+    region = bottom_up[y0:y0 + height, x0:x0 + width, :3]
+    image = np.zeros((height, width, 4), dtype=np.float32)
+    image[..., 3] = 1.0
+    image[: region.shape[0], : region.shape[1], :3] = region
+    image = np.nan_to_num(image, nan=0.0, posinf=0.0, neginf=0.0)
+    combined.rect.foreach_set(image.reshape(-1))
+
+
+def render_final(engine, depsgraph):
+    """RenderEngine.render: never raises; errors become reports and a black image."""
+    global last_outcome
+    scene = depsgraph.scene
+    view_layer = depsgraph.view_layer
+    width, height = render_resolution(scene)
+    settings = RenderSettings.from_scene(scene)
+    background = bpy.app.background
+    outcome = RenderOutcome(image=np.zeros((height, width, 3), dtype=np.float32), view_layer=view_layer.name)
+
+    offset = border_offset(scene, width, height)
+    result = engine.begin_result(0, 0, width, height, layer=view_layer.name)
+    try:
+        shown_max = settings.passes if settings.has_halt_condition() else (
+            BACKGROUND_FALLBACK_PASSES if background else 0
+        )
+
+        warning_count = 0
+
+        def on_warning(message):
+            nonlocal warning_count
+            warning_count += 1
+            if warning_count <= MAX_WARNING_REPORTS:
+                engine.report({'WARNING'}, message)  # Blender prints reports in background mode
+
+        def on_progress(stats):
+            engine.update_stats("", stats_line(stats, shown_max))
+            engine.update_progress(progress_fraction(stats, replace(settings, passes=shown_max)))
+            if background:
+                print(console_progress_line(stats, shown_max), flush=True)
+
+        def on_image(rgba, _stats):
+            write_render_result(result, rgba_to_rgb(rgba), offset)
+            engine.update_result(result)
+
+        engine.update_stats("", "Dial | Syncing scene")
+        outcome = render_scene(
+            depsgraph,
+            settings,
+            width,
+            height,
+            on_progress=on_progress,
+            on_image=None if background else on_image,
+            should_stop=engine.test_break,
+            on_warning=on_warning,
+        )
+        if warning_count > MAX_WARNING_REPORTS:
+            engine.report({'WARNING'}, f"... and {warning_count - MAX_WARNING_REPORTS} more warnings")
+        if background:
+            state = "cancelled" if outcome.cancelled else "done"
+            print(f"Dial: {state}: {outcome.passes} passes in {outcome.elapsed:.2f} s", flush=True)
+    except Exception as error:
+        message = _error_message(error)
+        outcome.error = message
+        engine.report({'ERROR'}, message)
+        if not _is_user_facing(error):
+            traceback.print_exc()  # a bug: the traceback goes to the console
+    finally:
+        try:
+            write_render_result(result, outcome.image, offset)
+        except Exception as error:  # nothing may escape render()
+            if not outcome.error:
+                outcome.error = _error_message(error)
+                engine.report({'ERROR'}, outcome.error)
+            traceback.print_exc()
+        engine.end_result(result)
+    last_outcome = outcome
+    outcomes_by_view_layer[outcome.view_layer] = outcome
+
+
+USER_FACING_ERRORS = (sync.SyncError, CoreMissingError)
+
+
+def _is_user_facing(error):
+    """Errors whose message says it all (bad scene data, settings): no traceback needed."""
+    if isinstance(error, USER_FACING_ERRORS):
+        return True
+    dial_core = sys.modules.get("dial_core")
+    return dial_core is not None and isinstance(error, getattr(dial_core, "DialError", ()))
+
+
+def _error_message(error):
+    if isinstance(error, USER_FACING_ERRORS):
+        return str(error)
+    return f"Dial: {type(error).__name__}: {error}"

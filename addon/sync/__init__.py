@@ -1,0 +1,101 @@
+"""Blender data -> plain arrays and dicts for dial_core, one module per Blender datatype.
+
+``sync_depsgraph(depsgraph)`` reads an evaluated depsgraph once and returns a
+``SceneData``; nothing here imports dial_core, so the export can be inspected on its own.
+"""
+
+import numpy as np
+
+from .camera import SyncError, sync_camera
+from .light import sync_lights
+from .material import MaterialTable, default_material_dict
+from .mesh import sync_geometry
+from .world import sync_world
+
+__all__ = ["SceneData", "SyncError", "SyncWarnings", "sync_depsgraph"]
+
+
+class SyncWarnings:
+    """Problems found while reading Blender data, reported by the engine.
+
+    An ordered set: the same message from many objects is reported once.
+    """
+
+    def __init__(self):
+        self._messages = {}
+
+    def add(self, message):
+        self._messages.setdefault(message, None)
+
+    def extend(self, messages):
+        for message in messages:
+            self.add(message)
+
+    def __iter__(self):
+        return iter(self._messages)
+
+    def __len__(self):
+        return len(self._messages)
+
+    def __bool__(self):
+        return bool(self._messages)
+
+    def as_list(self):
+        return list(self._messages)
+
+
+class SceneData:
+    """Everything dial_core.Scene takes, plus the warnings found on the way."""
+
+    def __init__(self, geometry, materials, lights, world, camera, warnings):
+        self.geometry = geometry
+        self.materials = materials
+        self.lights = lights
+        self.world = world
+        self.camera = camera
+        self.warnings = warnings
+
+    @property
+    def positions(self):
+        return self.geometry.positions
+
+    @property
+    def triangles(self):
+        return self.geometry.triangles
+
+    @property
+    def normals(self):
+        return self.geometry.normals
+
+    @property
+    def material_ids(self):
+        return self.geometry.material_ids
+
+    def is_empty_of_light(self):
+        used = set(int(i) for i in np.unique(self.geometry.material_ids))
+        emissive = any(any(c > 0.0 for c in self.materials[i]["emission"]) for i in used)
+        return not self.lights and self.world is None and not emissive
+
+    def summary(self):
+        return (
+            f"{self.geometry.triangle_count} triangles from {self.geometry.object_count} objects, "
+            f"{len(self.materials)} materials, {len(self.lights)} lights, "
+            f"world {'black' if self.world is None else tuple(round(c, 4) for c in self.world)}"
+        )
+
+
+def sync_depsgraph(depsgraph):
+    """Read the evaluated scene of ``depsgraph``. Raises SyncError when it cannot be rendered."""
+    warnings = SyncWarnings()
+    camera = sync_camera(depsgraph, warnings)
+    material_table = MaterialTable(warnings)
+    geometry = sync_geometry(depsgraph, material_table, warnings)
+    lights = sync_lights(depsgraph, warnings)
+    world = sync_world(depsgraph, warnings)
+    materials = material_table.materials
+    if not materials:
+        materials = [default_material_dict()]  # an empty scene still gets a valid table
+    data = SceneData(geometry, materials, lights, world, camera, warnings)
+    if data.is_empty_of_light():
+        warnings.add("The scene has no lights, no emissive materials and a black world: the image will be black")
+    return data

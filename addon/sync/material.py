@@ -1,0 +1,550 @@
+"""Blender materials -> Dial's layered materials.
+
+Dial's core knows a material as an emission colour plus *components* (picked at random
+with their constant weight, as a Mix Shader does) made of *layers*, listed top to bottom.
+Each layer reflects or transmits with a glossiness kappa (0 = Lambertian, 1 = perfect
+specular; Blinn-Phong exponent 1024 kappa + 1 in between) and takes, of the mass the
+layers above left, the fraction ``weight`` (times the dielectric Fresnel term at its
+``ior`` when ``fresnel`` is set). Component weights add up to at most 1; what is missing
+is absorbed.
+
+This module follows the Surface input of the active Material Output (target All or
+Cycles) and converts the node found there with the converter table ``SHADER_CONVERTERS``
+(``bl_idname`` -> function). Inputs linked to nodes Dial cannot evaluate (textures, maths)
+fall back to the socket's own value, with a warning naming the material and the input;
+Value and RGB nodes, reroutes, muted nodes and node groups are followed.
+
+Roughness to glossiness (``kappa_from_roughness``): the Blinn-Phong lobe is given the width of
+the lobe Blender draws for that roughness. Blender's microfacet alpha is roughness squared, and
+a Blinn-Phong exponent n has the width of a Beckmann lobe of alpha^2 = 2 / (n + 2) (Walter et
+al. 2007), so n = 2 / roughness^4 - 2 and kappa = (n - 1) / 1024, clamped to [0, 0.999]:
+roughness 0 is a perfect mirror (kappa 1), roughness 0.2 or less the sharpest glossy lobe
+(n = 1024), roughness 0.3 kappa 0.24, 0.5 kappa 0.03, 0.9 and above Lambertian.
+
+| Blender node            | Dial layers (top to bottom)                                                     |
+|-------------------------|---------------------------------------------------------------------------------|
+| Principled BSDF         | component *metal*, weight = Metallic:                                           |
+|                         |   [coat]?, reflect(kappa_r, Base Color)                                         |
+|                         | component *dielectric*, weight = 1 - Metallic:                                  |
+|                         |   [coat]?  reflect(kappa(Coat Roughness), white, ior = Coat IOR,                |
+|                         |            weight = Coat Weight, fresnel) if Coat Weight > 0                    |
+|                         |   [specular]? reflect(kappa_r, Specular Tint, ior = ior_s, fresnel)             |
+|                         |            if Specular IOR Level > 0                                            |
+|                         |   [transmission]? transmit(kappa_r, Base Color, ior = IOR,                      |
+|                         |            weight = Transmission Weight) if Transmission Weight > 0             |
+|                         |   diffuse  reflect(0, Base Color)                                               |
+|                         | emission = Emission Color x Emission Strength                                   |
+| Diffuse BSDF            | reflect(0, Color)                                                               |
+| Glossy BSDF             | reflect(kappa_r, Color)                                                         |
+| Metallic BSDF           | reflect(kappa_r, Base Color)                                                    |
+| Glass BSDF              | reflect(kappa_r, Color, IOR, fresnel), transmit(kappa_r, Color, IOR)            |
+| Refraction BSDF         | transmit(kappa_r, Color, IOR)                                                   |
+| Translucent BSDF        | transmit(0, Color, ior 1)                                                       |
+| Transparent BSDF        | transmit(1, Color, ior 1) (straight through)                                    |
+| Subsurface Scattering   | reflect(0, Color), with a warning (no subsurface transport)                     |
+| Emission                | no layers, emission = Color x Strength                                          |
+| Mix Shader              | components of both inputs, weights x (1 - Fac) and x Fac; emission mixed alike  |
+| Add Shader              | components of both inputs, weights scaled to sum <= 1 (warning); emission added |
+| anything else           | reflect(0, grey 0.8), with a warning (Toon, Hair, Sheen, Holdout, Volume, ...)  |
+
+Specular IOR Level: Blender scales the normal-incidence reflectance F0 = ((IOR-1)/(IOR+1))^2
+by 2 x level (0.5 leaves it unchanged, 0 removes the specular lobe). Dial converts the
+scaled reflectance back to an index: ior_s = (1 + sqrt(F0')) / (1 - sqrt(F0')) with
+F0' = min(2 x level x F0, 0.99). The refraction of the transmission layer keeps IOR itself.
+
+Not represented (warned about when used): Alpha < 1, Normal/Coat Normal inputs (bump and
+normal maps), Coat Tint, Sheen, Subsurface (treated as diffuse), Anisotropic, Thin Film.
+Materials without a node tree use their viewport ``diffuse_color`` as a Lambertian colour.
+"""
+
+import math
+import warnings as _py_warnings
+
+# ---------------------------------------------------------------------------
+# The material model handed to dial_core
+
+DEFAULT_GREY = (0.8, 0.8, 0.8)
+DEFAULT_MATERIAL_NAME = "Dial Default"
+LUMA = (0.2126, 0.7152, 0.0722)
+
+
+SHARPEST_GLOSSY_KAPPA = 0.999
+
+
+def kappa_from_roughness(roughness):
+    """Dial's glossiness kappa for a Blender roughness (see the module docstring)."""
+    r = min(max(float(roughness), 0.0), 1.0)
+    if r == 0.0:
+        return 1.0
+    exponent = 2.0 / r**4 - 2.0
+    return min(max((exponent - 1.0) / 1024.0, 0.0), SHARPEST_GLOSSY_KAPPA)
+
+
+def roughness_from_kappa(kappa):
+    """The Blender roughness that ``kappa_from_roughness`` maps to ``kappa`` (0 <= kappa < 1)."""
+    exponent = 1024.0 * float(kappa) + 1.0
+    return (2.0 / (exponent + 2.0)) ** 0.25
+
+
+def reflect_layer(kappa, color, weight=1.0, ior=1.5, fresnel=False):
+    return _layer("reflect", kappa, color, weight, ior, fresnel)
+
+
+def transmit_layer(kappa, color, ior=1.5, weight=1.0, fresnel=False):
+    return _layer("transmit", kappa, color, weight, ior, fresnel)
+
+
+def _layer(kind, kappa, color, weight, ior, fresnel):
+    return {
+        "kind": kind,
+        "kappa": _clamp01(kappa),
+        "color": _reflectance(color),
+        "ior": max(float(ior), 0.01),
+        "weight": _clamp01(weight),
+        "fresnel": bool(fresnel),
+    }
+
+
+def specular_ior(ior, level):
+    """The index whose Fresnel reflectance at normal incidence is Blender's F0 scaled by 2*level."""
+    n = max(float(ior), 1e-3)
+    f0 = ((n - 1.0) / (n + 1.0)) ** 2
+    scaled = min(max(2.0 * float(level) * f0, 0.0), 0.99)
+    root = math.sqrt(scaled)
+    return (1.0 + root) / (1.0 - root)
+
+
+class Shader:
+    """What a shader socket carries: weighted components (each a list of layers) and emission."""
+
+    __slots__ = ("components", "emission")
+
+    def __init__(self, components=None, emission=(0.0, 0.0, 0.0)):
+        self.components = components or []  # list of (weight, layers)
+        self.emission = tuple(float(c) for c in emission)
+
+    @classmethod
+    def single(cls, *layers, emission=(0.0, 0.0, 0.0)):
+        return cls([(1.0, list(layers))], emission)
+
+    def scaled(self, factor):
+        return Shader(
+            [(weight * factor, layers) for weight, layers in self.components],
+            tuple(c * factor for c in self.emission),
+        )
+
+    def plus(self, other):
+        return Shader(
+            self.components + other.components,
+            tuple(a + b for a, b in zip(self.emission, other.emission)),
+        )
+
+    def total_weight(self):
+        return sum(weight for weight, _layers in self.components)
+
+
+def material_dict(name, shader):
+    components = [
+        {"weight": float(weight), "layers": layers}
+        for weight, layers in shader.components
+        if weight > 0.0 and layers
+    ]
+    return {
+        "name": name,
+        "emission": tuple(max(c, 0.0) for c in shader.emission),
+        "components": components,
+    }
+
+
+def diffuse_material_dict(name, color):
+    return material_dict(name, Shader.single(reflect_layer(0.0, color)))
+
+
+def default_material_dict():
+    return diffuse_material_dict(DEFAULT_MATERIAL_NAME, DEFAULT_GREY)
+
+
+# ---------------------------------------------------------------------------
+# Reading the node graph
+
+
+class NodeContext:
+    """Per-material state while converting: the material name, warnings and group nesting."""
+
+    def __init__(self, material_name, warnings):
+        self.material_name = material_name
+        self.warnings = warnings
+        self.depth = 0
+
+    def warn(self, message):
+        self.warnings.add(f"Material '{self.material_name}': {message}")
+
+
+MAX_DEPTH = 64  # nested Mix/Add shaders and groups; deeper graphs are cut off with a warning
+
+
+def _enabled_links(socket):
+    return [link for link in socket.links if link.is_valid and not getattr(link, "is_muted", False)]
+
+
+def _group_output_node(tree):
+    outputs = [node for node in tree.nodes if node.bl_idname == "NodeGroupOutput"]
+    for node in outputs:
+        if getattr(node, "is_active_output", False):
+            return node
+    return outputs[0] if outputs else None
+
+
+def _socket_by_identifier(sockets, identifier):
+    for socket in sockets:
+        if socket.identifier == identifier:
+            return socket
+    return None
+
+
+def find_source(input_socket, groups=()):
+    """Follow a node input upstream to the node that produces its value.
+
+    Returns ``(node, output_socket, groups, socket_with_value)``: ``node`` is None when the
+    input is effectively unlinked, and ``socket_with_value`` is then the socket whose
+    ``default_value`` applies (the input itself, or a group node's input). ``groups`` is the
+    stack of group nodes entered, so that Group Input nodes lead back out again.
+    """
+    socket = input_socket
+    for _ in range(256):  # guards against cycles through groups
+        links = _enabled_links(socket)
+        if not links:
+            return None, None, groups, socket
+        link = links[0]
+        node, out_socket = link.from_node, link.from_socket
+
+        if node.bl_idname == "NodeReroute":
+            socket = node.inputs[0]
+            continue
+        if node.mute:
+            passed = [l for l in node.internal_links if l.to_socket == out_socket]
+            if not passed:
+                return None, None, groups, None
+            socket = passed[0].from_socket
+            continue
+        if node.bl_idname == "ShaderNodeGroup":
+            tree = node.node_tree
+            group_output = _group_output_node(tree) if tree else None
+            inner = _socket_by_identifier(group_output.inputs, out_socket.identifier) if group_output else None
+            if inner is None:
+                return None, None, groups, None
+            groups = groups + (node,)
+            socket = inner
+            continue
+        if node.bl_idname == "NodeGroupInput":
+            if not groups:
+                return None, None, groups, None
+            group_node, groups = groups[-1], groups[:-1]
+            outer = _socket_by_identifier(group_node.inputs, out_socket.identifier)
+            if outer is None:
+                return None, None, groups, None
+            socket = outer
+            continue
+        return node, out_socket, groups, None
+    return None, None, groups, None
+
+
+def _as_tuple(value):
+    try:
+        return tuple(float(v) for v in value)
+    except TypeError:
+        return (float(value),)
+
+
+def _to_color(values):
+    if len(values) >= 3:
+        return values[:3]
+    return (values[0],) * 3
+
+
+def _to_float(values):
+    if len(values) >= 3:
+        return sum(w * c for w, c in zip(LUMA, values[:3]))
+    return values[0]
+
+
+def _input_values(node, name, groups, ctx):
+    """The value of ``node.inputs[name]`` as a tuple of floats, warning when it cannot be read."""
+    socket = node.inputs.get(name)
+    if socket is None:
+        return None
+    source, out_socket, _groups, value_socket = find_source(socket, groups)
+    if source is None:
+        holder = value_socket if value_socket is not None else socket
+        if not hasattr(holder, "default_value"):
+            holder = socket
+        return _as_tuple(holder.default_value) if hasattr(holder, "default_value") else None
+    if source.bl_idname in ("ShaderNodeRGB", "ShaderNodeValue") and hasattr(out_socket, "default_value"):
+        return _as_tuple(out_socket.default_value)
+    ctx.warn(
+        f"input '{name}' of '{node.name}' is driven by a {source.bl_label} node, which Dial cannot "
+        f"evaluate; using the input's own value"
+    )
+    return _as_tuple(socket.default_value) if hasattr(socket, "default_value") else None
+
+
+def input_color(node, name, groups, ctx, default=(0.8, 0.8, 0.8)):
+    values = _input_values(node, name, groups, ctx)
+    return default if values is None else _to_color(values)
+
+
+def input_float(node, name, groups, ctx, default=0.0):
+    values = _input_values(node, name, groups, ctx)
+    return default if values is None else _to_float(values)
+
+
+def input_is_linked(node, name, groups):
+    socket = node.inputs.get(name)
+    return socket is not None and find_source(socket, groups)[0] is not None
+
+
+def shader_from_socket(socket, groups, ctx):
+    """Convert what is plugged into a shader socket; an empty Shader when nothing is."""
+    node, _out, node_groups, _value = find_source(socket, groups)
+    if node is None:
+        return Shader()
+    if ctx.depth > MAX_DEPTH:
+        ctx.warn("the shader graph is nested too deeply; the rest is ignored")
+        return Shader()
+    converter = SHADER_CONVERTERS.get(node.bl_idname)
+    if converter is None:
+        ctx.warn(
+            f"Dial cannot render the {node.bl_label} node '{node.name}'; using a grey diffuse surface instead"
+        )
+        return Shader.single(reflect_layer(0.0, DEFAULT_GREY))
+    ctx.depth += 1
+    try:
+        return converter(node, node_groups, ctx)
+    finally:
+        ctx.depth -= 1
+
+
+# ---------------------------------------------------------------------------
+# Converters, one per node type
+
+
+def convert_principled(node, groups, ctx):
+    base_color = input_color(node, "Base Color", groups, ctx)
+    metallic = _clamp01(input_float(node, "Metallic", groups, ctx))
+    roughness = input_float(node, "Roughness", groups, ctx, 0.5)
+    ior = input_float(node, "IOR", groups, ctx, 1.5)
+    specular_level = input_float(node, "Specular IOR Level", groups, ctx, 0.5)
+    specular_tint = input_color(node, "Specular Tint", groups, ctx, (1.0, 1.0, 1.0))
+    transmission = _clamp01(input_float(node, "Transmission Weight", groups, ctx))
+    coat_weight = _clamp01(input_float(node, "Coat Weight", groups, ctx))
+    emission = _emission(node, "Emission Color", "Emission Strength", groups, ctx)
+    _warn_unsupported_principled_inputs(node, groups, ctx)
+
+    kappa = kappa_from_roughness(roughness)
+    coat = []
+    if coat_weight > 0.0:
+        coat_kappa = kappa_from_roughness(input_float(node, "Coat Roughness", groups, ctx, 0.03))
+        coat_ior = input_float(node, "Coat IOR", groups, ctx, 1.5)
+        coat = [reflect_layer(coat_kappa, (1.0, 1.0, 1.0), weight=coat_weight, ior=coat_ior, fresnel=True)]
+
+    components = []
+    if metallic > 0.0:
+        components.append((metallic, coat + [reflect_layer(kappa, base_color)]))
+    if metallic < 1.0:
+        layers = list(coat)
+        if specular_level > 0.0:
+            layers.append(reflect_layer(kappa, specular_tint, ior=specular_ior(ior, specular_level), fresnel=True))
+        if transmission > 0.0:
+            layers.append(transmit_layer(kappa, base_color, ior=ior, weight=transmission))
+        layers.append(reflect_layer(0.0, base_color))
+        components.append((1.0 - metallic, layers))
+    return Shader(components, emission)
+
+
+def _warn_unsupported_principled_inputs(node, groups, ctx):
+    label = f"'{node.name}'"
+    if input_float(node, "Alpha", groups, ctx, 1.0) < 1.0:
+        ctx.warn(f"{label}: Alpha below 1 is not supported; rendered opaque")
+    for name in ("Normal", "Coat Normal"):
+        if input_is_linked(node, name, groups):
+            ctx.warn(f"{label}: the {name} input (bump or normal map) is ignored")
+    checks = (
+        ("Subsurface Weight", "subsurface scattering is rendered as diffuse"),
+        ("Sheen Weight", "sheen is ignored"),
+        ("Anisotropic", "anisotropy is ignored"),
+        ("Thin Film Thickness", "thin film interference is ignored"),
+    )
+    for name, message in checks:
+        if node.inputs.get(name) is not None and input_float(node, name, groups, ctx) > 0.0:
+            ctx.warn(f"{label}: {message}")
+
+
+def convert_diffuse(node, groups, ctx):
+    return Shader.single(reflect_layer(0.0, input_color(node, "Color", groups, ctx)))
+
+
+def convert_glossy(node, groups, ctx):
+    kappa = kappa_from_roughness(input_float(node, "Roughness", groups, ctx, 0.5))
+    return Shader.single(reflect_layer(kappa, input_color(node, "Color", groups, ctx)))
+
+
+def convert_metallic(node, groups, ctx):
+    kappa = kappa_from_roughness(input_float(node, "Roughness", groups, ctx, 0.5))
+    return Shader.single(reflect_layer(kappa, input_color(node, "Base Color", groups, ctx)))
+
+
+def convert_glass(node, groups, ctx):
+    color = input_color(node, "Color", groups, ctx, (1.0, 1.0, 1.0))
+    kappa = kappa_from_roughness(input_float(node, "Roughness", groups, ctx, 0.0))
+    ior = input_float(node, "IOR", groups, ctx, 1.5)
+    return Shader.single(
+        reflect_layer(kappa, color, ior=ior, fresnel=True),
+        transmit_layer(kappa, color, ior=ior),
+    )
+
+
+def convert_refraction(node, groups, ctx):
+    color = input_color(node, "Color", groups, ctx, (1.0, 1.0, 1.0))
+    kappa = kappa_from_roughness(input_float(node, "Roughness", groups, ctx, 0.0))
+    ior = input_float(node, "IOR", groups, ctx, 1.5)
+    return Shader.single(transmit_layer(kappa, color, ior=ior))
+
+
+def convert_translucent(node, groups, ctx):
+    return Shader.single(transmit_layer(0.0, input_color(node, "Color", groups, ctx), ior=1.0))
+
+
+def convert_transparent(node, groups, ctx):
+    color = input_color(node, "Color", groups, ctx, (1.0, 1.0, 1.0))
+    return Shader.single(transmit_layer(1.0, color, ior=1.0))
+
+
+def convert_subsurface(node, groups, ctx):
+    ctx.warn(f"'{node.name}': subsurface scattering is rendered as diffuse")
+    return Shader.single(reflect_layer(0.0, input_color(node, "Color", groups, ctx)))
+
+
+def convert_emission(node, groups, ctx):
+    return Shader(emission=_emission(node, "Color", "Strength", groups, ctx))
+
+
+def convert_mix_shader(node, groups, ctx):
+    fac = _clamp01(input_float(node, "Fac", groups, ctx, 0.5))
+    first = shader_from_socket(node.inputs[1], groups, ctx)
+    second = shader_from_socket(node.inputs[2], groups, ctx)
+    return first.scaled(1.0 - fac).plus(second.scaled(fac))
+
+
+def convert_add_shader(node, groups, ctx):
+    total = shader_from_socket(node.inputs[0], groups, ctx).plus(shader_from_socket(node.inputs[1], groups, ctx))
+    weight = total.total_weight()
+    if weight > 1.0:
+        ctx.warn(f"'{node.name}': Add Shader is approximated by a mix with weights scaled to sum to 1")
+        components = [(w / weight, layers) for w, layers in total.components]
+        return Shader(components, total.emission)
+    return total
+
+
+SHADER_CONVERTERS = {
+    "ShaderNodeBsdfPrincipled": convert_principled,
+    "ShaderNodeBsdfDiffuse": convert_diffuse,
+    "ShaderNodeBsdfAnisotropic": convert_glossy,  # Blender 4.0+ "Glossy BSDF"
+    "ShaderNodeBsdfGlossy": convert_glossy,  # before 4.0
+    "ShaderNodeBsdfMetallic": convert_metallic,
+    "ShaderNodeBsdfGlass": convert_glass,
+    "ShaderNodeBsdfRefraction": convert_refraction,
+    "ShaderNodeBsdfTranslucent": convert_translucent,
+    "ShaderNodeBsdfTransparent": convert_transparent,
+    "ShaderNodeSubsurfaceScattering": convert_subsurface,
+    "ShaderNodeEmission": convert_emission,
+    "ShaderNodeMixShader": convert_mix_shader,
+    "ShaderNodeAddShader": convert_add_shader,
+}
+
+
+# ---------------------------------------------------------------------------
+# Whole materials
+
+
+def active_surface_socket(node_tree):
+    """The Surface input of the material output Cycles would use, or None."""
+    output = node_tree.get_output_node('CYCLES')
+    if output is None:
+        return None
+    return output.inputs.get("Surface")
+
+
+def _uses_nodes(material):
+    with _py_warnings.catch_warnings():
+        _py_warnings.simplefilter("ignore", DeprecationWarning)
+        return bool(getattr(material, "use_nodes", True))
+
+
+def convert_material(material, warnings):
+    """One Blender material -> a dial_core material dict."""
+    name = material.name
+    ctx = NodeContext(name, warnings)
+    tree = material.node_tree
+    if tree is None or not _uses_nodes(material):
+        return diffuse_material_dict(name, tuple(material.diffuse_color)[:3])
+    surface = active_surface_socket(tree)
+    if surface is None:
+        ctx.warn("no active Material Output with a Surface input; using the viewport display colour")
+        return diffuse_material_dict(name, tuple(material.diffuse_color)[:3])
+    try:
+        shader = shader_from_socket(surface, (), ctx)
+    except Exception as error:  # a node layout we did not foresee must not stop the render
+        ctx.warn(f"could not be read ({type(error).__name__}: {error}); using a grey diffuse surface")
+        shader = Shader.single(reflect_layer(0.0, DEFAULT_GREY))
+    return material_dict(name, shader)
+
+
+class MaterialTable:
+    """Global material indices for the triangles, each Blender material converted once."""
+
+    def __init__(self, warnings):
+        self.warnings = warnings
+        self.materials = []
+        self._index_by_key = {}
+
+    def index_of(self, material):
+        """Index of a Blender material (None: the default grey diffuse)."""
+        if material is None:
+            key = None
+        else:
+            original = getattr(material, "original", None) or material
+            key = original.session_uid if hasattr(original, "session_uid") else original.name_full
+        index = self._index_by_key.get(key)
+        if index is None:
+            if material is None:
+                converted = default_material_dict()
+            else:
+                converted = convert_material(material, self.warnings)
+            index = len(self.materials)
+            self.materials.append(converted)
+            self._index_by_key[key] = index
+        return index
+
+    def __len__(self):
+        return len(self.materials)
+
+
+# ---------------------------------------------------------------------------
+# Helpers
+
+
+def _emission(node, color_name, strength_name, groups, ctx):
+    color = input_color(node, color_name, groups, ctx, (1.0, 1.0, 1.0))
+    strength = input_float(node, strength_name, groups, ctx, 0.0)
+    return tuple(max(c, 0.0) * max(strength, 0.0) for c in color)
+
+
+def _clamp01(x):
+    x = float(x)
+    if not math.isfinite(x):
+        return 0.0
+    return min(max(x, 0.0), 1.0)
+
+
+def _reflectance(color):
+    return tuple(_clamp01(c) for c in tuple(color)[:3])

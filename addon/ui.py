@@ -1,0 +1,251 @@
+"""Dial's panels, and which of Blender's built-in panels are shown when Dial is the engine."""
+
+import bpy
+from bpy.types import Panel
+
+ENGINE = 'DIAL'
+
+# Built-in panels that list 'BLENDER_RENDER' but that Dial replaces or cannot use.
+EXCLUDED_PANELS = {
+    'DATA_PT_light',  # only draws the type: DIAL_LIGHT_PT_light draws what Dial reads
+    'DATA_PT_spot',  # DIAL_LIGHT_PT_beam_shape
+    'NODE_DATA_PT_light',
+    'DATA_PT_preview',  # Dial renders no previews
+    'MATERIAL_PT_preview',
+}
+
+# Built-in panels without 'BLENDER_RENDER' that Dial uses anyway (skipped if absent).
+EXTRA_PANELS = (
+    'DATA_PT_camera_dof',
+    'DATA_PT_camera_dof_aperture',
+    'EEVEE_MATERIAL_PT_context_material',  # the material slot list
+)
+
+
+class DialPanel:
+    COMPAT_ENGINES = {ENGINE}
+
+    @classmethod
+    def poll(cls, context):
+        return context.engine in cls.COMPAT_ENGINES
+
+
+class RENDER_PT_dial_sampling(DialPanel, Panel):
+    bl_label = "Sampling"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "render"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        dial = context.scene.dial
+
+        layout.prop(dial, "integrator")
+        col = layout.column(align=True)
+        col.prop(dial, "passes", text="Passes")
+        col.prop(dial, "time_limit")
+        layout.prop(dial, "seed")
+
+
+class RENDER_PT_dial_light_paths(DialPanel, Panel):
+    bl_label = "Light Paths"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "render"
+    bl_parent_id = "RENDER_PT_dial_sampling"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(context.scene.dial, "max_bounces")
+
+
+class DIAL_LIGHT_PT_light(DialPanel, Panel):
+    bl_label = "Light"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "data"
+
+    @classmethod
+    def poll(cls, context):
+        return context.light is not None and super().poll(context)
+
+    def draw(self, context):
+        layout = self.layout
+        light = context.light
+
+        layout.row().prop(light, "type", expand=True)
+        layout.use_property_split = True
+
+        col = layout.column()
+        if hasattr(light, "use_temperature"):
+            row = col.row(align=True, heading="Temperature")
+            row.prop(light, "use_temperature", text="")
+            sub = row.row()
+            sub.active = light.use_temperature
+            sub.prop(light, "temperature", text="")
+            col.prop(light, "color", text="Tint" if light.use_temperature else "Color")
+        else:
+            col.prop(light, "color")
+
+        layout.separator()
+        col = layout.column()
+        col.prop(light, "energy")
+        if hasattr(light, "exposure"):
+            col.prop(light, "exposure")
+        if hasattr(light, "normalize"):
+            col.prop(light, "normalize")
+
+        layout.separator()
+        col = layout.column()
+        if light.type in {'POINT', 'SPOT'}:
+            col.prop(light, "use_soft_falloff")
+            col.prop(light, "shadow_soft_size", text="Radius")
+        elif light.type == 'SUN':
+            col.prop(light, "angle")
+        elif light.type == 'AREA':
+            col.prop(light, "shape")
+            sub = col.column(align=True)
+            if light.shape in {'SQUARE', 'DISK'}:
+                sub.prop(light, "size")
+            else:
+                sub.prop(light, "size", text="Size X")
+                sub.prop(light, "size_y", text="Y")
+
+
+class DIAL_LIGHT_PT_beam_shape(DialPanel, Panel):
+    bl_label = "Beam Shape"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "data"
+    bl_parent_id = "DIAL_LIGHT_PT_light"
+
+    @classmethod
+    def poll(cls, context):
+        return context.light is not None and context.light.type in {'SPOT', 'AREA'} and super().poll(context)
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        light = context.light
+        col = layout.column()
+        if light.type == 'SPOT':
+            col.prop(light, "spot_size", text="Angle")
+            col.prop(light, "spot_blend", text="Blend", slider=True)
+            col.prop(light, "show_cone")
+        else:
+            col.prop(light, "spread")
+
+
+def draw_node_surface(layout, id_data, input_name="Surface"):
+    """Cycles-style: the node tree behind the active output's Surface input, as a property list."""
+    tree = id_data.node_tree
+    if tree is None:
+        return False
+    output = tree.get_output_node('CYCLES')
+    if output is None:
+        layout.label(text="No output node")
+        return True
+    socket = output.inputs.get(input_name)
+    if socket is None:
+        layout.label(text="Incompatible output node")
+        return True
+    layout.template_node_view(tree, output, socket)
+    return True
+
+
+class DIAL_MATERIAL_PT_surface(DialPanel, Panel):
+    bl_label = "Surface"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "material"
+
+    @classmethod
+    def poll(cls, context):
+        return context.material is not None and super().poll(context)
+
+    def draw(self, context):
+        layout = self.layout
+        material = context.material
+        if not draw_node_surface(layout, material):
+            layout.prop(material, "use_nodes", icon='NODETREE')
+            layout.use_property_split = True
+            layout.prop(material, "diffuse_color", text="Color")
+
+
+class DIAL_MATERIAL_PT_settings(DialPanel, Panel):
+    bl_label = "Dial"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "material"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    @classmethod
+    def poll(cls, context):
+        return context.material is not None and super().poll(context)
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.prop(context.material.dial, "dispersion_abbe")
+
+
+class DIAL_WORLD_PT_surface(DialPanel, Panel):
+    bl_label = "Surface"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "world"
+
+    @classmethod
+    def poll(cls, context):
+        return context.world is not None and super().poll(context)
+
+    def draw(self, context):
+        layout = self.layout
+        world = context.world
+        if not draw_node_surface(layout, world):
+            layout.use_property_split = True
+            layout.prop(world, "color")
+
+
+classes = (
+    RENDER_PT_dial_sampling,
+    RENDER_PT_dial_light_paths,
+    DIAL_LIGHT_PT_light,
+    DIAL_LIGHT_PT_beam_shape,
+    DIAL_MATERIAL_PT_surface,
+    DIAL_MATERIAL_PT_settings,
+    DIAL_WORLD_PT_surface,
+)
+
+
+def compatible_builtin_panels():
+    """Blender's panels Dial appears in: those for 'BLENDER_RENDER', minus replacements, plus extras."""
+    panels = []
+    for panel in bpy.types.Panel.__subclasses__():
+        engines = getattr(panel, "COMPAT_ENGINES", None)
+        if engines is None or panel.__name__ in EXCLUDED_PANELS:
+            continue
+        if 'BLENDER_RENDER' in engines or panel.__name__ in EXTRA_PANELS:
+            panels.append(panel)
+    return panels
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    for panel in compatible_builtin_panels():
+        panel.COMPAT_ENGINES.add(ENGINE)
+
+
+def unregister():
+    for panel in bpy.types.Panel.__subclasses__():
+        engines = getattr(panel, "COMPAT_ENGINES", None)
+        if engines is not None and panel not in classes:
+            engines.discard(ENGINE)
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
