@@ -119,7 +119,11 @@ impl Accel {
     }
 
     fn bvh_ray(ray: &Ray) -> BvhRay {
-        BvhRay::new(Vec3A::from(ray.origin), Vec3A::from(ray.dir), ray.tmin, ray.tmax)
+        // Adding +0 turns -0.0 components into +0.0: obvhs inverts a zero component by its
+        // sign bit but orders its traversal by `< 0`, and the two disagree on -0.0, so an
+        // axis-aligned ray with a negative zero (as -camera_z easily has) missed everything.
+        let dir = ray.dir + Vec3::ZERO;
+        BvhRay::new(Vec3A::from(ray.origin), Vec3A::from(dir), ray.tmin, ray.tmax)
     }
 
     /// Closest hit along the ray within (tmin, tmax).
@@ -229,6 +233,17 @@ mod tests {
                 let short = Ray { tmax: 0.5, ..ray };
                 assert_eq!(accel.occluded(&short), brute.is_some_and(|b| b.0 < 0.5));
             }
+        }
+    }
+
+    #[test]
+    fn axis_aligned_rays_with_negative_zero_components_hit() {
+        let wall = vec![tri([-1.0, 0.0, -1.0], [1.0, 0.0, -1.0], [0.0, 0.0, 1.0])];
+        let accel = Accel::build(wall);
+        for dir in [Vec3::new(-0.0, 1.0, -0.0), Vec3::new(0.0, 1.0, -0.0), Vec3::new(-0.0, 1.0, 0.0)] {
+            let ray = Ray::new(Vec3::new(0.0, -5.0, 0.0), dir);
+            assert!(accel.intersect(&ray).is_some(), "{dir:?} missed");
+            assert!(accel.occluded(&ray), "{dir:?} unoccluded");
         }
     }
 

@@ -36,6 +36,18 @@ pub struct SurfacePoint {
     pub offset: f32,
 }
 
+impl SurfacePoint {
+    /// Blender shades an opaque surface seen from behind as if seen from the front; only
+    /// transmitting materials keep the side, which tells entering from leaving the medium.
+    pub fn facing(mut self, wo: Vec3, material: &Material) -> SurfacePoint {
+        if wo.dot(self.ng) < 0.0 && !material.is_transmissive() {
+            self.ng = -self.ng;
+            self.ns = -self.ns;
+        }
+        self
+    }
+}
+
 pub struct Scene {
     pub accel: Accel,
     shading_normals: Option<Vec<[Vec3; 3]>>,

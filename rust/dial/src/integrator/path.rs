@@ -88,6 +88,7 @@ pub fn li(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: 
             break;
         }
         let wo_world = -ray.dir.normalize();
+        let sp = sp.facing(wo_world, material);
         let frame = Frame::from_normal(sp.ns);
         let wo = frame.to_local(wo_world);
         if !same_side(wo_world, sp.ng, sp.ns) {
