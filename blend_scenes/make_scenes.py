@@ -385,8 +385,10 @@ def make_lights_room():
         vertices += quad_vertices(center, u, v)
         faces.append((start, start + 1, start + 2, start + 3))
     mesh_object("Room", vertices, faces, [white])  # no ceiling: the sun shines in from above
-    box("Pedestal", (0.8, 0.8, 0.8), (0.0, 0.8, 0.4), principled("Clay", (0.7, 0.45, 0.3), roughness=0.6))
-    sphere("Ball", 0.35, (1.6, 0.2, 0.35), principled("Blue", (0.2, 0.35, 0.8), roughness=0.3))
+    # Diffuse objects: this room is the cross-check of Blender's light units against Cycles,
+    # so it keeps to physics both renderers share (Lambertian surfaces).
+    box("Pedestal", (0.8, 0.8, 0.8), (0.0, 0.8, 0.4), diffuse("Clay", (0.7, 0.45, 0.3)))
+    sphere("Ball", 0.35, (1.6, 0.2, 0.35), diffuse("Blue", (0.2, 0.35, 0.8)))
 
     light("Point", 'POINT', (-1.8, 0.3, 1.2), 40.0, color=(1.0, 0.85, 0.7), shadow_soft_size=0.1)
     light(
@@ -395,7 +397,10 @@ def make_lights_room():
     )
     light("Sun", 'SUN', (0, 0, 8), 1.0, rotation=(math.radians(35.0), 0.0, math.radians(-30.0)), angle=math.radians(1.0))
     light(
-        "Area", 'AREA', (0.0, 2.6, 2.6), 50.0, color=(1.0, 0.9, 0.8), target=(0.0, 0.0, 0.0),
+        # 1.4 m from the back wall: within about 0.4 m of an area light, at grazing angles,
+        # Cycles gives a few per cent less than Lambert's closed form, which Dial matches
+        # (rust/dial/tests/emitters.rs); the cross-check is about the units, not that.
+        "Area", 'AREA', (0.0, 1.6, 2.6), 50.0, color=(1.0, 0.9, 0.8), target=(0.0, 0.0, 0.0),
         shape='RECTANGLE', size=1.2, size_y=0.4,
     )
     camera((0.0, -4.7, 1.7), target=(0.0, 0.5, 0.8), lens=24.0)

@@ -26,7 +26,7 @@ def configure_cycles(scene, samples, seed, bounces, threads=2):
     c.use_adaptive_sampling = False
     c.use_denoising = False
     c.pixel_filter_type = "BOX"
-    scene.render.filter_size = 1.0
+    c.filter_width = 1.0
     for name in ("max_bounces", "diffuse_bounces", "glossy_bounces", "transmission_bounces", "transparent_max_bounces", "volume_bounces"):
         setattr(c, name, bounces)
     c.sample_clamp_direct = 0.0

@@ -111,8 +111,13 @@ fn light(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<LightDesc> {
     let f = Fields::new(obj, format!("lights[{index}]"))?;
     let kind: String = f.get("type")?;
     let shape = match kind.as_str() {
-        "point" => LightShape::Point { radius: f.finite("radius", Some(0.0))? },
-        "spot" => LightShape::Spot { radius: f.finite("radius", Some(0.0))?, spot_size: f.finite("spot_size", None)?, blend: f.finite("spot_blend", Some(0.0))? },
+        "point" => LightShape::Point { radius: f.finite("radius", Some(0.0))?, soft_falloff: f.get_or("soft_falloff", true)? },
+        "spot" => LightShape::Spot {
+            radius: f.finite("radius", Some(0.0))?,
+            spot_size: f.finite("spot_size", None)?,
+            blend: f.finite("spot_blend", Some(0.0))?,
+            soft_falloff: f.get_or("soft_falloff", true)?,
+        },
         "sun" => LightShape::Sun { angle: f.finite("angle", Some(0.0))? },
         "area" => {
             let shape: String = f.get_or("shape", "square".to_string())?;

@@ -31,7 +31,7 @@ fn solid_angle_estimate(e: &Emitters, p: Vec3, n: usize) -> (f64, f64) {
 
 #[test]
 fn sphere_light_pdf_covers_its_cone_exactly() {
-    let e = emitters(&[light(LightShape::Point { radius: 0.5 }, 10.0, Vec3::new(0.0, 0.0, 3.0))]);
+    let e = emitters(&[light(LightShape::Point { radius: 0.5, soft_falloff: false }, 10.0, Vec3::new(0.0, 0.0, 3.0))]);
     let (omega, _) = solid_angle_estimate(&e, Vec3::ZERO, 1000);
     let cos_max = (1.0f64 - 0.25 / 9.0).sqrt();
     // The cone pdf is constant, so every sample gives the exact solid angle.
@@ -87,8 +87,96 @@ fn sun_disc_pdf_and_radiance_give_its_irradiance() {
 
 #[test]
 fn lights_are_chosen_in_proportion_to_power() {
-    let e = emitters(&[light(LightShape::Point { radius: 0.0 }, 10.0, Vec3::Z), light(LightShape::Point { radius: 0.0 }, 30.0, -Vec3::Z)]);
+    let e = emitters(&[light(LightShape::Point { radius: 0.0, soft_falloff: true }, 10.0, Vec3::Z), light(LightShape::Point { radius: 0.0, soft_falloff: true }, 30.0, -Vec3::Z)]);
     assert!((e.selection_pmf(0) - 0.25).abs() < 1e-6 && (e.selection_pmf(1) - 0.75).abs() < 1e-6);
     // Zero-power lights are left out, so a scene of them has no emitters at all.
-    assert!(emitters(&[light(LightShape::Point { radius: 0.0 }, 0.0, Vec3::Z)]).is_empty());
+    assert!(emitters(&[light(LightShape::Point { radius: 0.0, soft_falloff: true }, 0.0, Vec3::Z)]).is_empty());
+}
+
+/// Irradiance from a Lambertian polygon of radiance L at a point with normal n (Lambert's
+/// formula): E = L/2 Σ_edges θ_e (n · unit(v_e × v_e+1)).
+fn polygon_irradiance(corners: &[Vec3], p: Vec3, n: Vec3, radiance: f32) -> f64 {
+    let mut total = 0.0f64;
+    for i in 0..corners.len() {
+        let a = (corners[i] - p).as_dvec3();
+        let b = (corners[(i + 1) % corners.len()] - p).as_dvec3();
+        let g = a.cross(b);
+        if g.length() == 0.0 {
+            continue;
+        }
+        let theta = (a.dot(b) / (a.length() * b.length())).clamp(-1.0, 1.0).acos();
+        total += theta * n.as_dvec3().dot(g.normalize());
+    }
+    total.abs() * radiance as f64 / 2.0
+}
+
+/// Near the edge of a tilted area light, at grazing angles on a wall behind it (the lights
+/// room's back wall), both next-event estimation and BSDF-sampled hits of the light give
+/// Lambert's closed-form irradiance.
+#[test]
+fn area_light_near_field_irradiance_matches_lamberts_formula() {
+    let s2 = std::f32::consts::FRAC_1_SQRT_2;
+    let d = LightDesc {
+        shape: LightShape::Area { ellipse: false, size_u: 1.2, size_v: 0.4 },
+        power: Vec3::splat(50.0),
+        position: Vec3::new(0.0, 2.6, 2.6),
+        direction: Vec3::new(0.0, -s2, -s2),
+        axis_u: Vec3::X,
+        axis_v: Vec3::new(0.0, s2, -s2),
+    };
+    let e = emitters(&[d.clone()]);
+    let radiance = 50.0 / (PI * 1.2 * 0.4);
+    let corners: Vec<Vec3> = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].iter().map(|(u, v)| d.position + d.axis_u * 0.6 * *u + d.axis_v * 0.2 * *v).collect();
+    let n = Vec3::NEG_Y; // the back wall at y = 3 faces the room
+    for p in [Vec3::new(0.1, 3.0, 2.19), Vec3::new(0.1, 3.0, 2.15), Vec3::new(0.1, 3.0, 2.1), Vec3::new(-0.3, 3.0, 1.9), Vec3::new(0.5, 3.0, 1.5), Vec3::new(0.0, 3.0, 1.0)] {
+        let exact = polygon_irradiance(&corners, p, n, radiance);
+        let frame = dial::math::Frame::from_normal(n);
+        let count = 400_000;
+        let mut s = Sampler::new(9, 0, Purpose::Pixel, 0);
+        let (mut nee, mut nee2, mut bsdf, mut bsdf2) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for _ in 0..count {
+            let x = e.sample_li(p, s.next_f32(), s.next_2d()).map_or(0.0, |ls| (ls.li.x * ls.wi.dot(n).max(0.0) / ls.pdf) as f64);
+            nee += x;
+            nee2 += x * x;
+            // Cosine-sampled directions: E = π · mean(L of the hit).
+            let w = frame.to_world(dial::math::sampling::cosine_hemisphere(s.next_2d()));
+            let ray = dial::accel::Ray::new(p, w);
+            let y = e.intersect_analytic(&ray, f32::INFINITY).map_or(0.0, |h| h.radiance.x as f64 * std::f64::consts::PI);
+            bsdf += y;
+            bsdf2 += y * y;
+        }
+        let c = count as f64;
+        let (nee, bsdf) = (nee / c, bsdf / c);
+        let (se_nee, se_bsdf) = (((nee2 / c - nee * nee) / c).sqrt(), ((bsdf2 / c - bsdf * bsdf) / c).sqrt());
+        // 5 standard errors of each estimator: fails by chance with probability ~1e-6.
+        assert!((nee - exact).abs() < 5.0 * se_nee + 1e-6, "NEE at {p}: {nee} ± {se_nee} vs {exact}");
+        assert!((bsdf - exact).abs() < 5.0 * se_bsdf + 1e-6, "BSDF hits at {p}: {bsdf} ± {se_bsdf} vs {exact}");
+    }
+}
+
+/// Soft falloff: the light acts as a disc of its radius facing the shading point, so the
+/// irradiance on a surface facing it is P/(4π(d² + r²)), also at and inside the radius.
+#[test]
+fn soft_falloff_point_light_gives_the_facing_disc_irradiance() {
+    let (power, r) = (100.0f32, 0.5f32);
+    let e = emitters(&[light(LightShape::Point { radius: r, soft_falloff: true }, power, Vec3::ZERO)]);
+    for d in [0.2f32, 0.5, 1.0, 4.0] {
+        let p = Vec3::new(0.0, 0.0, -d);
+        let mut s = Sampler::new(4, 0, Purpose::Pixel, 0);
+        let n = 50_000;
+        let mut hits = 0usize;
+        let mut e_sum = 0.0f64;
+        for _ in 0..n {
+            let ls = e.sample_li(p, 0.5, s.next_2d()).expect("soft lights light every point");
+            e_sum += (ls.li.x * ls.wi.z / ls.pdf) as f64;
+            // A ray along the sampled direction finds the light with the same radiance.
+            if e.intersect_analytic(&dial::accel::Ray::new(p, ls.wi), f32::INFINITY).is_some() {
+                hits += 1;
+            }
+        }
+        let expected = power as f64 / (4.0 * std::f64::consts::PI * (d * d + r * r) as f64);
+        // The cone's radiance is constant, so the only noise is cos over the cone: < 0.5 %.
+        assert!((e_sum / n as f64 - expected).abs() < 5e-3 * expected, "d {d}: {} vs {expected}", e_sum / n as f64);
+        assert_eq!(hits, n, "d {d}");
+    }
 }

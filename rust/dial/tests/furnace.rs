@@ -59,7 +59,7 @@ fn point_light_watts_mean_what_they_mean_in_blender() {
     camera.lens = 500.0; // a narrow view of the spot under the light
     let mut desc = scene(p, t, vec![0, 0], vec![lambert("floor", 1.0, 0.0)], camera);
     desc.lights.push(dial::LightDesc {
-        shape: dial::LightShape::Point { radius: 0.0 },
+        shape: dial::LightShape::Point { radius: 0.0, soft_falloff: true },
         power: Vec3::splat(100.0),
         position: Vec3::new(0.0, 0.0, 2.0),
         direction: Vec3::NEG_Z,

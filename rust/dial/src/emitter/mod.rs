@@ -30,9 +30,9 @@ pub use triangle::TriangleLight;
 #[derive(Clone, Debug, PartialEq)]
 pub enum LightShape {
     /// A sphere of `radius` (0: a true point).
-    Point { radius: f32 },
+    Point { radius: f32, soft_falloff: bool },
     /// A point light masked by a cone of full angle `spot_size`, softened by `blend`.
-    Spot { radius: f32, spot_size: f32, blend: f32 },
+    Spot { radius: f32, spot_size: f32, blend: f32, soft_falloff: bool },
     /// A distant light of angular diameter `angle` (radians).
     Sun { angle: f32 },
     /// A one-sided rectangle or ellipse of full extents `size_u` × `size_v`.
@@ -65,8 +65,8 @@ impl LightDesc {
             return Err("has no direction".into());
         }
         let ok = match self.shape {
-            LightShape::Point { radius } => radius >= 0.0 && radius.is_finite(),
-            LightShape::Spot { radius, spot_size, blend } => radius >= 0.0 && radius.is_finite() && spot_size.is_finite() && spot_size >= 0.0 && blend.is_finite(),
+            LightShape::Point { radius, .. } => radius >= 0.0 && radius.is_finite(),
+            LightShape::Spot { radius, spot_size, blend, .. } => radius >= 0.0 && radius.is_finite() && spot_size.is_finite() && spot_size >= 0.0 && blend.is_finite(),
             LightShape::Sun { angle } => angle.is_finite() && angle >= 0.0,
             LightShape::Area { size_u, size_v, .. } => size_u.is_finite() && size_v.is_finite() && size_u >= 0.0 && size_v >= 0.0,
         };
@@ -151,8 +151,10 @@ impl Emitters {
                 continue;
             }
             let light = match d.shape {
-                LightShape::Point { radius } => Light::Point(PointLight::new(d, radius, None)),
-                LightShape::Spot { radius, spot_size, blend } => Light::Point(PointLight::new(d, radius, Some((spot_size, blend)))),
+                LightShape::Point { radius, soft_falloff } => Light::Point(PointLight::new(d, radius, None, soft_falloff)),
+                LightShape::Spot { radius, spot_size, blend, soft_falloff } => {
+                    Light::Point(PointLight::new(d, radius, Some((spot_size, blend)), soft_falloff))
+                }
                 LightShape::Sun { angle } => Light::Sun(SunLight::new(d, angle)),
                 LightShape::Area { ellipse, size_u, size_v } => match AreaLight::new(d, ellipse, size_u, size_v) {
                     Some(a) => Light::Area(a),
