@@ -1,0 +1,78 @@
+"""Dial's reference integrator against Cycles, inside the same bpy, where the physics is the
+same: Lambertian walls, a perfect mirror (Glossy BSDF, roughness 0, no Fresnel in either),
+smooth glass with the exact dielectric Fresnel, and Blender's lights in watts.
+
+The tolerance comes from the noise of both renders (see cycles_reference.block_z_scores):
+each renderer runs twice with independent seeds, block means of 8×8 pixels are compared,
+and each block-and-channel difference is divided by its standard deviation estimated from
+the two runs' per-pixel differences. Two gates:
+- no single block is off: max |z| below the two-sided Bonferroni bound for a family-wise
+  false-alarm rate of 1e-3 over all blocks and channels (about 4.7 for 64 blocks × 3);
+- no image-wide bias hiding under per-block noise: the mean z over blocks is within
+  4 standard errors of 0 (channels of a block are correlated, so the count is the blocks').
+Power of the gates, measured by scaling Dial's images before the comparison
+(`.venv/bin/python bench/cycles_gate_power.py`): a uniform 1 % bias fails both gates in all
+three scenes (max |z| 5.1–8.4, mean z 0.9–1.6); 0.5 % fails the mean-z gate in the Cornell
+box and the lights room (0.69, 0.82 against 0.5); unbiased, max |z| is 2.9–3.0.
+"""
+import math
+import statistics
+
+import bpy
+import numpy as np
+import pytest
+
+import cycles_reference
+
+import dial
+
+if not dial.is_registered():
+    dial.register()
+from dial import engine  # noqa: E402
+
+FAMILY_FALSE_ALARM = 1e-3
+BLOCK = 8
+BOUNCES = 12
+
+
+def open_scene(name, size):
+    bpy.ops.wm.open_mainfile(filepath=f"{dial_repo()}/blend_scenes/{name}.blend")
+    scene = bpy.context.scene
+    scene.render.resolution_x = scene.render.resolution_y = size
+    scene.render.resolution_percentage = 100
+    return scene
+
+
+def dial_repo():
+    import pathlib
+    return str(pathlib.Path(__file__).resolve().parent.parent)
+
+
+def render_dial(passes, seed, size):
+    settings = engine.RenderSettings(integrator="path", passes=passes, seed=seed, max_bounces=BOUNCES)
+    return engine.render_scene_to_array(bpy.context.evaluated_depsgraph_get(), settings, size, size)
+
+
+@pytest.mark.parametrize("name, size, dial_passes, cycles_samples", [
+    ("cornell_box", 64, 256, 256),
+    ("cornell_spheres", 64, 512, 512),
+    ("lights_room", 64, 512, 512),
+])
+def test_path_agrees_with_cycles_on_block_means(name, size, dial_passes, cycles_samples):
+    scene = open_scene(name, size)
+    dial_runs = [render_dial(dial_passes, seed, size) for seed in (11, 12)]
+    cycles_runs = [cycles_reference.render_cycles(scene, cycles_samples, seed, BOUNCES) for seed in (11, 12)]
+    for image in dial_runs + cycles_runs:
+        assert image.shape == (size, size, 3) and np.isfinite(image).all()
+    z, dial_means, cycles_means = cycles_reference.block_z_scores(dial_runs, cycles_runs, BLOCK)
+    comparisons = z.size
+    z_max = statistics.NormalDist().inv_cdf(1.0 - FAMILY_FALSE_ALARM / (2 * comparisons))
+    worst = np.unravel_index(np.abs(z).argmax(), z.shape)
+    ratio = dial_means.sum() / cycles_means.sum()
+    detail = (f"{name}: max |z| {np.abs(z).max():.2f} at block {worst[:2]} channel {worst[2]} "
+              f"(Dial {dial_means[worst]:.4f}, Cycles {cycles_means[worst]:.4f}); "
+              f"mean z {z.mean():.3f}; image mean ratio Dial/Cycles {ratio:.4f}")
+    print(detail)
+    assert np.abs(z).max() < z_max, detail
+    blocks = z.shape[0] * z.shape[1]
+    assert abs(z.mean()) < 4.0 / math.sqrt(blocks), detail
