@@ -39,6 +39,9 @@ def _emitting_area(light, size_u, size_v):
 def light_dict(obj, light, matrix_world, warnings):
     """One light object instance -> a light dict, or None when it emits nothing."""
     m = np.array([list(row) for row in matrix_world], dtype=np.float64)
+    if not np.all(np.isfinite(m)):
+        warnings.add(f"Light '{obj.name}': its transform is not finite (NaN/Inf); skipped")
+        return None
     axis_u, scale_u = _unit(m[:3, 0])
     axis_v, scale_v = _unit(m[:3, 1])
     direction, _ = _unit(-m[:3, 2])
@@ -98,7 +101,12 @@ def light_dict(obj, light, matrix_world, warnings):
 
     if not getattr(light, "normalize", True) and area > 0.0:
         power = power * area
-    if not np.all(np.isfinite(power)) or not np.any(power > 0.0):
+    if not np.all(np.isfinite(power)):
+        warnings.add(f"Light '{obj.name}': its power is not finite (energy {float(light.energy):g}); skipped")
+        return None
+    if np.any(power < 0.0):
+        warnings.add(f"Light '{obj.name}': negative power (energy {float(light.energy):g}) is not supported; treated as 0")
+    if not np.any(power > 0.0):
         return None
     result["power"] = tuple(float(max(c, 0.0)) for c in power)
     return result

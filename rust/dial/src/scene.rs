@@ -70,6 +70,9 @@ const OFFSET_RELATIVE: f32 = 4e-6;
 /// Floor for points at the origin, far below any scale a Blender scene uses (1e-3 m is 1e6 times larger).
 const OFFSET_FLOOR: f32 = 1e-9;
 
+/// Largest coordinate magnitude accepted, metres.
+pub const MAX_COORDINATE: f32 = 1e17;
+
 pub fn spawn_offset(p: Vec3) -> f32 {
     (p.abs().max_element() * OFFSET_RELATIVE).max(OFFSET_FLOOR)
 }
@@ -150,6 +153,11 @@ impl Scene {
         }
     }
 
+    /// The triangle's per-corner shading normals, if the scene has them.
+    pub fn corner_normals(&self, prim: u32) -> Option<[Vec3; 3]> {
+        self.shading_normals.as_ref().map(|n| n[prim as usize])
+    }
+
     pub fn material(&self, sp: &SurfacePoint) -> &Material {
         &self.materials[sp.material as usize]
     }
@@ -193,6 +201,11 @@ fn validate(desc: &SceneDesc) -> Result<()> {
     if let Some(i) = desc.positions.iter().position(|p| !finite3(p)) {
         return bad(format!("positions[{i}] is not finite: {:?}", desc.positions[i]));
     }
+    // obvhs quantises positions through 64-bit integers and panics beyond about 9e18; no
+    // Blender scene is near that (a light year is 9.5e15 m).
+    if let Some(i) = desc.positions.iter().position(|p| p.iter().any(|c| c.abs() > MAX_COORDINATE)) {
+        return bad(format!("positions[{i}] = {:?} lies beyond ±{MAX_COORDINATE:e} m, which Dial does not support", desc.positions[i]));
+    }
     if let Some((i, t)) = desc.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&v| v as u64 >= n_verts)) {
         return bad(format!("triangles[{i}] = {t:?} indexes past the {n_verts} positions"));
     }
@@ -226,6 +239,9 @@ fn validate(desc: &SceneDesc) -> Result<()> {
 
 /// Rejects material values no lobe can work with (non-finite, negative).
 fn validate_material(m: &Material) -> std::result::Result<(), String> {
+    if !m.dispersion.is_finite() || m.dispersion < 0.0 {
+        return Err(format!("dispersion {} must be finite and non-negative", m.dispersion));
+    }
     if !m.emission.is_finite() || m.emission.min_element() < 0.0 {
         return Err(format!("emission {:?} must be finite and non-negative", m.emission));
     }
