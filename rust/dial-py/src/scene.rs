@@ -87,7 +87,8 @@ fn material(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<Material> {
             components.push(Component { weight: cf.finite("weight", Some(1.0))?, layers });
         }
     }
-    Ok(Material { name, components, emission })
+    let dispersion = f.finite("dispersion", Some(0.0))?;
+    Ok(Material { name, components, emission, dispersion })
 }
 
 fn layer(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Layer> {

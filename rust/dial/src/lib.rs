@@ -16,6 +16,7 @@ pub mod material;
 pub mod math;
 pub mod scene;
 pub mod session;
+pub mod spectral;
 
 pub use camera::{Camera, CameraDesc, Projection, ApertureDesc};
 pub use emitter::{LightDesc, LightShape};

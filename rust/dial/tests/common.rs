@@ -8,6 +8,7 @@ pub fn lambert(name: &str, albedo: f32, emission: f32) -> Material {
         name: name.into(),
         components: vec![Component { weight: 1.0, layers: vec![Layer { kind: LayerKind::Reflect, kappa: 0.0, color: Vec3::splat(albedo), ior: 1.5, weight: 1.0, fresnel: false }] }],
         emission: Vec3::splat(emission),
+        dispersion: 0.0,
     }
 }
 

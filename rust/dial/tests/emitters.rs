@@ -80,8 +80,8 @@ fn sun_disc_pdf_and_radiance_give_its_irradiance() {
     let n = 20_000;
     let e_sum: f32 = (0..n).map(|_| e.sample_li(Vec3::ZERO, 0.5, s.next_2d()).map_or(0.0, |ls| ls.li.x * ls.wi.z / ls.pdf)).sum();
     assert!((e_sum / n as f32 - 3.0).abs() < 3e-3, "{}", e_sum / n as f32);
-    let (l, pdf) = e.escaped(Vec3::Z)[0];
-    assert!(l.x > 0.0 && pdf > 0.0 && e.escaped(Vec3::X).is_empty());
+    let (l, pdf) = e.escaped(Vec3::Z, true)[0];
+    assert!(l.x > 0.0 && pdf > 0.0 && e.escaped(Vec3::X, true).is_empty() && e.escaped(Vec3::Z, false).is_empty());
     let _ = PI;
 }
 

@@ -44,7 +44,7 @@ impl AreaLight {
         self.power / (PI * self.area)
     }
 
-    fn sample_point(&self, u: Vec2) -> Vec3 {
+    pub fn sample_point(&self, u: Vec2) -> Vec3 {
         let s = if self.ellipse { concentric_disk(u) } else { 2.0 * u - Vec2::ONE };
         self.center + self.half_u * s.x + self.half_v * s.y
     }

@@ -201,6 +201,15 @@ impl Emitters {
         if self.selection.is_empty() { 0.0 } else { self.selection.pmf(i) }
     }
 
+    /// Picks a light by power: its index and probability.
+    pub fn sample_light(&self, u: f32) -> Option<(usize, f32)> {
+        if self.selection.is_empty() {
+            return None;
+        }
+        let (i, pmf, _) = self.selection.sample(u);
+        Some((i, pmf))
+    }
+
     /// Picks a light by power and samples a direction to it from `p`.
     pub fn sample_li(&self, p: Vec3, u_select: f32, u: Vec2) -> Option<LightSample> {
         if self.selection.is_empty() {
@@ -263,16 +272,17 @@ impl Emitters {
         }
     }
 
-    /// Radiance from lights at infinity in unit direction `dir` (world and sun discs), and the
-    /// pdf (with selection) `sample_li` has for that direction, summed over those lights.
-    pub fn escaped(&self, dir: Vec3) -> Vec<(Vec3, f32)> {
+    /// Radiance from lights at infinity in unit direction `dir` (the world, and sun discs
+    /// when `lights_visible`: Blender's lights are invisible to camera rays), and the pdf
+    /// (with selection) `sample_li` has for that direction, for each such light.
+    pub fn escaped(&self, dir: Vec3, lights_visible: bool) -> Vec<(Vec3, f32)> {
         self.distant
             .iter()
             .filter_map(|&i| {
                 let pmf = self.selection_pmf(i);
                 match &self.lights[i] {
                     Light::World { radiance } => Some((*radiance, pmf / (4.0 * PI))),
-                    Light::Sun(s) => s.le(dir).map(|(l, pdf)| (l, pmf * pdf)),
+                    Light::Sun(s) if lights_visible => s.le(dir).map(|(l, pdf)| (l, pmf * pdf)),
                     _ => None,
                 }
             })

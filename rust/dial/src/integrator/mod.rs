@@ -1,5 +1,8 @@
 //! Integrators: each computes one pass, i.e. one estimate per pixel.
+pub mod eye_paths;
 pub mod path;
+pub mod ray_differential;
+pub mod vpl;
 
 use crate::error::{DialError, Result};
 use crate::scene::Scene;

@@ -71,7 +71,7 @@ pub fn li(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: 
         }
         let Some((_, sp)) = hit else {
             let dir = ray.dir.normalize();
-            for (le, pdf) in emitters.escaped(dir) {
+            for (le, pdf) in emitters.escaped(dir, prev.is_some()) {
                 radiance += beta * le * mis(pdf);
             }
             break;

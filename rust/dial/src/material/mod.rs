@@ -88,6 +88,9 @@ pub struct Material {
     pub components: Vec<Component>,
     /// Emitted radiance, W/(m² sr) per RGB channel, from both faces (as Cycles' mesh emission).
     pub emission: Vec3,
+    /// Dispersion as Blender's convention has it, the inverse Abbe number 1/V_d (0: none);
+    /// the layers' `ior` is the index at the d line (587.6 nm). See `crate::spectral`.
+    pub dispersion: f32,
 }
 
 /// Which layers a query sees: the paper's integrator handles diffuse layers
@@ -142,6 +145,7 @@ impl Material {
                 layers: vec![Layer { kind: LayerKind::Reflect, kappa: 0.0, color, ior: 1.5, weight: 1.0, fresnel: false }],
             }],
             emission: Vec3::ZERO,
+            dispersion: 0.0,
         }
     }
 

@@ -42,6 +42,7 @@ fn material(name: &str, components: Vec<(f32, Vec<Layer>)>) -> Material {
         name: name.to_string(),
         components: components.into_iter().map(|(weight, layers)| Component { weight, layers }).collect(),
         emission: Vec3::ZERO,
+        dispersion: 0.0,
     }
 }
 

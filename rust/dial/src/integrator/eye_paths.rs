@@ -1,0 +1,238 @@
+//! Eye paths, the paper's Section 3.1: one path per pixel from the camera (thin lens
+//! included) through specular layers (κ above the threshold) until Russian roulette ends it
+//! or it reaches its first diffuse vertex, which is stored for gathering. ES*L: a path that
+//! reaches an emitter through specular bounces only adds the emission directly, and goes on
+//! where that surface also reflects.
+//!
+//! Layer choice keeps the partition exact: at a hit, the diffuse layers are chosen with their
+//! total probability P_D (the vertex is stored with throughput / P_D, and gathering evaluates
+//! the diffuse layers' BSDF), a specular layer with its own probability (the path continues
+//! with that layer's sample), and the rest is absorbed.
+//!
+//! Next-event estimation at glossy (specular, not delta) vertices, combined with the BSDF hit
+//! by multiple importance sampling, is how ES*L is "evaluated as in a path tracer"; without it
+//! point lights would never show in glossy reflections.
+//!
+//! Settings: `max_bounces` (Dial's bounce limit), `SPECULAR_THRESHOLD` (κ = 0.2, in material).
+use super::ray_differential::{normal_differentials, RayDifferential};
+use super::PassContext;
+use crate::camera::ViewPlane;
+use crate::material::{LayerFilter, LayerKind, Material};
+use crate::math::rng::Purpose;
+use crate::math::sampling::power_heuristic;
+use crate::math::{max_component, Frame, Sampler};
+use crate::scene::{Scene, SurfacePoint};
+use crate::spectral::{self, PathSpectrum};
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+const RR_START: u32 = 3;
+
+/// A stored eye path vertex: the gather point of one pixel and one of the caustic bins.
+#[derive(Clone, Copy, Debug)]
+pub struct EyeVertex {
+    pub pixel: u32,
+    pub sp: SurfacePoint,
+    /// Unit direction towards the previous path vertex (world space).
+    pub wo: Vec3,
+    /// Camera importance × specular weights / P_D: multiplies the diffuse layers' BSDF.
+    pub throughput: Vec3,
+    /// Caustic bin radius, metres: the footprint of half a pixel by ray differentials.
+    pub radius: f32,
+    /// The path passed through at least one specular layer (specular gathering).
+    pub specular: bool,
+    pub spectrum: PathSpectrum,
+}
+
+impl EyeVertex {
+    /// Throughput × diffuse-layer BSDF for light arriving from unit world direction `wi`
+    /// (not multiplied by any cosine). Zero for directions through the geometric surface.
+    pub fn diffuse_response(&self, scene: &Scene, wi: Vec3) -> Vec3 {
+        let material = scene.material(&self.sp);
+        let m = spectral::at_wavelength(material, &self.spectrum);
+        let frame = Frame::from_normal(self.sp.ns);
+        let (lo, li) = (frame.to_local(self.wo), frame.to_local(wi));
+        if (li.z > 0.0) != (wi.dot(self.sp.ng) > 0.0) {
+            return Vec3::ZERO;
+        }
+        self.throughput * m.eval_filtered(lo, li, LayerFilter::Diffuse)
+    }
+}
+
+pub struct EyePaths {
+    /// One stored vertex per pixel at most, in pixel order.
+    pub vertices: Vec<EyeVertex>,
+    /// ES*L radiance per pixel.
+    pub direct: Vec<Vec3>,
+    pub rays: u64,
+}
+
+pub fn trace(scene: &Scene, ctx: &PassContext) -> EyePaths {
+    let vp = scene.camera.view_plane(ctx.width, ctx.height);
+    let width = ctx.width as usize;
+    let rows: Vec<(Vec<Vec3>, Vec<EyeVertex>, u64)> = (0..ctx.height as usize)
+        .into_par_iter()
+        .map(|y| {
+            let mut direct = Vec::with_capacity(width);
+            let mut vertices = Vec::with_capacity(width);
+            let mut rays = 0;
+            for x in 0..width {
+                let pixel = (y * width + x) as u32;
+                let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::Pixel, pixel as u64);
+                let (le, vertex) = trace_pixel(scene, ctx, &vp, x as u32, y as u32, pixel, &mut s, &mut rays);
+                direct.push(le);
+                vertices.extend(vertex);
+            }
+            (direct, vertices, rays)
+        })
+        .collect();
+    let mut out = EyePaths { vertices: Vec::new(), direct: Vec::with_capacity(width * ctx.height as usize), rays: 0 };
+    for (direct, vertices, rays) in rows {
+        out.direct.extend(direct);
+        out.vertices.extend(vertices);
+        out.rays += rays;
+    }
+    out
+}
+
+/// The previous specular vertex, for weighting emission found by its BSDF sample against the
+/// next-event estimate made there.
+struct Previous {
+    p: Vec3,
+    pdf: f32,
+    delta: bool,
+    specular_mass: f32,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32, pixel: u32, s: &mut Sampler, rays: &mut u64) -> (Vec3, Option<EyeVertex>) {
+    let raster = Vec2::new(x as f32, y as f32) + s.next_2d();
+    let cam = scene.camera.generate_ray(vp, ctx.width, ctx.height, raster, s.next_2d());
+    // Started at half a pixel, as the paper sizes its bins.
+    let mut diff = RayDifferential { dpdx: cam.dpdx * 0.5, dpdy: cam.dpdy * 0.5, dddx: cam.dddx * 0.5, dddy: cam.dddy * 0.5 };
+    let emitters = &scene.emitters;
+    let mut ray = cam.ray;
+    let mut beta = Vec3::ONE;
+    let mut direct = Vec3::ZERO;
+    let mut spectrum = PathSpectrum::default();
+    let mut prev: Option<Previous> = None;
+    for depth in 0..=ctx.max_bounces {
+        *rays += 1;
+        let hit = scene.intersect(&ray);
+        let t_surface = hit.map_or(ray.tmax, |h| h.0.t);
+        let mis = |pdf_light: f32| match &prev {
+            Some(p) if !p.delta => power_heuristic(p.pdf, p.specular_mass * pdf_light),
+            _ => 1.0,
+        };
+        if let Some(p) = &prev {
+            if let Some(lh) = emitters.intersect_analytic(&ray, t_surface) {
+                direct += beta * lh.radiance * mis(emitters.pdf_li_analytic(&lh, p.p, ray.dir.normalize()));
+            }
+        }
+        let Some((_, sp)) = hit else {
+            for (le, pdf) in emitters.escaped(ray.dir.normalize(), prev.is_some()) {
+                direct += beta * le * mis(pdf);
+            }
+            break;
+        };
+        let dir = ray.dir.normalize();
+        diff.transfer(dir, t_surface * ray.dir.length(), sp.ng);
+        let scene_material = scene.material(&sp);
+        let material = spectral::resolve(scene_material, &mut spectrum, &mut beta, s.next_f32());
+        if material.is_emissive() {
+            let w = match (&prev, emitters.triangle_light(sp.prim)) {
+                (Some(p), Some(light)) => mis(emitters.pdf_li_triangle(light, p.p, sp.p)),
+                _ => 1.0,
+            };
+            direct += beta * material.emission * w;
+        }
+        let wo_world = -dir;
+        let sp = sp.facing(wo_world, &material);
+        let frame = Frame::from_normal(sp.ns);
+        let wo = frame.to_local(wo_world);
+        if (wo.z > 0.0) != (wo_world.dot(sp.ng) > 0.0) {
+            break;
+        }
+        let diffuse_mass = material.layer_mass(wo, LayerFilter::Diffuse);
+        let u_layer = s.next_f32();
+        if u_layer < diffuse_mass {
+            let radius = clamp_radius(scene, diff.footprint());
+            let vertex = EyeVertex { pixel, sp, wo: wo_world, throughput: beta / diffuse_mass, radius, specular: depth > 0, spectrum };
+            return (direct, Some(vertex));
+        }
+        if depth == ctx.max_bounces {
+            break;
+        }
+        // Reached with probability 1 - P_D (specular layers and absorbed mass alike).
+        let specular_mass = 1.0 - diffuse_mass;
+        direct += beta * glossy_next_event(scene, &sp, &material, &frame, wo, specular_mass, s, rays);
+        let Some(bs) = material.sample_filtered(wo, u_layer - diffuse_mass, s.next_2d(), LayerFilter::Specular) else { break };
+        let wi_world = frame.to_world(bs.wi);
+        let transmits = (wi_world.dot(sp.ng) > 0.0) != (wo_world.dot(sp.ng) > 0.0);
+        if transmits != (bs.kind == LayerKind::Transmit) || (bs.wi.z > 0.0) != (wi_world.dot(sp.ng) > 0.0) {
+            break;
+        }
+        scatter_differentials(scene, &mut diff, &sp, dir, wi_world, &material, transmits);
+        beta *= bs.weight;
+        prev = Some(Previous { p: sp.p, pdf: bs.pdf, delta: bs.delta, specular_mass });
+        if depth >= RR_START {
+            let survive = max_component(beta).min(0.95);
+            if s.next_f32() >= survive {
+                break;
+            }
+            beta /= survive;
+        }
+        ray = scene.spawn_ray(&sp, wi_world);
+    }
+    (direct, None)
+}
+
+/// Bins stay between a millionth and a hundredth of the scene's size: a grazing footprint
+/// must not swallow the scene, and a zero one must still catch photons.
+fn clamp_radius(scene: &Scene, r: f32) -> f32 {
+    let size = scene.bounds_radius;
+    if r.is_finite() { r.clamp(1e-6 * size, 1e-2 * size) } else { 1e-2 * size }
+}
+
+/// Carries the differentials through a specular bounce as if it were perfect (Igehy).
+fn scatter_differentials(scene: &Scene, diff: &mut RayDifferential, sp: &SurfacePoint, d: Vec3, wi: Vec3, material: &Material, transmits: bool) {
+    let n = if d.dot(sp.ns) < 0.0 { sp.ns } else { -sp.ns };
+    let tri = &scene.accel.triangles()[sp.prim as usize];
+    let (dndx, dndy) = normal_differentials(tri, scene.corner_normals(sp.prim), n, diff.dpdx, diff.dpdy);
+    if !transmits {
+        diff.reflect(d, n, dndx, dndy);
+        return;
+    }
+    let ior = material.layers().find(|l| l.kind == LayerKind::Transmit).map_or(1.0, |l| l.ior);
+    let entering = d.dot(sp.ng) < 0.0;
+    let eta = if entering { 1.0 / ior } else { ior };
+    diff.refract(d, wi, n, eta, dndx, dndy);
+}
+
+/// Light sample at a glossy vertex for the specular layers' part of the BSDF, made with
+/// probability `specular_mass` (whenever the diffuse layers were not chosen), MIS-weighted
+/// against the specular BSDF sample.
+#[allow(clippy::too_many_arguments)]
+fn glossy_next_event(scene: &Scene, sp: &SurfacePoint, material: &Material, frame: &Frame, wo: Vec3, specular_mass: f32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+    let (u_select, u) = (s.next_f32(), s.next_2d());
+    if specular_mass <= 0.0 || !material.layers().any(|l| l.is_specular() && !l.is_delta()) {
+        return Vec3::ZERO;
+    }
+    let Some(ls) = scene.emitters.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };
+    let wi = frame.to_local(ls.wi);
+    if (wi.z > 0.0) != (ls.wi.dot(sp.ng) > 0.0) {
+        return Vec3::ZERO;
+    }
+    let (f, pdf) = material.eval_pdf_filtered(wo, wi, LayerFilter::Specular);
+    let f = f * wi.z.abs();
+    if f.max_element() <= 0.0 {
+        return Vec3::ZERO;
+    }
+    *rays += 1;
+    let blocked = if ls.distant { scene.occluded_dir(sp, ls.wi) } else { scene.occluded(sp, ls.p, ls.n) };
+    if blocked {
+        return Vec3::ZERO;
+    }
+    let w = if ls.delta { 1.0 } else { power_heuristic(specular_mass * ls.pdf, pdf) };
+    f * ls.li * (w / (specular_mass * ls.pdf))
+}

@@ -1,0 +1,340 @@
+//! Virtual point lights, the paper's Section 5.1 (its DIALs: diffuse-illumination-approximating
+//! lights). Each pass traces `vpl_paths` light paths: the primary VPL is a sample on the
+//! emitters by the area × power PDF (Blender's lights included: a point light's primary VPL is
+//! the light itself, a sun's and the world's are directional), then a particle-tracer random
+//! walk stores a VPL at every hit whose material has diffuse layers (their BSDF, both sides if
+//! a layer transmits diffusely, is the VPL's emission profile), through specular bounces,
+//! ended by Russian roulette. Every stored eye vertex gathers from every VPL with one
+//! visibility ray; the geometry term is clamped (`clamp_distance`, a fraction of the scene's
+//! bounding radius: G ≤ 1/d_min²).
+//!
+//! Light paths: flux is carried per path; a pass with N paths gives each VPL flux/N.
+//! Adjoint sampling: the material's sampler is asked with the incoming light direction in the
+//! `wo` slot, and the sample is weighted with the BSDF evaluated the right way round
+//! (f(wo = outgoing, wi = incoming)·|cos| / pdf), so non-reciprocal lobes stay unbiased.
+use crate::accel::Ray;
+use crate::emitter::Light;
+use crate::material::{LayerFilter, LayerKind, Material};
+use crate::math::rng::Purpose;
+use crate::math::sampling::{concentric_disk, cosine_hemisphere, uniform_cone, uniform_sphere};
+use crate::math::{max_component, Frame, Sampler};
+use crate::scene::{Scene, SurfacePoint};
+use crate::spectral::{self, PathSpectrum};
+use glam::{Vec2, Vec3};
+use std::f32::consts::PI;
+
+use super::eye_paths::EyeVertex;
+
+/// The cone mask of a spot light, in the light's own terms.
+#[derive(Clone, Copy, Debug)]
+pub struct SpotMask {
+    pub axis: Vec3,
+    pub cos_half_angle: f32,
+    pub smooth: f32,
+}
+
+impl SpotMask {
+    fn of(light: &crate::emitter::PointLight) -> Option<SpotMask> {
+        light.spot.as_ref().map(|s| SpotMask { axis: s.axis, cos_half_angle: s.cos_half_angle, smooth: s.smooth })
+    }
+}
+
+/// A primary VPL: a sample on the emitters, its value already divided by its pdf.
+#[derive(Clone, Copy, Debug)]
+pub enum PrimaryVpl {
+    /// A point on an emitting surface (emissive triangle: both faces; area light: front).
+    Surface { p: Vec3, n: Vec3, radiance: Vec3, area_over_pdf: f32, two_sided: bool },
+    /// A point or spot light (a sphere of `radius`, soft falloff or not), intensity over pmf.
+    Point { p: Vec3, radius: f32, soft: bool, intensity: Vec3, spot: Option<SpotMask>, light: usize },
+    /// Light from a direction at infinity (sun, world): irradiance on a surface facing it, over pdf.
+    Directional { to_light: Vec3, irradiance: Vec3 },
+}
+
+/// A VPL stored on a surface by a light path.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceVpl {
+    pub sp: SurfacePoint,
+    /// Unit direction the light arrived from (world space).
+    pub w_in: Vec3,
+    /// Flux arriving with the particle, watts (already divided by the pass's path count).
+    pub flux: Vec3,
+    pub spectrum: PathSpectrum,
+    /// Depth of the light path at this VPL (1: lit by a primary VPL).
+    pub depth: u32,
+}
+
+#[derive(Default)]
+pub struct Vpls {
+    pub primaries: Vec<PrimaryVpl>,
+    pub surface: Vec<SurfaceVpl>,
+    pub rays: u64,
+}
+
+impl PrimaryVpl {
+    /// Samples a point on the emitters by the area × power PDF (lights by power, then
+    /// uniformly on the chosen one).
+    pub fn sample(scene: &Scene, s: &mut Sampler) -> Option<PrimaryVpl> {
+        let emitters = &scene.emitters;
+        let (i, pmf) = emitters.sample_light(s.next_f32())?;
+        let u = s.next_2d();
+        Some(match &emitters.lights[i] {
+            Light::Triangle(t) => PrimaryVpl::Surface { p: t.sample_point(u), n: t.normal, radiance: t.radiance, area_over_pdf: t.area / pmf, two_sided: true },
+            Light::Area(a) => PrimaryVpl::Surface { p: a.sample_point(u), n: a.normal, radiance: a.radiance(), area_over_pdf: a.area / pmf, two_sided: false },
+            Light::Point(l) => PrimaryVpl::Point { p: l.center, radius: l.radius, soft: l.soft_falloff, intensity: l.intensity() / pmf, spot: SpotMask::of(l), light: i },
+            Light::Sun(sun) => {
+                let ls = sun.sample_li(u)?;
+                PrimaryVpl::Directional { to_light: ls.wi, irradiance: ls.li * ls.wi.dot(ls.wi) / (ls.pdf * pmf) * if ls.delta { 1.0 } else { 1.0 } }
+            }
+            Light::World { radiance } => PrimaryVpl::Directional { to_light: uniform_sphere(u), irradiance: *radiance * (4.0 * PI) / pmf },
+        })
+    }
+
+    /// Samples a particle leaving this primary VPL: its ray and its flux (watts).
+    pub fn sample_emission(&self, scene: &Scene, s: &mut Sampler) -> Option<(Ray, Vec3)> {
+        let (u1, u2) = (s.next_2d(), s.next_2d());
+        match *self {
+            PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
+                let (side, flip) = if two_sided { if u1.x < 0.5 { (n, 2.0) } else { (-n, 2.0) } } else { (n, 1.0) };
+                let d = Frame::from_normal(side).to_world(cosine_hemisphere(u2));
+                let origin = crate::scene::offset_origin(p, side, crate::scene::spawn_offset(p), d);
+                // Cosine sampling: L cos / pdf = π L.
+                Some((Ray::new(origin, d), radiance * area_over_pdf * PI * flip))
+            }
+            PrimaryVpl::Point { p, radius, intensity, spot, .. } => {
+                let (d, inv_pdf) = match spot {
+                    Some(m) => (Frame::from_normal(m.axis).to_world(uniform_cone(u2, m.cos_half_angle)), 2.0 * PI * (1.0 - m.cos_half_angle)),
+                    None => (uniform_sphere(u2), 4.0 * PI),
+                };
+                let mask = spot.map_or(1.0, |m| spot_mask(&m, d));
+                // Particles leave from the sphere's surface, on the side they head to.
+                let origin = if radius > 0.0 { p + Frame::from_normal(d).to_world(cosine_hemisphere(u1)) * radius } else { p };
+                (mask > 0.0).then(|| (Ray::new(origin, d), intensity * mask * inv_pdf))
+            }
+            PrimaryVpl::Directional { to_light, irradiance } => {
+                // A disc covering the scene, facing the light, outside the scene.
+                let r = scene.bounds_radius;
+                let disc = concentric_disk(u1) * r;
+                let frame = Frame::from_normal(to_light);
+                let origin = scene.bounds_center + to_light * (2.0 * r) + frame.s * disc.x + frame.t * disc.y;
+                Some((Ray::new(origin, -to_light), irradiance * PI * r * r))
+            }
+        }
+    }
+}
+
+fn smoothstep(x: f32) -> f32 {
+    let t = x.clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+fn spot_mask(m: &SpotMask, w: Vec3) -> f32 {
+    let c = w.dot(m.axis);
+    if c <= m.cos_half_angle {
+        0.0
+    } else if m.smooth > 0.0 {
+        smoothstep((c - m.cos_half_angle) / m.smooth)
+    } else {
+        1.0
+    }
+}
+
+/// The largest geometry term allowed: 1 / (clamp_distance · scene radius)².
+pub fn geometry_bound(scene: &Scene, clamp_distance: f32) -> f32 {
+    let d = clamp_distance * scene.bounds_radius;
+    if d > 0.0 { 1.0 / (d * d) } else { f32::INFINITY }
+}
+
+/// One step of a particle (light path or photon) at a surface: samples the outgoing
+/// direction adjointly among the layers of `filter`; returns the world direction, the flux
+/// weight and whether the layer was specular. `w_in` points where the light came from.
+pub fn scatter_particle(material: &Material, sp: &SurfacePoint, w_in: Vec3, filter: LayerFilter, u_layer: f32, u: Vec2) -> Option<(Vec3, Vec3, bool)> {
+    let frame = Frame::from_normal(sp.ns);
+    let wi_local = frame.to_local(w_in);
+    let bs = material.sample_filtered(wi_local, u_layer, u, filter)?;
+    let out = frame.to_world(bs.wi);
+    let transmits = (out.dot(sp.ng) > 0.0) != (w_in.dot(sp.ng) > 0.0);
+    if transmits != (bs.kind == LayerKind::Transmit) || (bs.wi.z > 0.0) != (out.dot(sp.ng) > 0.0) {
+        return None;
+    }
+    let weight = if bs.delta {
+        bs.weight
+    } else {
+        // The BSDF the right way round: light leaves towards `out`, arrived from `w_in`.
+        material.eval_filtered(bs.wi, wi_local, filter) * bs.wi.z.abs() / bs.pdf
+    };
+    let specular = bs.kappa > crate::material::SPECULAR_THRESHOLD;
+    (weight.is_finite() && weight.max_element() > 0.0).then_some((out, weight, specular))
+}
+
+/// Traces the pass's light paths: primary VPLs and the VPLs their walks store.
+pub fn generate(scene: &Scene, seed: u64, pass: u64, paths: u32, max_bounces: u32) -> Vpls {
+    let mut out = Vpls::default();
+    let scale = 1.0 / paths.max(1) as f32;
+    for i in 0..paths {
+        let mut s = Sampler::new(seed, pass, Purpose::LightPath, i as u64);
+        let Some(primary) = PrimaryVpl::sample(scene, &mut s) else { continue };
+        out.primaries.push(primary);
+        let Some((mut ray, mut flux)) = primary.sample_emission(scene, &mut s) else { continue };
+        flux *= scale;
+        let start = max_component(flux).max(1e-30);
+        let mut spectrum = PathSpectrum::default();
+        for depth in 1..=max_bounces.max(1) {
+            out.rays += 1;
+            let Some((_, sp)) = scene.intersect(&ray) else { break };
+            let w_in = -ray.dir.normalize();
+            let scene_material = scene.material(&sp);
+            let material = spectral::resolve(scene_material, &mut spectrum, &mut flux, s.next_f32());
+            let sp = sp.facing(w_in, &material);
+            if material.layers().any(|l| !l.is_specular()) {
+                out.surface.push(SurfaceVpl { sp, w_in, flux, spectrum, depth });
+            }
+            if depth == max_bounces {
+                break;
+            }
+            let Some((dir, weight, _)) = scatter_particle(&material, &sp, w_in, LayerFilter::All, s.next_f32(), s.next_2d()) else { break };
+            flux *= weight;
+            // Roulette on the flux relative to the path's start, so dim walks end early.
+            let survive = (max_component(flux) / start).min(0.95);
+            if depth >= 2 {
+                if s.next_f32() >= survive {
+                    break;
+                }
+                flux /= survive;
+            }
+            ray = scene.spawn_ray(&sp, dir);
+        }
+    }
+    out
+}
+
+/// Stochastic culling (Section 5.1) with an acceptance probability, so that it adds no bias:
+/// each surface VPL is tested for visibility from `probes` (eye vertices chosen by a Halton
+/// sequence over the image plane); a VPL seen by k of the n probes is kept with probability
+/// a = max(k/n, `min_acceptance`) and its flux divided by a. E[kept flux] = flux: unbiased
+/// for any a > 0; VPLs no probe sees survive with the floor probability, so light through a
+/// keyhole the probes missed still arrives, just with more noise. Returns the rays traced.
+pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance: f32, seed: u64, pass: u64) -> u64 {
+    if probes.is_empty() {
+        return 0;
+    }
+    let mut rays = 0;
+    let mut s = Sampler::new(seed, pass, Purpose::Culling, 0);
+    vpls.surface.retain_mut(|vpl| {
+        let mut seen = 0usize;
+        for probe in probes {
+            let to_vpl = vpl.sp.p - probe.sp.p;
+            if probe.diffuse_response(scene, to_vpl.normalize_or_zero()).max_element() <= 0.0 {
+                continue;
+            }
+            rays += 1;
+            if !scene.occluded(&probe.sp, vpl.sp.p, vpl.sp.ng) {
+                seen += 1;
+            }
+        }
+        let accept = (seen as f32 / probes.len() as f32).max(min_acceptance);
+        let keep = s.next_f32() < accept;
+        if keep {
+            vpl.flux /= accept;
+        }
+        keep
+    });
+    rays
+}
+
+/// Light from one primary VPL at an eye vertex (throughput and diffuse BSDF included).
+pub fn illuminate_primary(scene: &Scene, v: &EyeVertex, vpl: &PrimaryVpl, g_bound: f32, u: Vec2, rays: &mut u64) -> Vec3 {
+    match *vpl {
+        PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
+            let d = p - v.sp.p;
+            let dist2 = d.length_squared();
+            let wi = d / dist2.sqrt();
+            let cos_light = if two_sided { n.dot(wi).abs() } else { -n.dot(wi) };
+            if cos_light <= 0.0 || dist2 <= 0.0 {
+                return Vec3::ZERO;
+            }
+            let f = v.diffuse_response(scene, wi);
+            let cos_x = wi.dot(v.sp.ns).abs();
+            let g = (cos_x * cos_light / dist2).min(g_bound);
+            if f.max_element() <= 0.0 {
+                return Vec3::ZERO;
+            }
+            *rays += 1;
+            if scene.occluded(&v.sp, p, n) {
+                return Vec3::ZERO;
+            }
+            f * radiance * (area_over_pdf * g)
+        }
+        PrimaryVpl::Point { p, radius, soft, intensity, spot, .. } => {
+            let d = p - v.sp.p;
+            let dist2 = d.length_squared();
+            let wi = d / dist2.sqrt();
+            let mask = spot.map_or(1.0, |m| spot_mask(&m, -wi));
+            let f = v.diffuse_response(scene, wi);
+            if mask <= 0.0 || f.max_element() <= 0.0 {
+                return Vec3::ZERO;
+            }
+            let falloff = if soft { dist2 + radius * radius } else { dist2 };
+            let g = (wi.dot(v.sp.ns).abs() / falloff).min(g_bound);
+            // Visibility to a point of the disc the light shows the vertex: soft shadows in
+            // the mean over passes.
+            let target = if radius > 0.0 {
+                let disc = concentric_disk(u) * radius;
+                let frame = Frame::from_normal(-wi);
+                p + frame.s * disc.x + frame.t * disc.y
+            } else {
+                p
+            };
+            *rays += 1;
+            if scene.occluded(&v.sp, target, Vec3::ZERO) {
+                return Vec3::ZERO;
+            }
+            f * intensity * (mask * g)
+        }
+        PrimaryVpl::Directional { to_light, irradiance } => {
+            let f = v.diffuse_response(scene, to_light);
+            if f.max_element() <= 0.0 {
+                return Vec3::ZERO;
+            }
+            *rays += 1;
+            if scene.occluded_dir(&v.sp, to_light) {
+                return Vec3::ZERO;
+            }
+            f * irradiance * to_light.dot(v.sp.ns).abs()
+        }
+    }
+}
+
+/// Light from one surface VPL at an eye vertex: f_x · G · f_y · Φ, G clamped to `g_bound`.
+pub fn illuminate_surface(scene: &Scene, v: &EyeVertex, vpl: &SurfaceVpl, g_bound: f32, rays: &mut u64) -> Vec3 {
+    let d = vpl.sp.p - v.sp.p;
+    let dist2 = d.length_squared();
+    if dist2 <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let wi = d / dist2.sqrt();
+    let f_x = v.diffuse_response(scene, wi);
+    if f_x.max_element() <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let f_y = vpl_response(scene, vpl, -wi);
+    if f_y.max_element() <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let g = (wi.dot(v.sp.ns).abs() * wi.dot(vpl.sp.ns).abs() / dist2).min(g_bound);
+    *rays += 1;
+    if scene.occluded(&v.sp, vpl.sp.p, vpl.sp.ng) {
+        return Vec3::ZERO;
+    }
+    f_x * f_y * vpl.flux * g
+}
+
+/// The VPL's diffuse-layer BSDF for light leaving towards unit `wo` (world).
+pub fn vpl_response(scene: &Scene, vpl: &SurfaceVpl, wo: Vec3) -> Vec3 {
+    let material = spectral::at_wavelength(scene.material(&vpl.sp), &vpl.spectrum);
+    let frame = Frame::from_normal(vpl.sp.ns);
+    let (lo, li) = (frame.to_local(wo), frame.to_local(vpl.w_in));
+    if (lo.z > 0.0) != (wo.dot(vpl.sp.ng) > 0.0) {
+        return Vec3::ZERO;
+    }
+    material.eval_filtered(lo, li, LayerFilter::Diffuse)
+}
