@@ -55,6 +55,11 @@ pub struct Scene {
     pub materials: Vec<Material>,
     pub emitters: Emitters,
     pub camera: Camera,
+    /// Triangles whose material has a specular layer (κ above the threshold): the only
+    /// geometry caustic photons and projection maps care about.
+    pub specular_prims: Vec<u32>,
+    /// Some material is dispersive and used by a triangle (lazy spectral work is needed).
+    pub has_dispersion: bool,
     /// Centre and radius of a sphere bounding all geometry (for distant lights).
     pub bounds_center: Vec3,
     pub bounds_radius: f32,
@@ -94,7 +99,12 @@ impl Scene {
         let (bounds_center, bounds_radius) = bounding_sphere(&tris);
         let camera = Camera::new(&desc.camera)?;
         let emitters = Emitters::build(&tris, &desc.material_ids, &desc.materials, &desc.lights, desc.world, bounds_center, bounds_radius)?;
+        let is_specular: Vec<bool> = desc.materials.iter().map(|m| m.layers().any(|l| l.is_specular())).collect();
+        let specular_prims = desc.material_ids.iter().enumerate().filter(|(_, &m)| is_specular[m as usize]).map(|(i, _)| i as u32).collect();
+        let has_dispersion = desc.material_ids.iter().any(|&m| desc.materials[m as usize].dispersion > 0.0);
         Ok(Scene {
+            specular_prims,
+            has_dispersion,
             accel: Accel::build(tris),
             shading_normals,
             material_ids: desc.material_ids,
