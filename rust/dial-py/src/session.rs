@@ -1,6 +1,8 @@
 //! `dial_core.Session`: starts the core's render thread, polls its image and stats, stops it.
 use crate::scene::Scene;
 use crate::{detached, to_py_err, InternalError};
+use dial::integrator::dial::DialSettings;
+use dial::integrator::Technique;
 use dial::{IntegratorKind, RenderSettings};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -15,18 +17,38 @@ pub struct Session {
 #[pymethods]
 impl Session {
     #[new]
-    #[pyo3(signature = (scene, width, height, integrator="path", seed=0, max_passes=64, time_limit=0.0, threads=0, max_bounces=12))]
+    #[pyo3(signature = (scene, width, height, integrator="dial", seed=0, max_passes=64, time_limit=0.0, threads=0, max_bounces=12,
+                        vpl_paths=16, photons=100_000, clamp_distance=0.02, bias_compensation=false, culling=true,
+                        projection_maps=true, technique_passes=false))]
     #[allow(clippy::too_many_arguments)]
-    fn new(scene: &Scene, width: u32, height: u32, integrator: &str, seed: u64, max_passes: u32, time_limit: f64, threads: usize, max_bounces: u32) -> PyResult<Session> {
+    fn new(
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        integrator: &str,
+        seed: u64,
+        max_passes: u32,
+        time_limit: f64,
+        threads: usize,
+        max_bounces: u32,
+        vpl_paths: u32,
+        photons: u32,
+        clamp_distance: f32,
+        bias_compensation: bool,
+        culling: bool,
+        projection_maps: bool,
+        technique_passes: bool,
+    ) -> PyResult<Session> {
+        let dial = DialSettings { vpl_paths, photons, clamp_distance, bias_compensation, culling, projection_maps, ..DialSettings::default() };
         let settings = RenderSettings {
-            width,
-            height,
-            integrator: IntegratorKind::parse(integrator).map_err(to_py_err)?,
             seed,
             max_passes,
             time_limit,
             threads,
             max_bounces,
+            dial,
+            technique_passes,
+            ..RenderSettings::new(width, height, IntegratorKind::parse(integrator).map_err(to_py_err)?)
         };
         Ok(Session { inner: dial::Session::new(scene.inner.clone(), settings).map_err(to_py_err)? })
     }
@@ -55,9 +77,37 @@ impl Session {
         Ok(PyArray1::from_vec(py, pixels).reshape([h, w, 4])?.into_any())
     }
 
+    /// One technique's part of the image ("direct", "vpl", "specular", "caustic"), like
+    /// image(); None unless the session was made with technique_passes=True.
+    fn technique_image<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let technique = Technique::ALL
+            .into_iter()
+            .find(|t| t.name() == name)
+            .ok_or_else(|| crate::InvalidSettingsError::new_err(format!("unknown technique '{name}' (direct, vpl, specular, caustic)")))?;
+        let s = self.inner.settings();
+        let (h, w) = (s.height as usize, s.width as usize);
+        match py.detach(|| self.inner.technique_rgba(technique)) {
+            Some(pixels) => Ok(Some(PyArray1::from_vec(py, pixels).reshape([h, w, 4])?.into_any())),
+            None => Ok(None),
+        }
+    }
+
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = self.inner.stats();
+        let t = s.totals;
+        let passes = s.passes.max(1) as f64;
+        let techniques = PyDict::new(py);
+        techniques.set_item("eye_paths", t.eye_seconds)?;
+        techniques.set_item("vpl", t.vpl_seconds)?;
+        techniques.set_item("caustic", t.caustic_seconds)?;
+        techniques.set_item("bias_compensation", t.compensation_seconds)?;
+        set_technique_flags(&techniques, &t)?;
         let d = PyDict::new(py);
+        d.set_item("techniques", techniques)?;
+        d.set_item("vpls_stored_per_pass", t.vpls_stored as f64 / passes)?;
+        d.set_item("vpls_kept_per_pass", t.vpls_kept as f64 / passes)?;
+        d.set_item("photons_emitted", t.photons_emitted)?;
+        d.set_item("photons_traced", t.photons_traced)?;
         d.set_item("passes", s.passes)?;
         d.set_item("seconds_per_pass", s.seconds_per_pass)?;
         d.set_item("rays_per_second", s.rays_per_second)?;
@@ -67,6 +117,14 @@ impl Session {
         d.set_item("rejected_samples", s.rejected_samples)?;
         Ok(d)
     }
+}
+
+/// Which optional techniques ran at all ("model only what the scene requires").
+fn set_technique_flags(d: &Bound<'_, PyDict>, t: &dial::integrator::PassStats) -> PyResult<()> {
+    d.set_item("caustics_ran", t.caustics_ran)?;
+    d.set_item("spectral_ran", t.spectral_ran)?;
+    d.set_item("bias_compensation_ran", t.compensation_ran)?;
+    Ok(())
 }
 
 /// Panics inside Rust (with the GIL released) so tests can check it surfaces as InternalError.

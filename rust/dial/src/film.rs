@@ -9,6 +9,9 @@ pub struct Film {
     /// Sums of even (index 0) and odd (index 1) passes, RGB per pixel, top row first.
     sums: [Vec<Vec3>; 2],
     passes: [u32; 2],
+    /// Sums of each technique's part (`Technique::ALL` order), only when render passes per
+    /// technique were asked for.
+    techniques: Option<[Vec<Vec3>; 4]>,
     /// Samples the integrator returned non-finite, replaced by zero (should stay 0).
     pub rejected_samples: u64,
 }
@@ -16,7 +19,38 @@ pub struct Film {
 impl Film {
     pub fn new(width: u32, height: u32) -> Film {
         let n = width as usize * height as usize;
-        Film { width, height, sums: [vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]], passes: [0, 0], rejected_samples: 0 }
+        Film { width, height, sums: [vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]], passes: [0, 0], techniques: None, rejected_samples: 0 }
+    }
+
+    /// A film that also averages each technique's part.
+    pub fn with_techniques(width: u32, height: u32) -> Film {
+        let n = width as usize * height as usize;
+        Film { techniques: Some(std::array::from_fn(|_| vec![Vec3::ZERO; n])), ..Film::new(width, height) }
+    }
+
+    pub fn has_techniques(&self) -> bool {
+        self.techniques.is_some()
+    }
+
+    /// Adds a pass and its technique parts (when this film keeps them).
+    pub fn add_pass_output(&mut self, out: &crate::integrator::PassOutput) {
+        if let (Some(sums), Some(parts)) = (&mut self.techniques, &out.techniques) {
+            for (sum, part) in sums.iter_mut().zip(parts) {
+                for (s, &e) in sum.iter_mut().zip(part) {
+                    if e.is_finite() {
+                        *s += e.max(Vec3::ZERO);
+                    }
+                }
+            }
+        }
+        self.add_pass(&out.combined);
+    }
+
+    /// The average of one technique's part, RGBA like `rgba` (None without technique passes).
+    pub fn technique_rgba(&self, technique: crate::integrator::Technique) -> Option<Vec<f32>> {
+        let sums = self.techniques.as_ref()?;
+        let n = self.pass_count().max(1) as f32;
+        Some(sums[technique as usize].iter().flat_map(|c| [c.x / n, c.y / n, c.z / n, 1.0]).collect())
     }
 
     pub fn width(&self) -> u32 {

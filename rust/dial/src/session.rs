@@ -4,9 +4,9 @@
 //! unwinding into the host.
 use crate::error::{DialError, Result};
 use crate::film::Film;
-use crate::integrator::{render_pass, IntegratorKind, PassContext};
+use crate::integrator::dial::DialSettings;
+use crate::integrator::{render_pass, IntegratorKind, PassContext, PassOutput, PassStats, Technique};
 use crate::scene::Scene;
-use glam::Vec3;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -25,9 +25,18 @@ pub struct RenderSettings {
     /// Worker threads; 0: all cores.
     pub threads: usize,
     pub max_bounces: u32,
+    /// The `dial` integrator's settings.
+    pub dial: DialSettings,
+    /// Keep a render pass per technique (direct, VPL, specular gathering, caustic).
+    pub technique_passes: bool,
 }
 
 impl RenderSettings {
+    /// Defaults for a `width` × `height` render with `integrator`.
+    pub fn new(width: u32, height: u32, integrator: IntegratorKind) -> RenderSettings {
+        RenderSettings { width, height, integrator, seed: 0, max_passes: 64, time_limit: 0.0, threads: 0, max_bounces: 12, dial: DialSettings::default(), technique_passes: false }
+    }
+
     pub fn validate(&self) -> Result<()> {
         let bad = |m: String| Err(DialError::InvalidSettings(m));
         if self.width == 0 || self.height == 0 || self.width > 65536 || self.height > 65536 {
@@ -45,7 +54,7 @@ impl RenderSettings {
         if self.max_bounces > 1024 {
             return bad(format!("max bounces {} is absurd (at most 1024)", self.max_bounces));
         }
-        Ok(())
+        self.dial.validate()
     }
 }
 
@@ -58,6 +67,8 @@ pub struct SessionStats {
     pub running: bool,
     pub error: Option<String>,
     pub rejected_samples: u64,
+    /// Totals over the passes so far (for `dial`: which techniques ran, their time, VPLs kept).
+    pub totals: PassStats,
 }
 
 struct Shared {
@@ -77,7 +88,11 @@ impl Session {
     pub fn new(scene: Arc<Scene>, settings: RenderSettings) -> Result<Session> {
         settings.validate()?;
         let shared = Arc::new(Shared {
-            film: Mutex::new(Film::new(settings.width, settings.height)),
+            film: Mutex::new(if settings.technique_passes {
+                Film::with_techniques(settings.width, settings.height)
+            } else {
+                Film::new(settings.width, settings.height)
+            }),
             stats: Mutex::new(SessionStats::default()),
             stop: AtomicBool::new(false),
         });
@@ -140,6 +155,10 @@ impl Session {
         self.shared.film.lock().unwrap_or_else(|e| e.into_inner()).rgba()
     }
 
+    pub fn technique_rgba(&self, technique: Technique) -> Option<Vec<f32>> {
+        self.shared.film.lock().unwrap_or_else(|e| e.into_inner()).technique_rgba(technique)
+    }
+
     pub fn with_film<R>(&self, f: impl FnOnce(&Film) -> R) -> R {
         f(&self.shared.film.lock().unwrap_or_else(|e| e.into_inner()))
     }
@@ -160,8 +179,8 @@ impl Drop for Session {
 
 fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
     let start = Instant::now();
-    let mut estimates = vec![Vec3::ZERO; settings.width as usize * settings.height as usize];
-    let mut total_rays = 0u64;
+    let mut output = PassOutput::new(settings.width as usize * settings.height as usize, settings.technique_passes);
+    let mut totals = PassStats::default();
     let mut pass = 0u32;
     loop {
         if shared.stop.load(Ordering::SeqCst) || (settings.max_passes > 0 && pass >= settings.max_passes) {
@@ -170,11 +189,19 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
         if settings.time_limit > 0.0 && start.elapsed().as_secs_f64() >= settings.time_limit {
             break;
         }
-        let ctx = PassContext { width: settings.width, height: settings.height, seed: settings.seed, pass: pass as u64, max_bounces: settings.max_bounces };
-        total_rays += render_pass(settings.integrator, scene, &ctx, &mut estimates);
+        let ctx = PassContext {
+            width: settings.width,
+            height: settings.height,
+            seed: settings.seed,
+            pass: pass as u64,
+            max_bounces: settings.max_bounces,
+            dial: settings.dial,
+        };
+        let stats = render_pass(settings.integrator, scene, &ctx, &mut output);
+        accumulate(&mut totals, &stats);
         let rejected = {
             let mut film = shared.film.lock().unwrap_or_else(|e| e.into_inner());
-            film.add_pass(&estimates);
+            film.add_pass_output(&output);
             film.rejected_samples
         };
         pass += 1;
@@ -183,9 +210,25 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
         stats.passes = pass;
         stats.elapsed = elapsed;
         stats.seconds_per_pass = elapsed / pass as f64;
-        stats.rays_per_second = total_rays as f64 / elapsed.max(1e-9);
+        stats.rays_per_second = totals.rays as f64 / elapsed.max(1e-9);
         stats.rejected_samples = rejected;
+        stats.totals = totals;
     }
+}
+
+fn accumulate(totals: &mut PassStats, pass: &PassStats) {
+    totals.rays += pass.rays;
+    totals.eye_seconds += pass.eye_seconds;
+    totals.vpl_seconds += pass.vpl_seconds;
+    totals.caustic_seconds += pass.caustic_seconds;
+    totals.compensation_seconds += pass.compensation_seconds;
+    totals.vpls_stored += pass.vpls_stored;
+    totals.vpls_kept += pass.vpls_kept;
+    totals.photons_emitted += pass.photons_emitted;
+    totals.photons_traced += pass.photons_traced;
+    totals.caustics_ran |= pass.caustics_ran;
+    totals.spectral_ran |= pass.spectral_ran;
+    totals.compensation_ran |= pass.compensation_ran;
 }
 
 fn panic_message(payload: &Box<dyn std::any::Any + Send>) -> String {

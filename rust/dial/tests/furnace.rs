@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 fn render(desc: dial::SceneDesc, passes: u32, size: u32, threads: usize, max_bounces: u32) -> Session {
     let scene = Arc::new(Scene::build(desc).unwrap());
-    let settings = RenderSettings { width: size, height: size, integrator: IntegratorKind::Path, seed: 7, max_passes: passes, time_limit: 0.0, threads, max_bounces };
+    let settings = RenderSettings { seed: 7, max_passes: passes, threads, max_bounces, ..RenderSettings::new(size, size, IntegratorKind::Path) };
     let mut s = Session::new(scene, settings).unwrap();
     s.start().unwrap();
     assert!(s.wait(None).unwrap());

@@ -8,11 +8,12 @@
 use super::PassContext;
 use crate::accel::Ray;
 use crate::camera::ViewPlane;
-use crate::material::LayerKind;
+use crate::material::{LayerKind, Material};
 use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
 use crate::math::{max_component, Frame, Sampler};
 use crate::scene::Scene;
+use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
@@ -54,6 +55,7 @@ pub fn li(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: 
     let emitters = &scene.emitters;
     let mut radiance = Vec3::ZERO;
     let mut beta = Vec3::ONE;
+    let mut spectrum = PathSpectrum::default();
     let mut prev: Option<Previous> = None;
     for depth in 0..=max_bounces + 1 {
         *rays += 1;
@@ -76,7 +78,7 @@ pub fn li(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: 
             }
             break;
         };
-        let material = scene.material(&sp);
+        let material = spectral::resolve(scene.material(&sp), &mut spectrum, &mut beta, s.next_f32());
         if material.is_emissive() {
             let w = match (&prev, emitters.triangle_light(sp.prim)) {
                 (Some(p), Some(light)) => mis(emitters.pdf_li_triangle(light, p.p, sp.p)),
@@ -88,13 +90,13 @@ pub fn li(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: 
             break;
         }
         let wo_world = -ray.dir.normalize();
-        let sp = sp.facing(wo_world, material);
+        let sp = sp.facing(wo_world, &material);
         let frame = Frame::from_normal(sp.ns);
         let wo = frame.to_local(wo_world);
         if !same_side(wo_world, sp.ng, sp.ns) {
             break;
         }
-        radiance += beta * next_event(scene, &sp, &frame, wo, s, rays);
+        radiance += beta * next_event(scene, &material, &sp, &frame, wo, s, rays);
 
         let Some(bs) = material.sample(wo, s.next_f32(), s.next_2d()) else { break };
         let wi_world = frame.to_world(bs.wi);
@@ -122,14 +124,13 @@ fn same_side(w: Vec3, ng: Vec3, ns: Vec3) -> bool {
 }
 
 /// One light sample from the surface point, MIS-weighted against BSDF sampling.
-fn next_event(scene: &Scene, sp: &crate::scene::SurfacePoint, frame: &Frame, wo: Vec3, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+fn next_event(scene: &Scene, material: &Material, sp: &crate::scene::SurfacePoint, frame: &Frame, wo: Vec3, s: &mut Sampler, rays: &mut u64) -> Vec3 {
     let u_select = s.next_f32();
     let u = s.next_2d();
     let Some(ls) = scene.emitters.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };
     if !same_side(ls.wi, sp.ng, sp.ns) {
         return Vec3::ZERO;
     }
-    let material = scene.material(sp);
     let wi = frame.to_local(ls.wi);
     let f = material.eval(wo, wi) * wi.z.abs();
     if f.max_element() <= 0.0 {

@@ -65,7 +65,10 @@ pub struct SurfaceVpl {
 
 #[derive(Default)]
 pub struct Vpls {
+    /// Each a whole estimate of the emitters (the pass's average is 1/paths of their sum).
     pub primaries: Vec<PrimaryVpl>,
+    /// Light paths started this pass (failed ones included), the primaries' divisor.
+    pub paths: u32,
     pub surface: Vec<SurfaceVpl>,
     pub rays: u64,
 }
@@ -168,7 +171,7 @@ pub fn scatter_particle(material: &Material, sp: &SurfacePoint, w_in: Vec3, filt
 
 /// Traces the pass's light paths: primary VPLs and the VPLs their walks store.
 pub fn generate(scene: &Scene, seed: u64, pass: u64, paths: u32, max_bounces: u32) -> Vpls {
-    let mut out = Vpls::default();
+    let mut out = Vpls { paths, ..Vpls::default() };
     let scale = 1.0 / paths.max(1) as f32;
     for i in 0..paths {
         let mut s = Sampler::new(seed, pass, Purpose::LightPath, i as u64);
@@ -210,9 +213,11 @@ pub fn generate(scene: &Scene, seed: u64, pass: u64, paths: u32, max_bounces: u3
 /// Stochastic culling (Section 5.1) with an acceptance probability, so that it adds no bias:
 /// each surface VPL is tested for visibility from `probes` (eye vertices chosen by a Halton
 /// sequence over the image plane); a VPL seen by k of the n probes is kept with probability
-/// a = max(k/n, `min_acceptance`) and its flux divided by a. E[kept flux] = flux: unbiased
-/// for any a > 0; VPLs no probe sees survive with the floor probability, so light through a
-/// keyhole the probes missed still arrives, just with more noise. Returns the rays traced.
+/// a = clamp(k / (n · FULLY_SEEN), `min_acceptance`, 1) and its flux divided by a.
+/// E[kept flux] = a · flux / a = flux: unbiased for any a > 0. VPLs seen by a quarter of the
+/// probes or more are always kept (no added noise where a VPL matters to much of the image);
+/// VPLs no probe sees survive with the floor probability, so light through a keyhole the
+/// probes missed still arrives, just with more noise. Returns the rays traced.
 pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance: f32, seed: u64, pass: u64) -> u64 {
     if probes.is_empty() {
         return 0;
@@ -231,7 +236,7 @@ pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance
                 seen += 1;
             }
         }
-        let accept = (seen as f32 / probes.len() as f32).max(min_acceptance);
+        let accept = (seen as f32 / (probes.len() as f32 * FULLY_SEEN)).clamp(min_acceptance, 1.0);
         let keep = s.next_f32() < accept;
         if keep {
             vpl.flux /= accept;
@@ -240,6 +245,9 @@ pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance
     });
     rays
 }
+
+/// The share of the probes from which on a VPL is always kept.
+const FULLY_SEEN: f32 = 0.25;
 
 /// Light from one primary VPL at an eye vertex (throughput and diffuse BSDF included).
 pub fn illuminate_primary(scene: &Scene, v: &EyeVertex, vpl: &PrimaryVpl, g_bound: f32, u: Vec2, rays: &mut u64) -> Vec3 {
@@ -273,8 +281,10 @@ pub fn illuminate_primary(scene: &Scene, v: &EyeVertex, vpl: &PrimaryVpl, g_boun
             if mask <= 0.0 || f.max_element() <= 0.0 {
                 return Vec3::ZERO;
             }
+            // Not clamped: a point light's 1/d² has no VPL splotch to hide, and no surface a
+            // compensation ray could find to give the clamped energy back.
             let falloff = if soft { dist2 + radius * radius } else { dist2 };
-            let g = (wi.dot(v.sp.ns).abs() / falloff).min(g_bound);
+            let g = wi.dot(v.sp.ns).abs() / falloff;
             // Visibility to a point of the disc the light shows the vertex: soft shadows in
             // the mean over passes.
             let target = if radius > 0.0 {

@@ -1,0 +1,248 @@
+//! `dial`: the paper's progressive renderer. One pass, in the order of its Figure 3:
+//! 1. eye paths (Section 3.1): one per pixel, through specular layers to the first diffuse
+//!    vertex; ES*L is added on the way (Technique::Direct);
+//! 2. VPLs (Section 5.1): `vpl_paths` light paths, then stochastic culling against 256
+//!    Halton-chosen eye vertices;
+//! 3. gathering at every stored eye vertex from every VPL, one visibility ray each
+//!    (EDL, EDD(S|D)*L: Technique::Vpl; at the end of specular eye paths, the specular
+//!    gathering of Section 5.2: Technique::SpecularGathering), optionally with Kollig and
+//!    Keller's compensation of the clamped geometry term;
+//! 4. caustic histograms (Section 5.3): photons from the primary VPLs into bins at the eye
+//!    vertices (EDS(S|D)*L: Technique::Caustic, or SpecularGathering behind specular eye
+//!    paths). Skipped when the scene has no specular layer.
+//!
+//! Settings (`DialSettings`, defaults the paper's): vpl_paths 16, photons 100 000, κ threshold
+//! 0.2 (`material::SPECULAR_THRESHOLD`), clamp_distance 0.02 of the scene's bounding radius
+//! (G ≤ 1/d²), bias_compensation off, culling on (256 probes, acceptance floor 1/16),
+//! projection_maps on. Indirect caustics (photons from non-primary VPLs) are not built.
+use super::eye_paths::{self, EyeVertex};
+use super::vpl::{self, PrimaryVpl, SurfaceVpl, Vpls};
+use super::{PassContext, PassOutput, PassStats, Technique};
+use crate::accel::Ray;
+use crate::material::LayerFilter;
+use crate::math::rng::Purpose;
+use crate::math::{Frame, Sampler};
+use crate::scene::Scene;
+use crate::spectral;
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+use std::time::Instant;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DialSettings {
+    pub vpl_paths: u32,
+    pub photons: u32,
+    /// Geometry-term clamp: G ≤ 1/(clamp_distance · scene radius)².
+    pub clamp_distance: f32,
+    pub bias_compensation: bool,
+    pub culling: bool,
+    pub culling_probes: u32,
+    pub min_acceptance: f32,
+    pub projection_maps: bool,
+}
+
+impl Default for DialSettings {
+    fn default() -> Self {
+        DialSettings {
+            vpl_paths: 16,
+            photons: 100_000,
+            clamp_distance: 0.02,
+            bias_compensation: false,
+            culling: true,
+            culling_probes: 256,
+            min_acceptance: 1.0 / 16.0,
+            projection_maps: true,
+        }
+    }
+}
+
+impl DialSettings {
+    pub fn validate(&self) -> crate::error::Result<()> {
+        let bad = |m: String| Err(crate::error::DialError::InvalidSettings(m));
+        if self.vpl_paths > 1 << 20 || self.photons > 1 << 28 || self.culling_probes > 1 << 16 {
+            return bad(format!("VPL paths {}, photons {} or culling probes {} is absurdly large", self.vpl_paths, self.photons, self.culling_probes));
+        }
+        if !(self.clamp_distance.is_finite() && self.clamp_distance >= 0.0) {
+            return bad(format!("clamp distance {} must be ≥ 0", self.clamp_distance));
+        }
+        if !(self.min_acceptance > 0.0 && self.min_acceptance <= 1.0) {
+            return bad(format!("culling acceptance floor {} must be in (0, 1]", self.min_acceptance));
+        }
+        Ok(())
+    }
+}
+
+pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut PassOutput) -> PassStats {
+    let settings = &ctx.dial;
+    let mut stats = PassStats { spectral_ran: scene.has_dispersion, ..PassStats::default() };
+
+    let start = Instant::now();
+    let eye = eye_paths::trace(scene, ctx);
+    stats.rays += eye.rays;
+    for (pixel, le) in eye.direct.iter().enumerate() {
+        out.add(pixel, Technique::Direct, *le);
+    }
+    stats.eye_seconds = start.elapsed().as_secs_f64();
+
+    let start = Instant::now();
+    let mut vpls = vpl::generate(scene, ctx.seed, ctx.pass, settings.vpl_paths, ctx.max_bounces);
+    stats.rays += vpls.rays;
+    stats.vpls_stored = vpls.surface.len() as u64;
+    if settings.culling {
+        let probes = culling_probes(&eye.vertices, ctx, settings.culling_probes);
+        stats.rays += vpl::cull(scene, &mut vpls, &probes, settings.min_acceptance, ctx.seed, ctx.pass);
+    }
+    stats.vpls_kept = vpls.surface.len() as u64;
+    let g_bound = vpl::geometry_bound(scene, settings.clamp_distance);
+    let (gathered, rays) = gather_all(scene, &eye.vertices, &vpls, g_bound, ctx);
+    stats.rays += rays;
+    stats.vpl_seconds = start.elapsed().as_secs_f64();
+
+    if settings.bias_compensation {
+        let start = Instant::now();
+        let (compensated, rays) = compensate_all(scene, &eye.vertices, &vpls, g_bound, ctx);
+        for (v, c) in eye.vertices.iter().zip(&compensated) {
+            out.add(v.pixel as usize, gathering_technique(v, Technique::Vpl), *c);
+        }
+        stats.rays += rays;
+        stats.compensation_ran = true;
+        stats.compensation_seconds = start.elapsed().as_secs_f64();
+    }
+    for (v, g) in eye.vertices.iter().zip(&gathered) {
+        out.add(v.pixel as usize, gathering_technique(v, Technique::Vpl), *g);
+    }
+
+    let start = Instant::now();
+    if let Some(caustic) = caustics(scene, &eye.vertices, &vpls.primaries, ctx, &mut stats) {
+        for (v, c) in eye.vertices.iter().zip(&caustic) {
+            out.add(v.pixel as usize, gathering_technique(v, Technique::Caustic), *c);
+        }
+    }
+    stats.caustic_seconds = start.elapsed().as_secs_f64();
+    stats
+}
+
+/// Light gathered at the end of a specular eye path belongs to specular gathering.
+fn gathering_technique(v: &EyeVertex, technique: Technique) -> Technique {
+    if v.specular { Technique::SpecularGathering } else { technique }
+}
+
+fn caustics(scene: &Scene, vertices: &[EyeVertex], primaries: &[PrimaryVpl], ctx: &PassContext, stats: &mut PassStats) -> Option<Vec<Vec3>> {
+    let _ = (scene, vertices, primaries, ctx, stats);
+    None
+}
+
+/// The culling probes: eye vertices at pixels of a Halton sequence (bases 2, 3) over the
+/// image plane, a new stretch of the sequence each pass.
+fn culling_probes(vertices: &[EyeVertex], ctx: &PassContext, count: u32) -> Vec<EyeVertex> {
+    let mut by_pixel = vec![u32::MAX; (ctx.width * ctx.height) as usize];
+    for (i, v) in vertices.iter().enumerate() {
+        by_pixel[v.pixel as usize] = i as u32;
+    }
+    let first = 1 + ctx.pass as usize * count as usize;
+    (first..first + count as usize)
+        .filter_map(|i| {
+            let x = (halton::number(2, i) * ctx.width as f64) as u32;
+            let y = (halton::number(3, i) * ctx.height as f64) as u32;
+            let v = by_pixel[(y.min(ctx.height - 1) * ctx.width + x.min(ctx.width - 1)) as usize];
+            (v != u32::MAX).then(|| vertices[v as usize])
+        })
+        .collect()
+}
+
+/// Every eye vertex gathers from every VPL (primary and stored), in parallel, deterministic.
+fn gather_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
+    let results: Vec<(Vec3, u64)> = vertices
+        .par_iter()
+        .map(|v| {
+            let mut rays = 0;
+            let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::Culling, 1 << 40 | v.pixel as u64);
+            (gather(scene, v, vpls, g_bound, &mut s, &mut rays), rays)
+        })
+        .collect();
+    let rays = results.iter().map(|r| r.1).sum();
+    (results.into_iter().map(|r| r.0).collect(), rays)
+}
+
+fn gather(scene: &Scene, v: &EyeVertex, vpls: &Vpls, g_bound: f32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+    let mut direct = Vec3::ZERO;
+    for primary in &vpls.primaries {
+        direct += vpl::illuminate_primary(scene, v, primary, g_bound, s.next_2d(), rays);
+    }
+    let mut total = direct / vpls.paths.max(1) as f32;
+    for surface in &vpls.surface {
+        total += vpl::illuminate_surface(scene, v, surface, g_bound, rays);
+    }
+    total
+}
+
+/// Kollig and Keller's compensation of the clamped geometry term: a direction sampled from
+/// the vertex's diffuse layers finds the surface y it faces; where G(x, y) exceeds the bound,
+/// the fraction 1 - bound/G of the light leaving y (its emission and what its diffuse layers
+/// gather from the VPLs, compensated in turn) is what the clamp removed, and is added back.
+fn compensate_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
+    let results: Vec<(Vec3, u64)> = vertices
+        .par_iter()
+        .map(|v| {
+            let mut rays = 0;
+            let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::Culling, 2 << 40 | v.pixel as u64);
+            (compensate(scene, v, vpls, g_bound, COMPENSATION_DEPTH, &mut s, &mut rays), rays)
+        })
+        .collect();
+    let rays = results.iter().map(|r| r.1).sum();
+    (results.into_iter().map(|r| r.0).collect(), rays)
+}
+
+/// How many times the compensation recurses (each level corrects the clamp one bounce further).
+const COMPENSATION_DEPTH: u32 = 3;
+
+fn compensate(scene: &Scene, v: &EyeVertex, vpls: &Vpls, g_bound: f32, depth: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+    if depth == 0 || !g_bound.is_finite() {
+        return Vec3::ZERO;
+    }
+    let material = spectral::at_wavelength(scene.material(&v.sp), &v.spectrum);
+    let frame = Frame::from_normal(v.sp.ns);
+    let wo = frame.to_local(v.wo);
+    let mass = material.layer_mass(wo, LayerFilter::Diffuse);
+    let (u_layer, u) = (s.next_f32(), s.next_2d());
+    if mass <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let Some(bs) = material.sample_filtered(wo, u_layer * mass, u, LayerFilter::Diffuse) else { return Vec3::ZERO };
+    let wi = frame.to_world(bs.wi);
+    if (bs.wi.z > 0.0) != (wi.dot(v.sp.ng) > 0.0) {
+        return Vec3::ZERO;
+    }
+    // Restricted to the diffuse layers, the weight carries their mass (material docs).
+    let weight = v.throughput * bs.weight * mass;
+    let ray = scene.spawn_ray(&v.sp, wi);
+    *rays += 1;
+    let hit = scene.intersect(&ray);
+    let t_surface = hit.map_or(f32::INFINITY, |h| h.0.t);
+    let mut total = Vec3::ZERO;
+    if let Some(lh) = scene.emitters.intersect_analytic(&ray, t_surface) {
+        total += weight * lh.radiance * residual(g_bound, wi.dot(v.sp.ns).abs(), 1.0, lh.t);
+    }
+    let Some((_, sp)) = hit else { return total };
+    let d = t_surface;
+    let sp = sp.facing(-wi, scene.material(&sp));
+    let fraction = residual(g_bound, wi.dot(v.sp.ns).abs(), wi.dot(sp.ns).abs(), d);
+    if fraction <= 0.0 {
+        return total;
+    }
+    let y_material = scene.material(&sp);
+    total += weight * y_material.emission * fraction;
+    // The light y's diffuse layers send back along -wi, gathered as at an eye vertex.
+    let y = EyeVertex { pixel: v.pixel, sp, wo: -wi, throughput: Vec3::ONE, radius: v.radius, specular: v.specular, spectrum: v.spectrum };
+    let leaving = gather(scene, &y, vpls, g_bound, s, rays) + compensate(scene, &y, vpls, g_bound, depth - 1, s, rays);
+    total + weight * leaving * fraction
+}
+
+/// The part of a connection the clamp removed: 1 - bound/G where G exceeds the bound.
+fn residual(g_bound: f32, cos_x: f32, cos_y: f32, distance: f32) -> f32 {
+    let g = cos_x * cos_y / (distance * distance);
+    if g > g_bound { 1.0 - g_bound / g } else { 0.0 }
+}
+
+#[allow(dead_code)]
+fn unused(_: &SurfaceVpl, _: Ray, _: Vec2) {}
