@@ -34,6 +34,9 @@ class DialRenderEngine(bpy.types.RenderEngine):
     def render(self, depsgraph):
         engine.render_final(self, depsgraph)
 
+    def update_render_passes(self, scene=None, renderlayer=None):
+        engine.register_render_passes(self, scene, renderlayer)
+
 
 def is_registered():
     return bool(getattr(DialRenderEngine, "is_registered", False))

@@ -1,13 +1,21 @@
 """``dial render``: render a .blend headlessly through the same RenderEngine as F12.
 
     dial render FILE.blend --output OUT.{exr,png,npy} [--passes N] [--time-limit S]
-                [--integrator path] [--resolution WxH] [--seed K] [--frame F]
+                [--integrator dial|path] [--resolution WxH] [--seed K] [--frame F]
                 [--scene NAME] [--threads N]
+                [--vpl-paths N] [--photons N] [--clamp-distance F]
+                [--[no-]bias-compensation] [--[no-]culling] [--[no-]projection-maps]
+                [--[no-]technique-passes]
     dial render --factory-startup --output OUT.png      # Blender's default cube scene
 
+Options left out keep the file's settings (for a file that never changed them: the dial
+integrator with the paper's defaults).
 .npy is the engine's own linear float32 H x W x 3 scene-referred RGB, top row first.
 .exr (32-bit float, linear) and .png (8-bit RGB, through the scene's view transform) are
 written by Blender's image pipeline (``bpy.ops.render.render(write_still=True)``).
+With technique passes (dial integrator): OUT.npy plus OUT.direct.npy, OUT.vpl.npy,
+OUT.specular.npy, OUT.caustic.npy (they sum to OUT.npy); or one multilayer OUT.exr holding
+Combined and the passes "Dial Direct", "Dial VPL", "Dial Specular Gathering", "Dial Caustic".
 Exit status: 0 on success, 1 when the render failed, 2 for bad arguments or input files.
 """
 
@@ -19,6 +27,11 @@ import sys
 OUTPUT_FORMATS = {".exr": "OPEN_EXR", ".png": "PNG", ".npy": None}
 RESOLUTION_PATTERN = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
 MAX_RESOLUTION = 65536
+MAX_VPL_PATHS = 1 << 20  # the core's limits (DialSettings::validate), also the properties' max
+MAX_PHOTONS = 1 << 28
+# Attributes of scene.dial set from the light transport options (argparse dest = attribute).
+TRANSPORT_OPTIONS = ("vpl_paths", "photons", "clamp_distance", "bias_compensation", "culling", "projection_maps",
+                     "technique_passes")
 
 
 class UsageError(Exception):
@@ -62,12 +75,38 @@ def build_parser():
     )
     render.add_argument("--passes", type=int, metavar="N", help="number of passes (0 = no pass limit)")
     render.add_argument("--time-limit", type=float, metavar="S", help="time limit in seconds (0 = none)")
-    render.add_argument("--integrator", metavar="NAME", help="integrator: " + ", ".join(_integrator_ids()))
+    render.add_argument(
+        "--integrator",
+        metavar="NAME",
+        help="integrator: " + ", ".join(_integrator_ids()) + " (default: the file's, dial unless it chose another)",
+    )
     render.add_argument("--resolution", metavar="WxH", help="render size in pixels (percentage set to 100)")
     render.add_argument("--seed", type=int, metavar="K", help="random seed")
     render.add_argument("--frame", type=int, metavar="F", help="frame to render")
     render.add_argument("--scene", metavar="NAME", help="scene to render (default: the file's active scene)")
     render.add_argument("--threads", type=int, metavar="N", help="render threads (default: all cores)")
+    transport = render.add_argument_group("light transport of the dial integrator (default: the file's settings)")
+    transport.add_argument("--vpl-paths", type=int, metavar="N", help="VPL light paths per pass (paper: 16)")
+    transport.add_argument("--photons", type=int, metavar="N", help="caustic photons per pass (paper: 100000)")
+    transport.add_argument(
+        "--clamp-distance",
+        type=float,
+        metavar="F",
+        help="geometry-term clamp distance as a fraction of the scene's bounding radius (paper: 0.02; 0 = none)",
+    )
+    transport.add_argument(
+        "--bias-compensation", action=argparse.BooleanOptionalAction, help="compensate the clamp (paper: off)"
+    )
+    transport.add_argument("--culling", action=argparse.BooleanOptionalAction, help="stochastic VPL culling (paper: on)")
+    transport.add_argument(
+        "--projection-maps", action=argparse.BooleanOptionalAction, help="aim caustic photons at specular surfaces (paper: on)"
+    )
+    transport.add_argument(
+        "--technique-passes",
+        action=argparse.BooleanOptionalAction,
+        help="also write a pass per technique (direct, vpl, specular, caustic; they sum to the image): "
+        "OUT.TECHNIQUE.npy files beside OUT.npy, or layers of a multilayer OUT.exr",
+    )
     return parser
 
 
@@ -96,6 +135,16 @@ def validate(args):
         raise UsageError("--threads must be 0 or more")
     if args.integrator is not None and args.integrator not in _integrator_ids():
         raise UsageError(f"unknown integrator {args.integrator!r}: choose from {', '.join(_integrator_ids())}")
+    if args.vpl_paths is not None and not (1 <= args.vpl_paths <= MAX_VPL_PATHS):
+        raise UsageError(f"--vpl-paths must be between 1 and {MAX_VPL_PATHS}")
+    if args.photons is not None and not (0 <= args.photons <= MAX_PHOTONS):
+        raise UsageError(f"--photons must be between 0 and {MAX_PHOTONS}")
+    if args.clamp_distance is not None and not (0.0 <= args.clamp_distance <= 1.0):
+        raise UsageError("--clamp-distance must be between 0 and 1 (a fraction of the scene's bounding radius)")
+    if args.technique_passes and extension == ".png":
+        raise UsageError("--technique-passes needs .npy or .exr output (a .png holds one image)")
+    if args.technique_passes and args.integrator not in (None, "dial"):
+        raise UsageError("--technique-passes needs the dial integrator")
     return resolution, output, extension
 
 
@@ -137,6 +186,10 @@ def apply_overrides(scene, args, resolution):
         dial.integrator = args.integrator
     if args.seed is not None:
         dial.seed = args.seed
+    for name in TRANSPORT_OPTIONS:
+        value = getattr(args, name)
+        if value is not None:
+            setattr(dial, name, value)
     if args.threads is not None:
         if args.threads == 0:
             scene.render.threads_mode = 'AUTO'
@@ -150,8 +203,18 @@ def apply_overrides(scene, args, resolution):
         scene.frame_set(args.frame)
 
 
-def configure_image_output(scene, output, extension):
+def configure_image_output(scene, output, extension, multilayer=False):
+    """Blender's output settings for write_still; ``multilayer``: an EXR with every render pass."""
     settings = scene.render.image_settings
+    if multilayer:
+        if hasattr(settings, "media_type"):  # Blender 5.0 lists OPEN_EXR_MULTILAYER under this type
+            settings.media_type = 'MULTI_LAYER_IMAGE'
+        settings.file_format = 'OPEN_EXR_MULTILAYER'
+        settings.color_depth = '32'
+        settings.exr_codec = 'ZIP'
+        scene.render.filepath = output
+        scene.render.use_file_extension = True
+        return
     if hasattr(settings, "media_type"):
         settings.media_type = 'IMAGE'
     settings.file_format = OUTPUT_FORMATS[extension]
@@ -171,12 +234,19 @@ def render(args):
     if scene.camera is None:
         raise UsageError(f"scene {scene.name!r} has no active camera")
     apply_overrides(scene, args, resolution)
+    if args.technique_passes and scene.dial.integrator != "dial":
+        raise UsageError(f"--technique-passes needs the dial integrator (the file uses {scene.dial.integrator})")
 
     import bpy
     import numpy as np
 
     from . import engine
     from .engine import render_resolution
+    from .properties import TECHNIQUE_PASSES
+
+    technique_passes = engine.uses_technique_passes(scene)
+    if technique_passes and extension == ".png":
+        print("Dial: the file asks for technique passes; a .png holds only the combined image", flush=True)
 
     width, height = render_resolution(scene)
     passes = scene.dial.passes
@@ -189,7 +259,8 @@ def render(args):
         halt.append(f"{limit:g} s")
     print(
         f"Dial: rendering {source} scene '{scene.name}' frame {scene.frame_current} at {width}x{height}, "
-        f"integrator {scene.dial.integrator}, {' or '.join(halt) or 'no halt condition'}",
+        f"integrator {scene.dial.integrator}, {' or '.join(halt) or 'no halt condition'}"
+        + (", technique passes" if technique_passes else ""),
         flush=True,
     )
 
@@ -199,7 +270,7 @@ def render(args):
     engine.outcomes_by_view_layer.clear()
     write_still = extension != ".npy"
     if write_still:
-        configure_image_output(scene, output, extension)
+        configure_image_output(scene, output, extension, multilayer=technique_passes and extension == ".exr")
     try:
         bpy.ops.render.render(write_still=write_still, scene=scene.name)
     except RuntimeError as error:  # Blender raises when the engine reported an error
@@ -219,16 +290,34 @@ def render(args):
             os.remove(output)  # a black image must not pass for a render
         return 1
 
+    also_written = []
     if extension == ".npy":
         chosen = _npy_outcome(bpy, scene, engine)
         if len(engine.outcomes_by_view_layer) > 1:
             print(f"Dial: {len(engine.outcomes_by_view_layer)} view layers rendered; the .npy holds '{chosen.view_layer}'")
         np.save(output, np.ascontiguousarray(chosen.image, dtype=np.float32))
+        if technique_passes:
+            missing = [name for name, _pass, _what in TECHNIQUE_PASSES if name not in chosen.techniques]
+            if missing:
+                print(f"dial: error: the render has no technique images for {', '.join(missing)}", file=sys.stderr)
+                return 1
+            for name, _pass, _what in TECHNIQUE_PASSES:
+                path = technique_path(output, name)
+                np.save(path, np.ascontiguousarray(chosen.techniques[name], dtype=np.float32))
+                also_written.append(path)
     elif not os.path.exists(output):
         print(f"dial: error: Blender did not write {output}", file=sys.stderr)
         return 1
     print(f"Dial: wrote {output}", flush=True)
+    for path in also_written:
+        print(f"Dial: wrote {path}", flush=True)
     return 0
+
+
+def technique_path(output, name):
+    """OUT.npy -> OUT.NAME.npy: where a technique's image goes beside the combined one."""
+    root, extension = os.path.splitext(output)
+    return f"{root}.{name}{extension}"
 
 
 def _npy_outcome(bpy, scene, engine):

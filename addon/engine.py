@@ -13,7 +13,7 @@ import bpy
 import numpy as np
 
 from . import sync
-from .properties import BACKGROUND_FALLBACK_PASSES
+from .properties import BACKGROUND_FALLBACK_PASSES, DEFAULT_INTEGRATOR, TECHNIQUE_PASSES
 
 # A render without a pass limit runs until Esc; dial_core wants some halt condition, so
 # "unlimited" is a pass count nobody waits for.
@@ -26,12 +26,20 @@ MAX_WARNING_REPORTS = 25  # more sync warnings than this are summarised in one l
 
 @dataclass
 class RenderSettings:
-    integrator: str = "path"
+    integrator: str = DEFAULT_INTEGRATOR
     passes: int = 64
     time_limit: float = 0.0
     seed: int = 0
     max_bounces: int = 12
     threads: int = 0  # 0: all cores
+    # Light transport of the dial integrator (ignored by path); the paper's defaults.
+    vpl_paths: int = 16
+    photons: int = 100_000
+    clamp_distance: float = 0.02  # fraction of the scene's bounding radius
+    bias_compensation: bool = False
+    culling: bool = True
+    projection_maps: bool = True
+    technique_passes: bool = False  # a render pass per technique (dial only)
 
     @classmethod
     def from_scene(cls, scene):
@@ -44,6 +52,30 @@ class RenderSettings:
             seed=int(dial.seed),
             max_bounces=int(dial.max_bounces),
             threads=int(threads),
+            vpl_paths=int(dial.vpl_paths),
+            photons=int(dial.photons),
+            clamp_distance=float(dial.clamp_distance),
+            bias_compensation=bool(dial.bias_compensation),
+            culling=bool(dial.culling),
+            projection_maps=bool(dial.projection_maps),
+            technique_passes=uses_technique_passes(scene),
+        )
+
+    def session_arguments(self):
+        """Keyword arguments of dial_core.Session after (scene, width, height), max_passes aside."""
+        return dict(
+            integrator=self.integrator,
+            seed=self.seed,
+            time_limit=self.time_limit,
+            threads=self.threads,
+            max_bounces=self.max_bounces,
+            vpl_paths=self.vpl_paths,
+            photons=self.photons,
+            clamp_distance=self.clamp_distance,
+            bias_compensation=self.bias_compensation,
+            culling=self.culling,
+            projection_maps=self.projection_maps,
+            technique_passes=self.technique_passes and self.integrator == "dial",
         )
 
     def has_halt_condition(self):
@@ -62,6 +94,14 @@ class RenderOutcome:
     error: str = ""
     cancelled: bool = False
     view_layer: str = ""
+    # With technique passes: {dial_core technique name: float32 (H, W, 3)}, like ``image``.
+    techniques: dict = field(default_factory=dict)
+
+
+def uses_technique_passes(scene):
+    """Whether renders of ``scene`` have Dial's per-technique passes (the dial integrator only)."""
+    dial = scene.dial
+    return bool(dial.technique_passes) and dial.integrator == "dial"
 
 
 # The most recent outcomes of final renders through the RenderEngine: in background mode
@@ -114,25 +154,19 @@ def _stat(stats, key, default=0):
     return default if value is None else value
 
 
-def run_session(core_scene, width, height, settings, on_progress=None, on_image=None, should_stop=None):
+def run_session(core_scene, width, height, settings, on_progress=None, on_image=None, should_stop=None,
+                techniques=None):
     """Render passes until a halt condition or ``should_stop()``; returns (rgba, stats, cancelled).
 
     ``on_progress(stats)`` is called whenever the pass count rises; ``on_image(rgba, stats)``
     at most every IMAGE_UPDATE_SECONDS while rendering (the final image is returned instead).
+    With ``settings.technique_passes`` (dial), the dict ``techniques`` (when given) receives
+    each technique's final image: {name: float32 (H, W, 4)}.
     """
     dial_core = import_core()
     passes = settings.passes if settings.passes > 0 else (0 if settings.time_limit > 0.0 else UNLIMITED_PASSES)
-    session = dial_core.Session(
-        core_scene,
-        width,
-        height,
-        integrator=settings.integrator,
-        seed=settings.seed,
-        max_passes=passes,
-        time_limit=settings.time_limit,
-        threads=settings.threads,
-        max_bounces=settings.max_bounces,
-    )
+    arguments = settings.session_arguments()
+    session = dial_core.Session(core_scene, width, height, max_passes=passes, **arguments)
     shown_passes = 0
     last_image_time = time.monotonic()
     cancelled = False
@@ -160,6 +194,11 @@ def run_session(core_scene, width, height, settings, on_progress=None, on_image=
     stats = session.stats()
     if on_progress is not None and _stat(stats, "passes") > shown_passes:
         on_progress(stats)
+    if techniques is not None and arguments["technique_passes"]:
+        for name, _pass_name, _what in TECHNIQUE_PASSES:
+            image = session.technique_image(name)
+            if image is not None:
+                techniques[name] = image
     return session.image(), stats, cancelled
 
 
@@ -203,7 +242,10 @@ def render_scene(
     can_be_stopped = should_stop is not None and not bpy.app.background
     settings = resolve_halt_condition(settings, can_be_stopped, warn)
     core_scene = build_core_scene(data)
-    rgba, stats, cancelled = run_session(core_scene, width, height, settings, on_progress, on_image, should_stop)
+    techniques = {}
+    rgba, stats, cancelled = run_session(
+        core_scene, width, height, settings, on_progress, on_image, should_stop, techniques=techniques
+    )
     return RenderOutcome(
         image=rgba_to_rgb(rgba),
         passes=int(_stat(stats, "passes")),
@@ -212,6 +254,7 @@ def render_scene(
         warnings=warnings,
         cancelled=cancelled,
         view_layer=depsgraph.view_layer.name,
+        techniques={name: rgba_to_rgb(image) for name, image in techniques.items()},
     )
 
 
@@ -229,12 +272,53 @@ def rgba_to_rgb(rgba):
 # The RenderEngine side
 
 
+# The dial integrator's techniques in stats()["techniques"]: (key of its seconds, key of its
+# "ran" flag or None when it always runs, label in the stats line).
+TECHNIQUE_TIMES = (
+    ("eye_paths", None, "eye"),
+    ("vpl", None, "VPL"),
+    ("caustic", "caustics_ran", "caustic"),
+    ("bias_compensation", "bias_compensation_ran", "bias comp."),
+)
+
+
+def technique_shares(stats):
+    """[(label, fraction)] of the techniques that ran, largest first (the paper's Figure 11).
+
+    The fractions are of the time all techniques took (the pass time without the film
+    update), so they add up to 1. Empty for the path integrator (no techniques timed).
+    """
+    times = stats.get("techniques") or {}
+    ran = []
+    for key, flag, label in TECHNIQUE_TIMES:
+        seconds = float(times.get(key) or 0.0)
+        if seconds > 0.0 and (flag is None or times.get(flag)):
+            ran.append((label, seconds))
+    total = sum(seconds for _label, seconds in ran)
+    if total <= 0.0:
+        return []
+    return sorted(((label, seconds / total) for label, seconds in ran), key=lambda item: -item[1])
+
+
+def dial_stats_parts(stats):
+    """The dial-only parts of the stats line: technique shares and VPLs kept per pass."""
+    shares = technique_shares(stats)
+    if not shares:
+        return []
+    parts = [" ".join(f"{label} {fraction:.0%}" for label, fraction in shares)]
+    kept = stats.get("vpls_kept_per_pass")
+    if kept is not None:
+        parts.append(f"{float(kept):.0f} VPLs")
+    return parts
+
+
 def stats_line(stats, max_passes):
     passes = int(_stat(stats, "passes"))
     seconds = float(_stat(stats, "seconds_per_pass", 0.0))
     mrays = float(_stat(stats, "rays_per_second", 0.0)) / 1e6
     of = f"/{max_passes}" if max_passes > 0 else ""
-    return f"Dial | Pass {passes}{of} | {seconds:.2f} s/pass | {mrays:.1f} M rays/s"
+    parts = ["Dial", f"Pass {passes}{of}", f"{seconds:.2f} s/pass", f"{mrays:.1f} M rays/s"]
+    return " | ".join(parts + dial_stats_parts(stats))
 
 
 def console_progress_line(stats, max_passes):
@@ -242,7 +326,8 @@ def console_progress_line(stats, max_passes):
     seconds = float(_stat(stats, "seconds_per_pass", 0.0))
     mrays = float(_stat(stats, "rays_per_second", 0.0)) / 1e6
     of = f"/{max_passes}" if max_passes > 0 else ""
-    return f"Dial: pass {passes}{of} {seconds:.2f} s/pass {mrays:.1f} Mrays/s"
+    line = f"Dial: pass {passes}{of} {seconds:.2f} s/pass {mrays:.1f} Mrays/s"
+    return " | ".join([line] + dial_stats_parts(stats))
 
 
 def progress_fraction(stats, settings):
@@ -261,22 +346,51 @@ def border_offset(scene, width, height):
     return int(render.border_min_x * width), int(render.border_min_y * height)
 
 
-def write_render_result(result, rgb, offset=(0, 0)):
+def write_render_result(result, rgb, offset=(0, 0), techniques=None):
     """Write a top-row-first RGB image into the Combined pass (Blender's row 0 is the bottom).
 
     The result may cover only the render border: the region at ``offset`` (x, y from the
-    bottom) of the full image is written then.
+    bottom) of the full image is written then. ``techniques`` ({dial_core technique name:
+    RGB image}) go into the passes update_render_passes registered ("Dial Direct", ...).
     """
-    combined = result.layers[0].passes["Combined"]
+    passes = result.layers[0].passes
+    _write_pass(passes["Combined"], result, rgb, offset, channels=4)
+    for name, pass_name, _what in TECHNIQUE_PASSES:
+        if techniques and name in techniques:
+            render_pass = _find_pass(passes, pass_name)
+            if render_pass is not None:
+                _write_pass(render_pass, result, techniques[name], offset, channels=render_pass.channels)
+
+
+def _find_pass(passes, name):
+    try:
+        return passes[name]
+    except KeyError:  # not registered (technique passes were switched on during the render)
+        return None
+
+
+def _write_pass(render_pass, result, rgb, offset, channels):
     width, height = result.resolution_x, result.resolution_y
     bottom_up = rgb[::-1]
     x0, y0 = offset
     region = bottom_up[y0:y0 + height, x0:x0 + width, :3]
-    image = np.zeros((height, width, 4), dtype=np.float32)
-    image[..., 3] = 1.0
+    image = np.zeros((height, width, channels), dtype=np.float32)
+    if channels == 4:
+        image[..., 3] = 1.0
     image[: region.shape[0], : region.shape[1], :3] = region
     image = np.nan_to_num(image, nan=0.0, posinf=0.0, neginf=0.0)
-    combined.rect.foreach_set(image.reshape(-1))
+    render_pass.rect.foreach_set(image.reshape(-1))
+
+
+def register_render_passes(engine, scene, view_layer):
+    """RenderEngine.update_render_passes: Combined, plus a pass per technique when asked for.
+
+    Combined must be registered too, or the compositor's Render Layers node loses its Image.
+    """
+    engine.register_pass(scene, view_layer, "Combined", 4, "RGBA", 'COLOR')
+    if scene is not None and getattr(scene, "dial", None) is not None and uses_technique_passes(scene):
+        for _name, pass_name, _what in TECHNIQUE_PASSES:
+            engine.register_pass(scene, view_layer, pass_name, 3, "RGB", 'COLOR')
 
 
 def render_final(engine, depsgraph):
@@ -338,7 +452,7 @@ def render_final(engine, depsgraph):
             traceback.print_exc()  # a bug: the traceback goes to the console
     finally:
         try:
-            write_render_result(result, outcome.image, offset)
+            write_render_result(result, outcome.image, offset, outcome.techniques)
         except Exception as error:  # nothing may escape render()
             if not outcome.error:
                 outcome.error = _error_message(error)

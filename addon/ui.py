@@ -3,6 +3,8 @@
 import bpy
 from bpy.types import Panel
 
+from .properties import KAPPA_THRESHOLD, TECHNIQUE_PASSES
+
 ENGINE = 'DIAL'
 
 # Built-in panels that list 'BLENDER_RENDER' but that Dial replaces or cannot use.
@@ -62,6 +64,65 @@ class RENDER_PT_dial_light_paths(DialPanel, Panel):
         layout.use_property_split = True
         layout.use_property_decorate = False
         layout.prop(context.scene.dial, "max_bounces")
+
+
+class RENDER_PT_dial_light_transport(DialPanel, Panel):
+    """Settings of the dial integrator (the paper's progressive renderer)."""
+
+    bl_label = "Light Transport"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "render"
+
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and context.scene.dial.integrator == 'dial'
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        dial = context.scene.dial
+
+        col = layout.column()
+        col.prop(dial, "vpl_paths")
+        col.prop(dial, "culling")
+
+        col = layout.column()
+        col.prop(dial, "clamp_distance")
+        col.prop(dial, "bias_compensation")
+
+        col = layout.column(heading="Caustics")
+        col.prop(dial, "photons")
+        sub = col.column()
+        sub.active = dial.photons > 0
+        sub.prop(dial, "projection_maps")
+        # Not settings (yet): what the core does regardless, stated rather than faked.
+        info = layout.column(align=True)
+        info.active = False
+        info.label(text="Indirect caustics: not available yet", icon='INFO')
+        info.label(text=f"Specular threshold κ {KAPPA_THRESHOLD:g} (fixed in the core)", icon='INFO')
+
+
+class VIEWLAYER_PT_dial_passes(DialPanel, Panel):
+    bl_label = "Passes"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "view_layer"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        dial = context.scene.dial
+        col = layout.column(heading="Dial")
+        col.active = dial.integrator == 'dial'
+        col.prop(dial, "technique_passes")
+        if dial.integrator != 'dial':
+            col.label(text="Only with the Dial integrator")
+        elif dial.technique_passes:
+            for _name, pass_name, _what in TECHNIQUE_PASSES:
+                col.label(text=pass_name)
 
 
 class DIAL_LIGHT_PT_light(DialPanel, Panel):
@@ -215,6 +276,8 @@ class DIAL_WORLD_PT_surface(DialPanel, Panel):
 classes = (
     RENDER_PT_dial_sampling,
     RENDER_PT_dial_light_paths,
+    RENDER_PT_dial_light_transport,
+    VIEWLAYER_PT_dial_passes,
     DIAL_LIGHT_PT_light,
     DIAL_LIGHT_PT_beam_shape,
     DIAL_MATERIAL_PT_surface,

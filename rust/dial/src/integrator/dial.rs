@@ -15,16 +15,16 @@
 //! 0.2 (`material::SPECULAR_THRESHOLD`), clamp_distance 0.02 of the scene's bounding radius
 //! (G ≤ 1/d²), bias_compensation off, culling on (256 probes, acceptance floor 1/16),
 //! projection_maps on. Indirect caustics (photons from non-primary VPLs) are not built.
+use super::caustic_histogram::{self, CausticSettings};
 use super::eye_paths::{self, EyeVertex};
-use super::vpl::{self, PrimaryVpl, SurfaceVpl, Vpls};
+use super::vpl::{self, PrimaryVpl, Vpls};
 use super::{PassContext, PassOutput, PassStats, Technique};
-use crate::accel::Ray;
 use crate::material::LayerFilter;
 use crate::math::rng::Purpose;
 use crate::math::{Frame, Sampler};
 use crate::scene::Scene;
 use crate::spectral;
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -128,8 +128,17 @@ fn gathering_technique(v: &EyeVertex, technique: Technique) -> Technique {
 }
 
 fn caustics(scene: &Scene, vertices: &[EyeVertex], primaries: &[PrimaryVpl], ctx: &PassContext, stats: &mut PassStats) -> Option<Vec<Vec3>> {
-    let _ = (scene, vertices, primaries, ctx, stats);
-    None
+    // Model only what the scene requires: no specular layer, no caustic photon.
+    if scene.specular_prims.is_empty() || ctx.dial.photons == 0 {
+        return None;
+    }
+    let settings = CausticSettings { photons: ctx.dial.photons, projection_maps: ctx.dial.projection_maps, max_bounces: ctx.max_bounces };
+    let (radiance, caustic) = caustic_histogram::gather(scene, vertices, primaries, &settings, ctx.seed, ctx.pass);
+    stats.caustics_ran = true;
+    stats.rays += caustic.rays;
+    stats.photons_emitted += caustic.photons_emitted;
+    stats.photons_traced += caustic.photons_traced;
+    Some(radiance)
 }
 
 /// The culling probes: eye vertices at pixels of a Halton sequence (bases 2, 3) over the
@@ -244,5 +253,3 @@ fn residual(g_bound: f32, cos_x: f32, cos_y: f32, distance: f32) -> f32 {
     if g > g_bound { 1.0 - g_bound / g } else { 0.0 }
 }
 
-#[allow(dead_code)]
-fn unused(_: &SurfaceVpl, _: Ray, _: Vec2) {}

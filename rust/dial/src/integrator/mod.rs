@@ -1,7 +1,9 @@
 //! Integrators: each computes one pass, i.e. one estimate per pixel.
 pub mod dial;
+pub mod caustic_histogram;
 pub mod eye_paths;
 pub mod path;
+pub mod projection_map;
 pub mod ray_differential;
 pub mod vpl;
 

@@ -181,7 +181,9 @@ pub fn generate(scene: &Scene, seed: u64, pass: u64, paths: u32, max_bounces: u3
         flux *= scale;
         let start = max_component(flux).max(1e-30);
         let mut spectrum = PathSpectrum::default();
-        for depth in 1..=max_bounces.max(1) {
+        // A VPL at light depth k ends a path of k + 1 scattering vertices, as many as `path`
+        // allows with max_bounces = k.
+        for depth in 1..=max_bounces {
             out.rays += 1;
             let Some((_, sp)) = scene.intersect(&ray) else { break };
             let w_in = -ray.dir.normalize();

@@ -1,0 +1,386 @@
+//! Projection maps, the paper's Section 5.3: per primary VPL, the directions in which a
+//! caustic photon can meet specular geometry first.
+//!
+//! A map is 128 × 256 cells over the sphere of directions around the VPL: row i covers polar
+//! angle θ ∈ [iπ/128, (i+1)π/128) from +Z, column j azimuth φ = atan2(y, x) ∈ [2πj/256,
+//! 2π(j+1)/256) taken modulo 2π. Every triangle of `Scene::specular_prims` marks the cells of
+//! the (θ, φ) bounding box of its projection, made conservative:
+//! - θ: the extremes of the three vertices *and* of the edges, because a great-circle arc
+//!   bulges towards a pole beyond its end points; a triangle around a pole reaches it;
+//! - φ: the vertices' azimuths unwrapped edge by edge (each projected edge is shorter than π,
+//!   so it runs the short way round and monotonically), which handles the wrap at φ = ±π; a
+//!   triangle whose boundary winds around the Z axis contains a pole and gets every column;
+//! - the box is widened by the angle under which the emission origin can differ from the VPL
+//!   position (a point light's sphere radius, a surface VPL's spawn offset), plus a float
+//!   slack; in φ the widening is divided by sin θ, and a box reaching a pole takes all columns;
+//! - a triangle closer to the VPL than twice that origin radius (or touching it) makes the
+//!   whole sphere admissible: the map is dropped and every photon is traced.
+//!
+//! A missed cell would bias the caustic (a photon that could have reached glass is never
+//! traced); an extra cell only costs a ray, so every approximation errs on the generous side.
+//! One-sided surface VPLs (area lights) skip triangles wholly behind their emitting side.
+//! Directional primaries (sun, world) have no position: they get no map and trace every photon.
+use super::vpl::PrimaryVpl;
+use crate::accel::TriangleVerts;
+use crate::scene::{spawn_offset, Scene};
+use glam::Vec3;
+use std::f32::consts::PI;
+
+pub const THETA_CELLS: usize = 128;
+pub const PHI_CELLS: usize = 256;
+const WORDS_PER_ROW: usize = PHI_CELLS / 64;
+const D_THETA: f32 = PI / THETA_CELLS as f32;
+const D_PHI: f32 = 2.0 * PI / PHI_CELLS as f32;
+/// Angular slack for the rounding of normalisation, acos and atan2, radians: acos loses up
+/// to ~5e-4 rad next to ±1 in f32, so this is four times that and still a twelfth of a cell.
+const SLACK: f32 = 2e-3;
+
+/// A bitmap of the cells marked for one VPL (4 KiB).
+#[derive(Clone)]
+pub struct ProjectionMap {
+    bits: Box<[u64; THETA_CELLS * WORDS_PER_ROW]>,
+}
+
+/// Which emission directions of a VPL are worth a ray.
+#[derive(Clone)]
+pub enum Coverage {
+    /// Every direction: no position (directional VPL) or specular geometry all around it.
+    Everything,
+    /// No direction: no specular triangle can be reached (no map is allocated).
+    Nothing,
+    Cells(ProjectionMap),
+}
+
+/// The cell (row, column) of a direction (need not be unit length).
+#[inline]
+pub fn cell_of(dir: Vec3) -> (usize, usize) {
+    let len = dir.length();
+    let theta = (dir.z / len).clamp(-1.0, 1.0).acos();
+    let row = ((theta / D_THETA) as usize).min(THETA_CELLS - 1);
+    let col = ((dir.y.atan2(dir.x) / D_PHI).floor() as i32).rem_euclid(PHI_CELLS as i32) as usize;
+    (row, col)
+}
+
+impl ProjectionMap {
+    fn empty() -> ProjectionMap {
+        ProjectionMap { bits: Box::new([0; THETA_CELLS * WORDS_PER_ROW]) }
+    }
+
+    #[inline]
+    pub fn is_marked(&self, row: usize, col: usize) -> bool {
+        self.bits[row * WORDS_PER_ROW + col / 64] >> (col % 64) & 1 == 1
+    }
+
+    /// Marks rows `rows` (inclusive) × columns `cols` (inclusive, may run past either end:
+    /// taken modulo PHI_CELLS; `None`: every column).
+    fn mark(&mut self, rows: (usize, usize), cols: Option<(i32, i32)>) {
+        for row in rows.0..=rows.1 {
+            let words = &mut self.bits[row * WORDS_PER_ROW..(row + 1) * WORDS_PER_ROW];
+            match cols {
+                None => words.fill(!0),
+                Some((c0, c1)) => {
+                    for c in c0..=c1 {
+                        let c = c.rem_euclid(PHI_CELLS as i32) as usize;
+                        words[c / 64] |= 1 << (c % 64);
+                    }
+                }
+            }
+        }
+    }
+
+    pub fn marked_cells(&self) -> u32 {
+        self.bits.iter().map(|w| w.count_ones()).sum()
+    }
+
+    /// Share of the sphere's solid angle that the marked cells cover.
+    pub fn solid_angle_fraction(&self) -> f32 {
+        let mut total = 0.0;
+        for row in 0..THETA_CELLS {
+            let n: u32 = self.bits[row * WORDS_PER_ROW..(row + 1) * WORDS_PER_ROW].iter().map(|w| w.count_ones()).sum();
+            let band = (row as f32 * D_THETA).cos() - ((row + 1) as f32 * D_THETA).cos();
+            total += n as f32 * D_PHI * band;
+        }
+        total / (4.0 * PI)
+    }
+}
+
+impl Coverage {
+    #[inline]
+    pub fn admits(&self, dir: Vec3) -> bool {
+        match self {
+            Coverage::Everything => true,
+            Coverage::Nothing => false,
+            Coverage::Cells(map) => {
+                let (row, col) = cell_of(dir);
+                map.is_marked(row, col)
+            }
+        }
+    }
+
+    /// Share of the sphere of directions admitted.
+    pub fn solid_angle_fraction(&self) -> f32 {
+        match self {
+            Coverage::Everything => 1.0,
+            Coverage::Nothing => 0.0,
+            Coverage::Cells(map) => map.solid_angle_fraction(),
+        }
+    }
+}
+
+/// What one triangle contributes to a map.
+enum Footprint {
+    /// Cannot be reached (behind a one-sided emitter).
+    Unreachable,
+    /// Too close to the VPL for a box to be trusted: admit every direction.
+    Everything,
+    /// Rows (inclusive) and columns (inclusive, unwrapped; `None`: all).
+    Cells((usize, usize), Option<(i32, i32)>),
+}
+
+/// The specular triangles in spatially coherent groups (Morton order of their centroids) with
+/// bounding spheres: a group that looks smaller than a cell from a VPL is marked as its
+/// bounding cone in one go instead of triangle by triangle.
+pub struct SpecularClusters {
+    prims: Vec<u32>,
+    clusters: Vec<Cluster>,
+}
+
+struct Cluster {
+    center: Vec3,
+    radius: f32,
+    start: u32,
+    end: u32,
+}
+
+const CLUSTER_SIZE: usize = 16;
+
+impl SpecularClusters {
+    pub fn new(scene: &Scene) -> SpecularClusters {
+        let tris = scene.accel.triangles();
+        let centroid = |prim: u32| {
+            let t = &tris[prim as usize];
+            (t.p0 + t.p1 + t.p2) / 3.0
+        };
+        let (lo, hi) = scene.specular_prims.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), &p| (lo.min(centroid(p)), hi.max(centroid(p))));
+        let extent = (hi - lo).max(Vec3::splat(1e-30));
+        let mut keyed: Vec<(u64, u32)> = scene
+            .specular_prims
+            .iter()
+            .map(|&p| {
+                let q = ((centroid(p) - lo) / extent * 1023.0).clamp(Vec3::ZERO, Vec3::splat(1023.0));
+                (morton3(q.x as u32) | morton3(q.y as u32) << 1 | morton3(q.z as u32) << 2, p)
+            })
+            .collect();
+        keyed.sort_unstable();
+        let prims: Vec<u32> = keyed.into_iter().map(|(_, p)| p).collect();
+        let clusters = prims
+            .chunks(CLUSTER_SIZE)
+            .enumerate()
+            .map(|(i, chunk)| {
+                let verts = || chunk.iter().flat_map(|&p| {
+                    let t = &tris[p as usize];
+                    [t.p0, t.p1, t.p2]
+                });
+                let (lo, hi) = verts().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| (lo.min(v), hi.max(v)));
+                let center = (lo + hi) * 0.5;
+                let radius = verts().map(|v| (v - center).length()).fold(0.0, f32::max) * (1.0 + 1e-5);
+                let start = (i * CLUSTER_SIZE) as u32;
+                Cluster { center, radius, start, end: start + chunk.len() as u32 }
+            })
+            .collect();
+        SpecularClusters { prims, clusters }
+    }
+}
+
+/// Spreads the low 10 bits of `x` to every third bit.
+fn morton3(x: u32) -> u64 {
+    let mut x = (x & 0x3ff) as u64;
+    x = (x | x << 16) & 0x0300_00ff;
+    x = (x | x << 8) & 0x0300_f00f;
+    x = (x | x << 4) & 0x030c_30c3;
+    x = (x | x << 2) & 0x0924_9249;
+    x
+}
+
+/// Builds the coverage of one primary VPL over the scene's specular triangles.
+pub fn build(scene: &Scene, clusters: &SpecularClusters, vpl: &PrimaryVpl) -> Coverage {
+    let (p, origin_radius, one_sided) = match *vpl {
+        // Emission starts at p moved off the emitter by the spawn offset (vpl.rs).
+        PrimaryVpl::Surface { p, n, two_sided, .. } => (p, 2.0 * spawn_offset(p), (!two_sided).then_some(n)),
+        // Emission starts anywhere on the light's sphere.
+        PrimaryVpl::Point { p, radius, .. } => (p, radius * 1.001 + spawn_offset(p), None),
+        PrimaryVpl::Directional { .. } => return Coverage::Everything,
+    };
+    let tris = scene.accel.triangles();
+    let mut map: Option<ProjectionMap> = None;
+    for cluster in &clusters.clusters {
+        let to_center = cluster.center - p;
+        let d = to_center.length();
+        if let Some(n) = one_sided {
+            if to_center.dot(n) + cluster.radius < 0.0 {
+                continue; // the whole group lies behind the emitting side
+            }
+        }
+        // Seen under less than a cell (and far enough for the origin slack): one cap.
+        let reach = cluster.radius + origin_radius;
+        if d > 2.0 * reach && reach / d < D_THETA {
+            let alpha = (reach / d).asin() + SLACK;
+            let (rows, cols) = cap_cells(to_center / d, alpha);
+            map.get_or_insert_with(ProjectionMap::empty).mark(rows, cols);
+            continue;
+        }
+        for &prim in &clusters.prims[cluster.start as usize..cluster.end as usize] {
+            match footprint(&tris[prim as usize], p, origin_radius, one_sided) {
+                Footprint::Unreachable => {}
+                Footprint::Everything => return Coverage::Everything,
+                Footprint::Cells(rows, cols) => map.get_or_insert_with(ProjectionMap::empty).mark(rows, cols),
+            }
+        }
+    }
+    match map {
+        None => Coverage::Nothing,
+        // A full map (a VPL inside glass) only costs a lookup per photon.
+        Some(map) if map.marked_cells() as usize == THETA_CELLS * PHI_CELLS => Coverage::Everything,
+        Some(map) => Coverage::Cells(map),
+    }
+}
+
+/// Cells of the cap of angular radius `alpha` around unit `w` (alpha includes any slack).
+fn cap_cells(w: Vec3, alpha: f32) -> ((usize, usize), Option<(i32, i32)>) {
+    let theta = w.z.clamp(-1.0, 1.0).acos();
+    let (theta_lo, theta_hi) = (theta - alpha, theta + alpha);
+    let rows = (row_of(theta_lo), row_of(theta_hi));
+    if theta_lo <= 0.0 || theta_hi >= PI {
+        return (rows, None);
+    }
+    // The widest azimuth of a cap not holding a pole: sin Δφ = sin α / sin θ.
+    let beta = (alpha.sin() / theta.sin()).min(1.0).asin();
+    let phi = w.y.atan2(w.x);
+    (rows, columns(phi - beta, phi + beta))
+}
+
+fn row_of(theta: f32) -> usize {
+    ((theta / D_THETA).floor().max(0.0) as usize).min(THETA_CELLS - 1)
+}
+
+/// Columns of azimuths [lo, hi] (unwrapped), `None` when they go all round.
+fn columns(lo: f32, hi: f32) -> Option<(i32, i32)> {
+    (hi - lo < 2.0 * PI - D_PHI).then(|| ((lo / D_PHI).floor() as i32, (hi / D_PHI).floor() as i32))
+}
+
+fn footprint(t: &TriangleVerts, p: Vec3, origin_radius: f32, one_sided: Option<Vec3>) -> Footprint {
+    let v = [t.p0 - p, t.p1 - p, t.p2 - p];
+    if let Some(n) = one_sided {
+        // Rays leave into the hemisphere of n from p + n·offset: nothing with (x - p)·n < 0.
+        if v.iter().all(|x| x.dot(n) < 0.0) {
+            return Footprint::Unreachable;
+        }
+    }
+    let scale = v[0].length().max(v[1].length()).max(v[2].length());
+    let d_min = (closest_point_on_triangle(Vec3::ZERO, v[0], v[1], v[2])).length();
+    if !(d_min > 2.0 * origin_radius + 1e-5 * scale) {
+        return Footprint::Everything;
+    }
+    // Angle under which a ray from anywhere within origin_radius of p can look past the
+    // projection seen from p itself.
+    let alpha = (origin_radius / d_min).min(1.0).asin() + SLACK;
+    let u = v.map(|x| x / x.length());
+
+    let mut z_max = u[0].z.max(u[1].z).max(u[2].z);
+    let mut z_min = u[0].z.min(u[1].z).min(u[2].z);
+    for k in 0..3 {
+        let (a, b) = (u[k], u[(k + 1) % 3]);
+        let n = a.cross(b);
+        let len = n.length();
+        if len < 1e-12 {
+            continue;
+        }
+        let nn = n / len;
+        // The highest point of the edge's great circle is Z projected onto its plane.
+        let c = Vec3::Z - nn * nn.z;
+        if c.length_squared() < 1e-12 {
+            continue; // the great circle is the equator: the end points bound it
+        }
+        let c = c.normalize();
+        let on_arc = |w: Vec3| a.cross(w).dot(n) >= 0.0 && w.cross(b).dot(n) >= 0.0;
+        if on_arc(c) {
+            z_max = z_max.max(c.z);
+        }
+        if on_arc(-c) {
+            z_min = z_min.min(-c.z);
+        }
+    }
+    // A triangle around a pole reaches it. Generous tolerance: an extra pole costs little.
+    let edges = [u[0].cross(u[1]), u[1].cross(u[2]), u[2].cross(u[0])];
+    let side = u[0].dot(edges[1]).signum();
+    let around = |pole: Vec3| edges.iter().all(|e| side * e.dot(pole) >= -1e-6);
+    if around(Vec3::Z) {
+        z_max = 1.0;
+    }
+    if around(Vec3::NEG_Z) {
+        z_min = -1.0;
+    }
+    let theta_lo = z_max.clamp(-1.0, 1.0).acos() - alpha;
+    let theta_hi = z_min.clamp(-1.0, 1.0).acos() + alpha;
+    let rows = (row_of(theta_lo), row_of(theta_hi));
+    if theta_lo <= 0.0 || theta_hi >= PI {
+        return Footprint::Cells(rows, None);
+    }
+
+    // Azimuths unwrapped along the edges; a boundary that does not close winds round a pole.
+    let phi = u.map(|w| w.y.atan2(w.x));
+    let wrap = |d: f32| {
+        let d = d.rem_euclid(2.0 * PI);
+        if d > PI { d - 2.0 * PI } else { d }
+    };
+    let p0 = phi[0];
+    let p1 = p0 + wrap(phi[1] - phi[0]);
+    let p2 = p1 + wrap(phi[2] - phi[1]);
+    let back = p2 + wrap(phi[0] - phi[2]);
+    if (back - p0).abs() > PI {
+        return Footprint::Cells(rows, None);
+    }
+    let sin_min = theta_lo.sin().min(theta_hi.sin());
+    let ratio = alpha.sin() / sin_min;
+    if !(ratio < 1.0) {
+        return Footprint::Cells(rows, None);
+    }
+    let beta = ratio.asin() + SLACK / sin_min;
+    Footprint::Cells(rows, columns(p0.min(p1).min(p2) - beta, p0.max(p1).max(p2) + beta))
+}
+
+/// Closest point to `q` on triangle (a, b, c) (Ericson, Real-Time Collision Detection 5.1.5).
+fn closest_point_on_triangle(q: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
+    let (ab, ac, aq) = (b - a, c - a, q - a);
+    let (d1, d2) = (ab.dot(aq), ac.dot(aq));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bq = q - b;
+    let (d3, d4) = (ab.dot(bq), ac.dot(bq));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cq = q - c;
+    let (d5, d6) = (ab.dot(cq), ac.dot(cq));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let (v, w) = (vb * denom, vc * denom);
+    let closest = a + ab * v + ac * w;
+    // A degenerate triangle (zero area) gives NaN here; its vertices still bound the distance.
+    if closest.is_finite() { closest } else { [a, b, c].into_iter().min_by(|x, y| x.length_squared().total_cmp(&y.length_squared())).unwrap_or(a) }
+}

@@ -1,0 +1,197 @@
+//! The paper's partition of path space, checked statistically: `dial`'s techniques together
+//! cover every path once, so `dial` converges to the unbiased `path`, each technique shows up
+//! only where its paths are, and the parameters that trade speed (VPL paths and photons per
+//! pass, culling, projection maps, which side of the κ threshold a lobe is on) do not change
+//! the converged image.
+//!
+//! Comparisons are on block means with each renderer's noise taken from its two independent
+//! halves (even and odd passes): a block of n pixels has variance Σ (h₀ - h₁)² / (4 n²).
+mod common;
+use common::*;
+use dial::integrator::dial::DialSettings;
+use dial::integrator::Technique;
+use dial::{IntegratorKind, RenderSettings, Scene, SceneDesc, Session};
+use glam::Vec3;
+use std::sync::Arc;
+
+struct Render {
+    mean: Vec<Vec3>,
+    halves: [Vec<Vec3>; 2],
+    techniques: Option<[Vec<Vec3>; 4]>,
+    size: u32,
+}
+
+fn render(desc: &SceneDesc, integrator: IntegratorKind, passes: u32, size: u32, dial: DialSettings, seed: u64) -> Render {
+    let scene = Arc::new(Scene::build(desc.clone()).unwrap());
+    let settings = RenderSettings { seed, max_passes: passes, max_bounces: 8, dial, technique_passes: true, ..RenderSettings::new(size, size, integrator) };
+    let mut s = Session::new(scene, settings).unwrap();
+    s.start().unwrap();
+    assert!(s.wait(None).unwrap());
+    let techniques = (integrator == IntegratorKind::Dial).then(|| {
+        Technique::ALL.map(|t| s.technique_rgba(t).unwrap().chunks(4).map(|c| Vec3::new(c[0], c[1], c[2])).collect())
+    });
+    Render { mean: s.with_film(|f| f.mean()), halves: s.with_film(|f| f.halves()).unwrap(), techniques, size }
+}
+
+/// Block means and their variances (per channel summed: luminance-like scalar per block).
+fn blocks(r: &Render, block: u32) -> Vec<(f32, f32)> {
+    let nb = r.size / block;
+    let mut out = Vec::new();
+    for by in 0..nb {
+        for bx in 0..nb {
+            let (mut m, mut v) = (0.0f32, 0.0f32);
+            for y in by * block..(by + 1) * block {
+                for x in bx * block..(bx + 1) * block {
+                    let i = (y * r.size + x) as usize;
+                    let sum = |c: Vec3| c.x + c.y + c.z;
+                    m += sum(r.mean[i]);
+                    v += (sum(r.halves[0][i]) - sum(r.halves[1][i])).powi(2) / 4.0;
+                }
+            }
+            let n = (block * block) as f32;
+            out.push((m / n, v / (n * n)));
+        }
+    }
+    out
+}
+
+/// Asserts that every block of `a` matches `b` within `z_max` noise standard deviations
+/// plus a relative allowance `bias` for what a consistent-but-biased method keeps at finite
+/// settings; returns the largest |z| (bias removed) for the message.
+fn assert_blocks_agree(what: &str, a: &Render, b: &Render, block: u32, z_max: f32, bias: f32) {
+    let (ba, bb) = (blocks(a, block), blocks(b, block));
+    let mut worst = (0.0f32, 0usize);
+    for (i, ((ma, va), (mb, vb))) in ba.iter().zip(&bb).enumerate() {
+        let excess = ((ma - mb).abs() - bias * mb.abs()).max(0.0);
+        let z = excess / (va + vb).sqrt().max(1e-6);
+        if z > worst.0 {
+            worst = (z, i);
+        }
+    }
+    let (z, i) = worst;
+    assert!(z < z_max, "{what}: block {i} differs by {z:.2} σ beyond a {bias} relative allowance: {} vs {}", ba[i].0, bb[i].0);
+    let total = |r: &[(f32, f32)]| r.iter().map(|b| b.0).sum::<f32>();
+    eprintln!("{what}: worst excess {z:.2} σ; image mean ratio {:.4}", total(&ba) / total(&bb));
+}
+
+fn compensated() -> DialSettings {
+    DialSettings { bias_compensation: true, photons: 20_000, ..DialSettings::default() }
+}
+
+/// 64 blocks per image: a family-wise false alarm of 1e-3 over them is |z| < 4.
+const Z_MAX: f32 = 4.0;
+
+#[test]
+fn dial_converges_to_path_on_the_diffuse_box() {
+    let desc = cornell_box().build(cornell_camera());
+    let reference = render(&desc, IntegratorKind::Path, 256, 32, DialSettings::default(), 1);
+    let dial = render(&desc, IntegratorKind::Dial, 128, 32, compensated(), 2);
+    // Measured at 1024 path / 512 dial passes: the image mean is 0.4 % low with compensation
+    // (1.4 % without), the clamp's energy coming back through the diffuse layers three bounces
+    // deep only; a 2 % allowance per block covers that, and a missing technique (tens of %) fails.
+    assert_blocks_agree("diffuse box", &dial, &reference, 4, Z_MAX, 0.02);
+}
+
+
+fn sum_technique(r: &Render, t: Technique) -> f32 {
+    r.techniques.as_ref().unwrap()[t as usize].iter().map(|c| c.x + c.y + c.z).sum()
+}
+
+/// A diffuse floor under an emitter that the camera does not see: only VPLs can light it
+/// (no specular layer: no photons, no specular gathering; no emitter in view: no direct).
+#[test]
+fn a_diffuse_only_view_has_only_vpl_light() {
+    let mut b = Builder::default();
+    let floor = b.material(lambert("floor", 0.8, 0.0));
+    let light = b.material(lambert("light", 0.0, 10.0));
+    b.quad(Vec3::ZERO, Vec3::X * 3.0, Vec3::Y * 3.0, floor);
+    b.quad(Vec3::new(0.0, 0.0, 2.0), Vec3::Y * 0.3, Vec3::X * 0.3, light);
+    let desc = b.build(look_at(Vec3::new(0.0, -1.0, 1.0), Vec3::new(0.0, 0.5, 0.0)));
+    let r = render(&desc, IntegratorKind::Dial, 8, 16, DialSettings::default(), 1);
+    assert!(sum_technique(&r, Technique::Vpl) > 0.0);
+    for t in [Technique::Direct, Technique::SpecularGathering, Technique::Caustic] {
+        assert_eq!(sum_technique(&r, t), 0.0, "{t:?} lit a diffuse-only view");
+    }
+}
+
+/// The camera sees only a mirror that reflects a lit diffuse floor: all of it is specular
+/// gathering (the emitter is outside the mirror image; nothing diffuse is seen directly).
+#[test]
+fn a_mirror_view_is_all_specular_gathering() {
+    let mut b = Builder::default();
+    let floor = b.material(lambert("floor", 0.8, 0.0));
+    let mirror = b.material(layered("mirror", vec![reflect(1.0, Vec3::splat(0.9))], Vec3::ZERO));
+    let light = b.material(lambert("light", 0.0, 10.0));
+    b.quad(Vec3::ZERO, Vec3::X * 20.0, Vec3::Y * 20.0, floor);
+    // A big vertical mirror at y = 2 facing the camera, which looks at it from z = 1, slightly down.
+    b.quad(Vec3::new(0.0, 2.0, 1.0), Vec3::Z * 0.9, Vec3::X * 5.0, mirror);
+    b.quad(Vec3::new(0.0, -6.0, 3.0), Vec3::Y * 0.5, Vec3::X * 0.5, light);
+    let mut camera = look_at(Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.0, 2.0, 0.6));
+    camera.lens = 200.0; // a narrow view that stays inside the mirror
+    let r = render(&b.build(camera), IntegratorKind::Dial, 8, 16, DialSettings::default(), 1);
+    assert!(sum_technique(&r, Technique::SpecularGathering) > 0.0);
+    for t in [Technique::Direct, Technique::Vpl, Technique::Caustic] {
+        assert_eq!(sum_technique(&r, t), 0.0, "{t:?} lit a mirror-only view");
+    }
+}
+
+/// The camera sees only the emitter: ES*L alone.
+#[test]
+fn an_emitter_view_is_all_direct() {
+    let mut b = Builder::default();
+    let light = b.material(lambert("light", 0.0, 5.0));
+    b.quad(Vec3::new(0.0, 3.0, 0.0), Vec3::X * 5.0, Vec3::Z * 5.0, light);
+    let r = render(&b.build(look_at(Vec3::ZERO, Vec3::Y)), IntegratorKind::Dial, 2, 8, DialSettings::default(), 1);
+    assert!((sum_technique(&r, Technique::Direct) - 3.0 * 5.0 * 64.0).abs() < 1e-2);
+    for t in [Technique::Vpl, Technique::SpecularGathering, Technique::Caustic] {
+        assert_eq!(sum_technique(&r, t), 0.0, "{t:?}");
+    }
+}
+
+/// Techniques add up to the image.
+#[test]
+fn technique_passes_sum_to_the_combined_image() {
+    let desc = cornell_box().build(cornell_camera());
+    let r = render(&desc, IntegratorKind::Dial, 4, 16, DialSettings::default(), 1);
+    let parts = r.techniques.as_ref().unwrap();
+    for (i, c) in r.mean.iter().enumerate() {
+        let sum = parts.iter().map(|p| p[i]).fold(Vec3::ZERO, |a, b| a + b);
+        // Same additions in another order: float rounding only.
+        assert!((sum - *c).abs().max_element() <= 1e-4 * c.max_element() + 1e-6, "pixel {i}: {sum} vs {c}");
+    }
+}
+
+/// The converged image does not depend on how many VPL paths a pass has (1 vs 16), nor on
+/// culling: both only move work between passes.
+#[test]
+fn vpl_paths_per_pass_and_culling_do_not_change_the_converged_image() {
+    let desc = cornell_box().build(cornell_camera());
+    let base = DialSettings { photons: 0, ..DialSettings::default() };
+    let sixteen = render(&desc, IntegratorKind::Dial, 128, 16, base, 1);
+    let one = render(&desc, IntegratorKind::Dial, 2048, 16, DialSettings { vpl_paths: 1, ..base }, 2);
+    let unculled = render(&desc, IntegratorKind::Dial, 128, 16, DialSettings { culling: false, ..base }, 3);
+    // The clamp's bias is the same for all three (same bound), so no allowance is needed.
+    assert_blocks_agree("1 vs 16 VPL paths", &one, &sixteen, 4, Z_MAX, 0.0);
+    assert_blocks_agree("culling off vs on", &unculled, &sixteen, 4, Z_MAX, 0.0);
+}
+
+/// κ just below and just above the threshold (VPLs vs specular gathering) converge to the
+/// same image: the smooth transition of the paper's Figure 9.
+#[test]
+fn kappa_either_side_of_the_threshold_converges_to_the_same_image() {
+    let make = |kappa: f32| {
+        let mut b = cornell_box();
+        let glossy = b.material(layered("glossy", vec![reflect(kappa, Vec3::splat(0.8))], Vec3::ZERO));
+        b.sphere(Vec3::new(0.0, 0.0, 0.6), 0.6, 3, glossy);
+        b.build(cornell_camera())
+    };
+    // Photons on: light the glossy sphere reflects onto the walls is a caustic (EDSL) once
+    // the sphere is specular, and VPL light (EDDL) while it is diffuse.
+    let settings = DialSettings { photons: 20_000, ..DialSettings::default() };
+    let below = render(&make(0.1999), IntegratorKind::Dial, 512, 16, settings, 1);
+    let above = render(&make(0.2001), IntegratorKind::Dial, 512, 16, settings, 2);
+    assert!(sum_technique(&above, Technique::SpecularGathering) > 0.0 && sum_technique(&below, Technique::SpecularGathering) == 0.0);
+    // The two lobes' exponents differ by 0.2 (205.7 vs 205.9); what stays different is the
+    // clamp, which acts on the VPL side only: 3 % allowance.
+    assert_blocks_agree("κ 0.1999 vs 0.2001", &above, &below, 4, Z_MAX, 0.03);
+}
