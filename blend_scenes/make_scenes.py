@@ -13,6 +13,10 @@ view transform Standard with look None, world black unless stated below.
     depth_of_field      85 mm f/1.4, 6 blades: objects 1.2 to 5 m away, focus object the middle
                         sphere (2.5 m); sun, world dim blue-grey, small emitters 10 m back (bokeh)
     lights_room         open-topped room lit by a point, a spot, a sun and an area light
+    prism               Newton's experiment: a strip of light shines through a 60 degree glass prism
+                        (IOR 1.7, Abbe number 20: material.dial.dispersion_abbe, and Blender's
+                        Dispersion input 1/20 where it exists) set in a slot of a black wall; the
+                        spectrum falls on a white screen; world dim grey 0.04
 """
 
 import argparse
@@ -240,12 +244,19 @@ def glossy(name, color, roughness=0.0):
     return _connect(material, tree, output, node, color)
 
 
-def glass(name, ior=1.5, roughness=0.0, color=(1.0, 1.0, 1.0)):
+def glass(name, ior=1.5, roughness=0.0, color=(1.0, 1.0, 1.0), abbe=0.0):
+    """A Glass BSDF; ``abbe`` > 0 makes it dispersive with that Abbe number: Blender's own
+    Dispersion input (1/abbe) where this Blender has one, and Dial's material setting always."""
     material, tree, output = _material(name)
     node = tree.nodes.new("ShaderNodeBsdfGlass")
     node.inputs["Color"].default_value = (*color, 1.0)
     node.inputs["Roughness"].default_value = roughness
     node.inputs["IOR"].default_value = ior
+    if abbe > 0.0:
+        material.dial.dispersion_abbe = abbe
+        socket = node.inputs.get("Dispersion")
+        if socket is not None:
+            socket.default_value = 1.0 / abbe
     return _connect(material, tree, output, node, color)
 
 
@@ -407,6 +418,88 @@ def make_lights_room():
     return scene
 
 
+PRISM_ANGLE = math.radians(60.0)
+
+
+def prism_profile(center, circumradius, apex_direction):
+    """The (x, z) corners of an equilateral triangle, the apex first, towards ``apex_direction`` (radians)."""
+    cx, cz = center
+    return [
+        (cx + circumradius * math.cos(apex_direction + k * 2.0 * math.pi / 3.0),
+         cz + circumradius * math.sin(apex_direction + k * 2.0 * math.pi / 3.0))
+        for k in range(3)
+    ]
+
+
+def extruded_prism(name, profile, half_length, material):
+    """A closed prism: the (x, z) triangle ``profile`` extruded along y by +-half_length, faces outwards."""
+
+    def build(bm):
+        front = [bm.verts.new((x, -half_length, z)) for x, z in profile]
+        back = [bm.verts.new((x, half_length, z)) for x, z in profile]
+        bm.faces.new(front)
+        bm.faces.new(back)
+        for i in range(3):
+            j = (i + 1) % 3
+            bm.faces.new((front[i], front[j], back[j], back[i]))
+        bmesh.ops.recalc_face_normals(bm, faces=bm.faces[:])
+
+    return bmesh_object(name, build, material)
+
+
+def make_prism(ior=1.7, abbe=20.0, slit_width=0.14, slit_length=1.4, slot=0.1, strength=300.0,
+               beam_out_degrees=-25.0, camera_location=(0.7, -1.1, 1.3), lens=26.0, world=0.04):
+    """Newton's experiment; the light travels in the x-z plane and the pieces are long along y.
+
+    A strip of light (``slit_width`` across, 3.2 degrees seen from the prism) shines through a
+    ``slot`` (10 cm) in a black wall at x = 0; the slot is filled by an equilateral prism of
+    dense-flint-like glass (n_d = 1.7, Abbe number 20, exaggerated) turned for minimum
+    deviation, so the beam leaves 25 degrees downwards and meets a white screen at x = 2.2 m,
+    spread by about 7 degrees into a band with red on top and blue at the bottom. The strip
+    is short (1.4 m at 2.5 m) because light crossing the prism obliquely is bent more (the
+    spectrum's "smile"): a long one would smear the colours together. The screen sees the
+    light in a small solid angle, so the reference path tracer renders the spectrum as coloured
+    speckles (a few hits a pixel in 256 passes); caustic photons are what resolves it. The
+    keyword arguments are the knobs the layout was tuned with.
+    """
+    scene = new_scene("Prism", resolution=(256, 192), world_color=(world, world, world))
+    half = 5.0  # half length along y of the prism, wall and screen
+    deviation = 2.0 * math.asin(ior * math.sin(PRISM_ANGLE / 2.0)) - PRISM_ANGLE  # minimum deviation
+    beam_out = math.radians(beam_out_degrees)
+    beam_in = beam_out + deviation  # the beam bends clockwise (downwards) by the deviation
+    center = (0.0, 2.0)
+    # At minimum deviation the ray inside runs parallel to the base; the apex faces away
+    # from the side the beam bends to.
+    inside = beam_in - deviation / 2.0
+    profile = prism_profile(center, 0.3, inside + math.pi / 2.0)
+    extruded_prism("Prism", profile, half, glass("Dispersive Glass", ior=ior, abbe=abbe))
+
+    # The wall in the plane x = 0 through the prism, with a narrow slot (the aperture: a wide
+    # beam would stay white in the middle with coloured edges only).
+    slot_low, slot_high = center[1] - 0.5 * slot, center[1] + 0.5 * slot
+    black = diffuse("Black Wall", (0.02, 0.02, 0.02))
+    for label, low, high in (("Wall Below", 0.0, slot_low), ("Wall Above", slot_high, 4.0)):
+        mid = 0.5 * (low + high)
+        vertices = quad_vertices((center[0], 0.0, mid), (0.0, half, 0.0), (0.0, 0.0, 0.5 * (high - low)))
+        mesh_object(label, vertices, [(0, 1, 2, 3)], [black])
+
+    # The strip of light, 2.5 m back along the incoming beam, facing the prism.
+    distance = 2.5
+    slit_center = (center[0] - distance * math.cos(beam_in), 0.0, center[1] - distance * math.sin(beam_in))
+    across = (-math.sin(beam_in) * 0.5 * slit_width, 0.0, math.cos(beam_in) * 0.5 * slit_width)
+    vertices = quad_vertices(slit_center, (0.0, 0.5 * slit_length, 0.0), across)
+    mesh_object("Slit Light", vertices, [(0, 1, 2, 3)], [emission("Slit Light", strength)])
+
+    screen_x = 2.2
+    vertices = quad_vertices((screen_x, 0.0, 1.5), (0.0, 0.0, 1.5), (0.0, half, 0.0))  # normal -X
+    mesh_object("Screen", vertices, [(0, 1, 2, 3)], [diffuse("Screen", (0.8, 0.8, 0.8))])
+    vertices = quad_vertices((1.1, 0.0, 0.0), (1.1, 0.0, 0.0), (0.0, half, 0.0))
+    mesh_object("Floor", vertices, [(0, 1, 2, 3)], [diffuse("Floor", (0.5, 0.5, 0.5))])
+    hit_z = center[1] + (screen_x - center[0]) * math.tan(beam_out)
+    camera(camera_location, target=(screen_x, 0.0, hit_z), lens=lens)
+    return scene
+
+
 SCENES = {
     "cornell_box": make_cornell_box,
     "cornell_spheres": make_cornell_spheres,
@@ -414,6 +507,7 @@ SCENES = {
     "roughness_spheres": make_roughness_spheres,
     "depth_of_field": make_depth_of_field,
     "lights_room": make_lights_room,
+    "prism": make_prism,
 }
 
 

@@ -46,11 +46,24 @@ roughness 0 is a perfect mirror (kappa 1), roughness 0.2 or less the sharpest gl
 | Mix Shader              | components of both inputs, weights x (1 - Fac) and x Fac; emission mixed alike  |
 | Add Shader              | components of both inputs, weights scaled to sum <= 1 (warning); emission added |
 | anything else           | reflect(0, grey 0.8), with a warning (Toon, Hair, Sheen, Holdout, Volume, ...)  |
+| Dispersion (material)   | dispersion = 1/V_d: the Dispersion input of a Glass, Principled (Transmission   |
+|                         |   Weight > 0) or Refraction BSDF where Blender has one and it is > 0, else      |
+|                         |   1 / material.dial.dispersion_abbe (the Abbe number V_d; 0 = none); 0 when no  |
+|                         |   layer refracts (transmit with ior != 1)                                       |
 
 Specular IOR Level: Blender scales the normal-incidence reflectance F0 = ((IOR-1)/(IOR+1))^2
 by 2 x level (0.5 leaves it unchanged, 0 removes the specular lobe). Dial converts the
 scaled reflectance back to an index: ior_s = (1 + sqrt(F0')) / (1 - sqrt(F0')) with
 F0' = min(2 x level x F0, 0.99). The refraction of the transmission layer keeps IOR itself.
+
+Dispersion: Dial's core takes one inverse Abbe number 1/V_d per material (Blender's own
+convention for its Dispersion input) and, for paths that meet it, replaces every layer's
+``ior`` (the index at 587.6 nm) by a Cauchy fit with that Abbe number at the path's
+wavelength (rust/dial/src/spectral.rs). Blender 5.0 has no Dispersion input on its BSDFs, so
+there the material's Dial setting (Material Properties > Dial: Abbe Number) is what counts;
+where a node has the input and it is above 0, the node wins. Mixing shaders of different
+dispersions keeps the largest (with a warning). A material that refracts nowhere (no transmit
+layer with ior != 1) is exported with dispersion 0, so it never costs spectral sampling.
 
 Not represented (warned about when used): Alpha < 1, Normal/Coat Normal inputs (bump and
 normal maps), Coat Tint, Sheen, Subsurface (treated as diffuse), Anisotropic, Thin Film.
@@ -117,43 +130,83 @@ def specular_ior(ior, level):
 class Shader:
     """What a shader socket carries: weighted components (each a list of layers) and emission."""
 
-    __slots__ = ("components", "emission")
+    __slots__ = ("components", "emission", "dispersion")
 
-    def __init__(self, components=None, emission=(0.0, 0.0, 0.0)):
+    def __init__(self, components=None, emission=(0.0, 0.0, 0.0), dispersion=0.0):
         self.components = components or []  # list of (weight, layers)
         self.emission = tuple(float(c) for c in emission)
+        self.dispersion = _dispersion_value(dispersion)  # inverse Abbe number, 0 = none
 
     @classmethod
-    def single(cls, *layers, emission=(0.0, 0.0, 0.0)):
-        return cls([(1.0, list(layers))], emission)
+    def single(cls, *layers, emission=(0.0, 0.0, 0.0), dispersion=0.0):
+        return cls([(1.0, list(layers))], emission, dispersion)
 
     def scaled(self, factor):
         return Shader(
             [(weight * factor, layers) for weight, layers in self.components],
             tuple(c * factor for c in self.emission),
+            self.dispersion if factor > 0.0 else 0.0,
         )
 
     def plus(self, other):
+        """Both shaders' components; the larger dispersion (a material has one)."""
         return Shader(
             self.components + other.components,
             tuple(a + b for a, b in zip(self.emission, other.emission)),
+            max(self.dispersion, other.dispersion),
         )
 
     def total_weight(self):
         return sum(weight for weight, _layers in self.components)
 
 
-def material_dict(name, shader):
+def material_dict(name, shader, dispersion=None):
+    """The dict dial_core reads; ``dispersion`` (1/V_d) overrides the shader's when not None."""
     components = [
         {"weight": float(weight), "layers": layers}
         for weight, layers in shader.components
         if weight > 0.0 and layers
     ]
+    dispersion = _dispersion_value(shader.dispersion if dispersion is None else dispersion)
+    refracts = any(
+        layer["kind"] == "transmit" and layer["ior"] != 1.0
+        for component in components
+        for layer in component["layers"]
+    )
     return {
         "name": name,
         "emission": tuple(max(c, 0.0) for c in shader.emission),
         "components": components,
+        "dispersion": dispersion if refracts else 0.0,
     }
+
+
+def _dispersion_value(x):
+    """A usable inverse Abbe number: finite and >= 0, else 0."""
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return 0.0
+    return x if math.isfinite(x) and x > 0.0 else 0.0
+
+
+def dispersion_from_abbe(abbe):
+    """Blender's Dispersion value (1/V_d) for an Abbe number V_d; 0 (none) for V_d <= 0."""
+    v = _dispersion_value(abbe)
+    return 1.0 / v if v > 0.0 else 0.0
+
+
+def node_dispersion(node, groups, ctx):
+    """The node's Dispersion input (1/V_d) where this Blender has one, else 0."""
+    if node.inputs.get("Dispersion") is None:
+        return 0.0
+    return _dispersion_value(input_float(node, "Dispersion", groups, ctx, 0.0))
+
+
+def material_setting_dispersion(material):
+    """1/V_d from ``material.dial.dispersion_abbe`` (0 without the property or with V_d = 0)."""
+    settings = getattr(material, "dial", None)
+    return dispersion_from_abbe(getattr(settings, "dispersion_abbe", 0.0)) if settings is not None else 0.0
 
 
 def diffuse_material_dict(name, color):
@@ -358,7 +411,8 @@ def convert_principled(node, groups, ctx):
             layers.append(transmit_layer(kappa, base_color, ior=ior, weight=transmission))
         layers.append(reflect_layer(0.0, base_color))
         components.append((1.0 - metallic, layers))
-    return Shader(components, emission)
+    dispersion = node_dispersion(node, groups, ctx) if transmission > 0.0 and metallic < 1.0 else 0.0
+    return Shader(components, emission, dispersion)
 
 
 def _warn_unsupported_principled_inputs(node, groups, ctx):
@@ -400,6 +454,7 @@ def convert_glass(node, groups, ctx):
     return Shader.single(
         reflect_layer(kappa, color, ior=ior, fresnel=True),
         transmit_layer(kappa, color, ior=ior),
+        dispersion=node_dispersion(node, groups, ctx),
     )
 
 
@@ -407,7 +462,7 @@ def convert_refraction(node, groups, ctx):
     color = input_color(node, "Color", groups, ctx, (1.0, 1.0, 1.0))
     kappa = kappa_from_roughness(input_float(node, "Roughness", groups, ctx, 0.0))
     ior = input_float(node, "IOR", groups, ctx, 1.5)
-    return Shader.single(transmit_layer(kappa, color, ior=ior))
+    return Shader.single(transmit_layer(kappa, color, ior=ior), dispersion=node_dispersion(node, groups, ctx))
 
 
 def convert_translucent(node, groups, ctx):
@@ -432,17 +487,30 @@ def convert_mix_shader(node, groups, ctx):
     fac = _clamp01(input_float(node, "Fac", groups, ctx, 0.5))
     first = shader_from_socket(node.inputs[1], groups, ctx)
     second = shader_from_socket(node.inputs[2], groups, ctx)
+    _warn_mixed_dispersion(node, first, second, ctx)
     return first.scaled(1.0 - fac).plus(second.scaled(fac))
 
 
 def convert_add_shader(node, groups, ctx):
-    total = shader_from_socket(node.inputs[0], groups, ctx).plus(shader_from_socket(node.inputs[1], groups, ctx))
+    first = shader_from_socket(node.inputs[0], groups, ctx)
+    second = shader_from_socket(node.inputs[1], groups, ctx)
+    _warn_mixed_dispersion(node, first, second, ctx)
+    total = first.plus(second)
     weight = total.total_weight()
     if weight > 1.0:
         ctx.warn(f"'{node.name}': Add Shader is approximated by a mix with weights scaled to sum to 1")
         components = [(w / weight, layers) for w, layers in total.components]
-        return Shader(components, total.emission)
+        return Shader(components, total.emission, total.dispersion)
     return total
+
+
+def _warn_mixed_dispersion(node, first, second, ctx):
+    a, b = first.dispersion, second.dispersion
+    if a > 0.0 and b > 0.0 and not math.isclose(a, b, rel_tol=1e-6):
+        ctx.warn(
+            f"'{node.name}': mixes shaders of dispersion {a:g} and {b:g}; Dial gives a material one "
+            f"dispersion and uses {max(a, b):g}"
+        )
 
 
 SHADER_CONVERTERS = {
@@ -496,7 +564,9 @@ def convert_material(material, warnings):
     except Exception as error:  # a node layout we did not foresee must not stop the render
         ctx.warn(f"could not be read ({type(error).__name__}: {error}); using a grey diffuse surface")
         shader = Shader.single(reflect_layer(0.0, DEFAULT_GREY))
-    return material_dict(name, shader)
+    # The nodes' Dispersion input where it exists and is set, else the material's Dial setting.
+    dispersion = shader.dispersion or material_setting_dispersion(material)
+    return material_dict(name, shader, dispersion)
 
 
 class MaterialTable:
