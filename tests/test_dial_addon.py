@@ -339,11 +339,12 @@ def _npy_passes(cli_passes):
 def test_cli_default_integrator_is_dial_and_progress_shows_technique_shares(cli_passes):
     _path, proc, _combined, _parts = _npy_passes(cli_passes)
     assert "integrator dial" in proc.stdout and "technique passes" in proc.stdout
-    # "Dial: pass 3/3 ... | VPL 85% eye 15% | 28 VPLs": the eye paths and VPLs always run,
-    # caustics (not wired into dial's passes yet) and bias compensation (off) are not listed.
+    # "Dial: pass 3/3 ... | caustic 82% VPL 16% eye 1% | 23 VPLs": eye paths and VPLs always
+    # run, caustics because the scene has glass; bias compensation (off) is not listed.
     last = re.findall(r"^Dial: pass 3/3 .*$", proc.stdout, flags=re.M)[-1]
-    assert re.search(r"\| (VPL|eye) \d+% (VPL|eye) \d+% \| \d+ VPLs$", last), last
-    assert "caustic" not in last and "bias" not in last
+    shares = re.search(r"\| ((?:(?:VPL|eye|caustic) \d+% ?)+)\| \d+ VPLs$", last)
+    assert shares and {"VPL", "eye", "caustic"} == set(re.findall(r"(VPL|eye|caustic) \d+%", shares.group(1))), last
+    assert "bias" not in last
 
 
 def test_cli_npy_technique_passes_exist_and_sum_to_the_combined_image(cli_passes):

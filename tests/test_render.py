@@ -63,6 +63,13 @@ def check_cornell_spheres(image):
     assert luminance(back) > 0.2, f"back wall too dark: {back}"
 
 
+def check_prism(image):
+    # The dispersed spectrum on the screen: somewhere red and blue differ strongly, which a
+    # non-dispersive render (R = B wherever the white light lands) never shows.
+    assert np.isfinite(image).all()
+    assert np.abs(image[..., 0] - image[..., 2]).max() > 0.05, "no colour separation"
+
+
 def check_caustic(image):
     lit = region(image, 0.375, 0.625, 0.0, 0.1)  # ground left of the sphere, lit directly: ~0.5
     shadow = region(image, 0.5, 0.6, 0.25, 0.45)  # the sphere's shadow beside the caustic: ~0.016
@@ -120,6 +127,7 @@ SCENE_CHECKS = {
     "roughness_spheres": check_roughness_spheres,
     "depth_of_field": check_depth_of_field,
     "lights_room": check_lights_room,
+    "prism": check_prism,
 }
 
 
@@ -136,7 +144,7 @@ def test_every_sample_scene_has_a_check():
 # light transport dial does not compute yet: the caustic scene's focus comes from caustic
 # photons, and dial's caustic histograms are not wired into its passes yet (integrator/dial.rs
 # caustics() returns None), so that check runs on the path tracer.
-SCENE_INTEGRATORS = {"caustic": "path"}
+SCENE_INTEGRATORS = {}
 
 
 @pytest.mark.parametrize("name", SCENE_NAMES)

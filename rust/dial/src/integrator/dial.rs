@@ -14,7 +14,8 @@
 //! Settings (`DialSettings`, defaults the paper's): vpl_paths 16, photons 100 000, κ threshold
 //! 0.2 (`material::SPECULAR_THRESHOLD`), clamp_distance 0.02 of the scene's bounding radius
 //! (G ≤ 1/d²), bias_compensation off, culling on (256 probes, acceptance floor 1/16),
-//! projection_maps on. Indirect caustics (photons from non-primary VPLs) are not built.
+//! projection_maps on, indirect_caustic_depth 0 (off; photons from surface VPLs of light
+//! depth ≤ d when set).
 use super::caustic_histogram::{self, CausticSettings};
 use super::eye_paths::{self, EyeVertex};
 use super::vpl::{self, PrimaryVpl, Vpls};
@@ -39,6 +40,9 @@ pub struct DialSettings {
     pub culling_probes: u32,
     pub min_acceptance: f32,
     pub projection_maps: bool,
+    /// Indirect caustics (EDS+D+L): photons also from the surface VPLs of light depth up to
+    /// this; 0 turns them off (the paper's default: they add much variance for little light).
+    pub indirect_caustic_depth: u32,
 }
 
 impl Default for DialSettings {
@@ -52,6 +56,7 @@ impl Default for DialSettings {
             culling_probes: 256,
             min_acceptance: 1.0 / 16.0,
             projection_maps: true,
+            indirect_caustic_depth: 0,
         }
     }
 }
@@ -113,7 +118,8 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut PassOutput) -> Pa
     }
 
     let start = Instant::now();
-    if let Some(caustic) = caustics(scene, &eye.vertices, &vpls.primaries, ctx, &mut stats) {
+    let sources = photon_sources(&vpls, settings.indirect_caustic_depth);
+    if let Some(caustic) = caustics(scene, &eye.vertices, &sources, ctx, &mut stats) {
         for (v, c) in eye.vertices.iter().zip(&caustic) {
             out.add(v.pixel as usize, gathering_technique(v, Technique::Caustic), *c);
         }
@@ -139,6 +145,24 @@ fn caustics(scene: &Scene, vertices: &[EyeVertex], primaries: &[PrimaryVpl], ctx
     stats.photons_emitted += caustic.photons_emitted;
     stats.photons_traced += caustic.photons_traced;
     Some(radiance)
+}
+
+/// The photons' emitters. The caustic histogram picks one of K sources uniformly and divides
+/// by the photon count, so each source must carry K × its share of the pass: a primary's share
+/// is 1/paths of its emission (each is a whole estimate of the emitters), a surface VPL's is
+/// its flux (already divided by the paths).
+fn photon_sources(vpls: &Vpls, indirect_depth: u32) -> Vec<PrimaryVpl> {
+    if indirect_depth == 0 {
+        return vpls.primaries.clone();
+    }
+    let reflected: Vec<_> = vpls.surface.iter().filter(|v| v.depth <= indirect_depth).collect();
+    let k = (vpls.primaries.len() + reflected.len()) as f32;
+    let per_primary = k / vpls.paths.max(1) as f32;
+    vpls.primaries
+        .iter()
+        .map(|p| p.scaled(per_primary))
+        .chain(reflected.into_iter().map(|v| PrimaryVpl::Reflected { vpl: *v, scale: k }))
+        .collect()
 }
 
 /// The culling probes: eye vertices at pixels of a Halton sequence (bases 2, 3) over the

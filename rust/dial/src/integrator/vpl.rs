@@ -48,6 +48,10 @@ pub enum PrimaryVpl {
     Point { p: Vec3, radius: f32, soft: bool, intensity: Vec3, spot: Option<SpotMask>, light: usize },
     /// Light from a direction at infinity (sun, world): irradiance on a surface facing it, over pdf.
     Directional { to_light: Vec3, irradiance: Vec3 },
+    /// A surface VPL re-emitting through its diffuse layers: a source of indirect-caustic
+    /// photons only (its light at eye vertices is gathered as a SurfaceVpl). `scale`
+    /// multiplies its flux into the same units as the primaries' (see dial.rs).
+    Reflected { vpl: SurfaceVpl, scale: f32 },
 }
 
 /// A VPL stored on a surface by a light path.
@@ -74,6 +78,16 @@ pub struct Vpls {
 }
 
 impl PrimaryVpl {
+    /// The same VPL with its emission multiplied by `k`.
+    pub fn scaled(self, k: f32) -> PrimaryVpl {
+        match self {
+            PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => PrimaryVpl::Surface { p, n, radiance, area_over_pdf: area_over_pdf * k, two_sided },
+            PrimaryVpl::Point { p, radius, soft, intensity, spot, light } => PrimaryVpl::Point { p, radius, soft, intensity: intensity * k, spot, light },
+            PrimaryVpl::Directional { to_light, irradiance } => PrimaryVpl::Directional { to_light, irradiance: irradiance * k },
+            PrimaryVpl::Reflected { vpl, scale } => PrimaryVpl::Reflected { vpl, scale: scale * k },
+        }
+    }
+
     /// Samples a point on the emitters by the area × power PDF (lights by power, then
     /// uniformly on the chosen one).
     pub fn sample(scene: &Scene, s: &mut Sampler) -> Option<PrimaryVpl> {
@@ -112,6 +126,11 @@ impl PrimaryVpl {
                 // Particles leave from the sphere's surface, on the side they head to.
                 let origin = if radius > 0.0 { p + Frame::from_normal(d).to_world(cosine_hemisphere(u1)) * radius } else { p };
                 (mask > 0.0).then(|| (Ray::new(origin, d), intensity * mask * inv_pdf))
+            }
+            PrimaryVpl::Reflected { vpl, scale } => {
+                let material = spectral::at_wavelength(scene.material(&vpl.sp), &vpl.spectrum);
+                let (dir, weight, _) = scatter_particle(&material, &vpl.sp, vpl.w_in, LayerFilter::Diffuse, u1.x, u2)?;
+                Some((scene.spawn_ray(&vpl.sp, dir), vpl.flux * weight * scale))
             }
             PrimaryVpl::Directional { to_light, irradiance } => {
                 // A disc covering the scene, facing the light, outside the scene.
@@ -302,6 +321,8 @@ pub fn illuminate_primary(scene: &Scene, v: &EyeVertex, vpl: &PrimaryVpl, g_boun
             }
             f * intensity * (mask * g)
         }
+        // Only a photon source: its light reaches eye vertices as a surface VPL.
+        PrimaryVpl::Reflected { .. } => Vec3::ZERO,
         PrimaryVpl::Directional { to_light, irradiance } => {
             let f = v.diffuse_response(scene, to_light);
             if f.max_element() <= 0.0 {
