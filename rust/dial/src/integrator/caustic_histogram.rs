@@ -94,14 +94,21 @@ pub fn gather_with(search: BinSearch, scene: &Scene, vertices: &[EyeVertex], pri
     if scene.specular_prims.is_empty() || vertices.is_empty() || primaries.is_empty() || settings.photons == 0 || settings.max_bounces < 2 {
         return (out, stats);
     }
-    let coverage = settings.projection_maps.then(|| {
-        let start = Instant::now();
-        let clusters = SpecularClusters::new(scene);
-        let maps: Vec<Coverage> = primaries.par_iter().map(|vpl| projection_map::build(scene, &clusters, vpl)).collect();
-        stats.projection_map_seconds = start.elapsed().as_secs_f64();
-        maps
-    });
-    let bins = Bins::build(search, &vertices.iter().map(|v| v.sp.p.extend(v.radius)).collect::<Vec<_>>());
+    // Maps and bins are independent: built side by side (the bins' counting sort is serial).
+    let ((coverage, map_seconds), bins) = rayon::join(
+        || {
+            let start = Instant::now();
+            let maps = settings.projection_maps.then(|| {
+                let clusters = SpecularClusters::new(scene);
+                primaries.par_iter().map(|vpl| projection_map::build(scene, &clusters, vpl)).collect::<Vec<Coverage>>()
+            });
+            (maps, start.elapsed().as_secs_f64())
+        },
+        || Bins::build(search, &vertices.iter().map(|v| v.sp.p.extend(v.radius)).collect::<Vec<_>>()),
+    );
+    if coverage.is_some() {
+        stats.projection_map_seconds = map_seconds;
+    }
     let tracer = PhotonTracer { scene, primaries, coverage: coverage.as_deref(), settings, seed, pass };
     let chunks: Vec<(Vec<(u32, Vec3)>, PhotonCounts)> = (0..settings.photons.div_ceil(CHUNK))
         .into_par_iter()
@@ -297,51 +304,79 @@ fn grid_hash(level: u32, x: i32, y: i32, z: i32) -> u64 {
 impl HashGrid {
     pub fn build(input: &[Vec4]) -> HashGrid {
         let bins: Vec<Vec4> = input.iter().map(|b| if usable(b) { b.xyz().extend(b.w * b.w) } else { Vec4::new(0.0, 0.0, 0.0, 0.0) }).collect();
-        let r_min = input.iter().filter(|b| usable(b)).map(|b| b.w).fold(f32::INFINITY, f32::min);
+        // Level 0's cells fit the 10th-percentile bin: smaller bins share it (still at most
+        // 2 cells per axis), which spares queries the levels of a few tiny grazing bins.
+        let mut radii: Vec<f32> = input.iter().filter(|b| usable(b)).map(|b| b.w).collect();
+        let r_min = if radii.is_empty() {
+            f32::INFINITY
+        } else {
+            let k = radii.len() / 10;
+            *radii.select_nth_unstable_by(k, f32::total_cmp).1
+        };
         let mut grid = HashGrid { bins, origin: Vec3::ZERO, inv_cell: Vec::new(), levels: Vec::new(), mask: 0, starts: vec![0, 0], entries: Vec::new() };
         if !r_min.is_finite() {
             return grid;
         }
         grid.origin = input.iter().filter(|b| usable(b)).fold(Vec3::splat(f32::INFINITY), |lo, b| lo.min(b.xyz() - b.w));
         let cell0 = 2.0 * r_min;
-        grid.inv_cell = (0..=MAX_LEVEL).map(|l| 1.0 / (cell0 * (l as f32).exp2())).collect();
+        let sizes: Vec<f32> = (0..=MAX_LEVEL).map(|l| cell0 * (l as f32).exp2()).collect();
+        grid.inv_cell = sizes.iter().map(|c| 1.0 / c).collect();
+        // The smallest level whose cells are at least the bin's diameter.
         let level_of = |r: f32| {
-            let mut l = 0;
-            while l < MAX_LEVEL && cell0 * (l as f32).exp2() < 2.0 * r {
+            let mut l = ((2.0 * r / cell0).log2().ceil().max(0.0) as u32).min(MAX_LEVEL);
+            while l > 0 && sizes[l as usize - 1] >= 2.0 * r {
+                l -= 1;
+            }
+            while l < MAX_LEVEL && sizes[l as usize] < 2.0 * r {
                 l += 1;
             }
             l
         };
-        // Cells of a bin at its level: a bbox of at most 2 cells per axis (more only at MAX_LEVEL).
-        let origin = grid.origin;
-        let inv = &grid.inv_cell;
-        let cells = |b: &Vec4, l: u32| {
-            let inv_l = inv[l as usize];
-            let c = move |x: f32| (x * inv_l).floor() as i32;
-            let (lo, hi) = (b.xyz() - b.w - origin, b.xyz() + b.w - origin);
-            (c(lo.x)..=c(hi.x)).flat_map(move |x| (c(lo.y)..=c(hi.y)).flat_map(move |y| (c(lo.z)..=c(hi.z)).map(move |z| (x, y, z))))
-        };
         let levels: Vec<u32> = input.iter().map(|b| if usable(b) { level_of(b.w) } else { u32::MAX }).collect();
-        let total: usize = input.iter().zip(&levels).filter(|(_, &l)| l != u32::MAX).map(|(b, &l)| cells(b, l).count()).sum();
-        let slots = total.next_power_of_two().max(16);
+        // (hash, bin) for every cell a bin overlaps at its level (at most 2 per axis below
+        // MAX_LEVEL), in fixed chunks so the order is the same on any thread count.
+        let (origin, inv) = (grid.origin, &grid.inv_cell);
+        let pairs: Vec<(u32, u32)> = input
+            .par_chunks(4096)
+            .enumerate()
+            .flat_map_iter(|(c, chunk)| {
+                let mut out = Vec::with_capacity(chunk.len() * 4);
+                for (k, b) in chunk.iter().enumerate() {
+                    let i = c * 4096 + k;
+                    let l = levels[i];
+                    if l == u32::MAX {
+                        continue;
+                    }
+                    let inv_l = inv[l as usize];
+                    let cell = |x: f32| (x * inv_l).floor() as i32;
+                    let (lo, hi) = (b.xyz() - b.w - origin, b.xyz() + b.w - origin);
+                    for x in cell(lo.x)..=cell(hi.x) {
+                        for y in cell(lo.y)..=cell(hi.y) {
+                            for z in cell(lo.z)..=cell(hi.z) {
+                                out.push((grid_hash(l, x, y, z) as u32, i as u32));
+                            }
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        let slots = pairs.len().next_power_of_two().max(16);
         let mask = slots as u64 - 1;
+        // Counting sort of the pairs by slot.
         let mut starts = vec![0u32; slots + 1];
-        for (b, &l) in input.iter().zip(&levels).filter(|(_, &l)| l != u32::MAX) {
-            for (x, y, z) in cells(b, l) {
-                starts[(grid_hash(l, x, y, z) & mask) as usize + 1] += 1;
-            }
+        for &(h, _) in &pairs {
+            starts[(h as u64 & mask) as usize + 1] += 1;
         }
         for s in 0..slots {
             starts[s + 1] += starts[s];
         }
         let mut fill = starts.clone();
-        let mut entries = vec![0u32; total];
-        for (i, (b, &l)) in input.iter().zip(&levels).enumerate().filter(|(_, (_, &l))| l != u32::MAX) {
-            for (x, y, z) in cells(b, l) {
-                let s = (grid_hash(l, x, y, z) & mask) as usize;
-                entries[fill[s] as usize] = i as u32;
-                fill[s] += 1;
-            }
+        let mut entries = vec![0u32; pairs.len()];
+        for &(h, i) in &pairs {
+            let s = (h as u64 & mask) as usize;
+            entries[fill[s] as usize] = i;
+            fill[s] += 1;
         }
         let mut present: Vec<u32> = levels.iter().copied().filter(|&l| l != u32::MAX).collect();
         present.sort_unstable();
@@ -360,7 +395,7 @@ impl HashGrid {
         for &l in &self.levels {
             let inv = self.inv_cell[l as usize];
             let c = |x: f32| (x * inv).floor() as i32;
-            let s = (grid_hash(l, c(rel.x), c(rel.y), c(rel.z)) & self.mask) as usize;
+            let s = (grid_hash(l, c(rel.x), c(rel.y), c(rel.z)) as u32 as u64 & self.mask) as usize;
             for &i in &self.entries[self.starts[s] as usize..self.starts[s + 1] as usize] {
                 best.offer(q, self.bins[i as usize], i);
             }
@@ -438,7 +473,9 @@ fn build_subtree(nodes: &mut [KdNode]) -> f32 {
     nodes.select_nth_unstable_by(mid, |a, b| a.bin[axis].total_cmp(&b.bin[axis]));
     let (left, rest) = nodes.split_at_mut(mid);
     let (node, right) = rest.split_first_mut().expect("mid < len");
-    let r2 = build_subtree(left).max(build_subtree(right)).max(node.bin.w);
+    // Big subtrees in parallel: the tree's shape does not depend on the thread count.
+    let (l, r) = if left.len() > 8192 { rayon::join(|| build_subtree(left), || build_subtree(right)) } else { (build_subtree(left), build_subtree(right)) };
+    let r2 = l.max(r).max(node.bin.w);
     node.axis = axis as u32;
     node.subtree_r2 = r2;
     r2
@@ -685,6 +722,7 @@ mod tests {
                     crate::accel::Ray::new(crate::scene::offset_origin(p, side, spawn_offset(p), d), d)
                 }
                 PrimaryVpl::Point { p, .. } => crate::accel::Ray::new(p, d),
+                PrimaryVpl::Reflected { vpl, .. } => scene.spawn_ray(&vpl.sp, d),
                 PrimaryVpl::Directional { .. } => unreachable!("directional VPLs have no map"),
             };
             if hits_specular(&ray) {
@@ -909,44 +947,56 @@ mod tests {
     fn bench_caustic_bin_search() {
         let scene = caustic_scene(4);
         let settings = CausticSettings::default();
-        println!("| pass | bins | queries | search | build ms | queries ms (1 thread) | ns/query | gather ms (2 threads) |");
-        println!("|---|---|---|---|---|---|---|---|");
+        println!("| pass | bins | search | build ms | deposit queries | their ms | all-hits queries | their ms | ns/query | build + deposit queries ms |");
+        println!("|---|---|---|---|---|---|---|---|---|---|");
         let mut sums = [[0.0f64; 3]; 2];
-        for pass in 0..4 {
+        let passes = 4;
+        for pass in 0..passes {
             let (vertices, vpls) = bench_pass(&scene, pass);
             // The deposit candidates of a real pass: diffuse hits after a specular bounce.
             let clusters = SpecularClusters::new(&scene);
             let maps: Vec<Coverage> = vpls.iter().map(|v| projection_map::build(&scene, &clusters, v)).collect();
             let tracer = PhotonTracer { scene: &scene, primaries: &vpls, coverage: Some(&maps), settings: &settings, seed: 1, pass };
-            let mut points = Vec::new();
+            let mut deposits = Vec::new();
             let mut counts = PhotonCounts::default();
             for i in 0..settings.photons {
-                tracer.trace(i, &mut counts, |p, _, _| points.push(p));
+                tracer.trace(i, &mut counts, |p, _, _| deposits.push(p));
             }
+            // A query-heavy load on the same bins: the first hit of every photon.
+            let all_hits: Vec<Vec3> = (0..settings.photons)
+                .filter_map(|i| {
+                    let mut s = Sampler::new(1, pass, Purpose::Photon, i as u64);
+                    let k = ((s.next_f32() * vpls.len() as f32) as usize).min(vpls.len() - 1);
+                    let (ray, _) = vpls[k].sample_emission(&scene, &mut s)?;
+                    scene.intersect(&ray).map(|(_, sp)| sp.p)
+                })
+                .collect();
             let input: Vec<Vec4> = vertices.iter().map(|v| v.sp.p.extend(v.radius)).collect();
             let mut answers = Vec::new();
             for (k, search) in [BinSearch::HashGrid, BinSearch::KdTree].into_iter().enumerate() {
-                let (build, bins) = best_of(5, || Bins::build(search, &input));
-                let (query, found) = best_of(5, || points.iter().map(|&p| bins.closest(p)).collect::<Vec<_>>());
-                let (gather_s, _) = best_of(3, || gather_with(search, &scene, &vertices, &vpls, &settings, 1, pass));
-                answers.push(found);
-                sums[k][0] += build;
-                sums[k][1] += query;
-                sums[k][2] += gather_s;
+                let (build, bins) = best_of(9, || Bins::build(search, &input));
+                let (query, found) = best_of(9, || deposits.iter().map(|&p| bins.closest(p)).collect::<Vec<_>>());
+                let (query_all, found_all) = best_of(5, || all_hits.iter().map(|&p| bins.closest(p)).collect::<Vec<_>>());
+                answers.push((found, found_all));
+                sums[k][0] += build / passes as f64;
+                sums[k][1] += query / passes as f64;
+                sums[k][2] += query_all / passes as f64;
                 println!(
-                    "| {pass} | {} | {} | {search:?} | {:.2} | {:.2} | {:.0} | {:.1} |",
+                    "| {pass} | {} | {search:?} | {:.2} | {} | {:.3} | {} | {:.1} | {:.0} | {:.2} |",
                     input.len(),
-                    points.len(),
                     build * 1e3,
+                    deposits.len(),
                     query * 1e3,
-                    query * 1e9 / points.len().max(1) as f64,
-                    gather_s * 1e3
+                    all_hits.len(),
+                    query_all * 1e3,
+                    query_all * 1e9 / all_hits.len().max(1) as f64,
+                    (build + query) * 1e3
                 );
             }
-            assert_eq!(answers[0], answers[1], "both structures find the same bins");
+            assert!(answers[0] == answers[1], "both structures find the same bins");
         }
         for (k, name) in ["HashGrid", "KdTree"].iter().enumerate() {
-            println!("mean {name}: build {:.2} ms, queries {:.2} ms, gather {:.1} ms", sums[k][0] * 250.0, sums[k][1] * 250.0, sums[k][2] * 250.0);
+            println!("mean {name}: build {:.2} ms, deposit queries {:.3} ms, build + deposit queries {:.2} ms, all-hits queries {:.1} ms", sums[k][0] * 1e3, sums[k][1] * 1e3, (sums[k][0] + sums[k][1]) * 1e3, sums[k][2] * 1e3);
         }
     }
 
@@ -986,6 +1036,41 @@ mod tests {
         }
         for (k, name) in ["on", "off"].iter().enumerate() {
             println!("mean maps {name}: traced/emitted {:.4}, rays {:.0}, map {:.3} ms, gather {:.1} ms", sums[k][0] / 8.0, sums[k][1] / 8.0, sums[k][2] * 125.0, sums[k][3] * 125.0);
+        }
+    }
+
+    #[test]
+    #[ignore]
+    fn bench_caustic_map_build() {
+        let scene = caustic_scene(4);
+        let vpls = primaries(&scene, 1, 0, 16);
+        let (t_clusters, clusters) = best_of(5, || SpecularClusters::new(&scene));
+        let (t_maps, maps) = best_of(5, || vpls.iter().map(|v| projection_map::build(&scene, &clusters, v)).collect::<Vec<_>>());
+        let fraction: f32 = maps.iter().map(|m| m.solid_angle_fraction()).sum::<f32>() / maps.len() as f32;
+        println!("clusters {:.3} ms, 16 maps {:.3} ms (1 thread), mean solid-angle fraction {fraction:.4}", t_clusters * 1e3, t_maps * 1e3);
+        let settings = CausticSettings::default();
+        for coverage in [Some(&maps[..]), None] {
+            let tracer = PhotonTracer { scene: &scene, primaries: &vpls, coverage, settings: &settings, seed: 1, pass: 0 };
+            let (t, n) = best_of(3, || {
+                let mut counts = PhotonCounts::default();
+                let mut n = 0;
+                for i in 0..settings.photons {
+                    tracer.trace(i, &mut counts, |_, _, _| n += 1);
+                }
+                (n, counts.rays)
+            });
+            let (t_sample, _) = best_of(3, || {
+                let mut acc = 0.0;
+                for i in 0..settings.photons {
+                    let mut s = Sampler::new(1, 0, Purpose::Photon, i as u64);
+                    let k = ((s.next_f32() * vpls.len() as f32) as usize).min(vpls.len() - 1);
+                    if let Some((ray, _)) = vpls[k].sample_emission(&scene, &mut s) {
+                        acc += ray.dir.x;
+                    }
+                }
+                acc
+            });
+            println!("photon loop (1 thread, maps {}): {:.2} ms, deposits/rays {n:?}; sampling alone {:.2} ms", coverage.is_some(), t * 1e3, t_sample * 1e3);
         }
     }
 }

@@ -16,9 +16,15 @@
 //! - a triangle closer to the VPL than twice that origin radius (or touching it) makes the
 //!   whole sphere admissible: the map is dropped and every photon is traced.
 //!
+//! Groups of triangles that look smaller than a cell from the VPL are marked at once as the
+//! cone around their bounding sphere (`SpecularClusters`, a sphere tree over the triangles'
+//! Morton order), so a finely tessellated object costs a few hundred caps per VPL. The
+//! per-photon lookup uses polynomial acos/atan2 whose error is a small part of the slack.
+//!
 //! A missed cell would bias the caustic (a photon that could have reached glass is never
 //! traced); an extra cell only costs a ray, so every approximation errs on the generous side.
-//! One-sided surface VPLs (area lights) skip triangles wholly behind their emitting side.
+//! One-sided surface VPLs (area lights) skip triangles wholly behind their emitting side;
+//! reflected VPLs (surface VPLs as indirect-caustic sources) keep both sides.
 //! Directional primaries (sun, world) have no position: they get no map and trace every photon.
 use super::vpl::PrimaryVpl;
 use crate::accel::TriangleVerts;
@@ -51,14 +57,43 @@ pub enum Coverage {
     Cells(ProjectionMap),
 }
 
-/// The cell (row, column) of a direction (need not be unit length).
+/// The cell (row, column) of a direction (need not be unit length). Runs once per photon, so
+/// it uses polynomial acos/atan2 whose errors (< 1e-4 rad, see the tests) are far inside the
+/// SLACK every marked box carries.
 #[inline]
 pub fn cell_of(dir: Vec3) -> (usize, usize) {
-    let len = dir.length();
-    let theta = (dir.z / len).clamp(-1.0, 1.0).acos();
+    let theta = fast_acos(dir.z / dir.length());
     let row = ((theta / D_THETA) as usize).min(THETA_CELLS - 1);
-    let col = ((dir.y.atan2(dir.x) / D_PHI).floor() as i32).rem_euclid(PHI_CELLS as i32) as usize;
+    let col = ((fast_atan2(dir.y, dir.x) / D_PHI).floor() as i32).rem_euclid(PHI_CELLS as i32) as usize;
     (row, col)
+}
+
+/// acos to within 7e-5 rad (Abramowitz & Stegun 4.4.45).
+#[inline]
+fn fast_acos(x: f32) -> f32 {
+    let a = x.abs().min(1.0);
+    let r = (1.0 - a).sqrt() * (1.570_728_8 + a * (-0.212_114_4 + a * (0.074_261 - 0.018_729_3 * a)));
+    if x < 0.0 { PI - r } else { r }
+}
+
+/// atan2 to within 2e-6 rad (a degree-11 odd minimax polynomial for atan on [0, 1]), in [-π, π].
+#[inline]
+fn fast_atan2(y: f32, x: f32) -> f32 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = (ax.min(ay), ax.max(ay));
+    if hi == 0.0 {
+        return 0.0;
+    }
+    let a = lo / hi;
+    let s = a * a;
+    let mut r = a * (0.999_977_26 + s * (-0.332_623_47 + s * (0.193_543_46 + s * (-0.116_432_87 + s * (0.052_653_32 - 0.011_721_2 * s)))));
+    if ay > ax {
+        r = std::f32::consts::FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = PI - r;
+    }
+    if y < 0.0 { -r } else { r }
 }
 
 impl ProjectionMap {
@@ -137,22 +172,26 @@ enum Footprint {
     Cells((usize, usize), Option<(i32, i32)>),
 }
 
-/// The specular triangles in spatially coherent groups (Morton order of their centroids) with
-/// bounding spheres: a group that looks smaller than a cell from a VPL is marked as its
-/// bounding cone in one go instead of triangle by triangle.
+/// The specular triangles in a tree of bounding spheres over their Morton order (centroids):
+/// a subtree that looks smaller than a cell from the VPL is marked as its bounding cone in
+/// one go, so a finely tessellated object costs a few hundred caps per VPL rather than one
+/// projection per triangle.
 pub struct SpecularClusters {
     prims: Vec<u32>,
-    clusters: Vec<Cluster>,
+    /// Pre-order: a node's first child follows it, `skip` is the node after its subtree.
+    nodes: Vec<SphereNode>,
 }
 
-struct Cluster {
+struct SphereNode {
     center: Vec3,
     radius: f32,
     start: u32,
     end: u32,
+    skip: u32,
 }
 
-const CLUSTER_SIZE: usize = 16;
+/// Triangles per leaf.
+const LEAF: usize = 2;
 
 impl SpecularClusters {
     pub fn new(scene: &Scene) -> SpecularClusters {
@@ -172,24 +211,50 @@ impl SpecularClusters {
             })
             .collect();
         keyed.sort_unstable();
-        let prims: Vec<u32> = keyed.into_iter().map(|(_, p)| p).collect();
-        let clusters = prims
-            .chunks(CLUSTER_SIZE)
-            .enumerate()
-            .map(|(i, chunk)| {
-                let verts = || chunk.iter().flat_map(|&p| {
-                    let t = &tris[p as usize];
-                    [t.p0, t.p1, t.p2]
-                });
-                let (lo, hi) = verts().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| (lo.min(v), hi.max(v)));
-                let center = (lo + hi) * 0.5;
-                let radius = verts().map(|v| (v - center).length()).fold(0.0, f32::max) * (1.0 + 1e-5);
-                let start = (i * CLUSTER_SIZE) as u32;
-                Cluster { center, radius, start, end: start + chunk.len() as u32 }
-            })
-            .collect();
-        SpecularClusters { prims, clusters }
+        let mut out = SpecularClusters { prims: keyed.into_iter().map(|(_, p)| p).collect(), nodes: Vec::new() };
+        if !out.prims.is_empty() {
+            out.subtree(tris, 0, out.prims.len());
+        }
+        out
     }
+
+    /// Appends the subtree over prims[start..end] and returns its bounding sphere.
+    fn subtree(&mut self, tris: &[TriangleVerts], start: usize, end: usize) -> (Vec3, f32) {
+        let index = self.nodes.len();
+        self.nodes.push(SphereNode { center: Vec3::ZERO, radius: 0.0, start: start as u32, end: end as u32, skip: 0 });
+        let (center, radius) = if end - start <= LEAF {
+            let verts = || self.prims[start..end].iter().flat_map(|&p| {
+                let t = &tris[p as usize];
+                [t.p0, t.p1, t.p2]
+            });
+            let (lo, hi) = verts().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            let center = (lo + hi) * 0.5;
+            (center, verts().map(|v| (v - center).length()).fold(0.0, f32::max))
+        } else {
+            let mid = (start + end) / 2;
+            let (a, b) = (self.subtree(tris, start, mid), self.subtree(tris, mid, end));
+            enclose(a, b)
+        };
+        // Rounding of the radius must not shrink the sphere below its contents.
+        let node = &mut self.nodes[index];
+        (node.center, node.radius) = (center, radius * (1.0 + 1e-5) + 1e-7 * center.abs().max_element());
+        let sphere = (node.center, node.radius);
+        self.nodes[index].skip = self.nodes.len() as u32;
+        sphere
+    }
+}
+
+/// The smallest sphere holding two spheres.
+fn enclose((ca, ra): (Vec3, f32), (cb, rb): (Vec3, f32)) -> (Vec3, f32) {
+    let d = (cb - ca).length();
+    if d + rb <= ra {
+        return (ca, ra);
+    }
+    if d + ra <= rb {
+        return (cb, rb);
+    }
+    let r = 0.5 * (d + ra + rb);
+    (ca + (cb - ca) * ((r - ra) / d), r)
 }
 
 /// Spreads the low 10 bits of `x` to every third bit.
@@ -209,33 +274,45 @@ pub fn build(scene: &Scene, clusters: &SpecularClusters, vpl: &PrimaryVpl) -> Co
         PrimaryVpl::Surface { p, n, two_sided, .. } => (p, 2.0 * spawn_offset(p), (!two_sided).then_some(n)),
         // Emission starts anywhere on the light's sphere.
         PrimaryVpl::Point { p, radius, .. } => (p, radius * 1.001 + spawn_offset(p), None),
+        // A surface VPL re-emitting diffusely: rays leave from its point offset by sp.offset
+        // along ±ng (Scene::spawn_ray). Both hemispheres are kept (its diffuse layers may
+        // transmit), which is conservative for opaque ones.
+        PrimaryVpl::Reflected { vpl, .. } => (vpl.sp.p, 2.0 * vpl.sp.offset, None),
         PrimaryVpl::Directional { .. } => return Coverage::Everything,
     };
     let tris = scene.accel.triangles();
     let mut map: Option<ProjectionMap> = None;
-    for cluster in &clusters.clusters {
-        let to_center = cluster.center - p;
+    let nodes = &clusters.nodes;
+    let mut i = 0;
+    while i < nodes.len() {
+        let node = &nodes[i];
+        let to_center = node.center - p;
         let d = to_center.length();
-        if let Some(n) = one_sided {
-            if to_center.dot(n) + cluster.radius < 0.0 {
-                continue; // the whole group lies behind the emitting side
-            }
+        if one_sided.is_some_and(|n| to_center.dot(n) + node.radius < 0.0) {
+            i = node.skip as usize; // the whole subtree lies behind the emitting side
+            continue;
         }
         // Seen under less than a cell (and far enough for the origin slack): one cap.
-        let reach = cluster.radius + origin_radius;
+        let reach = node.radius + origin_radius;
         if d > 2.0 * reach && reach / d < D_THETA {
             let alpha = (reach / d).asin() + SLACK;
             let (rows, cols) = cap_cells(to_center / d, alpha);
             map.get_or_insert_with(ProjectionMap::empty).mark(rows, cols);
+            i = node.skip as usize;
             continue;
         }
-        for &prim in &clusters.prims[cluster.start as usize..cluster.end as usize] {
+        if node.end - node.start > LEAF as u32 {
+            i += 1;
+            continue;
+        }
+        for &prim in &clusters.prims[node.start as usize..node.end as usize] {
             match footprint(&tris[prim as usize], p, origin_radius, one_sided) {
                 Footprint::Unreachable => {}
                 Footprint::Everything => return Coverage::Everything,
                 Footprint::Cells(rows, cols) => map.get_or_insert_with(ProjectionMap::empty).mark(rows, cols),
             }
         }
+        i = node.skip as usize;
     }
     match map {
         None => Coverage::Nothing,
@@ -278,7 +355,8 @@ fn footprint(t: &TriangleVerts, p: Vec3, origin_radius: f32, one_sided: Option<V
     }
     let scale = v[0].length().max(v[1].length()).max(v[2].length());
     let d_min = (closest_point_on_triangle(Vec3::ZERO, v[0], v[1], v[2])).length();
-    if !(d_min > 2.0 * origin_radius + 1e-5 * scale) {
+    // NaN (a degenerate triangle) is as good as touching.
+    if d_min.is_nan() || d_min <= 2.0 * origin_radius + 1e-5 * scale {
         return Footprint::Everything;
     }
     // Angle under which a ray from anywhere within origin_radius of p can look past the
@@ -342,7 +420,7 @@ fn footprint(t: &TriangleVerts, p: Vec3, origin_radius: f32, one_sided: Option<V
     }
     let sin_min = theta_lo.sin().min(theta_hi.sin());
     let ratio = alpha.sin() / sin_min;
-    if !(ratio < 1.0) {
+    if ratio.is_nan() || ratio >= 1.0 {
         return Footprint::Cells(rows, None);
     }
     let beta = ratio.asin() + SLACK / sin_min;
@@ -383,4 +461,23 @@ fn closest_point_on_triangle(q: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
     let closest = a + ab * v + ac * w;
     // A degenerate triangle (zero area) gives NaN here; its vertices still bound the distance.
     if closest.is_finite() { closest } else { [a, b, c].into_iter().min_by(|x, y| x.length_squared().total_cmp(&y.length_squared())).unwrap_or(a) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn caustic_map_lookup_trig_is_within_the_slack() {
+        let (mut acos_err, mut atan_err) = (0.0f64, 0.0f64);
+        for i in 0..=200_000 {
+            let x = -1.0 + 2.0 * i as f32 / 200_000.0;
+            acos_err = acos_err.max((fast_acos(x) as f64 - (x as f64).acos()).abs());
+            let a = 2.0 * PI * i as f32 / 200_000.0;
+            let (y, x) = (a.sin() * 3.0, a.cos() * 3.0);
+            atan_err = atan_err.max((fast_atan2(y, x) as f64 - (y as f64).atan2(x as f64)).abs());
+        }
+        assert!(acos_err < 1e-4 && atan_err < 1e-4, "acos {acos_err:e}, atan2 {atan_err:e}");
+        assert!(acos_err < SLACK as f64 / 20.0 && atan_err < SLACK as f64 / 20.0);
+    }
 }
