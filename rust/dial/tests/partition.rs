@@ -195,3 +195,61 @@ fn kappa_either_side_of_the_threshold_converges_to_the_same_image() {
     // clamp, which acts on the VPL side only: 3 % allowance.
     assert_blocks_agree("κ 0.1999 vs 0.2001", &above, &below, 4, Z_MAX, 0.03);
 }
+
+fn everything() -> DialSettings {
+    DialSettings { bias_compensation: true, indirect_caustic_depth: 4, photons: 20_000, ..DialSettings::default() }
+}
+
+/// The box with a mirror and a glass sphere: with compensation and indirect caustics (light
+/// reaching the floor through the glass after a diffuse bounce), dial converges to path.
+#[test]
+fn dial_converges_to_path_on_the_mirror_and_glass_box() {
+    let mut b = cornell_box();
+    let mirror = b.material(layered("mirror", vec![reflect(1.0, Vec3::splat(0.9))], Vec3::ZERO));
+    let glass = b.material(glass(1.0, 1.5));
+    b.sphere(Vec3::new(-0.45, 0.3, 0.4), 0.4, 3, mirror);
+    b.sphere(Vec3::new(0.45, -0.3, 0.4), 0.4, 3, glass);
+    let desc = b.build(cornell_camera());
+    let reference = render(&desc, IntegratorKind::Path, 1024, 24, DialSettings::default(), 1);
+    let dial = render(&desc, IntegratorKind::Dial, 128, 24, everything(), 2);
+    // Measured: image mean ratio ≈ 0.99; per-block allowance 4 % for the compensation's
+    // depth limit and the caustic bins' half-pixel blur over the glass's sharp caustic.
+    assert_blocks_agree("mirror and glass box", &dial, &reference, 6, Z_MAX, 0.04);
+}
+
+/// A glass sphere on a diffuse plane under a small emitter: the caustic below the sphere
+/// (EDSSL) and everything else converge to path.
+#[test]
+fn dial_converges_to_path_on_the_caustic_scene() {
+    let mut b = Builder::default();
+    let floor = b.material(lambert("floor", 0.8, 0.0));
+    let glass = b.material(glass(1.0, 1.5));
+    let light = b.material(lambert("light", 0.0, 400.0));
+    b.quad(Vec3::ZERO, Vec3::X * 3.0, Vec3::Y * 3.0, floor);
+    b.sphere(Vec3::new(0.0, 0.0, 0.5), 0.5, 3, glass);
+    b.quad(Vec3::new(-1.5, 0.0, 2.5), Vec3::Y * 0.1, Vec3::X * 0.1, light);
+    let desc = b.build(look_at(Vec3::new(0.3, -2.5, 1.5), Vec3::new(0.3, 0.0, 0.2)));
+    let reference = render(&desc, IntegratorKind::Path, 2048, 24, DialSettings::default(), 1);
+    let dial = render(&desc, IntegratorKind::Dial, 128, 24, everything(), 2);
+    assert_blocks_agree("caustic scene", &dial, &reference, 6, Z_MAX, 0.04);
+}
+
+/// The converged caustic does not depend on the photon count (10 000 vs 100 000 per pass),
+/// nor on projection maps, which only save rays.
+#[test]
+fn photons_per_pass_and_projection_maps_do_not_change_the_converged_image() {
+    let mut b = cornell_box();
+    let glass = b.material(glass(1.0, 1.5));
+    b.sphere(Vec3::new(0.0, 0.0, 0.5), 0.5, 3, glass);
+    let desc = b.build(cornell_camera());
+    let base = DialSettings { photons: 100_000, ..DialSettings::default() };
+    let many = render(&desc, IntegratorKind::Dial, 48, 16, base, 1);
+    let few = render(&desc, IntegratorKind::Dial, 480, 16, DialSettings { photons: 10_000, ..base }, 2);
+    let unmapped = render(&desc, IntegratorKind::Dial, 48, 16, DialSettings { projection_maps: false, ..base }, 3);
+    // Photon noise is heavy-tailed (a few photons through the glass carry most of a bin's
+    // light), so σ from two halves underestimates it: the caustic technique's total varied
+    // by ±25 % between seeds at 64 passes. 8×8-pixel blocks (four per image) and |z| < 5.
+    assert_blocks_agree("10k vs 100k photons", &few, &many, 8, 5.0, 0.0);
+    assert_blocks_agree("projection maps off vs on", &unmapped, &many, 8, 5.0, 0.0);
+}
+
