@@ -16,8 +16,13 @@
 //!   L_v = Σ_{photons k in v's bin} f_v(w_in,k) · Φ_k / (π r²)
 //!
 //! with f_v = `EyeVertex::diffuse_response` (eye throughput × diffuse-layer BSDF). Biased by
-//! the bin's size only (a disc of half a pixel), consistent as the bins shrink. Light paths
-//! L S+ D E from primary VPLs only: indirect caustics (photons from surface VPLs) are not built.
+//! the bin's size (a disc of half a pixel), and, where bins overlap, by the paper's
+//! single-closest-bin rule: a bin only gets the photons nearer to it than to any other bin
+//! holding them but divides by its whole disc. On the caustic sample scene at 256² (grazing
+//! floor, jittered pixels) that halves the caustic (bench/RESULTS.md). Light paths
+//! L S+ D E from the sources in `primaries`: the primary VPLs; a caller may add
+//! `PrimaryVpl::Reflected` surface VPLs for indirect caustics (the paper's Section 8), which
+//! this module treats like any other source.
 //!
 //! Settings (`CausticSettings`): `photons` per pass (100 000, the paper's), `projection_maps`
 //! (on), `max_bounces` (12): photon hits per path as in `vpl::generate`, so a deposit after k
@@ -34,9 +39,10 @@
 //! pass is bit-identical whatever the thread count. Rejection draws no random number, so maps
 //! on and off give bit-identical results too.
 //!
-//! Bins are searched with a hierarchical hash grid (`BinSearch::HashGrid`); a kd-tree
-//! (`BinSearch::KdTree`) is kept for comparison: bench/RESULTS.md has the measurement that
-//! chose the default.
+//! Bins are searched with a hash grid of power-of-two radius classes (`BinSearch::HashGrid`);
+//! a kd-tree (`BinSearch::KdTree`) is kept for comparison. Measured on the caustic scene at
+//! 256² (bench/RESULTS.md): level with the kd-tree on two threads (≈ 3.3 ms build + queries
+//! per pass), 35 % faster on one, and half the cost per query (≈ 140 vs 300 ns).
 use super::eye_paths::EyeVertex;
 use super::projection_map::{self, Coverage, SpecularClusters};
 use super::vpl::{scatter_particle, PrimaryVpl};
@@ -1072,5 +1078,69 @@ mod tests {
             });
             println!("photon loop (1 thread, maps {}): {:.2} ms, deposits/rays {n:?}; sampling alone {:.2} ms", coverage.is_some(), t * 1e3, t_sample * 1e3);
         }
+    }
+
+    /// How much of each bin's disc the single-closest-bin rule leaves it (the rest goes to a
+    /// closer overlapping bin): with E smooth, a bin's expected estimate is E times this.
+    #[test]
+    #[ignore]
+    fn bench_caustic_bin_overlap_share() {
+        let scene = caustic_scene(4);
+        let (vertices, _) = bench_pass(&scene, 0);
+        let input: Vec<Vec4> = vertices.iter().map(|v| v.sp.p.extend(v.radius)).collect();
+        let bins = Bins::build(BinSearch::HashGrid, &input);
+        let mut s = Sampler::new(9, 0, Purpose::Photon, 0);
+        let (mut kept, mut total) = (0u64, 0u64);
+        for (i, v) in vertices.iter().enumerate() {
+            // Points on the bin's disc in the surface's tangent plane, uniform by area.
+            let frame = crate::math::Frame::from_normal(v.sp.ng);
+            for _ in 0..16 {
+                let d = crate::math::sampling::concentric_disk(s.next_2d()) * v.radius * 0.999;
+                let q = v.sp.p + frame.s * d.x + frame.t * d.y;
+                total += 1;
+                kept += (bins.closest(q) == Some(i as u32)) as u64;
+            }
+        }
+        println!("bins {}: share of a bin's disc it keeps under the closest-bin rule {:.4}", vertices.len(), kept as f64 / total as f64);
+
+        // The caustic itself over 8 passes: closest bin only, against every bin containing
+        // the hit (whose expectation is the disc mean of the irradiance, without the loss).
+        let settings = CausticSettings::default();
+        let (mut closest, mut every) = (0.0f64, 0.0f64);
+        for pass in 0..8 {
+            let (vertices, vpls) = bench_pass(&scene, pass);
+            let input: Vec<Vec4> = vertices.iter().map(|v| v.sp.p.extend(v.radius)).collect();
+            let Bins::HashGrid(grid) = Bins::build(BinSearch::HashGrid, &input) else { unreachable!() };
+            let clusters = SpecularClusters::new(&scene);
+            let maps: Vec<Coverage> = vpls.iter().map(|v| projection_map::build(&scene, &clusters, v)).collect();
+            let tracer = PhotonTracer { scene: &scene, primaries: &vpls, coverage: Some(&maps), settings: &settings, seed: 1, pass };
+            let mut counts = PhotonCounts::default();
+            for i in 0..settings.photons {
+                tracer.trace(i, &mut counts, |p, w_in, flux| {
+                    let value = |b: u32| {
+                        let v = &vertices[b as usize];
+                        v.diffuse_response(&scene, w_in).x as f64 * flux.x as f64 / (PI * v.radius * v.radius) as f64
+                    };
+                    if let Some(b) = grid.closest(p) {
+                        closest += value(b);
+                    }
+                    let mut seen = Vec::new();
+                    let rel = p - grid.origin;
+                    for &l in &grid.levels {
+                        let inv = grid.inv_cell[l as usize];
+                        let c = |x: f32| (x * inv).floor() as i32;
+                        let slot = (grid_hash(l, c(rel.x), c(rel.y), c(rel.z)) as u32 as u64 & grid.mask) as usize;
+                        for &b in &grid.entries[grid.starts[slot] as usize..grid.starts[slot + 1] as usize] {
+                            let bin = grid.bins[b as usize];
+                            if (p - bin.xyz()).length_squared() < bin.w && !seen.contains(&b) {
+                                seen.push(b);
+                                every += value(b);
+                            }
+                        }
+                    }
+                });
+            }
+        }
+        println!("caustic power over 8 passes: closest bin {closest:.4e}, every containing bin {every:.4e}, ratio {:.4}", closest / every);
     }
 }
