@@ -231,6 +231,8 @@ fn dial_converges_to_path_on_the_caustic_scene() {
     let desc = b.build(look_at(Vec3::new(0.3, -2.5, 1.5), Vec3::new(0.3, 0.0, 0.2)));
     let reference = render(&desc, IntegratorKind::Path, 2048, 24, DialSettings::default(), 1);
     let dial = render(&desc, IntegratorKind::Dial, 128, 24, everything(), 2);
+    // Measured: image mean ratio 0.985 (the bins' half-pixel blur of the sharp caustic, the
+    // compensation's depth limit); 4 % per block.
     assert_blocks_agree("caustic scene", &dial, &reference, 6, Z_MAX, 0.04);
 }
 

@@ -8,18 +8,20 @@
 //! flux Φ_vpl / photons (so the photons' mean flux is the primary set's power estimate). The
 //! first hit must continue through a specular layer (`scatter_particle` with
 //! `LayerFilter::Specular`; a diffuse layer or absorption chosen ends it: those paths belong
-//! to the VPLs). After that, every hit on a material with a diffuse layer deposits into the
-//! single closest bin whose sphere contains the hit, and the photon goes on through specular
-//! layers only. Russian roulette on the flux relative to the start from the second specular
-//! bounce on. Estimator, for vertex v with radius r:
+//! to the VPLs). After that, every hit on a material with a diffuse layer deposits into every
+//! bin whose sphere contains the hit, and the photon goes on through specular layers only.
+//! Russian roulette on the flux relative to the start from the second specular bounce on.
+//! Estimator, for vertex v with radius r:
 //!
-//!   L_v = Σ_{photons k in v's bin} f_v(w_in,k) · Φ_k / (π r²)
+//!   L_v = Σ_{photons k inside v's sphere} f_v(w_in,k) · Φ_k / (π r²)
 //!
-//! with f_v = `EyeVertex::diffuse_response` (eye throughput × diffuse-layer BSDF). Biased by
-//! the bin's size (a disc of half a pixel), and, where bins overlap, by the paper's
-//! single-closest-bin rule: a bin only gets the photons nearer to it than to any other bin
-//! holding them but divides by its whole disc. On the caustic sample scene at 256² (grazing
-//! floor, jittered pixels) that halves the caustic (bench/RESULTS.md). Light paths
+//! with f_v = `EyeVertex::diffuse_response` (eye throughput × diffuse-layer BSDF): the mean
+//! irradiance over the bin's disc, biased only by the bin's size (half a pixel's footprint).
+//! The paper deposits into the single closest containing bin instead, so that bins never
+//! overlap; but each bin still divides by its whole disc, and measured on the caustic sample
+//! scene at 256² (grazing floor, jittered pixels) that kept 0.494 of the caustic
+//! (`bench/caustic_bench.sh bench_caustic_bin_overlap_share`, bench/RESULTS.md), so Dial
+//! gives every containing bin the photon. `Bins::closest` remains for that measurement.
 //! L S+ D E from the sources in `primaries`: the primary VPLs; a caller may add
 //! `PrimaryVpl::Reflected` surface VPLs for indirect caustics (the paper's Section 8), which
 //! this module treats like any other source.
@@ -122,14 +124,19 @@ pub fn gather_with(search: BinSearch, scene: &Scene, vertices: &[EyeVertex], pri
             let mut deposits = Vec::new();
             let mut counts = PhotonCounts::default();
             let mut deposited = 0;
+            let mut containing = Vec::new();
             for i in c * CHUNK..((c + 1) * CHUNK).min(settings.photons) {
                 tracer.trace(i, &mut counts, |p, w_in, flux| {
-                    let Some(b) = bins.closest(p) else { return };
-                    deposited += 1;
-                    let v = &vertices[b as usize];
-                    let value = v.diffuse_response(scene, w_in) * flux / (PI * v.radius * v.radius);
-                    if value.max_element() > 0.0 {
-                        deposits.push((b, value));
+                    // Every bin that contains the photon gets it (see the module doc for why not
+                    // only the closest one).
+                    bins.containing(p, &mut containing);
+                    deposited += !containing.is_empty() as u64;
+                    for &b in &containing {
+                        let v = &vertices[b as usize];
+                        let value = v.diffuse_response(scene, w_in) * flux / (PI * v.radius * v.radius);
+                        if value.max_element() > 0.0 {
+                            deposits.push((b, value));
+                        }
                     }
                 });
             }
@@ -252,6 +259,17 @@ impl Bins {
             Bins::HashGrid(g) => g.closest(q),
             Bins::KdTree(t) => t.closest(q),
         }
+    }
+
+    /// Every bin whose sphere contains `q`, in ascending index order, each once.
+    pub fn containing(&self, q: Vec3, out: &mut Vec<u32>) {
+        out.clear();
+        match self {
+            Bins::HashGrid(g) => g.containing(q, out),
+            Bins::KdTree(t) => t.containing(q, 0, t.nodes.len(), Vec3::ZERO, 0.0, out),
+        }
+        out.sort_unstable();
+        out.dedup();
     }
 }
 
@@ -408,6 +426,22 @@ impl HashGrid {
         }
         best.get()
     }
+
+    /// Bins containing `q` (a bin can sit in a hash slot twice: the caller dedups).
+    fn containing(&self, q: Vec3, out: &mut Vec<u32>) {
+        let rel = q - self.origin;
+        for &l in &self.levels {
+            let inv = self.inv_cell[l as usize];
+            let c = |x: f32| (x * inv).floor() as i32;
+            let s = (grid_hash(l, c(rel.x), c(rel.y), c(rel.z)) as u32 as u64 & self.mask) as usize;
+            for &i in &self.entries[self.starts[s] as usize..self.starts[s + 1] as usize] {
+                let b = self.bins[i as usize];
+                if (q - b.xyz()).length_squared() < b.w {
+                    out.push(i);
+                }
+            }
+        }
+    }
 }
 
 /// An implicit balanced kd-tree: node of range [lo, hi) sits at (lo + hi) / 2, split on the
@@ -444,6 +478,27 @@ impl KdTree {
         let mut best = Best::NONE;
         self.search(q, 0, self.nodes.len(), Vec3::ZERO, 0.0, &mut best);
         best.get()
+    }
+
+    fn containing(&self, q: Vec3, lo: usize, hi: usize, mut offset: Vec3, cell_d2: f32, out: &mut Vec<u32>) {
+        if lo >= hi {
+            return;
+        }
+        let mid = (lo + hi) / 2;
+        let node = &self.nodes[mid];
+        if cell_d2 >= node.subtree_r2 {
+            return;
+        }
+        if (q - node.bin.xyz()).length_squared() < node.bin.w {
+            out.push(node.index);
+        }
+        let axis = node.axis as usize;
+        let diff = q[axis] - node.bin[axis];
+        let (near, far) = if diff < 0.0 { ((lo, mid), (mid + 1, hi)) } else { ((mid + 1, hi), (lo, mid)) };
+        self.containing(q, near.0, near.1, offset, cell_d2, out);
+        let far_d2 = cell_d2 - offset[axis] * offset[axis] + diff * diff;
+        offset[axis] = diff;
+        self.containing(q, far.0, far.1, offset, far_d2, out);
     }
 
     /// `offset`: per-axis distance from q to this subtree's cell, `cell_d2` its squared length.
@@ -873,6 +928,25 @@ mod tests {
         // All bins together: about 20 000 deposits, so a 3% error in the estimator shows.
         assert!((all_estimate - all_disc).abs() < 4.0 * all_var.sqrt(), "sum {all_estimate} vs {all_disc} (σ {})", all_var.sqrt());
         assert!(4.0 * all_var.sqrt() < 0.03 * all_disc);
+    }
+
+    #[test]
+    fn caustic_every_containing_bin_gets_the_photon() {
+        // Overlapping bins: a point in the overlap is in both; the structures agree with brute force.
+        let bins = [Vec4::new(0.0, 0.0, 0.0, 1.0), Vec4::new(1.2, 0.0, 0.0, 1.0), Vec4::new(5.0, 0.0, 0.0, 0.5)];
+        let mut s = Sampler::new(4, 0, Purpose::Photon, 0);
+        for search in [BinSearch::HashGrid, BinSearch::KdTree] {
+            let b = Bins::build(search, &bins);
+            let mut found = Vec::new();
+            b.containing(Vec3::new(0.6, 0.0, 0.0), &mut found);
+            assert_eq!(found, vec![0, 1], "{search:?}");
+            for _ in 0..2000 {
+                let q = Vec3::new(s.next_f32() * 7.0 - 1.0, s.next_f32() * 2.0 - 1.0, s.next_f32() * 2.0 - 1.0);
+                b.containing(q, &mut found);
+                let brute: Vec<u32> = (0..3u32).filter(|&i| (q - bins[i as usize].xyz()).length() < bins[i as usize].w).collect();
+                assert_eq!(found, brute, "{search:?} at {q}");
+            }
+        }
     }
 
     #[test]
