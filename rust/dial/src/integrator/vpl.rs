@@ -233,12 +233,14 @@ pub fn generate(scene: &Scene, seed: u64, pass: u64, paths: u32, max_bounces: u3
 
 /// Stochastic culling (Section 5.1) with an acceptance probability, so that it adds no bias:
 /// each surface VPL is tested for visibility from `probes` (eye vertices chosen by a Halton
-/// sequence over the image plane); a VPL seen by k of the n probes is kept with probability
-/// a = clamp(k / (n · FULLY_SEEN), `min_acceptance`, 1) and its flux divided by a.
-/// E[kept flux] = a · flux / a = flux: unbiased for any a > 0. VPLs seen by a quarter of the
-/// probes or more are always kept (no added noise where a VPL matters to much of the image);
-/// VPLs no probe sees survive with the floor probability, so light through a keyhole the
-/// probes missed still arrives, just with more noise. Returns the rays traced.
+/// sequence over the image plane); a VPL that some probe sees is kept, one that no probe sees
+/// is kept with probability a = `min_acceptance` and its flux divided by a. E[kept flux] =
+/// a · flux / a = flux: unbiased. VPLs no probe sees survive often enough that light through
+/// a keyhole the probes missed still arrives, with more noise. (Keeping VPLs in proportion to
+/// the share of probes that see them was tried first: on the roughness spheres, floor VPLs are
+/// seen only by the probes on the spheres, so most were dropped and the VPL-lit glossy spheres
+/// stayed dark and spiky after 128 passes; 2.2 VPLs per pass kept of about 20.)
+/// Returns the rays traced.
 pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance: f32, seed: u64, pass: u64) -> u64 {
     if probes.is_empty() {
         return 0;
@@ -246,18 +248,16 @@ pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance
     let mut rays = 0;
     let mut s = Sampler::new(seed, pass, Purpose::Culling, 0);
     vpls.surface.retain_mut(|vpl| {
-        let mut seen = 0usize;
-        for probe in probes {
-            let to_vpl = vpl.sp.p - probe.sp.p;
-            if probe.diffuse_response(scene, to_vpl.normalize_or_zero()).max_element() <= 0.0 {
-                continue;
+        // The first probe that sees the VPL settles it: no more rays for this one.
+        let seen = probes.iter().any(|probe| {
+            let to_vpl = (vpl.sp.p - probe.sp.p).normalize_or_zero();
+            if probe.diffuse_response(scene, to_vpl).max_element() <= 0.0 || vpl_response(scene, vpl, -to_vpl).max_element() <= 0.0 {
+                return false;
             }
             rays += 1;
-            if !scene.occluded(&probe.sp, vpl.sp.p, vpl.sp.ng) {
-                seen += 1;
-            }
-        }
-        let accept = (seen as f32 / (probes.len() as f32 * FULLY_SEEN)).clamp(min_acceptance, 1.0);
+            !scene.occluded(&probe.sp, vpl.sp.p, vpl.sp.ng)
+        });
+        let accept = if seen { 1.0 } else { min_acceptance };
         let keep = s.next_f32() < accept;
         if keep {
             vpl.flux /= accept;
@@ -266,9 +266,6 @@ pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance
     });
     rays
 }
-
-/// The share of the probes from which on a VPL is always kept.
-const FULLY_SEEN: f32 = 0.25;
 
 /// Light from one primary VPL at an eye vertex (throughput and diffuse BSDF included).
 pub fn illuminate_primary(scene: &Scene, v: &EyeVertex, vpl: &PrimaryVpl, g_bound: f32, u: Vec2, rays: &mut u64) -> Vec3 {
