@@ -255,3 +255,97 @@ fn photons_per_pass_and_projection_maps_do_not_change_the_converged_image() {
     assert_blocks_agree("projection maps off vs on", &unmapped, &many, 8, 5.0, 0.0);
 }
 
+
+/// The paper's Figure 9 sweep: spheres of κ 0.3 to 0.9 (specular gathering) and 0 to 0.1
+/// (VPLs) in the box converge to path.
+#[test]
+fn dial_converges_to_path_on_the_glossy_sweep() {
+    let mut b = cornell_box();
+    for (i, kappa) in [0.0f32, 0.1, 0.3, 0.6, 0.9].into_iter().enumerate() {
+        let m = b.material(layered("glossy", vec![reflect(kappa, Vec3::new(0.9, 0.7, 0.5))], Vec3::ZERO));
+        b.sphere(Vec3::new(-0.76 + 0.38 * i as f32, 0.0, 0.18), 0.18, 2, m);
+    }
+    let desc = b.build(cornell_camera());
+    let reference = render(&desc, IntegratorKind::Path, 1024, 24, DialSettings::default(), 1);
+    let dial = render(&desc, IntegratorKind::Dial, 128, 24, everything(), 2);
+    // The same 4 % per block as the other comparisons with path (contact shadows under the
+    // spheres, where VPL light converges slowest, and the bins' blur).
+    assert_blocks_agree("glossy sweep", &dial, &reference, 6, Z_MAX, 0.04);
+}
+
+/// A floor lit only through a mirror (the emitter hidden from it by a wall): only the caustic
+/// histogram can light the view. A plane cannot light itself, so VPLs on it add nothing.
+#[test]
+fn a_floor_lit_only_through_a_mirror_has_only_caustic_light() {
+    let mut b = Builder::default();
+    let floor = b.material(lambert("floor", 0.8, 0.0));
+    let mirror = b.material(layered("mirror", vec![reflect(1.0, Vec3::splat(0.9))], Vec3::ZERO));
+    let black = b.material(lambert("black", 0.0, 0.0));
+    let light = b.material(lambert("light", 0.0, 50.0));
+    b.quad(Vec3::ZERO, Vec3::X * 2.0, Vec3::Y * 2.0, floor);
+    // A mirror above the floor facing down, the emitter beside it facing up, a black wall
+    // between the emitter and the floor.
+    b.quad(Vec3::new(0.0, 0.0, 2.0), Vec3::Y * 2.0, Vec3::X * 2.0, mirror);
+    b.quad(Vec3::new(0.0, 0.0, 1.0), Vec3::Y * 0.2, Vec3::X * 0.2, light);
+    b.quad(Vec3::new(0.0, 0.0, 0.98), Vec3::X * 0.3, Vec3::Y * 0.3, black);
+    let mut camera = look_at(Vec3::new(0.0, -0.5, 0.5), Vec3::new(0.0, 0.5, 0.0));
+    camera.lens = 60.0;
+    let r = render(&b.build(camera), IntegratorKind::Dial, 8, 16, DialSettings { photons: 20_000, ..DialSettings::default() }, 1);
+    assert!(sum_technique(&r, Technique::Caustic) > 0.0);
+    for t in [Technique::Direct, Technique::Vpl, Technique::SpecularGathering] {
+        assert_eq!(sum_technique(&r, t), 0.0, "{t:?}");
+    }
+}
+
+/// Without compensation, what the clamp removes stays where it acts: on an L of floor and
+/// wall lit by a point light, the energy compensation gives back (rendered with the same seed,
+/// so the two images differ by exactly that term) is zero farther than the clamp distance from
+/// the junction and positive at it.
+#[test]
+fn without_compensation_the_clamp_only_darkens_where_it_acts() {
+    let mut b = Builder::default();
+    let white = b.material(lambert("white", 0.8, 0.0));
+    b.quad(Vec3::new(0.0, 0.5, 0.0), Vec3::X * 1.5, Vec3::Y * 1.5, white);
+    b.quad(Vec3::new(0.0, 2.0, 1.5), Vec3::Z * 1.5, Vec3::X * 1.5, white);
+    let camera = look_at(Vec3::new(0.0, 0.2, 1.0), Vec3::new(0.0, 2.0, 0.2));
+    let mut desc = b.build(camera);
+    desc.lights.push(dial::LightDesc {
+        shape: dial::LightShape::Point { radius: 0.0, soft_falloff: false },
+        power: Vec3::splat(300.0),
+        position: Vec3::new(0.5, 0.0, 2.5),
+        direction: Vec3::NEG_Z,
+        axis_u: Vec3::X,
+        axis_v: Vec3::Y,
+    });
+    let settings = DialSettings { clamp_distance: 0.1, culling: false, ..DialSettings::default() };
+    let size = 24;
+    let clamped = render(&desc, IntegratorKind::Dial, 256, size, settings, 2);
+    let compensated = render(&desc, IntegratorKind::Dial, 256, size, DialSettings { bias_compensation: true, ..settings }, 2);
+    let scene = Scene::build(desc.clone()).unwrap();
+    let d_min = 0.1 * scene.bounds_radius;
+    // Distance of each pixel centre's visible point from the junction line (y = 2, z = 0).
+    let vp = scene.camera.view_plane(size, size);
+    let distance: Vec<f32> = (0..size * size)
+        .map(|i| {
+            let raster = glam::Vec2::new((i % size) as f32 + 0.5, (i / size) as f32 + 0.5);
+            let ray = scene.camera.generate_ray(&vp, size, size, raster, glam::Vec2::ZERO).ray;
+            scene.intersect(&ray).map_or(f32::INFINITY, |(_, sp)| ((2.0 - sp.p.y).powi(2) + sp.p.z.powi(2)).sqrt())
+        })
+        .collect();
+    let (mut far, mut near) = (0.0f32, 0.0f32);
+    for (i, d) in distance.iter().enumerate() {
+        let given_back = (compensated.mean[i] - clamped.mean[i]).element_sum();
+        // Pixel footprints reach about a pixel's width past the centre's distance: 1.5 d_min.
+        if *d > 1.5 * d_min && d.is_finite() {
+            // Same seed: only float rounding (the terms are added in another order) remains.
+            assert!(given_back.abs() <= 1e-5 * clamped.mean[i].element_sum() + 1e-6, "pixel {i} at {d} m: {given_back}");
+            far += 1.0;
+        } else if *d < 0.5 * d_min {
+            near += given_back;
+        }
+    }
+    assert!(far > 100.0 && near > 0.0, "{far} far pixels, {near} given back near the junction");
+    // (Far from the junction this open L lit by a point light renders 3.5 % darker than path
+    // even at max bounces 1, an open finding not explained by the clamp, since compensation
+    // is exactly zero there; so this test stops at where the clamp acts.)
+}
