@@ -4,7 +4,7 @@
                 [--integrator dial|path] [--resolution WxH] [--seed K] [--frame F]
                 [--scene NAME] [--threads N]
                 [--vpl-paths N] [--photons N] [--clamp-distance F]
-                [--[no-]bias-compensation] [--[no-]culling] [--[no-]projection-maps]
+                [--[no-]bias-compensation] [--[no-]culling] [--[no-]projection-maps] [--indirect-caustics DEPTH]
                 [--[no-]technique-passes]
     dial render --factory-startup --output OUT.png      # Blender's default cube scene
 
@@ -31,7 +31,7 @@ MAX_VPL_PATHS = 1 << 20  # the core's limits (DialSettings::validate), also the 
 MAX_PHOTONS = 1 << 28
 # Attributes of scene.dial set from the light transport options (argparse dest = attribute).
 TRANSPORT_OPTIONS = ("vpl_paths", "photons", "clamp_distance", "bias_compensation", "culling", "projection_maps",
-                     "technique_passes")
+                     "indirect_caustic_depth", "technique_passes")
 
 
 class UsageError(Exception):
@@ -102,6 +102,10 @@ def build_parser():
         "--projection-maps", action=argparse.BooleanOptionalAction, help="aim caustic photons at specular surfaces (paper: on)"
     )
     transport.add_argument(
+        "--indirect-caustics", dest="indirect_caustic_depth", type=int, metavar="DEPTH",
+        help="caustic photons also from VPLs of light depth up to DEPTH (paper: 0 = off)",
+    )
+    transport.add_argument(
         "--technique-passes",
         action=argparse.BooleanOptionalAction,
         help="also write a pass per technique (direct, vpl, specular, caustic; they sum to the image): "
@@ -139,6 +143,8 @@ def validate(args):
         raise UsageError(f"--vpl-paths must be between 1 and {MAX_VPL_PATHS}")
     if args.photons is not None and not (0 <= args.photons <= MAX_PHOTONS):
         raise UsageError(f"--photons must be between 0 and {MAX_PHOTONS}")
+    if args.indirect_caustic_depth is not None and not (0 <= args.indirect_caustic_depth <= 16):
+        raise UsageError("--indirect-caustics must be between 0 and 16")
     if args.clamp_distance is not None and not (0.0 <= args.clamp_distance <= 1.0):
         raise UsageError("--clamp-distance must be between 0 and 1 (a fraction of the scene's bounding radius)")
     if args.technique_passes and extension == ".png":

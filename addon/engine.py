@@ -39,6 +39,7 @@ class RenderSettings:
     bias_compensation: bool = False
     culling: bool = True
     projection_maps: bool = True
+    indirect_caustic_depth: int = 0  # 0: off
     technique_passes: bool = False  # a render pass per technique (dial only)
 
     @classmethod
@@ -58,6 +59,7 @@ class RenderSettings:
             bias_compensation=bool(dial.bias_compensation),
             culling=bool(dial.culling),
             projection_maps=bool(dial.projection_maps),
+            indirect_caustic_depth=int(dial.indirect_caustic_depth),
             technique_passes=uses_technique_passes(scene),
         )
 
@@ -75,6 +77,7 @@ class RenderSettings:
             bias_compensation=self.bias_compensation,
             culling=self.culling,
             projection_maps=self.projection_maps,
+            indirect_caustic_depth=self.indirect_caustic_depth,
             technique_passes=self.technique_passes and self.integrator == "dial",
         )
 

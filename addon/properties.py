@@ -128,10 +128,21 @@ class DialSceneSettings(bpy.types.PropertyGroup):
     culling: BoolProperty(
         name="Stochastic VPL Culling",
         description=(
-            "Keep each VPL with a probability by how much it contributes to the image (reweighted, so "
-            "no bias): fewer VPLs to gather where most light cannot reach the camera"
+            "Drop most of the VPLs that none of 256 sample points of the image can see (the kept "
+            "ones are reweighted, so no bias): fewer shadow rays where light cannot reach the camera"
         ),
         default=True,
+    )
+    indirect_caustic_depth: IntProperty(
+        name="Indirect Caustics",
+        description=(
+            "Also send caustic photons from the VPLs of light paths up to this depth (caustics of "
+            "indirect light, EDS+D+L). 0 (the paper's default) leaves them out: they add much noise "
+            "for light most scenes barely show"
+        ),
+        default=0,
+        min=0,
+        max=16,
     )
     projection_maps: BoolProperty(
         name="Projection Maps",

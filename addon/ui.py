@@ -97,10 +97,10 @@ class RENDER_PT_dial_light_transport(DialPanel, Panel):
         sub = col.column()
         sub.active = dial.photons > 0
         sub.prop(dial, "projection_maps")
-        # Not settings (yet): what the core does regardless, stated rather than faked.
+        sub.prop(dial, "indirect_caustic_depth")
+        # Not a setting (yet): what the core does regardless, stated rather than faked.
         info = layout.column(align=True)
         info.active = False
-        info.label(text="Indirect caustics: not available yet", icon='INFO')
         info.label(text=f"Specular threshold κ {KAPPA_THRESHOLD:g} (fixed in the core)", icon='INFO')
 
 

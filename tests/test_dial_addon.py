@@ -29,7 +29,7 @@ TIMEOUT = 120
 TECHNIQUES = ("direct", "vpl", "specular", "caustic")
 PASS_NAMES = ("Dial Direct", "Dial VPL", "Dial Specular Gathering", "Dial Caustic")
 PAPER_DEFAULTS = dict(vpl_paths=16, photons=100_000, clamp_distance=0.02, bias_compensation=False, culling=True,
-                      projection_maps=True)
+                      projection_maps=True, indirect_caustic_depth=0)
 
 # The technique images sum to the combined one up to float32 rounding only: the core adds
 # every contribution to the combined buffer and to its technique's buffer, and the parts are
@@ -112,7 +112,7 @@ def test_the_papers_defaults_reach_the_session(clean_scene, recorded_sessions):
 def test_changed_settings_reach_the_session(clean_scene, recorded_sessions):
     scene = helpers.lit_test_scene()
     changed = dict(vpl_paths=7, photons=1234, clamp_distance=0.05, bias_compensation=True, culling=False,
-                   projection_maps=False)
+                   projection_maps=False, indirect_caustic_depth=2)
     for key, value in changed.items():
         setattr(scene.dial, key, value)
     scene.dial.technique_passes = True
@@ -134,14 +134,14 @@ def test_changed_settings_reach_the_session(clean_scene, recorded_sessions):
 def test_cli_options_set_the_scene_settings(clean_scene):
     args = cli.build_parser().parse_args([
         "render", SPHERES, "-o", "x.npy", "--vpl-paths", "5", "--photons", "0", "--clamp-distance", "0.1",
-        "--bias-compensation", "--no-culling", "--no-projection-maps", "--technique-passes",
+        "--bias-compensation", "--no-culling", "--no-projection-maps", "--technique-passes", "--indirect-caustics", "3",
     ])
     cli.apply_overrides(clean_scene, args, None)
     settings = clean_scene.dial
     assert (settings.vpl_paths, settings.photons) == (5, 0)
     assert settings.clamp_distance == pytest.approx(0.1)
     assert settings.bias_compensation and not settings.culling and not settings.projection_maps
-    assert settings.technique_passes
+    assert settings.technique_passes and settings.indirect_caustic_depth == 3
     cli.apply_overrides(clean_scene, cli.build_parser().parse_args(
         ["render", SPHERES, "-o", "x.npy", "--culling", "--no-technique-passes"]), None)
     assert settings.culling and not settings.technique_passes and settings.vpl_paths == 5
@@ -215,7 +215,6 @@ def test_light_transport_panel_is_registered_and_shows_the_settings(clean_scene)
     assert shown == set(PAPER_DEFAULTS)
     labels = [text for kind, text, _active in log if kind == "label"]
     assert any("κ 0.2" in text and "fixed in the core" in text for text in labels), labels
-    assert any("Indirect caustics" in text and "not available" in text for text in labels), labels
 
 
 def test_view_layer_panel_toggles_the_technique_passes(clean_scene):
