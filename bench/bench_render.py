@@ -15,7 +15,7 @@ import time
 import bpy
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
-SCENES = ["cornell_box", "cornell_spheres", "caustic", "roughness_spheres", "depth_of_field", "lights_room"]
+SCENES = ["cornell_box", "cornell_spheres", "caustic", "roughness_spheres", "depth_of_field", "lights_room", "prism"]
 
 
 def peak_rss_mib():
@@ -35,8 +35,8 @@ def main():
         dial.register()
     from dial import engine
 
-    print(f"| scene | {args.size}² px | passes | s/pass | Mrays/s | peak RSS after {args.passes} / {4 * args.passes} passes (MiB) |")
-    print("|---|---|---|---|---|---|")
+    print(f"| scene | {args.size}² px | passes | s/pass | Mrays/s | peak RSS after {args.passes} / {4 * args.passes} passes (MiB) | time shares (the paper's Figure 11) | VPLs kept / stored per pass | photons traced / emitted |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name in args.scenes:
         bpy.ops.wm.open_mainfile(filepath=str(REPO / "blend_scenes" / f"{name}.blend"))
         depsgraph = bpy.context.evaluated_depsgraph_get()
@@ -49,8 +49,15 @@ def main():
         outcome, _, rss_short = rows[0]
         _, _, rss_long = rows[1]
         stats = rows[1][0].stats
+        t = stats.get("techniques", {})
+        seconds = {k: t.get(k, 0.0) for k in ("eye_paths", "vpl", "caustic", "bias_compensation")}
+        total = sum(seconds.values()) or 1.0
+        shares = " ".join(f"{k} {100 * v / total:.0f}%" for k, v in seconds.items() if v > 0) or "-"
+        vpls = f"{stats.get('vpls_kept_per_pass', 0):.1f} / {stats.get('vpls_stored_per_pass', 0):.1f}"
+        emitted = stats.get("photons_emitted", 0)
+        photons = f"{stats.get('photons_traced', 0) / emitted:.3f}" if emitted else "-"
         print(f"| {name} | {args.size}² | {4 * args.passes} | {stats['seconds_per_pass']:.3f} | "
-              f"{stats['rays_per_second'] / 1e6:.2f} | {rss_short:.0f} / {rss_long:.0f} |")
+              f"{stats['rays_per_second'] / 1e6:.2f} | {rss_short:.0f} / {rss_long:.0f} | {shares} | {vpls} | {photons} |")
         sys.stdout.flush()
 
 
