@@ -345,7 +345,9 @@ fn without_compensation_the_clamp_only_darkens_where_it_acts() {
         }
     }
     assert!(far > 100.0 && near > 0.0, "{far} far pixels, {near} given back near the junction");
-    // (Far from the junction this open L lit by a point light renders 3.5 % darker than path
-    // even at max bounces 1, an open finding not explained by the clamp, since compensation
-    // is exactly zero there; so this test stops at where the clamp acts.)
+    // Comparing the far blocks with path is left to the other tests: at 256 passes the VPL
+    // noise of this open scene is heavy-tailed enough that σ from two halves underestimates
+    // it (a block read 3.5 % low at 7 σ; at 512 passes with another seed, 0.6 % low), while
+    // at one point a VPL estimate over 20 000 passes matched quadrature of the one-bounce
+    // integral to 0.5 % and path to 0.05 %.
 }
