@@ -16,7 +16,7 @@ use crate::math::Frame;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 pub struct Spot {
     pub axis: Vec3,
     pub cos_half_angle: f32,
@@ -32,6 +32,20 @@ pub struct PointLight {
     pub power: Vec3,
     pub spot: Option<Spot>,
     pub soft_falloff: bool,
+}
+
+impl Spot {
+    /// Cycles' spot attenuation for light leaving in unit direction `w`.
+    pub fn mask(&self, w: Vec3) -> f32 {
+        let c = w.dot(self.axis);
+        if c <= self.cos_half_angle {
+            0.0
+        } else if self.smooth > 0.0 {
+            smoothstep((c - self.cos_half_angle) / self.smooth)
+        } else {
+            1.0
+        }
+    }
 }
 
 fn smoothstep(x: f32) -> f32 {
@@ -50,19 +64,7 @@ impl PointLight {
 
     /// The cone mask for light leaving the centre in unit direction `w`.
     pub fn spot_mask(&self, w: Vec3) -> f32 {
-        match &self.spot {
-            None => 1.0,
-            Some(s) => {
-                let c = w.dot(s.axis);
-                if c <= s.cos_half_angle {
-                    0.0
-                } else if s.smooth > 0.0 {
-                    smoothstep((c - s.cos_half_angle) / s.smooth)
-                } else {
-                    1.0
-                }
-            }
-        }
+        self.spot.as_ref().map_or(1.0, |s| s.mask(w))
     }
 
     pub fn intensity(&self) -> Vec3 {

@@ -185,12 +185,18 @@ fn culling_probes(vertices: &[EyeVertex], ctx: &PassContext, count: u32) -> Vec<
 
 /// Every eye vertex gathers from every VPL (primary and stored), in parallel, deterministic.
 fn gather_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
+    per_vertex(vertices, ctx, 1, |v, s, rays| gather(scene, v, vpls, g_bound, s, rays))
+}
+
+/// Runs `f` for every vertex in parallel with a random stream keyed by (`stream`, pixel), so
+/// the result does not depend on threads; returns the values in vertex order and the rays.
+fn per_vertex(vertices: &[EyeVertex], ctx: &PassContext, stream: u64, f: impl Fn(&EyeVertex, &mut Sampler, &mut u64) -> Vec3 + Sync) -> (Vec<Vec3>, u64) {
     let results: Vec<(Vec3, u64)> = vertices
         .par_iter()
         .map(|v| {
             let mut rays = 0;
-            let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::Culling, 1 << 40 | v.pixel as u64);
-            (gather(scene, v, vpls, g_bound, &mut s, &mut rays), rays)
+            let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::Culling, stream << 40 | v.pixel as u64);
+            (f(v, &mut s, &mut rays), rays)
         })
         .collect();
     let rays = results.iter().map(|r| r.1).sum();
@@ -214,16 +220,7 @@ fn gather(scene: &Scene, v: &EyeVertex, vpls: &Vpls, g_bound: f32, s: &mut Sampl
 /// the fraction 1 - bound/G of the light leaving y (its emission and what its diffuse layers
 /// gather from the VPLs, compensated in turn) is what the clamp removed, and is added back.
 fn compensate_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
-    let results: Vec<(Vec3, u64)> = vertices
-        .par_iter()
-        .map(|v| {
-            let mut rays = 0;
-            let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::Culling, 2 << 40 | v.pixel as u64);
-            (compensate(scene, v, vpls, g_bound, COMPENSATION_DEPTH, &mut s, &mut rays), rays)
-        })
-        .collect();
-    let rays = results.iter().map(|r| r.1).sum();
-    (results.into_iter().map(|r| r.0).collect(), rays)
+    per_vertex(vertices, ctx, 2, |v, s, rays| compensate(scene, v, vpls, g_bound, COMPENSATION_DEPTH, s, rays))
 }
 
 /// How many times the compensation recurses (each level corrects the clamp one bounce further).

@@ -13,6 +13,7 @@
 //! `wo` slot, and the sample is weighted with the BSDF evaluated the right way round
 //! (f(wo = outgoing, wi = incoming)·|cos| / pdf), so non-reciprocal lobes stay unbiased.
 use crate::accel::Ray;
+use crate::emitter::point::Spot;
 use crate::emitter::Light;
 use crate::material::{LayerFilter, LayerKind, Material};
 use crate::math::rng::Purpose;
@@ -25,27 +26,13 @@ use std::f32::consts::PI;
 
 use super::eye_paths::EyeVertex;
 
-/// The cone mask of a spot light, in the light's own terms.
-#[derive(Clone, Copy, Debug)]
-pub struct SpotMask {
-    pub axis: Vec3,
-    pub cos_half_angle: f32,
-    pub smooth: f32,
-}
-
-impl SpotMask {
-    fn of(light: &crate::emitter::PointLight) -> Option<SpotMask> {
-        light.spot.as_ref().map(|s| SpotMask { axis: s.axis, cos_half_angle: s.cos_half_angle, smooth: s.smooth })
-    }
-}
-
 /// A primary VPL: a sample on the emitters, its value already divided by its pdf.
 #[derive(Clone, Copy, Debug)]
 pub enum PrimaryVpl {
     /// A point on an emitting surface (emissive triangle: both faces; area light: front).
     Surface { p: Vec3, n: Vec3, radiance: Vec3, area_over_pdf: f32, two_sided: bool },
     /// A point or spot light (a sphere of `radius`, soft falloff or not), intensity over pmf.
-    Point { p: Vec3, radius: f32, soft: bool, intensity: Vec3, spot: Option<SpotMask>, light: usize },
+    Point { p: Vec3, radius: f32, soft: bool, intensity: Vec3, spot: Option<Spot>, light: usize },
     /// Light from a direction at infinity (sun, world): irradiance on a surface facing it, over pdf.
     Directional { to_light: Vec3, irradiance: Vec3 },
     /// A surface VPL re-emitting through its diffuse layers: a source of indirect-caustic
@@ -97,7 +84,7 @@ impl PrimaryVpl {
         Some(match &emitters.lights[i] {
             Light::Triangle(t) => PrimaryVpl::Surface { p: t.sample_point(u), n: t.normal, radiance: t.radiance, area_over_pdf: t.area / pmf, two_sided: true },
             Light::Area(a) => PrimaryVpl::Surface { p: a.sample_point(u), n: a.normal, radiance: a.radiance(), area_over_pdf: a.area / pmf, two_sided: false },
-            Light::Point(l) => PrimaryVpl::Point { p: l.center, radius: l.radius, soft: l.soft_falloff, intensity: l.intensity() / pmf, spot: SpotMask::of(l), light: i },
+            Light::Point(l) => PrimaryVpl::Point { p: l.center, radius: l.radius, soft: l.soft_falloff, intensity: l.intensity() / pmf, spot: l.spot, light: i },
             Light::Sun(sun) => {
                 let ls = sun.sample_li(u)?;
                 PrimaryVpl::Directional { to_light: ls.wi, irradiance: ls.li * ls.wi.dot(ls.wi) / (ls.pdf * pmf) * if ls.delta { 1.0 } else { 1.0 } }
@@ -122,7 +109,7 @@ impl PrimaryVpl {
                     Some(m) => (Frame::from_normal(m.axis).to_world(uniform_cone(u2, m.cos_half_angle)), 2.0 * PI * (1.0 - m.cos_half_angle)),
                     None => (uniform_sphere(u2), 4.0 * PI),
                 };
-                let mask = spot.map_or(1.0, |m| spot_mask(&m, d));
+                let mask = spot.map_or(1.0, |m| m.mask(d));
                 // Particles leave from the sphere's surface, on the side they head to.
                 let origin = if radius > 0.0 { p + Frame::from_normal(d).to_world(cosine_hemisphere(u1)) * radius } else { p };
                 (mask > 0.0).then(|| (Ray::new(origin, d), intensity * mask * inv_pdf))
@@ -141,22 +128,6 @@ impl PrimaryVpl {
                 Some((Ray::new(origin, -to_light), irradiance * PI * r * r))
             }
         }
-    }
-}
-
-fn smoothstep(x: f32) -> f32 {
-    let t = x.clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
-}
-
-fn spot_mask(m: &SpotMask, w: Vec3) -> f32 {
-    let c = w.dot(m.axis);
-    if c <= m.cos_half_angle {
-        0.0
-    } else if m.smooth > 0.0 {
-        smoothstep((c - m.cos_half_angle) / m.smooth)
-    } else {
-        1.0
     }
 }
 
@@ -294,7 +265,7 @@ pub fn illuminate_primary(scene: &Scene, v: &EyeVertex, vpl: &PrimaryVpl, g_boun
             let d = p - v.sp.p;
             let dist2 = d.length_squared();
             let wi = d / dist2.sqrt();
-            let mask = spot.map_or(1.0, |m| spot_mask(&m, -wi));
+            let mask = spot.map_or(1.0, |m| m.mask(-wi));
             let f = v.diffuse_response(scene, wi);
             if mask <= 0.0 || f.max_element() <= 0.0 {
                 return Vec3::ZERO;
