@@ -31,7 +31,7 @@ MAX_VPL_PATHS = 1 << 20  # the core's limits (DialSettings::validate), also the 
 MAX_PHOTONS = 1 << 28
 # Attributes of scene.dial set from the light transport options (argparse dest = attribute).
 TRANSPORT_OPTIONS = ("vpl_paths", "photons", "clamp_distance", "bias_compensation", "culling", "projection_maps",
-                     "indirect_caustic_depth", "technique_passes")
+                     "indirect_caustic_depth", "specular_threshold", "technique_passes")
 
 
 class UsageError(Exception):
@@ -106,6 +106,10 @@ def build_parser():
         help="caustic photons also from VPLs of light depth up to DEPTH (paper: 0 = off)",
     )
     transport.add_argument(
+        "--specular-threshold", type=float, metavar="K",
+        help="glossiness κ above which a layer is specular (paper: 0.2)",
+    )
+    transport.add_argument(
         "--technique-passes",
         action=argparse.BooleanOptionalAction,
         help="also write a pass per technique (direct, vpl, specular, caustic; they sum to the image): "
@@ -143,6 +147,8 @@ def validate(args):
         raise UsageError(f"--vpl-paths must be between 1 and {MAX_VPL_PATHS}")
     if args.photons is not None and not (0 <= args.photons <= MAX_PHOTONS):
         raise UsageError(f"--photons must be between 0 and {MAX_PHOTONS}")
+    if args.specular_threshold is not None and not (0.0 <= args.specular_threshold < 1.0):
+        raise UsageError("--specular-threshold must be in [0, 1)")
     if args.indirect_caustic_depth is not None and not (0 <= args.indirect_caustic_depth <= 16):
         raise UsageError("--indirect-caustics must be between 0 and 16")
     if args.clamp_distance is not None and not (0.0 <= args.clamp_distance <= 1.0):

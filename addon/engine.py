@@ -40,6 +40,7 @@ class RenderSettings:
     culling: bool = True
     projection_maps: bool = True
     indirect_caustic_depth: int = 0  # 0: off
+    specular_threshold: float = 0.2  # κ above it is specular (a scene setting in the core)
     technique_passes: bool = False  # a render pass per technique (dial only)
 
     @classmethod
@@ -60,6 +61,7 @@ class RenderSettings:
             culling=bool(dial.culling),
             projection_maps=bool(dial.projection_maps),
             indirect_caustic_depth=int(dial.indirect_caustic_depth),
+            specular_threshold=float(dial.specular_threshold),
             technique_passes=uses_technique_passes(scene),
         )
 
@@ -136,7 +138,7 @@ def import_core():
     return dial_core
 
 
-def build_core_scene(data):
+def build_core_scene(data, specular_threshold=0.2):
     """SceneData -> dial_core.Scene."""
     dial_core = import_core()
     geometry = data.geometry
@@ -149,6 +151,7 @@ def build_core_scene(data):
         lights=data.lights,
         world=data.world,
         camera=data.camera,
+        specular_threshold=specular_threshold,
     )
 
 
@@ -244,7 +247,7 @@ def render_scene(
         warn(message)
     can_be_stopped = should_stop is not None and not bpy.app.background
     settings = resolve_halt_condition(settings, can_be_stopped, warn)
-    core_scene = build_core_scene(data)
+    core_scene = build_core_scene(data, settings.specular_threshold)
     techniques = {}
     rgba, stats, cancelled = run_session(
         core_scene, width, height, settings, on_progress, on_image, should_stop, techniques=techniques

@@ -21,8 +21,7 @@ INTEGRATORS = (
 INTEGRATOR_IDS = tuple(row[0] for row in INTEGRATORS)
 DEFAULT_INTEGRATOR = "dial"
 
-# Layers with a specularity κ above this are specular (the paper's 0.2). Fixed in the core
-# (material::SPECULAR_THRESHOLD): shown in the UI, not a setting.
+# Layers with a specularity κ above this are specular (the paper's default 0.2).
 KAPPA_THRESHOLD = 0.2
 
 # Render passes per technique of the dial integrator, in dial_core's order:
@@ -132,6 +131,17 @@ class DialSceneSettings(bpy.types.PropertyGroup):
             "ones are reweighted, so no bias): fewer shadow rays where light cannot reach the camera"
         ),
         default=True,
+    )
+    specular_threshold: FloatProperty(
+        name="Specular Threshold",
+        description=(
+            "Layers with a glossiness κ above this are specular: seen through eye paths (specular "
+            "gathering) and caustic photons; at or below it, lit by VPLs. Changes the time to a "
+            "clean image, not the converged one (the paper's 0.2)"
+        ),
+        default=KAPPA_THRESHOLD,
+        min=0.0,
+        max=0.99,
     )
     indirect_caustic_depth: IntProperty(
         name="Indirect Caustics",

@@ -3,7 +3,7 @@
 import bpy
 from bpy.types import Panel
 
-from .properties import KAPPA_THRESHOLD, TECHNIQUE_PASSES
+from .properties import TECHNIQUE_PASSES
 
 ENGINE = 'DIAL'
 
@@ -98,10 +98,7 @@ class RENDER_PT_dial_light_transport(DialPanel, Panel):
         sub.active = dial.photons > 0
         sub.prop(dial, "projection_maps")
         sub.prop(dial, "indirect_caustic_depth")
-        # Not a setting (yet): what the core does regardless, stated rather than faked.
-        info = layout.column(align=True)
-        info.active = False
-        info.label(text=f"Specular threshold κ {KAPPA_THRESHOLD:g} (fixed in the core)", icon='INFO')
+        layout.prop(dial, "specular_threshold")
 
 
 class VIEWLAYER_PT_dial_passes(DialPanel, Panel):

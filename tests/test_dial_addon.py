@@ -142,6 +142,10 @@ def test_cli_options_set_the_scene_settings(clean_scene):
     assert settings.clamp_distance == pytest.approx(0.1)
     assert settings.bias_compensation and not settings.culling and not settings.projection_maps
     assert settings.technique_passes and settings.indirect_caustic_depth == 3
+    args = cli.build_parser().parse_args(["render", SPHERES, "-o", "x.npy", "--specular-threshold", "0.5"])
+    cli.apply_overrides(clean_scene, args, None)
+    assert settings.specular_threshold == pytest.approx(0.5)
+    assert engine.RenderSettings.from_scene(clean_scene).specular_threshold == pytest.approx(0.5)
     cli.apply_overrides(clean_scene, cli.build_parser().parse_args(
         ["render", SPHERES, "-o", "x.npy", "--culling", "--no-technique-passes"]), None)
     assert settings.culling and not settings.technique_passes and settings.vpl_paths == 5
@@ -212,9 +216,7 @@ def test_light_transport_panel_is_registered_and_shows_the_settings(clean_scene)
 
     log = _draw(panel, clean_scene)
     shown = {name for kind, name, _active in log if kind == "prop"}
-    assert shown == set(PAPER_DEFAULTS)
-    labels = [text for kind, text, _active in log if kind == "label"]
-    assert any("κ 0.2" in text and "fixed in the core" in text for text in labels), labels
+    assert shown == set(PAPER_DEFAULTS) | {"specular_threshold"}
 
 
 def test_view_layer_panel_toggles_the_technique_passes(clean_scene):

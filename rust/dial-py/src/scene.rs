@@ -16,7 +16,7 @@ pub struct Scene {
 #[pymethods]
 impl Scene {
     #[new]
-    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None))]
+    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None, specular_threshold=0.2))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -28,6 +28,7 @@ impl Scene {
         normals: Option<&Bound<'_, PyAny>>,
         lights: Option<&Bound<'_, PyAny>>,
         world: Option<(f32, f32, f32)>,
+        specular_threshold: f32,
     ) -> PyResult<Scene> {
         let desc = SceneDesc {
             positions: f32_rows::<3>(positions, "positions", &[3])?,
@@ -43,6 +44,7 @@ impl Scene {
             },
             world: world.map(|w| Vec3::new(w.0, w.1, w.2)),
             camera: camera_desc(camera)?,
+            specular_threshold,
         };
         let inner = detached(py, move || dial::Scene::build(desc))?;
         Ok(Scene { inner: Arc::new(inner) })
@@ -88,7 +90,7 @@ fn material(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<Material> {
         }
     }
     let dispersion = f.finite("dispersion", Some(0.0))?;
-    Ok(Material { name, components, emission, dispersion })
+    Ok(Material { name, components, emission, dispersion, specular_threshold: dial::material::SPECULAR_THRESHOLD })
 }
 
 fn layer(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Layer> {

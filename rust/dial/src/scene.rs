@@ -20,6 +20,8 @@ pub struct SceneDesc {
     /// Constant background radiance (colour × strength), W/(m² sr).
     pub world: Option<Vec3>,
     pub camera: CameraDesc,
+    /// κ above which a layer is specular (the paper's 0.2), for every material.
+    pub specular_threshold: f32,
 }
 
 /// Geometry and shading data at a ray hit.
@@ -99,16 +101,20 @@ impl Scene {
         let (bounds_center, bounds_radius) = bounding_sphere(&tris);
         let camera = Camera::new(&desc.camera)?;
         let emitters = Emitters::build(&tris, &desc.material_ids, &desc.materials, &desc.lights, desc.world, bounds_center, bounds_radius)?;
-        let is_specular: Vec<bool> = desc.materials.iter().map(|m| m.layers().any(|l| l.is_specular())).collect();
+        let mut materials = desc.materials;
+        for m in &mut materials {
+            m.specular_threshold = desc.specular_threshold;
+        }
+        let is_specular: Vec<bool> = materials.iter().map(|m| m.layers().any(|l| m.is_specular_layer(l))).collect();
         let specular_prims = desc.material_ids.iter().enumerate().filter(|(_, &m)| is_specular[m as usize]).map(|(i, _)| i as u32).collect();
-        let has_dispersion = desc.material_ids.iter().any(|&m| desc.materials[m as usize].dispersion > 0.0);
+        let has_dispersion = desc.material_ids.iter().any(|&m| materials[m as usize].dispersion > 0.0);
         Ok(Scene {
             specular_prims,
             has_dispersion,
             accel: Accel::build(tris),
             shading_normals,
             material_ids: desc.material_ids,
-            materials: desc.materials,
+            materials,
             emitters,
             camera,
             bounds_center,
@@ -235,6 +241,9 @@ fn validate(desc: &SceneDesc) -> Result<()> {
     }
     for m in &desc.materials {
         validate_material(m).map_err(|e| DialError::InvalidScene(format!("material '{}': {e}", m.name)))?;
+    }
+    if !(desc.specular_threshold >= 0.0 && desc.specular_threshold < 1.0) {
+        return bad(format!("specular threshold {} must be in [0, 1)", desc.specular_threshold));
     }
     if let Some(w) = desc.world {
         if !w.is_finite() || w.min_element() < 0.0 {

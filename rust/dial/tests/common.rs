@@ -9,6 +9,7 @@ pub fn lambert(name: &str, albedo: f32, emission: f32) -> Material {
         components: vec![Component { weight: 1.0, layers: vec![Layer { kind: LayerKind::Reflect, kappa: 0.0, color: Vec3::splat(albedo), ior: 1.5, weight: 1.0, fresnel: false }] }],
         emission: Vec3::splat(emission),
         dispersion: 0.0,
+        specular_threshold: dial::material::SPECULAR_THRESHOLD,
     }
 }
 
@@ -55,11 +56,11 @@ pub fn look_at(eye: Vec3, target: Vec3) -> CameraDesc {
 }
 
 pub fn scene(positions: Vec<[f32; 3]>, triangles: Vec<[u32; 3]>, material_ids: Vec<u32>, materials: Vec<Material>, camera: CameraDesc) -> SceneDesc {
-    SceneDesc { positions, triangles, normals: None, material_ids, materials, lights: Vec::new(), world: None, camera }
+    SceneDesc { positions, triangles, normals: None, material_ids, materials, lights: Vec::new(), world: None, camera, specular_threshold: dial::material::SPECULAR_THRESHOLD }
 }
 
 pub fn layered(name: &str, layers: Vec<Layer>, emission: Vec3) -> Material {
-    Material { name: name.into(), components: vec![Component { weight: 1.0, layers }], emission, dispersion: 0.0 }
+    Material { name: name.into(), components: vec![Component { weight: 1.0, layers }], emission, dispersion: 0.0, specular_threshold: dial::material::SPECULAR_THRESHOLD }
 }
 
 pub fn reflect(kappa: f32, color: Vec3) -> Layer {

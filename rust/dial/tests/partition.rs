@@ -351,3 +351,20 @@ fn without_compensation_the_clamp_only_darkens_where_it_acts() {
     // at one point a VPL estimate over 20 000 passes matched quadrature of the one-bounce
     // integral to 0.5 % and path to 0.05 %.
 }
+
+/// The κ threshold is a setting: a κ = 0.3 sphere is specular gathering at the paper's 0.2
+/// and VPL light at 0.5.
+#[test]
+fn the_kappa_threshold_moves_a_lobe_between_techniques() {
+    let mut b = cornell_box();
+    let glossy = b.material(layered("glossy", vec![reflect(0.3, Vec3::splat(0.8))], Vec3::ZERO));
+    b.sphere(Vec3::new(0.0, 0.0, 0.6), 0.6, 2, glossy);
+    let mut desc = b.build(cornell_camera());
+    let settings = DialSettings { photons: 0, ..DialSettings::default() };
+    let paper = render(&desc, IntegratorKind::Dial, 2, 16, settings, 1);
+    desc.specular_threshold = 0.5;
+    let raised = render(&desc, IntegratorKind::Dial, 2, 16, settings, 1);
+    assert!(sum_technique(&paper, Technique::SpecularGathering) > 0.0);
+    assert_eq!(sum_technique(&raised, Technique::SpecularGathering), 0.0);
+    assert!(sum_technique(&raised, Technique::Vpl) > sum_technique(&paper, Technique::Vpl));
+}

@@ -18,6 +18,7 @@ fn glass(ior: f32, dispersion: f32) -> Material {
         components: vec![Component { weight: 1.0, layers: vec![layer(LayerKind::Reflect, true), layer(LayerKind::Transmit, false)] }],
         emission: Vec3::ZERO,
         dispersion,
+        specular_threshold: dial::material::SPECULAR_THRESHOLD,
     }
 }
 

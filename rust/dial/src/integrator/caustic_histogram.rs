@@ -200,7 +200,7 @@ impl PhotonTracer<'_> {
             let material = spectral::resolve(scene.material(&sp), &mut spectrum, &mut flux, s.next_f32());
             let sp = sp.facing(w_in, &material);
             // Depth > 1: the photon has come through at least one specular layer.
-            if depth > 1 && material.layers().any(|l| !l.is_specular()) {
+            if depth > 1 && material.has_diffuse_layer() {
                 deposit(sp.p, w_in, flux);
             }
             if depth == max_bounces {
@@ -559,7 +559,7 @@ mod tests {
 
     fn material(name: &str, layers: Vec<Layer>, emission: f32) -> Material {
         let components = if layers.is_empty() { Vec::new() } else { vec![Component { weight: 1.0, layers }] };
-        Material { name: name.into(), components, emission: Vec3::splat(emission), dispersion: 0.0 }
+        Material { name: name.into(), components, emission: Vec3::splat(emission), dispersion: 0.0, specular_threshold: crate::material::SPECULAR_THRESHOLD }
     }
 
     fn lambert(albedo: f32) -> Material {
@@ -656,7 +656,7 @@ mod tests {
             let right = fwd.cross(Vec3::Z).try_normalize().unwrap_or(Vec3::X);
             let up = right.cross(fwd);
             let camera = CameraDesc { camera_to_world: Mat4::from_cols(right.extend(0.0), up.extend(0.0), (-fwd).extend(0.0), eye.extend(1.0)), clip_start: 0.05, ..CameraDesc::default() };
-            let desc = SceneDesc { positions: self.positions, triangles: self.triangles, normals: Some(self.normals), material_ids: self.material_ids, materials: self.materials, lights: self.lights, world: None, camera };
+            let desc = SceneDesc { positions: self.positions, triangles: self.triangles, normals: Some(self.normals), material_ids: self.material_ids, materials: self.materials, lights: self.lights, world: None, camera, specular_threshold: crate::material::SPECULAR_THRESHOLD };
             Scene::build(desc).expect("valid test scene")
         }
     }

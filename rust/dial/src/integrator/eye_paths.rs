@@ -215,7 +215,7 @@ fn scatter_differentials(scene: &Scene, diff: &mut RayDifferential, sp: &Surface
 #[allow(clippy::too_many_arguments)]
 fn glossy_next_event(scene: &Scene, sp: &SurfacePoint, material: &Material, frame: &Frame, wo: Vec3, specular_mass: f32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
     let (u_select, u) = (s.next_f32(), s.next_2d());
-    if specular_mass <= 0.0 || !material.layers().any(|l| l.is_specular() && !l.is_delta()) {
+    if specular_mass <= 0.0 || !material.layers().any(|l| material.is_specular_layer(l) && !l.is_delta()) {
         return Vec3::ZERO;
     }
     let Some(ls) = scene.emitters.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };

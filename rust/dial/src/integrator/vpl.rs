@@ -155,7 +155,7 @@ pub fn scatter_particle(material: &Material, sp: &SurfacePoint, w_in: Vec3, filt
         // The BSDF the right way round: light leaves towards `out`, arrived from `w_in`.
         material.eval_filtered(bs.wi, wi_local, filter) * bs.wi.z.abs() / bs.pdf
     };
-    let specular = bs.kappa > crate::material::SPECULAR_THRESHOLD;
+    let specular = bs.kappa > material.specular_threshold;
     (weight.is_finite() && weight.max_element() > 0.0).then_some((out, weight, specular))
 }
 
@@ -180,7 +180,7 @@ pub fn generate(scene: &Scene, seed: u64, pass: u64, paths: u32, max_bounces: u3
             let scene_material = scene.material(&sp);
             let material = spectral::resolve(scene_material, &mut spectrum, &mut flux, s.next_f32());
             let sp = sp.facing(w_in, &material);
-            if material.layers().any(|l| !l.is_specular()) {
+            if material.has_diffuse_layer() {
                 out.surface.push(SurfaceVpl { sp, w_in, flux, spectrum, depth });
             }
             if depth == max_bounces {

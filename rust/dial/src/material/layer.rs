@@ -103,7 +103,12 @@ impl Layer {
 
     /// κ > [`SPECULAR_THRESHOLD`]: the paper's "specular" part of path space.
     pub fn is_specular(&self) -> bool {
-        self.clamped_kappa() > SPECULAR_THRESHOLD
+        self.is_specular_at(SPECULAR_THRESHOLD)
+    }
+
+    /// κ above `threshold`: specular for a partition with that threshold.
+    pub fn is_specular_at(&self, threshold: f32) -> bool {
+        self.clamped_kappa() > threshold
     }
 
     /// A perfect mirror or perfect refraction, which `eval`/`pdf` cannot see.

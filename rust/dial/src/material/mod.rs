@@ -91,6 +91,9 @@ pub struct Material {
     /// Dispersion as Blender's convention has it, the inverse Abbe number 1/V_d (0: none);
     /// the layers' `ior` is the index at the d line (587.6 nm). See `crate::spectral`.
     pub dispersion: f32,
+    /// Layers with κ above this are specular in the paper's partition (Scene::build sets
+    /// every material's to the scene's setting; the paper's is 0.2).
+    pub specular_threshold: f32,
 }
 
 /// Which layers a query sees: the paper's integrator handles diffuse layers
@@ -104,11 +107,12 @@ pub enum LayerFilter {
 }
 
 impl LayerFilter {
-    pub fn accepts(self, layer: &Layer) -> bool {
+    /// Whether the filter takes `layer`, for layers above `threshold` being specular.
+    pub fn accepts(self, layer: &Layer, threshold: f32) -> bool {
         match self {
             LayerFilter::All => true,
-            LayerFilter::Diffuse => !layer.is_specular(),
-            LayerFilter::Specular => layer.is_specular(),
+            LayerFilter::Diffuse => !layer.is_specular_at(threshold),
+            LayerFilter::Specular => layer.is_specular_at(threshold),
         }
     }
 }
@@ -146,7 +150,18 @@ impl Material {
             }],
             emission: Vec3::ZERO,
             dispersion: 0.0,
+            specular_threshold: SPECULAR_THRESHOLD,
         }
+    }
+
+    /// Whether `layer` is specular in this material's partition (κ above its threshold).
+    pub fn is_specular_layer(&self, layer: &Layer) -> bool {
+        layer.is_specular_at(self.specular_threshold)
+    }
+
+    /// Some layer is diffuse (VPLs are stored and photons deposited on such materials).
+    pub fn has_diffuse_layer(&self) -> bool {
+        self.layers().any(|l| !self.is_specular_layer(l))
     }
 
     pub fn is_emissive(&self) -> bool {
@@ -180,7 +195,7 @@ impl Material {
     /// [`Material::sample_filtered`], then divide the returned pdf by the mass and
     /// multiply the returned weight by it.
     pub fn layer_mass(&self, wo: Vec3, filter: LayerFilter) -> f32 {
-        self.weighted_layers(wo).filter(|(l, _)| filter.accepts(l)).map(|(_, p)| p).sum()
+        self.weighted_layers(wo).filter(|(l, _)| filter.accepts(l, self.specular_threshold)).map(|(_, p)| p).sum()
     }
 
     /// Layers with their probabilities for `wo`, without allocating.
@@ -224,7 +239,7 @@ impl Material {
     pub fn eval_pdf_filtered(&self, wo: Vec3, wi: Vec3, filter: LayerFilter) -> (Vec3, f32) {
         let (mut f, mut pdf) = (Vec3::ZERO, 0.0);
         for (layer, p) in self.weighted_layers(wo) {
-            if p > 0.0 && filter.accepts(layer) && !layer.is_delta() {
+            if p > 0.0 && filter.accepts(layer, self.specular_threshold) && !layer.is_delta() {
                 let (layer_f, layer_pdf) = layer.eval_pdf(wo, wi);
                 f += p * layer_f;
                 pdf += p * layer_pdf;
@@ -249,7 +264,7 @@ impl Material {
     /// non-delta layers.
     pub fn sample_filtered(&self, wo: Vec3, u_layer: f32, u: Vec2, filter: LayerFilter) -> Option<BsdfSample> {
         let mut cumulative = 0.0;
-        let (layer, p) = self.weighted_layers(wo).filter(|(l, _)| filter.accepts(l)).find(|&(_, p)| {
+        let (layer, p) = self.weighted_layers(wo).filter(|(l, _)| filter.accepts(l, self.specular_threshold)).find(|&(_, p)| {
             cumulative += p;
             p > 0.0 && u_layer < cumulative
         })?;

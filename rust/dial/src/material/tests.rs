@@ -43,6 +43,7 @@ fn material(name: &str, components: Vec<(f32, Vec<Layer>)>) -> Material {
         components: components.into_iter().map(|(weight, layers)| Component { weight, layers }).collect(),
         emission: Vec3::ZERO,
         dispersion: 0.0,
+        specular_threshold: SPECULAR_THRESHOLD,
     }
 }
 
