@@ -76,6 +76,10 @@ def build_parser():
     render.add_argument("--passes", type=int, metavar="N", help="number of passes (0 = no pass limit)")
     render.add_argument("--time-limit", type=float, metavar="S", help="time limit in seconds (0 = none)")
     render.add_argument(
+        "--noise-target", type=float, metavar="E",
+        help="stop once the estimated noise (squared error relative to the image's mean square) is below E",
+    )
+    render.add_argument(
         "--integrator",
         metavar="NAME",
         help="integrator: " + ", ".join(_integrator_ids()) + " (default: the file's, dial unless it chose another)",
@@ -135,6 +139,8 @@ def validate(args):
     resolution = parse_resolution(args.resolution) if args.resolution is not None else None
     if args.passes is not None and args.passes < 0:
         raise UsageError("--passes must be 0 or more")
+    if args.noise_target is not None and not (args.noise_target >= 0.0):
+        raise UsageError("--noise-target must be >= 0")
     if args.time_limit is not None and not (args.time_limit >= 0.0):
         raise UsageError("--time-limit must be 0 or more")
     if args.seed is not None and args.seed < 0:
@@ -194,6 +200,8 @@ def apply_overrides(scene, args, resolution):
         dial.passes = args.passes
     if args.time_limit is not None:
         dial.time_limit = args.time_limit
+    if args.noise_target is not None:
+        dial.noise_target = args.noise_target
     if args.integrator is not None:
         dial.integrator = args.integrator
     if args.seed is not None:

@@ -40,6 +40,7 @@ class RenderSettings:
     culling: bool = True
     projection_maps: bool = True
     indirect_caustic_depth: int = 0  # 0: off
+    noise_target: float = 0.0  # stop when the noise estimate (relative MSE) is below; 0: none
     specular_threshold: float = 0.2  # κ above it is specular (a scene setting in the core)
     technique_passes: bool = False  # a render pass per technique (dial only)
 
@@ -61,6 +62,7 @@ class RenderSettings:
             culling=bool(dial.culling),
             projection_maps=bool(dial.projection_maps),
             indirect_caustic_depth=int(dial.indirect_caustic_depth),
+            noise_target=float(dial.noise_target),
             specular_threshold=float(dial.specular_threshold),
             technique_passes=uses_technique_passes(scene),
         )
@@ -80,11 +82,12 @@ class RenderSettings:
             culling=self.culling,
             projection_maps=self.projection_maps,
             indirect_caustic_depth=self.indirect_caustic_depth,
+            noise_target=self.noise_target,
             technique_passes=self.technique_passes and self.integrator == "dial",
         )
 
     def has_halt_condition(self):
-        return self.passes > 0 or self.time_limit > 0.0
+        return self.passes > 0 or self.time_limit > 0.0 or self.noise_target > 0.0
 
 
 @dataclass
@@ -323,7 +326,7 @@ def stats_line(stats, max_passes):
     seconds = float(_stat(stats, "seconds_per_pass", 0.0))
     mrays = float(_stat(stats, "rays_per_second", 0.0)) / 1e6
     of = f"/{max_passes}" if max_passes > 0 else ""
-    parts = ["Dial", f"Pass {passes}{of}", f"{seconds:.2f} s/pass", f"{mrays:.1f} M rays/s"]
+    parts = ["Dial", f"Pass {passes}{of}", f"{seconds:.2f} s/pass", f"{mrays:.1f} M rays/s"] + noise_parts(stats)
     return " | ".join(parts + dial_stats_parts(stats))
 
 
@@ -333,7 +336,13 @@ def console_progress_line(stats, max_passes):
     mrays = float(_stat(stats, "rays_per_second", 0.0)) / 1e6
     of = f"/{max_passes}" if max_passes > 0 else ""
     line = f"Dial: pass {passes}{of} {seconds:.2f} s/pass {mrays:.1f} Mrays/s"
-    return " | ".join([line] + dial_stats_parts(stats))
+    return " | ".join([line] + noise_parts(stats) + dial_stats_parts(stats))
+
+
+def noise_parts(stats):
+    """The film's noise estimate (squared error relative to the image's mean square), once known."""
+    noise = stats.get("noise")
+    return [f"noise {noise:.1e}"] if noise is not None else []
 
 
 def progress_fraction(stats, settings):

@@ -58,6 +58,18 @@ class DialSceneSettings(bpy.types.PropertyGroup):
         min=0,
         soft_max=4096,
     )
+    noise_target: FloatProperty(
+        name="Noise Target",
+        description=(
+            "Stop once the estimated noise, the image's squared error relative to its mean square "
+            "(from the difference of even and odd passes), is below this; 0 = no target. The "
+            "estimate measures noise, not the small bias of the Dial integrator's approximations"
+        ),
+        default=0.0,
+        min=0.0,
+        soft_max=0.1,
+        precision=4,
+    )
     time_limit: FloatProperty(
         name="Time Limit",
         description="Stop after this many seconds; 0 means no time limit",

@@ -48,6 +48,7 @@ class RENDER_PT_dial_sampling(DialPanel, Panel):
         col = layout.column(align=True)
         col.prop(dial, "passes", text="Passes")
         col.prop(dial, "time_limit")
+        col.prop(dial, "noise_target")
         layout.prop(dial, "seed")
 
 

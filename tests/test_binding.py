@@ -62,7 +62,7 @@ def test_bad_settings_raise():
     scene = dial_core.Scene(*quad_scene(), camera=CAMERA)
     with pytest.raises(dial_core.InvalidSettingsError, match="unknown integrator"):
         dial_core.Session(scene, 8, 8, integrator="magic")
-    with pytest.raises(dial_core.InvalidSettingsError, match="pass count or a time limit"):
+    with pytest.raises(dial_core.InvalidSettingsError, match="pass count, a time limit or a noise target"):
         dial_core.Session(scene, 8, 8, max_passes=0, time_limit=0.0)
     with pytest.raises(dial_core.InvalidSettingsError, match="resolution"):
         dial_core.Session(scene, 0, 8)

@@ -474,11 +474,24 @@ def test_stats_line_of_the_path_integrator_has_no_techniques(clean_scene):
     scene = helpers.lit_test_scene()
     outcome = render_outcome(scene, 8, 8, passes=2, integrator="path")
     line = engine.stats_line(outcome.stats, 2)
-    assert re.fullmatch(r"Dial \| Pass 2/2 \| [\d.]+ s/pass \| [\d.]+ M rays/s", line), line
+    # Two passes give each half-image one: the noise estimate is shown from then on.
+    assert re.fullmatch(r"Dial \| Pass 2/2 \| [\d.]+ s/pass \| [\d.]+ M rays/s \| noise [\d.]+e[-+]\d+", line), line
 
 
 def test_stats_line_of_a_dial_render_has_the_technique_shares(clean_scene):
     scene = helpers.lit_test_scene()
     outcome = render_outcome(scene, 8, 8, passes=2)
     line = engine.stats_line(outcome.stats, 2)
-    assert re.fullmatch(r"Dial \| Pass 2/2 \| [\d.]+ s/pass \| [\d.]+ M rays/s \| (VPL|eye) \d+% (VPL|eye) \d+% \| \d+ VPLs", line), line
+    assert re.fullmatch(r"Dial \| Pass 2/2 \| [\d.]+ s/pass \| [\d.]+ M rays/s \| noise [\d.]+e[-+]\d+ \| (VPL|eye) \d+% (VPL|eye) \d+% \| \d+ VPLs", line), line
+
+
+def test_a_noise_target_stops_the_render_there(clean_scene):
+    scene = helpers.lit_test_scene()
+    args = cli.build_parser().parse_args(["render", SPHERES, "-o", "x.npy", "--noise-target", "0.02", "--passes", "0"])
+    cli.apply_overrides(scene, args, None)
+    settings = engine.RenderSettings.from_scene(scene)
+    assert settings.noise_target == pytest.approx(0.02) and settings.passes == 0 and settings.has_halt_condition()
+    outcome = engine.render_scene(bpy.context.evaluated_depsgraph_get(), settings, 16, 16)
+    # The core stops after the first pass (from the eighth) whose estimate is at or below it.
+    assert outcome.stats["noise"] <= 0.02 and outcome.passes >= 8, outcome.stats
+    assert "noise" in engine.console_progress_line(outcome.stats, 0)

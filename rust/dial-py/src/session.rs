@@ -19,7 +19,7 @@ impl Session {
     #[new]
     #[pyo3(signature = (scene, width, height, integrator="dial", seed=0, max_passes=64, time_limit=0.0, threads=0, max_bounces=12,
                         vpl_paths=16, photons=100_000, clamp_distance=0.02, bias_compensation=false, culling=true,
-                        projection_maps=true, indirect_caustic_depth=0, technique_passes=false))]
+                        projection_maps=true, indirect_caustic_depth=0, technique_passes=false, noise_target=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         scene: &Scene,
@@ -39,6 +39,7 @@ impl Session {
         projection_maps: bool,
         indirect_caustic_depth: u32,
         technique_passes: bool,
+        noise_target: f64,
     ) -> PyResult<Session> {
         let dial = DialSettings { vpl_paths, photons, clamp_distance, bias_compensation, culling, projection_maps, indirect_caustic_depth, ..DialSettings::default() };
         let settings = RenderSettings {
@@ -49,6 +50,7 @@ impl Session {
             max_bounces,
             dial,
             technique_passes,
+            noise_target,
             ..RenderSettings::new(width, height, IntegratorKind::parse(integrator).map_err(to_py_err)?)
         };
         Ok(Session { inner: dial::Session::new(scene.inner.clone(), settings).map_err(to_py_err)? })
@@ -116,6 +118,7 @@ impl Session {
         d.set_item("running", s.running)?;
         d.set_item("error", s.error)?;
         d.set_item("rejected_samples", s.rejected_samples)?;
+        d.set_item("noise", s.noise)?;
         Ok(d)
     }
 }

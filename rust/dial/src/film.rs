@@ -102,6 +102,31 @@ impl Film {
         Some([0, 1].map(|h| self.sums[h].iter().map(|s| *s / self.passes[h] as f32).collect()))
     }
 
+    /// An estimate of the image's remaining noise: its mean squared error relative to its mean
+    /// square, Σ (x - truth)² / Σ x² over pixels and channels, from the two half-images: for
+    /// independent passes E[(h₀ - h₁)²] = var(h₀) + var(h₁), which gives each pixel's
+    /// variance of the mean. A global ratio rather than a per-pixel relMSE on purpose: per pixel,
+    /// the truth in the denominator is unknown, and the pixel's own noisy value (or a filtered
+    /// one) skewed the estimate by factors of 2 to 8 on the Cornell box. It measures noise
+    /// only: a biased method's bias does not show. None before each half has a pass.
+    pub fn noise_estimate(&self) -> Option<f64> {
+        let (n0, n1) = (self.passes[0] as f64, self.passes[1] as f64);
+        if n0 == 0.0 || n1 == 0.0 {
+            return None;
+        }
+        let n = n0 + n1;
+        // var(h₀ - h₁) = σ²(1/n₀ + 1/n₁) and var(mean) = σ²/n.
+        let scale = 1.0 / (n * (1.0 / n0 + 1.0 / n1));
+        let (mut error, mut signal) = (0.0f64, 0.0f64);
+        for (a, b) in self.sums[0].iter().zip(&self.sums[1]) {
+            let d = *a / n0 as f32 - *b / n1 as f32;
+            let m = (*a + *b) / n as f32;
+            error += d.length_squared() as f64 * scale;
+            signal += m.length_squared() as f64;
+        }
+        Some(if signal > 0.0 { error / signal } else { 0.0 })
+    }
+
     pub fn mean(&self) -> Vec<Vec3> {
         let n = self.pass_count().max(1) as f32;
         self.sums[0].iter().zip(&self.sums[1]).map(|(a, b)| (*a + *b) / n).collect()

@@ -27,6 +27,9 @@ pub struct RenderSettings {
     pub max_bounces: u32,
     /// The `dial` integrator's settings.
     pub dial: DialSettings,
+    /// Stop once the film's noise estimate (relMSE, see `Film::noise_estimate`) is below
+    /// this; 0: no noise target.
+    pub noise_target: f64,
     /// Keep a render pass per technique (direct, VPL, specular gathering, caustic).
     pub technique_passes: bool,
 }
@@ -34,7 +37,19 @@ pub struct RenderSettings {
 impl RenderSettings {
     /// Defaults for a `width` × `height` render with `integrator`.
     pub fn new(width: u32, height: u32, integrator: IntegratorKind) -> RenderSettings {
-        RenderSettings { width, height, integrator, seed: 0, max_passes: 64, time_limit: 0.0, threads: 0, max_bounces: 12, dial: DialSettings::default(), technique_passes: false }
+        RenderSettings {
+            width,
+            height,
+            integrator,
+            seed: 0,
+            max_passes: 64,
+            time_limit: 0.0,
+            threads: 0,
+            max_bounces: 12,
+            dial: DialSettings::default(),
+            noise_target: 0.0,
+            technique_passes: false,
+        }
     }
 
     pub fn validate(&self) -> Result<()> {
@@ -48,8 +63,11 @@ impl RenderSettings {
         if !self.time_limit.is_finite() || self.time_limit < 0.0 {
             return bad(format!("time limit {} must be ≥ 0", self.time_limit));
         }
-        if self.max_passes == 0 && self.time_limit == 0.0 {
-            return bad("a render needs a pass count or a time limit".into());
+        if !self.noise_target.is_finite() || self.noise_target < 0.0 {
+            return bad(format!("noise target {} must be ≥ 0", self.noise_target));
+        }
+        if self.max_passes == 0 && self.time_limit == 0.0 && self.noise_target == 0.0 {
+            return bad("a render needs a pass count, a time limit or a noise target".into());
         }
         if self.max_bounces > 1024 {
             return bad(format!("max bounces {} is absurd (at most 1024)", self.max_bounces));
@@ -67,6 +85,8 @@ pub struct SessionStats {
     pub running: bool,
     pub error: Option<String>,
     pub rejected_samples: u64,
+    /// The film's noise estimate (relMSE) after the last pass, once there are two.
+    pub noise: Option<f64>,
     /// Totals over the passes so far (for `dial`: which techniques ran, their time, VPLs kept).
     pub totals: PassStats,
 }
@@ -199,10 +219,10 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
         };
         let stats = render_pass(settings.integrator, scene, &ctx, &mut output);
         accumulate(&mut totals, &stats);
-        let rejected = {
+        let (rejected, noise) = {
             let mut film = shared.film.lock().unwrap_or_else(|e| e.into_inner());
             film.add_pass_output(&output);
-            film.rejected_samples
+            (film.rejected_samples, film.noise_estimate())
         };
         pass += 1;
         let elapsed = start.elapsed().as_secs_f64();
@@ -213,8 +233,17 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
         stats.rays_per_second = totals.rays as f64 / elapsed.max(1e-9);
         stats.rejected_samples = rejected;
         stats.totals = totals;
+        stats.noise = noise;
+        drop(stats);
+        // A few passes first: with two or three, the halves' difference is itself too noisy.
+        if settings.noise_target > 0.0 && pass >= MIN_PASSES_FOR_NOISE && noise.is_some_and(|n| n <= settings.noise_target) {
+            break;
+        }
     }
 }
+
+/// Passes before a noise target may end a render.
+const MIN_PASSES_FOR_NOISE: u32 = 8;
 
 fn accumulate(totals: &mut PassStats, pass: &PassStats) {
     totals.rays += pass.rays;

@@ -1,6 +1,8 @@
 //! Analytic scenes for the reference integrator.
 mod common;
 use common::*;
+#[allow(unused_imports)]
+use dial::integrator::dial::DialSettings;
 use dial::{IntegratorKind, RenderSettings, Scene, Session};
 use glam::Vec3;
 use std::sync::Arc;
@@ -95,3 +97,50 @@ fn furnace_holds_at_extreme_scales_and_offsets() {
         assert!((mean - 2.0).abs() < 0.1, "radius {radius} offset {offset}: {mean}");
     }
 }
+
+/// The noise estimate from the two half-images tracks the measured error: averaged over six
+/// renders of 16 passes, it is within a factor of 1.5 of the image's squared error against a
+/// 1024-pass reference relative to the reference's mean square (the reference's own noise is 64
+/// times smaller), for `path` and for `dial` (against its own reference: the estimate measures
+/// noise, not a biased method's bias). One render is not enough for `dial`: a handful of VPL
+/// splotches dominate both numbers.
+#[test]
+fn the_noise_estimate_tracks_the_measured_error() {
+    let desc = {
+        let mut b = cornell_box();
+        let glossy = b.material(layered("glossy", vec![reflect(0.5, Vec3::splat(0.8))], Vec3::ZERO));
+        b.sphere(Vec3::new(0.0, 0.0, 0.5), 0.5, 2, glossy);
+        b.build(cornell_camera())
+    };
+    for integrator in [IntegratorKind::Path, IntegratorKind::Dial] {
+        let scene = Arc::new(Scene::build(desc.clone()).unwrap());
+        let run = |passes: u32, seed: u64| {
+            let mut s = Session::new(scene.clone(), RenderSettings { seed, max_passes: passes, max_bounces: 8, ..RenderSettings::new(24, 24, integrator) }).unwrap();
+            s.start().unwrap();
+            s.wait(None).unwrap();
+            (s.with_film(|f| f.mean()), s.stats().noise.unwrap())
+        };
+        let (reference, _) = run(1024, 1);
+        let signal: f64 = reference.iter().map(|r| r.length_squared() as f64).sum();
+        let (mut estimate, mut measured) = (0.0, 0.0);
+        for seed in 2..8 {
+            let (image, noise) = run(16, seed);
+            estimate += noise;
+            measured += image.iter().zip(&reference).map(|(x, r)| (*x - *r).length_squared() as f64).sum::<f64>() / signal;
+        }
+        let ratio = estimate / measured;
+        eprintln!("{integrator:?}: estimate {:.3e} measured {:.3e} ratio {ratio:.2}", estimate / 6.0, measured / 6.0);
+        assert!((1.0 / 1.5..1.5).contains(&ratio), "{integrator:?}: estimate {estimate} vs measured {measured}");
+    }
+}
+
+#[test]
+fn a_noise_target_ends_the_render_when_reached() {
+    let scene = Arc::new(Scene::build(cornell_box().build(cornell_camera())).unwrap());
+    let mut s = Session::new(scene, RenderSettings { max_passes: 0, noise_target: 0.05, ..RenderSettings::new(16, 16, IntegratorKind::Path) }).unwrap();
+    s.start().unwrap();
+    assert!(s.wait(Some(std::time::Duration::from_secs(60))).unwrap());
+    let stats = s.stats();
+    assert!(stats.noise.unwrap() <= 0.05 && stats.passes >= 8, "{stats:?}");
+}
+
