@@ -1184,7 +1184,8 @@ mod tests {
         for pass in 0..8 {
             let (vertices, vpls) = bench_pass(&scene, pass);
             let input: Vec<Vec4> = vertices.iter().map(|v| v.sp.p.extend(v.radius)).collect();
-            let Bins::HashGrid(grid) = Bins::build(BinSearch::HashGrid, &input) else { unreachable!() };
+            let bins = Bins::build(BinSearch::HashGrid, &input);
+            let mut containing = Vec::new();
             let clusters = SpecularClusters::new(&scene);
             let maps: Vec<Coverage> = vpls.iter().map(|v| projection_map::build(&scene, &clusters, v)).collect();
             let tracer = PhotonTracer { scene: &scene, primaries: &vpls, coverage: Some(&maps), settings: &settings, seed: 1, pass };
@@ -1195,23 +1196,11 @@ mod tests {
                         let v = &vertices[b as usize];
                         v.diffuse_response(&scene, w_in).x as f64 * flux.x as f64 / (PI * v.radius * v.radius) as f64
                     };
-                    if let Some(b) = grid.closest(p) {
+                    if let Some(b) = bins.closest(p) {
                         closest += value(b);
                     }
-                    let mut seen = Vec::new();
-                    let rel = p - grid.origin;
-                    for &l in &grid.levels {
-                        let inv = grid.inv_cell[l as usize];
-                        let c = |x: f32| (x * inv).floor() as i32;
-                        let slot = (grid_hash(l, c(rel.x), c(rel.y), c(rel.z)) as u32 as u64 & grid.mask) as usize;
-                        for &b in &grid.entries[grid.starts[slot] as usize..grid.starts[slot + 1] as usize] {
-                            let bin = grid.bins[b as usize];
-                            if (p - bin.xyz()).length_squared() < bin.w && !seen.contains(&b) {
-                                seen.push(b);
-                                every += value(b);
-                            }
-                        }
-                    }
+                    bins.containing(p, &mut containing);
+                    every += containing.iter().map(|&b| value(b)).sum::<f64>();
                 });
             }
         }

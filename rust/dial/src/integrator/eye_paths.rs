@@ -20,7 +20,7 @@ use crate::camera::ViewPlane;
 use crate::material::{LayerFilter, LayerKind, Material};
 use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
-use crate::math::{max_component, Frame, Sampler};
+use crate::math::{roulette, Frame, Sampler};
 use crate::scene::{Scene, SurfacePoint};
 use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
@@ -175,12 +175,8 @@ fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32,
         scatter_differentials(scene, &mut diff, &sp, dir, wi_world, &material, transmits);
         beta *= bs.weight;
         prev = Some(Previous { p: sp.p, pdf: bs.pdf, delta: bs.delta, specular_mass });
-        if depth >= RR_START {
-            let survive = max_component(beta).min(0.95);
-            if s.next_f32() >= survive {
-                break;
-            }
-            beta /= survive;
+        if depth >= RR_START && !roulette(&mut beta, s.next_f32()) {
+            break;
         }
         ray = scene.spawn_ray(&sp, wi_world);
     }

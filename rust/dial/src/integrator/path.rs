@@ -11,7 +11,7 @@ use crate::camera::ViewPlane;
 use crate::material::{LayerKind, Material};
 use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
-use crate::math::{max_component, Frame, Sampler};
+use crate::math::{roulette, Frame, Sampler};
 use crate::scene::Scene;
 use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
@@ -106,12 +106,8 @@ pub fn li(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: 
         }
         beta *= bs.weight;
         prev = Some(Previous { p: sp.p, pdf: bs.pdf, delta: bs.delta });
-        if depth >= RR_START {
-            let survive = max_component(beta).min(0.95);
-            if s.next_f32() >= survive {
-                break;
-            }
-            beta /= survive;
+        if depth >= RR_START && !roulette(&mut beta, s.next_f32()) {
+            break;
         }
         ray = scene.spawn_ray(&sp, wi_world);
     }

@@ -20,6 +20,17 @@ pub fn max_component(c: Vec3) -> f32 {
     c.x.max(c.y).max(c.z)
 }
 
+/// Russian roulette on a path's throughput: survives with probability max(beta) (at most
+/// 0.95, so no path is immortal) and is reweighted to stay unbiased; false when it ends.
+pub fn roulette(beta: &mut Vec3, u: f32) -> bool {
+    let survive = max_component(*beta).min(0.95);
+    if u >= survive {
+        return false;
+    }
+    *beta /= survive;
+    true
+}
+
 /// Reflect `v` about the normal `n` (both pointing away from the surface).
 #[inline]
 pub fn reflect(v: Vec3, n: Vec3) -> Vec3 {
