@@ -266,7 +266,7 @@ impl Bins {
         out.clear();
         match self {
             Bins::HashGrid(g) => g.containing(q, out),
-            Bins::KdTree(t) => t.containing(q, 0, t.nodes.len(), Vec3::ZERO, 0.0, out),
+            Bins::KdTree(t) => t.walk(q, 0, t.nodes.len(), Vec3::ZERO, 0.0, out),
         }
         out.sort_unstable();
         out.dedup();
@@ -476,50 +476,60 @@ impl KdTree {
     #[inline]
     pub fn closest(&self, q: Vec3) -> Option<u32> {
         let mut best = Best::NONE;
-        self.search(q, 0, self.nodes.len(), Vec3::ZERO, 0.0, &mut best);
+        self.walk(q, 0, self.nodes.len(), Vec3::ZERO, 0.0, &mut best);
         best.get()
     }
 
-    fn containing(&self, q: Vec3, lo: usize, hi: usize, mut offset: Vec3, cell_d2: f32, out: &mut Vec<u32>) {
+    /// Visits the nodes whose subtree may hold a bin containing `q` (and, for a closest-bin
+    /// query, one nearer than the best so far). `offset`: per-axis distance from q to this
+    /// subtree's cell, `cell_d2` its squared length.
+    fn walk<V: KdVisitor>(&self, q: Vec3, lo: usize, hi: usize, mut offset: Vec3, cell_d2: f32, visitor: &mut V) {
         if lo >= hi {
             return;
         }
         let mid = (lo + hi) / 2;
         let node = &self.nodes[mid];
-        if cell_d2 >= node.subtree_r2 {
+        // No bin here can contain q (>= r²), or (closest query) beat the best (> so that ties
+        // still compete).
+        if cell_d2 >= node.subtree_r2 || cell_d2 > visitor.bound() {
             return;
         }
-        if (q - node.bin.xyz()).length_squared() < node.bin.w {
-            out.push(node.index);
-        }
+        visitor.visit(q, node);
         let axis = node.axis as usize;
         let diff = q[axis] - node.bin[axis];
         let (near, far) = if diff < 0.0 { ((lo, mid), (mid + 1, hi)) } else { ((mid + 1, hi), (lo, mid)) };
-        self.containing(q, near.0, near.1, offset, cell_d2, out);
+        self.walk(q, near.0, near.1, offset, cell_d2, visitor);
         let far_d2 = cell_d2 - offset[axis] * offset[axis] + diff * diff;
         offset[axis] = diff;
-        self.containing(q, far.0, far.1, offset, far_d2, out);
+        self.walk(q, far.0, far.1, offset, far_d2, visitor);
+    }
+}
+
+/// What a kd-tree walk collects: the closest containing bin, or every containing bin.
+trait KdVisitor {
+    fn bound(&self) -> f32;
+    fn visit(&mut self, q: Vec3, node: &KdNode);
+}
+
+impl KdVisitor for Best {
+    fn bound(&self) -> f32 {
+        self.0
     }
 
-    /// `offset`: per-axis distance from q to this subtree's cell, `cell_d2` its squared length.
-    fn search(&self, q: Vec3, lo: usize, hi: usize, mut offset: Vec3, cell_d2: f32, best: &mut Best) {
-        if lo >= hi {
-            return;
+    fn visit(&mut self, q: Vec3, node: &KdNode) {
+        self.offer(q, node.bin, node.index);
+    }
+}
+
+impl KdVisitor for Vec<u32> {
+    fn bound(&self) -> f32 {
+        f32::INFINITY
+    }
+
+    fn visit(&mut self, q: Vec3, node: &KdNode) {
+        if (q - node.bin.xyz()).length_squared() < node.bin.w {
+            self.push(node.index);
         }
-        let mid = (lo + hi) / 2;
-        let node = &self.nodes[mid];
-        // No bin here can contain q (>= r²) or beat the best (> so that ties still compete).
-        if cell_d2 >= node.subtree_r2 || cell_d2 > best.0 {
-            return;
-        }
-        best.offer(q, node.bin, node.index);
-        let axis = node.axis as usize;
-        let diff = q[axis] - node.bin[axis];
-        let (near, far) = if diff < 0.0 { ((lo, mid), (mid + 1, hi)) } else { ((mid + 1, hi), (lo, mid)) };
-        self.search(q, near.0, near.1, offset, cell_d2, best);
-        let far_d2 = cell_d2 - offset[axis] * offset[axis] + diff * diff;
-        offset[axis] = diff;
-        self.search(q, far.0, far.1, offset, far_d2, best);
     }
 }
 
