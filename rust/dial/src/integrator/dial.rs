@@ -204,13 +204,14 @@ fn per_vertex(vertices: &[EyeVertex], ctx: &PassContext, stream: u64, f: impl Fn
 }
 
 fn gather(scene: &Scene, v: &EyeVertex, vpls: &Vpls, g_bound: f32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+    let shading = v.shading(scene);
     let mut direct = Vec3::ZERO;
     for primary in &vpls.primaries {
-        direct += vpl::illuminate_primary(scene, v, primary, g_bound, s.next_2d(), rays);
+        direct += vpl::illuminate_primary(scene, &shading, primary, g_bound, s.next_2d(), rays);
     }
     let mut total = direct / vpls.paths.max(1) as f32;
     for surface in &vpls.surface {
-        total += vpl::illuminate_surface(scene, v, surface, g_bound, rays);
+        total += vpl::illuminate_surface(scene, &shading, surface, g_bound, rays);
     }
     total
 }

@@ -48,14 +48,33 @@ impl EyeVertex {
     /// Throughput × diffuse-layer BSDF for light arriving from unit world direction `wi`
     /// (not multiplied by any cosine). Zero for directions through the geometric surface.
     pub fn diffuse_response(&self, scene: &Scene, wi: Vec3) -> Vec3 {
-        let material = scene.material(&self.sp);
-        let m = spectral::at_wavelength(material, &self.spectrum);
+        self.shading(scene).response(wi)
+    }
+
+    /// What every connection from this vertex shares, worked out once: gathering asks it for
+    /// every VPL of the pass.
+    pub fn shading<'a>(&'a self, scene: &'a Scene) -> VertexShading<'a> {
         let frame = Frame::from_normal(self.sp.ns);
-        let (lo, li) = (frame.to_local(self.wo), frame.to_local(wi));
-        if (li.z > 0.0) != (wi.dot(self.sp.ng) > 0.0) {
+        VertexShading { vertex: self, material: spectral::at_wavelength(scene.material(&self.sp), &self.spectrum), wo: frame.to_local(self.wo), frame }
+    }
+}
+
+/// An eye vertex with its material (at its wavelength), shading frame and local `wo`.
+pub struct VertexShading<'a> {
+    pub vertex: &'a EyeVertex,
+    material: std::borrow::Cow<'a, Material>,
+    frame: Frame,
+    wo: Vec3,
+}
+
+impl VertexShading<'_> {
+    /// `EyeVertex::diffuse_response`.
+    pub fn response(&self, wi: Vec3) -> Vec3 {
+        let li = self.frame.to_local(wi);
+        if (li.z > 0.0) != (wi.dot(self.vertex.sp.ng) > 0.0) {
             return Vec3::ZERO;
         }
-        self.throughput * m.eval_filtered(lo, li, LayerFilter::Diffuse)
+        self.vertex.throughput * self.material.eval_filtered(self.wo, li, LayerFilter::Diffuse)
     }
 }
 

@@ -24,7 +24,7 @@ use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
-use super::eye_paths::EyeVertex;
+use super::eye_paths::{EyeVertex, VertexShading};
 
 /// A primary VPL: a sample on the emitters, its value already divided by its pdf.
 #[derive(Clone, Copy, Debug)]
@@ -218,15 +218,16 @@ pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance
     }
     let mut rays = 0;
     let mut s = Sampler::new(seed, pass, Purpose::Culling, 0);
+    let probes: Vec<VertexShading> = probes.iter().map(|p| p.shading(scene)).collect();
     vpls.surface.retain_mut(|vpl| {
         // The first probe that sees the VPL settles it: no more rays for this one.
         let seen = probes.iter().any(|probe| {
-            let to_vpl = (vpl.sp.p - probe.sp.p).normalize_or_zero();
-            if probe.diffuse_response(scene, to_vpl).max_element() <= 0.0 || vpl_response(scene, vpl, -to_vpl).max_element() <= 0.0 {
+            let to_vpl = (vpl.sp.p - probe.vertex.sp.p).normalize_or_zero();
+            if probe.response(to_vpl).max_element() <= 0.0 || vpl_response(scene, vpl, -to_vpl).max_element() <= 0.0 {
                 return false;
             }
             rays += 1;
-            !scene.occluded(&probe.sp, vpl.sp.p, vpl.sp.ng)
+            !scene.occluded(&probe.vertex.sp, vpl.sp.p, vpl.sp.ng)
         });
         let accept = if seen { 1.0 } else { min_acceptance };
         let keep = s.next_f32() < accept;
@@ -239,7 +240,8 @@ pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance
 }
 
 /// Light from one primary VPL at an eye vertex (throughput and diffuse BSDF included).
-pub fn illuminate_primary(scene: &Scene, v: &EyeVertex, vpl: &PrimaryVpl, g_bound: f32, u: Vec2, rays: &mut u64) -> Vec3 {
+pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryVpl, g_bound: f32, u: Vec2, rays: &mut u64) -> Vec3 {
+    let v = shading.vertex;
     match *vpl {
         PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
             let d = p - v.sp.p;
@@ -249,7 +251,7 @@ pub fn illuminate_primary(scene: &Scene, v: &EyeVertex, vpl: &PrimaryVpl, g_boun
             if cos_light <= 0.0 || dist2 <= 0.0 {
                 return Vec3::ZERO;
             }
-            let f = v.diffuse_response(scene, wi);
+            let f = shading.response(wi);
             let cos_x = wi.dot(v.sp.ns).abs();
             let g = (cos_x * cos_light / dist2).min(g_bound);
             if f.max_element() <= 0.0 {
@@ -266,7 +268,7 @@ pub fn illuminate_primary(scene: &Scene, v: &EyeVertex, vpl: &PrimaryVpl, g_boun
             let dist2 = d.length_squared();
             let wi = d / dist2.sqrt();
             let mask = spot.map_or(1.0, |m| m.mask(-wi));
-            let f = v.diffuse_response(scene, wi);
+            let f = shading.response(wi);
             if mask <= 0.0 || f.max_element() <= 0.0 {
                 return Vec3::ZERO;
             }
@@ -292,7 +294,7 @@ pub fn illuminate_primary(scene: &Scene, v: &EyeVertex, vpl: &PrimaryVpl, g_boun
         // Only a photon source: its light reaches eye vertices as a surface VPL.
         PrimaryVpl::Reflected { .. } => Vec3::ZERO,
         PrimaryVpl::Directional { to_light, irradiance } => {
-            let f = v.diffuse_response(scene, to_light);
+            let f = shading.response(to_light);
             if f.max_element() <= 0.0 {
                 return Vec3::ZERO;
             }
@@ -306,14 +308,15 @@ pub fn illuminate_primary(scene: &Scene, v: &EyeVertex, vpl: &PrimaryVpl, g_boun
 }
 
 /// Light from one surface VPL at an eye vertex: f_x · G · f_y · Φ, G clamped to `g_bound`.
-pub fn illuminate_surface(scene: &Scene, v: &EyeVertex, vpl: &SurfaceVpl, g_bound: f32, rays: &mut u64) -> Vec3 {
+pub fn illuminate_surface(scene: &Scene, shading: &VertexShading, vpl: &SurfaceVpl, g_bound: f32, rays: &mut u64) -> Vec3 {
+    let v = shading.vertex;
     let d = vpl.sp.p - v.sp.p;
     let dist2 = d.length_squared();
     if dist2 <= 0.0 {
         return Vec3::ZERO;
     }
     let wi = d / dist2.sqrt();
-    let f_x = v.diffuse_response(scene, wi);
+    let f_x = shading.response(wi);
     if f_x.max_element() <= 0.0 {
         return Vec3::ZERO;
     }
