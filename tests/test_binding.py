@@ -66,6 +66,15 @@ def test_bad_settings_raise():
         dial_core.Session(scene, 8, 8, max_passes=0, time_limit=0.0)
     with pytest.raises(dial_core.InvalidSettingsError, match="resolution"):
         dial_core.Session(scene, 0, 8)
+    # The dial integrator's own settings.
+    with pytest.raises(dial_core.InvalidSettingsError, match="absurdly large"):
+        dial_core.Session(scene, 8, 8, photons=1 << 30)
+    with pytest.raises(dial_core.InvalidSettingsError, match="clamp distance"):
+        dial_core.Session(scene, 8, 8, clamp_distance=float("nan"))
+    with pytest.raises(dial_core.InvalidSettingsError, match="noise target"):
+        dial_core.Session(scene, 8, 8, noise_target=-1.0)
+    with pytest.raises(dial_core.InvalidSceneError, match="specular threshold"):
+        dial_core.Scene(*quad_scene(), camera=CAMERA, specular_threshold=1.5)
 
 
 def test_a_rust_panic_becomes_a_python_exception():

@@ -345,11 +345,11 @@ fn without_compensation_the_clamp_only_darkens_where_it_acts() {
         }
     }
     assert!(far > 100.0 && near > 0.0, "{far} far pixels, {near} given back near the junction");
-    // Comparing the far blocks with path is left to the other tests: at 256 passes the VPL
-    // noise of this open scene is heavy-tailed enough that σ from two halves underestimates
-    // it (a block read 3.5 % low at 7 σ; at 512 passes with another seed, 0.6 % low), while
-    // at one point a VPL estimate over 20 000 passes matched quadrature of the one-bounce
-    // integral to 0.5 % and path to 0.05 %.
+    // Comparing the far blocks with path is left to other tests: at 256 passes the VPL noise
+    // of this open scene is heavy-tailed enough that σ from two halves underestimates it (in
+    // a session run, not kept: a block read 3.5 % low at 7 σ, and 0.6 % low at 512 passes with
+    // another seed). That the one-bounce light there is right is tests/vpl_estimate.rs: VPLs
+    // and path against quadrature of the integral at a floor point of this scene.
 }
 
 /// The κ threshold is a setting: a κ = 0.3 sphere is specular gathering at the paper's 0.2
@@ -367,4 +367,29 @@ fn the_kappa_threshold_moves_a_lobe_between_techniques() {
     assert!(sum_technique(&paper, Technique::SpecularGathering) > 0.0);
     assert_eq!(sum_technique(&raised, Technique::SpecularGathering), 0.0);
     assert!(sum_technique(&raised, Technique::Vpl) > sum_technique(&paper, Technique::Vpl));
+}
+
+/// Two-sided VPLs where a layer transmits diffusely: a translucent sheet hides the emitter
+/// from the floor, so the floor under it is lit only by VPLs on the sheet shining out of its
+/// far side. dial converges to path there (a one-sided VPL would leave it black).
+#[test]
+fn translucent_layers_make_two_sided_vpls() {
+    let mut b = Builder::default();
+    let floor = b.material(lambert("floor", 0.8, 0.0));
+    let translucent = b.material(layered(
+        "translucent",
+        vec![dial::Layer { kind: dial::LayerKind::Transmit, kappa: 0.0, color: Vec3::splat(0.8), ior: 1.0, weight: 1.0, fresnel: false }],
+        Vec3::ZERO,
+    ));
+    let light = b.material(lambert("light", 0.0, 20.0));
+    b.quad(Vec3::ZERO, Vec3::X * 2.0, Vec3::Y * 2.0, floor);
+    b.quad(Vec3::new(0.0, 0.0, 1.0), Vec3::X * 2.0, Vec3::Y * 2.0, translucent);
+    b.quad(Vec3::new(0.0, 0.0, 1.5), Vec3::Y * 0.3, Vec3::X * 0.3, light);
+    let mut camera = look_at(Vec3::new(0.0, -1.5, 0.5), Vec3::new(0.0, 0.5, 0.0));
+    camera.lens = 40.0;
+    let desc = b.build(camera);
+    let reference = render(&desc, IntegratorKind::Path, 1024, 16, DialSettings::default(), 1);
+    let dial = render(&desc, IntegratorKind::Dial, 256, 16, everything(), 2);
+    assert!(sum_technique(&dial, Technique::Vpl) > 0.5 * reference.mean.iter().map(|c| c.element_sum()).sum::<f32>());
+    assert_blocks_agree("translucent sheet", &dial, &reference, 4, Z_MAX, 0.04);
 }
