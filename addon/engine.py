@@ -182,7 +182,8 @@ def run_session(core_scene, width, height, settings, on_progress=None, on_image=
     session.start()
     try:
         while True:
-            time.sleep(POLL_SECONDS)
+            # Returns as soon as the session ends, so a short render is not padded by the poll.
+            session.wait(POLL_SECONDS)
             stats = session.stats()
             if _stat(stats, "passes") > shown_passes:
                 shown_passes = _stat(stats, "passes")

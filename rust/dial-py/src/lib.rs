@@ -5,6 +5,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 
+mod benchmark;
 mod convert;
 mod scene;
 mod session;
@@ -43,5 +44,7 @@ fn dial_core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::Scene>()?;
     m.add_class::<session::Session>()?;
     m.add_function(wrap_pyfunction!(session::_panic_for_tests, m)?)?;
+    m.add_function(wrap_pyfunction!(benchmark::bvh_stats, m)?)?;
+    m.add_function(wrap_pyfunction!(benchmark::visibility_benchmark, m)?)?;
     Ok(())
 }

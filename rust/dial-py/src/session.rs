@@ -111,6 +111,15 @@ impl Session {
         d.set_item("vpls_kept_per_pass", t.vpls_kept as f64 / passes)?;
         d.set_item("photons_emitted", t.photons_emitted)?;
         d.set_item("photons_traced", t.photons_traced)?;
+        d.set_item("photons_stored", t.photons_stored)?;
+        d.set_item("gather_seconds", t.gather_seconds)?;
+        let rays = PyDict::new(py);
+        rays.set_item("eye", t.rays.eye)?;
+        rays.set_item("light_paths", t.rays.light_paths)?;
+        rays.set_item("visibility", t.rays.visibility)?;
+        rays.set_item("photon", t.rays.photon)?;
+        rays.set_item("compensation", t.rays.compensation)?;
+        d.set_item("rays", rays)?;
         d.set_item("passes", s.passes)?;
         d.set_item("seconds_per_pass", s.seconds_per_pass)?;
         d.set_item("rays_per_second", s.rays_per_second)?;

@@ -93,14 +93,34 @@ pub fn intersect_triangle(ray: &Ray, tri: &TriangleVerts) -> Option<(f32, f32, f
 /// The triangle BVH. An empty scene has no BVH and every ray misses.
 pub struct Accel {
     bvh: Option<CwBvh>,
+    /// In the BVH's leaf order, so a traversal reads them sequentially: slot i holds the
+    /// triangle `bvh.primitive_indices[i]` (gathering's visibility rays went from 23.0 to
+    /// N Mrays/s with this layout, docs/benchmarks.md).
     tris: Vec<TriangleVerts>,
+    /// A slot of each triangle, by its index in the scene.
+    slot_of_prim: Vec<u32>,
+    build_seconds: f64,
+}
+
+/// obvhs on its own, for the benchmark: its BVH with its own Möller–Trumbore triangle test
+/// over triangles stored in BVH order, the way obvhs' examples query it.
+pub struct RawObvhs<'a> {
+    bvh: &'a CwBvh,
+    tris: Vec<obvhs::triangle::Triangle>,
+}
+
+impl RawObvhs<'_> {
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        !self.bvh.ray_traverse_miss(Accel::bvh_ray(ray), |r, id| self.tris[id].intersect(r))
+    }
 }
 
 impl Accel {
     pub fn build(tris: Vec<TriangleVerts>) -> Accel {
         if tris.is_empty() {
-            return Accel { bvh: None, tris };
+            return Accel { bvh: None, tris, slot_of_prim: Vec::new(), build_seconds: 0.0 };
         }
+        let start = std::time::Instant::now();
         let aabbs: Vec<obvhs::aabb::Aabb> = tris
             .iter()
             .map(|t| {
@@ -111,11 +131,41 @@ impl Accel {
             })
             .collect();
         let bvh = build_cwbvh(&aabbs, BvhBuildParams::medium_build(), &mut std::time::Duration::default());
-        Accel { bvh: Some(bvh), tris }
+        let mut slot_of_prim = vec![0u32; tris.len()];
+        for (slot, &prim) in bvh.primitive_indices.iter().enumerate() {
+            slot_of_prim[prim as usize] = slot as u32;
+        }
+        let ordered = bvh.primitive_indices.iter().map(|&prim| tris[prim as usize]).collect();
+        Accel { bvh: Some(bvh), tris: ordered, slot_of_prim, build_seconds: start.elapsed().as_secs_f64() }
     }
 
-    pub fn triangles(&self) -> &[TriangleVerts] {
-        &self.tris
+    /// The scene's triangle `prim`.
+    pub fn triangle(&self, prim: u32) -> &TriangleVerts {
+        &self.tris[self.slot_of_prim[prim as usize] as usize]
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.slot_of_prim.len()
+    }
+
+    /// Wall time of the BVH build (bounding boxes included), seconds.
+    pub fn build_seconds(&self) -> f64 {
+        self.build_seconds
+    }
+
+    /// Bytes held by the BVH (nodes and primitive indices) and by the triangles.
+    pub fn bytes(&self) -> (usize, usize) {
+        let bvh = self.bvh.as_ref().map_or(0, |b| {
+            b.nodes.len() * std::mem::size_of_val(&b.nodes[0]) + b.primitive_indices.len() * std::mem::size_of::<u32>()
+        });
+        (bvh, self.tris.len() * std::mem::size_of::<TriangleVerts>() + self.slot_of_prim.len() * std::mem::size_of::<u32>())
+    }
+
+    /// obvhs' own occlusion query over this BVH (None for an empty scene).
+    pub fn raw_obvhs(&self) -> Option<RawObvhs<'_>> {
+        let bvh = self.bvh.as_ref()?;
+        let tris = self.tris.iter().map(|t| obvhs::triangle::Triangle { v0: t.p0.into(), v1: t.p1.into(), v2: t.p2.into() }).collect();
+        Some(RawObvhs { bvh, tris })
     }
 
     fn bvh_ray(ray: &Ray) -> BvhRay {
@@ -132,13 +182,12 @@ impl Accel {
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
         let mut hit = obvhs::ray::RayHit::none();
-        bvh.ray_traverse(Self::bvh_ray(ray), &mut hit, |_r, id| {
-            let prim = bvh.primitive_indices[id];
+        bvh.ray_traverse(Self::bvh_ray(ray), &mut hit, |_r, slot| {
             let local = Ray { tmax, ..*ray };
-            match intersect_triangle(&local, &self.tris[prim as usize]) {
+            match intersect_triangle(&local, &self.tris[slot]) {
                 Some((t, b1, b2)) => {
                     tmax = t;
-                    best = Some(Hit { t, prim, b1, b2 });
+                    best = Some(Hit { t, prim: bvh.primitive_indices[slot], b1, b2 });
                     t
                 }
                 None => f32::INFINITY,
@@ -150,10 +199,7 @@ impl Accel {
     /// True when anything lies on the ray within (tmin, tmax).
     pub fn occluded(&self, ray: &Ray) -> bool {
         let Some(bvh) = self.bvh.as_ref() else { return false };
-        !bvh.ray_traverse_miss(Self::bvh_ray(ray), |_r, id| {
-            let prim = bvh.primitive_indices[id];
-            intersect_triangle(ray, &self.tris[prim as usize]).map_or(f32::INFINITY, |h| h.0)
-        })
+        !bvh.ray_traverse_miss(Self::bvh_ray(ray), |_r, slot| intersect_triangle(ray, &self.tris[slot]).map_or(f32::INFINITY, |h| h.0))
     }
 }
 

@@ -130,11 +130,15 @@ impl Scene {
     /// Whether the segment from `a` (on a surface with normal `na`) to `b` (normal `nb`, or
     /// zero for a point in space) is blocked. Both ends are offset off their surfaces.
     pub fn occluded(&self, a: &SurfacePoint, target: Vec3, target_normal: Vec3) -> bool {
+        self.accel.occluded(&Self::shadow_ray(a, target, target_normal))
+    }
+
+    /// The segment `occluded` tests: both ends pushed off their surfaces, t in (0, 1).
+    pub fn shadow_ray(a: &SurfacePoint, target: Vec3, target_normal: Vec3) -> Ray {
         let d = target - a.p;
         let origin = offset_origin(a.p, a.ng, a.offset, d);
         let end = if target_normal == Vec3::ZERO { target } else { offset_origin(target, target_normal, spawn_offset(target), -d) };
-        let dir = end - origin;
-        self.accel.occluded(&Ray { origin, dir, tmin: 0.0, tmax: 1.0 })
+        Ray { origin, dir: end - origin, tmin: 0.0, tmax: 1.0 }
     }
 
     /// Whether anything lies from the surface point along `dir` (a direction to a distant light).
@@ -144,7 +148,7 @@ impl Scene {
     }
 
     pub fn surface_point(&self, hit: &Hit) -> SurfacePoint {
-        let tri = &self.accel.triangles()[hit.prim as usize];
+        let tri = self.accel.triangle(hit.prim);
         let b0 = 1.0 - hit.b1 - hit.b2;
         // Interpolated from the vertices, not o + t·d: its error then scales with the
         // vertices' magnitude only, which is what the spawn offset assumes.
@@ -179,7 +183,7 @@ impl Scene {
     }
 
     pub fn triangle_count(&self) -> usize {
-        self.accel.triangles().len()
+        self.accel.triangle_count()
     }
 
     /// A ray leaving the surface point in `dir`, offset to the side `dir` points to.

@@ -218,7 +218,7 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
             dial: settings.dial,
         };
         let stats = render_pass(settings.integrator, scene, &ctx, &mut output);
-        accumulate(&mut totals, &stats);
+        totals.accumulate(&stats);
         let (rejected, noise) = {
             let mut film = shared.film.lock().unwrap_or_else(|e| e.into_inner());
             film.add_pass_output(&output);
@@ -230,7 +230,7 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
         stats.passes = pass;
         stats.elapsed = elapsed;
         stats.seconds_per_pass = elapsed / pass as f64;
-        stats.rays_per_second = totals.rays as f64 / elapsed.max(1e-9);
+        stats.rays_per_second = totals.rays.total() as f64 / elapsed.max(1e-9);
         stats.rejected_samples = rejected;
         stats.totals = totals;
         stats.noise = noise;
@@ -244,21 +244,6 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
 
 /// Passes before a noise target may end a render.
 const MIN_PASSES_FOR_NOISE: u32 = 8;
-
-fn accumulate(totals: &mut PassStats, pass: &PassStats) {
-    totals.rays += pass.rays;
-    totals.eye_seconds += pass.eye_seconds;
-    totals.vpl_seconds += pass.vpl_seconds;
-    totals.caustic_seconds += pass.caustic_seconds;
-    totals.compensation_seconds += pass.compensation_seconds;
-    totals.vpls_stored += pass.vpls_stored;
-    totals.vpls_kept += pass.vpls_kept;
-    totals.photons_emitted += pass.photons_emitted;
-    totals.photons_traced += pass.photons_traced;
-    totals.caustics_ran |= pass.caustics_ran;
-    totals.spectral_ran |= pass.spectral_ran;
-    totals.compensation_ran |= pass.compensation_ran;
-}
 
 fn panic_message(payload: &Box<dyn std::any::Any + Send>) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {

@@ -18,7 +18,7 @@
 //! depth ≤ d when set).
 use super::caustic_histogram::{self, CausticSettings};
 use super::eye_paths::{self, EyeVertex};
-use super::vpl::{self, PrimaryVpl, Vpls};
+use super::vpl::{self, PreparedVpl, PrimaryVpl, Vpls};
 use super::{PassContext, PassOutput, PassStats, Technique};
 use crate::material::LayerFilter;
 use crate::math::rng::Purpose;
@@ -83,7 +83,7 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut PassOutput) -> Pa
 
     let start = Instant::now();
     let eye = eye_paths::trace(scene, ctx);
-    stats.rays += eye.rays;
+    stats.rays.eye += eye.rays;
     for (pixel, le) in eye.direct.iter().enumerate() {
         out.add(pixel, Technique::Direct, *le);
     }
@@ -91,16 +91,18 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut PassOutput) -> Pa
 
     let start = Instant::now();
     let mut vpls = vpl::generate(scene, ctx.seed, ctx.pass, settings.vpl_paths, ctx.max_bounces);
-    stats.rays += vpls.rays;
+    stats.rays.light_paths += vpls.rays;
     stats.vpls_stored = vpls.surface.len() as u64;
     if settings.culling {
         let probes = culling_probes(&eye.vertices, ctx, settings.culling_probes);
-        stats.rays += vpl::cull(scene, &mut vpls, &probes, settings.min_acceptance, ctx.seed, ctx.pass);
+        stats.rays.light_paths += vpl::cull(scene, &mut vpls, &probes, settings.min_acceptance, ctx.seed, ctx.pass);
     }
     stats.vpls_kept = vpls.surface.len() as u64;
     let g_bound = vpl::geometry_bound(scene, settings.clamp_distance);
+    let gather_start = Instant::now();
     let (gathered, rays) = gather_all(scene, &eye.vertices, &vpls, g_bound, ctx);
-    stats.rays += rays;
+    stats.rays.visibility += rays;
+    stats.gather_seconds = gather_start.elapsed().as_secs_f64();
     stats.vpl_seconds = start.elapsed().as_secs_f64();
 
     if settings.bias_compensation {
@@ -109,7 +111,7 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut PassOutput) -> Pa
         for (v, c) in eye.vertices.iter().zip(&compensated) {
             out.add(v.pixel as usize, gathering_technique(v, Technique::Vpl), *c);
         }
-        stats.rays += rays;
+        stats.rays.compensation += rays;
         stats.compensation_ran = true;
         stats.compensation_seconds = start.elapsed().as_secs_f64();
     }
@@ -141,9 +143,10 @@ fn caustics(scene: &Scene, vertices: &[EyeVertex], primaries: &[PrimaryVpl], ctx
     let settings = CausticSettings { photons: ctx.dial.photons, projection_maps: ctx.dial.projection_maps, max_bounces: ctx.max_bounces };
     let (radiance, caustic) = caustic_histogram::gather(scene, vertices, primaries, &settings, ctx.seed, ctx.pass);
     stats.caustics_ran = true;
-    stats.rays += caustic.rays;
+    stats.rays.photon += caustic.rays;
     stats.photons_emitted += caustic.photons_emitted;
     stats.photons_traced += caustic.photons_traced;
+    stats.photons_stored += caustic.photons_deposited;
     Some(radiance)
 }
 
@@ -167,7 +170,7 @@ fn photon_sources(vpls: &Vpls, indirect_depth: u32) -> Vec<PrimaryVpl> {
 
 /// The culling probes: eye vertices at pixels of a Halton sequence (bases 2, 3) over the
 /// image plane, a new stretch of the sequence each pass.
-fn culling_probes(vertices: &[EyeVertex], ctx: &PassContext, count: u32) -> Vec<EyeVertex> {
+pub(super) fn culling_probes(vertices: &[EyeVertex], ctx: &PassContext, count: u32) -> Vec<EyeVertex> {
     let mut by_pixel = vec![u32::MAX; (ctx.width * ctx.height) as usize];
     for (i, v) in vertices.iter().enumerate() {
         by_pixel[v.pixel as usize] = i as u32;
@@ -184,8 +187,9 @@ fn culling_probes(vertices: &[EyeVertex], ctx: &PassContext, count: u32) -> Vec<
 }
 
 /// Every eye vertex gathers from every VPL (primary and stored), in parallel, deterministic.
-fn gather_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
-    per_vertex(vertices, ctx, 1, |v, s, rays| gather(scene, v, vpls, g_bound, s, rays))
+pub(super) fn gather_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
+    let prepared = vpl::prepare(scene, vpls);
+    per_vertex(vertices, ctx, 1, |v, s, rays| gather(scene, v, vpls, &prepared, g_bound, s, rays))
 }
 
 /// Runs `f` for every vertex in parallel with a random stream keyed by (`stream`, pixel), so
@@ -203,14 +207,14 @@ fn per_vertex(vertices: &[EyeVertex], ctx: &PassContext, stream: u64, f: impl Fn
     (results.into_iter().map(|r| r.0).collect(), rays)
 }
 
-fn gather(scene: &Scene, v: &EyeVertex, vpls: &Vpls, g_bound: f32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+fn gather(scene: &Scene, v: &EyeVertex, vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
     let shading = v.shading(scene);
     let mut direct = Vec3::ZERO;
     for primary in &vpls.primaries {
         direct += vpl::illuminate_primary(scene, &shading, primary, g_bound, s.next_2d(), rays);
     }
     let mut total = direct / vpls.paths.max(1) as f32;
-    for surface in &vpls.surface {
+    for surface in prepared {
         total += vpl::illuminate_surface(scene, &shading, surface, g_bound, rays);
     }
     total
@@ -221,13 +225,14 @@ fn gather(scene: &Scene, v: &EyeVertex, vpls: &Vpls, g_bound: f32, s: &mut Sampl
 /// the fraction 1 - bound/G of the light leaving y (its emission and what its diffuse layers
 /// gather from the VPLs, compensated in turn) is what the clamp removed, and is added back.
 fn compensate_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
-    per_vertex(vertices, ctx, 2, |v, s, rays| compensate(scene, v, vpls, g_bound, COMPENSATION_DEPTH, s, rays))
+    let prepared = vpl::prepare(scene, vpls);
+    per_vertex(vertices, ctx, 2, |v, s, rays| compensate(scene, v, vpls, &prepared, g_bound, COMPENSATION_DEPTH, s, rays))
 }
 
 /// How many times the compensation recurses (each level corrects the clamp one bounce further).
 const COMPENSATION_DEPTH: u32 = 3;
 
-fn compensate(scene: &Scene, v: &EyeVertex, vpls: &Vpls, g_bound: f32, depth: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+fn compensate(scene: &Scene, v: &EyeVertex, vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, depth: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
     if depth == 0 || !g_bound.is_finite() {
         return Vec3::ZERO;
     }
@@ -265,7 +270,7 @@ fn compensate(scene: &Scene, v: &EyeVertex, vpls: &Vpls, g_bound: f32, depth: u3
     total += weight * y_material.emission * fraction;
     // The light y's diffuse layers send back along -wi, gathered as at an eye vertex.
     let y = EyeVertex { pixel: v.pixel, sp, wo: -wi, throughput: Vec3::ONE, radius: v.radius, specular: v.specular, spectrum: v.spectrum };
-    let leaving = gather(scene, &y, vpls, g_bound, s, rays) + compensate(scene, &y, vpls, g_bound, depth - 1, s, rays);
+    let leaving = gather(scene, &y, vpls, prepared, g_bound, s, rays) + compensate(scene, &y, vpls, prepared, g_bound, depth - 1, s, rays);
     total + weight * leaving * fraction
 }
 

@@ -55,7 +55,9 @@ impl EyeVertex {
     /// every VPL of the pass.
     pub fn shading<'a>(&'a self, scene: &'a Scene) -> VertexShading<'a> {
         let frame = Frame::from_normal(self.sp.ns);
-        VertexShading { vertex: self, material: spectral::at_wavelength(scene.material(&self.sp), &self.spectrum), wo: frame.to_local(self.wo), frame }
+        let material = spectral::at_wavelength(scene.material(&self.sp), &self.spectrum);
+        let constant = material.constant_diffuse().map(|c| c.map(|f| self.throughput * f));
+        VertexShading { vertex: self, material, wo: frame.to_local(self.wo), frame, constant }
     }
 }
 
@@ -65,6 +67,8 @@ pub struct VertexShading<'a> {
     material: std::borrow::Cow<'a, Material>,
     frame: Frame,
     wo: Vec3,
+    /// Throughput × `Material::constant_diffuse`, when the BSDF has no direction dependence.
+    constant: Option<[Vec3; 2]>,
 }
 
 impl VertexShading<'_> {
@@ -74,7 +78,11 @@ impl VertexShading<'_> {
         if (li.z > 0.0) != (wi.dot(self.vertex.sp.ng) > 0.0) {
             return Vec3::ZERO;
         }
-        self.vertex.throughput * self.material.eval_filtered(self.wo, li, LayerFilter::Diffuse)
+        match self.constant {
+            Some([same, other]) if li.z != 0.0 && self.wo.z != 0.0 => if (li.z > 0.0) == (self.wo.z > 0.0) { same } else { other },
+            Some(_) => Vec3::ZERO,
+            None => self.vertex.throughput * self.material.eval_filtered(self.wo, li, LayerFilter::Diffuse),
+        }
     }
 }
 
@@ -212,7 +220,7 @@ fn clamp_radius(scene: &Scene, r: f32) -> f32 {
 /// Carries the differentials through a specular bounce as if it were perfect (Igehy).
 fn scatter_differentials(scene: &Scene, diff: &mut RayDifferential, sp: &SurfacePoint, d: Vec3, wi: Vec3, material: &Material, transmits: bool) {
     let n = if d.dot(sp.ns) < 0.0 { sp.ns } else { -sp.ns };
-    let tri = &scene.accel.triangles()[sp.prim as usize];
+    let tri = scene.accel.triangle(sp.prim);
     let (dndx, dndy) = normal_differentials(tri, scene.corner_normals(sp.prim), n, diff.dpdx, diff.dpdy);
     if !transmits {
         diff.reflect(d, n, dndx, dndy);

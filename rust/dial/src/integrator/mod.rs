@@ -5,6 +5,7 @@ pub mod eye_paths;
 pub mod path;
 pub mod projection_map;
 pub mod ray_differential;
+pub mod visibility_benchmark;
 pub mod vpl;
 
 use crate::error::{DialError, Result};
@@ -94,22 +95,75 @@ impl PassOutput {
     }
 }
 
+/// Rays a pass cast, by what they were for (the benchmark's rays per second by kind).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RayCounts {
+    /// Eye paths: camera rays, specular bounces, glossy next-event rays (all of `path`'s rays).
+    pub eye: u64,
+    /// VPL random walks and the culling probes' visibility rays.
+    pub light_paths: u64,
+    /// Visibility between eye vertices and VPLs while gathering.
+    pub visibility: u64,
+    /// Caustic photons.
+    pub photon: u64,
+    /// Bias compensation's gathering rays and their visibility rays.
+    pub compensation: u64,
+}
+
+impl RayCounts {
+    pub fn total(&self) -> u64 {
+        self.eye + self.light_paths + self.visibility + self.photon + self.compensation
+    }
+
+    fn add(&mut self, other: &RayCounts) {
+        self.eye += other.eye;
+        self.light_paths += other.light_paths;
+        self.visibility += other.visibility;
+        self.photon += other.photon;
+        self.compensation += other.compensation;
+    }
+}
+
 /// What a pass did: rays, and for `dial` which techniques ran and their time.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PassStats {
-    pub rays: u64,
+    pub rays: RayCounts,
     /// Seconds spent on eye paths, VPLs (generation, culling, gathering), caustics, bias compensation.
     pub eye_seconds: f64,
     pub vpl_seconds: f64,
+    /// The part of `vpl_seconds` spent gathering (every eye vertex against every VPL).
+    pub gather_seconds: f64,
     pub caustic_seconds: f64,
     pub compensation_seconds: f64,
     pub vpls_stored: u64,
     pub vpls_kept: u64,
     pub photons_emitted: u64,
     pub photons_traced: u64,
+    /// Photon deposits that landed in a caustic bin (a photon may land in several).
+    pub photons_stored: u64,
     pub caustics_ran: bool,
     pub spectral_ran: bool,
     pub compensation_ran: bool,
+}
+
+impl PassStats {
+    /// Sums `pass` into these totals.
+    pub fn accumulate(&mut self, pass: &PassStats) {
+        self.rays.add(&pass.rays);
+        self.eye_seconds += pass.eye_seconds;
+        self.vpl_seconds += pass.vpl_seconds;
+        self.gather_seconds += pass.gather_seconds;
+        self.caustic_seconds += pass.caustic_seconds;
+        self.compensation_seconds += pass.compensation_seconds;
+        self.vpls_stored += pass.vpls_stored;
+        self.vpls_kept += pass.vpls_kept;
+        self.photons_emitted += pass.photons_emitted;
+        self.photons_traced += pass.photons_traced;
+        self.photons_stored += pass.photons_stored;
+        self.caustics_ran |= pass.caustics_ran;
+        self.spectral_ran |= pass.spectral_ran;
+        self.compensation_ran |= pass.compensation_ran;
+    }
 }
 
 /// Renders one pass into `out` (top row first).
@@ -119,7 +173,7 @@ pub fn render_pass(kind: IntegratorKind, scene: &Scene, ctx: &PassContext, out: 
         IntegratorKind::Path => {
             // The reference does not split path space: its technique parts stay zero.
             let rays = path::render_pass(scene, ctx, &mut out.combined);
-            PassStats { rays, ..PassStats::default() }
+            PassStats { rays: RayCounts { eye: rays, ..RayCounts::default() }, ..PassStats::default() }
         }
         IntegratorKind::Dial => dial::render_pass(scene, ctx, out),
     }

@@ -195,9 +195,9 @@ const LEAF: usize = 2;
 
 impl SpecularClusters {
     pub fn new(scene: &Scene) -> SpecularClusters {
-        let tris = scene.accel.triangles();
+        let accel = &scene.accel;
         let centroid = |prim: u32| {
-            let t = &tris[prim as usize];
+            let t = accel.triangle(prim);
             (t.p0 + t.p1 + t.p2) / 3.0
         };
         let (lo, hi) = scene.specular_prims.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), &p| (lo.min(centroid(p)), hi.max(centroid(p))));
@@ -213,18 +213,18 @@ impl SpecularClusters {
         keyed.sort_unstable();
         let mut out = SpecularClusters { prims: keyed.into_iter().map(|(_, p)| p).collect(), nodes: Vec::new() };
         if !out.prims.is_empty() {
-            out.subtree(tris, 0, out.prims.len());
+            out.subtree(accel, 0, out.prims.len());
         }
         out
     }
 
     /// Appends the subtree over prims[start..end] and returns its bounding sphere.
-    fn subtree(&mut self, tris: &[TriangleVerts], start: usize, end: usize) -> (Vec3, f32) {
+    fn subtree(&mut self, accel: &crate::accel::Accel, start: usize, end: usize) -> (Vec3, f32) {
         let index = self.nodes.len();
         self.nodes.push(SphereNode { center: Vec3::ZERO, radius: 0.0, start: start as u32, end: end as u32, skip: 0 });
         let (center, radius) = if end - start <= LEAF {
             let verts = || self.prims[start..end].iter().flat_map(|&p| {
-                let t = &tris[p as usize];
+                let t = accel.triangle(p);
                 [t.p0, t.p1, t.p2]
             });
             let (lo, hi) = verts().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| (lo.min(v), hi.max(v)));
@@ -232,7 +232,7 @@ impl SpecularClusters {
             (center, verts().map(|v| (v - center).length()).fold(0.0, f32::max))
         } else {
             let mid = (start + end) / 2;
-            let (a, b) = (self.subtree(tris, start, mid), self.subtree(tris, mid, end));
+            let (a, b) = (self.subtree(accel, start, mid), self.subtree(accel, mid, end));
             enclose(a, b)
         };
         // Rounding of the radius must not shrink the sphere below its contents.
@@ -280,7 +280,7 @@ pub fn build(scene: &Scene, clusters: &SpecularClusters, vpl: &PrimaryVpl) -> Co
         PrimaryVpl::Reflected { vpl, .. } => (vpl.sp.p, 2.0 * vpl.sp.offset, None),
         PrimaryVpl::Directional { .. } => return Coverage::Everything,
     };
-    let tris = scene.accel.triangles();
+    let accel = &scene.accel;
     let mut map: Option<ProjectionMap> = None;
     let nodes = &clusters.nodes;
     let mut i = 0;
@@ -306,7 +306,7 @@ pub fn build(scene: &Scene, clusters: &SpecularClusters, vpl: &PrimaryVpl) -> Co
             continue;
         }
         for &prim in &clusters.prims[node.start as usize..node.end as usize] {
-            match footprint(&tris[prim as usize], p, origin_radius, one_sided) {
+            match footprint(accel.triangle(prim), p, origin_radius, one_sided) {
                 Footprint::Unreachable => {}
                 Footprint::Everything => return Coverage::Everything,
                 Footprint::Cells(rows, cols) => map.get_or_insert_with(ProjectionMap::empty).mark(rows, cols),

@@ -307,9 +307,47 @@ pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryV
     }
 }
 
+/// The pass's surface VPLs, prepared for gathering.
+pub fn prepare<'a>(scene: &'a Scene, vpls: &'a Vpls) -> Vec<PreparedVpl<'a>> {
+    vpls.surface.iter().map(|v| PreparedVpl::new(scene, v)).collect()
+}
+
+/// A surface VPL ready to be gathered by many eye vertices: its material at its wavelength,
+/// its frame and, for a direction-independent BSDF, its response, worked out once per pass.
+pub struct PreparedVpl<'a> {
+    pub vpl: &'a SurfaceVpl,
+    material: std::borrow::Cow<'a, Material>,
+    frame: Frame,
+    li: Vec3,
+    constant: Option<[Vec3; 2]>,
+}
+
+impl<'a> PreparedVpl<'a> {
+    pub fn new(scene: &'a Scene, vpl: &'a SurfaceVpl) -> PreparedVpl<'a> {
+        let material = spectral::at_wavelength(scene.material(&vpl.sp), &vpl.spectrum);
+        let frame = Frame::from_normal(vpl.sp.ns);
+        let constant = material.constant_diffuse();
+        PreparedVpl { vpl, li: frame.to_local(vpl.w_in), material, frame, constant }
+    }
+
+    /// The VPL's diffuse-layer BSDF for light leaving towards unit `wo` (world).
+    pub fn response(&self, wo: Vec3) -> Vec3 {
+        let lo = self.frame.to_local(wo);
+        if (lo.z > 0.0) != (wo.dot(self.vpl.sp.ng) > 0.0) {
+            return Vec3::ZERO;
+        }
+        match self.constant {
+            Some([same, other]) if lo.z != 0.0 && self.li.z != 0.0 => if (lo.z > 0.0) == (self.li.z > 0.0) { same } else { other },
+            Some(_) => Vec3::ZERO,
+            None => self.material.eval_filtered(lo, self.li, LayerFilter::Diffuse),
+        }
+    }
+}
+
 /// Light from one surface VPL at an eye vertex: f_x · G · f_y · Φ, G clamped to `g_bound`.
-pub fn illuminate_surface(scene: &Scene, shading: &VertexShading, vpl: &SurfaceVpl, g_bound: f32, rays: &mut u64) -> Vec3 {
+pub fn illuminate_surface(scene: &Scene, shading: &VertexShading, prepared: &PreparedVpl, g_bound: f32, rays: &mut u64) -> Vec3 {
     let v = shading.vertex;
+    let vpl = prepared.vpl;
     let d = vpl.sp.p - v.sp.p;
     let dist2 = d.length_squared();
     if dist2 <= 0.0 {
@@ -320,7 +358,7 @@ pub fn illuminate_surface(scene: &Scene, shading: &VertexShading, vpl: &SurfaceV
     if f_x.max_element() <= 0.0 {
         return Vec3::ZERO;
     }
-    let f_y = vpl_response(scene, vpl, -wi);
+    let f_y = prepared.response(-wi);
     if f_y.max_element() <= 0.0 {
         return Vec3::ZERO;
     }
@@ -334,11 +372,5 @@ pub fn illuminate_surface(scene: &Scene, shading: &VertexShading, vpl: &SurfaceV
 
 /// The VPL's diffuse-layer BSDF for light leaving towards unit `wo` (world).
 pub fn vpl_response(scene: &Scene, vpl: &SurfaceVpl, wo: Vec3) -> Vec3 {
-    let material = spectral::at_wavelength(scene.material(&vpl.sp), &vpl.spectrum);
-    let frame = Frame::from_normal(vpl.sp.ns);
-    let (lo, li) = (frame.to_local(wo), frame.to_local(vpl.w_in));
-    if (lo.z > 0.0) != (wo.dot(vpl.sp.ng) > 0.0) {
-        return Vec3::ZERO;
-    }
-    material.eval_filtered(lo, li, LayerFilter::Diffuse)
+    PreparedVpl::new(scene, vpl).response(wo)
 }

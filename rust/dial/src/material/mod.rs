@@ -224,6 +224,23 @@ impl Material {
         self.eval_pdf_filtered(wo, wi, LayerFilter::All).1
     }
 
+    /// The diffuse-filter BSDF when it depends on no direction (Lambertian and translucent
+    /// diffuse layers, no Fresnel-weighted layer anywhere): [light arriving on the side of
+    /// `wo`, light arriving from the other side]. Gathering evaluates it once per vertex or
+    /// VPL instead of once per pair.
+    pub fn constant_diffuse(&self) -> Option<[Vec3; 2]> {
+        let layers = || self.components.iter().flat_map(|c| c.layers.iter());
+        let varies = layers().any(|l| {
+            let diffuse = LayerFilter::Diffuse.accepts(l, self.specular_threshold) && !l.is_delta();
+            l.weight > 0.0 && (l.fresnel || (diffuse && l.clamped_kappa() > 0.0))
+        });
+        if varies {
+            return None;
+        }
+        let up = Vec3::Z;
+        Some([self.eval_filtered(up, up, LayerFilter::Diffuse), self.eval_filtered(up, -up, LayerFilter::Diffuse)])
+    }
+
     /// [`Material::eval`] restricted to the layers `filter` accepts.
     pub fn eval_filtered(&self, wo: Vec3, wi: Vec3, filter: LayerFilter) -> Vec3 {
         self.eval_pdf_filtered(wo, wi, filter).0

@@ -595,3 +595,32 @@ fn degenerate_inputs_stay_finite() {
         ));
     }
 }
+
+#[test]
+fn constant_diffuse_is_the_filtered_bsdf_wherever_it_claims_to_be() {
+    // Every test material: where constant_diffuse answers, it must equal eval_filtered for
+    // every pair of directions (same side: first value, opposite sides: second); it must
+    // answer for pure Lambertian and translucent mixtures and decline for Fresnel or glossy.
+    let mut answered = 0;
+    let lambert_translucent = material("lt", vec![(1.0, vec![base(LayerKind::Reflect, 0.0, Vec3::splat(0.6), 1.5, 0.5), base(LayerKind::Transmit, 0.0, Vec3::splat(0.3), 1.5, 1.0)])]);
+    let lambert = material("lambert", vec![(0.7, vec![base(LayerKind::Reflect, 0.0, Vec3::new(0.2, 0.5, 0.8), 1.5, 1.0)])]);
+    let mut all = materials();
+    all.extend([lambert_translucent.clone(), lambert]);
+    for m in all {
+        let Some([same, other]) = m.constant_diffuse() else { continue };
+        answered += 1;
+        for wo in test_directions() {
+            for wi in test_directions() {
+                let expected = m.eval_filtered(wo, wi, LayerFilter::Diffuse);
+                let got = if (wo.z > 0.0) == (wi.z > 0.0) { same } else { other };
+                assert!((expected - got).abs().max_element() <= 1e-6 * (1.0 + expected.max_element()), "{}: {expected} vs {got} at {wo} {wi}", m.name);
+            }
+        }
+    }
+    assert!(answered >= 2, "the Lambertian materials must have a constant diffuse part");
+    assert!(lambert_translucent.constant_diffuse().is_some());
+    let coated = material("coated", vec![(1.0, vec![coat(0.9, 1.5, 1.0), base(LayerKind::Reflect, 0.0, Vec3::ONE, 1.5, 1.0)])]);
+    assert!(coated.constant_diffuse().is_none(), "a Fresnel coat makes the diffuse part depend on wo");
+    let glossy = material("glossy", vec![(1.0, vec![base(LayerKind::Reflect, 0.1, Vec3::ONE, 1.5, 1.0)])]);
+    assert!(glossy.constant_diffuse().is_none());
+}

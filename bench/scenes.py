@@ -1,0 +1,90 @@
+"""Opening a benchmark scene and rendering it with Dial or Cycles, timed the same way.
+
+Every render here is timed as the user waits for it: from the start of the render call to
+the finished image, scene export and acceleration structure included (Dial: sync, BVH and
+passes; Cycles: its own sync, BVH and samples). Reading the image back is not timed.
+"""
+import os
+import pathlib
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+
+import bpy
+import numpy as np
+
+REPO = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO / "tests"))
+from cycles_reference import configure_cycles  # noqa: E402  (the cross-check's fair settings)
+
+BOUNCES = 12  # Dial's default; Cycles gets the same limits
+
+
+@dataclass
+class Render:
+    renderer: str  # "dial", "path" or "cycles"
+    budget: int  # passes (Dial) or samples (Cycles)
+    seconds: float  # wall time of the render itself
+    image: np.ndarray  # float32 (H, W, 3), linear, top row first
+    stats: dict = field(default_factory=dict)
+
+
+def open_scene(path, size):
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    scene = bpy.context.scene
+    scene.render.resolution_x = size
+    scene.render.resolution_y = size
+    scene.render.resolution_percentage = 100
+    scene.render.use_border = False
+    return scene
+
+
+def ensure_dial():
+    import dial
+    if not dial.is_registered():
+        dial.register()
+    from dial import engine
+    return engine
+
+
+def render_dial(integrator, passes, seed, size, **dial_settings):
+    """A fresh Dial render of the open scene with `passes` passes (defaults unless given)."""
+    engine = ensure_dial()
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    settings = engine.RenderSettings(integrator=integrator, passes=passes, seed=seed, max_bounces=BOUNCES, **dial_settings)
+    start = time.perf_counter()
+    outcome = engine.render_scene(depsgraph, settings, size, size)
+    seconds = time.perf_counter() - start
+    return Render(integrator, passes, seconds, outcome.image, dict(outcome.stats))
+
+
+def render_cycles(samples, seed, size, threads=2):
+    """A fresh Cycles render of the open scene (CPU, the cross-check's fair settings)."""
+    scene = bpy.context.scene
+    configure_cycles(scene, samples, seed, BOUNCES, threads=threads)
+    image_settings = scene.render.image_settings
+    image_settings.file_format = "OPEN_EXR"
+    image_settings.color_depth = "32"
+    image_settings.color_mode = "RGB"
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "cycles.exr")
+        scene.render.filepath = path
+        start = time.perf_counter()
+        bpy.ops.render.render(write_still=True)
+        seconds = time.perf_counter() - start
+        loaded = bpy.data.images.load(path)
+        try:
+            w, h = loaded.size
+            pixels = np.empty(w * h * 4, np.float32)
+            loaded.pixels.foreach_get(pixels)
+        finally:
+            bpy.data.images.remove(loaded)
+    image = pixels.reshape(h, w, 4)[::-1, :, :3].copy()
+    return Render("cycles", samples, seconds, image)
+
+
+def render(renderer, budget, seed, size, **dial_settings):
+    if renderer == "cycles":
+        return render_cycles(budget, seed, size)
+    return render_dial(renderer, budget, seed, size, **dial_settings)

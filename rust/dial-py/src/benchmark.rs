@@ -1,0 +1,65 @@
+//! Benchmark entry points: the BVH's cost and the visibility benchmark of the core
+//! (`dial::integrator::visibility_benchmark`); conversion only.
+use crate::scene::Scene;
+use crate::{detached, to_py_err};
+use dial::integrator::dial::DialSettings;
+use dial::integrator::{visibility_benchmark as core_benchmark, PassContext};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// The BVH of `scene`: build seconds, bytes of BVH and of triangles, triangle count.
+#[pyfunction]
+pub fn bvh_stats<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, PyDict>> {
+    let accel = &scene.inner.accel;
+    let (bvh_bytes, triangle_bytes) = accel.bytes();
+    let d = PyDict::new(py);
+    d.set_item("build_seconds", accel.build_seconds())?;
+    d.set_item("bvh_bytes", bvh_bytes)?;
+    d.set_item("triangle_bytes", triangle_bytes)?;
+    d.set_item("triangles", scene.inner.triangle_count())?;
+    Ok(d)
+}
+
+/// Times one pass's VPL gathering against Dial's and obvhs' bare occlusion queries on the
+/// same visibility segments; None for an empty scene.
+#[pyfunction]
+#[pyo3(signature = (scene, width, height, seed=0, pass_index=0, threads=0, repeats=3, max_bounces=12, vpl_paths=16, clamp_distance=0.02, culling=true))]
+#[allow(clippy::too_many_arguments)]
+pub fn visibility_benchmark<'py>(
+    py: Python<'py>,
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    seed: u64,
+    pass_index: u64,
+    threads: usize,
+    repeats: u32,
+    max_bounces: u32,
+    vpl_paths: u32,
+    clamp_distance: f32,
+    culling: bool,
+) -> PyResult<Option<Bound<'py, PyDict>>> {
+    let dial = DialSettings { vpl_paths, clamp_distance, culling, ..DialSettings::default() };
+    dial.validate().map_err(to_py_err)?;
+    if width == 0 || height == 0 || width > 1 << 14 || height > 1 << 14 {
+        return Err(crate::InvalidSettingsError::new_err(format!("benchmark size {width}×{height} must be 1..16384 on each side")));
+    }
+    let ctx = PassContext { width, height, seed, pass: pass_index, max_bounces, dial };
+    let inner = scene.inner.clone();
+    let result = detached(py, move || core_benchmark::run_on_threads(&inner, &ctx, repeats, threads))?;
+    let Some(b) = result else { return Ok(None) };
+    let d = PyDict::new(py);
+    d.set_item("eye_vertices", b.eye_vertices)?;
+    d.set_item("vpls", b.vpls)?;
+    d.set_item("gather_rays", b.gather_rays)?;
+    d.set_item("gather_seconds", b.gather_seconds)?;
+    d.set_item("segments", b.segments)?;
+    d.set_item("dial_occlusion_seconds", b.dial_occlusion_seconds)?;
+    d.set_item("obvhs_occlusion_seconds", b.obvhs_occlusion_seconds)?;
+    d.set_item("gather_rays_per_second", b.gather_rays_per_second())?;
+    d.set_item("dial_occlusion_rays_per_second", b.dial_occlusion_rays_per_second())?;
+    d.set_item("obvhs_occlusion_rays_per_second", b.obvhs_occlusion_rays_per_second())?;
+    d.set_item("occluded_share", b.occluded_share)?;
+    d.set_item("disagreements", b.disagreements)?;
+    Ok(Some(d))
+}

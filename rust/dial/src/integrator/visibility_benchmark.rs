@@ -1,0 +1,113 @@
+//! How close Dial's VPL gathering comes to the BVH's own speed: the benchmark behind the
+//! target "visibility-ray throughput during VPL evaluation ≥ 70 % of obvhs' occlusion rate".
+//!
+//! One pass of the scene is set up as `dial` does it (eye paths, VPL paths, culling), then
+//! the same work is timed three ways on the same threads:
+//! - gathering: every eye vertex against every VPL, BSDFs, geometry term and visibility, as
+//!   a render pass does it; its rate is visibility rays per second of gathering;
+//! - Dial's occlusion query (`Accel::occluded`, watertight test) alone on the visibility
+//!   segments of that pass;
+//! - obvhs alone (`RawObvhs`: its traversal and its own triangle test) on the same segments.
+//!
+//! The segments are the ones gathering casts: from each eye vertex to each VPL that faces it
+//! and that it faces (geometric and shading cosines positive), pushed off both surfaces.
+//! Each timing is the best of `repeats`.
+use super::dial::{culling_probes, gather_all};
+use super::{eye_paths, vpl, PassContext};
+use crate::accel::Ray;
+use crate::scene::Scene;
+use rayon::prelude::*;
+use std::time::Instant;
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct VisibilityBenchmark {
+    pub eye_vertices: usize,
+    pub vpls: usize,
+    /// Visibility rays one gathering cast.
+    pub gather_rays: u64,
+    pub gather_seconds: f64,
+    /// Segments timed with the bare queries (see the module doc).
+    pub segments: usize,
+    pub dial_occlusion_seconds: f64,
+    pub obvhs_occlusion_seconds: f64,
+    /// Share of the segments found occluded (both queries must agree on nearly all).
+    pub occluded_share: f64,
+    pub disagreements: usize,
+}
+
+impl VisibilityBenchmark {
+    pub fn gather_rays_per_second(&self) -> f64 {
+        self.gather_rays as f64 / self.gather_seconds.max(1e-12)
+    }
+    pub fn dial_occlusion_rays_per_second(&self) -> f64 {
+        self.segments as f64 / self.dial_occlusion_seconds.max(1e-12)
+    }
+    pub fn obvhs_occlusion_rays_per_second(&self) -> f64 {
+        self.segments as f64 / self.obvhs_occlusion_seconds.max(1e-12)
+    }
+}
+
+/// [`run`] on a pool of `threads` threads (0: all cores), like a render session.
+pub fn run_on_threads(scene: &Scene, ctx: &PassContext, repeats: u32, threads: usize) -> crate::error::Result<Option<VisibilityBenchmark>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| crate::DialError::Internal(format!("thread pool: {e}")))?;
+    Ok(pool.install(|| run(scene, ctx, repeats)))
+}
+
+/// Runs the benchmark on the calling thread's rayon pool; `None` for an empty scene.
+pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityBenchmark> {
+    let raw = scene.accel.raw_obvhs()?;
+    let eye = eye_paths::trace(scene, ctx);
+    let mut vpls = vpl::generate(scene, ctx.seed, ctx.pass, ctx.dial.vpl_paths, ctx.max_bounces);
+    if ctx.dial.culling {
+        let probes = culling_probes(&eye.vertices, ctx, ctx.dial.culling_probes);
+        vpl::cull(scene, &mut vpls, &probes, ctx.dial.min_acceptance, ctx.seed, ctx.pass);
+    }
+    let g_bound = vpl::geometry_bound(scene, ctx.dial.clamp_distance);
+    let mut out = VisibilityBenchmark { eye_vertices: eye.vertices.len(), vpls: vpls.surface.len() + vpls.primaries.len(), ..Default::default() };
+
+    let (seconds, rays) = best_of(repeats, || gather_all(scene, &eye.vertices, &vpls, g_bound, ctx).1);
+    (out.gather_seconds, out.gather_rays) = (seconds, rays);
+
+    let segments = segments(&eye.vertices, &vpls);
+    out.segments = segments.len();
+    let (seconds, dial_hits) = best_of(repeats, || segments.par_iter().map(|r| scene.accel.occluded(r) as u64).sum());
+    out.dial_occlusion_seconds = seconds;
+    let (seconds, _) = best_of(repeats, || segments.par_iter().map(|r| raw.occluded(r) as u64).sum());
+    out.obvhs_occlusion_seconds = seconds;
+    out.occluded_share = dial_hits as f64 / segments.len().max(1) as f64;
+    out.disagreements = segments.par_iter().filter(|r| scene.accel.occluded(r) != raw.occluded(r)).count();
+    Some(out)
+}
+
+fn segments(vertices: &[eye_paths::EyeVertex], vpls: &vpl::Vpls) -> Vec<Ray> {
+    let mut targets: Vec<(glam::Vec3, glam::Vec3, glam::Vec3)> = vpls.surface.iter().map(|v| (v.sp.p, v.sp.ng, v.sp.ns)).collect();
+    for p in &vpls.primaries {
+        if let vpl::PrimaryVpl::Surface { p, n, .. } = *p {
+            targets.push((p, n, n));
+        }
+    }
+    vertices
+        .par_iter()
+        .flat_map_iter(|v| {
+            targets.iter().filter_map(move |&(p, ng, ns)| {
+                let d = p - v.sp.p;
+                let faces = d.dot(v.sp.ns) > 0.0 && d.dot(v.sp.ng) > 0.0 && d.dot(ns) < 0.0 && d.dot(ng) < 0.0;
+                faces.then(|| Scene::shadow_ray(&v.sp, p, ng))
+            })
+        })
+        .collect()
+}
+
+fn best_of(repeats: u32, mut f: impl FnMut() -> u64) -> (f64, u64) {
+    let mut best = f64::INFINITY;
+    let mut value = 0;
+    for _ in 0..repeats.max(1) {
+        let start = Instant::now();
+        value = f();
+        best = best.min(start.elapsed().as_secs_f64());
+    }
+    (best, value)
+}
