@@ -44,58 +44,90 @@ pub struct Hit {
 
 /// Watertight ray–triangle test; returns (t, b1, b2) for tmin < t < tmax.
 pub fn intersect_triangle(ray: &Ray, tri: &TriangleVerts) -> Option<(f32, f32, f32)> {
-    let d = ray.dir;
-    // Permute so that z is the dimension where the ray direction is largest.
-    let kz = d.abs().max_position();
-    let mut kx = (kz + 1) % 3;
-    let mut ky = (kx + 1) % 3;
-    if d[kz] < 0.0 {
-        std::mem::swap(&mut kx, &mut ky);
-    }
-    let sx = d[kx] / d[kz];
-    let sy = d[ky] / d[kz];
-    let sz = 1.0 / d[kz];
+    ShearedRay::new(ray).intersect(tri, ray.tmax)
+}
 
-    let a = tri.p0 - ray.origin;
-    let b = tri.p1 - ray.origin;
-    let c = tri.p2 - ray.origin;
-    let (ax, ay) = (a[kx] - sx * a[kz], a[ky] - sy * a[kz]);
-    let (bx, by) = (b[kx] - sx * b[kz], b[ky] - sy * b[kz]);
-    let (cx, cy) = (c[kx] - sx * c[kz], c[ky] - sy * c[kz]);
+/// A ray prepared for Woop, Benthin and Wald's watertight triangle test: the axis
+/// permutation and shear depend on the ray only, so they are worked out once per ray, not
+/// once per triangle. The shear is kept as three rows (a permutation with the shear folded
+/// in) so a triangle needs dot products, not run-time component indexing; the rows hold only
+/// 1, 0, −s and 1/d, so each product rounds exactly as the textbook form does.
+#[derive(Clone, Copy, Debug)]
+pub struct ShearedRay {
+    origin: Vec3,
+    row_x: Vec3,
+    row_y: Vec3,
+    row_z: Vec3,
+    tmin: f32,
+}
 
-    let mut u = cx * by - cy * bx;
-    let mut v = ax * cy - ay * cx;
-    let mut w = bx * ay - by * ax;
-    // Edge functions exactly on zero are recomputed in double so edges are shared consistently.
-    if u == 0.0 || v == 0.0 || w == 0.0 {
-        u = (cx as f64 * by as f64 - cy as f64 * bx as f64) as f32;
-        v = (ax as f64 * cy as f64 - ay as f64 * cx as f64) as f32;
-        w = (bx as f64 * ay as f64 - by as f64 * ax as f64) as f32;
+impl ShearedRay {
+    #[inline]
+    pub fn new(ray: &Ray) -> ShearedRay {
+        let d = ray.dir;
+        // Permute so that z is the dimension where the ray direction is largest; x and y
+        // swap for a negative z to keep the winding.
+        let a = d.abs();
+        let (dx, dy, dz, kz) = if a.x >= a.y && a.x >= a.z {
+            (d.y, d.z, d.x, Vec3::X)
+        } else if a.y >= a.z {
+            (d.z, d.x, d.y, Vec3::Y)
+        } else {
+            (d.x, d.y, d.z, Vec3::Z)
+        };
+        let (ex, ey) = match kz {
+            k if k == Vec3::X => (Vec3::Y, Vec3::Z),
+            k if k == Vec3::Y => (Vec3::Z, Vec3::X),
+            _ => (Vec3::X, Vec3::Y),
+        };
+        let ((ex, dx), (ey, dy)) = if dz < 0.0 { ((ey, dy), (ex, dx)) } else { ((ex, dx), (ey, dy)) };
+        let (sx, sy, sz) = (dx / dz, dy / dz, 1.0 / dz);
+        ShearedRay { origin: ray.origin, row_x: ex - sx * kz, row_y: ey - sy * kz, row_z: sz * kz, tmin: ray.tmin }
     }
-    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
-        return None;
+
+    /// (t, b1, b2) of a hit with tmin < t < tmax.
+    #[inline(always)]
+    pub fn intersect(&self, tri: &TriangleVerts, tmax: f32) -> Option<(f32, f32, f32)> {
+        let a = tri.p0 - self.origin;
+        let b = tri.p1 - self.origin;
+        let c = tri.p2 - self.origin;
+        let (ax, ay) = (self.row_x.dot(a), self.row_y.dot(a));
+        let (bx, by) = (self.row_x.dot(b), self.row_y.dot(b));
+        let (cx, cy) = (self.row_x.dot(c), self.row_y.dot(c));
+
+        let mut u = cx * by - cy * bx;
+        let mut v = ax * cy - ay * cx;
+        let mut w = bx * ay - by * ax;
+        // Edge functions exactly on zero are recomputed in double so edges are shared consistently.
+        if u == 0.0 || v == 0.0 || w == 0.0 {
+            u = (cx as f64 * by as f64 - cy as f64 * bx as f64) as f32;
+            v = (ax as f64 * cy as f64 - ay as f64 * cx as f64) as f32;
+            w = (bx as f64 * ay as f64 - by as f64 * ax as f64) as f32;
+        }
+        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+            return None;
+        }
+        let det = u + v + w;
+        if det == 0.0 {
+            return None;
+        }
+        let (az, bz, cz) = (self.row_z.dot(a), self.row_z.dot(b), self.row_z.dot(c));
+        let t_scaled = u * az + v * bz + w * cz;
+        let inv_det = 1.0 / det;
+        let t = t_scaled * inv_det;
+        if !(t > self.tmin && t < tmax) {
+            return None;
+        }
+        // u weighs p0, v weighs p1, w weighs p2.
+        Some((t, v * inv_det, w * inv_det))
     }
-    let det = u + v + w;
-    if det == 0.0 {
-        return None;
-    }
-    let (az, bz, cz) = (sz * a[kz], sz * b[kz], sz * c[kz]);
-    let t_scaled = u * az + v * bz + w * cz;
-    let inv_det = 1.0 / det;
-    let t = t_scaled * inv_det;
-    if !(t > ray.tmin && t < ray.tmax) {
-        return None;
-    }
-    // u weighs p0, v weighs p1, w weighs p2.
-    Some((t, v * inv_det, w * inv_det))
 }
 
 /// The triangle BVH. An empty scene has no BVH and every ray misses.
 pub struct Accel {
     bvh: Option<CwBvh>,
-    /// In the BVH's leaf order, so a traversal reads them sequentially: slot i holds the
-    /// triangle `bvh.primitive_indices[i]` (gathering's visibility rays went from 23.0 to
-    /// N Mrays/s with this layout, docs/benchmarks.md).
+    /// In the BVH's leaf order, so a leaf's triangles are read from one place without going
+    /// through the index table: slot i holds the triangle `bvh.primitive_indices[i]`.
     tris: Vec<TriangleVerts>,
     /// A slot of each triangle, by its index in the scene.
     slot_of_prim: Vec<u32>,
@@ -182,9 +214,9 @@ impl Accel {
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
         let mut hit = obvhs::ray::RayHit::none();
+        let sheared = ShearedRay::new(ray);
         bvh.ray_traverse(Self::bvh_ray(ray), &mut hit, |_r, slot| {
-            let local = Ray { tmax, ..*ray };
-            match intersect_triangle(&local, &self.tris[slot]) {
+            match sheared.intersect(&self.tris[slot], tmax) {
                 Some((t, b1, b2)) => {
                     tmax = t;
                     best = Some(Hit { t, prim: bvh.primitive_indices[slot], b1, b2 });
@@ -199,7 +231,8 @@ impl Accel {
     /// True when anything lies on the ray within (tmin, tmax).
     pub fn occluded(&self, ray: &Ray) -> bool {
         let Some(bvh) = self.bvh.as_ref() else { return false };
-        !bvh.ray_traverse_miss(Self::bvh_ray(ray), |_r, slot| intersect_triangle(ray, &self.tris[slot]).map_or(f32::INFINITY, |h| h.0))
+        let sheared = ShearedRay::new(ray);
+        !bvh.ray_traverse_miss(Self::bvh_ray(ray), |_r, slot| sheared.intersect(&self.tris[slot], ray.tmax).map_or(f32::INFINITY, |h| h.0))
     }
 }
 

@@ -61,7 +61,7 @@ fn one_bounce_vpl_light_matches_the_closed_form_integral() {
     let (mut sum, mut sum2, mut rays) = (0.0f64, 0.0f64, 0);
     for pass in 0..passes {
         let vpls = vpl::generate(&scene, 1, pass, 16, 1);
-        let e: f64 = vpls.surface.iter().map(|s| vpl::illuminate_surface(&scene, &shading, s, f32::INFINITY, &mut rays).x as f64).sum();
+        let e: f64 = vpls.surface.iter().map(|s| vpl::illuminate_surface(&scene, &shading, &vpl::PreparedVpl::new(&scene, s), f32::INFINITY, &mut rays).x as f64).sum();
         sum += e;
         sum2 += e * e;
     }

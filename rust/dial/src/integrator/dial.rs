@@ -187,9 +187,42 @@ pub(super) fn culling_probes(vertices: &[EyeVertex], ctx: &PassContext, count: u
 }
 
 /// Every eye vertex gathers from every VPL (primary and stored), in parallel, deterministic.
+/// Vertices are taken in runs of GATHER_RUN neighbouring pixels and each VPL is gathered by
+/// the whole run before the next: consecutive visibility rays then share an end and nearly
+/// share a start, and walk the same BVH nodes while they are in cache. Each vertex keeps its
+/// own random stream and order of sums, so the result is the same as vertex by vertex.
 pub(super) fn gather_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
     let prepared = vpl::prepare(scene, vpls);
-    per_vertex(vertices, ctx, 1, |v, s, rays| gather(scene, v, vpls, &prepared, g_bound, s, rays))
+    let runs: Vec<(Vec<Vec3>, u64)> = vertices.par_chunks(GATHER_RUN).map(|run| gather_run(scene, run, vpls, &prepared, g_bound, ctx)).collect();
+    let rays = runs.iter().map(|r| r.1).sum();
+    (runs.into_iter().flat_map(|r| r.0).collect(), rays)
+}
+
+/// Eye vertices gathered together (see `gather_all`).
+const GATHER_RUN: usize = 64;
+
+fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
+    let mut rays = 0;
+    let shadings: Vec<_> = run.iter().map(|v| v.shading(scene)).collect();
+    let mut samplers: Vec<_> = run.iter().map(|v| gather_sampler(ctx, v)).collect();
+    let mut direct = vec![Vec3::ZERO; run.len()];
+    for primary in &vpls.primaries {
+        for ((d, shading), s) in direct.iter_mut().zip(&shadings).zip(&mut samplers) {
+            *d += vpl::illuminate_primary(scene, shading, primary, g_bound, s.next_2d(), &mut rays);
+        }
+    }
+    let mut total: Vec<Vec3> = direct.iter().map(|d| *d / vpls.paths.max(1) as f32).collect();
+    for surface in prepared {
+        for (t, shading) in total.iter_mut().zip(&shadings) {
+            *t += vpl::illuminate_surface(scene, shading, surface, g_bound, &mut rays);
+        }
+    }
+    (total, rays)
+}
+
+/// The random stream of a vertex's gathering (stream 1 of `per_vertex`).
+fn gather_sampler(ctx: &PassContext, v: &EyeVertex) -> Sampler {
+    Sampler::new(ctx.seed, ctx.pass, Purpose::Culling, 1 << 40 | v.pixel as u64)
 }
 
 /// Runs `f` for every vertex in parallel with a random stream keyed by (`stream`, pixel), so
