@@ -96,7 +96,7 @@ def build_parser():
         "--clamp-distance",
         type=float,
         metavar="F",
-        help="geometry-term clamp distance as a fraction of the scene's bounding radius (paper: 0.02; 0 = none)",
+        help="geometry-term clamp distance as a fraction of the scene's bounding radius (default 0.1; 0 = none)",
     )
     transport.add_argument(
         "--bias-compensation", action=argparse.BooleanOptionalAction, help="compensate the clamp (paper: off)"

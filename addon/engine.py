@@ -35,7 +35,7 @@ class RenderSettings:
     # Light transport of the dial integrator (ignored by path); the paper's defaults.
     vpl_paths: int = 16
     photons: int = 100_000
-    clamp_distance: float = 0.02  # fraction of the scene's bounding radius
+    clamp_distance: float = 0.1  # fraction of the scene's bounding radius
     bias_compensation: bool = False
     culling: bool = True
     projection_maps: bool = True

@@ -121,7 +121,7 @@ class DialSceneSettings(bpy.types.PropertyGroup):
             "of the scene's bounding sphere): closer than this, the geometry term is held at "
             "1/distance^2 to avoid bright splotches. 0 disables clamping"
         ),
-        default=0.02,
+        default=0.1,
         min=0.0,
         max=1.0,
         soft_max=0.1,

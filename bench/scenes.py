@@ -31,6 +31,7 @@ class Render:
 
 
 def open_scene(path, size):
+    ensure_dial()  # before loading, so the file's render engine DIAL exists
     bpy.ops.wm.open_mainfile(filepath=str(path))
     scene = bpy.context.scene
     scene.render.resolution_x = size
@@ -85,6 +86,10 @@ def render_cycles(samples, seed, size, threads=2):
 
 
 def render(renderer, budget, seed, size, **dial_settings):
+    """`renderer`: "dial", "path", "cycles", or "dial_compensated" (dial with bias
+    compensation, for references of scenes `path` cannot converge in the time)."""
     if renderer == "cycles":
         return render_cycles(budget, seed, size)
+    if renderer == "dial_compensated":
+        return render_dial("dial", budget, seed, size, bias_compensation=True, **dial_settings)
     return render_dial(renderer, budget, seed, size, **dial_settings)

@@ -13,6 +13,9 @@ view transform Standard with look None, world black unless stated below.
     depth_of_field      85 mm f/1.4, 6 blades: objects 1.2 to 5 m away, focus object the middle
                         sphere (2.5 m); sun, world dim blue-grey, small emitters 10 m back (bokeh)
     lights_room         open-topped room lit by a point, a spot, a sun and an area light
+    lamp_in_glass       the Cornell room (no ceiling light) lit only by an emissive sphere inside a
+                        thick glass shell (outer radius 0.35 m, inner 0.27 m, IOR 1.5), like the
+                        paper's Figure 1: every light path leaves through two refractions
     prism               Newton's experiment: a strip of light shines through a 60 degree glass prism
                         (IOR 1.7, Abbe number 20: material.dial.dispersion_abbe, and Blender's
                         Dispersion input 1/20 where it exists) set in a slot of a black wall; the
@@ -276,7 +279,7 @@ CORNELL_RED = (0.63, 0.065, 0.05)
 CORNELL_GREEN = (0.14, 0.45, 0.091)
 
 
-def cornell_shell(light_strength=15.0):
+def cornell_shell(light_strength=15.0, ceiling_light=True):
     """The 2 m box (open front, one object with three material slots), ceiling light and camera."""
     white, red, green = diffuse("White", CORNELL_WHITE), diffuse("Red", CORNELL_RED), diffuse("Green", CORNELL_GREEN)
     faces_spec = [
@@ -294,9 +297,10 @@ def cornell_shell(light_strength=15.0):
         indices.append(slot)
     mesh_object("Cornell Box", vertices, faces, [white, red, green], material_indices=indices)
 
-    lamp = emission("Ceiling Light", light_strength)
-    vertices = quad_vertices((0, 0, 1.98), (0, 0.3, 0), (0.3, 0, 0))  # normal -Z, 0.6 x 0.6 m
-    mesh_object("Ceiling Light", vertices, [(0, 1, 2, 3)], [lamp])
+    if ceiling_light:
+        lamp = emission("Ceiling Light", light_strength)
+        vertices = quad_vertices((0, 0, 1.98), (0, 0.3, 0), (0.3, 0, 0))  # normal -Z, 0.6 x 0.6 m
+        mesh_object("Ceiling Light", vertices, [(0, 1, 2, 3)], [lamp])
 
     camera((0.0, -3.6, 1.0), rotation=(math.radians(90.0), 0.0, 0.0), lens=45.0)
     return white
@@ -327,6 +331,24 @@ def make_caustic():
     sphere("Glass Sphere", 0.5, (0.0, 0.0, 0.5), glass("Glass", ior=1.5, roughness=0.0))
     aimed_quad("Small Light", 0.15, 0.15, (-3.0, 0.0, 2.5), (0.0, 0.0, 0.5), emission("Light", 300.0))
     camera((1.2, -3.4, 1.6), target=(0.45, 0.0, 0.25), lens=50.0)
+    return scene
+
+
+def make_lamp_in_glass():
+    scene = new_scene("Lamp in Glass")
+    white = cornell_shell(ceiling_light=False)
+    box("Short Block", (0.5, 0.5, 0.5), (-0.45, -0.3, 0.25), white, rotation_z=math.radians(-17.0))
+    center = (0.1, 0.15, 1.15)
+    shell = glass("Thick Glass", ior=1.5, roughness=0.0)
+    sphere("Glass Shell Outside", 0.35, center, shell)
+
+    def inner(bm):
+        # Faces turned inwards: the glass lies outside this sphere, so its front faces the lamp.
+        bmesh.ops.create_uvsphere(bm, u_segments=64, v_segments=32, radius=0.27)
+        bmesh.ops.reverse_faces(bm, faces=bm.faces)
+
+    bmesh_object("Glass Shell Inside", inner, shell, smooth=True, location=center)
+    sphere("Lamp", 0.12, center, emission("Lamp", 60.0), segments=32, rings=16)
     return scene
 
 
@@ -508,6 +530,7 @@ SCENES = {
     "depth_of_field": make_depth_of_field,
     "lights_room": make_lights_room,
     "prism": make_prism,
+    "lamp_in_glass": make_lamp_in_glass,
 }
 
 

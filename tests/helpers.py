@@ -27,7 +27,7 @@ from dial import engine, sync
 TESTS = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(TESTS)
 BLEND_DIR = os.path.join(REPO, "blend_scenes")
-SCENE_NAMES = ("cornell_box", "cornell_spheres", "caustic", "roughness_spheres", "depth_of_field", "lights_room", "prism")
+SCENE_NAMES = ("cornell_box", "cornell_spheres", "caustic", "roughness_spheres", "depth_of_field", "lights_room", "prism", "lamp_in_glass")
 VENV_BIN = os.path.dirname(sys.executable)
 
 

@@ -28,7 +28,7 @@ DIAL = os.path.join(helpers.VENV_BIN, "dial")
 TIMEOUT = 120
 TECHNIQUES = ("direct", "vpl", "specular", "caustic")
 PASS_NAMES = ("Dial Direct", "Dial VPL", "Dial Specular Gathering", "Dial Caustic")
-PAPER_DEFAULTS = dict(vpl_paths=16, photons=100_000, clamp_distance=0.02, bias_compensation=False, culling=True,
+PAPER_DEFAULTS = dict(vpl_paths=16, photons=100_000, clamp_distance=0.1, bias_compensation=False, culling=True,
                       projection_maps=True, indirect_caustic_depth=0)
 
 # The technique images sum to the combined one up to float32 rounding only: the core adds

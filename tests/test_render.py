@@ -120,6 +120,19 @@ def check_lights_room(image):
     assert luminance(point_wall) > 1.3 * luminance(front), f"wall by the point light {point_wall} vs floor {front}"
 
 
+def check_lamp_in_glass(image):
+    lamp = region(image, 0.38, 0.48, 0.5, 0.58)
+    # The emitter (strength 60) behind four glass surfaces keeps 0.96^4 of it at normal
+    # incidence (~51); the region's edge pixels and oblique views read ~42 at 32 passes. Under
+    # 30 means eye paths lost the lamp through the glass.
+    assert luminance(lamp) > 30.0, f"lamp seen through the shell: {lamp}"
+    _cornell_walls(image)
+    back = region(image, 0.15, 0.3, 0.3, 0.45)
+    # Every light path leaves the shell through two refractions (caustic photons for the
+    # direct light, VPLs stored behind the glass for the rest): ~0.6 here, 0 if either broke.
+    assert luminance(back) > 0.3, f"back wall, lit only through the glass: {back}"
+
+
 SCENE_CHECKS = {
     "cornell_box": check_cornell_box,
     "cornell_spheres": check_cornell_spheres,
@@ -127,6 +140,7 @@ SCENE_CHECKS = {
     "roughness_spheres": check_roughness_spheres,
     "depth_of_field": check_depth_of_field,
     "lights_room": check_lights_room,
+    "lamp_in_glass": check_lamp_in_glass,
     "prism": check_prism,
 }
 
@@ -140,10 +154,8 @@ def test_every_sample_scene_has_a_check():
     assert found == set(SCENE_NAMES), f"blend_scenes/ holds {sorted(found)}"
 
 
-# The scenes render with their own integrator (dial, the default) except where a check needs
-# light transport dial does not compute yet: the caustic scene's focus comes from caustic
-# photons, and dial's caustic histograms are not wired into its passes yet (integrator/dial.rs
-# caustics() returns None), so that check runs on the path tracer.
+# The scenes render with their own integrator (dial, the default); a check that needed light
+# transport dial lacks would name the integrator it runs on here.
 SCENE_INTEGRATORS = {}
 
 

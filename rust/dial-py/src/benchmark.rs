@@ -23,7 +23,7 @@ pub fn bvh_stats<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, PyD
 /// Times one pass's VPL gathering against Dial's and obvhs' bare occlusion queries on the
 /// same visibility segments; None for an empty scene.
 #[pyfunction]
-#[pyo3(signature = (scene, width, height, seed=0, pass_index=0, threads=0, repeats=3, max_bounces=12, vpl_paths=16, clamp_distance=0.02, culling=true))]
+#[pyo3(signature = (scene, width, height, seed=0, pass_index=0, threads=0, repeats=3, max_bounces=12, vpl_paths=16, clamp_distance=0.1, culling=true))]
 #[allow(clippy::too_many_arguments)]
 pub fn visibility_benchmark<'py>(
     py: Python<'py>,

@@ -18,7 +18,7 @@ pub struct Session {
 impl Session {
     #[new]
     #[pyo3(signature = (scene, width, height, integrator="dial", seed=0, max_passes=64, time_limit=0.0, threads=0, max_bounces=12,
-                        vpl_paths=16, photons=100_000, clamp_distance=0.02, bias_compensation=false, culling=true,
+                        vpl_paths=16, photons=100_000, clamp_distance=0.1, bias_compensation=false, culling=true,
                         projection_maps=true, indirect_caustic_depth=0, technique_passes=false, noise_target=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(

@@ -11,9 +11,10 @@
 //!    vertices (EDS(S|D)*L: Technique::Caustic, or SpecularGathering behind specular eye
 //!    paths). Skipped when the scene has no specular layer.
 //!
-//! Settings (`DialSettings`, defaults the paper's): vpl_paths 16, photons 100 000, κ threshold
-//! 0.2 (`material::SPECULAR_THRESHOLD`), clamp_distance 0.02 of the scene's bounding radius
-//! (G ≤ 1/d²), bias_compensation off, culling on (256 probes, acceptance floor 1/16),
+//! Settings (`DialSettings`, defaults the paper's where it gives one): vpl_paths 16, photons
+//! 100 000, κ threshold 0.2 (`material::SPECULAR_THRESHOLD`), clamp_distance 0.1 of the scene's
+//! bounding radius (G ≤ 1/d² for reflected VPLs; the paper names no value: 0.1 halved the time
+//! to relMSE 1e-2 against 0.02 on the Cornell box, docs/benchmarks.md), bias_compensation off, culling on (256 probes, acceptance floor 1/16),
 //! projection_maps on, indirect_caustic_depth 0 (off; photons from surface VPLs of light
 //! depth ≤ d when set).
 use super::caustic_histogram::{self, CausticSettings};
@@ -50,7 +51,7 @@ impl Default for DialSettings {
         DialSettings {
             vpl_paths: 16,
             photons: 100_000,
-            clamp_distance: 0.02,
+            clamp_distance: 0.1,
             bias_compensation: false,
             culling: true,
             culling_probes: 256,
@@ -208,7 +209,7 @@ fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Prepare
     let mut direct = vec![Vec3::ZERO; run.len()];
     for primary in &vpls.primaries {
         for ((d, shading), s) in direct.iter_mut().zip(&shadings).zip(&mut samplers) {
-            *d += vpl::illuminate_primary(scene, shading, primary, g_bound, s.next_2d(), &mut rays);
+            *d += vpl::illuminate_primary(scene, shading, primary, s.next_2d(), &mut rays);
         }
     }
     let mut total: Vec<Vec3> = direct.iter().map(|d| *d / vpls.paths.max(1) as f32).collect();
@@ -244,7 +245,7 @@ fn gather(scene: &Scene, v: &EyeVertex, vpls: &Vpls, prepared: &[PreparedVpl], g
     let shading = v.shading(scene);
     let mut direct = Vec3::ZERO;
     for primary in &vpls.primaries {
-        direct += vpl::illuminate_primary(scene, &shading, primary, g_bound, s.next_2d(), rays);
+        direct += vpl::illuminate_primary(scene, &shading, primary, s.next_2d(), rays);
     }
     let mut total = direct / vpls.paths.max(1) as f32;
     for surface in prepared {
@@ -255,8 +256,9 @@ fn gather(scene: &Scene, v: &EyeVertex, vpls: &Vpls, prepared: &[PreparedVpl], g
 
 /// Kollig and Keller's compensation of the clamped geometry term: a direction sampled from
 /// the vertex's diffuse layers finds the surface y it faces; where G(x, y) exceeds the bound,
-/// the fraction 1 - bound/G of the light leaving y (its emission and what its diffuse layers
-/// gather from the VPLs, compensated in turn) is what the clamp removed, and is added back.
+/// the fraction 1 - bound/G of the light y's diffuse layers reflect (what they gather from
+/// the VPLs, compensated in turn) is what the clamp removed, and is added back. y's own
+/// emission is not: primary VPLs are never clamped.
 fn compensate_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
     let prepared = vpl::prepare(scene, vpls);
     per_vertex(vertices, ctx, 2, |v, s, rays| compensate(scene, v, vpls, &prepared, g_bound, COMPENSATION_DEPTH, s, rays))
@@ -286,25 +288,16 @@ fn compensate(scene: &Scene, v: &EyeVertex, vpls: &Vpls, prepared: &[PreparedVpl
     let weight = v.throughput * bs.weight * mass;
     let ray = scene.spawn_ray(&v.sp, wi);
     *rays += 1;
-    let hit = scene.intersect(&ray);
-    let t_surface = hit.map_or(f32::INFINITY, |h| h.0.t);
-    let mut total = Vec3::ZERO;
-    if let Some(lh) = scene.emitters.intersect_analytic(&ray, t_surface) {
-        total += weight * lh.radiance * residual(g_bound, wi.dot(v.sp.ns).abs(), 1.0, lh.t);
-    }
-    let Some((_, sp)) = hit else { return total };
-    let d = t_surface;
+    let Some((hit, sp)) = scene.intersect(&ray) else { return Vec3::ZERO };
     let sp = sp.facing(-wi, scene.material(&sp));
-    let fraction = residual(g_bound, wi.dot(v.sp.ns).abs(), wi.dot(sp.ns).abs(), d);
+    let fraction = residual(g_bound, wi.dot(v.sp.ns).abs(), wi.dot(sp.ns).abs(), hit.t);
     if fraction <= 0.0 {
-        return total;
+        return Vec3::ZERO;
     }
-    let y_material = scene.material(&sp);
-    total += weight * y_material.emission * fraction;
     // The light y's diffuse layers send back along -wi, gathered as at an eye vertex.
     let y = EyeVertex { pixel: v.pixel, sp, wo: -wi, throughput: Vec3::ONE, radius: v.radius, specular: v.specular, spectrum: v.spectrum };
     let leaving = gather(scene, &y, vpls, prepared, g_bound, s, rays) + compensate(scene, &y, vpls, prepared, g_bound, depth - 1, s, rays);
-    total + weight * leaving * fraction
+    weight * leaving * fraction
 }
 
 /// The part of a connection the clamp removed: 1 - bound/G where G exceeds the bound.

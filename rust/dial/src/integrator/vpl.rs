@@ -5,8 +5,8 @@
 //! walk stores a VPL at every hit whose material has diffuse layers (their BSDF, both sides if
 //! a layer transmits diffusely, is the VPL's emission profile), through specular bounces,
 //! ended by Russian roulette. Every stored eye vertex gathers from every VPL with one
-//! visibility ray; the geometry term is clamped (`clamp_distance`, a fraction of the scene's
-//! bounding radius: G ≤ 1/d_min²).
+//! visibility ray; the geometry term of reflected (surface) VPLs is clamped (`clamp_distance`,
+//! a fraction of the scene's bounding radius: G ≤ 1/d_min²); primary VPLs are not.
 //!
 //! Light paths: flux is carried per path; a pass with N paths gives each VPL flux/N.
 //! Adjoint sampling: the material's sampler is asked with the incoming light direction in the
@@ -240,7 +240,11 @@ pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance
 }
 
 /// Light from one primary VPL at an eye vertex (throughput and diffuse BSDF included).
-pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryVpl, g_bound: f32, u: Vec2, rays: &mut u64) -> Vec3 {
+/// Not clamped: a primary VPL is a sample of the emitters' area, whose 1/d² is an integrable
+/// singularity that the next passes' samples average out, not the splotch of one reflected
+/// VPL. Clamping it darkened the surfaces next to a lamp (the Cornell box's ceiling beside
+/// its light) and raised the error floor (docs/benchmarks.md).
+pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2, rays: &mut u64) -> Vec3 {
     let v = shading.vertex;
     match *vpl {
         PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
@@ -253,7 +257,7 @@ pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryV
             }
             let f = shading.response(wi);
             let cos_x = wi.dot(v.sp.ns).abs();
-            let g = (cos_x * cos_light / dist2).min(g_bound);
+            let g = cos_x * cos_light / dist2;
             if f.max_element() <= 0.0 {
                 return Vec3::ZERO;
             }
@@ -272,8 +276,6 @@ pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryV
             if mask <= 0.0 || f.max_element() <= 0.0 {
                 return Vec3::ZERO;
             }
-            // Not clamped: a point light's 1/d² has no VPL splotch to hide, and no surface a
-            // compensation ray could find to give the clamped energy back.
             let falloff = if soft { dist2 + radius * radius } else { dist2 };
             let g = wi.dot(v.sp.ns).abs() / falloff;
             // Visibility to a point of the disc the light shows the vertex: soft shadows in

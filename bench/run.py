@@ -1,0 +1,268 @@
+"""The speed–accuracy benchmark: Dial (`dial`, defaults), Dial `path` and Cycles over
+doubling budgets against a converged reference, per scene, plus the throughput and memory
+figures. Writes results.json and PNG plots into --out, and with --doc the tables of
+docs/benchmarks.md (between its generated-section markers).
+
+    bench/bench [--quick] [--size N] [--seconds T] [--out DIR] [--doc] [--scenes NAME ...] [FILE.blend ...]
+
+--quick: 32² images, short budgets, small references, every stage run once; for CI, to keep
+the benchmark working (it asserts nothing about speed). The full run is for people.
+
+Every render is a fresh render of the scene (export and BVH included), and the renderers take
+turns at each budget so that drift of the machine hits all of them alike.
+"""
+import argparse
+import json
+import pathlib
+import platform
+import subprocess
+import sys
+import time
+
+HERE = pathlib.Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import numpy as np  # noqa: E402
+
+import metrics  # noqa: E402
+import references  # noqa: E402
+import scenes  # noqa: E402
+import throughput  # noqa: E402
+
+SCENES = ["cornell_box", "cornell_spheres", "caustic", "lamp_in_glass", "roughness_spheres", "depth_of_field", "lights_room", "prism"]
+# Scenes whose physics Cycles shares with Dial (Lambertian, perfect mirror, smooth glass,
+# Blender lights): Cycles' converged image is a second reference for them.
+CYCLES_SHARES = {"cornell_box", "cornell_spheres", "caustic", "lamp_in_glass", "lights_room"}
+RENDERERS = ["dial", "path", "cycles"]
+TARGETS = (1e-2, 3e-3)
+
+
+class Config:
+    def __init__(self, quick, size, seconds):
+        self.quick = quick
+        self.size = size or (32 if quick else 128)
+        # A renderer stops doubling once one render takes longer than this, or its error is
+        # below STOP_ERROR (then both targets are bracketed).
+        self.max_seconds = seconds or (0.6 if quick else 16.0)
+        self.stop_error = 1e-3
+        self.reference_budget = 256 if quick else 8192
+        # References grow (by reference_budget at a time) until their own relMSE is below
+        # reference_noise or they took reference_seconds.
+        self.reference_noise = 1e-2 if quick else 1e-4
+        self.reference_seconds = 5.0 if quick else 300.0
+        # Above this own relMSE, path's reference cannot measure errors of 3e-3 (see dial_reference).
+        self.reference_limit = 1e-2 if quick else 1e-3
+        self.floor_passes = 32 if quick else 512  # per half, two halves
+        self.memory_passes = 100 if quick else 1000
+        self.memory_size = 32 if quick else 64
+        self.bvh_triangles = 20_000 if quick else 1_000_000
+
+
+def log(*args):
+    print(*args, flush=True)
+
+
+def measure(render, reference, ref_noise):
+    return {
+        "renderer": render.renderer,
+        "budget": render.budget,
+        "seconds": render.seconds,
+        # Less the reference's own error, which adds to every measurement against it.
+        "rel_mse": metrics.rel_mse(render.image, reference) - ref_noise,
+        "rmse": metrics.rmse(render.image, reference),
+        "flip": metrics.flip(render.image, reference),
+    }
+
+
+def convergence(config, blend, name, reference, ref_noise):
+    """Doubling budgets, renderers interleaved; returns the points and the images kept."""
+    # Cycles runs on every scene: it is what a user would use instead. Where its physics
+    # differs (glossy lobes, dispersion) its error against Dial's reference has a floor.
+    renderers = RENDERERS
+    active = set(renderers)
+    points, images = [], {}
+    budget = 1
+    while active:
+        for renderer in renderers:
+            if renderer not in active:
+                continue
+            render = scenes.render(renderer, budget, 1, config.size)
+            point = measure(render, reference, ref_noise)
+            if renderer == "dial":
+                point["stats"] = summarize_stats(render.stats)
+            points.append(point)
+            images[(renderer, budget)] = render.image
+            log(f"  {renderer:6} {budget:6} {render.seconds:8.3f} s  relMSE {point['rel_mse']:.3e}  FLIP {point['flip']:.4f}")
+            if render.seconds > config.max_seconds or point["rel_mse"] < config.stop_error:
+                active.discard(renderer)
+        budget *= 2
+    return points, images
+
+
+def summarize_stats(stats):
+    t = stats.get("techniques") or {}
+    passes = max(stats.get("passes", 1), 1)
+    return {
+        "passes": passes,
+        "seconds_per_pass": stats.get("seconds_per_pass"),
+        "technique_seconds": {k: t.get(k, 0.0) / passes for k in ("eye_paths", "vpl", "caustic", "bias_compensation")},
+        "gather_seconds": stats.get("gather_seconds", 0.0) / passes,
+        "vpls_stored_per_pass": stats.get("vpls_stored_per_pass"),
+        "vpls_kept_per_pass": stats.get("vpls_kept_per_pass"),
+        "photons_emitted_per_pass": stats.get("photons_emitted", 0) / passes,
+        "photons_traced_per_pass": stats.get("photons_traced", 0) / passes,
+        "photons_stored_per_pass": stats.get("photons_stored", 0) / passes,
+        "rays_per_second_by_kind": {k: rate for k, (_, rate) in throughput.rays_by_kind(stats).items()},
+        "rays_per_second": stats.get("rays_per_second"),
+    }
+
+
+def error_floor(config, reference, ref_noise):
+    """dial's error at convergence, compensation off and on: the relMSE of the mean of two
+    independent halves against the reference, less both images' own noise."""
+    out = {}
+    for compensation in (False, True):
+        halves = [scenes.render_dial("dial", config.floor_passes, seed, config.size, bias_compensation=compensation) for seed in (21, 22)]
+        mean = 0.5 * (halves[0].image + halves[1].image)
+        own = metrics.reference_noise(halves[0].image, halves[1].image)
+        total = metrics.rel_mse(mean, reference)
+        out["on" if compensation else "off"] = {
+            "passes": 2 * config.floor_passes,
+            "seconds": sum(h.seconds for h in halves),
+            "rel_mse": total,
+            "own_noise": own,
+            "floor": total - own - ref_noise,
+        }
+        log(f"  floor, compensation {'on ' if compensation else 'off'}: {out['on' if compensation else 'off']['floor']:.2e} (own noise {own:.1e})")
+    return out
+
+
+def times_to_targets(points):
+    out = {}
+    for renderer in RENDERERS:
+        series = [(p["seconds"], p["rel_mse"]) for p in points if p["renderer"] == renderer]
+        if not series:
+            continue
+        out[renderer] = {}
+        for target in TARGETS:
+            reached = metrics.time_to_reach(series, target)
+            out[renderer][f"{target:g}"] = {"seconds": reached, "extrapolated": None if reached is not None else metrics.extrapolated_time(series, target)}
+    return out
+
+
+def dial_reference(config, blend, path_reference, path_info, result):
+    """For a scene `path` cannot converge in the reference's time (caustics from small
+    lights): dial with bias compensation converged, checked against path's reference on
+    block means (where path's noise averages out) and used as the reference instead."""
+    args = dict(target_noise=config.reference_noise, max_seconds=config.reference_seconds)
+    image, info = references.reference(blend, "dial_compensated", config.size, config.reference_budget // 8, log=log, **args)
+    z = references.block_z(image, references.half_difference(blend, "dial_compensated", config.size, config.reference_budget // 8, **args),
+                           path_reference, references.half_difference(blend, "path", config.size, config.reference_budget,
+                                                                      target_noise=config.reference_noise, max_seconds=config.reference_seconds))
+    info["path_reference"] = path_info
+    info["block_z_max"] = float(np.abs(z).max())
+    info["block_z_mean"] = float(z.mean())
+    info["mean_ratio_to_path"] = float(image.mean() / max(path_reference.mean(), 1e-12))
+    log(f"  path's reference is too noisy ({path_info['noise_rel_mse']:.1e}): reference dial+compensation, {info['budget']} passes, "
+        f"own relMSE {info['noise_rel_mse']:.1e}; 8×8 block z against path max {info['block_z_max']:.1f}, mean {info['block_z_mean']:+.2f}, "
+        f"mean ratio {info['mean_ratio_to_path']:.4f}")
+    result["reference"] = info
+    return image, info
+
+
+def bench_scene(config, blend, out_dir):
+    name = blend.stem
+    log(f"{name}:")
+    scenes.ensure_dial()
+    scenes.open_scene(blend, config.size)
+    reference, ref_info = references.reference(blend, "path", config.size, config.reference_budget, log=log,
+                                               target_noise=config.reference_noise, max_seconds=config.reference_seconds)
+    result = {"scene": name, "size": config.size, "reference": ref_info}
+    log(f"  reference: path, {ref_info['budget']} passes, own relMSE {ref_info['noise_rel_mse']:.1e}")
+    if name in CYCLES_SHARES:
+        cycles_ref, cycles_info = references.reference(blend, "cycles", config.size, config.reference_budget // 2, log=log,
+                                                       target_noise=config.reference_noise, max_seconds=config.reference_seconds / 2)
+        difference = metrics.rel_mse(cycles_ref, reference) - ref_info["noise_rel_mse"] - cycles_info["noise_rel_mse"]
+        result["cycles_reference"] = dict(cycles_info, rel_mse_to_path_reference=difference,
+                                          mean_ratio=float(cycles_ref.mean() / max(reference.mean(), 1e-12)))
+        log(f"  Cycles reference {cycles_info['budget']} samples: relMSE to the path reference {difference:.1e} beyond both noises, mean ratio {result['cycles_reference']['mean_ratio']:.4f}")
+    if ref_info["noise_rel_mse"] > config.reference_limit:
+        reference, ref_info = dial_reference(config, blend, reference, ref_info, result)
+
+    points, images = convergence(config, blend, name, reference, ref_info["noise_rel_mse"])
+    result["points"] = points
+    result["times"] = times_to_targets(points)
+    result["floor"] = error_floor(config, reference, ref_info["noise_rel_mse"])
+    result["visibility"] = throughput.visibility(config.size)
+    import report
+    report.convergence_plot(result, out_dir / f"convergence_{name}.png")
+    report.equal_time_crops(result, images, reference, out_dir / f"equal_time_{name}.png")
+    return result
+
+
+def machine():
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=HERE, capture_output=True, text=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=HERE, capture_output=True, text=True).stdout.strip()
+    except OSError:
+        commit, dirty = "unknown", ""
+    cpu = "unknown"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import bpy
+    import os
+    return {"commit": commit + ("+changes" if dirty else ""), "cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+            "blender": bpy.app.version_string, "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("files", nargs="*", help="more .blend files to benchmark")
+    parser.add_argument("--quick", action="store_true", help="small images and budgets (CI)")
+    parser.add_argument("--size", type=int, default=0, help="image side in pixels (default 128, quick 32)")
+    parser.add_argument("--seconds", type=float, default=0.0, help="stop doubling a renderer's budget after a render this long")
+    parser.add_argument("--scenes", nargs="*", default=None, help=f"sample scenes (default: all of {', '.join(SCENES)})")
+    parser.add_argument("--out", default=str(HERE.parent / "out" / "bench"), help="directory for results.json and plots")
+    parser.add_argument("--doc", action="store_true", help="also rewrite the generated part of docs/benchmarks.md (plots into docs/benchmarks/)")
+    args = parser.parse_args(argv)
+    config = Config(args.quick, args.size, args.seconds)
+    out_dir = pathlib.Path(args.out)
+    if args.doc:
+        out_dir = HERE.parent / "docs" / "benchmarks"
+    out_dir.mkdir(parents=True, exist_ok=True)
+
+    blends = [scenes.REPO / "blend_scenes" / f"{n}.blend" for n in (args.scenes if args.scenes is not None else SCENES)]
+    blends += [pathlib.Path(f).resolve() for f in args.files]
+    missing = [str(b) for b in blends if not b.exists()]
+    if missing:
+        parser.error("no such .blend: " + ", ".join(missing))
+
+    started = time.perf_counter()
+    results = {"machine": machine(), "command": " ".join(["bench/bench"] + (argv if argv is not None else sys.argv[1:])),
+               "config": vars(config), "scenes": []}
+    for blend in blends:
+        results["scenes"].append(bench_scene(config, blend, out_dir))
+    scenes.ensure_dial()
+    scenes.open_scene(scenes.REPO / "blend_scenes" / "cornell_box.blend", config.memory_size)
+    checkpoints = sorted({1, 10, 20, 50, 100, 200, 500, config.memory_passes} & set(range(1, config.memory_passes + 1)))
+    results["memory"] = {"scene": "cornell_box", "size": config.memory_size, "samples": throughput.memory_against_passes(config.memory_size, config.memory_passes, checkpoints=checkpoints)}
+    log(f"memory (resident MiB at passes): {results['memory']['samples']}")
+    results["bvh"] = throughput.million_triangle_bvh(config.bvh_triangles)
+    log(f"BVH: {results['bvh']}")
+    results["seconds"] = time.perf_counter() - started
+    import report
+    report.memory_plot(results["memory"], out_dir / "memory.png")
+    (out_dir / "results.json").write_text(json.dumps(results, indent=1))
+    if args.doc:
+        report.write_doc(results, HERE.parent / "docs" / "benchmarks.md")
+    log(f"benchmark done in {results['seconds']:.0f} s: {out_dir / 'results.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
