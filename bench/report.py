@@ -171,7 +171,9 @@ def scene_section(result):
         lines += ["", f"Visibility during VPL gathering: {v['gather_rays_per_second'] / 1e6:.1f} Mrays/s; on the same pass's "
                   f"{v['segments']} eye-vertex-to-VPL segments, Dial's occlusion query alone {v['dial_occlusion_rays_per_second'] / 1e6:.1f}, "
                   f"obvhs' own {v['obvhs_occlusion_rays_per_second'] / 1e6:.1f} Mrays/s: gathering runs at "
-                  f"{v['gather_rays_per_second'] / v['obvhs_occlusion_rays_per_second']:.0%} of obvhs' rate."]
+                  f"{v['gather_rays_per_second'] / v['obvhs_occlusion_rays_per_second']:.0%} of obvhs' rate (every ray cast; with the default shadow roulette "
+                  f"the pass casts {v['with_roulette']['gather_rays'] / max(v['gather_rays'], 1):.0%} of those rays and gathers in "
+                  f"{v['with_roulette']['gather_seconds'] / max(v['gather_seconds'], 1e-12):.0%} of the time)."]
     eq = result.get("equal_time")
     lines += ["", f"![convergence](benchmarks/convergence_{result['scene']}.png)"]
     if eq:

@@ -41,10 +41,17 @@ def rays_by_kind(stats):
 
 
 def visibility(size, seed=1):
-    """The core's visibility benchmark on the open scene (see visibility_benchmark.rs)."""
+    """The core's visibility benchmark on the open scene (see visibility_benchmark.rs), with
+    every visibility ray cast (shadow roulette off: the like-for-like throughput against
+    obvhs), and with the default roulette under "with_roulette" (fewer rays, same work per
+    connection, so a lower rate per ray but less time per pass)."""
     import dial_core
     core = core_scene_of_open_file()
-    return dial_core.visibility_benchmark(core, size, size, seed=seed, threads=2, repeats=3)
+    result = dial_core.visibility_benchmark(core, size, size, seed=seed, threads=2, repeats=3, shadow_roulette=0.0)
+    if result is not None:
+        result = dict(result)
+        result["with_roulette"] = dict(dial_core.visibility_benchmark(core, size, size, seed=seed, threads=2, repeats=3))
+    return result
 
 
 def memory_against_passes(size, passes, integrator="dial", checkpoints=None):

@@ -23,7 +23,7 @@ pub fn bvh_stats<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, PyD
 /// Times one pass's VPL gathering against Dial's and obvhs' bare occlusion queries on the
 /// same visibility segments; None for an empty scene.
 #[pyfunction]
-#[pyo3(signature = (scene, width, height, seed=0, pass_index=0, threads=0, repeats=3, max_bounces=12, vpl_paths=16, clamp_distance=0.1, culling=true))]
+#[pyo3(signature = (scene, width, height, seed=0, pass_index=0, threads=0, repeats=3, max_bounces=12, vpl_paths=16, clamp_distance=0.1, culling=true, shadow_roulette=0.2))]
 #[allow(clippy::too_many_arguments)]
 pub fn visibility_benchmark<'py>(
     py: Python<'py>,
@@ -38,8 +38,9 @@ pub fn visibility_benchmark<'py>(
     vpl_paths: u32,
     clamp_distance: f32,
     culling: bool,
+    shadow_roulette: f32,
 ) -> PyResult<Option<Bound<'py, PyDict>>> {
-    let dial = DialSettings { vpl_paths, clamp_distance, culling, ..DialSettings::default() };
+    let dial = DialSettings { vpl_paths, clamp_distance, culling, shadow_roulette, ..DialSettings::default() };
     dial.validate().map_err(to_py_err)?;
     if width == 0 || height == 0 || width > 1 << 14 || height > 1 << 14 {
         return Err(crate::InvalidSettingsError::new_err(format!("benchmark size {width}×{height} must be 1..16384 on each side")));

@@ -19,7 +19,7 @@ impl Session {
     #[new]
     #[pyo3(signature = (scene, width, height, integrator="dial", seed=0, max_passes=64, time_limit=0.0, threads=0, max_bounces=12,
                         vpl_paths=16, photons=100_000, clamp_distance=0.1, bias_compensation=false, culling=true,
-                        projection_maps=true, indirect_caustic_depth=0, technique_passes=false, noise_target=0.0))]
+                        projection_maps=true, indirect_caustic_depth=0, technique_passes=false, noise_target=0.0, shadow_roulette=0.2))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         scene: &Scene,
@@ -40,8 +40,9 @@ impl Session {
         indirect_caustic_depth: u32,
         technique_passes: bool,
         noise_target: f64,
+        shadow_roulette: f32,
     ) -> PyResult<Session> {
-        let dial = DialSettings { vpl_paths, photons, clamp_distance, bias_compensation, culling, projection_maps, indirect_caustic_depth, ..DialSettings::default() };
+        let dial = DialSettings { vpl_paths, photons, clamp_distance, bias_compensation, culling, projection_maps, indirect_caustic_depth, shadow_roulette, ..DialSettings::default() };
         let settings = RenderSettings {
             seed,
             max_passes,

@@ -34,22 +34,29 @@ fn render(desc: &SceneDesc, integrator: IntegratorKind, passes: u32, size: u32, 
 }
 
 /// Block means and their variances (per channel summed: luminance-like scalar per block).
+/// The variance of a block mean is the larger of two estimates from the halves: the sum of
+/// per-pixel variances (stable, but blind to covariance between pixels, and one pass's VPLs
+/// light a whole block together, so alone it underestimated dial's noise and failed 5σ on
+/// unbiased changes), and the block mean's own half difference (covariance included, one
+/// degree of freedom).
 fn blocks(r: &Render, block: u32) -> Vec<(f32, f32)> {
     let nb = r.size / block;
     let mut out = Vec::new();
     for by in 0..nb {
         for bx in 0..nb {
-            let (mut m, mut v) = (0.0f32, 0.0f32);
+            let (mut m, mut v, mut d) = (0.0f32, 0.0f32, 0.0f32);
             for y in by * block..(by + 1) * block {
                 for x in bx * block..(bx + 1) * block {
                     let i = (y * r.size + x) as usize;
                     let sum = |c: Vec3| c.x + c.y + c.z;
                     m += sum(r.mean[i]);
-                    v += (sum(r.halves[0][i]) - sum(r.halves[1][i])).powi(2) / 4.0;
+                    let diff = sum(r.halves[0][i]) - sum(r.halves[1][i]);
+                    v += diff.powi(2) / 4.0;
+                    d += diff;
                 }
             }
             let n = (block * block) as f32;
-            out.push((m / n, v / (n * n)));
+            out.push((m / n, (v / (n * n)).max((d / n).powi(2) / 4.0)));
         }
     }
     out
@@ -164,15 +171,17 @@ fn technique_passes_sum_to_the_combined_image() {
 /// The converged image does not depend on how many VPL paths a pass has (1 vs 16), nor on
 /// culling: both only move work between passes.
 #[test]
-fn vpl_paths_per_pass_and_culling_do_not_change_the_converged_image() {
+fn vpl_paths_per_pass_culling_and_shadow_roulette_do_not_change_the_converged_image() {
     let desc = cornell_box().build(cornell_camera());
     let base = DialSettings { photons: 0, ..DialSettings::default() };
     let sixteen = render(&desc, IntegratorKind::Dial, 128, 16, base, 1);
     let one = render(&desc, IntegratorKind::Dial, 2048, 16, DialSettings { vpl_paths: 1, ..base }, 2);
     let unculled = render(&desc, IntegratorKind::Dial, 128, 16, DialSettings { culling: false, ..base }, 3);
-    // The clamp's bias is the same for all three (same bound), so no allowance is needed.
+    let every_ray = render(&desc, IntegratorKind::Dial, 128, 16, DialSettings { shadow_roulette: 0.0, ..base }, 4);
+    // The clamp's bias is the same for all four (same bound), so no allowance is needed.
     assert_blocks_agree("1 vs 16 VPL paths", &one, &sixteen, 4, Z_MAX, 0.0);
     assert_blocks_agree("culling off vs on", &unculled, &sixteen, 4, Z_MAX, 0.0);
+    assert_blocks_agree("shadow roulette off vs on", &every_ray, &sixteen, 4, Z_MAX, 0.0);
 }
 
 /// κ just below and just above the threshold (VPLs vs specular gathering) converge to the
@@ -393,3 +402,4 @@ fn translucent_layers_make_two_sided_vpls() {
     assert!(sum_technique(&dial, Technique::Vpl) > 0.5 * reference.mean.iter().map(|c| c.element_sum()).sum::<f32>());
     assert_blocks_agree("translucent sheet", &dial, &reference, 4, Z_MAX, 0.04);
 }
+

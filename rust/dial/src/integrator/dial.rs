@@ -16,10 +16,13 @@
 //! bounding radius (G ≤ 1/d² for reflected VPLs; the paper names no value: 0.1 halved the time
 //! to relMSE 1e-2 against 0.02 on the Cornell box, docs/benchmarks.md), bias_compensation off, culling on (256 probes, acceptance floor 1/16),
 //! projection_maps on, indirect_caustic_depth 0 (off; photons from surface VPLs of light
-//! depth ≤ d when set).
+//! depth ≤ d when set), shadow_roulette 0.2 (Dial's, not the paper's: Russian roulette on the
+//! visibility rays of connections worth less than 0.2 of a vertex's unoccluded light, except
+//! those to point, spot, sun and world light; on the Cornell box at 128² it cut the time of
+//! 64 passes from 2.00 to 0.89 s for relMSE 6.3e-3 -> 8.1e-3, bench/clamp_sweep.py).
 use super::caustic_histogram::{self, CausticSettings};
 use super::eye_paths::{self, EyeVertex};
-use super::vpl::{self, PreparedVpl, PrimaryVpl, Vpls};
+use super::vpl::{self, Connection, PreparedVpl, PrimaryVpl, Vpls};
 use super::{PassContext, PassOutput, PassStats, Technique};
 use crate::material::LayerFilter;
 use crate::math::rng::Purpose;
@@ -44,6 +47,9 @@ pub struct DialSettings {
     /// Indirect caustics (EDS+D+L): photons also from the surface VPLs of light depth up to
     /// this; 0 turns them off (the paper's default: they add much variance for little light).
     pub indirect_caustic_depth: u32,
+    /// Russian roulette on gathering's visibility rays below this share of a vertex's
+    /// unoccluded light (see `shadow_roulette`); 0 casts every ray.
+    pub shadow_roulette: f32,
 }
 
 impl Default for DialSettings {
@@ -57,6 +63,7 @@ impl Default for DialSettings {
             culling_probes: 256,
             min_acceptance: 1.0 / 16.0,
             projection_maps: true,
+            shadow_roulette: 0.2,
             indirect_caustic_depth: 0,
         }
     }
@@ -70,6 +77,9 @@ impl DialSettings {
         }
         if !(self.clamp_distance.is_finite() && self.clamp_distance >= 0.0) {
             return bad(format!("clamp distance {} must be ≥ 0", self.clamp_distance));
+        }
+        if !(self.shadow_roulette >= 0.0 && self.shadow_roulette < 1.0) {
+            return bad(format!("shadow roulette share {} must be in [0, 1)", self.shadow_roulette));
         }
         if !(self.min_acceptance > 0.0 && self.min_acceptance <= 1.0) {
             return bad(format!("culling acceptance floor {} must be in (0, 1]", self.min_acceptance));
@@ -206,19 +216,56 @@ fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Prepare
     let mut rays = 0;
     let shadings: Vec<_> = run.iter().map(|v| v.shading(scene)).collect();
     let mut samplers: Vec<_> = run.iter().map(|v| gather_sampler(ctx, v)).collect();
-    let mut direct = vec![Vec3::ZERO; run.len()];
+    let per_primary = 1.0 / vpls.paths.max(1) as f32;
+    // Every connection first (VPL-major: connections[j * run + i]), so each vertex knows its
+    // unoccluded total before it spends visibility rays.
+    let mut connections: Vec<Option<Connection>> = Vec::with_capacity(run.len() * (vpls.primaries.len() + prepared.len()));
     for primary in &vpls.primaries {
-        for ((d, shading), s) in direct.iter_mut().zip(&shadings).zip(&mut samplers) {
-            *d += vpl::illuminate_primary(scene, shading, primary, s.next_2d(), &mut rays);
+        for (shading, s) in shadings.iter().zip(&mut samplers) {
+            connections.push(vpl::connect_primary(shading, primary, s.next_2d()).map(|c| Connection { value: c.value * per_primary, ..c }));
         }
     }
-    let mut total: Vec<Vec3> = direct.iter().map(|d| *d / vpls.paths.max(1) as f32).collect();
     for surface in prepared {
-        for (t, shading) in total.iter_mut().zip(&shadings) {
-            *t += vpl::illuminate_surface(scene, shading, surface, g_bound, &mut rays);
+        connections.extend(shadings.iter().map(|shading| vpl::connect_surface(shading, surface, g_bound)));
+    }
+    let mut unoccluded = vec![0.0f32; run.len()];
+    for (k, c) in connections.iter().enumerate() {
+        if let Some(c) = c {
+            unoccluded[k % run.len()] += c.value.max_element();
+        }
+    }
+    let threshold: Vec<f32> = unoccluded.iter().map(|u| ctx.dial.shadow_roulette * u).collect();
+
+    let mut total = vec![Vec3::ZERO; run.len()];
+    let first_surface = vpls.primaries.len() * run.len();
+    for (k, c) in connections.iter().enumerate() {
+        let Some(c) = c else { continue };
+        let i = k % run.len();
+        // Point, spot, sun and world samples keep their rays: their connections are exact
+        // (a sun's sixteen are equal), so roulette would only trade clean shadows for noise.
+        // A sample of an emitter's area is one of many estimates of the same area integral.
+        let exact = k < first_surface && !matches!(vpls.primaries[k / run.len()], PrimaryVpl::Surface { .. });
+        let weight = if exact { Some(1.0) } else { shadow_roulette(c.value.max_element(), threshold[i], &mut samplers[i]) };
+        let Some(weight) = weight else { continue };
+        rays += 1;
+        if c.visible(scene, &run[i]) {
+            total[i] += c.value * weight;
         }
     }
     (total, rays)
+}
+
+/// Russian roulette on a visibility ray: a connection worth less than `threshold` (a share
+/// of the vertex's unoccluded total) casts its ray with probability value/threshold and is
+/// weighted by the inverse. Unbiased; per pass it adds at most `shadow_roulette` × the
+/// square of the vertex's total to its variance (Σ c²/p ≤ threshold · Σ c), and it saves the
+/// rays of the many VPLs that light a vertex only faintly. Returns the weight, or None.
+fn shadow_roulette(value: f32, threshold: f32, s: &mut Sampler) -> Option<f32> {
+    if value >= threshold {
+        return Some(1.0);
+    }
+    let p = value / threshold;
+    (s.next_f32() < p).then(|| 1.0 / p)
 }
 
 /// The random stream of a vertex's gathering (stream 1 of `per_vertex`).

@@ -239,12 +239,43 @@ pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance
     rays
 }
 
+/// Where a connection's visibility ray goes: to a point (pushed off its surface when `n` is
+/// not zero) or towards a light at infinity.
+#[derive(Clone, Copy, Debug)]
+pub enum ShadowTarget {
+    Point { p: Vec3, n: Vec3 },
+    Direction(Vec3),
+}
+
+/// A VPL's light at an eye vertex if nothing is in between, and the ray that decides it.
+#[derive(Clone, Copy, Debug)]
+pub struct Connection {
+    pub value: Vec3,
+    pub target: ShadowTarget,
+}
+
+impl Connection {
+    pub fn visible(&self, scene: &Scene, v: &EyeVertex) -> bool {
+        match self.target {
+            ShadowTarget::Point { p, n } => !scene.occluded(&v.sp, p, n),
+            ShadowTarget::Direction(d) => !scene.occluded_dir(&v.sp, d),
+        }
+    }
+}
+
 /// Light from one primary VPL at an eye vertex (throughput and diffuse BSDF included).
+pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2, rays: &mut u64) -> Vec3 {
+    let Some(c) = connect_primary(shading, vpl, u) else { return Vec3::ZERO };
+    *rays += 1;
+    if c.visible(scene, shading.vertex) { c.value } else { Vec3::ZERO }
+}
+
+/// [`illuminate_primary`] before its visibility ray.
 /// Not clamped: a primary VPL is a sample of the emitters' area, whose 1/d² is an integrable
 /// singularity that the next passes' samples average out, not the splotch of one reflected
 /// VPL. Clamping it darkened the surfaces next to a lamp (the Cornell box's ceiling beside
 /// its light) and raised the error floor (docs/benchmarks.md).
-pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2, rays: &mut u64) -> Vec3 {
+pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Option<Connection> {
     let v = shading.vertex;
     match *vpl {
         PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
@@ -253,19 +284,14 @@ pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryV
             let wi = d / dist2.sqrt();
             let cos_light = if two_sided { n.dot(wi).abs() } else { -n.dot(wi) };
             if cos_light <= 0.0 || dist2 <= 0.0 {
-                return Vec3::ZERO;
+                return None;
             }
             let f = shading.response(wi);
-            let cos_x = wi.dot(v.sp.ns).abs();
-            let g = cos_x * cos_light / dist2;
             if f.max_element() <= 0.0 {
-                return Vec3::ZERO;
+                return None;
             }
-            *rays += 1;
-            if scene.occluded(&v.sp, p, n) {
-                return Vec3::ZERO;
-            }
-            f * radiance * (area_over_pdf * g)
+            let g = wi.dot(v.sp.ns).abs() * cos_light / dist2;
+            Some(Connection { value: f * radiance * (area_over_pdf * g), target: ShadowTarget::Point { p, n } })
         }
         PrimaryVpl::Point { p, radius, soft, intensity, spot, .. } => {
             let d = p - v.sp.p;
@@ -274,7 +300,7 @@ pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryV
             let mask = spot.map_or(1.0, |m| m.mask(-wi));
             let f = shading.response(wi);
             if mask <= 0.0 || f.max_element() <= 0.0 {
-                return Vec3::ZERO;
+                return None;
             }
             let falloff = if soft { dist2 + radius * radius } else { dist2 };
             let g = wi.dot(v.sp.ns).abs() / falloff;
@@ -287,24 +313,16 @@ pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryV
             } else {
                 p
             };
-            *rays += 1;
-            if scene.occluded(&v.sp, target, Vec3::ZERO) {
-                return Vec3::ZERO;
-            }
-            f * intensity * (mask * g)
+            Some(Connection { value: f * intensity * (mask * g), target: ShadowTarget::Point { p: target, n: Vec3::ZERO } })
         }
         // Only a photon source: its light reaches eye vertices as a surface VPL.
-        PrimaryVpl::Reflected { .. } => Vec3::ZERO,
+        PrimaryVpl::Reflected { .. } => None,
         PrimaryVpl::Directional { to_light, irradiance } => {
             let f = shading.response(to_light);
             if f.max_element() <= 0.0 {
-                return Vec3::ZERO;
+                return None;
             }
-            *rays += 1;
-            if scene.occluded_dir(&v.sp, to_light) {
-                return Vec3::ZERO;
-            }
-            f * irradiance * to_light.dot(v.sp.ns).abs()
+            Some(Connection { value: f * irradiance * to_light.dot(v.sp.ns).abs(), target: ShadowTarget::Direction(to_light) })
         }
     }
 }
@@ -348,28 +366,31 @@ impl<'a> PreparedVpl<'a> {
 
 /// Light from one surface VPL at an eye vertex: f_x · G · f_y · Φ, G clamped to `g_bound`.
 pub fn illuminate_surface(scene: &Scene, shading: &VertexShading, prepared: &PreparedVpl, g_bound: f32, rays: &mut u64) -> Vec3 {
+    let Some(c) = connect_surface(shading, prepared, g_bound) else { return Vec3::ZERO };
+    *rays += 1;
+    if c.visible(scene, shading.vertex) { c.value } else { Vec3::ZERO }
+}
+
+/// [`illuminate_surface`] before its visibility ray.
+pub fn connect_surface(shading: &VertexShading, prepared: &PreparedVpl, g_bound: f32) -> Option<Connection> {
     let v = shading.vertex;
     let vpl = prepared.vpl;
     let d = vpl.sp.p - v.sp.p;
     let dist2 = d.length_squared();
     if dist2 <= 0.0 {
-        return Vec3::ZERO;
+        return None;
     }
     let wi = d / dist2.sqrt();
     let f_x = shading.response(wi);
     if f_x.max_element() <= 0.0 {
-        return Vec3::ZERO;
+        return None;
     }
     let f_y = prepared.response(-wi);
     if f_y.max_element() <= 0.0 {
-        return Vec3::ZERO;
+        return None;
     }
     let g = (wi.dot(v.sp.ns).abs() * wi.dot(vpl.sp.ns).abs() / dist2).min(g_bound);
-    *rays += 1;
-    if scene.occluded(&v.sp, vpl.sp.p, vpl.sp.ng) {
-        return Vec3::ZERO;
-    }
-    f_x * f_y * vpl.flux * g
+    Some(Connection { value: f_x * f_y * vpl.flux * g, target: ShadowTarget::Point { p: vpl.sp.p, n: vpl.sp.ng } })
 }
 
 /// The VPL's diffuse-layer BSDF for light leaving towards unit `wo` (world).
