@@ -126,6 +126,14 @@ def _ratio(times, renderer, target):
     return f"{approx}{ta / tb:.2f}"
 
 
+def _floor(entry):
+    """A floor below zero means the estimates of the two noises (each from two halves)
+    scatter more than the bias left: none measurable."""
+    if entry["floor"] < 0:
+        return f"none measurable ({entry['floor']:.1e}, within the scatter of its own noise estimate {entry['own_noise']:.1e})"
+    return f"{entry['floor']:.1e}"
+
+
 def scene_section(result):
     lines = [f"### {result['scene']}", ""]
     ref = result["reference"]
@@ -153,7 +161,7 @@ def scene_section(result):
         lines.append(f"| {renderer} | {_seconds(t.get('0.01'))} | {_seconds(t.get('0.003'))} | {_ratio(times, renderer, '0.01')} | {_ratio(times, renderer, '0.003')} |")
     floor = result["floor"]
     lines += ["", f"dial's error floor (relMSE of {floor['off']['passes']} passes beyond its own and the reference's noise): "
-              f"{floor['off']['floor']:.1e} with bias compensation off, {floor['on']['floor']:.1e} with it on "
+              f"{_floor(floor['off'])} with bias compensation off, {_floor(floor['on'])} with it on "
               f"({floor['off']['seconds'] / floor['off']['passes']:.3f} vs {floor['on']['seconds'] / floor['on']['passes']:.3f} s per pass)."]
     stats = [p["stats"] for p in result["points"] if p["renderer"] == "dial" and "stats" in p]
     if stats:
@@ -220,3 +228,13 @@ def write_doc(results, path):
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
     path.write_text(head + "\n".join(generated_section(results)) + tail)
+
+
+if __name__ == "__main__":
+    # Rewrites the generated part of docs/benchmarks.md from a results.json (plots unchanged).
+    import json
+    import sys
+    source = sys.argv[1] if len(sys.argv) > 1 else str(pathlib.Path(__file__).resolve().parent.parent / "docs" / "benchmarks" / "results.json")
+    results = json.loads(pathlib.Path(source).read_text())
+    write_doc(results, pathlib.Path(__file__).resolve().parent.parent / "docs" / "benchmarks.md")
+

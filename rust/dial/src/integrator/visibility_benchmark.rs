@@ -59,12 +59,7 @@ pub fn run_on_threads(scene: &Scene, ctx: &PassContext, repeats: u32, threads: u
 /// Runs the benchmark on the calling thread's rayon pool; `None` for an empty scene.
 pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityBenchmark> {
     let raw = scene.accel.raw_obvhs()?;
-    let eye = eye_paths::trace(scene, ctx);
-    let mut vpls = vpl::generate(scene, ctx.seed, ctx.pass, ctx.dial.vpl_paths, ctx.max_bounces);
-    if ctx.dial.culling {
-        let probes = culling_probes(&eye.vertices, ctx, ctx.dial.culling_probes);
-        vpl::cull(scene, &mut vpls, &probes, ctx.dial.min_acceptance, ctx.seed, ctx.pass);
-    }
+    let (eye, vpls) = setup(scene, ctx);
     let g_bound = vpl::geometry_bound(scene, ctx.dial.clamp_distance);
     let mut out = VisibilityBenchmark { eye_vertices: eye.vertices.len(), vpls: vpls.surface.len() + vpls.primaries.len(), ..Default::default() };
 
@@ -80,6 +75,23 @@ pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityB
     out.occluded_share = dial_hits as f64 / segments.len().max(1) as f64;
     out.disagreements = segments.par_iter().filter(|r| scene.accel.occluded(r) != raw.occluded(r)).count();
     Some(out)
+}
+
+/// The segments [`run`] times (for tests).
+pub fn segments_of_pass(scene: &Scene, ctx: &PassContext) -> Vec<Ray> {
+    let (eye, vpls) = setup(scene, ctx);
+    segments(&eye.vertices, &vpls)
+}
+
+/// A pass's eye vertices and culled VPLs, as `dial` makes them.
+fn setup(scene: &Scene, ctx: &PassContext) -> (eye_paths::EyePaths, vpl::Vpls) {
+    let eye = eye_paths::trace(scene, ctx);
+    let mut vpls = vpl::generate(scene, ctx.seed, ctx.pass, ctx.dial.vpl_paths, ctx.max_bounces);
+    if ctx.dial.culling {
+        let probes = culling_probes(&eye.vertices, ctx, ctx.dial.culling_probes);
+        vpl::cull(scene, &mut vpls, &probes, ctx.dial.min_acceptance, ctx.seed, ctx.pass);
+    }
+    (eye, vpls)
 }
 
 fn segments(vertices: &[eye_paths::EyeVertex], vpls: &vpl::Vpls) -> Vec<Ray> {

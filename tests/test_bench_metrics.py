@@ -1,0 +1,41 @@
+"""The benchmark's own arithmetic (bench/metrics.py): the relMSE, a reference's noise from its
+halves, and the time to reach an error, on inputs whose answers are known."""
+import math
+import os
+import sys
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "bench"))
+import metrics  # noqa: E402
+
+
+def test_rel_mse_is_the_issue_formula():
+    r = np.full((4, 4, 3), 0.3, np.float32)
+    x = r + 0.1
+    assert metrics.rel_mse(x, r) == pytest.approx(0.01 / (0.09 + 0.01), rel=1e-5)
+    assert metrics.rel_mse(r, r) == 0.0
+
+
+def test_reference_noise_from_halves_matches_the_mean_of_the_halves():
+    # Two independent noisy halves of a known image: a quarter of their mutual relMSE must
+    # be the relMSE of their mean against the truth (within the scatter of 3·10^5 values).
+    rng = np.random.default_rng(1)
+    truth = np.full((100, 100, 3), 0.5)
+    halves = [truth + rng.normal(0.0, 0.05, truth.shape) for _ in range(2)]
+    estimate = metrics.reference_noise(*halves)
+    actual = metrics.rel_mse(0.5 * (halves[0] + halves[1]), truth)
+    assert estimate == pytest.approx(actual, rel=0.02)
+
+
+def test_time_to_reach_interpolates_log_log():
+    # error = 1/t exactly: log–log interpolation is exact.
+    points = [(t, 1.0 / t) for t in (1.0, 2.0, 4.0, 8.0)]
+    assert metrics.time_to_reach(points, 1.0 / 3.0) == pytest.approx(3.0, rel=1e-9)
+    assert metrics.time_to_reach(points, 2.0) == 1.0  # reached by the first point already
+    assert metrics.time_to_reach(points, 0.01) is None
+    assert metrics.extrapolated_time(points, 0.01) == pytest.approx(100.0)
+    # A plateau before the drop: the bracket is the last two points, not the first.
+    f = math.log(0.3 / 0.5) / math.log(0.2 / 0.5)
+    assert metrics.time_to_reach([(1.0, 0.5), (2.0, 0.5), (4.0, 0.2)], 0.3) == pytest.approx(2.0 ** (1.0 + f), rel=1e-9)
