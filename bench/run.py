@@ -50,8 +50,9 @@ class Config:
         # reference_noise or they took reference_seconds.
         self.reference_noise = 1e-2 if quick else 1e-4
         self.reference_seconds = 5.0 if quick else 300.0
-        # Above this own relMSE, path's reference cannot measure errors of 3e-3 (see dial_reference).
-        self.reference_limit = 1e-2 if quick else 1e-3
+        # Above this own relMSE (which is subtracted from every error), path's reference cannot
+        # measure errors of 3e-3 (see dial_reference).
+        self.reference_limit = 1e-2 if quick else 3e-3
         self.floor_passes = 32 if quick else 512  # per half, two halves
         self.memory_passes = 100 if quick else 1000
         self.memory_size = 32 if quick else 64
@@ -220,6 +221,18 @@ def machine():
             "blender": bpy.app.version_string, "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
 
 
+def merged(old, new):
+    """`old` results with the scenes (and memory, BVH figures) of `new` put in their place."""
+    names = {r["scene"] for r in new["scenes"]}
+    out = dict(new)
+    out["scenes"] = [next(n for n in new["scenes"] if n["scene"] == r["scene"]) if r["scene"] in names else r for r in old["scenes"]]
+    out["scenes"] += [r for r in new["scenes"] if r["scene"] not in {o["scene"] for o in old["scenes"]}]
+    out["command"] = f"{old['command']}; then {new['command']}"
+    out["machine"] = dict(new["machine"], commit=f"{old['machine']['commit']} (then {new['machine']['commit']})")
+    out["seconds"] = old["seconds"] + new["seconds"]
+    return out
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("files", nargs="*", help="more .blend files to benchmark")
@@ -229,6 +242,7 @@ def main(argv=None):
     parser.add_argument("--scenes", nargs="*", default=None, help=f"sample scenes (default: all of {', '.join(SCENES)})")
     parser.add_argument("--out", default=str(HERE.parent / "out" / "bench"), help="directory for results.json and plots")
     parser.add_argument("--doc", action="store_true", help="also rewrite the generated part of docs/benchmarks.md (plots into docs/benchmarks/)")
+    parser.add_argument("--merge", action="store_true", help="with --doc: replace only this run's scenes in the existing results.json")
     args = parser.parse_args(argv)
     config = Config(args.quick, args.size, args.seconds)
     out_dir = pathlib.Path(args.out)
@@ -257,6 +271,9 @@ def main(argv=None):
     results["seconds"] = time.perf_counter() - started
     import report
     report.memory_plot(results["memory"], out_dir / "memory.png")
+    previous = out_dir / "results.json"
+    if args.merge and previous.exists():
+        results = merged(json.loads(previous.read_text()), results)
     (out_dir / "results.json").write_text(json.dumps(results, indent=1))
     if args.doc:
         report.write_doc(results, HERE.parent / "docs" / "benchmarks.md")
