@@ -110,20 +110,48 @@ def _seconds(entry):
         return "–"
     if entry["seconds"] is not None:
         return f"{entry['seconds']:.2f}"
+    if entry.get("floor_blocks"):
+        return f"never (floor {entry['floor_blocks']:.1e})"
     if entry["extrapolated"] is not None:
         return f"> run (≈ {entry['extrapolated']:.0f} extrapolated)"
     return "–"
 
 
+def _time(times, renderer, target):
+    entry = times.get(renderer, {}).get(target, {})
+    if entry.get("floor_blocks"):
+        return None
+    return entry.get("seconds") or entry.get("extrapolated")
+
+
 def _ratio(times, renderer, target):
     a = times.get(renderer, {}).get(target, {})
     b = times.get("cycles", {}).get(target, {})
-    ta = a.get("seconds") or a.get("extrapolated")
-    tb = b.get("seconds") or b.get("extrapolated")
+    if a.get("floor_blocks"):
+        return "∞"
+    ta, tb = _time(times, renderer, target), _time(times, "cycles", target)
     if not ta or not tb:
         return "–"
     approx = "≈ " if a.get("seconds") is None or b.get("seconds") is None else ""
     return f"{approx}{ta / tb:.2f}"
+
+
+def with_floor(result):
+    """dial's times made floor-aware: a target at or below its error floor is never reached,
+    and above it the extrapolation is (error − floor) ∝ 1/time from the last point."""
+    times = result["times"]
+    floor = max(result.get("floor", {}).get("off", {}).get("floor", 0.0), 0.0)
+    dial = times.get("dial", {})
+    points = [(p["seconds"], p["rel_mse"]) for p in result["points"] if p["renderer"] == "dial"]
+    for target, entry in dial.items():
+        if entry["seconds"] is not None or not points:
+            continue
+        if floor >= float(target):
+            entry["floor_blocks"] = floor
+        else:
+            t, e = points[-1]
+            entry["extrapolated"] = t * max(e - floor, 1e-12) / (float(target) - floor)
+    return result
 
 
 def _floor(entry):
@@ -191,10 +219,12 @@ def scene_section(result):
 
 
 def summary_table(results):
-    lines = ["| scene | dial to 1e-2 (s) | Cycles to 1e-2 (s) | dial / Cycles | dial to 3e-3 (s) | Cycles to 3e-3 (s) | dial / Cycles |", "|---|---|---|---|---|---|---|"]
+    lines = ["| scene | Cycles' physics | dial to 1e-2 (s) | Cycles to 1e-2 (s) | dial / Cycles | dial to 3e-3 (s) | Cycles to 3e-3 (s) | dial / Cycles |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in results["scenes"]:
         t = r["times"]
-        lines.append(f"| {r['scene']} | {_seconds(t.get('dial', {}).get('0.01'))} | {_seconds(t.get('cycles', {}).get('0.01'))} | {_ratio(t, 'dial', '0.01')} | "
+        shared = "shared" if "cycles_reference" in r else "not shared or not checked"
+        lines.append(f"| {r['scene']} | {shared} | {_seconds(t.get('dial', {}).get('0.01'))} | {_seconds(t.get('cycles', {}).get('0.01'))} | {_ratio(t, 'dial', '0.01')} | "
                      f"{_seconds(t.get('dial', {}).get('0.003'))} | {_seconds(t.get('cycles', {}).get('0.003'))} | {_ratio(t, 'dial', '0.003')} |")
     return lines
 
@@ -203,9 +233,9 @@ def generated_section(results):
     m = results["machine"]
     lines = [BEGIN, "", f"Machine: {m['cpu']}, {m['cores']} cores; Blender (bpy) {m['blender']}, Python {m['python']}; commit {m['commit']}; {m['date']}.",
              f"Command: `{results['command']}` ({results['seconds'] / 60:.0f} min). Images {results['config']['size']}², 2 threads for every renderer.", "",
-             "## Summary", ""] + summary_table(results) + ["", "## Per scene", ""]
+             "## Summary", "", "Times to reach each relMSE; \"≈ extrapolated\" as in the method; for `dial`, a target at or below its error floor (compensation off) is never reached, and above it the extrapolation is (error − floor) ∝ 1/time.", ""] + summary_table({"scenes": [with_floor(r) for r in results["scenes"]]}) + ["", "## Per scene", ""]
     for r in results["scenes"]:
-        lines += scene_section(r)
+        lines += scene_section(with_floor(r))
     mem = results["memory"]
     samples = dict(mem["samples"])
     first = samples.get(10)
