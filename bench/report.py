@@ -61,7 +61,8 @@ def equal_time_crops(result, images, reference, path):
             chosen[renderer] = min(runs, key=lambda p: abs(math.log(p["seconds"] / target)))
     fig, axes = plt.subplots(2, len(chosen) + 1, figsize=(3 * (len(chosen) + 1), 6.2))
     axes[0][0].imshow(_tonemap(reference))
-    axes[0][0].set_title("reference (path)", fontsize=9)
+    label = {"path": "path", "dial_compensated": "dial + compensation"}.get(result["reference"]["renderer"], result["reference"]["renderer"])
+    axes[0][0].set_title(f"reference ({label})", fontsize=9)
     axes[1][0].axis("off")
     for column, (renderer, p) in enumerate(chosen.items(), start=1):
         image = images[(renderer, p["budget"])]
