@@ -4,10 +4,8 @@ Every render here is timed as the user waits for it: from the start of the rende
 the finished image, scene export and acceleration structure included (Dial: sync, BVH and
 passes; Cycles: its own sync, BVH and samples). Reading the image back is not timed.
 """
-import os
 import pathlib
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 
@@ -16,7 +14,7 @@ import numpy as np
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "tests"))
-from cycles_reference import configure_cycles  # noqa: E402  (the cross-check's fair settings)
+from cycles_reference import render_cycles_timed  # noqa: E402  (the cross-check's fair settings)
 
 BOUNCES = 12  # Dial's default; Cycles gets the same limits
 
@@ -62,26 +60,7 @@ def render_dial(integrator, passes, seed, size, **dial_settings):
 
 def render_cycles(samples, seed, size, threads=2):
     """A fresh Cycles render of the open scene (CPU, the cross-check's fair settings)."""
-    scene = bpy.context.scene
-    configure_cycles(scene, samples, seed, BOUNCES, threads=threads)
-    image_settings = scene.render.image_settings
-    image_settings.file_format = "OPEN_EXR"
-    image_settings.color_depth = "32"
-    image_settings.color_mode = "RGB"
-    with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "cycles.exr")
-        scene.render.filepath = path
-        start = time.perf_counter()
-        bpy.ops.render.render(write_still=True)
-        seconds = time.perf_counter() - start
-        loaded = bpy.data.images.load(path)
-        try:
-            w, h = loaded.size
-            pixels = np.empty(w * h * 4, np.float32)
-            loaded.pixels.foreach_get(pixels)
-        finally:
-            bpy.data.images.remove(loaded)
-    image = pixels.reshape(h, w, 4)[::-1, :, :3].copy()
+    image, seconds = render_cycles_timed(bpy.context.scene, samples, seed, BOUNCES, threads)
     return Render("cycles", samples, seconds, image)
 
 

@@ -13,6 +13,7 @@ block) while the noise shrinks by √n, so a z-score per block is the test.
 """
 import os
 import tempfile
+import time
 
 import bpy
 import numpy as np
@@ -46,9 +47,14 @@ def configure_cycles(scene, samples, seed, bounces, threads=2):
     scene.view_settings.gamma = 1.0
 
 
-def render_cycles(scene, samples, seed, bounces):
+def render_cycles(scene, samples, seed, bounces, threads=2):
     """Renders with Cycles and returns linear RGB, float32 (H, W, 3), top row first."""
-    configure_cycles(scene, samples, seed, bounces)
+    return render_cycles_timed(scene, samples, seed, bounces, threads)[0]
+
+
+def render_cycles_timed(scene, samples, seed, bounces, threads=2):
+    """`render_cycles` and the wall time of the render itself (not of reading it back)."""
+    configure_cycles(scene, samples, seed, bounces, threads)
     settings = scene.render.image_settings
     settings.file_format = "OPEN_EXR"
     settings.color_depth = "32"
@@ -56,7 +62,9 @@ def render_cycles(scene, samples, seed, bounces):
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "cycles.exr")
         scene.render.filepath = path
+        start = time.perf_counter()
         bpy.ops.render.render(write_still=True)
+        seconds = time.perf_counter() - start
         image = bpy.data.images.load(path)
         try:
             w, h = image.size
@@ -64,7 +72,7 @@ def render_cycles(scene, samples, seed, bounces):
             image.pixels.foreach_get(pixels)
         finally:
             bpy.data.images.remove(image)
-    return pixels.reshape(h, w, 4)[::-1, :, :3].copy()
+    return pixels.reshape(h, w, 4)[::-1, :, :3].copy(), seconds
 
 
 def block_means(image, block):

@@ -103,3 +103,24 @@ def test_stop_ends_the_render_within_a_pass_and_keeps_the_image():
     stats = session.stats()
     assert 1 <= stats["passes"] and not stats["running"]
     assert session.image()[32, 32, 0] == pytest.approx(5.0, rel=1e-4)
+
+
+@pytest.mark.parametrize("share", [-0.1, 1.0, float("nan")])
+def test_a_shadow_roulette_share_outside_zero_to_one_is_refused(share):
+    scene = dial_core.Scene(*quad_scene(), camera=CAMERA)
+    with pytest.raises(dial_core.InvalidSettingsError, match="shadow roulette"):
+        dial_core.Session(scene, 8, 8, shadow_roulette=share)
+
+
+def test_the_visibility_benchmark_refuses_bad_sizes_and_skips_empty_scenes():
+    scene = dial_core.Scene(*quad_scene(), camera=CAMERA)
+    with pytest.raises(dial_core.InvalidSettingsError, match="benchmark size"):
+        dial_core.visibility_benchmark(scene, 0, 8)
+    with pytest.raises(dial_core.InvalidSettingsError, match="shadow roulette"):
+        dial_core.visibility_benchmark(scene, 8, 8, shadow_roulette=2.0)
+    empty = dial_core.Scene(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32), np.zeros(0, np.uint32), [], camera=CAMERA)
+    assert dial_core.visibility_benchmark(empty, 8, 8) is None
+    stats = dial_core.bvh_stats(empty)
+    assert stats["triangles"] == 0 and stats["bvh_bytes"] == 0
+    lit = dial_core.visibility_benchmark(scene, 8, 8, repeats=1)
+    assert lit["gather_rays_per_second"] >= 0 and lit["disagreements"] == 0
