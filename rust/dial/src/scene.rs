@@ -143,8 +143,12 @@ impl Scene {
 
     /// Whether anything lies from the surface point along `dir` (a direction to a distant light).
     pub fn occluded_dir(&self, a: &SurfacePoint, dir: Vec3) -> bool {
-        let origin = offset_origin(a.p, a.ng, a.offset, dir);
-        self.accel.occluded(&Ray::new(origin, dir))
+        self.accel.occluded(&Self::shadow_ray_dir(a, dir))
+    }
+
+    /// The ray `occluded_dir` tests: pushed off the surface, unbounded.
+    pub fn shadow_ray_dir(a: &SurfacePoint, dir: Vec3) -> Ray {
+        Ray::new(offset_origin(a.p, a.ng, a.offset, dir), dir)
     }
 
     pub fn surface_point(&self, hit: &Hit) -> SurfacePoint {

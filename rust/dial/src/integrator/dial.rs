@@ -210,15 +210,19 @@ pub(super) fn gather_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_b
 }
 
 /// Eye vertices gathered together (see `gather_all`).
-const GATHER_RUN: usize = 64;
+pub(super) const GATHER_RUN: usize = 64;
 
-fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
-    let mut rays = 0;
+/// A run's connections to every VPL before their visibility rays, VPL-major
+/// (`connections[j * run + i]`), with each vertex's random stream where it stands after them.
+pub(super) struct RunConnections {
+    pub connections: Vec<Option<Connection>>,
+    samplers: Vec<Sampler>,
+}
+
+pub(super) fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext) -> RunConnections {
     let shadings: Vec<_> = run.iter().map(|v| v.shading(scene)).collect();
     let mut samplers: Vec<_> = run.iter().map(|v| gather_sampler(ctx, v)).collect();
     let per_primary = 1.0 / vpls.paths.max(1) as f32;
-    // Every connection first (VPL-major: connections[j * run + i]), so each vertex knows its
-    // unoccluded total before it spends visibility rays.
     let mut connections: Vec<Option<Connection>> = Vec::with_capacity(run.len() * (vpls.primaries.len() + prepared.len()));
     for primary in &vpls.primaries {
         for (shading, s) in shadings.iter().zip(&mut samplers) {
@@ -228,28 +232,38 @@ fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Prepare
     for surface in prepared {
         connections.extend(shadings.iter().map(|shading| vpl::connect_surface(shading, surface, g_bound)));
     }
+    RunConnections { connections, samplers }
+}
+
+fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
+    let mut rays = 0;
+    // Every connection first, so each vertex knows its unoccluded total before it spends
+    // visibility rays.
+    let RunConnections { connections, mut samplers } = connect_run(scene, run, vpls, prepared, g_bound, ctx);
     let mut unoccluded = vec![0.0f32; run.len()];
-    for (k, c) in connections.iter().enumerate() {
-        if let Some(c) = c {
-            unoccluded[k % run.len()] += c.value.max_element();
+    for row in connections.chunks_exact(run.len()) {
+        for (u, c) in unoccluded.iter_mut().zip(row) {
+            if let Some(c) = c {
+                *u += c.value.max_element();
+            }
         }
     }
     let threshold: Vec<f32> = unoccluded.iter().map(|u| ctx.dial.shadow_roulette * u).collect();
 
     let mut total = vec![Vec3::ZERO; run.len()];
-    let first_surface = vpls.primaries.len() * run.len();
-    for (k, c) in connections.iter().enumerate() {
-        let Some(c) = c else { continue };
-        let i = k % run.len();
+    for (j, row) in connections.chunks_exact(run.len()).enumerate() {
         // Point, spot, sun and world samples keep their rays: their connections are exact
         // (a sun's sixteen are equal), so roulette would only trade clean shadows for noise.
         // A sample of an emitter's area is one of many estimates of the same area integral.
-        let exact = k < first_surface && !matches!(vpls.primaries[k / run.len()], PrimaryVpl::Surface { .. });
-        let weight = if exact { Some(1.0) } else { shadow_roulette(c.value.max_element(), threshold[i], &mut samplers[i]) };
-        let Some(weight) = weight else { continue };
-        rays += 1;
-        if c.visible(scene, &run[i]) {
-            total[i] += c.value * weight;
+        let exact = vpls.primaries.get(j).is_some_and(|p| !matches!(p, PrimaryVpl::Surface { .. }));
+        for (i, c) in row.iter().enumerate() {
+            let Some(c) = c else { continue };
+            let weight = if exact { Some(1.0) } else { shadow_roulette(c.value.max_element(), threshold[i], &mut samplers[i]) };
+            let Some(weight) = weight else { continue };
+            rays += 1;
+            if c.visible(scene, &run[i]) {
+                total[i] += c.value * weight;
+            }
         }
     }
     (total, rays)

@@ -74,15 +74,24 @@ pub struct VertexShading<'a> {
 impl VertexShading<'_> {
     /// `EyeVertex::diffuse_response`.
     pub fn response(&self, wi: Vec3) -> Vec3 {
-        let li = self.frame.to_local(wi);
-        if (li.z > 0.0) != (wi.dot(self.vertex.sp.ng) > 0.0) {
-            return Vec3::ZERO;
+        self.response_cos(wi).map_or(Vec3::ZERO, |(f, _)| f)
+    }
+
+    /// The response to light from unit `wi` and the cosine of `wi` to the shading normal;
+    /// None where it is zero. A direction-free BSDF needs only that cosine's sign, not the
+    /// local frame: the gathering loop's most frequent case.
+    #[inline]
+    pub fn response_cos(&self, wi: Vec3) -> Option<(Vec3, f32)> {
+        let cos = wi.dot(self.vertex.sp.ns);
+        if (cos > 0.0) != (wi.dot(self.vertex.sp.ng) > 0.0) {
+            return None;
         }
-        match self.constant {
-            Some([same, other]) if li.z != 0.0 && self.wo.z != 0.0 => if (li.z > 0.0) == (self.wo.z > 0.0) { same } else { other },
-            Some(_) => Vec3::ZERO,
-            None => self.vertex.throughput * self.material.eval_filtered(self.wo, li, LayerFilter::Diffuse),
-        }
+        let f = match self.constant {
+            Some([same, other]) if cos != 0.0 && self.wo.z != 0.0 => if (cos > 0.0) == (self.wo.z > 0.0) { same } else { other },
+            Some(_) => return None,
+            None => self.vertex.throughput * self.material.eval_filtered(self.wo, self.frame.to_local(wi), LayerFilter::Diffuse),
+        };
+        (f.max_element() > 0.0).then_some((f, cos))
     }
 }
 

@@ -9,10 +9,11 @@
 //!   segments of that pass;
 //! - obvhs alone (`RawObvhs`: its traversal and its own triangle test) on the same segments.
 //!
-//! The segments are the ones gathering casts: from each eye vertex to each VPL that faces it
-//! and that it faces (geometric and shading cosines positive), pushed off both surfaces.
+//! The segments are exactly the visibility rays gathering casts with the shadow roulette off:
+//! one per connection of an eye vertex to a VPL (primary or surface) with a nonzero value,
+//! pushed off both surfaces.
 //! Each timing is the best of `repeats`.
-use super::dial::{culling_probes, gather_all};
+use super::dial::{connect_run, culling_probes, gather_all, GATHER_RUN};
 use super::{eye_paths, vpl, PassContext};
 use crate::accel::Ray;
 use crate::scene::Scene;
@@ -66,7 +67,7 @@ pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityB
     let (seconds, rays) = best_of(repeats, || gather_all(scene, &eye.vertices, &vpls, g_bound, ctx).1);
     (out.gather_seconds, out.gather_rays) = (seconds, rays);
 
-    let segments = segments(&eye.vertices, &vpls);
+    let segments = segments(scene, ctx, &eye.vertices, &vpls);
     out.segments = segments.len();
     let (seconds, dial_hits) = best_of(repeats, || segments.par_iter().map(|r| scene.accel.occluded(r) as u64).sum());
     out.dial_occlusion_seconds = seconds;
@@ -80,7 +81,7 @@ pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityB
 /// The segments [`run`] times (for tests).
 pub fn segments_of_pass(scene: &Scene, ctx: &PassContext) -> Vec<Ray> {
     let (eye, vpls) = setup(scene, ctx);
-    segments(&eye.vertices, &vpls)
+    segments(scene, ctx, &eye.vertices, &vpls)
 }
 
 /// A pass's eye vertices and culled VPLs, as `dial` makes them.
@@ -94,21 +95,17 @@ fn setup(scene: &Scene, ctx: &PassContext) -> (eye_paths::EyePaths, vpl::Vpls) {
     (eye, vpls)
 }
 
-fn segments(vertices: &[eye_paths::EyeVertex], vpls: &vpl::Vpls) -> Vec<Ray> {
-    let mut targets: Vec<(glam::Vec3, glam::Vec3, glam::Vec3)> = vpls.surface.iter().map(|v| (v.sp.p, v.sp.ng, v.sp.ns)).collect();
-    for p in &vpls.primaries {
-        if let vpl::PrimaryVpl::Surface { p, n, .. } = *p {
-            targets.push((p, n, n));
-        }
-    }
+/// Every visibility ray of the pass's connections: the rays gathering casts with the shadow
+/// roulette off, in its order.
+fn segments(scene: &Scene, ctx: &PassContext, vertices: &[eye_paths::EyeVertex], vpls: &vpl::Vpls) -> Vec<Ray> {
+    let prepared = vpl::prepare(scene, vpls);
+    let g_bound = vpl::geometry_bound(scene, ctx.dial.clamp_distance);
     vertices
-        .par_iter()
-        .flat_map_iter(|v| {
-            targets.iter().filter_map(move |&(p, ng, ns)| {
-                let d = p - v.sp.p;
-                let faces = d.dot(v.sp.ns) > 0.0 && d.dot(v.sp.ng) > 0.0 && d.dot(ns) < 0.0 && d.dot(ng) < 0.0;
-                faces.then(|| Scene::shadow_ray(&v.sp, p, ng))
-            })
+        .par_chunks(GATHER_RUN)
+        .flat_map_iter(|run| {
+            let connections = connect_run(scene, run, vpls, &prepared, g_bound, ctx).connections;
+            let n = run.len();
+            connections.into_iter().enumerate().filter_map(move |(k, c)| c.map(|c| c.shadow_ray(&run[k % n])))
         })
         .collect()
 }

@@ -244,6 +244,8 @@ pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance
 #[derive(Clone, Copy, Debug)]
 pub enum ShadowTarget {
     Point { p: Vec3, n: Vec3 },
+    /// A point already pushed off its surface (`PreparedVpl::shadow_end`).
+    End(Vec3),
     Direction(Vec3),
 }
 
@@ -256,9 +258,16 @@ pub struct Connection {
 
 impl Connection {
     pub fn visible(&self, scene: &Scene, v: &EyeVertex) -> bool {
+        !scene.accel.occluded(&self.shadow_ray(v))
+    }
+
+    /// The visibility ray from the eye vertex `v` (`Scene::shadow_ray`, `Scene::occluded_dir`).
+    #[inline]
+    pub fn shadow_ray(&self, v: &EyeVertex) -> Ray {
         match self.target {
-            ShadowTarget::Point { p, n } => !scene.occluded(&v.sp, p, n),
-            ShadowTarget::Direction(d) => !scene.occluded_dir(&v.sp, d),
+            ShadowTarget::Point { p, n } => Scene::shadow_ray(&v.sp, p, n),
+            ShadowTarget::End(p) => Scene::shadow_ray(&v.sp, p, Vec3::ZERO),
+            ShadowTarget::Direction(d) => Scene::shadow_ray_dir(&v.sp, d),
         }
     }
 }
@@ -286,11 +295,8 @@ pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Op
             if cos_light <= 0.0 || dist2 <= 0.0 {
                 return None;
             }
-            let f = shading.response(wi);
-            if f.max_element() <= 0.0 {
-                return None;
-            }
-            let g = wi.dot(v.sp.ns).abs() * cos_light / dist2;
+            let (f, cos) = shading.response_cos(wi)?;
+            let g = cos.abs() * cos_light / dist2;
             Some(Connection { value: f * radiance * (area_over_pdf * g), target: ShadowTarget::Point { p, n } })
         }
         PrimaryVpl::Point { p, radius, soft, intensity, spot, .. } => {
@@ -298,12 +304,12 @@ pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Op
             let dist2 = d.length_squared();
             let wi = d / dist2.sqrt();
             let mask = spot.map_or(1.0, |m| m.mask(-wi));
-            let f = shading.response(wi);
-            if mask <= 0.0 || f.max_element() <= 0.0 {
+            if mask <= 0.0 {
                 return None;
             }
+            let (f, cos) = shading.response_cos(wi)?;
             let falloff = if soft { dist2 + radius * radius } else { dist2 };
-            let g = wi.dot(v.sp.ns).abs() / falloff;
+            let g = cos.abs() / falloff;
             // Visibility to a point of the disc the light shows the vertex: soft shadows in
             // the mean over passes.
             let target = if radius > 0.0 {
@@ -318,11 +324,8 @@ pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Op
         // Only a photon source: its light reaches eye vertices as a surface VPL.
         PrimaryVpl::Reflected { .. } => None,
         PrimaryVpl::Directional { to_light, irradiance } => {
-            let f = shading.response(to_light);
-            if f.max_element() <= 0.0 {
-                return None;
-            }
-            Some(Connection { value: f * irradiance * to_light.dot(v.sp.ns).abs(), target: ShadowTarget::Direction(to_light) })
+            let (f, cos) = shading.response_cos(to_light)?;
+            Some(Connection { value: f * irradiance * cos.abs(), target: ShadowTarget::Direction(to_light) })
         }
     }
 }
@@ -333,13 +336,16 @@ pub fn prepare<'a>(scene: &'a Scene, vpls: &'a Vpls) -> Vec<PreparedVpl<'a>> {
 }
 
 /// A surface VPL ready to be gathered by many eye vertices: its material at its wavelength,
-/// its frame and, for a direction-independent BSDF, its response, worked out once per pass.
+/// its frame, the ends of its visibility rays and, for a direction-independent BSDF, its
+/// response, worked out once per pass.
 pub struct PreparedVpl<'a> {
     pub vpl: &'a SurfaceVpl,
     material: std::borrow::Cow<'a, Material>,
     frame: Frame,
     li: Vec3,
     constant: Option<[Vec3; 2]>,
+    /// The VPL's point pushed off its surface along +ng and -ng (`Scene::shadow_ray`'s end).
+    ends: [Vec3; 2],
 }
 
 impl<'a> PreparedVpl<'a> {
@@ -347,20 +353,37 @@ impl<'a> PreparedVpl<'a> {
         let material = spectral::at_wavelength(scene.material(&vpl.sp), &vpl.spectrum);
         let frame = Frame::from_normal(vpl.sp.ns);
         let constant = material.constant_diffuse();
-        PreparedVpl { vpl, li: frame.to_local(vpl.w_in), material, frame, constant }
+        let (p, n) = (vpl.sp.p, vpl.sp.ng);
+        let ends = [p + n * crate::scene::spawn_offset(p), p - n * crate::scene::spawn_offset(p)];
+        PreparedVpl { vpl, li: frame.to_local(vpl.w_in), material, frame, constant, ends }
     }
 
     /// The VPL's diffuse-layer BSDF for light leaving towards unit `wo` (world).
     pub fn response(&self, wo: Vec3) -> Vec3 {
-        let lo = self.frame.to_local(wo);
-        if (lo.z > 0.0) != (wo.dot(self.vpl.sp.ng) > 0.0) {
-            return Vec3::ZERO;
+        self.response_cos(wo).map_or(Vec3::ZERO, |(f, _)| f)
+    }
+
+    /// The response towards unit `wo` and the cosine of `wo` to the shading normal; None
+    /// where it is zero (see `VertexShading::response_cos`).
+    #[inline]
+    pub fn response_cos(&self, wo: Vec3) -> Option<(Vec3, f32)> {
+        let cos = wo.dot(self.vpl.sp.ns);
+        if (cos > 0.0) != (wo.dot(self.vpl.sp.ng) > 0.0) {
+            return None;
         }
-        match self.constant {
-            Some([same, other]) if lo.z != 0.0 && self.li.z != 0.0 => if (lo.z > 0.0) == (self.li.z > 0.0) { same } else { other },
-            Some(_) => Vec3::ZERO,
-            None => self.material.eval_filtered(lo, self.li, LayerFilter::Diffuse),
-        }
+        let f = match self.constant {
+            Some([same, other]) if cos != 0.0 && self.li.z != 0.0 => if (cos > 0.0) == (self.li.z > 0.0) { same } else { other },
+            Some(_) => return None,
+            None => self.material.eval_filtered(self.frame.to_local(wo), self.li, LayerFilter::Diffuse),
+        };
+        (f.max_element() > 0.0).then_some((f, cos))
+    }
+
+    /// Where a visibility ray heading along `d` towards the VPL ends: pushed off the side it
+    /// arrives from.
+    #[inline]
+    fn shadow_end(&self, d: Vec3) -> Vec3 {
+        self.ends[(d.dot(self.vpl.sp.ng) > 0.0) as usize]
     }
 }
 
@@ -372,6 +395,7 @@ pub fn illuminate_surface(scene: &Scene, shading: &VertexShading, prepared: &Pre
 }
 
 /// [`illuminate_surface`] before its visibility ray.
+#[inline]
 pub fn connect_surface(shading: &VertexShading, prepared: &PreparedVpl, g_bound: f32) -> Option<Connection> {
     let v = shading.vertex;
     let vpl = prepared.vpl;
@@ -381,16 +405,10 @@ pub fn connect_surface(shading: &VertexShading, prepared: &PreparedVpl, g_bound:
         return None;
     }
     let wi = d / dist2.sqrt();
-    let f_x = shading.response(wi);
-    if f_x.max_element() <= 0.0 {
-        return None;
-    }
-    let f_y = prepared.response(-wi);
-    if f_y.max_element() <= 0.0 {
-        return None;
-    }
-    let g = (wi.dot(v.sp.ns).abs() * wi.dot(vpl.sp.ns).abs() / dist2).min(g_bound);
-    Some(Connection { value: f_x * f_y * vpl.flux * g, target: ShadowTarget::Point { p: vpl.sp.p, n: vpl.sp.ng } })
+    let (f_x, cos_x) = shading.response_cos(wi)?;
+    let (f_y, cos_y) = prepared.response_cos(-wi)?;
+    let g = (cos_x.abs() * cos_y.abs() / dist2).min(g_bound);
+    Some(Connection { value: f_x * f_y * vpl.flux * g, target: ShadowTarget::End(prepared.shadow_end(d)) })
 }
 
 /// The VPL's diffuse-layer BSDF for light leaving towards unit `wo` (world).
