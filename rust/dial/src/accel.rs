@@ -123,6 +123,12 @@ impl ShearedRay {
     }
 }
 
+/// The last blocker found by [`Accel::occluded_cached`] (a BVH slot).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ShadowCache {
+    blocker: Option<u32>,
+}
+
 /// The triangle BVH. An empty scene has no BVH and every ray misses.
 pub struct Accel {
     bvh: Option<CwBvh>,
@@ -234,6 +240,32 @@ impl Accel {
         let sheared = ShearedRay::new(ray);
         !bvh.ray_traverse_miss(Self::bvh_ray(ray), |_r, slot| sheared.intersect(&self.tris[slot], ray.tmax).map_or(f32::INFINITY, |h| h.0))
     }
+
+    /// [`Accel::occluded`] that first tests the triangle that blocked the cache's last ray
+    /// (Haines' shadow cache), and remembers the blocker it finds. Rays that share an end and
+    /// start near each other, as a run of eye vertices gathering one VPL, are often blocked
+    /// by the same triangle, which then costs one triangle test instead of a traversal.
+    pub fn occluded_cached(&self, ray: &Ray, cache: &mut ShadowCache) -> bool {
+        let Some(bvh) = self.bvh.as_ref() else { return false };
+        let sheared = ShearedRay::new(ray);
+        if let Some(slot) = cache.blocker {
+            if sheared.intersect(&self.tris[slot as usize], ray.tmax).is_some() {
+                return true;
+            }
+        }
+        let mut blocker = None;
+        let missed = bvh.ray_traverse_miss(Self::bvh_ray(ray), |_r, slot| match sheared.intersect(&self.tris[slot], ray.tmax) {
+            Some(h) => {
+                blocker = Some(slot as u32);
+                h.0
+            }
+            None => f32::INFINITY,
+        });
+        if blocker.is_some() {
+            cache.blocker = blocker;
+        }
+        !missed
+    }
 }
 
 #[cfg(test)]
@@ -279,6 +311,32 @@ mod tests {
         assert!((d - 2.0).abs() < 1e-6 && (b1 - 0.25).abs() < 1e-6 && (b2 - 0.5).abs() < 1e-6);
         let back = Ray::new(Vec3::new(0.25, 0.5, -2.0), Vec3::new(0.0, 0.0, 1.0));
         assert!(intersect_triangle(&back, &t).is_some(), "triangles are hit from both sides");
+    }
+
+    #[test]
+    fn the_shadow_cache_never_changes_an_answer() {
+        // Segments to one shared end from nearby starts, as a gathering run casts them, with
+        // one cache for all: its cached blocker must neither hide a miss nor invent a hit.
+        let mut s = Sampler::new(9, 0, Purpose::Pixel, 0);
+        let mut rnd = || Vec3::new(s.next_f32(), s.next_f32(), s.next_f32());
+        let tris: Vec<TriangleVerts> = (0..400)
+            .map(|_| {
+                let c = rnd() * 4.0 - 2.0;
+                TriangleVerts { p0: c, p1: c + (rnd() - 0.5) * 0.8, p2: c + (rnd() - 0.5) * 0.8 }
+            })
+            .collect();
+        let accel = Accel::build(tris);
+        let end = Vec3::new(0.0, 3.0, 0.0);
+        let mut cache = ShadowCache::default();
+        let (mut hits, mut total) = (0, 0);
+        for k in 0..4000 {
+            let start = Vec3::new(-2.0, -3.0, -2.0) + rnd() * 4.0 * if k % 2 == 0 { 1.0 } else { 0.1 };
+            let ray = Ray { origin: start, dir: end - start, tmin: 0.0, tmax: 1.0 };
+            let expected = accel.occluded(&ray);
+            assert_eq!(accel.occluded_cached(&ray, &mut cache), expected, "segment {k}");
+            (hits, total) = (hits + expected as u32, total + 1);
+        }
+        assert!(hits > total / 10 && hits < total * 9 / 10, "{hits} of {total} blocked: not a test of both answers");
     }
 
     #[test]

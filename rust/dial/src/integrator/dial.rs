@@ -20,6 +20,7 @@
 //! visibility rays of connections worth less than 0.2 of a vertex's unoccluded light, except
 //! those to point, spot, sun and world light; on the Cornell box at 128² it cut the time of
 //! 64 passes from 2.00 to 0.89 s for relMSE 6.3e-3 -> 8.1e-3, bench/clamp_sweep.py).
+use crate::accel::ShadowCache;
 use super::caustic_histogram::{self, CausticSettings};
 use super::eye_paths::{self, EyeVertex};
 use super::vpl::{self, Connection, PreparedVpl, PrimaryVpl, Vpls};
@@ -256,12 +257,13 @@ fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Prepare
         // (a sun's sixteen are equal), so roulette would only trade clean shadows for noise.
         // A sample of an emitter's area is one of many estimates of the same area integral.
         let exact = vpls.primaries.get(j).is_some_and(|p| !matches!(p, PrimaryVpl::Surface { .. }));
+        let mut cache = ShadowCache::default();
         for (i, c) in row.iter().enumerate() {
             let Some(c) = c else { continue };
             let weight = if exact { Some(1.0) } else { shadow_roulette(c.value.max_element(), threshold[i], &mut samplers[i]) };
             let Some(weight) = weight else { continue };
             rays += 1;
-            if c.visible(scene, &run[i]) {
+            if c.visible_cached(scene, &run[i], &mut cache) {
                 total[i] += c.value * weight;
             }
         }
