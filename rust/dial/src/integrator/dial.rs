@@ -20,10 +20,10 @@
 //! visibility rays of connections worth less than 0.2 of a vertex's unoccluded light, except
 //! those to point, spot, sun and world light; on the Cornell box at 128² it cut the time of
 //! 64 passes from 2.00 to 0.89 s for relMSE 6.3e-3 -> 8.1e-3, bench/clamp_sweep.py).
-use crate::accel::ShadowCache;
 use super::caustic_histogram::{self, CausticSettings};
 use super::eye_paths::{self, EyeVertex};
-use super::vpl::{self, Connection, PreparedVpl, PrimaryVpl, Vpls};
+use super::gathering::gather_all;
+use super::vpl::{self, PreparedVpl, PrimaryVpl, Vpls};
 use super::{PassContext, PassOutput, PassStats, Technique};
 use crate::material::LayerFilter;
 use crate::math::rng::Purpose;
@@ -196,97 +196,6 @@ pub(super) fn culling_probes(vertices: &[EyeVertex], ctx: &PassContext, count: u
             (v != u32::MAX).then(|| vertices[v as usize])
         })
         .collect()
-}
-
-/// Every eye vertex gathers from every VPL (primary and stored), in parallel, deterministic.
-/// Vertices are taken in runs of GATHER_RUN neighbouring pixels and each VPL is gathered by
-/// the whole run before the next: consecutive visibility rays then share an end and nearly
-/// share a start, and walk the same BVH nodes while they are in cache. Each vertex keeps its
-/// own random stream and order of sums, so the result is the same as vertex by vertex.
-pub(super) fn gather_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
-    let prepared = vpl::prepare(scene, vpls);
-    let runs: Vec<(Vec<Vec3>, u64)> = vertices.par_chunks(GATHER_RUN).map(|run| gather_run(scene, run, vpls, &prepared, g_bound, ctx)).collect();
-    let rays = runs.iter().map(|r| r.1).sum();
-    (runs.into_iter().flat_map(|r| r.0).collect(), rays)
-}
-
-/// Eye vertices gathered together (see `gather_all`).
-pub(super) const GATHER_RUN: usize = 64;
-
-/// A run's connections to every VPL before their visibility rays, VPL-major
-/// (`connections[j * run + i]`), with each vertex's random stream where it stands after them.
-pub(super) struct RunConnections {
-    pub connections: Vec<Option<Connection>>,
-    samplers: Vec<Sampler>,
-}
-
-pub(super) fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext) -> RunConnections {
-    let shadings: Vec<_> = run.iter().map(|v| v.shading(scene)).collect();
-    let mut samplers: Vec<_> = run.iter().map(|v| gather_sampler(ctx, v)).collect();
-    let per_primary = 1.0 / vpls.paths.max(1) as f32;
-    let mut connections: Vec<Option<Connection>> = Vec::with_capacity(run.len() * (vpls.primaries.len() + prepared.len()));
-    for primary in &vpls.primaries {
-        for (shading, s) in shadings.iter().zip(&mut samplers) {
-            connections.push(vpl::connect_primary(shading, primary, s.next_2d()).map(|c| Connection { value: c.value * per_primary, ..c }));
-        }
-    }
-    for surface in prepared {
-        connections.extend(shadings.iter().map(|shading| vpl::connect_surface(shading, surface, g_bound)));
-    }
-    RunConnections { connections, samplers }
-}
-
-fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
-    let mut rays = 0;
-    // Every connection first, so each vertex knows its unoccluded total before it spends
-    // visibility rays.
-    let RunConnections { connections, mut samplers } = connect_run(scene, run, vpls, prepared, g_bound, ctx);
-    let mut unoccluded = vec![0.0f32; run.len()];
-    for row in connections.chunks_exact(run.len()) {
-        for (u, c) in unoccluded.iter_mut().zip(row) {
-            if let Some(c) = c {
-                *u += c.value.max_element();
-            }
-        }
-    }
-    let threshold: Vec<f32> = unoccluded.iter().map(|u| ctx.dial.shadow_roulette * u).collect();
-
-    let mut total = vec![Vec3::ZERO; run.len()];
-    for (j, row) in connections.chunks_exact(run.len()).enumerate() {
-        // Point, spot, sun and world samples keep their rays: their connections are exact
-        // (a sun's sixteen are equal), so roulette would only trade clean shadows for noise.
-        // A sample of an emitter's area is one of many estimates of the same area integral.
-        let exact = vpls.primaries.get(j).is_some_and(|p| !matches!(p, PrimaryVpl::Surface { .. }));
-        let mut cache = ShadowCache::default();
-        for (i, c) in row.iter().enumerate() {
-            let Some(c) = c else { continue };
-            let weight = if exact { Some(1.0) } else { shadow_roulette(c.value.max_element(), threshold[i], &mut samplers[i]) };
-            let Some(weight) = weight else { continue };
-            rays += 1;
-            if c.visible_cached(scene, &run[i], &mut cache) {
-                total[i] += c.value * weight;
-            }
-        }
-    }
-    (total, rays)
-}
-
-/// Russian roulette on a visibility ray: a connection worth less than `threshold` (a share
-/// of the vertex's unoccluded total) casts its ray with probability value/threshold and is
-/// weighted by the inverse. Unbiased; per pass it adds at most `shadow_roulette` × the
-/// square of the vertex's total to its variance (Σ c²/p ≤ threshold · Σ c), and it saves the
-/// rays of the many VPLs that light a vertex only faintly. Returns the weight, or None.
-fn shadow_roulette(value: f32, threshold: f32, s: &mut Sampler) -> Option<f32> {
-    if value >= threshold {
-        return Some(1.0);
-    }
-    let p = value / threshold;
-    (s.next_f32() < p).then(|| 1.0 / p)
-}
-
-/// The random stream of a vertex's gathering (stream 1 of `per_vertex`).
-fn gather_sampler(ctx: &PassContext, v: &EyeVertex) -> Sampler {
-    Sampler::new(ctx.seed, ctx.pass, Purpose::Culling, 1 << 40 | v.pixel as u64)
 }
 
 /// Runs `f` for every vertex in parallel with a random stream keyed by (`stream`, pixel), so

@@ -77,6 +77,13 @@ impl VertexShading<'_> {
         self.response_cos(wi).map_or(Vec3::ZERO, |(f, _)| f)
     }
 
+    /// For a direction-free BSDF, its response to light from the shading normal's side and
+    /// from below (both zero when `wo` grazes); None when it depends on direction.
+    pub fn constant_by_side(&self) -> Option<[Vec3; 2]> {
+        let [same, other] = self.constant?;
+        Some(if self.wo.z > 0.0 { [same, other] } else if self.wo.z < 0.0 { [other, same] } else { [Vec3::ZERO; 2] })
+    }
+
     /// The response to light from unit `wi` and the cosine of `wi` to the shading normal;
     /// None where it is zero. A direction-free BSDF needs only that cosine's sign, not the
     /// local frame: the gathering loop's most frequent case.

@@ -2,6 +2,7 @@
 pub mod dial;
 pub mod caustic_histogram;
 pub mod eye_paths;
+pub mod gathering;
 pub mod path;
 pub mod projection_map;
 pub mod ray_differential;

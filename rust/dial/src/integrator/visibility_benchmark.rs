@@ -13,7 +13,8 @@
 //! one per connection of an eye vertex to a VPL (primary or surface) with a nonzero value,
 //! pushed off both surfaces.
 //! Each timing is the best of `repeats`.
-use super::dial::{connect_run, culling_probes, gather_all, GATHER_RUN};
+use super::dial::culling_probes;
+use super::gathering::{connect_run, gather_all, GATHER_RUN};
 use super::{eye_paths, vpl, PassContext};
 use crate::accel::Ray;
 use crate::scene::Scene;
@@ -102,11 +103,7 @@ fn segments(scene: &Scene, ctx: &PassContext, vertices: &[eye_paths::EyeVertex],
     let g_bound = vpl::geometry_bound(scene, ctx.dial.clamp_distance);
     vertices
         .par_chunks(GATHER_RUN)
-        .flat_map_iter(|run| {
-            let connections = connect_run(scene, run, vpls, &prepared, g_bound, ctx).connections;
-            let n = run.len();
-            connections.into_iter().enumerate().filter_map(move |(k, c)| c.map(|c| c.shadow_ray(&run[k % n])))
-        })
+        .flat_map_iter(|run| connect_run(scene, run, vpls, &prepared, g_bound, ctx).rays(run, &prepared).collect::<Vec<_>>())
         .collect()
 }
 

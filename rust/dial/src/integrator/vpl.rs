@@ -384,10 +384,17 @@ impl<'a> PreparedVpl<'a> {
         (f.max_element() > 0.0).then_some((f, cos))
     }
 
+    /// For a direction-free BSDF, its response towards the shading normal's side and below
+    /// (both zero when the light arrived grazing); None when it depends on direction.
+    pub fn constant_by_side(&self) -> Option<[Vec3; 2]> {
+        let [same, other] = self.constant?;
+        Some(if self.li.z > 0.0 { [same, other] } else if self.li.z < 0.0 { [other, same] } else { [Vec3::ZERO; 2] })
+    }
+
     /// Where a visibility ray heading along `d` towards the VPL ends: pushed off the side it
     /// arrives from.
     #[inline]
-    fn shadow_end(&self, d: Vec3) -> Vec3 {
+    pub fn shadow_end(&self, d: Vec3) -> Vec3 {
         self.ends[(d.dot(self.vpl.sp.ng) > 0.0) as usize]
     }
 }

@@ -1,0 +1,269 @@
+//! Gathering (the evaluation of Section 5.1): every stored eye vertex takes the light of every
+//! VPL of the pass, primary and surface, with one visibility ray each, in parallel and
+//! deterministic.
+//!
+//! Vertices are taken in runs of `GATHER_RUN` neighbouring pixels and each VPL is gathered by
+//! the whole run before the next: consecutive visibility rays then share an end and nearly
+//! share a start, walk the same BVH nodes while they are in cache, and are often blocked by
+//! the same triangle (the shadow cache). Each vertex keeps its own random stream and order of
+//! sums, so the result is the same as vertex by vertex.
+//!
+//! A run first works out all its connections (their value if nothing is in between), so each
+//! vertex knows its unoccluded total before it spends rays on the shadow roulette
+//! (`DialSettings::shadow_roulette`). Connections to surface VPLs are the bulk of the work;
+//! where the eye vertex's and the VPL's diffuse BSDFs do not depend on direction (every
+//! Lambertian material), they are computed across the run's vertices at once in arrays, a
+//! loop the compiler vectorises, and otherwise one by one with `vpl::connect_surface`.
+use super::eye_paths::{EyeVertex, VertexShading};
+use super::vpl::{self, Connection, PreparedVpl, PrimaryVpl, ShadowTarget, Vpls};
+use super::PassContext;
+use crate::accel::{Ray, ShadowCache};
+use crate::math::rng::Purpose;
+use crate::math::Sampler;
+use crate::scene::Scene;
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+/// Eye vertices gathered together.
+pub const GATHER_RUN: usize = 64;
+
+/// The light of every VPL at every eye vertex (in vertex order) and the visibility rays cast.
+pub fn gather_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
+    let prepared = vpl::prepare(scene, vpls);
+    let (tiled, order) = in_tiles(vertices, ctx.width);
+    let runs: Vec<(Vec<Vec3>, u64)> = tiled.par_chunks(GATHER_RUN).map(|run| gather_run(scene, run, vpls, &prepared, g_bound, ctx)).collect();
+    let rays = runs.iter().map(|r| r.1).sum();
+    let mut out = vec![Vec3::ZERO; vertices.len()];
+    for (value, &k) in runs.into_iter().flat_map(|r| r.0).zip(&order) {
+        out[k as usize] = value;
+    }
+    (out, rays)
+}
+
+/// The vertices reordered by 8×8 pixel tiles (a run of 64 is then a square patch of the
+/// image, not a strip of a scanline: nearer starts for its rays), and where each came from.
+pub fn in_tiles(vertices: &[EyeVertex], width: u32) -> (Vec<EyeVertex>, Vec<u32>) {
+    let tile = |v: &EyeVertex| {
+        let (x, y) = (v.pixel % width.max(1), v.pixel / width.max(1));
+        ((y / 8) * width.div_ceil(8) + x / 8, v.pixel)
+    };
+    let mut order: Vec<u32> = (0..vertices.len() as u32).collect();
+    order.sort_unstable_by_key(|&k| tile(&vertices[k as usize]));
+    (order.iter().map(|&k| vertices[k as usize]).collect(), order)
+}
+
+/// A run's connections before their visibility rays, each set VPL-major (`[j * run + i]` for
+/// VPL j and vertex i), with each vertex's random stream where it stands after them.
+pub struct RunConnections {
+    /// To the primary VPLs (their shadow rays vary: a sphere light's is aimed at a random
+    /// point of its disc).
+    pub primaries: Vec<Option<Connection>>,
+    /// The values of the connections to the surface VPLs, zero for none; their shadow rays
+    /// are `surface_ray`'s.
+    pub surface: Vec<Vec3>,
+    samplers: Vec<Sampler>,
+}
+
+impl RunConnections {
+    /// Every visibility ray of the run's connections, in the order gathering casts them.
+    pub fn rays<'a>(&'a self, run: &'a [EyeVertex], prepared: &'a [PreparedVpl]) -> impl Iterator<Item = Ray> + 'a {
+        let n = run.len();
+        let primary = self.primaries.iter().enumerate().filter_map(move |(k, c)| c.map(|c| c.shadow_ray(&run[k % n])));
+        let surface = self.surface.iter().enumerate().filter(|(_, v)| **v != Vec3::ZERO).map(move |(k, _)| surface_ray(&run[k % n], &prepared[k / n]));
+        primary.chain(surface)
+    }
+}
+
+pub fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext) -> RunConnections {
+    let shadings: Vec<_> = run.iter().map(|v| v.shading(scene)).collect();
+    let mut samplers: Vec<_> = run.iter().map(|v| gather_sampler(ctx, v)).collect();
+    let per_primary = 1.0 / vpls.paths.max(1) as f32;
+    let receivers = ConstantReceivers::new(&shadings);
+    let mut values: Values = [[0.0; GATHER_RUN]; 3];
+    let mut primaries = Vec::with_capacity(run.len() * vpls.primaries.len());
+    for primary in &vpls.primaries {
+        match *primary {
+            PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
+                let light = radiance * (area_over_pdf * per_primary);
+                receivers.constant_values(p, n, n, [light, if two_sided { light } else { Vec3::ZERO }], f32::INFINITY, &mut values);
+                let target = ShadowTarget::Point { p, n };
+                primaries.extend((0..run.len()).map(|i| {
+                    let value = Vec3::new(values[0][i], values[1][i], values[2][i]);
+                    (value != Vec3::ZERO).then_some(Connection { value, target })
+                }));
+                for &i in &receivers.general {
+                    let k = primaries.len() - run.len() + i;
+                    primaries[k] = vpl::connect_primary(&shadings[i], primary, Vec2::ZERO).map(|c| Connection { value: c.value * per_primary, ..c });
+                }
+            }
+            _ => {
+                for (shading, s) in shadings.iter().zip(&mut samplers) {
+                    // Only a sphere light's disc needs the random point.
+                    let u = if matches!(primary, PrimaryVpl::Point { radius, .. } if *radius > 0.0) { s.next_2d() } else { Vec2::ZERO };
+                    primaries.push(vpl::connect_primary(shading, primary, u).map(|c| Connection { value: c.value * per_primary, ..c }));
+                }
+            }
+        }
+    }
+    let mut surface = Vec::with_capacity(run.len() * prepared.len());
+    for vpl in prepared {
+        receivers.connect(&shadings, vpl, g_bound, &mut values, &mut surface);
+    }
+    RunConnections { primaries, surface, samplers }
+}
+
+/// The visibility ray from `v` to a surface VPL.
+fn surface_ray(v: &EyeVertex, vpl: &PreparedVpl) -> Ray {
+    Scene::shadow_ray(&v.sp, vpl.shadow_end(vpl.vpl.sp.p - v.sp.p), Vec3::ZERO)
+}
+
+fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
+    let n = run.len();
+    let RunConnections { primaries, surface, mut samplers } = connect_run(scene, run, vpls, prepared, g_bound, ctx);
+    let mut unoccluded = vec![0.0f32; n];
+    let values = primaries.iter().map(|c| c.map_or(Vec3::ZERO, |c| c.value)).chain(surface.iter().copied());
+    for (k, value) in values.enumerate() {
+        unoccluded[k % n] += value.max_element();
+    }
+    let threshold: Vec<f32> = unoccluded.iter().map(|u| ctx.dial.shadow_roulette * u).collect();
+
+    let mut rays = 0;
+    let mut total = vec![Vec3::ZERO; n];
+    for (row, primary) in primaries.chunks_exact(n).zip(&vpls.primaries) {
+        // Point, spot, sun and world samples keep their rays: their connections are exact
+        // (a sun's sixteen are equal), so roulette would only trade clean shadows for noise.
+        // A sample of an emitter's area is one of many estimates of the same area integral.
+        let exact = !matches!(primary, PrimaryVpl::Surface { .. });
+        let mut cache = ShadowCache::default();
+        for (i, c) in row.iter().enumerate() {
+            let Some(c) = c else { continue };
+            let weight = if exact { Some(1.0) } else { shadow_roulette(c.value.max_element(), threshold[i], &mut samplers[i]) };
+            let Some(weight) = weight else { continue };
+            rays += 1;
+            if !scene.accel.occluded_cached(&c.shadow_ray(&run[i]), &mut cache) {
+                total[i] += c.value * weight;
+            }
+        }
+    }
+    for (row, vpl) in surface.chunks_exact(n).zip(prepared) {
+        let mut cache = ShadowCache::default();
+        for (i, &value) in row.iter().enumerate() {
+            if value == Vec3::ZERO {
+                continue;
+            }
+            let Some(weight) = shadow_roulette(value.max_element(), threshold[i], &mut samplers[i]) else { continue };
+            rays += 1;
+            if !scene.accel.occluded_cached(&surface_ray(&run[i], vpl), &mut cache) {
+                total[i] += value * weight;
+            }
+        }
+    }
+    (total, rays)
+}
+
+/// Russian roulette on a visibility ray: a connection worth less than `threshold` (a share
+/// of the vertex's unoccluded total) casts its ray with probability value/threshold and is
+/// weighted by the inverse. Unbiased; per pass it adds at most `shadow_roulette` × the
+/// square of the vertex's total to its variance (Σ c²/p ≤ threshold · Σ c), and it saves the
+/// rays of the many VPLs that light a vertex only faintly. Returns the weight, or None.
+fn shadow_roulette(value: f32, threshold: f32, s: &mut Sampler) -> Option<f32> {
+    if value >= threshold {
+        return Some(1.0);
+    }
+    // u < value / threshold, without the division for the connections that lose.
+    (s.next_f32() * threshold < value).then(|| threshold / value)
+}
+
+/// The random stream of a vertex's gathering (stream 1 of the per-vertex streams in dial.rs).
+fn gather_sampler(ctx: &PassContext, v: &EyeVertex) -> Sampler {
+    Sampler::new(ctx.seed, ctx.pass, Purpose::Culling, 1 << 40 | v.pixel as u64)
+}
+
+/// A run's eye vertices as arrays (x, y, z apart), for connections to surface VPLs when both
+/// ends have direction-free BSDFs: then only the signs of the two shading cosines pick the
+/// responses, and a connection is a few multiply-adds, a square root and selects.
+struct ConstantReceivers {
+    p: [[f32; GATHER_RUN]; 3],
+    ns: [[f32; GATHER_RUN]; 3],
+    ng: [[f32; GATHER_RUN]; 3],
+    /// Throughput × BSDF for light from the shading normal's side (`above`) and from below.
+    above: [[f32; GATHER_RUN]; 3],
+    below: [[f32; GATHER_RUN]; 3],
+    /// Vertices whose BSDF depends on direction (computed by `vpl::connect_surface`).
+    general: Vec<usize>,
+}
+
+impl ConstantReceivers {
+    fn new(shadings: &[VertexShading]) -> ConstantReceivers {
+        let zero = [[0.0; GATHER_RUN]; 3];
+        let mut r = ConstantReceivers { p: zero, ns: zero, ng: zero, above: zero, below: zero, general: Vec::new() };
+        for (i, shading) in shadings.iter().enumerate() {
+            let sp = &shading.vertex.sp;
+            for a in 0..3 {
+                (r.p[a][i], r.ns[a][i], r.ng[a][i]) = (sp.p[a], sp.ns[a], sp.ng[a]);
+            }
+            match shading.constant_by_side() {
+                Some([above, below]) => {
+                    for a in 0..3 {
+                        (r.above[a][i], r.below[a][i]) = (above[a], below[a]);
+                    }
+                }
+                None => r.general.push(i),
+            }
+        }
+        r
+    }
+
+    /// Appends the run's connection values to `vpl` (zero for none) to `out`.
+    fn connect(&self, shadings: &[VertexShading], vpl: &PreparedVpl, g_bound: f32, values: &mut Values, out: &mut Vec<Vec3>) {
+        let n = shadings.len();
+        let start = out.len();
+        match vpl.constant_by_side() {
+            Some(sides) => {
+                let flux = vpl.vpl.flux;
+                self.constant_values(vpl.vpl.sp.p, vpl.vpl.sp.ns, vpl.vpl.sp.ng, sides.map(|f| f * flux), g_bound, values);
+                out.extend((0..n).map(|i| Vec3::new(values[0][i], values[1][i], values[2][i])));
+                for &i in &self.general {
+                    out[start + i] = value_of(vpl::connect_surface(&shadings[i], vpl, g_bound));
+                }
+            }
+            None => out.extend(shadings.iter().map(|s| value_of(vpl::connect_surface(s, vpl, g_bound)))),
+        }
+    }
+
+    /// The connections of every vertex to a point light source at `q` with normals `qns`,
+    /// `qng`, whose light towards its shading normal's side and below is `sides` (a surface
+    /// VPL: BSDF × flux; an emitter sample: radiance × area / pdf), geometry term bounded by
+    /// `g_bound`: `vpl::connect_surface` and `vpl::connect_primary` for a whole run. Zero where
+    /// there is no connection, and for the vertices in `general` (the caller's to fill).
+    fn constant_values(&self, q: Vec3, qns: Vec3, qng: Vec3, sides: [Vec3; 2], g_bound: f32, out: &mut Values) {
+        let light = [0, 1, 2].map(|a| [sides[0][a], sides[1][a]]);
+        for i in 0..GATHER_RUN {
+            let (dx, dy, dz) = (q.x - self.p[0][i], q.y - self.p[1][i], q.z - self.p[2][i]);
+            let dist2 = dx * dx + dy * dy + dz * dz;
+            let inv = 1.0 / dist2.sqrt();
+            // Shading cosines at the vertex (towards the VPL) and at the VPL (towards the
+            // vertex), and the geometric sides they must agree with.
+            let cos_x = (dx * self.ns[0][i] + dy * self.ns[1][i] + dz * self.ns[2][i]) * inv;
+            let side_x = dx * self.ng[0][i] + dy * self.ng[1][i] + dz * self.ng[2][i];
+            let cos_y = -(dx * qns.x + dy * qns.y + dz * qns.z) * inv;
+            let side_y = -(dx * qng.x + dy * qng.y + dz * qng.z);
+            // `&`, not `&&`: no branches, so the loop vectorises.
+            let ok = (dist2 > 0.0) & ((cos_x > 0.0) == (side_x > 0.0)) & (cos_x != 0.0) & ((cos_y > 0.0) == (side_y > 0.0)) & (cos_y != 0.0);
+            let g = ((cos_x * cos_y).abs() / dist2).min(g_bound);
+            let g = if ok { g } else { 0.0 };
+            for a in 0..3 {
+                let f_x = if cos_x > 0.0 { self.above[a][i] } else { self.below[a][i] };
+                let f_y = if cos_y > 0.0 { light[a][0] } else { light[a][1] };
+                out[a][i] = f_x * f_y * g;
+            }
+        }
+    }
+}
+
+/// Connection values of a run, x, y and z apart.
+type Values = [[f32; GATHER_RUN]; 3];
+
+fn value_of(c: Option<Connection>) -> Vec3 {
+    c.map_or(Vec3::ZERO, |c| c.value)
+}

@@ -1,0 +1,69 @@
+//! Gathering computes its connections to Lambertian surface VPLs in arrays across a run of
+//! eye vertices (integrator/gathering.rs); those must be the connections `vpl::connect_surface`
+//! (and `vpl::connect_primary` for emitter samples) compute one by one, on Lambertian scenes and where direction-dependent diffuse BSDFs send
+//! some vertices and VPLs down the general path.
+mod common;
+use common::*;
+use dial::integrator::dial::DialSettings;
+use dial::integrator::gathering::{connect_run, GATHER_RUN};
+use dial::integrator::{eye_paths, vpl, PassContext};
+use dial::Scene;
+use glam::Vec3;
+
+fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32) {
+    let ctx = PassContext { width: 32, height: 32, seed: 5, pass: 2, max_bounces: 8, dial: DialSettings::default() };
+    let eye = eye_paths::trace(scene, &ctx);
+    let vpls = vpl::generate(scene, ctx.seed, ctx.pass, 32, ctx.max_bounces);
+    let prepared = vpl::prepare(scene, &vpls);
+    assert!(eye.vertices.len() > 200 && prepared.len() > 5, "{} vertices, {} VPLs", eye.vertices.len(), prepared.len());
+    // A wide clamp (0.3 of the radius), so some pairs of a 32² pass fall inside it.
+    let g_bound = vpl::geometry_bound(scene, 0.3);
+    let (mut lit, mut clamped) = (0, 0);
+    for run in eye.vertices.chunks(GATHER_RUN) {
+        let connections = connect_run(scene, run, &vpls, &prepared, g_bound, &ctx);
+        // Emitter samples (the box's light is an emissive quad: all primaries are surface samples).
+        for (j, p) in vpls.primaries.iter().enumerate() {
+            for (i, v) in run.iter().enumerate() {
+                let got = connections.primaries[j * run.len() + i].map_or(Vec3::ZERO, |c| c.value);
+                let expected = vpl::connect_primary(&v.shading(scene), p, glam::Vec2::ZERO).map_or(Vec3::ZERO, |c| c.value / vpls.paths as f32);
+                assert!((got - expected).abs().max_element() <= 1e-5 * expected.abs().max_element(), "vertex {i}, primary {j}: {got} vs {expected}");
+                lit += (expected != Vec3::ZERO) as u32;
+            }
+        }
+        for (j, p) in prepared.iter().enumerate() {
+            for (i, v) in run.iter().enumerate() {
+                let got = connections.surface[j * run.len() + i];
+                let expected = vpl::connect_surface(&v.shading(scene), p, g_bound).map_or(Vec3::ZERO, |c| c.value);
+                // The two differ in the order of operations only (d·n/|d| against (d/|d|)·n).
+                let tolerance = 1e-5 * expected.abs().max_element();
+                assert!((got - expected).abs().max_element() <= tolerance, "vertex {i}, VPL {j}: {got} vs {expected}");
+                lit += (expected != Vec3::ZERO) as u32;
+                let g = (p.vpl.sp.p - v.sp.p).length_squared().recip();
+                clamped += (expected != Vec3::ZERO && g > g_bound) as u32;
+            }
+        }
+    }
+    (lit, clamped)
+}
+
+#[test]
+fn the_arrays_compute_what_connect_surface_does_in_a_lambertian_box() {
+    let mut b = cornell_box();
+    let white = b.material(lambert("block", 0.7, 0.0));
+    b.quad(Vec3::new(0.3, 0.3, 0.5), Vec3::new(0.3, 0.0, 0.0), Vec3::new(0.0, 0.0, 0.5), white);
+    let (lit, clamped) = assert_arrays_match_connect_surface(&Scene::build(b.build(cornell_camera())).unwrap());
+    // Both kinds were compared: lit pairs, and pairs whose geometry term the clamp bounds.
+    assert!(lit > 10_000 && clamped > 0, "{lit} lit pairs, {clamped} clamped");
+}
+
+#[test]
+fn direction_dependent_diffuse_bsdfs_take_the_general_path_and_agree() {
+    // A κ = 0.1 reflect layer is diffuse in the paper's partition but not Lambertian.
+    let mut b = cornell_box();
+    let rough = b.material(layered("rough", vec![reflect(0.1, Vec3::new(0.6, 0.6, 0.5))], Vec3::ZERO));
+    b.sphere(Vec3::new(0.2, 0.2, 0.5), 0.5, 2, rough);
+    let scene = Scene::build(b.build(cornell_camera())).unwrap();
+    assert!(scene.materials.iter().any(|m| m.constant_diffuse().is_none()));
+    let (lit, _) = assert_arrays_match_connect_surface(&scene);
+    assert!(lit > 10_000, "{lit} lit pairs");
+}
