@@ -5,6 +5,7 @@ code that wants pixels without a RenderEngine (``render_scene`` / ``render_scene
 """
 
 import sys
+import threading
 import time
 import traceback
 from dataclasses import dataclass, field, replace
@@ -158,6 +159,32 @@ def build_core_scene(data, specular_threshold=0.2):
     )
 
 
+def build_core_scene_stoppable(data, specular_threshold=0.2, should_stop=None):
+    """build_core_scene on a helper thread (the core releases the GIL while it builds the BVH),
+    asking ``should_stop()`` every POLL_SECONDS: on True it returns None at once and leaves
+    the build to finish and be dropped in the background, so Esc during the BVH build of a
+    large scene does not wait for it. Errors of the build are raised here."""
+    if should_stop is None:
+        return build_core_scene(data, specular_threshold)
+    outcome = {}
+
+    def build():
+        try:
+            outcome["scene"] = build_core_scene(data, specular_threshold)
+        except BaseException as error:  # re-raised on the caller's thread
+            outcome["error"] = error
+
+    worker = threading.Thread(target=build, name="dial-scene-build", daemon=True)
+    worker.start()
+    while worker.is_alive():
+        worker.join(POLL_SECONDS)
+        if worker.is_alive() and should_stop():
+            return None
+    if "error" in outcome:
+        raise outcome["error"]
+    return outcome["scene"]
+
+
 def _stat(stats, key, default=0):
     value = stats.get(key, default)
     return default if value is None else value
@@ -246,12 +273,21 @@ def render_scene(
         if on_warning is not None:
             on_warning(message)
 
-    data = sync.sync_depsgraph(depsgraph)
+    def cancelled_before_the_first_pass():
+        return RenderOutcome(image=np.zeros((height, width, 3), dtype=np.float32), warnings=warnings, cancelled=True,
+                             view_layer=depsgraph.view_layer.name)
+
+    try:
+        data = sync.sync_depsgraph(depsgraph, should_stop)
+    except sync.SyncCancelled:
+        return cancelled_before_the_first_pass()
     for message in data.warnings:
         warn(message)
     can_be_stopped = should_stop is not None and not bpy.app.background
     settings = resolve_halt_condition(settings, can_be_stopped, warn)
-    core_scene = build_core_scene(data, settings.specular_threshold)
+    core_scene = build_core_scene_stoppable(data, settings.specular_threshold, should_stop)
+    if core_scene is None:
+        return cancelled_before_the_first_pass()
     techniques = {}
     rgba, stats, cancelled = run_session(
         core_scene, width, height, settings, on_progress, on_image, should_stop, techniques=techniques

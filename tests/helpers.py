@@ -203,8 +203,8 @@ def export_through_render(scene, width=4, height=4):
     captured = []
     original = sync.sync_depsgraph
 
-    def capture(depsgraph):
-        data = original(depsgraph)
+    def capture(depsgraph, should_stop=None):
+        data = original(depsgraph, should_stop)
         captured.append(data)
         return data
 

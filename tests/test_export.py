@@ -381,15 +381,15 @@ def test_spot_light_size_blend_and_axes(clean_scene):
                              spot_size=math.radians(40.0), spot_blend=0.3, shadow_soft_size=0.1)
     spot.rotation_euler = (0.0, math.radians(90.0), 0.0)  # -Z turned to -X
     spot.scale = (2.0, 1.0, 1.0)
-    lights, _ = _light_dicts()
+    lights, warnings = _light_dicts()
     result = lights[(0.0, 0.0, 4.0)]
     assert result["type"] == "spot"
     assert result["spot_size"] == pytest.approx(math.radians(40.0))
     assert result["spot_blend"] == pytest.approx(0.3)
     assert result["direction"] == pytest.approx((-1.0, 0.0, 0.0), abs=1e-6)
-    assert result["axis_u"] == pytest.approx((0.0, 0.0, -1.0), abs=1e-6)  # object X after the rotation
-    assert result["axis_v"] == pytest.approx((0.0, 1.0, 0.0), abs=1e-6)
-    assert (result["scale_u"], result["scale_v"]) == pytest.approx((2.0, 1.0))
+    # Round cones only: the core takes no cone axes, and a stretched cone is reported.
+    assert "axis_u" not in result and "scale_u" not in result
+    assert any("non-uniformly scaled spot cone (scale 2 x 1)" in w for w in warnings), list(warnings)
     assert result["power"] == pytest.approx((50.0, 50.0, 50.0))  # energy as if the cone did not limit it
 
 

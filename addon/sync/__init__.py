@@ -6,13 +6,13 @@
 
 import numpy as np
 
-from .camera import SyncError, sync_camera
+from .camera import SyncCancelled, SyncError, sync_camera
 from .light import sync_lights
 from .material import MaterialTable, default_material_dict
 from .mesh import sync_geometry
 from .world import sync_world
 
-__all__ = ["SceneData", "SyncError", "SyncWarnings", "sync_depsgraph"]
+__all__ = ["SceneData", "SyncCancelled", "SyncError", "SyncWarnings", "sync_depsgraph"]
 
 
 class SyncWarnings:
@@ -84,12 +84,13 @@ class SceneData:
         )
 
 
-def sync_depsgraph(depsgraph):
-    """Read the evaluated scene of ``depsgraph``. Raises SyncError when it cannot be rendered."""
+def sync_depsgraph(depsgraph, should_stop=None):
+    """Read the evaluated scene of ``depsgraph``. Raises SyncError when it cannot be rendered,
+    SyncCancelled when ``should_stop()`` turns True during the export."""
     warnings = SyncWarnings()
     camera = sync_camera(depsgraph, warnings)
     material_table = MaterialTable(warnings)
-    geometry = sync_geometry(depsgraph, material_table, warnings)
+    geometry = sync_geometry(depsgraph, material_table, warnings, should_stop)
     lights = sync_lights(depsgraph, warnings)
     world = sync_world(depsgraph, warnings)
     materials = material_table.materials

@@ -7,6 +7,10 @@ class SyncError(Exception):
     """The scene cannot be rendered as it is (no camera, ...); the message is for the user."""
 
 
+class SyncCancelled(Exception):
+    """The user stopped the render (Esc) while the scene was being read."""
+
+
 def _orthonormal_camera_matrix(matrix_world):
     """Camera-to-world with the scale removed, as Cycles does (a mirroring scale still mirrors)."""
     m = np.array([list(row) for row in matrix_world], dtype=np.float64)

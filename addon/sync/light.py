@@ -65,14 +65,10 @@ def light_dict(obj, light, matrix_world, warnings):
             soft_falloff=bool(getattr(light, "use_soft_falloff", True)),
         )
         if kind == 'SPOT':
-            result.update(
-                spot_size=float(light.spot_size),
-                spot_blend=float(light.spot_blend),
-                axis_u=axis_u,
-                axis_v=axis_v,
-                scale_u=scale_u,
-                scale_v=scale_v,
-            )
+            result.update(spot_size=float(light.spot_size), spot_blend=float(light.spot_blend))
+            if not math.isclose(scale_u, scale_v, rel_tol=1e-3):
+                warnings.add(f"Light '{obj.name}': a non-uniformly scaled spot cone (scale {scale_u:g} x {scale_v:g}) "
+                             f"is not supported; rendered as a round cone")
         area = _emitting_area(light, 0.0, 0.0)
     elif kind == 'SUN':
         result.update(type="sun", angle=float(light.angle))
@@ -92,8 +88,11 @@ def light_dict(obj, light, matrix_world, warnings):
             axis_v=axis_v,
             size_u=size_u,
             size_v=size_v,
-            spread=float(getattr(light, "spread", math.pi)),
         )
+        spread = float(getattr(light, "spread", math.pi))
+        if spread < math.pi - 1e-3:
+            warnings.add(f"Light '{obj.name}': area light spread ({math.degrees(spread):.0f}°) is not supported; "
+                         f"it emits into the whole hemisphere")
         area = _emitting_area(light, size_u, size_v)
     else:
         warnings.add(f"Light '{obj.name}': light type {kind} is not supported; skipped")

@@ -8,6 +8,8 @@ geometric normal (from the winding) still agrees with the shading normals.
 
 import numpy as np
 
+from .camera import SyncCancelled
+
 # Object types whose evaluated form can be turned into a mesh with to_mesh().
 MESH_LIKE_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 
@@ -150,14 +152,20 @@ def _iter_mesh_instances(depsgraph):
         yield obj, matrix
 
 
-def sync_geometry(depsgraph, material_table, warnings):
-    """Read all triangles of the depsgraph into one ``Geometry``."""
+def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
+    """Read all triangles of the depsgraph into one ``Geometry``.
+
+    ``should_stop()`` is asked before each object; when it answers True, SyncCancelled is
+    raised, so Esc during the export of a large scene ends it there.
+    """
     cache = {}
     pos_parts, tri_parts, nrm_parts, mat_parts = [], [], [], []
     vertex_offset = 0
     object_count = 0
 
     for obj, matrix in _iter_mesh_instances(depsgraph):
+        if should_stop is not None and should_stop():
+            raise SyncCancelled()
         data = obj.data
         key = (obj.as_pointer(), data.as_pointer() if data is not None else 0)
         if key not in cache:

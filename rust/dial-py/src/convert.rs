@@ -40,24 +40,49 @@ fn check_shape(shape: &[usize], name: &str, inner: &[usize]) -> PyResult<()> {
     Err(InvalidSceneError::new_err(format!("{name} must have shape ({}), got {shape:?}", want.join(", "))))
 }
 
+/// A dict read field by field. It remembers the keys it was asked for, so that
+/// `no_unknown_keys` can report a key nothing read (a misspelt field is an error, not a
+/// silently ignored setting).
 pub struct Fields<'a, 'py> {
     dict: &'a Bound<'py, PyDict>,
     what: String,
+    read: std::cell::RefCell<Vec<String>>,
 }
 
 impl<'a, 'py> Fields<'a, 'py> {
     pub fn new(obj: &'a Bound<'py, PyAny>, what: impl Into<String>) -> PyResult<Fields<'a, 'py>> {
         let what = what.into();
         let dict = obj.cast::<PyDict>().map_err(|_| InvalidSceneError::new_err(format!("{what} must be a dict")))?;
-        Ok(Fields { dict, what })
+        Ok(Fields { dict, what, read: Default::default() })
+    }
+
+    fn note(&self, key: &str) {
+        let mut read = self.read.borrow_mut();
+        if !read.iter().any(|k| k == key) {
+            read.push(key.to_string());
+        }
+    }
+
+    /// An error naming the first key of the dict that none of the reads asked for.
+    pub fn no_unknown_keys(&self) -> PyResult<()> {
+        let read = self.read.borrow();
+        for key in self.dict.keys() {
+            let key = key.str()?.to_string();
+            if !read.iter().any(|k| *k == key) {
+                return Err(InvalidSceneError::new_err(format!("{} has an unknown key '{key}' (it takes: {})", self.what, read.join(", "))));
+            }
+        }
+        Ok(())
     }
 
     pub fn get<T: FromPyObjectOwned<'py>>(&self, key: &str) -> PyResult<T> {
+        self.note(key);
         let v = self.dict.get_item(key)?.ok_or_else(|| InvalidSceneError::new_err(format!("{} has no '{key}'", self.what)))?;
         v.extract::<T>().map_err(|e| { let e: PyErr = e.into(); InvalidSceneError::new_err(format!("{}['{key}']: {e}", self.what)) })
     }
 
     pub fn get_or<T: FromPyObjectOwned<'py>>(&self, key: &str, default: T) -> PyResult<T> {
+        self.note(key);
         match self.dict.get_item(key)? {
             Some(v) if !v.is_none() => v.extract::<T>().map_err(|e| { let e: PyErr = e.into(); InvalidSceneError::new_err(format!("{}['{key}']: {e}", self.what)) }),
             _ => Ok(default),
@@ -65,6 +90,7 @@ impl<'a, 'py> Fields<'a, 'py> {
     }
 
     pub fn item(&self, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.note(key);
         Ok(self.dict.get_item(key)?.filter(|v| !v.is_none()))
     }
 

@@ -87,9 +87,12 @@ fn material(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<Material> {
                 layers.push(layer(&l, &format!("{} layer {li}", cf.what()))?);
             }
             components.push(Component { weight: cf.finite("weight", Some(1.0))?, layers });
+            cf.no_unknown_keys()?;
         }
     }
     let dispersion = f.finite("dispersion", Some(0.0))?;
+    f.item("name")?;
+    f.no_unknown_keys()?;
     Ok(Material { name, components, emission, dispersion, specular_threshold: dial::material::SPECULAR_THRESHOLD })
 }
 
@@ -100,14 +103,16 @@ fn layer(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Layer> {
         "transmit" => LayerKind::Transmit,
         other => return Err(InvalidSceneError::new_err(format!("{what}: kind '{other}' is neither 'reflect' nor 'transmit'"))),
     };
-    Ok(Layer {
+    let layer = Layer {
         kind,
         kappa: f.finite("kappa", None)?,
         color: f.vec3("color")?,
         ior: f.finite("ior", Some(1.5))?,
         weight: f.finite("weight", Some(1.0))?,
         fresnel: f.get_or("fresnel", false)?,
-    })
+    };
+    f.no_unknown_keys()?;
+    Ok(layer)
 }
 
 fn light(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<LightDesc> {
@@ -137,14 +142,16 @@ fn light(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<LightDesc> {
         other => return Err(InvalidSceneError::new_err(format!("lights[{index}]: unknown light type '{other}'"))),
     };
     let axis = |k: &str, d: Vec3| -> PyResult<Vec3> { if f.item(k)?.is_some() { f.vec3(k) } else { Ok(d) } };
-    Ok(LightDesc {
+    let light = LightDesc {
         shape,
         power: f.vec3("power")?,
         position: axis("position", Vec3::ZERO)?,
         direction: axis("direction", Vec3::NEG_Z)?,
         axis_u: axis("axis_u", Vec3::X)?,
         axis_v: axis("axis_v", Vec3::Y)?,
-    })
+    };
+    f.no_unknown_keys()?;
+    Ok(light)
 }
 
 fn camera_desc(obj: &Bound<'_, PyAny>) -> PyResult<CameraDesc> {
@@ -172,16 +179,18 @@ fn camera_desc(obj: &Bound<'_, PyAny>) -> PyResult<CameraDesc> {
         None => None,
         Some(dof) => {
             let g = Fields::new(&dof, "camera['dof']")?;
-            Some(ApertureDesc {
+            let aperture = ApertureDesc {
                 focus_distance: g.finite("focus_distance", None)?,
                 fstop: g.finite("fstop", None)?,
                 blades: g.get_or("blades", 0u32)?,
                 rotation: g.finite("rotation", Some(0.0))?,
                 ratio: g.finite("ratio", Some(1.0))?,
-            })
+            };
+            g.no_unknown_keys()?;
+            Some(aperture)
         }
     };
-    Ok(CameraDesc {
+    let camera = CameraDesc {
         projection,
         camera_to_world,
         lens: f.finite("lens", Some(d.lens))?,
@@ -194,5 +203,7 @@ fn camera_desc(obj: &Bound<'_, PyAny>) -> PyResult<CameraDesc> {
         clip_end: f.finite("clip_end", Some(d.clip_end))?,
         pixel_aspect: Vec2::new(pa.0, pa.1),
         aperture,
-    })
+    };
+    f.no_unknown_keys()?;
+    Ok(camera)
 }

@@ -19,7 +19,7 @@ impl Session {
     #[new]
     #[pyo3(signature = (scene, width, height, integrator="dial", seed=0, max_passes=64, time_limit=0.0, threads=0, max_bounces=12,
                         vpl_paths=16, photons=100_000, clamp_distance=0.1, bias_compensation=false, culling=true,
-                        projection_maps=true, indirect_caustic_depth=0, technique_passes=false, noise_target=0.0, shadow_roulette=0.2))]
+                        projection_maps=true, indirect_caustic_depth=0, technique_passes=false, noise_target=0.0, shadow_roulette=0.2, _panic_at_pass=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         scene: &Scene,
@@ -41,6 +41,7 @@ impl Session {
         technique_passes: bool,
         noise_target: f64,
         shadow_roulette: f32,
+        _panic_at_pass: Option<u32>,
     ) -> PyResult<Session> {
         let dial = DialSettings { vpl_paths, photons, clamp_distance, bias_compensation, culling, projection_maps, indirect_caustic_depth, shadow_roulette, ..DialSettings::default() };
         let settings = RenderSettings {
@@ -52,6 +53,7 @@ impl Session {
             dial,
             technique_passes,
             noise_target,
+            panic_at_pass: _panic_at_pass,
             ..RenderSettings::new(width, height, IntegratorKind::parse(integrator).map_err(to_py_err)?)
         };
         Ok(Session { inner: dial::Session::new(scene.inner.clone(), settings).map_err(to_py_err)? })
@@ -131,6 +133,15 @@ impl Session {
         d.set_item("noise", s.noise)?;
         Ok(d)
     }
+}
+
+/// Peak bytes of a render of this size besides the scene (`RenderSettings::memory_estimate`);
+/// a Session refuses one that exceeds the memory available.
+#[pyfunction]
+#[pyo3(signature = (width, height, integrator="dial", technique_passes=false))]
+pub fn memory_estimate(width: u32, height: u32, integrator: &str, technique_passes: bool) -> PyResult<u64> {
+    let settings = RenderSettings { technique_passes, ..RenderSettings::new(width, height, IntegratorKind::parse(integrator).map_err(to_py_err)?) };
+    Ok(settings.memory_estimate())
 }
 
 /// Which optional techniques ran at all ("model only what the scene requires").
