@@ -1,13 +1,18 @@
 //! Glossy reflection (0 < κ < 1): half vectors drawn from a normalised Blinn-Phong
 //! distribution D(h) = (n+1)/(2π) cos^n θh, n = 1024κ + 1, and `wo` reflected about them.
 //!
-//! The BSDF is *defined* from the sampler, f = colour · pdf(wi) / |cos θi|, so a sample's
-//! weight f·|cos θi|/pdf is exactly the colour whenever `wi` stays above the horizon (and
-//! the sample is lost otherwise). That makes the lobe energy conserving by construction
-//! (albedo = colour × P(wi above the horizon)) and sample/eval/pdf consistent by
-//! construction. It is not reciprocal (f(wo,wi) ≠ f(wi,wo) because of the 1/|cos θi|);
-//! the paper does not need reciprocity since each path-space partition is sampled from
-//! one end only.
+//! The BSDF is *defined* from the sampler, f = colour · pdf(wi) / max(|cos θi|, |cos θo|).
+//! The reflection pdf D(h) cos θh / (4 |wo·h|) is symmetric in wo and wi (|wo·h| = |wi·h|), so
+//! f is reciprocal, and the max bounds what it reflects from either side: ∫ f |cos θ| dω ≤
+//! colour · ∫ pdf dω ≤ colour, for light arriving from any direction, grazing included. A
+//! sample's weight f·|cos θi|/pdf is colour · |cos θi| / max(|cos θi|, |cos θo|): the colour
+//! unless the sampled direction is nearer the horizon than `wo`.
+//! Glossy transmission (glossy_transmission.rs) is defined the same way; its pdf is not
+//! symmetric (the refraction Jacobian), so from the denser side it passes up to η² of the
+//! light, the solid-angle compression of radiance that Dial, like Cycles, does not undo.
+//! (With 1/|cos θi| alone, as before issue 5, the eye side's weight was exactly the colour
+//! but light arriving at cos θ = 0.1 on a κ = 1e-6 lobe was reflected 2.5 times over:
+//! `material::tests::glossy_lobes_reflect_at_most_the_light_they_receive`.)
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
 

@@ -43,13 +43,13 @@ impl Lobe {
 
     /// BSDF per unit colour and pdf; both directions on the lobe's side convention.
     fn eval_pdf(self, wo: Vec3, wi: Vec3) -> (f32, f32) {
-        // The glossy lobes define f = pdf / |cos θi| per unit colour (see `blinn_phong`).
-        let from_pdf = |pdf: f32| if pdf > 0.0 { (pdf / wi.z.abs(), pdf) } else { (0.0, 0.0) };
+        // The glossy lobes define f from their pdf per unit colour (see `blinn_phong`).
+        let from_pdf = |pdf: f32, cos: f32| if pdf > 0.0 { (pdf / cos, pdf) } else { (0.0, 0.0) };
         match self {
             Lobe::Diffuse => lambert::eval_pdf(wi.z),
             Lobe::Translucent => lambert::eval_pdf(-wi.z),
-            Lobe::Glossy { exponent } => from_pdf(blinn_phong::reflection_pdf(wo, wi, exponent)),
-            Lobe::GlossyTransmission { exponent, eta } => from_pdf(glossy_transmission::pdf(wo, wi, exponent, eta)),
+            Lobe::Glossy { exponent } => from_pdf(blinn_phong::reflection_pdf(wo, wi, exponent), wi.z.abs().max(wo.z.abs())),
+            Lobe::GlossyTransmission { exponent, eta } => from_pdf(glossy_transmission::pdf(wo, wi, exponent, eta), wi.z.abs().max(wo.z.abs())),
             Lobe::Mirror | Lobe::Refraction { .. } => (0.0, 0.0),
         }
     }
@@ -201,8 +201,9 @@ impl Layer {
             return Some(LayerSample { wi, weight: self.albedo(), pdf: 1.0, delta: true });
         }
         // Re-derived from (wo, wi) rather than from the sampled half vector, so it is
-        // bit-for-bit what `pdf` returns for this direction.
-        let (_, pdf) = lobe.eval_pdf(local_wo, local_wi);
-        (pdf > 0.0 && pdf.is_finite()).then_some(LayerSample { wi, weight: self.albedo(), pdf, delta: false })
+        // bit-for-bit what `pdf` returns for this direction, and the weight is f·|cos|/pdf.
+        let (f, pdf) = lobe.eval_pdf(local_wo, local_wi);
+        let weight = self.albedo() * (f * local_wi.z.abs() / pdf).min(1.0);
+        (pdf > 0.0 && pdf.is_finite()).then_some(LayerSample { wi, weight, pdf, delta: false })
     }
 }

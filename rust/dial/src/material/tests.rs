@@ -269,6 +269,15 @@ fn all_layers() -> Vec<Layer> {
     lobe_layers(&[0.0, 0.1, 0.5, 0.9, 1.0])
 }
 
+/// A layer sample's weight is its colour, except a glossy lobe's towards a direction nearer
+/// the horizon than `wo` (f = pdf / max of the two cosines, see `blinn_phong`): then
+/// colour × |cos θi| / |cos θo|.
+fn carries_its_colour(l: &Layer, wo: Vec3, s: &LayerSample) -> bool {
+    let glossy = !s.delta && l.clamped_kappa() > 0.0;
+    let expected = if glossy { l.albedo() * (s.wi.z.abs() / wo.z.abs()).min(1.0) } else { l.albedo() };
+    (s.weight - expected).abs().max_element() <= 1e-5 * l.albedo().max_element()
+}
+
 fn close(a: f32, b: f32, rel: f32) -> bool {
     (a - b).abs() <= rel * a.abs().max(b.abs()) + 1e-12
 }
@@ -280,7 +289,7 @@ fn samples_agree_with_eval_and_pdf() {
         for l in all_layers() {
             for _ in 0..500 {
                 let Some(s) = l.sample(wo, rng.next_2d()) else { continue };
-                assert!(s.weight == l.albedo(), "{l:?}: a layer sample's weight is its colour");
+                assert!(carries_its_colour(&l, wo, &s), "{l:?} wo={wo} wi={}: weight {} for colour {}", s.wi, s.weight, l.albedo());
                 if s.delta {
                     assert_eq!(l.pdf(wo, s.wi), 0.0);
                     continue;
@@ -623,4 +632,202 @@ fn constant_diffuse_is_the_filtered_bsdf_wherever_it_claims_to_be() {
     assert!(coated.constant_diffuse().is_none(), "a Fresnel coat makes the diffuse part depend on wo");
     let glossy = material("glossy", vec![(1.0, vec![base(LayerKind::Reflect, 0.1, Vec3::ONE, 1.5, 1.0)])]);
     assert!(glossy.constant_diffuse().is_none());
+}
+
+// ---------------------------------------------------------------------------------------
+// Extremes (issue 5): κ at the ends and on either side of the specular threshold, indices
+// of refraction from matched to 3, and directions down to cos θ = 1e-7 on both sides.
+
+/// The largest f32 below 1: the sharpest lobe that is not yet a delta.
+const KAPPA_BELOW_ONE: f32 = 0.999_999_94;
+const EDGE_KAPPAS: [f32; 8] = [0.0, 1e-6, 0.199, 0.2, 0.201, 0.999_999, KAPPA_BELOW_ONE, 1.0];
+const EDGE_IORS: [f32; 4] = [1.0, 1.0001, 1.5, 3.0];
+/// cos θo: normal, oblique, grazing to 1e-7 from the front and the back, and from inside:
+/// beyond the critical angle of 1.5 and 3 (sin θ = 0.87 and 0.71 > 1/1.5), just past that of
+/// 1.5 (cos θc = 0.745) and just short of it (leaving at sin θt = 0.992).
+const EDGE_COSINES: [f32; 11] = [1.0, 0.707, 1e-3, 1e-7, -1e-7, -1e-3, -0.5, -0.707, -0.74, -0.75, -1.0];
+
+fn at_cosine(cos: f32, phi_deg: f32) -> Vec3 {
+    let sin = (1.0 - cos * cos).max(0.0).sqrt();
+    let (sp, cp) = phi_deg.to_radians().sin_cos();
+    Vec3::new(sin * cp, sin * sp, cos)
+}
+
+fn edge_layers() -> Vec<Layer> {
+    let mut out = Vec::new();
+    for kind in [LayerKind::Reflect, LayerKind::Transmit] {
+        for kappa in EDGE_KAPPAS {
+            for ior in EDGE_IORS {
+                for fresnel in [false, true] {
+                    out.push(Layer { kind, kappa, color: Vec3::ONE, ior, weight: 1.0, fresnel });
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Every layer at the edge values, alone: samples are unit, finite, carry the colour, and
+/// `eval_pdf` gives back the sample's pdf exactly and its weight through f·|cos|/pdf.
+#[test]
+fn edge_kappas_iors_and_grazing_directions_give_finite_consistent_layer_samples() {
+    let mut rng = Sampler::new(21, 0, Purpose::Pixel, 0);
+    // The ends of the unit square: u = 0 puts the half vector on the horizon (ln 0 = -∞).
+    let corners = [Vec2::ZERO, Vec2::new(0.0, 0.5), Vec2::splat(0.999_999_94), Vec2::new(0.999_999_94, 0.0)];
+    let mut non_delta = 0;
+    for l in edge_layers() {
+        for cos in EDGE_COSINES {
+            let wo = at_cosine(cos, 30.0);
+            for k in 0..400 {
+                let u = if k < corners.len() { corners[k] } else { rng.next_2d() };
+                let Some(s) = l.sample(wo, u) else { continue };
+                assert!(s.wi.is_finite() && (s.wi.length() - 1.0).abs() < 1e-4, "{l:?} cos {cos}: wi {}", s.wi);
+                assert!(carries_its_colour(&l, wo, &s), "{l:?} cos {cos} wi {}: weight {} for colour {}", s.wi, s.weight, l.albedo());
+                if s.delta {
+                    assert_eq!(l.pdf(wo, s.wi), 0.0);
+                    continue;
+                }
+                non_delta += 1;
+                let (f, pdf) = l.eval_pdf(wo, s.wi);
+                assert!(s.pdf.is_finite() && s.pdf > 0.0 && f.is_finite() && f.min_element() >= 0.0, "{l:?} cos {cos} wi {}: f {f} pdf {pdf} sample pdf {}", s.wi, s.pdf);
+                // `Layer::sample` re-derives its pdf from (wo, wi) through the same code.
+                assert_eq!(pdf, s.pdf, "{l:?} cos {cos} wi {}", s.wi);
+                let w = f * s.wi.z.abs() / pdf;
+                assert!((w - s.weight).abs().max_element() <= 1e-3, "{l:?} cos {cos} wi {}: f·cos/pdf {w}", s.wi);
+            }
+            // Directions no sampler aims at: grazing on both sides, the mirror and the axis.
+            let mut wis: Vec<Vec3> = EDGE_COSINES.iter().map(|&c| at_cosine(c, 210.0)).collect();
+            wis.extend([mirror(wo), -wo, Vec3::Z, -Vec3::Z, at_cosine(1e-7, 30.0), at_cosine(-1e-7, 210.0)]);
+            for wi in wis {
+                let (f, pdf) = l.eval_pdf(wo, wi);
+                assert!(f.is_finite() && f.min_element() >= 0.0 && pdf.is_finite() && pdf >= 0.0, "{l:?} wo {wo} wi {wi}: {f} {pdf}");
+            }
+        }
+    }
+    assert!(non_delta > 100_000, "the glossy and diffuse lobes were sampled ({non_delta})");
+}
+
+/// The same edge values in materials: alone, as glass (a Fresnel reflect layer over a
+/// transmit layer of the same κ and ior) and as a coat over a diffuse base. Each sample's
+/// weight f·|cos θi|/pdf is finite and at most the colour (the balance heuristic over layers
+/// whose own f·|cos|/pdf is their colour); the directional albedo is at most 1.
+#[test]
+fn edge_materials_sample_finite_weights_and_albedo_at_most_one() {
+    let mut materials: Vec<Material> = edge_layers().into_iter().map(|l| material("edge layer", vec![(1.0, vec![l])])).collect();
+    for kappa in EDGE_KAPPAS {
+        for ior in EDGE_IORS {
+            materials.push(material("edge glass", vec![(1.0, vec![coat(kappa, ior, 1.0), layer(LayerKind::Transmit, kappa, ior)])]));
+            materials.push(material("edge coat", vec![(1.0, vec![coat(kappa, ior, 1.0), layer(LayerKind::Reflect, 0.0, ior)])]));
+        }
+    }
+    const N: usize = 4000;
+    let mut estimates = 0;
+    for (i, m) in materials.iter().enumerate() {
+        for (k, cos) in EDGE_COSINES.into_iter().enumerate() {
+            let wo = at_cosine(cos, -40.0);
+            let (mean, error) = albedo(
+                |rng| {
+                    let (u_layer, u_filter) = (rng.next_f32(), rng.next_2d());
+                    // The integrators' restricted samplers: the same bounds within a filter.
+                    for filter in [LayerFilter::Diffuse, LayerFilter::Specular] {
+                        if let Some(t) = m.sample_filtered(wo, u_layer, u_filter, filter) {
+                            assert!(t.wi.is_finite() && t.pdf.is_finite() && t.pdf > 0.0, "{m:?} {filter:?} cos {cos}: {t:?}");
+                            assert!(t.weight.is_finite() && t.weight.min_element() >= 0.0 && t.weight.max_element() <= 1.0 + 1e-4, "{m:?} {filter:?} cos {cos}: {t:?}");
+                        }
+                    }
+                    let s = m.sample(wo, u_layer, rng.next_2d())?;
+                    assert!(s.wi.is_finite() && s.pdf.is_finite() && s.pdf > 0.0, "{m:?} cos {cos}: {s:?}");
+                    assert!(s.weight.is_finite() && s.weight.min_element() >= 0.0 && s.weight.max_element() <= 1.0 + 1e-4, "{m:?} cos {cos}: {s:?}");
+                    if !s.delta {
+                        let (f, pdf) = m.eval_pdf_filtered(wo, s.wi, LayerFilter::All);
+                        assert!(f.is_finite() && f.min_element() >= 0.0 && close(pdf, s.pdf, 1e-5), "{m:?} cos {cos}: {s:?} vs f {f} pdf {pdf}");
+                        // The light paths' weight (vpl::scatter_particle): f the other way round.
+                        let adjoint = m.eval(s.wi, wo) * s.wi.z.abs() / s.pdf;
+                        assert!(adjoint.is_finite() && adjoint.min_element() >= 0.0, "{m:?} cos {cos}: adjoint weight {adjoint}");
+                    }
+                    Some(s.weight)
+                },
+                N,
+                (i * 100 + k) as u64,
+            );
+            estimates += 1;
+            // 5 standard errors: a one-sided false alarm of 3e-7 per estimate, 1e-3 over the
+            // ~2000 of them; weights are at most 1, so only a bug can push the mean above.
+            assert!((mean - 5.0 * error).max_element() <= 1.0 + 1e-5, "{m:?} cos {cos}: albedo {mean} ± {error}");
+        }
+    }
+    assert!(estimates > 1500);
+}
+
+/// κ = 1 is the delta mirror, so the largest Blinn-Phong exponent of a glossy lobe is that of
+/// the largest f32 below 1: 1024.99994, which rounds to 1025 in f32. At it the lobe's peak
+/// density (n+1)/2π ≈ 163 stays far from overflow, cos^n underflows to 0 (not NaN) away from
+/// the peak, and at cos θo = 1e-7 the BSDF pdf/|cos θi| ≈ 4e15 is still finite and exactly
+/// the closed form.
+#[test]
+fn the_sharpest_glossy_lobe_is_finite_at_normal_and_grazing_incidence() {
+    let n = blinn_phong_exponent(KAPPA_BELOW_ONE);
+    assert!(n == 1025.0 && blinn_phong_exponent(0.999_999) < n, "{n}");
+    let l = layer(LayerKind::Reflect, KAPPA_BELOW_ONE, 1.5);
+    assert!(!l.is_delta() && layer(LayerKind::Reflect, 1.0, 1.5).is_delta());
+    let peak = (n + 1.0) / (2.0 * std::f32::consts::PI);
+    // Normal incidence into the mirror direction: h = z, pdf = D(z) / (4 wo·h).
+    assert!(close(l.pdf(Vec3::Z, Vec3::Z), peak / 4.0, 1e-5));
+    // Grazing: wo + mirror(wo) is along z exactly, so h = z and wo·h = cos θo.
+    let wo = at_cosine(1e-7, 0.0);
+    let (f, pdf) = l.eval_pdf(wo, mirror(wo));
+    assert!(close(pdf, peak / (4.0 * wo.z), 1e-4), "{pdf}");
+    assert!(f.is_finite() && close(f.x, pdf / wo.z, 1e-4), "{f}");
+    // Half vectors 0.2 and 1.2 rad off the pole: cos^n ≈ 1e-9, and 0 by underflow.
+    for (theta, positive) in [(0.2f32, true), (1.2, false)] {
+        let wi = crate::math::reflect(Vec3::Z, Vec3::new(theta.sin(), 0.0, theta.cos()));
+        let (f, pdf) = l.eval_pdf(Vec3::Z, wi);
+        assert!(f.is_finite() && pdf.is_finite() && f.min_element() >= 0.0 && (pdf > 0.0) == positive, "θh {theta}: {f} {pdf}");
+    }
+    // The same exponent refracted, into and out of glass of index 1.5 and 3.
+    for ior in [1.5f32, 3.0] {
+        let t = layer(LayerKind::Transmit, KAPPA_BELOW_ONE, ior);
+        for wo in [Vec3::Z, at_cosine(1e-7, 0.0), at_cosine(-0.3, 0.0), at_cosine(-1e-7, 0.0)] {
+            let axis = refraction_axis(wo, ior);
+            let (f, pdf) = t.eval_pdf(wo, axis);
+            assert!(f.is_finite() && pdf.is_finite() && f.min_element() >= 0.0 && pdf >= 0.0, "ior {ior} wo {wo}: {f} {pdf}");
+        }
+        // Straight through at normal incidence: h = z, so the density is the lobe's peak
+        // times the Walter Jacobian η²|wi·h| / (wo·h + η wi·h)² = η² / (1 - η)².
+        let (_, pdf) = t.eval_pdf(Vec3::Z, -Vec3::Z);
+        assert!(close(pdf, peak * ior * ior / (1.0 - ior).powi(2), 1e-4), "ior {ior}: {pdf}");
+    }
+}
+
+/// Energy conservation for light arriving from a given direction: a lobe lit from ωi reflects
+/// the fraction ∫ f(ωo, ωi) |cos θo| dωo of it, which must not exceed 1. With the glossy lobes
+/// defined as f = colour · pdf / |cos θi| (before issue 5), this fraction was E[|cos θo|] /
+/// |cos θi| over the lobe: measured for reflection at cos θi = 0.1, 2.5 for κ = 1e-6, 1.3 for
+/// κ = 0.1, 1.05 for κ = 0.5, and 2.5e6 to 2.5e5 at cos θi = 1e-7; light paths (VPLs,
+/// photons) carry exactly that weight. Both lobes now divide by the larger cosine
+/// (blinn_phong.rs). Through a refracting surface the bound is η² (from the denser side),
+/// not 1: radiance is compressed by the solid-angle change, and Dial does not apply the 1/η²
+/// that would undo it (README, "Known differences"); Cycles does not either.
+#[test]
+fn glossy_lobes_reflect_at_most_the_light_they_receive() {
+    for kappa in [1e-6f32, 0.1, 0.199, 0.5, 0.999_999] {
+        for kind in [LayerKind::Reflect, LayerKind::Transmit] {
+            let m = material("glossy", vec![(1.0, vec![layer(kind, kappa, 1.5)])]);
+            for cos in [0.5f32, 0.1, 1e-3, 1e-7] {
+                let w_in = at_cosine(cos, 0.0);
+                // Sampled adjointly as the light paths do (vpl::scatter_particle).
+                let (mean, error) = albedo(
+                    |rng| {
+                        let u_layer = rng.next_f32();
+                        let s = m.sample(w_in, u_layer, rng.next_2d())?;
+                        Some(m.eval(s.wi, w_in) * s.wi.z.abs() / s.pdf)
+                    },
+                    20_000,
+                    7,
+                );
+                let bound = if kind == LayerKind::Transmit { 1.5f32 * 1.5 } else { 1.0 };
+                assert!((mean - 5.0 * error).max_element() <= bound + 1e-5, "{kind:?} κ {kappa} cos θi {cos}: reflects {mean} ± {error} of the light");
+            }
+        }
+    }
 }
