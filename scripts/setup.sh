@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Sets up everything Dial needs on a fresh machine, idempotently:
-#   .venv/ with bpy 5.0.1 (Blender as a Python module), numpy, pytest, maturin, and the
+#   .venv/ with bpy 5.0.1 (Blender as a Python module), numpy, pytest, hypothesis, maturin, and the
 #   benchmark's flip-evaluator and matplotlib;
 #   the Rust binding dial_core built in release mode into .venv;
 #   the add-on installed into .venv as the package `dial` (console script `dial`).
@@ -16,10 +16,11 @@ if [ ! -x .venv/bin/python ]; then
     "$PYTHON" -m venv .venv
 fi
 PIP=".venv/bin/python -m pip"
-if ! .venv/bin/python -c 'import bpy, numpy, pytest, maturin, flip_evaluator, matplotlib' 2>/dev/null; then
+if ! .venv/bin/python -c 'import bpy, numpy, pytest, maturin, flip_evaluator, matplotlib, hypothesis' 2>/dev/null; then
     $PIP install --quiet --upgrade pip
     # flip-evaluator and matplotlib are the benchmark's (bench/): FLIP error and its plots.
-    $PIP install --quiet "bpy==5.0.1" "numpy<2" "pytest>=7" "maturin>=1.5,<2" "flip-evaluator>=1.6,<2" "matplotlib>=3.8,<4"
+    # hypothesis: the binding's fuzz tests (tests/test_fuzz_api.py).
+    $PIP install --quiet "bpy==5.0.1" "numpy<2" "pytest>=7" "maturin>=1.5,<2" "flip-evaluator>=1.6,<2" "matplotlib>=3.8,<4" "hypothesis>=6.100,<7"
 fi
 
 # The binding, built in release mode (the renderer is far too slow unoptimised).

@@ -395,3 +395,16 @@ def test_the_batch_command_reports_a_damaged_blend_file(tmp_path, damage):
     assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
     assert f"dial: error: cannot open {path}" in proc.stderr, proc.stderr
     assert "Traceback" not in proc.stderr and not (tmp_path / "y.png").exists()
+
+
+@pytest.mark.parametrize("energy", [0.0, 1e-30])
+def test_a_light_of_zero_or_vanishing_power_changes_nothing(clean_scene, energy):
+    # Switching a lamp off by its energy is ordinary use: no warning, and the image is the one
+    # without it, to the bit: a lamp of zero power is left out, and one of 1e-30 W (against
+    # 500 W) is never the one a light sample picks, and adds nothing float32 can hold.
+    scene = helpers.lit_test_scene()
+    reference = helpers.render_outcome(scene, 16, 16, passes=2, seed=4).image
+    helpers.add_light("Dim", 'POINT', location=(1.0, 0.0, -1.0), energy=energy)
+    outcome = helpers.render_outcome(scene, 16, 16, passes=2, seed=4)
+    assert not outcome.warnings and np.isfinite(outcome.image).all()
+    np.testing.assert_array_equal(outcome.image, reference)

@@ -100,7 +100,17 @@ impl Camera {
         if !m.is_finite() || m.determinant().abs() < 1e-20 {
             return bad("the camera matrix is not finite or is singular");
         }
-        if !(desc.lens > 0.0 && desc.sensor_width > 0.0 && desc.sensor_height > 0.0 && desc.ortho_scale > 0.0) {
+        // As for the geometry and the lights: beyond it, offsets of points along the camera's
+        // rays (and ray origins pushed back for the BVH) overflow f32.
+        if m.w_axis.truncate().abs().max_element() > crate::scene::MAX_COORDINATE {
+            return Err(DialError::InvalidScene(format!(
+                "camera: its position {} lies beyond ±{:e} m, which Dial does not support",
+                m.w_axis.truncate(),
+                crate::scene::MAX_COORDINATE
+            )));
+        }
+        let sizes = [desc.lens, desc.sensor_width, desc.sensor_height, desc.ortho_scale];
+        if !sizes.iter().all(|s| *s > 0.0 && s.is_finite()) {
             return bad("lens, sensor size and ortho scale must be positive");
         }
         if !(desc.clip_start >= 0.0 && desc.clip_end > desc.clip_start) || !desc.shift.is_finite() {
@@ -110,9 +120,14 @@ impl Camera {
             return bad("pixel aspect must be positive");
         }
         // Blender allows a scaled camera object; directions come from the normalised axes.
-        let right = m.x_axis.truncate().normalize();
-        let up = m.y_axis.truncate().normalize();
-        let forward = -m.z_axis.truncate().normalize();
+        // The 4×4 determinant can be far from 0 with a zero (or overflowing) axis when the
+        // bottom row is not (0, 0, 0, 1): such axes do not normalise and are refused too.
+        let (Some(right), Some(up), Some(back)) =
+            (m.x_axis.truncate().try_normalize(), m.y_axis.truncate().try_normalize(), m.z_axis.truncate().try_normalize())
+        else {
+            return bad("the camera matrix is not finite or is singular");
+        };
+        let forward = -back;
         let lens_radius = match desc.aperture {
             Some(a) if desc.projection == Projection::Perspective && a.fstop > 0.0 && a.fstop.is_finite() => {
                 if !(a.focus_distance > 0.0 && a.focus_distance.is_finite() && a.ratio > 0.0) {
@@ -123,6 +138,26 @@ impl Camera {
             _ => 0.0,
         };
         Ok(Camera { desc: desc.clone(), origin: m.w_axis.truncate(), right, up, forward, lens_radius })
+    }
+
+    /// Refuses a camera whose rays at `width` × `height` are not finite: a sensor far larger
+    /// than the lens, a huge shift or an extreme pixel aspect overflows the view plane (or the
+    /// focus point of depth of field) in f32. The extremes are at the image corners.
+    pub fn check_resolution(&self, width: u32, height: u32) -> Result<()> {
+        let vp = self.view_plane(width, height);
+        let (w, h) = (width as f32, height as f32);
+        for raster in [Vec2::ZERO, Vec2::new(w, 0.0), Vec2::new(0.0, h), Vec2::new(w, h), Vec2::new(0.5 * w, 0.5 * h)] {
+            for lens_u in [Vec2::ZERO, Vec2::splat(0.5), Vec2::ONE, Vec2::new(0.0, 1.0), Vec2::new(1.0, 0.0)] {
+                let r = self.generate_ray(&vp, width, height, raster, lens_u);
+                let finite = [r.ray.origin, r.ray.dir, r.dpdx, r.dpdy, r.dddx, r.dddy].iter().all(|v| v.is_finite()) && !r.ray.tmin.is_nan();
+                if !finite || r.ray.dir == Vec3::ZERO {
+                    return Err(DialError::InvalidScene(format!(
+                        "camera: its rays at {width}x{height} are not finite (sensor size, lens, shift, pixel aspect or depth of field out of range)"
+                    )));
+                }
+            }
+        }
+        Ok(())
     }
 
     pub fn desc(&self) -> &CameraDesc {

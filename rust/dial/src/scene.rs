@@ -80,6 +80,11 @@ const OFFSET_FLOOR: f32 = 1e-9;
 /// Largest coordinate magnitude accepted, metres.
 pub const MAX_COORDINATE: f32 = 1e17;
 
+/// Largest light power accepted (W per channel; W/m² for a sun): absurd already
+/// (tests/test_bad_input.py renders a 1e30 W lamp), but far enough below f32::MAX for an
+/// estimate's divisions by pdfs and squared distances; a light of 3.4e38 W made infinite pixels.
+pub const MAX_LIGHT_POWER: f32 = 1e30;
+
 pub fn spawn_offset(p: Vec3) -> f32 {
     (p.abs().max_element() * OFFSET_RELATIVE).max(OFFSET_FLOOR)
 }
@@ -280,6 +285,11 @@ fn validate_material(m: &Material) -> std::result::Result<(), String> {
             let finite = l.color.is_finite() && l.kappa.is_finite() && l.ior.is_finite() && l.weight.is_finite();
             if !finite || l.color.min_element() < 0.0 || l.ior <= 0.0 || l.weight < 0.0 {
                 return Err(format!("layer {l:?} has a non-finite or out-of-range value"));
+            }
+            // An albedo: above 1 a layer adds energy at every bounce, and path throughputs
+            // overflow to infinity (the add-on clamps colours to [0, 1]).
+            if l.color.max_element() > 1.0 {
+                return Err(format!("layer colour {} must be in [0, 1] (it is an albedo)", l.color));
             }
         }
     }

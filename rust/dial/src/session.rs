@@ -32,6 +32,8 @@ pub struct RenderSettings {
     pub noise_target: f64,
     /// Keep a render pass per technique (direct, VPL, specular gathering, caustic).
     pub technique_passes: bool,
+    /// Test hook: a worker thread panics at the start of this pass (tests of fault handling).
+    pub panic_at_pass: Option<u32>,
 }
 
 impl RenderSettings {
@@ -49,7 +51,30 @@ impl RenderSettings {
             dial: DialSettings::default(),
             noise_target: 0.0,
             technique_passes: false,
+            panic_at_pass: None,
         }
+    }
+
+    /// Bytes a render of this size holds at its peak besides the scene, an upper bound: the
+    /// film (two half sums, and four technique sums with technique passes), one pass's output,
+    /// the RGBA image handed to the caller and its copy, and for `dial` one pass's per-pixel
+    /// work (eye vertices and their per-pixel results, each held twice while rows are
+    /// gathered into one buffer). `tests/test_robustness.py` checks it against the measured
+    /// peak at 1024² and 4096².
+    pub fn memory_estimate(&self) -> u64 {
+        let pixels = self.width as u64 * self.height as u64;
+        let v3 = std::mem::size_of::<glam::Vec3>() as u64;
+        let techniques = if self.technique_passes { 4 } else { 0 };
+        let film = v3 * (2 + techniques);
+        let output = v3 * (1 + techniques);
+        let image = 2 * 4 * std::mem::size_of::<f32>() as u64;
+        let pass = match self.integrator {
+            IntegratorKind::Path => 0,
+            // Vertices, direct light, gathered light and one more per-vertex result (caustics
+            // or compensation), each twice.
+            IntegratorKind::Dial => 2 * (std::mem::size_of::<crate::integrator::eye_paths::EyeVertex>() as u64 + 3 * v3),
+        };
+        pixels * (film + output + image + pass)
     }
 
     pub fn validate(&self) -> Result<()> {
@@ -107,6 +132,8 @@ pub struct Session {
 impl Session {
     pub fn new(scene: Arc<Scene>, settings: RenderSettings) -> Result<Session> {
         settings.validate()?;
+        scene.camera.check_resolution(settings.width, settings.height)?;
+        check_memory(&settings, available_memory())?;
         let shared = Arc::new(Shared {
             film: Mutex::new(if settings.technique_passes {
                 Film::with_techniques(settings.width, settings.height)
@@ -188,6 +215,42 @@ impl Session {
     }
 }
 
+/// Refuses a render whose `memory_estimate` exceeds the memory available (`None`: unknown,
+/// nothing is checked): an allocation that fails would abort the host process.
+pub fn check_memory(settings: &RenderSettings, available: Option<u64>) -> Result<()> {
+    let needed = settings.memory_estimate();
+    match available {
+        Some(available) if needed > available => {
+            let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+            Err(DialError::InvalidSettings(format!(
+                "a {}x{} render needs about {:.1} GiB (film and one pass's buffers) but only {:.1} GiB of memory is available; lower the resolution",
+                settings.width,
+                settings.height,
+                gib(needed),
+                gib(available)
+            )))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Memory a render may use: what the system can give this process now (Linux: MemAvailable),
+/// capped by the environment variable DIAL_MEMORY_LIMIT_MB (for render farms that share a
+/// machine between jobs); None where neither is known.
+pub fn available_memory() -> Option<u64> {
+    let limit = std::env::var("DIAL_MEMORY_LIMIT_MB").ok().and_then(|v| v.trim().parse::<u64>().ok()).map(|mb| mb << 20);
+    let system = || -> Option<u64> {
+        let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+        let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+        let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+        Some(kib * 1024)
+    };
+    match (system(), limit) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    }
+}
+
 impl Drop for Session {
     fn drop(&mut self) {
         self.stop();
@@ -217,6 +280,9 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
             max_bounces: settings.max_bounces,
             dial: settings.dial,
         };
+        if settings.panic_at_pass == Some(pass) {
+            inject_worker_panic(pass);
+        }
         let stats = render_pass(settings.integrator, scene, &ctx, &mut output);
         totals.accumulate(&stats);
         let (rejected, noise) = {
@@ -245,6 +311,17 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
 /// Passes before a noise target may end a render.
 const MIN_PASSES_FOR_NOISE: u32 = 8;
 
+/// The `panic_at_pass` hook: a panic inside a rayon job, as a bug in a pass would raise it.
+fn inject_worker_panic(pass: u32) {
+    use rayon::prelude::*;
+    (0..1024u32).into_par_iter().for_each(|i| {
+        if i == 1000 {
+            let thread = std::thread::current().name().unwrap_or("unnamed").to_string();
+            panic!("injected fault at pass {pass} in thread {thread}");
+        }
+    });
+}
+
 fn panic_message(payload: &Box<dyn std::any::Any + Send>) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
         s.to_string()
@@ -252,5 +329,41 @@ fn panic_message(payload: &Box<dyn std::any::Any + Send>) -> String {
         s.clone()
     } else {
         "the render thread panicked".to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_render_larger_than_the_memory_available_is_refused_with_its_size() {
+        let settings = RenderSettings::new(4096, 4096, IntegratorKind::Dial);
+        let needed = settings.memory_estimate();
+        // The film alone is 4096² × 2 × 12 bytes; one pass's eye vertices come on top.
+        assert!(needed > 4096 * 4096 * 24 * 4, "{needed}");
+        let message = check_memory(&settings, Some(needed - 1)).unwrap_err().to_string();
+        assert!(message.contains("4096x4096") && message.contains("GiB") && message.contains("lower the resolution"), "{message}");
+        assert!(check_memory(&settings, Some(needed)).is_ok());
+        assert!(check_memory(&settings, None).is_ok(), "unknown memory: nothing is refused");
+    }
+
+    #[test]
+    fn the_estimate_grows_with_the_pixels_and_the_buffers_kept() {
+        let small = RenderSettings::new(100, 100, IntegratorKind::Dial).memory_estimate();
+        let large = RenderSettings::new(200, 100, IntegratorKind::Dial).memory_estimate();
+        assert_eq!(large, 2 * small);
+        let path = RenderSettings::new(100, 100, IntegratorKind::Path).memory_estimate();
+        let techniques = RenderSettings { technique_passes: true, ..RenderSettings::new(100, 100, IntegratorKind::Dial) }.memory_estimate();
+        assert!(path < small && small < techniques);
+    }
+
+    #[test]
+    fn this_machine_reports_its_available_memory() {
+        // CI and development run on Linux, where /proc/meminfo exists.
+        if cfg!(target_os = "linux") {
+            let available = available_memory().expect("MemAvailable in /proc/meminfo");
+            assert!(available > 64 << 20, "{available} bytes");
+        }
     }
 }

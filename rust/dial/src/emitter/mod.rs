@@ -61,14 +61,29 @@ impl LightDesc {
         if self.power.min_element() < 0.0 {
             return Err(format!("power {:?} is negative", self.power));
         }
-        if self.direction.length_squared() < 1e-12 {
+        // Estimates from a light of f32::MAX watts overflowed to infinity.
+        if self.power.max_element() > crate::scene::MAX_LIGHT_POWER {
+            return Err(format!("power {:?} is beyond the {:e} W Dial supports", self.power, crate::scene::MAX_LIGHT_POWER));
+        }
+        // As for the geometry (scene::MAX_COORDINATE): beyond it, points sampled on the light
+        // and squared distances to it overflow f32.
+        let max = crate::scene::MAX_COORDINATE;
+        if self.position.abs().max_element() > max {
+            return Err(format!("position {:?} lies beyond ±{max:e} m, which Dial does not support", self.position));
+        }
+        // Vectors the light normalises: too short, or so long that the length overflows.
+        let normalisable = |v: Vec3| (1e-12..f32::INFINITY).contains(&v.length_squared());
+        if !normalisable(self.direction) {
             return Err("has no direction".into());
         }
+        if matches!(self.shape, LightShape::Area { .. }) && !(normalisable(self.axis_u) && normalisable(self.axis_v)) {
+            return Err(format!("axis_u {:?} and axis_v {:?} must be non-zero", self.axis_u, self.axis_v));
+        }
         let ok = match self.shape {
-            LightShape::Point { radius, .. } => radius >= 0.0 && radius.is_finite(),
-            LightShape::Spot { radius, spot_size, blend, .. } => radius >= 0.0 && radius.is_finite() && spot_size.is_finite() && spot_size >= 0.0 && blend.is_finite(),
+            LightShape::Point { radius, .. } => (0.0..=max).contains(&radius),
+            LightShape::Spot { radius, spot_size, blend, .. } => (0.0..=max).contains(&radius) && spot_size.is_finite() && spot_size >= 0.0 && blend.is_finite(),
             LightShape::Sun { angle } => angle.is_finite() && angle >= 0.0,
-            LightShape::Area { size_u, size_v, .. } => size_u.is_finite() && size_v.is_finite() && size_u >= 0.0 && size_v >= 0.0,
+            LightShape::Area { size_u, size_v, .. } => (0.0..=max).contains(&size_u) && (0.0..=max).contains(&size_v),
         };
         if ok { Ok(()) } else { Err(format!("{:?} has an out-of-range size or angle", self.shape)) }
     }
