@@ -123,63 +123,6 @@ impl ShearedRay {
     }
 }
 
-/// obvhs' node test ignores the ray's tmin and culls every child box the ray leaves before
-/// t = 1e-4 (`cwbvh::node::EPSILON`, in units of the ray's direction), and clamps direction
-/// components below f32::EPSILON in magnitude. Dial's rays have unit directions (so every
-/// surface within 0.1 mm of a ray's origin was missed: in a Cornell box scaled to 0.2 mm, 46 %
-/// of the rays from inside went through the walls and the image was 18 % dark) or span a
-/// segment (the first 1e-4 of every shadow ray was not tested, and at small scales its tiny
-/// components were clamped). obvhs is given the unit direction instead, started behind the
-/// origin by more than its epsilon, so that every box in front of the origin is tested; the
-/// triangle tests still use the ray itself, so hits and their t are unchanged.
-struct BvhQuery {
-    ray: BvhRay,
-    /// Length of the ray's direction: a unit of its t in metres.
-    len: f32,
-    /// How far behind the origin the BVH ray starts, metres (its t at the origin).
-    back: f32,
-}
-
-/// `cwbvh::node::EPSILON` of obvhs 0.4: the t below which its node test culls.
-const OBVHS_NODE_EPSILON: f32 = 1e-4;
-
-impl BvhQuery {
-    #[inline]
-    fn new(ray: &Ray) -> BvhQuery {
-        // Adding +0 turns -0.0 components into +0.0: obvhs inverts a zero component by its
-        // sign bit but orders its traversal by `< 0`, and the two disagree on -0.0, so an
-        // axis-aligned ray with a negative zero (as -camera_z easily has) missed everything.
-        // A zero or unusable direction goes as it is (no box has a usable t for it anyway).
-        let len = ray.dir.length();
-        if !(len > 0.0 && len.is_finite()) {
-            let dir = ray.dir + Vec3::ZERO;
-            return BvhQuery { ray: BvhRay::new(Vec3A::from(ray.origin), Vec3A::from(dir), ray.tmin, ray.tmax), len: 1.0, back: 0.0 };
-        }
-        let unit = ray.dir / len + Vec3::ZERO;
-        // Twice the epsilon, plus the rounding of the shifted origin's coordinates (half an
-        // ulp each), so the origin's t stays above the epsilon whatever the magnitude.
-        let back = 2.0 * OBVHS_NODE_EPSILON + 4.0 * f32::EPSILON * ray.origin.abs().max_element();
-        let origin = ray.origin - unit * back;
-        // tmin only matters to obvhs' own triangle test, which Dial does not use.
-        let mut q = BvhQuery { ray: BvhRay::new(Vec3A::from(origin), Vec3A::from(unit), 0.0, 0.0), len, back };
-        q.ray.tmax = q.bvh_t(ray.tmax);
-        q
-    }
-
-    /// The rounding allowance between the two parametrisations.
-    #[inline]
-    fn slack(&self) -> f32 {
-        self.back * 0.5
-    }
-
-    /// A t of the ray in the BVH ray's units, rounded up so that obvhs never culls a box
-    /// before the hit it was told about (or before the ray's end).
-    #[inline]
-    fn bvh_t(&self, t: f32) -> f32 {
-        t * self.len * (1.0 + 4.0 * f32::EPSILON) + self.back + self.slack()
-    }
-}
-
 /// The last blocker found by [`Accel::occluded_cached`] (a BVH slot).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ShadowCache {
@@ -206,7 +149,7 @@ pub struct RawObvhs<'a> {
 
 impl RawObvhs<'_> {
     pub fn occluded(&self, ray: &Ray) -> bool {
-        !self.bvh.ray_traverse_miss(Accel::raw_bvh_ray(ray), |r, id| self.tris[id].intersect(r))
+        !self.bvh.ray_traverse_miss(Accel::bvh_ray(ray), |r, id| self.tris[id].intersect(r))
     }
 }
 
@@ -264,11 +207,11 @@ impl Accel {
     }
 
     fn bvh_ray(ray: &Ray) -> BvhRay {
-        BvhQuery::new(ray).ray
-    }
-
-    /// The ray as obvhs' examples pass it (for `RawObvhs`, which measures obvhs as it is).
-    fn raw_bvh_ray(ray: &Ray) -> BvhRay {
+        // Adding +0 turns -0.0 components into +0.0: obvhs inverts a zero component by its
+        // sign bit but orders its traversal by `< 0`, and the two disagree on -0.0, so an
+        // axis-aligned ray with a negative zero (as -camera_z easily has) missed everything.
+        // Its node test honours tmin only with the patch in rust/vendor/obvhs (README there):
+        // unpatched it culled every box the ray leaves before t = 1e-4.
         let dir = ray.dir + Vec3::ZERO;
         BvhRay::new(Vec3A::from(ray.origin), Vec3A::from(dir), ray.tmin, ray.tmax)
     }
@@ -280,13 +223,12 @@ impl Accel {
         let mut tmax = ray.tmax;
         let mut hit = obvhs::ray::RayHit::none();
         let sheared = ShearedRay::new(ray);
-        let query = BvhQuery::new(ray);
-        bvh.ray_traverse(query.ray, &mut hit, |_r, slot| {
+        bvh.ray_traverse(Self::bvh_ray(ray), &mut hit, |_r, slot| {
             match sheared.intersect(&self.tris[slot], tmax) {
                 Some((t, b1, b2)) => {
                     tmax = t;
                     best = Some(Hit { t, prim: bvh.primitive_indices[slot], b1, b2 });
-                    query.bvh_t(t)
+                    t
                 }
                 None => f32::INFINITY,
             }

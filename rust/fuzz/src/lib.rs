@@ -368,7 +368,7 @@ thread_local! {
 fn is_obvhs_self_check(location: Option<&std::panic::Location<'_>>) -> bool {
     let Some(l) = location else { return false };
     let file = l.file().replace('\\', "/");
-    IN_BUILD.with(|b| b.get()) && file.contains("/obvhs-") && (file.ends_with("cwbvh/mod.rs") || file.ends_with("bvh2/mod.rs"))
+    IN_BUILD.with(|b| b.get()) && (file.contains("/obvhs-") || file.contains("vendor/obvhs/")) && (file.ends_with("cwbvh/mod.rs") || file.ends_with("bvh2/mod.rs"))
 }
 
 /// Installs (once) a panic hook in front of the current one (libFuzzer's, which aborts):
