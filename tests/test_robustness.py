@@ -179,6 +179,7 @@ def test_the_memory_estimate_bounds_the_measured_peak(size, integrator, passes):
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     measured, estimate = (int(v) for v in proc.stdout.split()[-2:])
+    print(f"{size}² {integrator}: peak {measured / 2**20:.0f} MiB, estimate {estimate / 2**20:.0f} MiB")
     # An upper bound that is not wildly loose: the render never exceeds the estimate, and the
     # estimate is within 2x of what was used (plus 64 MiB for allocator and thread stacks).
     assert measured <= estimate, f"{size}² {integrator}: measured {measured / 2**20:.0f} MiB > estimate {estimate / 2**20:.0f} MiB"
