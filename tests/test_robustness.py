@@ -209,6 +209,13 @@ def test_a_memory_limit_from_the_environment_is_honoured(monkeypatch):
     dial_core.Session(dial_core.Scene(*quad_scene(), camera=CAMERA), 64, 64)  # 1.3 MiB fits
 
 
+@pytest.mark.parametrize("value", ["lots", "-5", "1.5", ""])
+def test_a_memory_limit_that_is_not_a_number_is_an_error_not_ignored(monkeypatch, value):
+    monkeypatch.setenv("DIAL_MEMORY_LIMIT_MB", value)
+    with pytest.raises(dial_core.InvalidSettingsError, match="DIAL_MEMORY_LIMIT_MB=.* is not a whole number of MiB"):
+        dial_core.Session(dial_core.Scene(*quad_scene(), camera=CAMERA), 64, 64)
+
+
 # ---------------------------------------------------------------------------
 # Faults over time: a panic in a worker thread, many renders, scenes back to back
 

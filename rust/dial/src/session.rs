@@ -133,7 +133,7 @@ impl Session {
     pub fn new(scene: Arc<Scene>, settings: RenderSettings) -> Result<Session> {
         settings.validate()?;
         scene.camera.check_resolution(settings.width, settings.height)?;
-        check_memory(&settings, available_memory())?;
+        check_memory(&settings, available_memory()?)?;
         let shared = Arc::new(Shared {
             film: Mutex::new(if settings.technique_passes {
                 Film::with_techniques(settings.width, settings.height)
@@ -236,19 +236,23 @@ pub fn check_memory(settings: &RenderSettings, available: Option<u64>) -> Result
 
 /// Memory a render may use: what the system can give this process now (Linux: MemAvailable),
 /// capped by the environment variable DIAL_MEMORY_LIMIT_MB (for render farms that share a
-/// machine between jobs); None where neither is known.
-pub fn available_memory() -> Option<u64> {
-    let limit = std::env::var("DIAL_MEMORY_LIMIT_MB").ok().and_then(|v| v.trim().parse::<u64>().ok()).map(|mb| mb << 20);
+/// machine between jobs); None where neither is known. A limit that is not a whole number of
+/// MiB is an error, not ignored.
+pub fn available_memory() -> Result<Option<u64>> {
+    let limit = match std::env::var("DIAL_MEMORY_LIMIT_MB") {
+        Ok(v) => Some(v.trim().parse::<u64>().map_err(|_| DialError::InvalidSettings(format!("DIAL_MEMORY_LIMIT_MB='{v}' is not a whole number of MiB")))? << 20),
+        Err(_) => None,
+    };
     let system = || -> Option<u64> {
         let info = std::fs::read_to_string("/proc/meminfo").ok()?;
         let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
         let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
         Some(kib * 1024)
     };
-    match (system(), limit) {
+    Ok(match (system(), limit) {
         (Some(a), Some(b)) => Some(a.min(b)),
         (a, b) => a.or(b),
-    }
+    })
 }
 
 impl Drop for Session {
@@ -362,7 +366,7 @@ mod tests {
     fn this_machine_reports_its_available_memory() {
         // CI and development run on Linux, where /proc/meminfo exists.
         if cfg!(target_os = "linux") {
-            let available = available_memory().expect("MemAvailable in /proc/meminfo");
+            let available = available_memory().unwrap().expect("MemAvailable in /proc/meminfo");
             assert!(available > 64 << 20, "{available} bytes");
         }
     }
