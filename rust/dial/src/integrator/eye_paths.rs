@@ -56,8 +56,9 @@ impl EyeVertex {
     pub fn shading<'a>(&'a self, scene: &'a Scene) -> VertexShading<'a> {
         let frame = Frame::from_normal(self.sp.ns);
         let material = spectral::at_wavelength(scene.material(&self.sp), &self.spectrum);
-        let constant = material.constant_diffuse().map(|c| c.map(|f| self.throughput * f));
-        VertexShading { vertex: self, material, wo: frame.to_local(self.wo), frame, constant }
+        let wo = frame.to_local(self.wo);
+        let constant = material.constant_diffuse().map(|c| Material::constant_diffuse_by_side(c.map(|f| self.throughput * f), wo.z));
+        VertexShading { vertex: self, material, wo, frame, constant }
     }
 }
 
@@ -67,7 +68,8 @@ pub struct VertexShading<'a> {
     material: std::borrow::Cow<'a, Material>,
     frame: Frame,
     wo: Vec3,
-    /// Throughput × `Material::constant_diffuse`, when the BSDF has no direction dependence.
+    /// Throughput × `Material::constant_diffuse` by side of the shading normal
+    /// (`Material::constant_diffuse_by_side`), when the BSDF has no direction dependence.
     constant: Option<[Vec3; 2]>,
 }
 
@@ -80,8 +82,7 @@ impl VertexShading<'_> {
     /// For a direction-free BSDF, its response to light from the shading normal's side and
     /// from below (both zero when `wo` grazes); None when it depends on direction.
     pub fn constant_by_side(&self) -> Option<[Vec3; 2]> {
-        let [same, other] = self.constant?;
-        Some(if self.wo.z > 0.0 { [same, other] } else if self.wo.z < 0.0 { [other, same] } else { [Vec3::ZERO; 2] })
+        self.constant
     }
 
     /// The response to light from unit `wi` and the cosine of `wi` to the shading normal;
@@ -89,17 +90,30 @@ impl VertexShading<'_> {
     /// local frame: the gathering loop's most frequent case.
     #[inline]
     pub fn response_cos(&self, wi: Vec3) -> Option<(Vec3, f32)> {
-        let cos = wi.dot(self.vertex.sp.ns);
-        if (cos > 0.0) != (wi.dot(self.vertex.sp.ng) > 0.0) {
-            return None;
-        }
-        let f = match self.constant {
-            Some([same, other]) if cos != 0.0 && self.wo.z != 0.0 => if (cos > 0.0) == (self.wo.z > 0.0) { same } else { other },
-            Some(_) => return None,
-            None => self.vertex.throughput * self.material.eval_filtered(self.wo, self.frame.to_local(wi), LayerFilter::Diffuse),
-        };
-        (f.max_element() > 0.0).then_some((f, cos))
+        let sp = &self.vertex.sp;
+        diffuse_response_cos(wi, sp.ns, sp.ng, self.constant, || {
+            self.vertex.throughput * self.material.eval_filtered(self.wo, self.frame.to_local(wi), LayerFilter::Diffuse)
+        })
     }
+}
+
+/// The response of diffuse layers at a point with normals `ns`, `ng` to unit direction `d`
+/// (light arriving from it at an eye vertex, or leaving towards it from a VPL), and d's
+/// cosine to `ns`; None where it is zero or `d` lies on the other side of the geometric
+/// surface than of the shading one. `by_side` is the direction-free response
+/// (`Material::constant_diffuse_by_side`); without it, `general` evaluates the BSDF.
+#[inline]
+pub fn diffuse_response_cos(d: Vec3, ns: Vec3, ng: Vec3, by_side: Option<[Vec3; 2]>, general: impl FnOnce() -> Vec3) -> Option<(Vec3, f32)> {
+    let cos = d.dot(ns);
+    if (cos > 0.0) != (d.dot(ng) > 0.0) {
+        return None;
+    }
+    let f = match by_side {
+        Some([above, below]) if cos != 0.0 => if cos > 0.0 { above } else { below },
+        Some(_) => return None,
+        None => general(),
+    };
+    (f.max_element() > 0.0).then_some((f, cos))
 }
 
 pub struct EyePaths {

@@ -24,7 +24,7 @@ use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
-use super::eye_paths::{EyeVertex, VertexShading};
+use super::eye_paths::{diffuse_response_cos, EyeVertex, VertexShading};
 
 /// A primary VPL: a sample on the emitters, its value already divided by its pdf.
 #[derive(Clone, Copy, Debug)]
@@ -348,6 +348,7 @@ pub struct PreparedVpl<'a> {
     material: std::borrow::Cow<'a, Material>,
     frame: Frame,
     li: Vec3,
+    /// `Material::constant_diffuse` by side of the shading normal, for a direction-free BSDF.
     constant: Option<[Vec3; 2]>,
     /// The VPL's point pushed off its surface along +ng and -ng (`Scene::shadow_ray`'s end).
     ends: [Vec3; 2],
@@ -357,10 +358,10 @@ impl<'a> PreparedVpl<'a> {
     pub fn new(scene: &'a Scene, vpl: &'a SurfaceVpl) -> PreparedVpl<'a> {
         let material = spectral::at_wavelength(scene.material(&vpl.sp), &vpl.spectrum);
         let frame = Frame::from_normal(vpl.sp.ns);
-        let constant = material.constant_diffuse();
-        let (p, n) = (vpl.sp.p, vpl.sp.ng);
-        let ends = [p + n * crate::scene::spawn_offset(p), p - n * crate::scene::spawn_offset(p)];
-        PreparedVpl { vpl, li: frame.to_local(vpl.w_in), material, frame, constant, ends }
+        let li = frame.to_local(vpl.w_in);
+        let constant = material.constant_diffuse().map(|c| Material::constant_diffuse_by_side(c, li.z));
+        let (p, offset) = (vpl.sp.p, vpl.sp.ng * crate::scene::spawn_offset(vpl.sp.p));
+        PreparedVpl { vpl, li, material, frame, constant, ends: [p + offset, p - offset] }
     }
 
     /// The VPL's diffuse-layer BSDF for light leaving towards unit `wo` (world).
@@ -372,23 +373,14 @@ impl<'a> PreparedVpl<'a> {
     /// where it is zero (see `VertexShading::response_cos`).
     #[inline]
     pub fn response_cos(&self, wo: Vec3) -> Option<(Vec3, f32)> {
-        let cos = wo.dot(self.vpl.sp.ns);
-        if (cos > 0.0) != (wo.dot(self.vpl.sp.ng) > 0.0) {
-            return None;
-        }
-        let f = match self.constant {
-            Some([same, other]) if cos != 0.0 && self.li.z != 0.0 => if (cos > 0.0) == (self.li.z > 0.0) { same } else { other },
-            Some(_) => return None,
-            None => self.material.eval_filtered(self.frame.to_local(wo), self.li, LayerFilter::Diffuse),
-        };
-        (f.max_element() > 0.0).then_some((f, cos))
+        let sp = &self.vpl.sp;
+        diffuse_response_cos(wo, sp.ns, sp.ng, self.constant, || self.material.eval_filtered(self.frame.to_local(wo), self.li, LayerFilter::Diffuse))
     }
 
     /// For a direction-free BSDF, its response towards the shading normal's side and below
     /// (both zero when the light arrived grazing); None when it depends on direction.
     pub fn constant_by_side(&self) -> Option<[Vec3; 2]> {
-        let [same, other] = self.constant?;
-        Some(if self.li.z > 0.0 { [same, other] } else if self.li.z < 0.0 { [other, same] } else { [Vec3::ZERO; 2] })
+        self.constant
     }
 
     /// Where a visibility ray heading along `d` towards the VPL ends: pushed off the side it

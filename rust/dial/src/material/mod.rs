@@ -241,6 +241,20 @@ impl Material {
         Some([self.eval_filtered(up, up, LayerFilter::Diffuse), self.eval_filtered(up, -up, LayerFilter::Diffuse)])
     }
 
+    /// [`Material::constant_diffuse`] relative to the shading normal instead of to a fixed
+    /// direction whose local z is `fixed_z`: [light from the normal's side, from below]; both
+    /// zero when the fixed direction grazes (no response then).
+    pub fn constant_diffuse_by_side(constant: [Vec3; 2], fixed_z: f32) -> [Vec3; 2] {
+        let [same, other] = constant;
+        if fixed_z > 0.0 {
+            [same, other]
+        } else if fixed_z < 0.0 {
+            [other, same]
+        } else {
+            [Vec3::ZERO; 2]
+        }
+    }
+
     /// [`Material::eval`] restricted to the layers `filter` accepts.
     pub fn eval_filtered(&self, wo: Vec3, wi: Vec3, filter: LayerFilter) -> Vec3 {
         self.eval_pdf_filtered(wo, wi, filter).0
