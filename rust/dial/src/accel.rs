@@ -44,56 +44,62 @@ pub struct Hit {
 
 /// Watertight ray–triangle test; returns (t, b1, b2) for tmin < t < tmax.
 pub fn intersect_triangle(ray: &Ray, tri: &TriangleVerts) -> Option<(f32, f32, f32)> {
-    ShearedRay::new(ray).intersect(tri, ray.tmax)
+    match dominant_axis(ray.dir) {
+        0 => ShearedRay::<0>::new(ray).intersect(tri, ray.tmax),
+        1 => ShearedRay::<1>::new(ray).intersect(tri, ray.tmax),
+        _ => ShearedRay::<2>::new(ray).intersect(tri, ray.tmax),
+    }
 }
 
-/// A ray prepared for Woop, Benthin and Wald's watertight triangle test: the axis
-/// permutation and shear depend on the ray only, so they are worked out once per ray, not
-/// once per triangle. The shear is kept as three rows (a permutation with the shear folded
-/// in) so a triangle needs dot products, not run-time component indexing; the rows hold only
-/// 1, 0, −s and 1/d, so each product rounds exactly as the textbook form does.
+/// The axis along which `d` is largest (0, 1, 2 for x, y, z).
+#[inline]
+fn dominant_axis(d: Vec3) -> usize {
+    let a = d.abs();
+    if a.x >= a.y && a.x >= a.z {
+        0
+    } else if a.y >= a.z {
+        1
+    } else {
+        2
+    }
+}
+
+/// A ray prepared for Woop, Benthin and Wald's watertight triangle test, with `KZ` the axis
+/// where its direction is largest. The axis permutation is a type parameter, so each query
+/// is compiled three times and a triangle costs the paper's two multiply-subtracts per
+/// vertex, with no run-time component indexing; the query picks its variant once per ray.
+/// The paper swaps x and y for a negative direction to keep the winding; a test that accepts
+/// both windings needs no swap (it only flips the signs of the edge functions and their sum).
 #[derive(Clone, Copy, Debug)]
-pub struct ShearedRay {
+struct ShearedRay<const KZ: usize> {
     origin: Vec3,
-    row_x: Vec3,
-    row_y: Vec3,
-    row_z: Vec3,
+    sx: f32,
+    sy: f32,
+    sz: f32,
     tmin: f32,
 }
 
-impl ShearedRay {
+impl<const KZ: usize> ShearedRay<KZ> {
+    const KX: usize = (KZ + 1) % 3;
+    const KY: usize = (KZ + 2) % 3;
+
     #[inline]
-    pub fn new(ray: &Ray) -> ShearedRay {
+    fn new(ray: &Ray) -> Self {
         let d = ray.dir;
-        // Permute so that z is the dimension where the ray direction is largest; x and y
-        // swap for a negative z to keep the winding.
-        let a = d.abs();
-        let (dx, dy, dz, kz) = if a.x >= a.y && a.x >= a.z {
-            (d.y, d.z, d.x, Vec3::X)
-        } else if a.y >= a.z {
-            (d.z, d.x, d.y, Vec3::Y)
-        } else {
-            (d.x, d.y, d.z, Vec3::Z)
-        };
-        let (ex, ey) = match kz {
-            k if k == Vec3::X => (Vec3::Y, Vec3::Z),
-            k if k == Vec3::Y => (Vec3::Z, Vec3::X),
-            _ => (Vec3::X, Vec3::Y),
-        };
-        let ((ex, dx), (ey, dy)) = if dz < 0.0 { ((ey, dy), (ex, dx)) } else { ((ex, dx), (ey, dy)) };
-        let (sx, sy, sz) = (dx / dz, dy / dz, 1.0 / dz);
-        ShearedRay { origin: ray.origin, row_x: ex - sx * kz, row_y: ey - sy * kz, row_z: sz * kz, tmin: ray.tmin }
+        let dz = d[KZ];
+        ShearedRay { origin: ray.origin, sx: d[Self::KX] / dz, sy: d[Self::KY] / dz, sz: 1.0 / dz, tmin: ray.tmin }
     }
 
     /// (t, b1, b2) of a hit with tmin < t < tmax.
     #[inline(always)]
-    pub fn intersect(&self, tri: &TriangleVerts, tmax: f32) -> Option<(f32, f32, f32)> {
+    fn intersect(&self, tri: &TriangleVerts, tmax: f32) -> Option<(f32, f32, f32)> {
         let a = tri.p0 - self.origin;
         let b = tri.p1 - self.origin;
         let c = tri.p2 - self.origin;
-        let (ax, ay) = (self.row_x.dot(a), self.row_y.dot(a));
-        let (bx, by) = (self.row_x.dot(b), self.row_y.dot(b));
-        let (cx, cy) = (self.row_x.dot(c), self.row_y.dot(c));
+        let (kx, ky, kz) = (Self::KX, Self::KY, KZ);
+        let (ax, ay) = (a[kx] - self.sx * a[kz], a[ky] - self.sy * a[kz]);
+        let (bx, by) = (b[kx] - self.sx * b[kz], b[ky] - self.sy * b[kz]);
+        let (cx, cy) = (c[kx] - self.sx * c[kz], c[ky] - self.sy * c[kz]);
 
         let mut u = cx * by - cy * bx;
         let mut v = ax * cy - ay * cx;
@@ -111,8 +117,7 @@ impl ShearedRay {
         if det == 0.0 {
             return None;
         }
-        let (az, bz, cz) = (self.row_z.dot(a), self.row_z.dot(b), self.row_z.dot(c));
-        let t_scaled = u * az + v * bz + w * cz;
+        let t_scaled = self.sz * (u * a[kz] + v * b[kz] + w * c[kz]);
         let inv_det = 1.0 / det;
         let t = t_scaled * inv_det;
         if !(t > self.tmin && t < tmax) {
@@ -219,10 +224,17 @@ impl Accel {
     /// Closest hit along the ray within (tmin, tmax).
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
+        match dominant_axis(ray.dir) {
+            0 => self.intersect_sheared(bvh, ray, ShearedRay::<0>::new(ray)),
+            1 => self.intersect_sheared(bvh, ray, ShearedRay::<1>::new(ray)),
+            _ => self.intersect_sheared(bvh, ray, ShearedRay::<2>::new(ray)),
+        }
+    }
+
+    fn intersect_sheared<const KZ: usize>(&self, bvh: &CwBvh, ray: &Ray, sheared: ShearedRay<KZ>) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
         let mut hit = obvhs::ray::RayHit::none();
-        let sheared = ShearedRay::new(ray);
         bvh.ray_traverse(Self::bvh_ray(ray), &mut hit, |_r, slot| {
             match sheared.intersect(&self.tris[slot], tmax) {
                 Some((t, b1, b2)) => {
@@ -239,9 +251,16 @@ impl Accel {
     /// True when anything lies on the ray within (tmin, tmax).
     pub fn occluded(&self, ray: &Ray) -> bool {
         let Some(bvh) = self.bvh.as_ref() else { return false };
-        let sheared = ShearedRay::new(ray);
+        match dominant_axis(ray.dir) {
+            0 => Self::occluded_sheared(bvh, &self.tris, ray, ShearedRay::<0>::new(ray)),
+            1 => Self::occluded_sheared(bvh, &self.tris, ray, ShearedRay::<1>::new(ray)),
+            _ => Self::occluded_sheared(bvh, &self.tris, ray, ShearedRay::<2>::new(ray)),
+        }
+    }
+
+    fn occluded_sheared<const KZ: usize>(bvh: &CwBvh, tris: &[TriangleVerts], ray: &Ray, sheared: ShearedRay<KZ>) -> bool {
         // Any value below the BVH ray's tmax says "hit": the triangle test already checked t.
-        !bvh.ray_traverse_miss(Self::bvh_ray(ray), |_r, slot| sheared.intersect(&self.tris[slot], ray.tmax).map_or(f32::INFINITY, |_| 0.0))
+        !bvh.ray_traverse_miss(Self::bvh_ray(ray), |_r, slot| sheared.intersect(&tris[slot], ray.tmax).map_or(f32::INFINITY, |_| 0.0))
     }
 
     /// [`Accel::occluded`] that first tests the triangle that blocked the cache's last ray
@@ -250,7 +269,14 @@ impl Accel {
     /// by the same triangle, which then costs one triangle test instead of a traversal.
     pub fn occluded_cached(&self, ray: &Ray, cache: &mut ShadowCache) -> bool {
         let Some(bvh) = self.bvh.as_ref() else { return false };
-        let sheared = ShearedRay::new(ray);
+        match dominant_axis(ray.dir) {
+            0 => self.occluded_cached_sheared(bvh, ray, ShearedRay::<0>::new(ray), cache),
+            1 => self.occluded_cached_sheared(bvh, ray, ShearedRay::<1>::new(ray), cache),
+            _ => self.occluded_cached_sheared(bvh, ray, ShearedRay::<2>::new(ray), cache),
+        }
+    }
+
+    fn occluded_cached_sheared<const KZ: usize>(&self, bvh: &CwBvh, ray: &Ray, sheared: ShearedRay<KZ>, cache: &mut ShadowCache) -> bool {
         if let Some(slot) = cache.blocker {
             if sheared.intersect(&self.tris[slot as usize], ray.tmax).is_some() {
                 return true;
