@@ -2,7 +2,8 @@
 //! VPL of the pass, primary and surface, with one visibility ray each, in parallel and
 //! deterministic.
 //!
-//! Vertices are taken in runs of `GATHER_RUN` neighbouring pixels and each VPL is gathered by
+//! Vertices are taken in runs of `GATHER_RUN` consecutive ones (neighbouring pixels of a
+//! scanline; 8×8 tiles measured no faster and cost a serial sort) and each VPL is gathered by
 //! the whole run before the next: consecutive visibility rays then share an end and nearly
 //! share a start, walk the same BVH nodes while they are in cache, and are often blocked by
 //! the same triangle (the shadow cache). Each vertex keeps its own random stream and order of
@@ -30,26 +31,13 @@ pub const GATHER_RUN: usize = 64;
 /// The light of every VPL at every eye vertex (in vertex order) and the visibility rays cast.
 pub fn gather_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
     let prepared = vpl::prepare(scene, vpls);
-    let (tiled, order) = in_tiles(vertices, ctx.width);
-    let runs: Vec<(Vec<Vec3>, u64)> = tiled.par_chunks(GATHER_RUN).map(|run| gather_run(scene, run, vpls, &prepared, g_bound, ctx)).collect();
-    let rays = runs.iter().map(|r| r.1).sum();
     let mut out = vec![Vec3::ZERO; vertices.len()];
-    for (value, &k) in runs.into_iter().flat_map(|r| r.0).zip(&order) {
-        out[k as usize] = value;
-    }
+    let rays = out
+        .par_chunks_mut(GATHER_RUN)
+        .zip(vertices.par_chunks(GATHER_RUN))
+        .map(|(total, run)| gather_run(scene, run, vpls, &prepared, g_bound, ctx, total))
+        .sum();
     (out, rays)
-}
-
-/// The vertices reordered by 8×8 pixel tiles (a run of 64 is then a square patch of the
-/// image, not a strip of a scanline: nearer starts for its rays), and where each came from.
-pub fn in_tiles(vertices: &[EyeVertex], width: u32) -> (Vec<EyeVertex>, Vec<u32>) {
-    let tile = |v: &EyeVertex| {
-        let (x, y) = (v.pixel % width.max(1), v.pixel / width.max(1));
-        ((y / 8) * width.div_ceil(8) + x / 8, v.pixel)
-    };
-    let mut order: Vec<u32> = (0..vertices.len() as u32).collect();
-    order.sort_unstable_by_key(|&k| tile(&vertices[k as usize]));
-    (order.iter().map(|&k| vertices[k as usize]).collect(), order)
 }
 
 /// A run's connections before their visibility rays, each set VPL-major (`[j * run + i]` for
@@ -69,7 +57,12 @@ impl RunConnections {
     pub fn rays<'a>(&'a self, run: &'a [EyeVertex], prepared: &'a [PreparedVpl]) -> impl Iterator<Item = Ray> + 'a {
         let n = run.len();
         let primary = self.primaries.iter().enumerate().filter_map(move |(k, c)| c.map(|c| c.shadow_ray(&run[k % n])));
-        let surface = self.surface.iter().enumerate().filter(|(_, v)| **v != Vec3::ZERO).map(move |(k, _)| surface_ray(&run[k % n], &prepared[k / n]));
+        let surface = self
+            .surface
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v != Vec3::ZERO)
+            .map(move |(k, _)| surface_ray(&RayStart::of(&run[k % n]), &prepared[k / n]));
         primary.chain(surface)
     }
 }
@@ -112,12 +105,32 @@ pub fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Pr
     RunConnections { primaries, surface, samplers }
 }
 
-/// The visibility ray from `v` to a surface VPL.
-fn surface_ray(v: &EyeVertex, vpl: &PreparedVpl) -> Ray {
-    Scene::shadow_ray(&v.sp, vpl.shadow_end(vpl.vpl.sp.p - v.sp.p), Vec3::ZERO)
+/// Where an eye vertex's visibility rays to surface VPLs start: its point pushed off its
+/// surface along +ng and -ng (as `Scene::shadow_ray` pushes it), worked out once for all VPLs.
+struct RayStart {
+    p: Vec3,
+    ng: Vec3,
+    starts: [Vec3; 2],
 }
 
-fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
+impl RayStart {
+    fn of(v: &EyeVertex) -> RayStart {
+        let offset = v.sp.ng * v.sp.offset;
+        RayStart { p: v.sp.p, ng: v.sp.ng, starts: [v.sp.p + offset, v.sp.p - offset] }
+    }
+}
+
+/// The visibility ray from an eye vertex to a surface VPL, both ends pushed off their
+/// surfaces on the side facing the other, t in (0, 1).
+#[inline]
+fn surface_ray(start: &RayStart, vpl: &PreparedVpl) -> Ray {
+    let d = vpl.vpl.sp.p - start.p;
+    let origin = start.starts[(d.dot(start.ng) < 0.0) as usize];
+    Ray { origin, dir: vpl.shadow_end(d) - origin, tmin: 0.0, tmax: 1.0 }
+}
+
+/// Adds the light of every VPL to each vertex of the run (`total`); returns the rays cast.
+fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext, total: &mut [Vec3]) -> u64 {
     let n = run.len();
     let RunConnections { primaries, surface, mut samplers } = connect_run(scene, run, vpls, prepared, g_bound, ctx);
     let mut unoccluded = vec![0.0f32; n];
@@ -127,38 +140,51 @@ fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Prepare
     }
     let threshold: Vec<f32> = unoccluded.iter().map(|u| ctx.dial.shadow_roulette * u).collect();
 
-    let mut rays = 0;
-    let mut total = vec![Vec3::ZERO; n];
-    for (row, primary) in primaries.chunks_exact(n).zip(&vpls.primaries) {
+    // The rays are made first and cast after, in one tight loop: casting them as they were
+    // made ran the same queries 25 % slower (the connection work in between evicted the
+    // traversal's working set).
+    let mut cast = Vec::with_capacity(primaries.len() + surface.len());
+    for (j, (row, primary)) in primaries.chunks_exact(n).zip(&vpls.primaries).enumerate() {
         // Point, spot, sun and world samples keep their rays: their connections are exact
         // (a sun's sixteen are equal), so roulette would only trade clean shadows for noise.
         // A sample of an emitter's area is one of many estimates of the same area integral.
         let exact = !matches!(primary, PrimaryVpl::Surface { .. });
-        let mut cache = ShadowCache::default();
         for (i, c) in row.iter().enumerate() {
             let Some(c) = c else { continue };
             let weight = if exact { Some(1.0) } else { shadow_roulette(c.value.max_element(), threshold[i], &mut samplers[i]) };
             let Some(weight) = weight else { continue };
-            rays += 1;
-            if !scene.accel.occluded_cached(&c.shadow_ray(&run[i]), &mut cache) {
-                total[i] += c.value * weight;
-            }
+            cast.push(VisibilityRay { ray: c.shadow_ray(&run[i]), value: c.value * weight, vertex: i as u32, vpl: j as u32 });
         }
     }
-    for (row, vpl) in surface.chunks_exact(n).zip(prepared) {
-        let mut cache = ShadowCache::default();
+    let starts: Vec<RayStart> = run.iter().map(RayStart::of).collect();
+    for (j, (row, vpl)) in surface.chunks_exact(n).zip(prepared).enumerate() {
+        let j = (vpls.primaries.len() + j) as u32;
         for (i, &value) in row.iter().enumerate() {
             if value == Vec3::ZERO {
                 continue;
             }
             let Some(weight) = shadow_roulette(value.max_element(), threshold[i], &mut samplers[i]) else { continue };
-            rays += 1;
-            if !scene.accel.occluded_cached(&surface_ray(&run[i], vpl), &mut cache) {
-                total[i] += value * weight;
-            }
+            cast.push(VisibilityRay { ray: surface_ray(&starts[i], vpl), value: value * weight, vertex: i as u32, vpl: j });
         }
     }
-    (total, rays)
+    let (mut cache, mut cache_vpl) = (ShadowCache::default(), u32::MAX);
+    for r in &cast {
+        if r.vpl != cache_vpl {
+            (cache, cache_vpl) = (ShadowCache::default(), r.vpl);
+        }
+        if !scene.accel.occluded_cached(&r.ray, &mut cache) {
+            total[r.vertex as usize] += r.value;
+        }
+    }
+    cast.len() as u64
+}
+
+/// A visibility ray of a run and what it brings to its vertex if nothing is in the way.
+struct VisibilityRay {
+    ray: Ray,
+    value: Vec3,
+    vertex: u32,
+    vpl: u32,
 }
 
 /// Russian roulette on a visibility ray: a connection worth less than `threshold` (a share
