@@ -4,7 +4,10 @@ A reference is the mean of two independent halves (seeds 1001 and 1002), so its 
 is known: `metrics.reference_noise`. Dial's `path` integrator gives the reference of every
 scene; Cycles gives a second one for scenes whose physics it shares. The cache key holds
 everything the image depends on: the .blend's content, the size, the sample count, the
-renderer, and for Dial the core's version.
+renderer, and for Dial a digest of the sources that make its image (the core crate and the
+add-on's export), so a change to the physics or to the export is never measured against a
+reference the old code rendered. (A key of the core's version alone kept `path` references
+from before issue 5's glossy change.)
 """
 import hashlib
 import json
@@ -19,12 +22,25 @@ CACHE = pathlib.Path(__file__).resolve().parent / "cache"
 SEEDS = (1001, 1002)
 
 
+REPO = pathlib.Path(__file__).resolve().parent.parent
+
+
+def dial_sources_digest():
+    """sha1 of the core crate's and the add-on's sources, in path order."""
+    h = hashlib.sha1()
+    files = sorted([*(REPO / "rust" / "dial" / "src").rglob("*.rs"), *(REPO / "addon").rglob("*.py")])
+    for f in files:
+        h.update(str(f.relative_to(REPO)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:12]
+
+
 def _key(blend, renderer, size, budget):
     digest = hashlib.sha1(pathlib.Path(blend).read_bytes()).hexdigest()[:12]
     version = ""
     if renderer != "cycles":
         import dial_core
-        version = dial_core.__version__
+        version = f"{dial_core.__version__}.{dial_sources_digest()}"
     return f"{pathlib.Path(blend).stem}-{renderer}-{size}-{budget}-{digest}-{version}"
 
 
