@@ -9,6 +9,7 @@ add-on's export), so a change to the physics or to the export is never measured 
 reference the old code rendered. (A key of the core's version alone kept `path` references
 from before issue 5's glossy change.)
 """
+import functools
 import hashlib
 import json
 import pathlib
@@ -25,8 +26,11 @@ SEEDS = (1001, 1002)
 REPO = pathlib.Path(__file__).resolve().parent.parent
 
 
+@functools.lru_cache(maxsize=None)
 def dial_sources_digest():
-    """sha1 of the core crate's and the add-on's sources, in path order."""
+    """sha1 of the core crate's and the add-on's sources, in path order, read once per run (so an
+    edit during a run does not split its references between two keys). The binding must have
+    been built from these sources (scripts/setup.sh does it)."""
     h = hashlib.sha1()
     files = sorted([*(REPO / "rust" / "dial" / "src").rglob("*.rs"), *(REPO / "addon").rglob("*.py")])
     for f in files:
