@@ -140,9 +140,8 @@ fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Prepare
     }
     let threshold: Vec<f32> = unoccluded.iter().map(|u| ctx.dial.shadow_roulette * u).collect();
 
-    // The rays are made first and cast after, in one tight loop: casting them as they were
-    // made ran the same queries 25 % slower (the connection work in between evicted the
-    // traversal's working set).
+    // The rays are made first and cast after, in one tight loop: cast as they were made, the
+    // same queries took 25 % longer (Cornell box, docs/benchmarks.md; why was not pinned down).
     let mut cast = Vec::with_capacity(primaries.len() + surface.len());
     for (j, (row, primary)) in primaries.chunks_exact(n).zip(&vpls.primaries).enumerate() {
         // Point, spot, sun and world samples keep their rays: their connections are exact
