@@ -53,18 +53,55 @@ pub struct RunConnections {
 }
 
 impl RunConnections {
-    /// Every visibility ray of the run's connections, in the order gathering casts them.
-    pub fn rays<'a>(&'a self, run: &'a [EyeVertex], prepared: &'a [PreparedVpl]) -> impl Iterator<Item = Ray> + 'a {
+    /// The run's visibility rays in the order gathering casts them, each with what it brings
+    /// its vertex if nothing is in the way: every connection's with `shadow_roulette` 0 (the
+    /// visibility benchmark's segments), otherwise the survivors of the roulette, weighted.
+    pub fn visibility_rays(self, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], shadow_roulette: f32) -> Vec<VisibilityRay> {
         let n = run.len();
-        let primary = self.primaries.iter().enumerate().filter_map(move |(k, c)| c.map(|c| c.shadow_ray(&run[k % n])));
-        let surface = self
-            .surface
-            .iter()
-            .enumerate()
-            .filter(|(_, v)| **v != Vec3::ZERO)
-            .map(move |(k, _)| surface_ray(&RayStart::of(&run[k % n]), &prepared[k / n]));
-        primary.chain(surface)
+        let RunConnections { primaries, surface, mut samplers } = self;
+        let mut unoccluded = vec![0.0f32; n];
+        let values = primaries.iter().map(|c| c.map_or(Vec3::ZERO, |c| c.value)).chain(surface.iter().copied());
+        for (k, value) in values.enumerate() {
+            unoccluded[k % n] += value.max_element();
+        }
+        let threshold: Vec<f32> = unoccluded.iter().map(|u| shadow_roulette * u).collect();
+
+        let mut rays = Vec::with_capacity(primaries.len() + surface.len());
+        for (j, (row, primary)) in primaries.chunks_exact(n).zip(&vpls.primaries).enumerate() {
+            // Point, spot, sun and world samples keep their rays: their connections are exact
+            // (a sun's sixteen are equal), so roulette would only trade clean shadows for noise.
+            // A sample of an emitter's area is one of many estimates of the same area integral.
+            let exact = !matches!(primary, PrimaryVpl::Surface { .. });
+            for (i, c) in row.iter().enumerate() {
+                let Some(c) = c else { continue };
+                let weight = if exact { Some(1.0) } else { roulette(c.value.max_element(), threshold[i], &mut samplers[i]) };
+                let Some(weight) = weight else { continue };
+                rays.push(VisibilityRay { ray: c.shadow_ray(&run[i]), value: c.value * weight, vertex: i as u32, vpl: j as u32 });
+            }
+        }
+        let starts: Vec<RayStart> = run.iter().map(RayStart::of).collect();
+        for (j, (row, vpl)) in surface.chunks_exact(n).zip(prepared).enumerate() {
+            let j = (vpls.primaries.len() + j) as u32;
+            for (i, &value) in row.iter().enumerate() {
+                if value == Vec3::ZERO {
+                    continue;
+                }
+                let Some(weight) = roulette(value.max_element(), threshold[i], &mut samplers[i]) else { continue };
+                rays.push(VisibilityRay { ray: surface_ray(&starts[i], vpl), value: value * weight, vertex: i as u32, vpl: j });
+            }
+        }
+        rays
     }
+}
+
+/// A visibility ray of a run and what it brings to its vertex if nothing is in the way.
+pub struct VisibilityRay {
+    pub ray: Ray,
+    pub value: Vec3,
+    /// Index in the run.
+    pub vertex: u32,
+    /// Primaries first, then surface VPLs.
+    pub vpl: u32,
 }
 
 pub fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext) -> RunConnections {
@@ -131,43 +168,11 @@ fn surface_ray(start: &RayStart, vpl: &PreparedVpl) -> Ray {
 
 /// Adds the light of every VPL to each vertex of the run (`total`); returns the rays cast.
 fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext, total: &mut [Vec3]) -> u64 {
-    let n = run.len();
-    let RunConnections { primaries, surface, mut samplers } = connect_run(scene, run, vpls, prepared, g_bound, ctx);
-    let mut unoccluded = vec![0.0f32; n];
-    let values = primaries.iter().map(|c| c.map_or(Vec3::ZERO, |c| c.value)).chain(surface.iter().copied());
-    for (k, value) in values.enumerate() {
-        unoccluded[k % n] += value.max_element();
-    }
-    let threshold: Vec<f32> = unoccluded.iter().map(|u| ctx.dial.shadow_roulette * u).collect();
-
     // The rays are made first and cast after, in one tight loop: cast as they were made, the
     // same queries took 25 % longer (Cornell box, docs/benchmarks.md; why was not pinned down).
-    let mut cast = Vec::with_capacity(primaries.len() + surface.len());
-    for (j, (row, primary)) in primaries.chunks_exact(n).zip(&vpls.primaries).enumerate() {
-        // Point, spot, sun and world samples keep their rays: their connections are exact
-        // (a sun's sixteen are equal), so roulette would only trade clean shadows for noise.
-        // A sample of an emitter's area is one of many estimates of the same area integral.
-        let exact = !matches!(primary, PrimaryVpl::Surface { .. });
-        for (i, c) in row.iter().enumerate() {
-            let Some(c) = c else { continue };
-            let weight = if exact { Some(1.0) } else { shadow_roulette(c.value.max_element(), threshold[i], &mut samplers[i]) };
-            let Some(weight) = weight else { continue };
-            cast.push(VisibilityRay { ray: c.shadow_ray(&run[i]), value: c.value * weight, vertex: i as u32, vpl: j as u32 });
-        }
-    }
-    let starts: Vec<RayStart> = run.iter().map(RayStart::of).collect();
-    for (j, (row, vpl)) in surface.chunks_exact(n).zip(prepared).enumerate() {
-        let j = (vpls.primaries.len() + j) as u32;
-        for (i, &value) in row.iter().enumerate() {
-            if value == Vec3::ZERO {
-                continue;
-            }
-            let Some(weight) = shadow_roulette(value.max_element(), threshold[i], &mut samplers[i]) else { continue };
-            cast.push(VisibilityRay { ray: surface_ray(&starts[i], vpl), value: value * weight, vertex: i as u32, vpl: j });
-        }
-    }
+    let rays = connect_run(scene, run, vpls, prepared, g_bound, ctx).visibility_rays(run, vpls, prepared, ctx.dial.shadow_roulette);
     let (mut cache, mut cache_vpl) = (ShadowCache::default(), u32::MAX);
-    for r in &cast {
+    for r in &rays {
         if r.vpl != cache_vpl {
             (cache, cache_vpl) = (ShadowCache::default(), r.vpl);
         }
@@ -175,15 +180,7 @@ fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Prepare
             total[r.vertex as usize] += r.value;
         }
     }
-    cast.len() as u64
-}
-
-/// A visibility ray of a run and what it brings to its vertex if nothing is in the way.
-struct VisibilityRay {
-    ray: Ray,
-    value: Vec3,
-    vertex: u32,
-    vpl: u32,
+    rays.len() as u64
 }
 
 /// Russian roulette on a visibility ray: a connection worth less than `threshold` (a share
@@ -191,7 +188,7 @@ struct VisibilityRay {
 /// weighted by the inverse. Unbiased; per pass it adds at most `shadow_roulette` × the
 /// square of the vertex's total to its variance (Σ c²/p ≤ threshold · Σ c), and it saves the
 /// rays of the many VPLs that light a vertex only faintly. Returns the weight, or None.
-fn shadow_roulette(value: f32, threshold: f32, s: &mut Sampler) -> Option<f32> {
+fn roulette(value: f32, threshold: f32, s: &mut Sampler) -> Option<f32> {
     if value >= threshold {
         return Some(1.0);
     }

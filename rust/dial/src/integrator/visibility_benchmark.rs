@@ -103,7 +103,7 @@ fn segments(scene: &Scene, ctx: &PassContext, vertices: &[eye_paths::EyeVertex],
     let g_bound = vpl::geometry_bound(scene, ctx.dial.clamp_distance);
     vertices
         .par_chunks(GATHER_RUN)
-        .flat_map_iter(|run| connect_run(scene, run, vpls, &prepared, g_bound, ctx).rays(run, &prepared).collect::<Vec<_>>())
+        .flat_map_iter(|run| connect_run(scene, run, vpls, &prepared, g_bound, ctx).visibility_rays(run, vpls, &prepared, 0.0).into_iter().map(|r| r.ray))
         .collect()
 }
 
