@@ -4,7 +4,8 @@
 //! Triangles are intersected with the watertight algorithm of Woop, Benthin and Wald (2013),
 //! so rays through shared edges and vertices never slip between neighbouring triangles.
 use glam::{Vec3, Vec3A};
-use obvhs::{cwbvh::builder::build_cwbvh, cwbvh::CwBvh, ray::Ray as BvhRay, BvhBuildParams};
+use glam::UVec2;
+use obvhs::{cwbvh::builder::build_cwbvh, cwbvh::CwBvh, cwbvh::Traversal, ray::Ray as BvhRay, BvhBuildParams};
 
 #[derive(Clone, Copy, Debug)]
 pub struct Ray {
@@ -128,10 +129,21 @@ impl<const KZ: usize> ShearedRay<KZ> {
     }
 }
 
-/// The last blocker found by [`Accel::occluded_cached`] (a BVH slot).
-#[derive(Clone, Copy, Debug, Default)]
+/// What [`Accel::occluded_cached`] keeps from one ray to the next: the last blocker it found
+/// (a BVH slot), and obvhs' traversal state, reinitialised per ray instead of made anew, which
+/// zeroes its 256-byte stack every time (a `memset` that took ~15 % of an occlusion query).
+#[derive(Default)]
 pub struct ShadowCache {
     blocker: Option<u32>,
+    traversal: Traversal,
+}
+
+impl ShadowCache {
+    /// Drops the remembered blocker (when the next rays go to another light), keeping the
+    /// traversal state.
+    pub fn forget_blocker(&mut self) {
+        self.blocker = None;
+    }
 }
 
 /// The triangle BVH. An empty scene has no BVH and every ray misses.
@@ -282,18 +294,20 @@ impl Accel {
                 return true;
             }
         }
-        let mut blocker = None;
-        let missed = bvh.ray_traverse_miss(Self::bvh_ray(ray), |_r, slot| match sheared.intersect(&self.tris[slot], ray.tmax) {
-            Some(_) => {
-                blocker = Some(slot as u32);
-                0.0
+        let bvh_ray = Self::bvh_ray(ray);
+        let state = &mut cache.traversal;
+        state.reinit(bvh_ray.direction);
+        let mut node;
+        // `traverse!` is obvhs' own loop (`CwBvh::ray_traverse_miss` is this macro with a
+        // fresh state), so the walk is the same as obvhs' occlusion query.
+        obvhs::traverse!(bvh, node, *state, node.intersect_ray(&bvh_ray, state.oct_inv4), {
+            let slot = state.primitive_id;
+            if sheared.intersect(&self.tris[slot as usize], ray.tmax).is_some() {
+                cache.blocker = Some(slot);
+                return true;
             }
-            None => f32::INFINITY,
         });
-        if blocker.is_some() {
-            cache.blocker = blocker;
-        }
-        !missed
+        false
     }
 }
 

@@ -55,6 +55,9 @@ pub struct Scene {
     shading_normals: Option<Vec<[Vec3; 3]>>,
     pub material_ids: Vec<u32>,
     pub materials: Vec<Material>,
+    /// `Material::constant_diffuse` of each material, worked out once: gathering needs it
+    /// for every eye vertex of every pass.
+    constant_diffuse: Vec<Option<[Vec3; 2]>>,
     pub emitters: Emitters,
     pub camera: Camera,
     /// Triangles whose material has a specular layer (κ above the threshold): the only
@@ -113,7 +116,9 @@ impl Scene {
         let is_specular: Vec<bool> = materials.iter().map(|m| m.layers().any(|l| m.is_specular_layer(l))).collect();
         let specular_prims = desc.material_ids.iter().enumerate().filter(|(_, &m)| is_specular[m as usize]).map(|(i, _)| i as u32).collect();
         let has_dispersion = desc.material_ids.iter().any(|&m| materials[m as usize].dispersion > 0.0);
+        let constant_diffuse = materials.iter().map(Material::constant_diffuse).collect();
         Ok(Scene {
+            constant_diffuse,
             specular_prims,
             has_dispersion,
             accel: Accel::build(tris),
@@ -189,6 +194,15 @@ impl Scene {
 
     pub fn material(&self, sp: &SurfacePoint) -> &Material {
         &self.materials[sp.material as usize]
+    }
+
+    /// `Material::constant_diffuse` of `material`, the point's material or (dispersive) that
+    /// material at a wavelength.
+    pub fn constant_diffuse(&self, sp: &SurfacePoint, material: &std::borrow::Cow<Material>) -> Option<[Vec3; 2]> {
+        match material {
+            std::borrow::Cow::Borrowed(_) => self.constant_diffuse[sp.material as usize],
+            std::borrow::Cow::Owned(m) => m.constant_diffuse(),
+        }
     }
 
     pub fn triangle_count(&self) -> usize {

@@ -6,11 +6,14 @@ mod common;
 use common::*;
 use dial::integrator::dial::DialSettings;
 use dial::integrator::gathering::{connect_run, GATHER_RUN};
+use dial::emitter::{LightDesc, LightShape};
+use dial::integrator::vpl::{PrimaryVpl, ShadowTarget};
 use dial::integrator::{eye_paths, vpl, PassContext};
 use dial::Scene;
 use glam::Vec3;
 
-fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32) {
+/// Returns the lit pairs, those the clamp bounds, and the connections to sphere lights.
+fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32, u32) {
     let ctx = PassContext { width: 32, height: 32, seed: 5, pass: 2, max_bounces: 8, dial: DialSettings::default() };
     let eye = eye_paths::trace(scene, &ctx);
     let vpls = vpl::generate(scene, ctx.seed, ctx.pass, 32, ctx.max_bounces);
@@ -18,16 +21,25 @@ fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32) {
     assert!(eye.vertices.len() > 200 && prepared.len() > 5, "{} vertices, {} VPLs", eye.vertices.len(), prepared.len());
     // A wide clamp (0.3 of the radius), so some pairs of a 32² pass fall inside it.
     let g_bound = vpl::geometry_bound(scene, 0.3);
-    let (mut lit, mut clamped) = (0, 0);
+    let (mut lit, mut clamped, mut points) = (0, 0, 0);
     for run in eye.vertices.chunks(GATHER_RUN) {
         let connections = connect_run(scene, run, &vpls, &prepared, g_bound, &ctx);
-        // Emitter samples (the box's light is an emissive quad: all primaries are surface samples).
+        // Emitter samples: of the box's emissive quad, and of point and spot lights where the
+        // scene has them. The value does not depend on the disc point a sphere light's shadow
+        // ray aims at; that point must lie on the disc facing the vertex.
         for (j, p) in vpls.primaries.iter().enumerate() {
             for (i, v) in run.iter().enumerate() {
-                let got = connections.primaries[j * run.len() + i].map_or(Vec3::ZERO, |c| c.value);
+                let connection = connections.primaries[j * run.len() + i];
+                let got = connection.map_or(Vec3::ZERO, |c| c.value);
                 let expected = vpl::connect_primary(&v.shading(scene), p, glam::Vec2::ZERO).map_or(Vec3::ZERO, |c| c.value / vpls.paths as f32);
                 assert!((got - expected).abs().max_element() <= 1e-5 * expected.abs().max_element(), "vertex {i}, primary {j}: {got} vs {expected}");
                 lit += (expected != Vec3::ZERO) as u32;
+                if let (Some(c), PrimaryVpl::Point { p: centre, radius, .. }) = (connection, p) {
+                    let ShadowTarget::Point { p: target, .. } = c.target else { panic!("{:?}", c.target) };
+                    let (offset, wi) = (target - *centre, (*centre - v.sp.p).normalize());
+                    assert!(offset.length() <= radius * 1.0001 && offset.dot(wi).abs() <= 1e-4 * radius.max(1e-3), "{offset} on a disc of {radius} facing {wi}");
+                    points += (*radius > 0.0) as u32;
+                }
             }
         }
         for (j, p) in prepared.iter().enumerate() {
@@ -43,7 +55,7 @@ fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32) {
             }
         }
     }
-    (lit, clamped)
+    (lit, clamped, points)
 }
 
 #[test]
@@ -51,7 +63,7 @@ fn the_arrays_compute_what_connect_surface_does_in_a_lambertian_box() {
     let mut b = cornell_box();
     let white = b.material(lambert("block", 0.7, 0.0));
     b.quad(Vec3::new(0.3, 0.3, 0.5), Vec3::new(0.3, 0.0, 0.0), Vec3::new(0.0, 0.0, 0.5), white);
-    let (lit, clamped) = assert_arrays_match_connect_surface(&Scene::build(b.build(cornell_camera())).unwrap());
+    let (lit, clamped, _) = assert_arrays_match_connect_surface(&Scene::build(b.build(cornell_camera())).unwrap());
     // Both kinds were compared: lit pairs, and pairs whose geometry term the clamp bounds.
     assert!(lit > 10_000 && clamped > 0, "{lit} lit pairs, {clamped} clamped");
 }
@@ -64,6 +76,26 @@ fn direction_dependent_diffuse_bsdfs_take_the_general_path_and_agree() {
     b.sphere(Vec3::new(0.2, 0.2, 0.5), 0.5, 2, rough);
     let scene = Scene::build(b.build(cornell_camera())).unwrap();
     assert!(scene.materials.iter().any(|m| m.constant_diffuse().is_none()));
-    let (lit, _) = assert_arrays_match_connect_surface(&scene);
+    let (lit, _, _) = assert_arrays_match_connect_surface(&scene);
     assert!(lit > 10_000, "{lit} lit pairs");
+}
+
+fn sphere_light(shape: LightShape, watts: f32, position: Vec3) -> LightDesc {
+    LightDesc { shape, power: Vec3::splat(watts), position, direction: Vec3::NEG_Z, axis_u: Vec3::X, axis_v: Vec3::Y }
+}
+
+#[test]
+fn point_and_spot_lights_take_the_arrays_too_and_agree() {
+    // Soft and hard falloff, a blended spot cone that leaves part of the box dark, and the
+    // rough sphere so some vertices take the general path.
+    let mut b = cornell_box();
+    let rough = b.material(layered("rough", vec![reflect(0.1, Vec3::new(0.6, 0.6, 0.5))], Vec3::ZERO));
+    b.sphere(Vec3::new(0.2, 0.2, 0.5), 0.5, 2, rough);
+    let mut desc = b.build(cornell_camera());
+    desc.lights.push(sphere_light(LightShape::Point { radius: 0.1, soft_falloff: true }, 30.0, Vec3::new(-0.5, 0.0, 1.5)));
+    desc.lights.push(sphere_light(LightShape::Point { radius: 0.0, soft_falloff: false }, 10.0, Vec3::new(0.5, 0.3, 1.2)));
+    desc.lights.push(sphere_light(LightShape::Spot { radius: 0.05, spot_size: 1.0, blend: 0.3, soft_falloff: true }, 60.0, Vec3::new(0.0, 0.0, 1.8)));
+    let scene = Scene::build(desc).unwrap();
+    let (lit, _, points) = assert_arrays_match_connect_surface(&scene);
+    assert!(lit > 10_000 && points > 1_000, "{lit} lit pairs, {points} to sphere lights");
 }

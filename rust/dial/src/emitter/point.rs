@@ -48,7 +48,7 @@ impl Spot {
     }
 }
 
-fn smoothstep(x: f32) -> f32 {
+pub fn smoothstep(x: f32) -> f32 {
     let t = x.clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
 }

@@ -57,7 +57,7 @@ impl EyeVertex {
         let frame = Frame::from_normal(self.sp.ns);
         let material = spectral::at_wavelength(scene.material(&self.sp), &self.spectrum);
         let wo = frame.to_local(self.wo);
-        let constant = material.constant_diffuse().map(|c| Material::constant_diffuse_by_side(c.map(|f| self.throughput * f), wo.z));
+        let constant = scene.constant_diffuse(&self.sp, &material).map(|c| Material::constant_diffuse_by_side(c.map(|f| self.throughput * f), wo.z));
         VertexShading { vertex: self, material, wo, frame, constant }
     }
 }

@@ -15,10 +15,13 @@
 //! where the eye vertex's and the VPL's diffuse BSDFs do not depend on direction (every
 //! Lambertian material), they are computed across the run's vertices at once in arrays, a
 //! loop the compiler vectorises, and otherwise one by one with `vpl::connect_surface`.
+//! Connections to emitter samples, point and spot lights take the same arrays at vertices
+//! with such BSDFs (`vpl::connect_primary` elsewhere, and for suns and the world).
 use super::eye_paths::{EyeVertex, VertexShading};
 use super::vpl::{self, Connection, PreparedVpl, PrimaryVpl, ShadowTarget, Vpls};
 use super::PassContext;
 use crate::accel::{Ray, ShadowCache};
+use crate::emitter::point::{smoothstep, Spot};
 use crate::math::rng::Purpose;
 use crate::math::Sampler;
 use crate::scene::Scene;
@@ -59,12 +62,21 @@ impl RunConnections {
     pub fn visibility_rays(self, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], shadow_roulette: f32) -> Vec<VisibilityRay> {
         let n = run.len();
         let RunConnections { primaries, surface, mut samplers } = self;
-        let mut unoccluded = vec![0.0f32; n];
-        let values = primaries.iter().map(|c| c.map_or(Vec3::ZERO, |c| c.value)).chain(surface.iter().copied());
-        for (k, value) in values.enumerate() {
-            unoccluded[k % n] += value.max_element();
+        let mut threshold = vec![0.0f32; n];
+        if shadow_roulette > 0.0 {
+            for row in primaries.chunks_exact(n) {
+                for (t, c) in threshold.iter_mut().zip(row) {
+                    *t += c.map_or(0.0, |c| c.value.max_element());
+                }
+            }
+            for row in surface.chunks_exact(n) {
+                for (t, value) in threshold.iter_mut().zip(row) {
+                    *t += value.max_element();
+                }
+            }
+            // The unoccluded total's share.
+            threshold.iter_mut().for_each(|t| *t *= shadow_roulette);
         }
-        let threshold: Vec<f32> = unoccluded.iter().map(|u| shadow_roulette * u).collect();
 
         let mut rays = Vec::with_capacity(primaries.len() + surface.len());
         for (j, (row, primary)) in primaries.chunks_exact(n).zip(&vpls.primaries).enumerate() {
@@ -126,11 +138,27 @@ pub fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Pr
                     primaries[k] = vpl::connect_primary(&shadings[i], primary, Vec2::ZERO).map(|c| Connection { value: c.value * per_primary, ..c });
                 }
             }
+            PrimaryVpl::Point { p, radius, soft, intensity, spot, .. } => {
+                // Only a sphere light's disc needs the random point.
+                let mut u = [Vec2::ZERO; GATHER_RUN];
+                if radius > 0.0 {
+                    u.iter_mut().zip(&mut samplers).for_each(|(u, s)| *u = s.next_2d());
+                }
+                let soft_radius2 = if soft { radius * radius } else { 0.0 };
+                receivers.point_light_values(p, soft_radius2, spot, intensity, per_primary, &mut values);
+                primaries.extend((0..run.len()).map(|i| {
+                    let value = Vec3::new(values[0][i], values[1][i], values[2][i]);
+                    let wi = (p - run[i].sp.p).normalize();
+                    (value != Vec3::ZERO).then(|| Connection { value, target: vpl::point_light_target(p, radius, wi, u[i]) })
+                }));
+                for &i in &receivers.general {
+                    let k = primaries.len() - run.len() + i;
+                    primaries[k] = vpl::connect_primary(&shadings[i], primary, u[i]).map(|c| Connection { value: c.value * per_primary, ..c });
+                }
+            }
             _ => {
-                for (shading, s) in shadings.iter().zip(&mut samplers) {
-                    // Only a sphere light's disc needs the random point.
-                    let u = if matches!(primary, PrimaryVpl::Point { radius, .. } if *radius > 0.0) { s.next_2d() } else { Vec2::ZERO };
-                    primaries.push(vpl::connect_primary(shading, primary, u).map(|c| Connection { value: c.value * per_primary, ..c }));
+                for shading in &shadings {
+                    primaries.push(vpl::connect_primary(shading, primary, Vec2::ZERO).map(|c| Connection { value: c.value * per_primary, ..c }));
                 }
             }
         }
@@ -174,7 +202,8 @@ fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Prepare
     let (mut cache, mut cache_vpl) = (ShadowCache::default(), u32::MAX);
     for r in &rays {
         if r.vpl != cache_vpl {
-            (cache, cache_vpl) = (ShadowCache::default(), r.vpl);
+            cache.forget_blocker();
+            cache_vpl = r.vpl;
         }
         if !scene.accel.occluded_cached(&r.ray, &mut cache) {
             total[r.vertex as usize] += r.value;
@@ -278,6 +307,35 @@ impl ConstantReceivers {
                 let f_x = if cos_x > 0.0 { self.above[a][i] } else { self.below[a][i] };
                 let f_y = if cos_y > 0.0 { light[a][0] } else { light[a][1] };
                 out[a][i] = f_x * f_y * g;
+            }
+        }
+    }
+
+    /// The connections of every vertex to a point or spot light at `q` of `intensity` (over
+    /// its pick probability), scaled by `per_primary`, its falloff distance² + `soft_radius2`:
+    /// `vpl::connect_primary` for a whole run. Zero where there is no connection, and for
+    /// the vertices in `general` (the caller's to fill).
+    fn point_light_values(&self, q: Vec3, soft_radius2: f32, spot: Option<Spot>, intensity: Vec3, per_primary: f32, out: &mut Values) {
+        // Without a spot the cone test always passes and the mask is 1.
+        let Spot { axis, cos_half_angle, smooth } = spot.unwrap_or(Spot { axis: Vec3::Z, cos_half_angle: -2.0, smooth: 0.0 });
+        for i in 0..GATHER_RUN {
+            let (dx, dy, dz) = (q.x - self.p[0][i], q.y - self.p[1][i], q.z - self.p[2][i]);
+            let dist2 = dx * dx + dy * dy + dz * dz;
+            // In `connect_primary`'s order of operations, so the values are the same to the
+            // bit: the mask's smoothstep near the cone's edge would magnify any difference.
+            let len = dist2.sqrt();
+            let (wx, wy, wz) = (dx / len, dy / len, dz / len);
+            let cos_x = wx * self.ns[0][i] + wy * self.ns[1][i] + wz * self.ns[2][i];
+            let side_x = wx * self.ng[0][i] + wy * self.ng[1][i] + wz * self.ng[2][i];
+            // `Spot::mask` of the direction from the light to the vertex.
+            let cos_axis = -wx * axis.x + -wy * axis.y + -wz * axis.z;
+            let mask = if smooth > 0.0 { smoothstep((cos_axis - cos_half_angle) / smooth) } else { 1.0 };
+            let ok = (dist2 > 0.0) & ((cos_x > 0.0) == (side_x > 0.0)) & (cos_x != 0.0) & (cos_axis > cos_half_angle);
+            let g = mask * (cos_x.abs() / (dist2 + soft_radius2));
+            let g = if ok { g } else { 0.0 };
+            for a in 0..3 {
+                let f_x = if cos_x > 0.0 { self.above[a][i] } else { self.below[a][i] };
+                out[a][i] = f_x * intensity[a] * g * per_primary;
             }
         }
     }

@@ -12,7 +12,7 @@
 //! The segments are exactly the visibility rays gathering casts with the shadow roulette off:
 //! one per connection of an eye vertex to a VPL (primary or surface) with a nonzero value,
 //! pushed off both surfaces.
-//! Each timing is the best of `repeats`.
+//! Each timing is the best of `repeats`, the three taking turns.
 use super::dial::culling_probes;
 use super::gathering::{connect_run, gather_all, GATHER_RUN};
 use super::{eye_paths, vpl, PassContext};
@@ -65,15 +65,21 @@ pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityB
     let g_bound = vpl::geometry_bound(scene, ctx.dial.clamp_distance);
     let mut out = VisibilityBenchmark { eye_vertices: eye.vertices.len(), vpls: vpls.surface.len() + vpls.primaries.len(), ..Default::default() };
 
-    let (seconds, rays) = best_of(repeats, || gather_all(scene, &eye.vertices, &vpls, g_bound, ctx).1);
-    (out.gather_seconds, out.gather_rays) = (seconds, rays);
-
     let segments = segments(scene, ctx, &eye.vertices, &vpls);
     out.segments = segments.len();
-    let (seconds, dial_hits) = best_of(repeats, || segments.par_iter().map(|r| scene.accel.occluded(r) as u64).sum());
-    out.dial_occlusion_seconds = seconds;
-    let (seconds, _) = best_of(repeats, || segments.par_iter().map(|r| raw.occluded(r) as u64).sum());
-    out.obvhs_occlusion_seconds = seconds;
+    // The three timings take turns, repeat by repeat, so a change of the machine's speed
+    // (seen here: phases of seconds ~1.5× slower) hits them alike; each keeps its best.
+    let mut best = [f64::INFINITY; 3];
+    let mut dial_hits = 0;
+    for _ in 0..repeats.max(1) {
+        let (seconds, rays) = timed(|| gather_all(scene, &eye.vertices, &vpls, g_bound, ctx).1);
+        (best[0], out.gather_rays) = (best[0].min(seconds), rays);
+        let (seconds, hits) = timed(|| segments.par_iter().map(|r| scene.accel.occluded(r) as u64).sum());
+        (best[1], dial_hits) = (best[1].min(seconds), hits);
+        let (seconds, _) = timed(|| segments.par_iter().map(|r| raw.occluded(r) as u64).sum());
+        best[2] = best[2].min(seconds);
+    }
+    [out.gather_seconds, out.dial_occlusion_seconds, out.obvhs_occlusion_seconds] = best;
     out.occluded_share = dial_hits as f64 / segments.len().max(1) as f64;
     out.disagreements = segments.par_iter().filter(|r| scene.accel.occluded(r) != raw.occluded(r)).count();
     Some(out)
@@ -107,13 +113,8 @@ fn segments(scene: &Scene, ctx: &PassContext, vertices: &[eye_paths::EyeVertex],
         .collect()
 }
 
-fn best_of(repeats: u32, mut f: impl FnMut() -> u64) -> (f64, u64) {
-    let mut best = f64::INFINITY;
-    let mut value = 0;
-    for _ in 0..repeats.max(1) {
-        let start = Instant::now();
-        value = f();
-        best = best.min(start.elapsed().as_secs_f64());
-    }
-    (best, value)
+fn timed(f: impl FnOnce() -> u64) -> (f64, u64) {
+    let start = Instant::now();
+    let value = f();
+    (start.elapsed().as_secs_f64(), value)
 }

@@ -315,16 +315,7 @@ pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Op
             let (f, cos) = shading.response_cos(wi)?;
             let falloff = if soft { dist2 + radius * radius } else { dist2 };
             let g = cos.abs() / falloff;
-            // Visibility to a point of the disc the light shows the vertex: soft shadows in
-            // the mean over passes.
-            let target = if radius > 0.0 {
-                let disc = concentric_disk(u) * radius;
-                let frame = Frame::from_normal(-wi);
-                p + frame.s * disc.x + frame.t * disc.y
-            } else {
-                p
-            };
-            Some(Connection { value: f * intensity * (mask * g), target: ShadowTarget::Point { p: target, n: Vec3::ZERO } })
+            Some(Connection { value: f * intensity * (mask * g), target: point_light_target(p, radius, wi, u) })
         }
         // Only a photon source: its light reaches eye vertices as a surface VPL.
         PrimaryVpl::Reflected { .. } => None,
@@ -333,6 +324,21 @@ pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Op
             Some(Connection { value: f * irradiance * cos.abs(), target: ShadowTarget::Direction(to_light) })
         }
     }
+}
+
+/// Where the visibility ray from a vertex to a point or spot light of `radius` at `p` ends, the
+/// light seen along unit `wi`: a point of the disc the light shows the vertex (`u` picks it),
+/// so shadows are soft in the mean over passes.
+#[inline]
+pub fn point_light_target(p: Vec3, radius: f32, wi: Vec3, u: Vec2) -> ShadowTarget {
+    let target = if radius > 0.0 {
+        let disc = concentric_disk(u) * radius;
+        let frame = Frame::from_normal(-wi);
+        p + frame.s * disc.x + frame.t * disc.y
+    } else {
+        p
+    };
+    ShadowTarget::Point { p: target, n: Vec3::ZERO }
 }
 
 /// The pass's surface VPLs, prepared for gathering.
