@@ -78,7 +78,12 @@ impl RunConnections {
             threshold.iter_mut().for_each(|t| *t *= shadow_roulette);
         }
 
-        let mut rays = Vec::with_capacity(primaries.len() + surface.len());
+        // Written in place into the spare capacity: pushed, each ray was assembled on the stack
+        // by narrow stores and copied out by wider loads across them, a stalled store-to-load
+        // forwarding that `perf annotate` put at ~40 % of this function (lights_room).
+        let mut rays: Vec<VisibilityRay> = Vec::with_capacity(primaries.len() + surface.len());
+        let spare = rays.spare_capacity_mut();
+        let mut count = 0;
         for (j, (row, primary)) in primaries.chunks_exact(n).zip(&vpls.primaries).enumerate() {
             // Point, spot, sun and world samples keep their rays: their connections are exact
             // (a sun's sixteen are equal), so roulette would only trade clean shadows for noise.
@@ -88,7 +93,8 @@ impl RunConnections {
                 let Some(c) = c else { continue };
                 let weight = if exact { Some(1.0) } else { roulette(c.value.max_element(), threshold[i], &mut samplers[i]) };
                 let Some(weight) = weight else { continue };
-                rays.push(VisibilityRay { ray: c.shadow_ray(&run[i]), value: c.value * weight, vertex: i as u32, vpl: j as u32 });
+                spare[count].write(VisibilityRay { ray: c.shadow_ray(&run[i]), value: c.value * weight, vertex: i as u32, vpl: j as u32 });
+                count += 1;
             }
         }
         let starts: Vec<RayStart> = run.iter().map(RayStart::of).collect();
@@ -99,9 +105,13 @@ impl RunConnections {
                     continue;
                 }
                 let Some(weight) = roulette(value.max_element(), threshold[i], &mut samplers[i]) else { continue };
-                rays.push(VisibilityRay { ray: surface_ray(&starts[i], vpl), value: value * weight, vertex: i as u32, vpl: j });
+                spare[count].write(VisibilityRay { ray: surface_ray(&starts[i], vpl), value: value * weight, vertex: i as u32, vpl: j });
+                count += 1;
             }
         }
+        // SAFETY: the first `count` elements were written just above (at most one per
+        // connection, so within the capacity: `spare[count]` would have panicked otherwise).
+        unsafe { rays.set_len(count) };
         rays
     }
 }
