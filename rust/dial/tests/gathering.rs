@@ -44,7 +44,7 @@ fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32, u32) {
         }
         for (j, p) in prepared.iter().enumerate() {
             for (i, v) in run.iter().enumerate() {
-                let got = connections.surface[j * run.len() + i];
+                let got = connections.surface_value(j, i);
                 let expected = vpl::connect_surface(&v.shading(scene), p, g_bound).map_or(Vec3::ZERO, |c| c.value);
                 // The two differ in the order of operations only (d·n/|d| against (d/|d|)·n).
                 let tolerance = 1e-5 * expected.abs().max_element();

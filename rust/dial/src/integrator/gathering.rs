@@ -49,13 +49,20 @@ pub struct RunConnections {
     /// To the primary VPLs (their shadow rays vary: a sphere light's is aimed at a random
     /// point of its disc).
     pub primaries: Vec<Option<Connection>>,
-    /// The values of the connections to the surface VPLs, zero for none; their shadow rays
+    /// The values of the connections to the surface VPLs, one block of the run's vertices
+    /// (x, y, z apart, as the arrays compute them) per VPL, zero for none; their shadow rays
     /// are `surface_ray`'s.
-    pub surface: Vec<Vec3>,
+    surface: Vec<Values>,
     samplers: Vec<Sampler>,
 }
 
 impl RunConnections {
+    /// The value of vertex `i`'s connection to surface VPL `j`, zero for none.
+    pub fn surface_value(&self, j: usize, i: usize) -> Vec3 {
+        let values = &self.surface[j];
+        Vec3::new(values[0][i], values[1][i], values[2][i])
+    }
+
     /// The run's visibility rays in the order gathering casts them, each with what it brings
     /// its vertex if nothing is in the way: every connection's with `shadow_roulette` 0 (the
     /// visibility benchmark's segments), otherwise the survivors of the roulette, weighted.
@@ -69,9 +76,9 @@ impl RunConnections {
                     *t += c.map_or(0.0, |c| c.value.max_element());
                 }
             }
-            for row in surface.chunks_exact(n) {
-                for (t, value) in threshold.iter_mut().zip(row) {
-                    *t += value.max_element();
+            for values in &surface {
+                for (i, t) in threshold.iter_mut().enumerate() {
+                    *t += values[0][i].max(values[1][i]).max(values[2][i]);
                 }
             }
             // The unoccluded total's share.
@@ -81,7 +88,7 @@ impl RunConnections {
         // Written in place into the spare capacity: pushed, each ray was assembled on the stack
         // by narrow stores and copied out by wider loads across them, a stalled store-to-load
         // forwarding that `perf annotate` put at ~40 % of this function (lights_room).
-        let mut rays: Vec<VisibilityRay> = Vec::with_capacity(primaries.len() + surface.len());
+        let mut rays: Vec<VisibilityRay> = Vec::with_capacity(primaries.len() + surface.len() * n);
         let spare = rays.spare_capacity_mut();
         let mut count = 0;
         for (j, (row, primary)) in primaries.chunks_exact(n).zip(&vpls.primaries).enumerate() {
@@ -98,9 +105,10 @@ impl RunConnections {
             }
         }
         let starts: Vec<RayStart> = run.iter().map(RayStart::of).collect();
-        for (j, (row, vpl)) in surface.chunks_exact(n).zip(prepared).enumerate() {
+        for (j, (values, vpl)) in surface.iter().zip(prepared).enumerate() {
             let j = (vpls.primaries.len() + j) as u32;
-            for (i, &value) in row.iter().enumerate() {
+            for i in 0..n {
+                let value = Vec3::new(values[0][i], values[1][i], values[2][i]);
                 if value == Vec3::ZERO {
                     continue;
                 }
@@ -173,10 +181,7 @@ pub fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Pr
             }
         }
     }
-    let mut surface = Vec::with_capacity(run.len() * prepared.len());
-    for vpl in prepared {
-        receivers.connect(&shadings, vpl, g_bound, &mut values, &mut surface);
-    }
+    let surface = prepared.iter().map(|vpl| receivers.connect(&shadings, vpl, g_bound)).collect();
     RunConnections { primaries, surface, samplers }
 }
 
@@ -275,21 +280,28 @@ impl ConstantReceivers {
         r
     }
 
-    /// Appends the run's connection values to `vpl` (zero for none) to `out`.
-    fn connect(&self, shadings: &[VertexShading], vpl: &PreparedVpl, g_bound: f32, values: &mut Values, out: &mut Vec<Vec3>) {
-        let n = shadings.len();
-        let start = out.len();
+    /// The run's connection values to `vpl`, zero for none.
+    fn connect(&self, shadings: &[VertexShading], vpl: &PreparedVpl, g_bound: f32) -> Values {
+        let mut values: Values = [[0.0; GATHER_RUN]; 3];
+        let set = |values: &mut Values, i: usize, c: Option<Connection>| {
+            let value = value_of(c);
+            (values[0][i], values[1][i], values[2][i]) = (value.x, value.y, value.z);
+        };
         match vpl.constant_by_side() {
             Some(sides) => {
                 let flux = vpl.vpl.flux;
-                self.constant_values(vpl.vpl.sp.p, vpl.vpl.sp.ns, vpl.vpl.sp.ng, sides.map(|f| f * flux), g_bound, values);
-                out.extend((0..n).map(|i| Vec3::new(values[0][i], values[1][i], values[2][i])));
+                self.constant_values(vpl.vpl.sp.p, vpl.vpl.sp.ns, vpl.vpl.sp.ng, sides.map(|f| f * flux), g_bound, &mut values);
                 for &i in &self.general {
-                    out[start + i] = value_of(vpl::connect_surface(&shadings[i], vpl, g_bound));
+                    set(&mut values, i, vpl::connect_surface(&shadings[i], vpl, g_bound));
                 }
             }
-            None => out.extend(shadings.iter().map(|s| value_of(vpl::connect_surface(s, vpl, g_bound)))),
+            None => {
+                for (i, shading) in shadings.iter().enumerate() {
+                    set(&mut values, i, vpl::connect_surface(shading, vpl, g_bound));
+                }
+            }
         }
+        values
     }
 
     /// The connections of every vertex to a point light source at `q` with normals `qns`,
