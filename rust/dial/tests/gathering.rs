@@ -99,3 +99,26 @@ fn point_and_spot_lights_take_the_arrays_too_and_agree() {
     let (lit, _, points) = assert_arrays_match_connect_surface(&scene);
     assert!(lit > 10_000 && points > 1_000, "{lit} lit pairs, {points} to sphere lights");
 }
+
+#[test]
+fn a_vertex_at_a_point_lights_centre_gets_no_connection_on_either_path() {
+    // Both the arrays (direction-free BSDFs) and connect_primary must give none: there is no
+    // direction to the light. A translucent material responds from both sides, so without
+    // the check connect_primary gave it a NaN value (0/0), which drops the pixel's pass.
+    let mut b = cornell_box();
+    let rough = b.material(layered("rough", vec![reflect(0.1, Vec3::new(0.6, 0.6, 0.5))], Vec3::ZERO));
+    let translucent = dial::Layer { kind: dial::LayerKind::Transmit, kappa: 0.0, color: Vec3::splat(0.5), ior: 1.5, weight: 1.0, fresnel: false };
+    let translucent = b.material(layered("translucent", vec![translucent], Vec3::ZERO));
+    let scene = Scene::build(b.build(cornell_camera())).unwrap();
+    let centre = Vec3::new(0.0, 0.0, 1.0);
+    let light = PrimaryVpl::Point { p: centre, radius: 0.1, soft: true, intensity: Vec3::splat(5.0), spot: None, light: 0 };
+    for material in [0, rough, translucent] {
+        let sp = dial::scene::SurfacePoint { p: centre, ng: Vec3::Z, ns: Vec3::Z, prim: 0, material, offset: 1e-4 };
+        let v = eye_paths::EyeVertex { pixel: 0, sp, wo: Vec3::Z, throughput: Vec3::ONE, radius: 0.01, specular: false, spectrum: Default::default() };
+        assert!(vpl::connect_primary(&v.shading(&scene), &light, glam::Vec2::new(0.3, 0.7)).is_none(), "material {material}");
+        let ctx = PassContext { width: 1, height: 1, seed: 1, pass: 0, max_bounces: 8, dial: DialSettings::default() };
+        let vpls = vpl::Vpls { primaries: vec![light.clone()], paths: 1, ..Default::default() };
+        let connections = connect_run(&scene, std::slice::from_ref(&v), &vpls, &[], 1.0, &ctx);
+        assert!(connections.primaries[0].is_none(), "material {material}: {:?}", connections.primaries[0]);
+    }
+}

@@ -307,6 +307,10 @@ pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Op
         PrimaryVpl::Point { p, radius, soft, intensity, spot, .. } => {
             let d = p - v.sp.p;
             let dist2 = d.length_squared();
+            // At the light's centre there is no direction to it (0/0).
+            if dist2 <= 0.0 {
+                return None;
+            }
             let wi = d / dist2.sqrt();
             let mask = spot.map_or(1.0, |m| m.mask(-wi));
             if mask <= 0.0 {
