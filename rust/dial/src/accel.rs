@@ -3,8 +3,8 @@
 //!
 //! Triangles are intersected with the watertight algorithm of Woop, Benthin and Wald (2013),
 //! so rays through shared edges and vertices never slip between neighbouring triangles.
-use glam::{Vec3, Vec3A};
-use glam::UVec2;
+// UVec2: obvhs' `traverse!` macro names it unqualified.
+use glam::{UVec2, Vec3, Vec3A};
 use obvhs::{cwbvh::builder::build_cwbvh, cwbvh::CwBvh, cwbvh::Traversal, ray::Ray as BvhRay, BvhBuildParams};
 
 #[derive(Clone, Copy, Debug)]

@@ -6,6 +6,7 @@ use crate::emitter::{Emitters, LightDesc};
 use crate::error::{DialError, Result};
 use crate::material::Material;
 use glam::Vec3;
+use std::borrow::Cow;
 
 #[derive(Clone, Debug)]
 pub struct SceneDesc {
@@ -198,10 +199,10 @@ impl Scene {
 
     /// `Material::constant_diffuse` of `material`, the point's material or (dispersive) that
     /// material at a wavelength.
-    pub fn constant_diffuse(&self, sp: &SurfacePoint, material: &std::borrow::Cow<Material>) -> Option<[Vec3; 2]> {
+    pub fn constant_diffuse(&self, sp: &SurfacePoint, material: &Cow<Material>) -> Option<[Vec3; 2]> {
         match material {
-            std::borrow::Cow::Borrowed(_) => self.constant_diffuse[sp.material as usize],
-            std::borrow::Cow::Owned(m) => m.constant_diffuse(),
+            Cow::Borrowed(_) => self.constant_diffuse[sp.material as usize],
+            Cow::Owned(m) => m.constant_diffuse(),
         }
     }
 

@@ -59,8 +59,7 @@ pub struct RunConnections {
 impl RunConnections {
     /// The value of vertex `i`'s connection to surface VPL `j`, zero for none.
     pub fn surface_value(&self, j: usize, i: usize) -> Vec3 {
-        let values = &self.surface[j];
-        Vec3::new(values[0][i], values[1][i], values[2][i])
+        value_at(&self.surface[j], i)
     }
 
     /// The run's visibility rays in the order gathering casts them, each with what it brings
@@ -108,7 +107,7 @@ impl RunConnections {
         for (j, (values, vpl)) in surface.iter().zip(prepared).enumerate() {
             let j = (vpls.primaries.len() + j) as u32;
             for i in 0..n {
-                let value = Vec3::new(values[0][i], values[1][i], values[2][i]);
+                let value = value_at(values, i);
                 if value == Vec3::ZERO {
                     continue;
                 }
@@ -142,18 +141,16 @@ pub fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Pr
     let mut values: Values = [[0.0; GATHER_RUN]; 3];
     let mut primaries = Vec::with_capacity(run.len() * vpls.primaries.len());
     for primary in &vpls.primaries {
+        let start = primaries.len();
+        // A connection one by one, for the vertices the arrays do not cover.
+        let connect_one = |i: usize, u: Vec2| vpl::connect_primary(&shadings[i], primary, u).map(|c| Connection { value: c.value * per_primary, ..c });
         match *primary {
             PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
                 let light = radiance * (area_over_pdf * per_primary);
                 receivers.constant_values(p, n, n, [light, if two_sided { light } else { Vec3::ZERO }], f32::INFINITY, &mut values);
-                let target = ShadowTarget::Point { p, n };
-                primaries.extend((0..run.len()).map(|i| {
-                    let value = Vec3::new(values[0][i], values[1][i], values[2][i]);
-                    (value != Vec3::ZERO).then_some(Connection { value, target })
-                }));
+                primaries.extend((0..run.len()).map(|i| connection_at(&values, i, || ShadowTarget::Point { p, n })));
                 for &i in &receivers.general {
-                    let k = primaries.len() - run.len() + i;
-                    primaries[k] = vpl::connect_primary(&shadings[i], primary, Vec2::ZERO).map(|c| Connection { value: c.value * per_primary, ..c });
+                    primaries[start + i] = connect_one(i, Vec2::ZERO);
                 }
             }
             PrimaryVpl::Point { p, radius, soft, intensity, spot, .. } => {
@@ -165,20 +162,13 @@ pub fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Pr
                 let soft_radius2 = if soft { radius * radius } else { 0.0 };
                 receivers.point_light_values(p, soft_radius2, spot, intensity, per_primary, &mut values);
                 primaries.extend((0..run.len()).map(|i| {
-                    let value = Vec3::new(values[0][i], values[1][i], values[2][i]);
-                    let wi = (p - run[i].sp.p).normalize();
-                    (value != Vec3::ZERO).then(|| Connection { value, target: vpl::point_light_target(p, radius, wi, u[i]) })
+                    connection_at(&values, i, || vpl::point_light_target(p, radius, (p - run[i].sp.p).normalize(), u[i]))
                 }));
                 for &i in &receivers.general {
-                    let k = primaries.len() - run.len() + i;
-                    primaries[k] = vpl::connect_primary(&shadings[i], primary, u[i]).map(|c| Connection { value: c.value * per_primary, ..c });
+                    primaries[start + i] = connect_one(i, u[i]);
                 }
             }
-            _ => {
-                for shading in &shadings {
-                    primaries.push(vpl::connect_primary(shading, primary, Vec2::ZERO).map(|c| Connection { value: c.value * per_primary, ..c }));
-                }
-            }
+            _ => primaries.extend((0..run.len()).map(|i| connect_one(i, Vec2::ZERO))),
         }
     }
     let surface = prepared.iter().map(|vpl| receivers.connect(&shadings, vpl, g_bound)).collect();
@@ -283,21 +273,17 @@ impl ConstantReceivers {
     /// The run's connection values to `vpl`, zero for none.
     fn connect(&self, shadings: &[VertexShading], vpl: &PreparedVpl, g_bound: f32) -> Values {
         let mut values: Values = [[0.0; GATHER_RUN]; 3];
-        let set = |values: &mut Values, i: usize, c: Option<Connection>| {
-            let value = value_of(c);
-            (values[0][i], values[1][i], values[2][i]) = (value.x, value.y, value.z);
-        };
         match vpl.constant_by_side() {
             Some(sides) => {
                 let flux = vpl.vpl.flux;
                 self.constant_values(vpl.vpl.sp.p, vpl.vpl.sp.ns, vpl.vpl.sp.ng, sides.map(|f| f * flux), g_bound, &mut values);
                 for &i in &self.general {
-                    set(&mut values, i, vpl::connect_surface(&shadings[i], vpl, g_bound));
+                    set_value_at(&mut values, i, value_of(vpl::connect_surface(&shadings[i], vpl, g_bound)));
                 }
             }
             None => {
                 for (i, shading) in shadings.iter().enumerate() {
-                    set(&mut values, i, vpl::connect_surface(shading, vpl, g_bound));
+                    set_value_at(&mut values, i, value_of(vpl::connect_surface(shading, vpl, g_bound)));
                 }
             }
         }
@@ -365,6 +351,24 @@ impl ConstantReceivers {
 
 /// Connection values of a run, x, y and z apart.
 type Values = [[f32; GATHER_RUN]; 3];
+
+/// Vertex `i`'s value in a run's arrays.
+#[inline]
+fn value_at(values: &Values, i: usize) -> Vec3 {
+    Vec3::new(values[0][i], values[1][i], values[2][i])
+}
+
+#[inline]
+fn set_value_at(values: &mut Values, i: usize, value: Vec3) {
+    (values[0][i], values[1][i], values[2][i]) = (value.x, value.y, value.z);
+}
+
+/// Vertex `i`'s connection from the arrays, None where its value is zero.
+#[inline]
+fn connection_at(values: &Values, i: usize, target: impl FnOnce() -> ShadowTarget) -> Option<Connection> {
+    let value = value_at(values, i);
+    (value != Vec3::ZERO).then(|| Connection { value, target: target() })
+}
 
 fn value_of(c: Option<Connection>) -> Vec3 {
     c.map_or(Vec3::ZERO, |c| c.value)
