@@ -86,8 +86,8 @@ fn sphere_light(shape: LightShape, watts: f32, position: Vec3) -> LightDesc {
 
 #[test]
 fn point_and_spot_lights_take_the_arrays_too_and_agree() {
-    // Soft and hard falloff, a blended spot cone that leaves part of the box dark, and the
-    // rough sphere so some vertices take the general path.
+    // Soft and hard falloff, blended and hard spot cones that leave part of the box dark, and
+    // the rough sphere so some vertices take the general path.
     let mut b = cornell_box();
     let rough = b.material(layered("rough", vec![reflect(0.1, Vec3::new(0.6, 0.6, 0.5))], Vec3::ZERO));
     b.sphere(Vec3::new(0.2, 0.2, 0.5), 0.5, 2, rough);
@@ -95,6 +95,8 @@ fn point_and_spot_lights_take_the_arrays_too_and_agree() {
     desc.lights.push(sphere_light(LightShape::Point { radius: 0.1, soft_falloff: true }, 30.0, Vec3::new(-0.5, 0.0, 1.5)));
     desc.lights.push(sphere_light(LightShape::Point { radius: 0.0, soft_falloff: false }, 10.0, Vec3::new(0.5, 0.3, 1.2)));
     desc.lights.push(sphere_light(LightShape::Spot { radius: 0.05, spot_size: 1.0, blend: 0.3, soft_falloff: true }, 60.0, Vec3::new(0.0, 0.0, 1.8)));
+    // A hard-edged spot (blend 0: the mask is 1 inside the cone) of a true point.
+    desc.lights.push(sphere_light(LightShape::Spot { radius: 0.0, spot_size: 0.8, blend: 0.0, soft_falloff: false }, 40.0, Vec3::new(0.4, -0.2, 1.7)));
     let scene = Scene::build(desc).unwrap();
     let (lit, _, points) = assert_arrays_match_connect_surface(&scene);
     assert!(lit > 10_000 && points > 1_000, "{lit} lit pairs, {points} to sphere lights");
