@@ -205,10 +205,15 @@ def scene_section(result):
                   f"Mrays/s by kind: {rates}."]
     v = result.get("visibility")
     if v:
-        lines += ["", f"Visibility during VPL gathering: {v['gather_rays_per_second'] / 1e6:.1f} Mrays/s; on the same pass's "
-                  f"{v['segments']} eye-vertex-to-VPL segments, Dial's occlusion query alone {v['dial_occlusion_rays_per_second'] / 1e6:.1f}, "
-                  f"obvhs' own {v['obvhs_occlusion_rays_per_second'] / 1e6:.1f} Mrays/s: gathering runs at "
-                  f"{v['gather_rays_per_second'] / v['obvhs_occlusion_rays_per_second']:.0%} of obvhs' rate (every ray cast; with the default shadow roulette "
+        obvhs = v['obvhs_occlusion_rays_per_second']
+        lines += ["", f"Visibility during VPL gathering: {v['gather_rays_per_second'] / 1e6:.1f} Mrays/s over the whole gathering, "
+                  f"{v['visibility_stage_rays_per_second'] / 1e6:.1f} over its visibility stage (gathering less its connections, "
+                  f"{v['connect_seconds'] / max(v['gather_seconds'], 1e-12):.0%} of its time); on the same pass's "
+                  f"{v['segments']} eye-vertex-to-VPL segments, Dial's occlusion query alone {v['dial_occlusion_rays_per_second'] / 1e6:.1f} "
+                  f"ray by ray and {v['packet_occlusion_rays_per_second'] / 1e6:.1f} in gathering's packets, "
+                  f"obvhs' own {obvhs / 1e6:.1f} Mrays/s: gathering runs at "
+                  f"{v['gather_rays_per_second'] / obvhs:.0%} of obvhs' rate, its visibility stage at "
+                  f"{v['visibility_stage_rays_per_second'] / obvhs:.0%} (every ray cast; with the default shadow roulette "
                   f"the pass casts {v['with_roulette']['gather_rays'] / max(v['gather_rays'], 1):.0%} of those rays and gathers in "
                   f"{v['with_roulette']['gather_seconds'] / max(v['gather_seconds'], 1e-12):.0%} of the time)."]
     eq = result.get("equal_time")

@@ -29,10 +29,13 @@ def main():
         for _ in range(args.runs):
             b = dial_core.visibility_benchmark(core, args.size, args.size, seed=1, threads=2, repeats=args.repeats,
                                                shadow_roulette=args.shadow_roulette)
-            g, d, o = (b[k] / 1e6 for k in ("gather_rays_per_second", "dial_occlusion_rays_per_second", "obvhs_occlusion_rays_per_second"))
-            print(f"{scene} {args.size}²: gathering {g:.1f} ({b['gather_seconds'] * 1e3:.1f} ms), Dial occlusion {d:.1f}, "
-                  f"obvhs occlusion {o:.1f} Mrays/s; gathering/obvhs {g / o:.2f}, Dial/obvhs {d / o:.2f}", flush=True)
-
+            g, v, d, p, o = (b[k] / 1e6 for k in ("gather_rays_per_second", "visibility_stage_rays_per_second",
+                                                   "dial_occlusion_rays_per_second", "packet_occlusion_rays_per_second",
+                                                   "obvhs_occlusion_rays_per_second"))
+            print(f"{scene} {args.size}²: gathering {g:.1f} ({b['gather_seconds'] * 1e3:.1f} ms, of which connections "
+                  f"{b['connect_seconds'] * 1e3:.1f} ms; visibility stage {v:.1f}), Dial occlusion {d:.1f}, in packets {p:.1f}, "
+                  f"obvhs occlusion {o:.1f} Mrays/s; gathering/obvhs {g / o:.2f}, visibility stage/obvhs {v / o:.2f}, "
+                  f"Dial/obvhs {d / o:.2f}, packets/obvhs {p / o:.2f}", flush=True)
 
 if __name__ == "__main__":
     main()

@@ -54,9 +54,13 @@ pub fn visibility_benchmark<'py>(
     d.set_item("vpls", b.vpls)?;
     d.set_item("gather_rays", b.gather_rays)?;
     d.set_item("gather_seconds", b.gather_seconds)?;
+    d.set_item("connect_seconds", b.connect_seconds)?;
+    d.set_item("visibility_stage_rays_per_second", b.visibility_stage_rays_per_second())?;
     d.set_item("segments", b.segments)?;
     d.set_item("dial_occlusion_seconds", b.dial_occlusion_seconds)?;
     d.set_item("obvhs_occlusion_seconds", b.obvhs_occlusion_seconds)?;
+    d.set_item("packet_occlusion_seconds", b.packet_occlusion_seconds)?;
+    d.set_item("packet_occlusion_rays_per_second", b.packet_occlusion_rays_per_second())?;
     d.set_item("gather_rays_per_second", b.gather_rays_per_second())?;
     d.set_item("dial_occlusion_rays_per_second", b.dial_occlusion_rays_per_second())?;
     d.set_item("obvhs_occlusion_rays_per_second", b.obvhs_occlusion_rays_per_second())?;

@@ -254,8 +254,8 @@ fn the_bvh_finds_surfaces_right_next_to_the_ray_origin() {
                 let seg = |f: f32| dial::accel::Ray { origin: o, dir: d * (brute * f), tmin: 0.0, tmax: 1.0 };
                 assert!(scene.accel.occluded(&seg(2.0)), "scale {s}, {gap} m: the segment through the hit at {brute} is open");
                 assert!(!scene.accel.occluded(&seg(0.5)), "scale {s}, {gap} m: the segment short of the hit at {brute} is blocked");
-                let mut cache = dial::accel::ShadowCache::default();
-                assert!(scene.accel.occluded_cached(&seg(2.0), &mut cache));
+                let mut scratch = dial::accel::PacketScratch::default();
+                assert_eq!(scene.accel.occluded_packet(&[seg(2.0), seg(0.5)], &mut scratch), 0b01, "scale {s}, {gap} m: in a packet");
             }
         }
     }

@@ -4,10 +4,11 @@
 //!
 //! Vertices are taken in runs of `GATHER_RUN` consecutive ones (neighbouring pixels of a
 //! scanline; 8×8 tiles measured no faster and cost a serial sort) and each VPL is gathered by
-//! the whole run before the next: consecutive visibility rays then share an end and nearly
-//! share a start, walk the same BVH nodes while they are in cache, and are often blocked by
-//! the same triangle (the shadow cache). Each vertex keeps its own random stream and order of
-//! sums, so the result is the same as vertex by vertex.
+//! the whole run before the next: a VPL's visibility rays from the run share an end and
+//! nearly share a start, so they go through the BVH together as one packet
+//! (`Accel::occluded_packet`), which fetches and decodes each node once for all of them and
+//! finds a shared blocker once. Each vertex keeps its own random stream and order of sums, so
+//! the result is the same as vertex by vertex.
 //!
 //! A run first works out all its connections (their value if nothing is in between), so each
 //! vertex knows its unoccluded total before it spends rays on the shadow roulette
@@ -20,7 +21,7 @@
 use super::eye_paths::{EyeVertex, VertexShading};
 use super::vpl::{self, Connection, PreparedVpl, PrimaryVpl, ShadowTarget, Vpls};
 use super::PassContext;
-use crate::accel::{Ray, ShadowCache};
+use crate::accel::{PacketScratch, Ray, PACKET};
 use crate::emitter::point::{smoothstep, Spot};
 use crate::math::rng::Purpose;
 use crate::math::Sampler;
@@ -201,20 +202,23 @@ fn surface_ray(start: &RayStart, vpl: &PreparedVpl) -> Ray {
 
 /// Adds the light of every VPL to each vertex of the run (`total`); returns the rays cast.
 fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext, total: &mut [Vec3]) -> u64 {
-    // The rays are made first and cast after, in one tight loop: cast as they were made, the
-    // same queries took 25 % longer (Cornell box, docs/benchmarks.md; why was not pinned down).
     let rays = connect_run(scene, run, vpls, prepared, g_bound, ctx).visibility_rays(run, vpls, prepared, ctx.dial.shadow_roulette);
-    let (mut cache, mut cache_vpl) = (ShadowCache::default(), u32::MAX);
-    for r in &rays {
-        if r.vpl != cache_vpl {
-            cache.forget_blocker();
-            cache_vpl = r.vpl;
-        }
-        if !scene.accel.occluded_cached(&r.ray, &mut cache) {
-            total[r.vertex as usize] += r.value;
+    // One VPL's rays from the run go through the BVH together, as a packet.
+    let mut scratch = PacketScratch::default();
+    for packet in packets_of(&rays) {
+        let blocked = scene.accel.occluded_packet(packet.iter().map(|r| &r.ray), &mut scratch);
+        for (k, r) in packet.iter().enumerate() {
+            if blocked >> k & 1 == 0 {
+                total[r.vertex as usize] += r.value;
+            }
         }
     }
     rays.len() as u64
+}
+
+/// A run's visibility rays cut into packets: one VPL's rays each (at most [`PACKET`]).
+pub fn packets_of(rays: &[VisibilityRay]) -> impl Iterator<Item = &[VisibilityRay]> {
+    rays.chunk_by(|a, b| a.vpl == b.vpl).flat_map(|same_vpl| same_vpl.chunks(PACKET))
 }
 
 /// Russian roulette on a visibility ray: a connection worth less than `threshold` (a share

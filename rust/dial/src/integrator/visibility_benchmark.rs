@@ -5,18 +5,22 @@
 //! the same work is timed three ways on the same threads:
 //! - gathering: every eye vertex against every VPL, BSDFs, geometry term and visibility, as
 //!   a render pass does it; its rate is visibility rays per second of gathering;
+//! - gathering's connections alone (`connect_run`: BSDFs, geometry terms, no rays), so that
+//!   gathering's time splits into working out what each VPL brings and its visibility stage
+//!   (making the rays, casting them, adding up what gets through): the difference;
 //! - Dial's occlusion query (`Accel::occluded`, watertight test) alone on the visibility
-//!   segments of that pass;
+//!   segments of that pass, ray by ray, and as gathering casts them: in packets
+//!   (`Accel::occluded_packet`, one VPL's rays from a run of eye vertices);
 //! - obvhs alone (`RawObvhs`: its traversal and its own triangle test) on the same segments.
 //!
 //! The segments are exactly the visibility rays gathering casts with the shadow roulette off:
 //! one per connection of an eye vertex to a VPL (primary or surface) with a nonzero value,
 //! pushed off both surfaces.
-//! Each timing is the best of `repeats`, the three taking turns.
+//! Each timing is the best of `repeats`, the five taking turns.
 use super::dial::culling_probes;
-use super::gathering::{connect_run, gather_all, GATHER_RUN};
+use super::gathering::{connect_run, gather_all, packets_of, GATHER_RUN};
 use super::{eye_paths, vpl, PassContext};
-use crate::accel::Ray;
+use crate::accel::{PacketScratch, Ray};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -28,9 +32,12 @@ pub struct VisibilityBenchmark {
     /// Visibility rays one gathering cast.
     pub gather_rays: u64,
     pub gather_seconds: f64,
+    /// Gathering's connections without their visibility rays.
+    pub connect_seconds: f64,
     /// Segments timed with the bare queries (see the module doc).
     pub segments: usize,
     pub dial_occlusion_seconds: f64,
+    pub packet_occlusion_seconds: f64,
     pub obvhs_occlusion_seconds: f64,
     /// Share of the segments found occluded (both queries must agree on nearly all).
     pub occluded_share: f64,
@@ -41,8 +48,15 @@ impl VisibilityBenchmark {
     pub fn gather_rays_per_second(&self) -> f64 {
         self.gather_rays as f64 / self.gather_seconds.max(1e-12)
     }
+    /// Rays per second of gathering's visibility stage (gathering less its connections).
+    pub fn visibility_stage_rays_per_second(&self) -> f64 {
+        self.gather_rays as f64 / (self.gather_seconds - self.connect_seconds).max(1e-12)
+    }
     pub fn dial_occlusion_rays_per_second(&self) -> f64 {
         self.segments as f64 / self.dial_occlusion_seconds.max(1e-12)
+    }
+    pub fn packet_occlusion_rays_per_second(&self) -> f64 {
+        self.segments as f64 / self.packet_occlusion_seconds.max(1e-12)
     }
     pub fn obvhs_occlusion_rays_per_second(&self) -> f64 {
         self.segments as f64 / self.obvhs_occlusion_seconds.max(1e-12)
@@ -65,12 +79,15 @@ pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityB
     let g_bound = vpl::geometry_bound(scene, ctx.dial.clamp_distance);
     let mut out = VisibilityBenchmark { eye_vertices: eye.vertices.len(), vpls: vpls.surface.len() + vpls.primaries.len(), ..Default::default() };
 
-    let segments = segments(scene, ctx, &eye.vertices, &vpls);
+    let packets = packets(scene, ctx, &eye.vertices, &vpls);
+    let segments: Vec<Ray> = packets.concat();
     out.segments = segments.len();
-    // The three timings take turns, repeat by repeat, so a change of the machine's speed
+    let prepared = vpl::prepare(scene, &vpls);
+    let connect_all = || eye.vertices.par_chunks(GATHER_RUN).map(|run| connect_run(scene, run, &vpls, &prepared, g_bound, ctx).primaries.len() as u64).sum();
+    // The five timings take turns, repeat by repeat, so a change of the machine's speed
     // (seen here: phases of seconds ~1.5× slower) hits them alike; each keeps its best.
-    let mut best = [f64::INFINITY; 3];
-    let mut dial_hits = 0;
+    let mut best = [f64::INFINITY; 5];
+    let (mut dial_hits, mut packet_hits) = (0, 0);
     for _ in 0..repeats.max(1) {
         let (seconds, rays) = timed(|| gather_all(scene, &eye.vertices, &vpls, g_bound, ctx).1);
         (best[0], out.gather_rays) = (best[0].min(seconds), rays);
@@ -78,8 +95,14 @@ pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityB
         (best[1], dial_hits) = (best[1].min(seconds), hits);
         let (seconds, _) = timed(|| segments.par_iter().map(|r| raw.occluded(r) as u64).sum());
         best[2] = best[2].min(seconds);
+        let (seconds, hits) = timed(|| {
+            packets.par_iter().map_init(PacketScratch::default, |scratch, p| scene.accel.occluded_packet(p, scratch).count_ones() as u64).sum()
+        });
+        (best[3], packet_hits) = (best[3].min(seconds), hits);
+        best[4] = best[4].min(timed(connect_all).0);
     }
-    [out.gather_seconds, out.dial_occlusion_seconds, out.obvhs_occlusion_seconds] = best;
+    [out.gather_seconds, out.dial_occlusion_seconds, out.obvhs_occlusion_seconds, out.packet_occlusion_seconds, out.connect_seconds] = best;
+    assert_eq!(dial_hits, packet_hits, "the packet and single-ray queries disagree");
     out.occluded_share = dial_hits as f64 / segments.len().max(1) as f64;
     out.disagreements = segments.par_iter().filter(|r| scene.accel.occluded(r) != raw.occluded(r)).count();
     Some(out)
@@ -88,7 +111,7 @@ pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityB
 /// The segments [`run`] times (for tests).
 pub fn segments_of_pass(scene: &Scene, ctx: &PassContext) -> Vec<Ray> {
     let (eye, vpls) = setup(scene, ctx);
-    segments(scene, ctx, &eye.vertices, &vpls)
+    packets(scene, ctx, &eye.vertices, &vpls).concat()
 }
 
 /// A pass's eye vertices and culled VPLs, as `dial` makes them.
@@ -103,13 +126,16 @@ fn setup(scene: &Scene, ctx: &PassContext) -> (eye_paths::EyePaths, vpl::Vpls) {
 }
 
 /// Every visibility ray of the pass's connections: the rays gathering casts with the shadow
-/// roulette off, in its order.
-fn segments(scene: &Scene, ctx: &PassContext, vertices: &[eye_paths::EyeVertex], vpls: &vpl::Vpls) -> Vec<Ray> {
+/// roulette off, in its order and in its packets.
+fn packets(scene: &Scene, ctx: &PassContext, vertices: &[eye_paths::EyeVertex], vpls: &vpl::Vpls) -> Vec<Vec<Ray>> {
     let prepared = vpl::prepare(scene, vpls);
     let g_bound = vpl::geometry_bound(scene, ctx.dial.clamp_distance);
     vertices
         .par_chunks(GATHER_RUN)
-        .flat_map_iter(|run| connect_run(scene, run, vpls, &prepared, g_bound, ctx).visibility_rays(run, vpls, &prepared, 0.0).into_iter().map(|r| r.ray))
+        .flat_map_iter(|run| {
+            let rays = connect_run(scene, run, vpls, &prepared, g_bound, ctx).visibility_rays(run, vpls, &prepared, 0.0);
+            packets_of(&rays).map(|p| p.iter().map(|r| r.ray).collect()).collect::<Vec<_>>()
+        })
         .collect()
 }
 

@@ -12,7 +12,7 @@
 //! Adjoint sampling: the material's sampler is asked with the incoming light direction in the
 //! `wo` slot, and the sample is weighted with the BSDF evaluated the right way round
 //! (f(wo = outgoing, wi = incoming)·|cos| / pdf), so non-reciprocal lobes stay unbiased.
-use crate::accel::{Ray, ShadowCache};
+use crate::accel::Ray;
 use crate::emitter::point::Spot;
 use crate::emitter::Light;
 use crate::material::{LayerFilter, LayerKind, Material};
@@ -259,11 +259,6 @@ pub struct Connection {
 impl Connection {
     pub fn visible(&self, scene: &Scene, v: &EyeVertex) -> bool {
         !scene.accel.occluded(&self.shadow_ray(v))
-    }
-
-    /// [`Connection::visible`] through a shadow cache (`Accel::occluded_cached`).
-    pub fn visible_cached(&self, scene: &Scene, v: &EyeVertex, cache: &mut ShadowCache) -> bool {
-        !scene.accel.occluded_cached(&self.shadow_ray(v), cache)
     }
 
     /// The visibility ray from the eye vertex `v` (`Scene::shadow_ray`, `Scene::occluded_dir`).

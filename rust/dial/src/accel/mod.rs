@@ -1,11 +1,14 @@
 //! Ray–triangle intersection and the BVH (obvhs' compressed wide BVH) behind two queries:
-//! closest hit and occlusion (stops at the first hit).
+//! closest hit and occlusion (stops at the first hit), the latter also for a packet of
+//! coherent segments at once (`packet.rs`, gathering's visibility rays).
 //!
 //! Triangles are intersected with the watertight algorithm of Woop, Benthin and Wald (2013),
 //! so rays through shared edges and vertices never slip between neighbouring triangles.
-// UVec2: obvhs' `traverse!` macro names it unqualified.
-use glam::{UVec2, Vec3, Vec3A};
-use obvhs::{cwbvh::builder::build_cwbvh, cwbvh::CwBvh, cwbvh::Traversal, ray::Ray as BvhRay, BvhBuildParams};
+use glam::{Vec3, Vec3A};
+use obvhs::{cwbvh::builder::build_cwbvh, cwbvh::CwBvh, ray::Ray as BvhRay, BvhBuildParams};
+
+mod packet;
+pub use packet::{PacketScratch, PACKET};
 
 #[derive(Clone, Copy, Debug)]
 pub struct Ray {
@@ -129,23 +132,6 @@ impl<const KZ: usize> ShearedRay<KZ> {
     }
 }
 
-/// What [`Accel::occluded_cached`] keeps from one ray to the next: the last blocker it found
-/// (a BVH slot), and obvhs' traversal state, reinitialised per ray instead of made anew, which
-/// zeroes its 256-byte stack every time (a `memset` that took ~15 % of an occlusion query).
-#[derive(Default)]
-pub struct ShadowCache {
-    blocker: Option<u32>,
-    traversal: Traversal,
-}
-
-impl ShadowCache {
-    /// Drops the remembered blocker (when the next rays go to another light), keeping the
-    /// traversal state.
-    pub fn forget_blocker(&mut self) {
-        self.blocker = None;
-    }
-}
-
 /// The triangle BVH. An empty scene has no BVH and every ray misses.
 pub struct Accel {
     bvh: Option<CwBvh>,
@@ -262,52 +248,32 @@ impl Accel {
 
     /// True when anything lies on the ray within (tmin, tmax).
     pub fn occluded(&self, ray: &Ray) -> bool {
-        let Some(bvh) = self.bvh.as_ref() else { return false };
+        self.blocker(ray).is_some()
+    }
+
+    /// The slot (in the BVH's leaf order) of a triangle on the ray within (tmin, tmax), the
+    /// first the traversal finds; None when nothing is in the way.
+    fn blocker(&self, ray: &Ray) -> Option<u32> {
+        let bvh = self.bvh.as_ref()?;
         match dominant_axis(ray.dir) {
-            0 => Self::occluded_sheared(bvh, &self.tris, ray, ShearedRay::<0>::new(ray)),
-            1 => Self::occluded_sheared(bvh, &self.tris, ray, ShearedRay::<1>::new(ray)),
-            _ => Self::occluded_sheared(bvh, &self.tris, ray, ShearedRay::<2>::new(ray)),
+            0 => Self::blocker_sheared(bvh, &self.tris, ray, ShearedRay::<0>::new(ray)),
+            1 => Self::blocker_sheared(bvh, &self.tris, ray, ShearedRay::<1>::new(ray)),
+            _ => Self::blocker_sheared(bvh, &self.tris, ray, ShearedRay::<2>::new(ray)),
         }
     }
 
-    fn occluded_sheared<const KZ: usize>(bvh: &CwBvh, tris: &[TriangleVerts], ray: &Ray, sheared: ShearedRay<KZ>) -> bool {
-        // Any value below the BVH ray's tmax says "hit": the triangle test already checked t.
-        !bvh.ray_traverse_miss(Self::bvh_ray(ray), |_r, slot| sheared.intersect(&tris[slot], ray.tmax).map_or(f32::INFINITY, |_| 0.0))
-    }
-
-    /// [`Accel::occluded`] that first tests the triangle that blocked the cache's last ray
-    /// (Haines' shadow cache), and remembers the blocker it finds. Rays that share an end and
-    /// start near each other, as a run of eye vertices gathering one VPL, are often blocked
-    /// by the same triangle, which then costs one triangle test instead of a traversal.
-    pub fn occluded_cached(&self, ray: &Ray, cache: &mut ShadowCache) -> bool {
-        let Some(bvh) = self.bvh.as_ref() else { return false };
-        match dominant_axis(ray.dir) {
-            0 => self.occluded_cached_sheared(bvh, ray, ShearedRay::<0>::new(ray), cache),
-            1 => self.occluded_cached_sheared(bvh, ray, ShearedRay::<1>::new(ray), cache),
-            _ => self.occluded_cached_sheared(bvh, ray, ShearedRay::<2>::new(ray), cache),
-        }
-    }
-
-    fn occluded_cached_sheared<const KZ: usize>(&self, bvh: &CwBvh, ray: &Ray, sheared: ShearedRay<KZ>, cache: &mut ShadowCache) -> bool {
-        if let Some(slot) = cache.blocker {
-            if sheared.intersect(&self.tris[slot as usize], ray.tmax).is_some() {
-                return true;
+    fn blocker_sheared<const KZ: usize>(bvh: &CwBvh, tris: &[TriangleVerts], ray: &Ray, sheared: ShearedRay<KZ>) -> Option<u32> {
+        let mut found = None;
+        // Any value below the BVH ray's tmax says "hit" and ends the walk: the triangle test
+        // already checked t.
+        bvh.ray_traverse_miss(Self::bvh_ray(ray), |_r, slot| match sheared.intersect(&tris[slot], ray.tmax) {
+            Some(_) => {
+                found = Some(slot as u32);
+                0.0
             }
-        }
-        let bvh_ray = Self::bvh_ray(ray);
-        let state = &mut cache.traversal;
-        state.reinit(bvh_ray.direction);
-        let mut node;
-        // `traverse!` is obvhs' own loop (`CwBvh::ray_traverse_miss` is this macro with a
-        // fresh state), so the walk is the same as obvhs' occlusion query.
-        obvhs::traverse!(bvh, node, *state, node.intersect_ray(&bvh_ray, state.oct_inv4), {
-            let slot = state.primitive_id;
-            if sheared.intersect(&self.tris[slot as usize], ray.tmax).is_some() {
-                cache.blocker = Some(slot);
-                return true;
-            }
+            None => f32::INFINITY,
         });
-        false
+        found
     }
 }
 
@@ -354,32 +320,6 @@ mod tests {
         assert!((d - 2.0).abs() < 1e-6 && (b1 - 0.25).abs() < 1e-6 && (b2 - 0.5).abs() < 1e-6);
         let back = Ray::new(Vec3::new(0.25, 0.5, -2.0), Vec3::new(0.0, 0.0, 1.0));
         assert!(intersect_triangle(&back, &t).is_some(), "triangles are hit from both sides");
-    }
-
-    #[test]
-    fn the_shadow_cache_never_changes_an_answer() {
-        // Segments to one shared end from nearby starts, as a gathering run casts them, with
-        // one cache for all: its cached blocker must neither hide a miss nor invent a hit.
-        let mut s = Sampler::new(9, 0, Purpose::Pixel, 0);
-        let mut rnd = || Vec3::new(s.next_f32(), s.next_f32(), s.next_f32());
-        let tris: Vec<TriangleVerts> = (0..400)
-            .map(|_| {
-                let c = rnd() * 4.0 - 2.0;
-                TriangleVerts { p0: c, p1: c + (rnd() - 0.5) * 0.8, p2: c + (rnd() - 0.5) * 0.8 }
-            })
-            .collect();
-        let accel = Accel::build(tris);
-        let end = Vec3::new(0.0, 3.0, 0.0);
-        let mut cache = ShadowCache::default();
-        let (mut hits, mut total) = (0, 0);
-        for k in 0..4000 {
-            let start = Vec3::new(-2.0, -3.0, -2.0) + rnd() * 4.0 * if k % 2 == 0 { 1.0 } else { 0.1 };
-            let ray = Ray { origin: start, dir: end - start, tmin: 0.0, tmax: 1.0 };
-            let expected = accel.occluded(&ray);
-            assert_eq!(accel.occluded_cached(&ray, &mut cache), expected, "segment {k}");
-            (hits, total) = (hits + expected as u32, total + 1);
-        }
-        assert!(hits > total / 10 && hits < total * 9 / 10, "{hits} of {total} blocked: not a test of both answers");
     }
 
     #[test]
