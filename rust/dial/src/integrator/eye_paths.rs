@@ -17,7 +17,7 @@
 use super::ray_differential::{normal_differentials, RayDifferential};
 use super::PassContext;
 use crate::camera::ViewPlane;
-use crate::material::{LayerFilter, LayerKind, Material};
+use crate::material::{BsdfAtWo, LayerFilter, LayerKind, Material};
 use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
 use crate::math::{roulette, Frame, Sampler};
@@ -58,7 +58,8 @@ impl EyeVertex {
         let material = spectral::at_wavelength(scene.material(&self.sp), &self.spectrum);
         let wo = frame.to_local(self.wo);
         let constant = scene.constant_diffuse(&self.sp, &material).map(|c| Material::constant_diffuse_by_side(c.map(|f| self.throughput * f), wo.z));
-        VertexShading { vertex: self, material, wo, frame, constant }
+        let at_wo = if constant.is_none() { material.at_wo(wo, LayerFilter::Diffuse) } else { None };
+        VertexShading { vertex: self, material, wo, frame, constant, at_wo }
     }
 }
 
@@ -71,6 +72,8 @@ pub struct VertexShading<'a> {
     /// Throughput × `Material::constant_diffuse` by side of the shading normal
     /// (`Material::constant_diffuse_by_side`), when the BSDF has no direction dependence.
     constant: Option<[Vec3; 2]>,
+    /// Otherwise the diffuse layers at this `wo`, decided once for every connection.
+    at_wo: Option<BsdfAtWo>,
 }
 
 impl VertexShading<'_> {
@@ -92,7 +95,8 @@ impl VertexShading<'_> {
     pub fn response_cos(&self, wi: Vec3) -> Option<(Vec3, f32)> {
         let sp = &self.vertex.sp;
         diffuse_response_cos(wi, sp.ns, sp.ng, self.constant, || {
-            self.vertex.throughput * self.material.eval_filtered(self.wo, self.frame.to_local(wi), LayerFilter::Diffuse)
+            let wi = self.frame.to_local(wi);
+            self.vertex.throughput * self.at_wo.as_ref().map_or_else(|| self.material.eval_filtered(self.wo, wi, LayerFilter::Diffuse), |b| b.eval(wi))
         })
     }
 }

@@ -68,6 +68,34 @@ impl Lobe {
     }
 }
 
+/// A layer at a fixed `wo` ([`Layer::at`]).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct LayerAtWo {
+    lobe: Lobe,
+    albedo: Vec3,
+    side: f32,
+    /// `wo` on the lobe's side convention.
+    wo: Vec3,
+}
+
+impl LayerAtWo {
+    /// [`Layer::eval_pdf`] at this `wo`.
+    #[inline]
+    pub(super) fn eval_pdf(&self, wi: Vec3) -> (Vec3, f32) {
+        const NONE: (Vec3, f32) = (Vec3::ZERO, 0.0);
+        if !wi.is_finite() || wi.z == 0.0 {
+            return NONE;
+        }
+        let (f, pdf) = self.lobe.eval_pdf(self.wo, orient(wi, self.side));
+        let f = self.albedo * f;
+        if f.is_finite() && pdf.is_finite() {
+            (f, pdf)
+        } else {
+            NONE
+        }
+    }
+}
+
 /// The side `wo` is on (±1), or `None` for directions no lobe can handle.
 #[inline]
 fn side(wo: Vec3) -> Option<f32> {
@@ -171,19 +199,15 @@ impl Layer {
 
     /// [`Layer::eval`] and [`Layer::pdf`] at once (they share the half vector).
     pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Vec3, f32) {
-        const NONE: (Vec3, f32) = (Vec3::ZERO, 0.0);
-        let Some(s) = side(wo) else { return NONE };
-        if !wi.is_finite() || wi.z == 0.0 {
-            return NONE;
-        }
-        let Some(lobe) = self.lobe(s < 0.0) else { return NONE };
-        let (f, pdf) = lobe.eval_pdf(orient(wo, s), orient(wi, s));
-        let f = self.albedo() * f;
-        if f.is_finite() && pdf.is_finite() {
-            (f, pdf)
-        } else {
-            NONE
-        }
+        self.at(wo).map_or((Vec3::ZERO, 0.0), |at| at.eval_pdf(wi))
+    }
+
+    /// The layer for one `wo`, to evaluate for many `wi`: its lobe on `wo`'s side and its
+    /// colour, decided once. None where it has no response (degenerate `wo`, inert layer).
+    pub(super) fn at(&self, wo: Vec3) -> Option<LayerAtWo> {
+        let s = side(wo)?;
+        let lobe = self.lobe(s < 0.0)?;
+        Some(LayerAtWo { lobe, albedo: self.albedo(), side: s, wo: orient(wo, s) })
     }
 
     /// A direction from this layer's lobe; `None` when the sample is lost (below the

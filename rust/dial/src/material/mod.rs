@@ -139,6 +139,38 @@ pub struct BsdfSample {
     pub kind: LayerKind,
 }
 
+/// A material's BSDF at a fixed `wo` ([`Material::at_wo`]).
+#[derive(Clone, Copy, Debug)]
+pub struct BsdfAtWo {
+    /// The layers with a share at `wo`, each with its probability, in the material's order.
+    layers: [Option<(layer::LayerAtWo, f32)>; BsdfAtWo::CAPACITY],
+}
+
+impl BsdfAtWo {
+    /// Layers it holds: a Principled BSDF maps onto at most six (material.py in the add-on).
+    pub const CAPACITY: usize = 6;
+
+    /// `Material::eval_pdf_filtered(wo, wi, filter)` for the `wo` and filter it was made for.
+    #[inline]
+    pub fn eval_pdf(&self, wi: Vec3) -> (Vec3, f32) {
+        let (mut f, mut pdf) = (Vec3::ZERO, 0.0);
+        for &(at, p) in self.layers.iter().flatten() {
+            let (layer_f, layer_pdf) = at.eval_pdf(wi);
+            f += p * layer_f;
+            pdf += p * layer_pdf;
+        }
+        if f.is_finite() && pdf.is_finite() {
+            (f, pdf)
+        } else {
+            (Vec3::ZERO, 0.0)
+        }
+    }
+
+    pub fn eval(&self, wi: Vec3) -> Vec3 {
+        self.eval_pdf(wi).0
+    }
+}
+
 impl Material {
     /// A grey Lambertian material, the fallback for materials Dial cannot read.
     pub fn diffuse(name: &str, color: Vec3) -> Material {
@@ -281,6 +313,23 @@ impl Material {
         } else {
             (Vec3::ZERO, 0.0)
         }
+    }
+
+    /// The layers `filter` accepts at a fixed `wo` (an eye vertex's), their probabilities and
+    /// lobes worked out once: [`BsdfAtWo::eval`] is then `eval_filtered(wo, wi, filter)`, the
+    /// same to the bit, without the Fresnel weights and lobe choices per `wi`. None when more
+    /// than [`BsdfAtWo::CAPACITY`] layers take part.
+    pub fn at_wo(&self, wo: Vec3, filter: LayerFilter) -> Option<BsdfAtWo> {
+        let mut out = BsdfAtWo { layers: [None; BsdfAtWo::CAPACITY] };
+        let mut slots = out.layers.iter_mut();
+        for (layer, p) in self.weighted_layers(wo) {
+            if p > 0.0 && filter.accepts(layer, self.specular_threshold) && !layer.is_delta() {
+                if let Some(at) = layer.at(wo) {
+                    *slots.next()? = Some((at, p));
+                }
+            }
+        }
+        Some(out)
     }
 
     /// Chooses a layer with `u_layer`, then a direction with `u`.

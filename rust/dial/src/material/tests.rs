@@ -634,6 +634,37 @@ fn constant_diffuse_is_the_filtered_bsdf_wherever_it_claims_to_be() {
     assert!(glossy.constant_diffuse().is_none());
 }
 
+#[test]
+fn the_bsdf_at_a_fixed_wo_is_eval_filtered_to_the_bit() {
+    // Every test material and filter, every pair of test directions, and the edge cosines
+    // on both sides: `at_wo(wo).eval_pdf(wi)` must equal `eval_pdf_filtered(wo, wi)` exactly
+    // (gathering uses it for eye vertices in place of the full evaluation).
+    let mut all = materials();
+    // Each edge layer over a Lambertian base, at half weight so the base takes a share.
+    let lambert = base(LayerKind::Reflect, 0.0, Vec3::splat(0.5), 1.5, 1.0);
+    all.extend(edge_layers().into_iter().map(|l| material("edge layer", vec![(1.0, vec![Layer { weight: 0.5, ..l }, lambert.clone()])])));
+    let mut directions = test_directions();
+    directions.extend(EDGE_COSINES.iter().map(|&c| at_cosine(c, 30.0)));
+    let (mut compared, mut nonzero) = (0, 0);
+    for m in &all {
+        for filter in [LayerFilter::All, LayerFilter::Diffuse, LayerFilter::Specular] {
+            for &wo in &directions {
+                let Some(at) = m.at_wo(wo, filter) else {
+                    assert!(m.layers().filter(|l| filter.accepts(l, m.specular_threshold) && !l.is_delta()).count() > BsdfAtWo::CAPACITY, "{}: at_wo declined", m.name);
+                    continue;
+                };
+                for &wi in &directions {
+                    let (expected, got) = (m.eval_pdf_filtered(wo, wi, filter), at.eval_pdf(wi));
+                    assert!(expected.0.to_array().map(f32::to_bits) == got.0.to_array().map(f32::to_bits) && expected.1.to_bits() == got.1.to_bits(), "{} {filter:?}: {expected:?} vs {got:?} at {wo} {wi}", m.name);
+                    compared += 1;
+                    nonzero += (expected.1 > 0.0) as u32;
+                }
+            }
+        }
+    }
+    assert!(nonzero > compared / 4, "{nonzero} of {compared} pairs had a response: not a test of the values");
+}
+
 // ---------------------------------------------------------------------------------------
 // Extremes (issue 5): κ at the ends and on either side of the specular threshold, indices
 // of refraction from matched to 3, and directions down to cos θ = 1e-7 on both sides.
