@@ -145,6 +145,7 @@ impl Scene {
     }
 
     /// The segment `occluded` tests: both ends pushed off their surfaces, t in (0, 1).
+    #[inline]
     pub fn shadow_ray(a: &SurfacePoint, target: Vec3, target_normal: Vec3) -> Ray {
         let d = target - a.p;
         let origin = offset_origin(a.p, a.ng, a.offset, d);

@@ -126,16 +126,12 @@ impl NodePlanes {
     }
 }
 
-/// Iterates the set bits of a mask, lowest first.
+/// The lowest set bit's index of a non-zero mask, and the mask without it.
 #[inline(always)]
-fn bits(mut mask: u64) -> impl Iterator<Item = usize> {
-    std::iter::from_fn(move || {
-        (mask != 0).then(|| {
-            let b = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            b
-        })
-    })
+fn pop_lowest(mask: &mut u64) -> usize {
+    let k = mask.trailing_zeros() as usize;
+    *mask &= *mask - 1;
+    k
 }
 
 impl Accel {
@@ -174,9 +170,13 @@ impl Accel {
             let node = &bvh.nodes[index as usize];
             let planes = NodePlanes::of(node);
             let mut child_rays = [0u64; 8];
-            for k in bits(active) {
-                for c in bits(planes.hits(&rays[k]) as u64) {
-                    child_rays[c] |= 1 << k;
+            let mut todo = active;
+            while todo != 0 {
+                let k = pop_lowest(&mut todo);
+                let hits = planes.hits(&rays[k]) as u64;
+                // Without branches: which children a ray hits is hard to predict.
+                for (c, child) in child_rays.iter_mut().enumerate() {
+                    *child |= ((hits >> c) & 1).wrapping_neg() & (1 << k);
                 }
             }
             for (c, &reached) in child_rays.iter().enumerate() {
@@ -190,7 +190,9 @@ impl Accel {
                 let (first, prims) = node.child_primitives(c);
                 for slot in first..first + prims {
                     let tri = &self.tris[slot as usize];
-                    for k in bits(reached & !blocked) {
+                    let mut todo = reached & !blocked;
+                    while todo != 0 {
+                        let k = pop_lowest(&mut todo);
                         if rays[k].sheared.hits(tri, rays[k].tmax) {
                             blocked |= 1 << k;
                         }

@@ -63,10 +63,11 @@ impl RunConnections {
         value_at(&self.surface[j], i)
     }
 
-    /// The run's visibility rays in the order gathering casts them, each with what it brings
-    /// its vertex if nothing is in the way: every connection's with `shadow_roulette` 0 (the
-    /// visibility benchmark's segments), otherwise the survivors of the roulette, weighted.
-    pub fn visibility_rays(self, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], shadow_roulette: f32) -> Vec<VisibilityRay> {
+    /// Makes the run's visibility rays, one packet per VPL in the order gathering casts them,
+    /// and hands each to `cast`, with what each ray brings its vertex if nothing is in the
+    /// way: every connection's with `shadow_roulette` 0 (the visibility benchmark's segments),
+    /// otherwise the survivors of the roulette, weighted.
+    pub fn cast_packets(self, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], shadow_roulette: f32, packet: &mut Packet, mut cast: impl FnMut(&Packet)) {
         let n = run.len();
         let RunConnections { primaries, surface, mut samplers } = self;
         let mut threshold = vec![0.0f32; n];
@@ -85,53 +86,77 @@ impl RunConnections {
             threshold.iter_mut().for_each(|t| *t *= shadow_roulette);
         }
 
-        // Written in place into the spare capacity: pushed, each ray was assembled on the stack
-        // by narrow stores and copied out by wider loads across them, a stalled store-to-load
-        // forwarding that `perf annotate` put at ~40 % of this function (lights_room).
-        let mut rays: Vec<VisibilityRay> = Vec::with_capacity(primaries.len() + surface.len() * n);
-        let spare = rays.spare_capacity_mut();
-        let mut count = 0;
-        for (j, (row, primary)) in primaries.chunks_exact(n).zip(&vpls.primaries).enumerate() {
+        for (row, primary) in primaries.chunks_exact(n).zip(&vpls.primaries) {
             // Point, spot, sun and world samples keep their rays: their connections are exact
             // (a sun's sixteen are equal), so roulette would only trade clean shadows for noise.
             // A sample of an emitter's area is one of many estimates of the same area integral.
             let exact = !matches!(primary, PrimaryVpl::Surface { .. });
+            packet.len = 0;
             for (i, c) in row.iter().enumerate() {
                 let Some(c) = c else { continue };
                 let weight = if exact { Some(1.0) } else { roulette(c.value.max_element(), threshold[i], &mut samplers[i]) };
                 let Some(weight) = weight else { continue };
-                spare[count].write(VisibilityRay { ray: c.shadow_ray(&run[i]), value: c.value * weight, vertex: i as u32, vpl: j as u32 });
-                count += 1;
+                packet.push(c.shadow_ray(&run[i]), c.value * weight, i);
+            }
+            if packet.len > 0 {
+                cast(packet);
             }
         }
         let starts: Vec<RayStart> = run.iter().map(RayStart::of).collect();
-        for (j, (values, vpl)) in surface.iter().zip(prepared).enumerate() {
-            let j = (vpls.primaries.len() + j) as u32;
+        for (values, vpl) in surface.iter().zip(prepared) {
+            packet.len = 0;
             for i in 0..n {
                 let value = value_at(values, i);
                 if value == Vec3::ZERO {
                     continue;
                 }
                 let Some(weight) = roulette(value.max_element(), threshold[i], &mut samplers[i]) else { continue };
-                spare[count].write(VisibilityRay { ray: surface_ray(&starts[i], vpl), value: value * weight, vertex: i as u32, vpl: j });
-                count += 1;
+                packet.push(surface_ray(&starts[i], vpl), value * weight, i);
+            }
+            if packet.len > 0 {
+                cast(packet);
             }
         }
-        // SAFETY: the first `count` elements were written just above (at most one per
-        // connection, so within the capacity: `spare[count]` would have panicked otherwise).
-        unsafe { rays.set_len(count) };
-        rays
     }
 }
 
-/// A visibility ray of a run and what it brings to its vertex if nothing is in the way.
-pub struct VisibilityRay {
-    pub ray: Ray,
-    pub value: Vec3,
-    /// Index in the run.
-    pub vertex: u32,
-    /// Primaries first, then surface VPLs.
-    pub vpl: u32,
+/// One VPL's visibility rays from a run (at most one per vertex), cast together, and what
+/// each brings its vertex if nothing is in the way. Fixed arrays, written in place and reused
+/// from VPL to VPL: pushed into a vector, each ray was assembled on the stack by narrow
+/// stores and copied out by wider loads across them, a stalled store-to-load forwarding that
+/// `perf annotate` put at ~40 % of making the rays (lights_room).
+pub struct Packet {
+    rays: [Ray; PACKET],
+    values: [Vec3; PACKET],
+    vertices: [u8; PACKET],
+    len: usize,
+}
+
+const _: () = assert!(GATHER_RUN <= PACKET && GATHER_RUN <= 256, "a run's rays to one VPL must fit one packet, indexed by u8");
+
+impl Default for Packet {
+    fn default() -> Packet {
+        let ray = Ray { origin: Vec3::ZERO, dir: Vec3::ZERO, tmin: 0.0, tmax: 0.0 };
+        Packet { rays: [ray; PACKET], values: [Vec3::ZERO; PACKET], vertices: [0; PACKET], len: 0 }
+    }
+}
+
+impl Packet {
+    #[inline]
+    fn push(&mut self, ray: Ray, value: Vec3, vertex: usize) {
+        let k = self.len;
+        (self.rays[k], self.values[k], self.vertices[k]) = (ray, value, vertex as u8);
+        self.len = k + 1;
+    }
+
+    pub fn rays(&self) -> &[Ray] {
+        &self.rays[..self.len]
+    }
+
+    /// Each ray's value and the index in the run of its vertex.
+    pub fn values(&self) -> impl Iterator<Item = (Vec3, usize)> + '_ {
+        self.values[..self.len].iter().zip(&self.vertices[..self.len]).map(|(&v, &i)| (v, i as usize))
+    }
 }
 
 pub fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext) -> RunConnections {
@@ -202,23 +227,17 @@ fn surface_ray(start: &RayStart, vpl: &PreparedVpl) -> Ray {
 
 /// Adds the light of every VPL to each vertex of the run (`total`); returns the rays cast.
 fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext, total: &mut [Vec3]) -> u64 {
-    let rays = connect_run(scene, run, vpls, prepared, g_bound, ctx).visibility_rays(run, vpls, prepared, ctx.dial.shadow_roulette);
-    // One VPL's rays from the run go through the BVH together, as a packet.
-    let mut scratch = PacketScratch::default();
-    for packet in packets_of(&rays) {
-        let blocked = scene.accel.occluded_packet(packet.iter().map(|r| &r.ray), &mut scratch);
-        for (k, r) in packet.iter().enumerate() {
+    let (mut packet, mut scratch, mut rays) = (Packet::default(), PacketScratch::default(), 0);
+    connect_run(scene, run, vpls, prepared, g_bound, ctx).cast_packets(run, vpls, prepared, ctx.dial.shadow_roulette, &mut packet, |packet| {
+        let blocked = scene.accel.occluded_packet(packet.rays(), &mut scratch);
+        for (k, (value, i)) in packet.values().enumerate() {
             if blocked >> k & 1 == 0 {
-                total[r.vertex as usize] += r.value;
+                total[i] += value;
             }
         }
-    }
-    rays.len() as u64
-}
-
-/// A run's visibility rays cut into packets: one VPL's rays each (at most [`PACKET`]).
-pub fn packets_of(rays: &[VisibilityRay]) -> impl Iterator<Item = &[VisibilityRay]> {
-    rays.chunk_by(|a, b| a.vpl == b.vpl).flat_map(|same_vpl| same_vpl.chunks(PACKET))
+        rays += packet.len as u64;
+    });
+    rays
 }
 
 /// Russian roulette on a visibility ray: a connection worth less than `threshold` (a share

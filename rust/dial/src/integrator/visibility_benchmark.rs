@@ -18,7 +18,7 @@
 //! pushed off both surfaces.
 //! Each timing is the best of `repeats`, the five taking turns.
 use super::dial::culling_probes;
-use super::gathering::{connect_run, gather_all, packets_of, GATHER_RUN};
+use super::gathering::{connect_run, gather_all, Packet, GATHER_RUN};
 use super::{eye_paths, vpl, PassContext};
 use crate::accel::{PacketScratch, Ray};
 use crate::scene::Scene;
@@ -133,8 +133,9 @@ fn packets(scene: &Scene, ctx: &PassContext, vertices: &[eye_paths::EyeVertex], 
     vertices
         .par_chunks(GATHER_RUN)
         .flat_map_iter(|run| {
-            let rays = connect_run(scene, run, vpls, &prepared, g_bound, ctx).visibility_rays(run, vpls, &prepared, 0.0);
-            packets_of(&rays).map(|p| p.iter().map(|r| r.ray).collect()).collect::<Vec<_>>()
+            let mut packets = Vec::new();
+            connect_run(scene, run, vpls, &prepared, g_bound, ctx).cast_packets(run, vpls, &prepared, 0.0, &mut Packet::default(), |p| packets.push(p.rays().to_vec()));
+            packets
         })
         .collect()
 }
