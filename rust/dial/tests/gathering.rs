@@ -9,11 +9,26 @@ use dial::integrator::gathering::{connect_run, GATHER_RUN};
 use dial::emitter::{LightDesc, LightShape};
 use dial::integrator::vpl::{PrimaryVpl, ShadowTarget};
 use dial::integrator::{eye_paths, vpl, PassContext};
+use dial::material::Layer;
 use dial::Scene;
 use glam::Vec3;
 
-/// Returns the lit pairs, those the clamp bounds, and the connections to sphere lights.
-fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32, u32) {
+/// Relative tolerance between a connection in the arrays and one by one. They differ in the
+/// order of operations only (d·n/|d| against (d/|d|)·n; the glossy form's dot products in
+/// world space against the local frame's): ~1e-7 of each cosine. A Blinn-Phong lobe raises
+/// cos θh to its exponent n, which multiplies that by n: n ≤ 206 for a diffuse-class lobe
+/// (κ ≤ 0.2), 1.4e-5 seen at n = 103.
+fn tolerance(scene: &Scene, v: &eye_paths::EyeVertex) -> f32 {
+    if v.shading(scene).glossy_form().is_some() { 1e-4 } else { 1e-5 }
+}
+
+/// Absolute slack for values far below anything a pixel shows: the arrays' cos^n is 0 below
+/// the normal floats (2⁻¹²⁶, `math::pow`), where powf still gives a denormal (1e-44 seen).
+const TINY: f32 = 1e-30;
+
+/// Returns the lit pairs, those the clamp bounds, the connections to sphere lights and those
+/// to sun and world samples.
+fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32, u32, u32) {
     let ctx = PassContext { width: 32, height: 32, seed: 5, pass: 2, max_bounces: 8, dial: DialSettings::default() };
     let eye = eye_paths::trace(scene, &ctx);
     let vpls = vpl::generate(scene, ctx.seed, ctx.pass, 32, ctx.max_bounces);
@@ -21,7 +36,7 @@ fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32, u32) {
     assert!(eye.vertices.len() > 200 && prepared.len() > 5, "{} vertices, {} VPLs", eye.vertices.len(), prepared.len());
     // A wide clamp (0.3 of the radius), so some pairs of a 32² pass fall inside it.
     let g_bound = vpl::geometry_bound(scene, 0.3);
-    let (mut lit, mut clamped, mut points) = (0, 0, 0);
+    let (mut lit, mut clamped, mut points, mut directional) = (0, 0, 0, 0);
     for run in eye.vertices.chunks(GATHER_RUN) {
         let connections = connect_run(scene, run, &vpls, &prepared, g_bound, &ctx);
         // Emitter samples: of the box's emissive quad, and of point and spot lights where the
@@ -32,8 +47,9 @@ fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32, u32) {
                 let connection = connections.primaries[j * run.len() + i];
                 let got = connection.map_or(Vec3::ZERO, |c| c.value);
                 let expected = vpl::connect_primary(&v.shading(scene), p, glam::Vec2::ZERO).map_or(Vec3::ZERO, |c| c.value / vpls.paths as f32);
-                assert!((got - expected).abs().max_element() <= 1e-5 * expected.abs().max_element(), "vertex {i}, primary {j}: {got} vs {expected}");
+                assert!((got - expected).abs().max_element() <= tolerance(scene, v) * expected.abs().max_element() + TINY, "vertex {i}, primary {j}: {got} vs {expected}");
                 lit += (expected != Vec3::ZERO) as u32;
+                directional += (expected != Vec3::ZERO && matches!(p, PrimaryVpl::Directional { .. })) as u32;
                 if let (Some(c), PrimaryVpl::Point { p: centre, radius, .. }) = (connection, p) {
                     let ShadowTarget::Point { p: target, .. } = c.target else { panic!("{:?}", c.target) };
                     let (offset, wi) = (target - *centre, (*centre - v.sp.p).normalize());
@@ -46,8 +62,7 @@ fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32, u32) {
             for (i, v) in run.iter().enumerate() {
                 let got = connections.surface_value(j, i);
                 let expected = vpl::connect_surface(&v.shading(scene), p, g_bound).map_or(Vec3::ZERO, |c| c.value);
-                // The two differ in the order of operations only (d·n/|d| against (d/|d|)·n).
-                let tolerance = 1e-5 * expected.abs().max_element();
+                let tolerance = tolerance(scene, v) * expected.abs().max_element() + TINY;
                 assert!((got - expected).abs().max_element() <= tolerance, "vertex {i}, VPL {j}: {got} vs {expected}");
                 lit += (expected != Vec3::ZERO) as u32;
                 let g = (p.vpl.sp.p - v.sp.p).length_squared().recip();
@@ -55,7 +70,7 @@ fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32, u32) {
             }
         }
     }
-    (lit, clamped, points)
+    (lit, clamped, points, directional)
 }
 
 #[test]
@@ -63,21 +78,39 @@ fn the_arrays_compute_what_connect_surface_does_in_a_lambertian_box() {
     let mut b = cornell_box();
     let white = b.material(lambert("block", 0.7, 0.0));
     b.quad(Vec3::new(0.3, 0.3, 0.5), Vec3::new(0.3, 0.0, 0.0), Vec3::new(0.0, 0.0, 0.5), white);
-    let (lit, clamped, _) = assert_arrays_match_connect_surface(&Scene::build(b.build(cornell_camera())).unwrap());
+    let (lit, clamped, _, _) = assert_arrays_match_connect_surface(&Scene::build(b.build(cornell_camera())).unwrap());
     // Both kinds were compared: lit pairs, and pairs whose geometry term the clamp bounds.
     assert!(lit > 10_000 && clamped > 0, "{lit} lit pairs, {clamped} clamped");
 }
 
 #[test]
-fn direction_dependent_diffuse_bsdfs_take_the_general_path_and_agree() {
-    // A κ = 0.1 reflect layer is diffuse in the paper's partition but not Lambertian.
+fn direction_dependent_diffuse_bsdfs_take_the_glossy_arrays_or_the_general_path_and_agree() {
+    // Diffuse in the paper's partition but not Lambertian: a κ = 0.1 reflect layer (a rough
+    // metal) and a Fresnel κ = 0.05 coat over a Lambertian base (paint), both the arrays'
+    // glossy form; and two glossy lobes (a coat over a rough metal), the general path.
     let mut b = cornell_box();
     let rough = b.material(layered("rough", vec![reflect(0.1, Vec3::new(0.6, 0.6, 0.5))], Vec3::ZERO));
+    let coat = |kappa| Layer { fresnel: true, ..reflect(kappa, Vec3::ONE) };
+    let paint = b.material(layered("paint", vec![coat(0.05), reflect(0.0, Vec3::new(0.7, 0.2, 0.2))], Vec3::ZERO));
+    let coated_metal = b.material(layered("coated metal", vec![coat(0.12), reflect(0.15, Vec3::new(0.9, 0.7, 0.3))], Vec3::ZERO));
     b.sphere(Vec3::new(0.2, 0.2, 0.5), 0.5, 2, rough);
+    b.sphere(Vec3::new(-0.5, -0.3, 0.3), 0.3, 2, paint);
+    b.sphere(Vec3::new(0.5, -0.5, 0.25), 0.25, 2, coated_metal);
     let scene = Scene::build(b.build(cornell_camera())).unwrap();
-    assert!(scene.materials.iter().any(|m| m.constant_diffuse().is_none()));
-    let (lit, _, _) = assert_arrays_match_connect_surface(&scene);
+    let (lit, _, _, _) = assert_arrays_match_connect_surface(&scene);
     assert!(lit > 10_000, "{lit} lit pairs");
+    // Each kind of receiver was among the compared vertices.
+    let ctx = PassContext { width: 32, height: 32, seed: 5, pass: 2, max_bounces: 8, dial: DialSettings::default() };
+    let (mut glossy, mut lambertian_part, mut general) = (0, 0, 0);
+    for v in eye_paths::trace(&scene, &ctx).vertices {
+        let shading = v.shading(&scene);
+        match (shading.constant_by_side(), shading.glossy_form()) {
+            (None, Some(form)) => (glossy, lambertian_part) = (glossy + 1, lambertian_part + (form.lambertian != Vec3::ZERO) as u32),
+            (None, None) => general += 1,
+            _ => {}
+        }
+    }
+    assert!(glossy > 20 && lambertian_part > 10 && general > 10, "{glossy} glossy-form vertices ({lambertian_part} with a Lambertian part), {general} general");
 }
 
 fn sphere_light(shape: LightShape, watts: f32, position: Vec3) -> LightDesc {
@@ -98,8 +131,27 @@ fn point_and_spot_lights_take_the_arrays_too_and_agree() {
     // A hard-edged spot (blend 0: the mask is 1 inside the cone) of a true point.
     desc.lights.push(sphere_light(LightShape::Spot { radius: 0.0, spot_size: 0.8, blend: 0.0, soft_falloff: false }, 40.0, Vec3::new(0.4, -0.2, 1.7)));
     let scene = Scene::build(desc).unwrap();
-    let (lit, _, points) = assert_arrays_match_connect_surface(&scene);
+    let (lit, _, points, _) = assert_arrays_match_connect_surface(&scene);
     assert!(lit > 10_000 && points > 1_000, "{lit} lit pairs, {points} to sphere lights");
+}
+
+#[test]
+fn suns_and_the_world_take_the_arrays_too_and_agree() {
+    // A sun and the world (sampled as directions) on Lambertian walls, the rough metal and the
+    // paint (the glossy form) and the coated metal (the general path).
+    let mut b = cornell_box();
+    let rough = b.material(layered("rough", vec![reflect(0.1, Vec3::new(0.6, 0.6, 0.5))], Vec3::ZERO));
+    let coat = |kappa| Layer { fresnel: true, ..reflect(kappa, Vec3::ONE) };
+    let paint = b.material(layered("paint", vec![coat(0.05), reflect(0.0, Vec3::new(0.7, 0.2, 0.2))], Vec3::ZERO));
+    let coated_metal = b.material(layered("coated metal", vec![coat(0.12), reflect(0.15, Vec3::new(0.9, 0.7, 0.3))], Vec3::ZERO));
+    b.sphere(Vec3::new(0.2, 0.2, 0.5), 0.5, 2, rough);
+    b.sphere(Vec3::new(-0.5, -0.3, 0.3), 0.3, 2, paint);
+    b.sphere(Vec3::new(0.5, -0.5, 0.25), 0.25, 2, coated_metal);
+    let mut desc = b.build(cornell_camera());
+    desc.lights.push(LightDesc { shape: LightShape::Sun { angle: 0.05 }, power: Vec3::splat(3.0), position: Vec3::ZERO, direction: Vec3::new(0.3, 0.8, -1.0).normalize(), axis_u: Vec3::X, axis_v: Vec3::Y });
+    desc.world = Some(Vec3::new(0.1, 0.2, 0.3));
+    let (lit, _, _, directional) = assert_arrays_match_connect_surface(&Scene::build(desc).unwrap());
+    assert!(lit > 10_000 && directional > 1_000, "{lit} lit pairs, {directional} to sun and world samples");
 }
 
 #[test]

@@ -17,7 +17,7 @@
 use super::ray_differential::{normal_differentials, RayDifferential};
 use super::PassContext;
 use crate::camera::ViewPlane;
-use crate::material::{BsdfAtWo, LayerFilter, LayerKind, Material};
+use crate::material::{BsdfAtWo, GlossyForm, LayerFilter, LayerKind, Material};
 use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
 use crate::math::{roulette, Frame, Sampler};
@@ -80,6 +80,12 @@ impl VertexShading<'_> {
     /// `EyeVertex::diffuse_response`.
     pub fn response(&self, wi: Vec3) -> Vec3 {
         self.response_cos(wi).map_or(Vec3::ZERO, |(f, _)| f)
+    }
+
+    /// The diffuse layers as one Blinn-Phong lobe and a Lambertian part (without the
+    /// throughput), when they are that (`BsdfAtWo::glossy_form`).
+    pub fn glossy_form(&self) -> Option<GlossyForm> {
+        self.at_wo.as_ref()?.glossy_form()
     }
 
     /// For a direction-free BSDF, its response to light from the shading normal's side and

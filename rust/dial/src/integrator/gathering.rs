@@ -24,6 +24,8 @@ use super::PassContext;
 use crate::accel::{PacketScratch, Ray, PACKET};
 use crate::emitter::point::{smoothstep, Spot};
 use crate::math::rng::Purpose;
+use crate::material::GlossyForm;
+use crate::math::pow::pow_unit;
 use crate::math::Sampler;
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
@@ -194,7 +196,14 @@ pub fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Pr
                     primaries[start + i] = connect_one(i, u[i]);
                 }
             }
-            _ => primaries.extend((0..run.len()).map(|i| connect_one(i, Vec2::ZERO))),
+            PrimaryVpl::Directional { to_light, irradiance } => {
+                receivers.directional_values(to_light, irradiance, per_primary, &mut values);
+                primaries.extend((0..run.len()).map(|i| connection_at(&values, i, || ShadowTarget::Direction(to_light))));
+                for &i in &receivers.general {
+                    primaries[start + i] = connect_one(i, Vec2::ZERO);
+                }
+            }
+            PrimaryVpl::Reflected { .. } => primaries.extend((0..run.len()).map(|i| connect_one(i, Vec2::ZERO))),
         }
     }
     let surface = prepared.iter().map(|vpl| receivers.connect(&shadings, vpl, g_bound)).collect();
@@ -258,9 +267,12 @@ fn gather_sampler(ctx: &PassContext, v: &EyeVertex) -> Sampler {
     Sampler::new(ctx.seed, ctx.pass, Purpose::Culling, 1 << 40 | v.pixel as u64)
 }
 
-/// A run's eye vertices as arrays (x, y, z apart), for connections to surface VPLs when both
-/// ends have direction-free BSDFs: then only the signs of the two shading cosines pick the
-/// responses, and a connection is a few multiply-adds, a square root and selects.
+/// A run's eye vertices as arrays (x, y, z apart), for connections to surface VPLs and light
+/// samples with direction-free BSDFs, computed across the run at once. For a direction-free
+/// BSDF at the vertex only the signs of the two shading cosines pick the responses, and a
+/// connection is a few multiply-adds, a square root and selects; a vertex whose BSDF is one
+/// Blinn-Phong lobe over a Lambertian part (`GlossyForm`: paint, rough metal) is evaluated in
+/// the same loop (`GlossyReceivers`).
 struct ConstantReceivers {
     p: [[f32; GATHER_RUN]; 3],
     ns: [[f32; GATHER_RUN]; 3],
@@ -268,14 +280,70 @@ struct ConstantReceivers {
     /// Throughput × BSDF for light from the shading normal's side (`above`) and from below.
     above: [[f32; GATHER_RUN]; 3],
     below: [[f32; GATHER_RUN]; 3],
-    /// Vertices whose BSDF depends on direction (computed by `vpl::connect_surface`).
+    /// The run's glossy-form vertices, if it has any.
+    glossy: Option<Box<GlossyReceivers>>,
+    /// Vertices with any other direction-dependent BSDF (computed one by one by
+    /// `vpl::connect_surface` and `vpl::connect_primary`).
     general: Vec<usize>,
+}
+
+/// The glossy-form vertices of a run ([`GlossyForm`]), zero elsewhere: f(wi) = glossy ×
+/// (n+1)/(2π) cos^n θh / (4 |wo·h| max(cos θi, cos θo)) + lambertian for wi on wo's side,
+/// `blinn_phong`'s lobe written with world-space dot products (the same up to rounding).
+struct GlossyReceivers {
+    is: [bool; GATHER_RUN],
+    /// Unit direction to the eye (world) and its cosine to the shading normal on its side.
+    wo: [[f32; GATHER_RUN]; 3],
+    cos_o: [f32; GATHER_RUN],
+    /// ±1: which side of the shading normal wo is on.
+    side: [f32; GATHER_RUN],
+    exponent: [f32; GATHER_RUN],
+    /// Throughput × the form's glossy and Lambertian weights.
+    glossy: [[f32; GATHER_RUN]; 3],
+    lambertian: [[f32; GATHER_RUN]; 3],
+}
+
+impl GlossyReceivers {
+    fn new() -> Box<GlossyReceivers> {
+        let (zero, zero3) = ([0.0; GATHER_RUN], [[0.0; GATHER_RUN]; 3]);
+        Box::new(GlossyReceivers { is: [false; GATHER_RUN], wo: zero3, cos_o: zero, side: zero, exponent: zero, glossy: zero3, lambertian: zero3 })
+    }
+
+    fn set(&mut self, i: usize, shading: &VertexShading, form: GlossyForm) {
+        let v = shading.vertex;
+        let t = v.throughput;
+        self.is[i] = true;
+        (self.cos_o[i], self.side[i], self.exponent[i]) = (v.wo.dot(v.sp.ns) * form.side, form.side, form.exponent);
+        for a in 0..3 {
+            (self.wo[a][i], self.glossy[a][i], self.lambertian[a][i]) = (v.wo[a], t[a] * form.glossy[a], t[a] * form.lambertian[a]);
+        }
+    }
+
+    /// Vertex i's response to light from unit world direction `w`, whose cosine to the
+    /// shading normal is `cos_x`.
+    #[inline(always)]
+    fn response(&self, i: usize, w: [f32; 3], ns: [f32; 3], cos_x: f32) -> [f32; 3] {
+        let cos_i = cos_x * self.side[i];
+        // Written out: `[_; 3].map` is not inlined here, and its calls kept the loop scalar.
+        let h = [self.wo[0][i] + w[0], self.wo[1][i] + w[1], self.wo[2][i] + w[2]];
+        let h2 = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
+        let inv_h = 1.0 / h2.sqrt();
+        let cos_oh = (self.wo[0][i] * h[0] + self.wo[1][i] * h[1] + self.wo[2][i] * h[2]) * inv_h;
+        let cos_h = (ns[0] * h[0] + ns[1] * h[1] + ns[2] * h[2]) * inv_h * self.side[i];
+        let n = self.exponent[i];
+        let pdf = (n + 1.0) * 0.5 * std::f32::consts::FRAC_1_PI * pow_unit(cos_h, n) / (4.0 * cos_oh);
+        let lobe = pdf / cos_i.max(self.cos_o[i]);
+        let lobe = if (cos_i > 0.0) & (h2 > 0.0) & (cos_oh > 0.0) & (cos_h > 0.0) & lobe.is_finite() { lobe } else { 0.0 };
+        let lit = if cos_i > 0.0 { 1.0 } else { 0.0 };
+        let value = |a: usize| self.glossy[a][i] * lobe + self.lambertian[a][i] * lit;
+        [value(0), value(1), value(2)]
+    }
 }
 
 impl ConstantReceivers {
     fn new(shadings: &[VertexShading]) -> ConstantReceivers {
         let zero = [[0.0; GATHER_RUN]; 3];
-        let mut r = ConstantReceivers { p: zero, ns: zero, ng: zero, above: zero, below: zero, general: Vec::new() };
+        let mut r = ConstantReceivers { p: zero, ns: zero, ng: zero, above: zero, below: zero, glossy: None, general: Vec::new() };
         for (i, shading) in shadings.iter().enumerate() {
             let sp = &shading.vertex.sp;
             for a in 0..3 {
@@ -287,10 +355,29 @@ impl ConstantReceivers {
                         (r.above[a][i], r.below[a][i]) = (above[a], below[a]);
                     }
                 }
-                None => r.general.push(i),
+                None => match shading.glossy_form() {
+                    Some(form) => r.glossy.get_or_insert_with(GlossyReceivers::new).set(i, shading, form),
+                    None => r.general.push(i),
+                },
             }
         }
         r
+    }
+
+    /// Vertex i's throughput × BSDF for light from unit world direction `w` at cosine
+    /// `cos_x` to its shading normal, for a direction-free BSDF (by side).
+    #[inline(always)]
+    fn by_side(&self, i: usize, cos_x: f32) -> [f32; 3] {
+        let side = if cos_x > 0.0 { &self.above } else { &self.below };
+        [side[0][i], side[1][i], side[2][i]]
+    }
+
+    /// [`ConstantReceivers::by_side`], or the glossy form's response where vertex i has it.
+    #[inline(always)]
+    fn with_glossy(&self, glossy: &GlossyReceivers, i: usize, w: [f32; 3], cos_x: f32) -> [f32; 3] {
+        let by_side = self.by_side(i, cos_x);
+        let lobe = glossy.response(i, w, [self.ns[0][i], self.ns[1][i], self.ns[2][i]], cos_x);
+        if glossy.is[i] { lobe } else { by_side }
     }
 
     /// The run's connection values to `vpl`, zero for none.
@@ -319,6 +406,16 @@ impl ConstantReceivers {
     /// `g_bound`: `vpl::connect_surface` and `vpl::connect_primary` for a whole run. Zero where
     /// there is no connection, and for the vertices in `general` (the caller's to fill).
     fn constant_values(&self, q: Vec3, qns: Vec3, qng: Vec3, sides: [Vec3; 2], g_bound: f32, out: &mut Values) {
+        // Two loops, so a run without glossy vertices does not pay for their lobe.
+        match self.glossy.as_deref() {
+            Some(glossy) => self.constant_values_with(q, qns, qng, sides, g_bound, out, |i, w, cos_x| self.with_glossy(glossy, i, w, cos_x)),
+            None => self.constant_values_with(q, qns, qng, sides, g_bound, out, |i, _, cos_x| self.by_side(i, cos_x)),
+        }
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn constant_values_with(&self, q: Vec3, qns: Vec3, qng: Vec3, sides: [Vec3; 2], g_bound: f32, out: &mut Values, response: impl Fn(usize, [f32; 3], f32) -> [f32; 3]) {
         let light = [0, 1, 2].map(|a| [sides[0][a], sides[1][a]]);
         for i in 0..GATHER_RUN {
             let (dx, dy, dz) = (q.x - self.p[0][i], q.y - self.p[1][i], q.z - self.p[2][i]);
@@ -334,10 +431,10 @@ impl ConstantReceivers {
             let ok = (dist2 > 0.0) & ((cos_x > 0.0) == (side_x > 0.0)) & (cos_x != 0.0) & ((cos_y > 0.0) == (side_y > 0.0)) & (cos_y != 0.0);
             let g = ((cos_x * cos_y).abs() / dist2).min(g_bound);
             let g = if ok { g } else { 0.0 };
+            let f_x = response(i, [dx * inv, dy * inv, dz * inv], cos_x);
             for a in 0..3 {
-                let f_x = if cos_x > 0.0 { self.above[a][i] } else { self.below[a][i] };
                 let f_y = if cos_y > 0.0 { light[a][0] } else { light[a][1] };
-                out[a][i] = f_x * f_y * g;
+                out[a][i] = f_x[a] * f_y * g;
             }
         }
     }
@@ -347,6 +444,15 @@ impl ConstantReceivers {
     /// `vpl::connect_primary` for a whole run. Zero where there is no connection, and for
     /// the vertices in `general` (the caller's to fill).
     fn point_light_values(&self, q: Vec3, soft_radius2: f32, spot: Option<Spot>, intensity: Vec3, per_primary: f32, out: &mut Values) {
+        match self.glossy.as_deref() {
+            Some(glossy) => self.point_light_values_with(q, soft_radius2, spot, intensity, per_primary, out, |i, w, cos_x| self.with_glossy(glossy, i, w, cos_x)),
+            None => self.point_light_values_with(q, soft_radius2, spot, intensity, per_primary, out, |i, _, cos_x| self.by_side(i, cos_x)),
+        }
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn point_light_values_with(&self, q: Vec3, soft_radius2: f32, spot: Option<Spot>, intensity: Vec3, per_primary: f32, out: &mut Values, response: impl Fn(usize, [f32; 3], f32) -> [f32; 3]) {
         // Without a spot the cone test always passes and the mask is 1.
         let Spot { axis, cos_half_angle, smooth } = spot.unwrap_or(Spot { axis: Vec3::Z, cos_half_angle: -2.0, smooth: 0.0 });
         for i in 0..GATHER_RUN {
@@ -364,9 +470,37 @@ impl ConstantReceivers {
             let ok = (dist2 > 0.0) & ((cos_x > 0.0) == (side_x > 0.0)) & (cos_x != 0.0) & (cos_axis > cos_half_angle);
             let g = mask * (cos_x.abs() / (dist2 + soft_radius2));
             let g = if ok { g } else { 0.0 };
+            let f_x = response(i, [wx, wy, wz], cos_x);
             for a in 0..3 {
-                let f_x = if cos_x > 0.0 { self.above[a][i] } else { self.below[a][i] };
-                out[a][i] = f_x * intensity[a] * g * per_primary;
+                out[a][i] = f_x[a] * intensity[a] * g * per_primary;
+            }
+        }
+    }
+}
+
+impl ConstantReceivers {
+    /// The connections of every vertex to a sun's or the world's sample: light from unit
+    /// `to_light` of `irradiance` (over its pick probability), scaled by `per_primary`:
+    /// `vpl::connect_primary` for a whole run. Zero where there is no connection, and for the
+    /// vertices in `general` (the caller's to fill).
+    fn directional_values(&self, to_light: Vec3, irradiance: Vec3, per_primary: f32, out: &mut Values) {
+        match self.glossy.as_deref() {
+            Some(glossy) => self.directional_values_with(to_light, irradiance, per_primary, out, |i, w, cos_x| self.with_glossy(glossy, i, w, cos_x)),
+            None => self.directional_values_with(to_light, irradiance, per_primary, out, |i, _, cos_x| self.by_side(i, cos_x)),
+        }
+    }
+
+    #[inline(always)]
+    fn directional_values_with(&self, w: Vec3, irradiance: Vec3, per_primary: f32, out: &mut Values, response: impl Fn(usize, [f32; 3], f32) -> [f32; 3]) {
+        for i in 0..GATHER_RUN {
+            let cos_x = w.x * self.ns[0][i] + w.y * self.ns[1][i] + w.z * self.ns[2][i];
+            let side_x = w.x * self.ng[0][i] + w.y * self.ng[1][i] + w.z * self.ng[2][i];
+            let ok = ((cos_x > 0.0) == (side_x > 0.0)) & (cos_x != 0.0);
+            let f_x = response(i, [w.x, w.y, w.z], cos_x);
+            for a in 0..3 {
+                // `connect_primary`'s order: f × irradiance × |cos|, then the path share.
+                let value = f_x[a] * irradiance[a] * cos_x.abs() * per_primary;
+                out[a][i] = if ok { value } else { 0.0 };
             }
         }
     }

@@ -78,7 +78,27 @@ pub(super) struct LayerAtWo {
     wo: Vec3,
 }
 
+/// A reflecting lobe of a layer at a fixed `wo`, as gathering's arrays evaluate it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ReflectLobe {
+    /// f = colour / π on `wo`'s side.
+    Lambertian,
+    /// Blinn-Phong with this exponent (`blinn_phong`).
+    Glossy { exponent: f32 },
+}
+
 impl LayerAtWo {
+    /// The lobe if it reflects (Lambertian or glossy), with its colour and the side of `wo`
+    /// (±1, the sign of its z).
+    pub(super) fn reflect_lobe(&self) -> Option<(ReflectLobe, Vec3, f32)> {
+        let lobe = match self.lobe {
+            Lobe::Diffuse => ReflectLobe::Lambertian,
+            Lobe::Glossy { exponent } => ReflectLobe::Glossy { exponent },
+            _ => return None,
+        };
+        Some((lobe, self.albedo, self.side))
+    }
+
     /// [`Layer::eval_pdf`] at this `wo`.
     #[inline]
     pub(super) fn eval_pdf(&self, wi: Vec3) -> (Vec3, f32) {

@@ -46,7 +46,7 @@ mod tests;
 
 pub use blinn_phong::exponent as blinn_phong_exponent;
 pub use fresnel::{fresnel_dielectric, relative_eta, MAX_IOR};
-pub use layer::LayerSample;
+pub use layer::{LayerSample, ReflectLobe};
 pub use specular::{mirror, refract};
 
 /// Layers with κ above this are specular (the paper uses 0.2).
@@ -169,6 +169,35 @@ impl BsdfAtWo {
     pub fn eval(&self, wi: Vec3) -> Vec3 {
         self.eval_pdf(wi).0
     }
+
+    /// The BSDF as one Blinn-Phong lobe and a Lambertian part, when that is what it is (a
+    /// glossy paint, a rough metal): the form gathering evaluates across a run's vertices
+    /// in arrays. None for any other mix (transmission, two glossy lobes, none).
+    pub fn glossy_form(&self) -> Option<GlossyForm> {
+        let mut form = GlossyForm { exponent: 0.0, glossy: Vec3::ZERO, lambertian: Vec3::ZERO, side: 0.0 };
+        for &(at, p) in self.layers.iter().flatten() {
+            let (lobe, albedo, side) = at.reflect_lobe()?;
+            form.side = side;
+            match lobe {
+                ReflectLobe::Lambertian => form.lambertian += p * albedo * std::f32::consts::FRAC_1_PI,
+                ReflectLobe::Glossy { exponent } if form.exponent == 0.0 => (form.exponent, form.glossy) = (exponent, p * albedo),
+                ReflectLobe::Glossy { .. } => return None,
+            }
+        }
+        (form.exponent > 0.0).then_some(form)
+    }
+}
+
+/// [`BsdfAtWo::glossy_form`]: f(wi) = `glossy` × the Blinn-Phong lobe of `exponent` at
+/// (wo, wi) + `lambertian`, for `wi` on `wo`'s side (`side`: the sign of wo's z), else 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GlossyForm {
+    pub exponent: f32,
+    /// Share × colour of the glossy layer.
+    pub glossy: Vec3,
+    /// Σ share × colour / π of the Lambertian layers.
+    pub lambertian: Vec3,
+    pub side: f32,
 }
 
 impl Material {
