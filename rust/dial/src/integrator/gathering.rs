@@ -319,12 +319,11 @@ impl GlossyReceivers {
         }
     }
 
-    /// Vertex i's response to light from unit world direction `w`, whose cosine to the
-    /// shading normal is `cos_x`.
+    /// The lobe's value for vertex i (per unit glossy weight) for light from unit world
+    /// direction `w` at cosine `cos_x` to the shading normal `ns`; 0 where it has none.
     #[inline(always)]
-    fn response(&self, i: usize, w: [f32; 3], ns: [f32; 3], cos_x: f32) -> [f32; 3] {
+    fn lobe(&self, i: usize, w: [f32; 3], ns: [f32; 3], cos_x: f32) -> f32 {
         let cos_i = cos_x * self.side[i];
-        // Written out: `[_; 3].map` is not inlined here, and its calls kept the loop scalar.
         let h = [self.wo[0][i] + w[0], self.wo[1][i] + w[1], self.wo[2][i] + w[2]];
         let h2 = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
         let inv_h = 1.0 / h2.sqrt();
@@ -333,10 +332,22 @@ impl GlossyReceivers {
         let n = self.exponent[i];
         let pdf = (n + 1.0) * 0.5 * std::f32::consts::FRAC_1_PI * pow_unit(cos_h, n) / (4.0 * cos_oh);
         let lobe = pdf / cos_i.max(self.cos_o[i]);
-        let lobe = if (cos_i > 0.0) & (h2 > 0.0) & (cos_oh > 0.0) & (cos_h > 0.0) & lobe.is_finite() { lobe } else { 0.0 };
-        let lit = if cos_i > 0.0 { 1.0 } else { 0.0 };
-        let value = |a: usize| self.glossy[a][i] * lobe + self.lambertian[a][i] * lit;
-        [value(0), value(1), value(2)]
+        if (cos_i > 0.0) & (h2 > 0.0) & (cos_oh > 0.0) & (cos_h > 0.0) & lobe.is_finite() { lobe } else { 0.0 }
+    }
+
+    /// Replaces the glossy-form vertices' values in `out` by their BSDF × `lanes`' light.
+    fn overwrite(&self, ns: &[[f32; GATHER_RUN]; 3], lanes: &Lanes, out: &mut Values) {
+        let mut lobe = [0.0; GATHER_RUN];
+        for (i, lobe) in lobe.iter_mut().enumerate() {
+            *lobe = self.lobe(i, [lanes.w[0][i], lanes.w[1][i], lanes.w[2][i]], [ns[0][i], ns[1][i], ns[2][i]], lanes.cos_x[i]);
+        }
+        for i in 0..GATHER_RUN {
+            let lit = if lanes.cos_x[i] * self.side[i] > 0.0 { 1.0 } else { 0.0 };
+            for a in 0..3 {
+                let f = self.glossy[a][i] * lobe[i] + self.lambertian[a][i] * lit;
+                out[a][i] = if self.is[i] { f * lanes.light[a][i] } else { out[a][i] };
+            }
+        }
     }
 }
 
@@ -364,20 +375,12 @@ impl ConstantReceivers {
         r
     }
 
-    /// Vertex i's throughput × BSDF for light from unit world direction `w` at cosine
-    /// `cos_x` to its shading normal, for a direction-free BSDF (by side).
+    /// Vertex i's throughput × direction-free BSDF for light at cosine `cos_x` to its shading
+    /// normal (by side).
     #[inline(always)]
     fn by_side(&self, i: usize, cos_x: f32) -> [f32; 3] {
         let side = if cos_x > 0.0 { &self.above } else { &self.below };
         [side[0][i], side[1][i], side[2][i]]
-    }
-
-    /// [`ConstantReceivers::by_side`], or the glossy form's response where vertex i has it.
-    #[inline(always)]
-    fn with_glossy(&self, glossy: &GlossyReceivers, i: usize, w: [f32; 3], cos_x: f32) -> [f32; 3] {
-        let by_side = self.by_side(i, cos_x);
-        let lobe = glossy.response(i, w, [self.ns[0][i], self.ns[1][i], self.ns[2][i]], cos_x);
-        if glossy.is[i] { lobe } else { by_side }
     }
 
     /// The run's connection values to `vpl`, zero for none.
@@ -406,18 +409,8 @@ impl ConstantReceivers {
     /// `g_bound`: `vpl::connect_surface` and `vpl::connect_primary` for a whole run. Zero where
     /// there is no connection, and for the vertices in `general` (the caller's to fill).
     fn constant_values(&self, q: Vec3, qns: Vec3, qng: Vec3, sides: [Vec3; 2], g_bound: f32, out: &mut Values) {
-        // Two loops, so a run without glossy vertices does not pay for their lobe.
-        match self.glossy.as_deref() {
-            Some(glossy) => self.constant_values_with(q, qns, qng, sides, g_bound, out, |i, w, cos_x| self.with_glossy(glossy, i, w, cos_x)),
-            None => self.constant_values_with(q, qns, qng, sides, g_bound, out, |i, _, cos_x| self.by_side(i, cos_x)),
-        }
-    }
-
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn constant_values_with(&self, q: Vec3, qns: Vec3, qng: Vec3, sides: [Vec3; 2], g_bound: f32, out: &mut Values, response: impl Fn(usize, [f32; 3], f32) -> [f32; 3]) {
         let light = [0, 1, 2].map(|a| [sides[0][a], sides[1][a]]);
-        for i in 0..GATHER_RUN {
+        self.fill(out, |i| {
             let (dx, dy, dz) = (q.x - self.p[0][i], q.y - self.p[1][i], q.z - self.p[2][i]);
             let dist2 = dx * dx + dy * dy + dz * dz;
             let inv = 1.0 / dist2.sqrt();
@@ -430,13 +423,9 @@ impl ConstantReceivers {
             // `&`, not `&&`: no branches, so the loop vectorises.
             let ok = (dist2 > 0.0) & ((cos_x > 0.0) == (side_x > 0.0)) & (cos_x != 0.0) & ((cos_y > 0.0) == (side_y > 0.0)) & (cos_y != 0.0);
             let g = ((cos_x * cos_y).abs() / dist2).min(g_bound);
-            let g = if ok { g } else { 0.0 };
-            let f_x = response(i, [dx * inv, dy * inv, dz * inv], cos_x);
-            for a in 0..3 {
-                let f_y = if cos_y > 0.0 { light[a][0] } else { light[a][1] };
-                out[a][i] = f_x[a] * f_y * g;
-            }
-        }
+            let side = if cos_y > 0.0 { 0 } else { 1 };
+            Lane { w: [dx * inv, dy * inv, dz * inv], cos_x, light: [light[0][side], light[1][side], light[2][side]], scales: [if ok { g } else { 0.0 }, 1.0] }
+        });
     }
 
     /// The connections of every vertex to a point or spot light at `q` of `intensity` (over
@@ -444,18 +433,9 @@ impl ConstantReceivers {
     /// `vpl::connect_primary` for a whole run. Zero where there is no connection, and for
     /// the vertices in `general` (the caller's to fill).
     fn point_light_values(&self, q: Vec3, soft_radius2: f32, spot: Option<Spot>, intensity: Vec3, per_primary: f32, out: &mut Values) {
-        match self.glossy.as_deref() {
-            Some(glossy) => self.point_light_values_with(q, soft_radius2, spot, intensity, per_primary, out, |i, w, cos_x| self.with_glossy(glossy, i, w, cos_x)),
-            None => self.point_light_values_with(q, soft_radius2, spot, intensity, per_primary, out, |i, _, cos_x| self.by_side(i, cos_x)),
-        }
-    }
-
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn point_light_values_with(&self, q: Vec3, soft_radius2: f32, spot: Option<Spot>, intensity: Vec3, per_primary: f32, out: &mut Values, response: impl Fn(usize, [f32; 3], f32) -> [f32; 3]) {
         // Without a spot the cone test always passes and the mask is 1.
         let Spot { axis, cos_half_angle, smooth } = spot.unwrap_or(Spot { axis: Vec3::Z, cos_half_angle: -2.0, smooth: 0.0 });
-        for i in 0..GATHER_RUN {
+        self.fill(out, |i| {
             let (dx, dy, dz) = (q.x - self.p[0][i], q.y - self.p[1][i], q.z - self.p[2][i]);
             let dist2 = dx * dx + dy * dy + dz * dz;
             // In `connect_primary`'s order of operations, so the values are the same to the
@@ -469,41 +449,68 @@ impl ConstantReceivers {
             let mask = if smooth > 0.0 { smoothstep((cos_axis - cos_half_angle) / smooth) } else { 1.0 };
             let ok = (dist2 > 0.0) & ((cos_x > 0.0) == (side_x > 0.0)) & (cos_x != 0.0) & (cos_axis > cos_half_angle);
             let g = mask * (cos_x.abs() / (dist2 + soft_radius2));
-            let g = if ok { g } else { 0.0 };
-            let f_x = response(i, [wx, wy, wz], cos_x);
-            for a in 0..3 {
-                out[a][i] = f_x[a] * intensity[a] * g * per_primary;
-            }
-        }
+            Lane { w: [wx, wy, wz], cos_x, light: intensity.to_array(), scales: [if ok { g } else { 0.0 }, per_primary] }
+        });
     }
-}
 
-impl ConstantReceivers {
     /// The connections of every vertex to a sun's or the world's sample: light from unit
     /// `to_light` of `irradiance` (over its pick probability), scaled by `per_primary`:
     /// `vpl::connect_primary` for a whole run. Zero where there is no connection, and for the
     /// vertices in `general` (the caller's to fill).
-    fn directional_values(&self, to_light: Vec3, irradiance: Vec3, per_primary: f32, out: &mut Values) {
-        match self.glossy.as_deref() {
-            Some(glossy) => self.directional_values_with(to_light, irradiance, per_primary, out, |i, w, cos_x| self.with_glossy(glossy, i, w, cos_x)),
-            None => self.directional_values_with(to_light, irradiance, per_primary, out, |i, _, cos_x| self.by_side(i, cos_x)),
-        }
-    }
-
-    #[inline(always)]
-    fn directional_values_with(&self, w: Vec3, irradiance: Vec3, per_primary: f32, out: &mut Values, response: impl Fn(usize, [f32; 3], f32) -> [f32; 3]) {
-        for i in 0..GATHER_RUN {
+    fn directional_values(&self, w: Vec3, irradiance: Vec3, per_primary: f32, out: &mut Values) {
+        self.fill(out, |i| {
             let cos_x = w.x * self.ns[0][i] + w.y * self.ns[1][i] + w.z * self.ns[2][i];
             let side_x = w.x * self.ng[0][i] + w.y * self.ng[1][i] + w.z * self.ng[2][i];
             let ok = ((cos_x > 0.0) == (side_x > 0.0)) & (cos_x != 0.0);
-            let f_x = response(i, [w.x, w.y, w.z], cos_x);
+            // `connect_primary`'s order: f × irradiance × |cos|, then the path share.
+            Lane { w: w.to_array(), cos_x, light: irradiance.to_array(), scales: [if ok { cos_x.abs() } else { 0.0 }, per_primary] }
+        });
+    }
+
+    /// Every vertex's value, (f_x × light × scales[0]) × scales[1] with f_x its BSDF's response
+    /// to `lane(i)`'s light: by side in one vectorised loop, then, for a run with glossy-form
+    /// vertices, their lobes in loops of their own (kept apart, the lobe's loop vectorises too).
+    #[inline(always)]
+    fn fill(&self, out: &mut Values, lane: impl Fn(usize) -> Lane) {
+        let Some(glossy) = self.glossy.as_deref() else {
+            for i in 0..GATHER_RUN {
+                let l = lane(i);
+                let f_x = self.by_side(i, l.cos_x);
+                for a in 0..3 {
+                    out[a][i] = f_x[a] * l.light[a] * l.scales[0] * l.scales[1];
+                }
+            }
+            return;
+        };
+        let mut lanes = Lanes { w: [[0.0; GATHER_RUN]; 3], cos_x: [0.0; GATHER_RUN], light: [[0.0; GATHER_RUN]; 3] };
+        for i in 0..GATHER_RUN {
+            let l = lane(i);
+            let f_x = self.by_side(i, l.cos_x);
+            lanes.cos_x[i] = l.cos_x;
             for a in 0..3 {
-                // `connect_primary`'s order: f × irradiance × |cos|, then the path share.
-                let value = f_x[a] * irradiance[a] * cos_x.abs() * per_primary;
-                out[a][i] = if ok { value } else { 0.0 };
+                out[a][i] = f_x[a] * l.light[a] * l.scales[0] * l.scales[1];
+                (lanes.w[a][i], lanes.light[a][i]) = (l.w[a], l.light[a] * l.scales[0] * l.scales[1]);
             }
         }
+        glossy.overwrite(&self.ns, &lanes, out);
     }
+}
+
+/// What `ConstantReceivers::fill` needs of one vertex's connection besides its BSDF: the unit
+/// direction to the light (world), its cosine to the shading normal, and the light it brings,
+/// (light × scales[0]) × scales[1] (zero where there is no connection).
+struct Lane {
+    w: [f32; 3],
+    cos_x: f32,
+    light: [f32; 3],
+    scales: [f32; 2],
+}
+
+/// A run's `Lane`s as arrays, their light's scales applied.
+struct Lanes {
+    w: [[f32; GATHER_RUN]; 3],
+    cos_x: [f32; GATHER_RUN],
+    light: [[f32; GATHER_RUN]; 3],
 }
 
 /// Connection values of a run, x, y and z apart.

@@ -49,7 +49,11 @@ fn exp2_non_positive(y: f32) -> f32 {
     let u = (y - k) * LN_2;
     let series = 1.0
         + u * (1.0 + u * (1.0 / 2.0 + u * (1.0 / 6.0 + u * (1.0 / 24.0 + u * (1.0 / 120.0 + u * (1.0 / 720.0 + u * (1.0 / 5040.0 + u * (1.0 / 40320.0))))))));
-    let scale = f32::from_bits(((k as i32 + 127) as u32) << 23);
+    // 2^k from its exponent bits, k + 127 read off the mantissa of k + 127 + 2²³ (exact for
+    // integers k in [−126, 0]) rather than by a float-to-int cast, whose saturating form
+    // kept the loop scalar.
+    let biased = (k + (127.0 + 8_388_608.0)).to_bits();
+    let scale = f32::from_bits((biased << 23) & 0x7f80_0000);
     series * scale
 }
 
