@@ -126,6 +126,35 @@ impl NodePlanes {
     }
 }
 
+/// Which rays hit each child (bit k of entry c), from which children each ray hits (bit c
+/// of `hits[k]`): eight 8×8 bit-matrix transposes (Hacker's Delight 7-3), one per eight rays
+/// with any active, instead of a bit operation per ray and child.
+#[inline(always)]
+fn rays_by_child(hits: &[u8; PACKET], active: u64) -> [u64; 8] {
+    let mut out = [0u64; 8];
+    for (group, bytes) in hits.chunks_exact(8).enumerate() {
+        if (active >> (8 * group)) & 0xff == 0 {
+            continue;
+        }
+        let t = transpose8(u64::from_le_bytes(bytes.try_into().unwrap()));
+        for (c, rays) in out.iter_mut().enumerate() {
+            *rays |= ((t >> (8 * c)) & 0xff) << (8 * group);
+        }
+    }
+    out
+}
+
+/// The transpose of an 8×8 bit matrix stored a row per byte (row j: byte j, column c: its bit c).
+#[inline(always)]
+fn transpose8(mut x: u64) -> u64 {
+    let t = (x ^ (x >> 7)) & 0x00aa_00aa_00aa_00aa;
+    x ^= t ^ (t << 7);
+    let t = (x ^ (x >> 14)) & 0x0000_cccc_0000_cccc;
+    x ^= t ^ (t << 14);
+    let t = (x ^ (x >> 28)) & 0x0000_0000_f0f0_f0f0;
+    x ^ t ^ (t << 28)
+}
+
 /// The lowest set bit's index of a non-zero mask, and the mask without it.
 #[inline(always)]
 fn pop_lowest(mask: &mut u64) -> usize {
@@ -169,16 +198,14 @@ impl Accel {
             }
             let node = &bvh.nodes[index as usize];
             let planes = NodePlanes::of(node);
-            let mut child_rays = [0u64; 8];
+            // Each ray's hit children as a byte, then turned around into each child's rays.
+            let mut hits = [0u8; PACKET];
             let mut todo = active;
             while todo != 0 {
                 let k = pop_lowest(&mut todo);
-                let hits = planes.hits(&rays[k]) as u64;
-                // Without branches: which children a ray hits is hard to predict.
-                for (c, child) in child_rays.iter_mut().enumerate() {
-                    *child |= ((hits >> c) & 1).wrapping_neg() & (1 << k);
-                }
+                hits[k] = planes.hits(&rays[k]) as u8;
             }
+            let child_rays = rays_by_child(&hits, active);
             for (c, &reached) in child_rays.iter().enumerate() {
                 if reached == 0 {
                     continue;
@@ -260,6 +287,23 @@ mod tests {
             // test both answers in earnest.
             if count >= 600 {
                 assert!(blocked > total / 10 && blocked < total * 9 / 10, "soup {seed}: {blocked} of {total} blocked, not a test of both answers");
+            }
+        }
+    }
+
+    #[test]
+    fn rays_by_child_turns_each_rays_children_into_each_childs_rays() {
+        let mut s = Sampler::new(7, 0, Purpose::Pixel, 0);
+        for _ in 0..200 {
+            let mut hits = [0u8; PACKET];
+            hits.iter_mut().for_each(|h| *h = (s.next_f32() * 256.0) as u8);
+            let active = (0..PACKET).filter(|_| s.next_f32() < 0.7).fold(0u64, |m, k| m | 1 << k);
+            // Inactive rays' bytes are zero in use; the groups without an active ray are skipped.
+            (0..PACKET).filter(|k| active >> k & 1 == 0).for_each(|k| hits[k] = 0);
+            let got = rays_by_child(&hits, active);
+            for c in 0..8 {
+                let expected = (0..PACKET).filter(|&k| hits[k] >> c & 1 == 1).fold(0u64, |m, k| m | 1 << k);
+                assert_eq!(got[c], expected, "child {c}");
             }
         }
     }
