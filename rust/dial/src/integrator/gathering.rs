@@ -189,9 +189,8 @@ pub fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Pr
                 }
                 let soft_radius2 = if soft { radius * radius } else { 0.0 };
                 receivers.point_light_values(p, soft_radius2, spot, intensity, per_primary, &mut values);
-                primaries.extend((0..run.len()).map(|i| {
-                    connection_at(&values, i, || vpl::point_light_target(p, radius, (p - run[i].sp.p).normalize(), u[i]))
-                }));
+                let targets = receivers.point_light_targets(p, radius, &u);
+                primaries.extend((0..run.len()).map(|i| connection_at(&values, i, || ShadowTarget::Point { p: value_at(&targets, i), n: Vec3::ZERO })));
                 for &i in &receivers.general {
                     primaries[start + i] = connect_one(i, u[i]);
                 }
@@ -451,6 +450,21 @@ impl ConstantReceivers {
             let g = mask * (cos_x.abs() / (dist2 + soft_radius2));
             Lane { w: [wx, wy, wz], cos_x, light: intensity.to_array(), scales: [if ok { g } else { 0.0 }, per_primary] }
         });
+    }
+
+    /// Where each vertex's shadow ray to a point or spot light at `q` of `radius` ends:
+    /// `vpl::point_light_target` with `u[i]` for the whole run, in a loop that vectorises.
+    fn point_light_targets(&self, q: Vec3, radius: f32, u: &[Vec2; GATHER_RUN]) -> Values {
+        let mut out: Values = [[0.0; GATHER_RUN]; 3];
+        for i in 0..GATHER_RUN {
+            let wi = (q - Vec3::new(self.p[0][i], self.p[1][i], self.p[2][i])).normalize();
+            let target = match vpl::point_light_target(q, radius, wi, u[i]) {
+                ShadowTarget::Point { p, .. } => p,
+                _ => q,
+            };
+            set_value_at(&mut out, i, target);
+        }
+        out
     }
 
     /// The connections of every vertex to a sun's or the world's sample: light from unit

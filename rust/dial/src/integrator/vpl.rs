@@ -328,7 +328,7 @@ pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Op
 /// Where the visibility ray from a vertex to a point or spot light of `radius` at `p` ends, the
 /// light seen along unit `wi`: a point of the disc the light shows the vertex (`u` picks it),
 /// so shadows are soft in the mean over passes.
-#[inline]
+#[inline(always)]
 pub fn point_light_target(p: Vec3, radius: f32, wi: Vec3, u: Vec2) -> ShadowTarget {
     let target = if radius > 0.0 {
         let disc = concentric_disk(u) * radius;

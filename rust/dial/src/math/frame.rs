@@ -11,6 +11,7 @@ pub struct Frame {
 impl Frame {
     /// A frame whose z axis is the unit vector `n`; continuous everywhere but the seam at n.z = -1
     /// that the branchless construction handles exactly.
+    #[inline]
     pub fn from_normal(n: Vec3) -> Frame {
         let sign = 1.0f32.copysign(n.z);
         let a = -1.0 / (sign + n.z);

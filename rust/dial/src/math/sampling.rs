@@ -3,17 +3,29 @@ use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
 
 /// Concentric map (Shirley-Chiu) of the unit square onto the unit disk.
+#[inline(always)]
 pub fn concentric_disk(u: Vec2) -> Vec2 {
-    let o = 2.0 * u - Vec2::ONE;
-    if o.x == 0.0 && o.y == 0.0 {
-        return Vec2::ZERO;
-    }
-    let (r, theta) = if o.x.abs() > o.y.abs() {
-        (o.x, std::f32::consts::FRAC_PI_4 * (o.y / o.x))
-    } else {
-        (o.y, std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (o.x / o.y))
-    };
-    r * Vec2::new(theta.cos(), theta.sin())
+    let (ox, oy) = (2.0 * u.x - 1.0, 2.0 * u.y - 1.0);
+    // Shirley and Chiu's map: r = the larger |coordinate|, θ = π/4 × (the smaller / the larger)
+    // measured from that axis. Branch-free, with sine and cosine by series on [−π/4, π/4], so
+    // gathering's loop over a run's sphere-light targets vectorises (sinf/cosf are calls).
+    let x_major = ox.abs() > oy.abs();
+    let (r, other) = if x_major { (ox, oy) } else { (oy, ox) };
+    let t = std::f32::consts::FRAC_PI_4 * (other / r);
+    let (sin_t, cos_t) = sin_cos_quarter(t);
+    // About the y axis the angle is π/2 − t: cos and sin swap.
+    let (c, s) = if x_major { (cos_t, sin_t) } else { (sin_t, cos_t) };
+    if r == 0.0 { Vec2::ZERO } else { Vec2::new(r * c, r * s) }
+}
+
+/// (sin t, cos t) for |t| ≤ π/4 by their Taylor series to t⁹ and t⁸ (the next terms are below
+/// 3e-8 and 3e-9 there).
+#[inline(always)]
+fn sin_cos_quarter(t: f32) -> (f32, f32) {
+    let t2 = t * t;
+    let sin = t * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0))));
+    let cos = 1.0 - t2 / 2.0 * (1.0 - t2 / 12.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0)));
+    (sin, cos)
 }
 
 /// Cosine-weighted direction about +z; pdf = cos θ / π.
@@ -141,6 +153,36 @@ mod tests {
         assert!((d.pmf(2) - 0.75).abs() < 1e-6);
         assert_eq!(d.pmf(1), 0.0);
         assert!(Distribution1D::new(&[0.0, 0.0]).is_empty());
+    }
+
+    #[test]
+    fn the_concentric_disk_is_shirley_and_chius_map() {
+        // Against the map written with sinf/cosf, over a grid of the square with its edges,
+        // centre lines and corners: within 4e-7 of the unit disc's radius (the reference rounds
+        // π/2 − t before its cosine, an error up to an ulp of π/2, 1.2e-7, in the angle; 2.05e-7
+        // seen at a bound of 2e-7).
+        let reference = |u: Vec2| {
+            let o = 2.0 * u - Vec2::ONE;
+            if o == Vec2::ZERO {
+                return Vec2::ZERO;
+            }
+            let (r, theta) = if o.x.abs() > o.y.abs() {
+                (o.x, std::f32::consts::FRAC_PI_4 * (o.y / o.x))
+            } else {
+                (o.y, std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (o.x / o.y))
+            };
+            r * Vec2::new(theta.cos(), theta.sin())
+        };
+        let n = 400;
+        for i in 0..=n {
+            for j in 0..=n {
+                let u = Vec2::new(i as f32 / n as f32, j as f32 / n as f32);
+                let (got, expected) = (concentric_disk(u), reference(u));
+                assert!((got - expected).length() <= 4e-7, "{u}: {got} vs {expected}");
+                assert!(got.length() <= 1.0 + 4e-7, "{u}: {got} outside the disc");
+            }
+        }
+        assert_eq!(concentric_disk(Vec2::splat(0.5)), Vec2::ZERO);
     }
 
     #[test]
