@@ -89,6 +89,7 @@ pub const MAX_COORDINATE: f32 = 1e17;
 /// estimate's divisions by pdfs and squared distances; a light of 3.4e38 W made infinite pixels.
 pub const MAX_LIGHT_POWER: f32 = 1e30;
 
+#[inline]
 pub fn spawn_offset(p: Vec3) -> f32 {
     (p.abs().max_element() * OFFSET_RELATIVE).max(OFFSET_FLOOR)
 }
@@ -145,7 +146,7 @@ impl Scene {
     }
 
     /// The segment `occluded` tests: both ends pushed off their surfaces, t in (0, 1).
-    #[inline]
+    #[inline(always)]
     pub fn shadow_ray(a: &SurfacePoint, target: Vec3, target_normal: Vec3) -> Ray {
         let d = target - a.p;
         let origin = offset_origin(a.p, a.ng, a.offset, d);
@@ -159,6 +160,7 @@ impl Scene {
     }
 
     /// The ray `occluded_dir` tests: pushed off the surface, unbounded.
+    #[inline(always)]
     pub fn shadow_ray_dir(a: &SurfacePoint, dir: Vec3) -> Ray {
         Ray::new(offset_origin(a.p, a.ng, a.offset, dir), dir)
     }
@@ -218,6 +220,7 @@ impl Scene {
 }
 
 /// Moves `p` off its surface along ±n, to the side of `dir`.
+#[inline(always)]
 pub fn offset_origin(p: Vec3, n: Vec3, offset: f32, dir: Vec3) -> Vec3 {
     if dir.dot(n) >= 0.0 {
         p + n * offset

@@ -147,7 +147,12 @@ impl Packet {
     #[inline]
     fn push(&mut self, ray: Ray, value: Vec3, vertex: usize) {
         let k = self.len;
-        (self.rays[k], self.values[k], self.vertices[k]) = (ray, value, vertex as u8);
+        // Field by field: copied whole, the ray was first put together on the stack by narrow
+        // stores, then moved by 16-byte loads across them, a stalled store-to-load forwarding
+        // (~20 % of making the rays in `perf annotate`, lights_room).
+        let slot = &mut self.rays[k];
+        (slot.origin, slot.dir, slot.tmin, slot.tmax) = (ray.origin, ray.dir, ray.tmin, ray.tmax);
+        (self.values[k], self.vertices[k]) = (value, vertex as u8);
         self.len = k + 1;
     }
 

@@ -262,7 +262,7 @@ impl Connection {
     }
 
     /// The visibility ray from the eye vertex `v` (`Scene::shadow_ray`, `Scene::occluded_dir`).
-    #[inline]
+    #[inline(always)]
     pub fn shadow_ray(&self, v: &EyeVertex) -> Ray {
         match self.target {
             ShadowTarget::Point { p, n } => Scene::shadow_ray(&v.sp, p, n),
