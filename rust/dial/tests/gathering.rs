@@ -83,11 +83,11 @@ fn the_arrays_compute_what_connect_surface_does_in_a_lambertian_box() {
     assert!(lit > 10_000 && clamped > 0, "{lit} lit pairs, {clamped} clamped");
 }
 
-#[test]
-fn direction_dependent_diffuse_bsdfs_take_the_glossy_arrays_or_the_general_path_and_agree() {
-    // Diffuse in the paper's partition but not Lambertian: a κ = 0.1 reflect layer (a rough
-    // metal) and a Fresnel κ = 0.05 coat over a Lambertian base (paint), both the arrays'
-    // glossy form; and two glossy lobes (a coat over a rough metal), the general path.
+/// The Cornell box with three spheres whose diffuse layers are not Lambertian: a κ = 0.1
+/// reflect layer (a rough metal) and a Fresnel κ = 0.05 coat over a Lambertian base (paint),
+/// both the arrays' glossy form; and two glossy lobes (a coat over a rough metal), the
+/// general path.
+fn glossy_spheres_box() -> Builder {
     let mut b = cornell_box();
     let rough = b.material(layered("rough", vec![reflect(0.1, Vec3::new(0.6, 0.6, 0.5))], Vec3::ZERO));
     let coat = |kappa| Layer { fresnel: true, ..reflect(kappa, Vec3::ONE) };
@@ -96,7 +96,12 @@ fn direction_dependent_diffuse_bsdfs_take_the_glossy_arrays_or_the_general_path_
     b.sphere(Vec3::new(0.2, 0.2, 0.5), 0.5, 2, rough);
     b.sphere(Vec3::new(-0.5, -0.3, 0.3), 0.3, 2, paint);
     b.sphere(Vec3::new(0.5, -0.5, 0.25), 0.25, 2, coated_metal);
-    let scene = Scene::build(b.build(cornell_camera())).unwrap();
+    b
+}
+
+#[test]
+fn direction_dependent_diffuse_bsdfs_take_the_glossy_arrays_or_the_general_path_and_agree() {
+    let scene = Scene::build(glossy_spheres_box().build(cornell_camera())).unwrap();
     let (lit, _, _, _) = assert_arrays_match_connect_surface(&scene);
     assert!(lit > 10_000, "{lit} lit pairs");
     // Each kind of receiver was among the compared vertices.
@@ -137,17 +142,8 @@ fn point_and_spot_lights_take_the_arrays_too_and_agree() {
 
 #[test]
 fn suns_and_the_world_take_the_arrays_too_and_agree() {
-    // A sun and the world (sampled as directions) on Lambertian walls, the rough metal and the
-    // paint (the glossy form) and the coated metal (the general path).
-    let mut b = cornell_box();
-    let rough = b.material(layered("rough", vec![reflect(0.1, Vec3::new(0.6, 0.6, 0.5))], Vec3::ZERO));
-    let coat = |kappa| Layer { fresnel: true, ..reflect(kappa, Vec3::ONE) };
-    let paint = b.material(layered("paint", vec![coat(0.05), reflect(0.0, Vec3::new(0.7, 0.2, 0.2))], Vec3::ZERO));
-    let coated_metal = b.material(layered("coated metal", vec![coat(0.12), reflect(0.15, Vec3::new(0.9, 0.7, 0.3))], Vec3::ZERO));
-    b.sphere(Vec3::new(0.2, 0.2, 0.5), 0.5, 2, rough);
-    b.sphere(Vec3::new(-0.5, -0.3, 0.3), 0.3, 2, paint);
-    b.sphere(Vec3::new(0.5, -0.5, 0.25), 0.25, 2, coated_metal);
-    let mut desc = b.build(cornell_camera());
+    // A sun and the world (sampled as directions) on Lambertian walls and the glossy spheres.
+    let mut desc = glossy_spheres_box().build(cornell_camera());
     desc.lights.push(LightDesc { shape: LightShape::Sun { angle: 0.05 }, power: Vec3::splat(3.0), position: Vec3::ZERO, direction: Vec3::new(0.3, 0.8, -1.0).normalize(), axis_u: Vec3::X, axis_v: Vec3::Y });
     desc.world = Some(Vec3::new(0.1, 0.2, 0.3));
     let (lit, _, _, directional) = assert_arrays_match_connect_surface(&Scene::build(desc).unwrap());

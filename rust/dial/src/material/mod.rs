@@ -153,17 +153,7 @@ impl BsdfAtWo {
     /// `Material::eval_pdf_filtered(wo, wi, filter)` for the `wo` and filter it was made for.
     #[inline]
     pub fn eval_pdf(&self, wi: Vec3) -> (Vec3, f32) {
-        let (mut f, mut pdf) = (Vec3::ZERO, 0.0);
-        for &(at, p) in self.layers.iter().flatten() {
-            let (layer_f, layer_pdf) = at.eval_pdf(wi);
-            f += p * layer_f;
-            pdf += p * layer_pdf;
-        }
-        if f.is_finite() && pdf.is_finite() {
-            (f, pdf)
-        } else {
-            (Vec3::ZERO, 0.0)
-        }
+        mix(self.layers.iter().flatten().map(|&(at, p)| (p, at.eval_pdf(wi))))
     }
 
     pub fn eval(&self, wi: Vec3) -> Vec3 {
@@ -185,6 +175,21 @@ impl BsdfAtWo {
             }
         }
         (form.exponent > 0.0).then_some(form)
+    }
+}
+
+/// Σ p × (f, pdf) over layers' (p, (f, pdf)) in order; zeros where the sum is not finite.
+#[inline]
+fn mix(layers: impl Iterator<Item = (f32, (Vec3, f32))>) -> (Vec3, f32) {
+    let (mut f, mut pdf) = (Vec3::ZERO, 0.0);
+    for (p, (layer_f, layer_pdf)) in layers {
+        f += p * layer_f;
+        pdf += p * layer_pdf;
+    }
+    if f.is_finite() && pdf.is_finite() {
+        (f, pdf)
+    } else {
+        (Vec3::ZERO, 0.0)
     }
 }
 
@@ -329,19 +334,8 @@ impl Material {
 
     /// BSDF and pdf in one pass over the layers (what next-event estimation needs).
     pub fn eval_pdf_filtered(&self, wo: Vec3, wi: Vec3, filter: LayerFilter) -> (Vec3, f32) {
-        let (mut f, mut pdf) = (Vec3::ZERO, 0.0);
-        for (layer, p) in self.weighted_layers(wo) {
-            if p > 0.0 && filter.accepts(layer, self.specular_threshold) && !layer.is_delta() {
-                let (layer_f, layer_pdf) = layer.eval_pdf(wo, wi);
-                f += p * layer_f;
-                pdf += p * layer_pdf;
-            }
-        }
-        if f.is_finite() && pdf.is_finite() {
-            (f, pdf)
-        } else {
-            (Vec3::ZERO, 0.0)
-        }
+        let taken = self.weighted_layers(wo).filter(|&(layer, p)| p > 0.0 && filter.accepts(layer, self.specular_threshold) && !layer.is_delta());
+        mix(taken.map(|(layer, p)| (p, layer.eval_pdf(wo, wi))))
     }
 
     /// The layers `filter` accepts at a fixed `wo` (an eye vertex's), their probabilities and
