@@ -206,14 +206,19 @@ def scene_section(result):
     v = result.get("visibility")
     if v:
         obvhs = v['obvhs_occlusion_rays_per_second']
-        lines += ["", f"Visibility during VPL gathering: {v['gather_rays_per_second'] / 1e6:.1f} Mrays/s over the whole gathering, "
-                  f"{v['visibility_stage_rays_per_second'] / 1e6:.1f} over its visibility stage (gathering less its connections, "
-                  f"{v['connect_seconds'] / max(v['gather_seconds'], 1e-12):.0%} of its time); on the same pass's "
+        # Results from before the benchmark split gathering (2ebcab8's, kept by --merge) lack the
+        # visibility stage and the packet timing.
+        split = "visibility_stage_rays_per_second" in v
+        stage = (f"{v['visibility_stage_rays_per_second'] / 1e6:.1f} over its visibility stage (gathering less its connections, "
+                 f"{v['connect_seconds'] / max(v['gather_seconds'], 1e-12):.0%} of its time)") if split else ""
+        packets = f" and {v['packet_occlusion_rays_per_second'] / 1e6:.1f} in gathering's packets" if split else ""
+        stage_ratio = f", its visibility stage at {v['visibility_stage_rays_per_second'] / obvhs:.0%}" if split else ""
+        lines += ["", f"Visibility during VPL gathering: {v['gather_rays_per_second'] / 1e6:.1f} Mrays/s over the whole gathering"
+                  f"{', ' + stage if stage else ''}; on the same pass's "
                   f"{v['segments']} eye-vertex-to-VPL segments, Dial's occlusion query alone {v['dial_occlusion_rays_per_second'] / 1e6:.1f} "
-                  f"ray by ray and {v['packet_occlusion_rays_per_second'] / 1e6:.1f} in gathering's packets, "
+                  f"ray by ray{packets}, "
                   f"obvhs' own {obvhs / 1e6:.1f} Mrays/s: gathering runs at "
-                  f"{v['gather_rays_per_second'] / obvhs:.0%} of obvhs' rate, its visibility stage at "
-                  f"{v['visibility_stage_rays_per_second'] / obvhs:.0%} (every ray cast; with the default shadow roulette "
+                  f"{v['gather_rays_per_second'] / obvhs:.0%} of obvhs' rate{stage_ratio} (every ray cast; with the default shadow roulette "
                   f"the pass casts {v['with_roulette']['gather_rays'] / max(v['gather_rays'], 1):.0%} of those rays and gathers in "
                   f"{v['with_roulette']['gather_seconds'] / max(v['gather_seconds'], 1e-12):.0%} of the time)."]
     eq = result.get("equal_time")

@@ -228,7 +228,10 @@ def merged(old, new):
     out["scenes"] = [next(n for n in new["scenes"] if n["scene"] == r["scene"]) if r["scene"] in names else r for r in old["scenes"]]
     out["scenes"] += [r for r in new["scenes"] if r["scene"] not in {o["scene"] for o in old["scenes"]}]
     out["command"] = f"{old['command']}; then {new['command']}"
-    out["machine"] = dict(new["machine"], commit=f"{old['machine']['commit']} (then {new['machine']['commit']})")
+    # The runs may come from different machines (this project's VM has changed between
+    # sessions): the header names both.
+    cpu = new["machine"]["cpu"] if old["machine"]["cpu"] == new["machine"]["cpu"] else f"{old['machine']['cpu']} (then {new['machine']['cpu']})"
+    out["machine"] = dict(new["machine"], commit=f"{old['machine']['commit']} (then {new['machine']['commit']})", cpu=cpu)
     out["seconds"] = old["seconds"] + new["seconds"]
     return out
 
