@@ -4,7 +4,8 @@
 
 Prints Mrays/s of each and the ratios (the target: gathering ≥ 70 % of obvhs' rate, with every
 ray cast: --shadow-roulette 0). The core function is dial::integrator::visibility_benchmark;
-the full benchmark runs it per scene.
+the full benchmark runs it per scene. An older build's binding (PYTHONPATH pointing at it) prints
+gathering/obvhs alone.
 """
 import argparse
 import sys
@@ -29,9 +30,13 @@ def main():
         for _ in range(args.runs):
             b = dial_core.visibility_benchmark(core, args.size, args.size, seed=1, threads=2, repeats=args.repeats,
                                                shadow_roulette=args.shadow_roulette)
-            g, v, d, p, o = (b[k] / 1e6 for k in ("gather_rays_per_second", "visibility_stage_rays_per_second",
-                                                   "dial_occlusion_rays_per_second", "packet_occlusion_rays_per_second",
-                                                   "obvhs_occlusion_rays_per_second"))
+            g, o = b["gather_rays_per_second"] / 1e6, b["obvhs_occlusion_rays_per_second"] / 1e6
+            if "connect_seconds" not in b:
+                # A binding from before the split timings (an older commit's, through PYTHONPATH).
+                print(f"{scene} {args.size}²: gathering {g:.1f} ({b['gather_seconds'] * 1e3:.1f} ms), obvhs occlusion {o:.1f} Mrays/s; "
+                      f"gathering/obvhs {g / o:.2f}", flush=True)
+                continue
+            v, d, p = (b[k] / 1e6 for k in ("visibility_stage_rays_per_second", "dial_occlusion_rays_per_second", "packet_occlusion_rays_per_second"))
             print(f"{scene} {args.size}²: gathering {g:.1f} ({b['gather_seconds'] * 1e3:.1f} ms, of which connections "
                   f"{b['connect_seconds'] * 1e3:.1f} ms; visibility stage {v:.1f}), Dial occlusion {d:.1f}, in packets {p:.1f}, "
                   f"obvhs occlusion {o:.1f} Mrays/s; gathering/obvhs {g / o:.2f}, visibility stage/obvhs {v / o:.2f}, "

@@ -39,3 +39,31 @@ def test_time_to_reach_interpolates_log_log():
     # A plateau before the drop: the bracket is the last two points, not the first.
     f = math.log(0.3 / 0.5) / math.log(0.2 / 0.5)
     assert metrics.time_to_reach([(1.0, 0.5), (2.0, 0.5), (4.0, 0.2)], 0.3) == pytest.approx(2.0 ** (1.0 + f), rel=1e-9)
+
+
+def test_the_report_takes_a_merge_of_runs_from_before_and_after_the_split_visibility_timings():
+    # docs/benchmarks/results.json merges 2ebcab8's run (visibility without the connections and
+    # packet timings) with fb9f752's (with them); writing the doc from it once crashed on the
+    # older scenes. Each scene's visibility line must say what its own run measured.
+    import json
+    import report
+    path = os.path.join(os.path.dirname(__file__), "..", "docs", "benchmarks", "results.json")
+    results = json.load(open(path))
+    kinds = {"visibility_stage_rays_per_second" in r["visibility"] for r in results["scenes"] if "visibility" in r}
+    assert kinds == {True, False}, "the committed results no longer mix both kinds: not a test of the merge"
+    text = "\n".join(report.generated_section(results))
+    for r in results["scenes"]:
+        section = text.split(f"### {r['scene']}\n", 1)[1].split("\n### ", 1)[0]
+        assert ("visibility stage" in section) == ("visibility_stage_rays_per_second" in r["visibility"]), r["scene"]
+
+
+def test_a_merge_of_runs_on_two_machines_names_both():
+    import run
+    machine = {"commit": "a", "cpu": "Xeon", "cores": 2, "python": "3.11", "blender": "5.0.1", "date": "d"}
+    old = {"machine": machine, "command": "bench/bench --doc", "seconds": 10.0, "scenes": [{"scene": "x"}, {"scene": "y"}]}
+    new = {"machine": dict(machine, commit="b", cpu="EPYC"), "command": "bench/bench --doc --merge --scenes y", "seconds": 2.0,
+           "scenes": [{"scene": "y", "new": True}]}
+    merged = run.merged(old, new)
+    assert merged["machine"]["cpu"] == "Xeon (then EPYC)" and merged["machine"]["commit"] == "a (then b)"
+    assert [s["scene"] for s in merged["scenes"]] == ["x", "y"] and merged["scenes"][1]["new"]
+    assert run.merged(old, dict(new, machine=dict(new["machine"], cpu="Xeon")))["machine"]["cpu"] == "Xeon"

@@ -292,6 +292,34 @@ mod tests {
     }
 
     #[test]
+    fn degenerate_rays_in_a_packet_get_the_single_ray_answer() {
+        // A zero direction, an empty or inverted interval, an origin at 1e30, a direction of
+        // 1e-30, rays along each axis, among ordinary ones: the packet must neither panic nor
+        // answer any of them differently from `occluded`.
+        let accel = Accel::build(soup(6, 800));
+        let ordinary = Ray { origin: Vec3::new(-2.5, 0.1, 0.2), dir: Vec3::new(5.0, 0.3, -0.1), tmin: 0.0, tmax: 1.0 };
+        let odd = [
+            Ray { dir: Vec3::ZERO, ..ordinary },
+            Ray { tmin: 1.0, tmax: 1.0, ..ordinary },
+            Ray { tmin: 0.8, tmax: 0.2, ..ordinary },
+            Ray { origin: Vec3::splat(1e30), dir: Vec3::new(-1e30, -1e30, -1e30), ..ordinary },
+            Ray { dir: Vec3::splat(1e-30), tmax: f32::INFINITY, ..ordinary },
+            Ray { origin: Vec3::new(-3.0, 0.0, 0.0), dir: Vec3::X * 6.0, ..ordinary },
+            Ray { origin: Vec3::new(0.0, -3.0, 0.0), dir: Vec3::NEG_Y * -6.0, ..ordinary },
+            Ray { origin: Vec3::new(0.0, 0.0, 3.0), dir: Vec3::NEG_Z * 6.0, tmax: f32::INFINITY, ..ordinary },
+        ];
+        let mut rays: Vec<Ray> = (0..40).map(|k| Ray { origin: ordinary.origin + Vec3::Y * (k as f32 * 0.05), ..ordinary }).collect();
+        for (k, ray) in odd.iter().enumerate() {
+            rays.insert(k * 5, *ray);
+        }
+        let mask = accel.occluded_packet(&rays, &mut PacketScratch::default());
+        for (k, ray) in rays.iter().enumerate() {
+            assert_eq!(mask >> k & 1 == 1, accel.occluded(ray), "ray {k}: {ray:?}");
+        }
+        assert!(mask != 0 && mask.count_ones() < rays.len() as u32, "both answers among the rays: {mask:b}");
+    }
+
+    #[test]
     fn rays_by_child_turns_each_rays_children_into_each_childs_rays() {
         let mut s = Sampler::new(7, 0, Purpose::Pixel, 0);
         for _ in 0..200 {
