@@ -167,11 +167,10 @@ impl Accel {
     /// For each of up to [`PACKET`] rays, whether anything lies on it within (tmin, tmax):
     /// bit k of the result for the k-th ray. The same answers as [`Accel::occluded`] ray by
     /// ray; faster when the rays are coherent (see the module doc).
-    pub fn occluded_packet<'a>(&self, rays: impl IntoIterator<Item = &'a Ray>, scratch: &mut PacketScratch) -> u64 {
+    pub fn occluded_packet(&self, packet: &[Ray], scratch: &mut PacketScratch) -> u64 {
         let Some(bvh) = self.bvh.as_ref() else { return 0 };
         scratch.rays.clear();
-        let mut first_ray = None;
-        scratch.rays.extend(rays.into_iter().inspect(|r| _ = first_ray.get_or_insert(**r)).map(PacketRay::new));
+        scratch.rays.extend(packet.iter().map(PacketRay::new));
         let count = scratch.rays.len();
         assert!(count <= PACKET, "a packet holds at most {PACKET} rays, not {count}");
         let all = if count == PACKET { u64::MAX } else { (1u64 << count) - 1 };
@@ -180,7 +179,7 @@ impl Accel {
         // The first ray goes alone, and its blocker is tried on all the others before the
         // packet's walk: neighbouring rays to one VPL are often blocked by the same triangle,
         // which then costs them one triangle test each (Haines' shadow cache, within a packet).
-        if let Some(slot) = first_ray.and_then(|r| self.blocker(&r)) {
+        if let Some(slot) = packet.first().and_then(|r| self.blocker(r)) {
             let tri = &self.tris[slot as usize];
             blocked = 1;
             for (k, ray) in rays.iter().enumerate().skip(1) {

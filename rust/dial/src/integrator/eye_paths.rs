@@ -47,18 +47,26 @@ pub struct EyeVertex {
 impl EyeVertex {
     /// Throughput × diffuse-layer BSDF for light arriving from unit world direction `wi`
     /// (not multiplied by any cosine). Zero for directions through the geometric surface.
+    /// One direction (a photon's, in the caustic histogram): without `shading`'s layers
+    /// decided at `wo`, which pay only over many directions.
     pub fn diffuse_response(&self, scene: &Scene, wi: Vec3) -> Vec3 {
-        self.shading(scene).response(wi)
+        self.shading_for(scene, false).response(wi)
     }
 
     /// What every connection from this vertex shares, worked out once: gathering asks it for
     /// every VPL of the pass.
     pub fn shading<'a>(&'a self, scene: &'a Scene) -> VertexShading<'a> {
+        self.shading_for(scene, true)
+    }
+
+    /// `many_directions`: also decide the diffuse layers at `wo` (`Material::at_wo`); the
+    /// responses are the same to the bit either way.
+    fn shading_for<'a>(&'a self, scene: &'a Scene, many_directions: bool) -> VertexShading<'a> {
         let frame = Frame::from_normal(self.sp.ns);
         let material = spectral::at_wavelength(scene.material(&self.sp), &self.spectrum);
         let wo = frame.to_local(self.wo);
         let constant = scene.constant_diffuse(&self.sp, &material).map(|c| Material::constant_diffuse_by_side(c.map(|f| self.throughput * f), wo.z));
-        let at_wo = if constant.is_none() { material.at_wo(wo, LayerFilter::Diffuse) } else { None };
+        let at_wo = if constant.is_none() && many_directions { material.at_wo(wo, LayerFilter::Diffuse) } else { None };
         VertexShading { vertex: self, material, wo, frame, constant, at_wo }
     }
 }

@@ -194,8 +194,10 @@ pub fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Pr
                 }
                 let soft_radius2 = if soft { radius * radius } else { 0.0 };
                 receivers.point_light_values(p, soft_radius2, spot, intensity, per_primary, &mut values);
-                let targets = receivers.point_light_targets(p, radius, &u);
-                primaries.extend((0..run.len()).map(|i| connection_at(&values, i, || ShadowTarget::Point { p: value_at(&targets, i), n: Vec3::ZERO })));
+                // A true point's rays all end at its centre.
+                let targets = (radius > 0.0).then(|| receivers.disc_points(p, radius, &u));
+                let target = |i| targets.as_ref().map_or(p, |t| value_at(t, i));
+                primaries.extend((0..run.len()).map(|i| connection_at(&values, i, || ShadowTarget::Point { p: target(i), n: Vec3::ZERO })));
                 for &i in &receivers.general {
                     primaries[start + i] = connect_one(i, u[i]);
                 }
@@ -457,17 +459,14 @@ impl ConstantReceivers {
         });
     }
 
-    /// Where each vertex's shadow ray to a point or spot light at `q` of `radius` ends:
-    /// `vpl::point_light_target` with `u[i]` for the whole run, in a loop that vectorises.
-    fn point_light_targets(&self, q: Vec3, radius: f32, u: &[Vec2; GATHER_RUN]) -> Values {
+    /// Where each vertex's shadow ray to a sphere light at `q` of `radius` ends: the disc
+    /// point `u[i]` picks (`vpl::disc_point`, as `vpl::point_light_target`), for the whole run
+    /// in a loop that vectorises.
+    fn disc_points(&self, q: Vec3, radius: f32, u: &[Vec2; GATHER_RUN]) -> Values {
         let mut out: Values = [[0.0; GATHER_RUN]; 3];
         for i in 0..GATHER_RUN {
             let wi = (q - Vec3::new(self.p[0][i], self.p[1][i], self.p[2][i])).normalize();
-            let target = match vpl::point_light_target(q, radius, wi, u[i]) {
-                ShadowTarget::Point { p, .. } => p,
-                _ => q,
-            };
-            set_value_at(&mut out, i, target);
+            set_value_at(&mut out, i, vpl::disc_point(q, radius, wi, u[i]));
         }
         out
     }

@@ -328,16 +328,18 @@ pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Op
 /// Where the visibility ray from a vertex to a point or spot light of `radius` at `p` ends, the
 /// light seen along unit `wi`: a point of the disc the light shows the vertex (`u` picks it),
 /// so shadows are soft in the mean over passes.
-#[inline(always)]
+#[inline]
 pub fn point_light_target(p: Vec3, radius: f32, wi: Vec3, u: Vec2) -> ShadowTarget {
-    let target = if radius > 0.0 {
-        let disc = concentric_disk(u) * radius;
-        let frame = Frame::from_normal(-wi);
-        p + frame.s * disc.x + frame.t * disc.y
-    } else {
-        p
-    };
+    let target = if radius > 0.0 { disc_point(p, radius, wi, u) } else { p };
     ShadowTarget::Point { p: target, n: Vec3::ZERO }
+}
+
+/// The point `u` picks on the disc of `radius` about `p` that faces unit `wi`.
+#[inline(always)]
+pub fn disc_point(p: Vec3, radius: f32, wi: Vec3, u: Vec2) -> Vec3 {
+    let disc = concentric_disk(u) * radius;
+    let frame = Frame::from_normal(-wi);
+    p + frame.s * disc.x + frame.t * disc.y
 }
 
 /// The pass's surface VPLs, prepared for gathering.

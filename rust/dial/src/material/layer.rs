@@ -80,7 +80,7 @@ pub(super) struct LayerAtWo {
 
 /// A reflecting lobe of a layer at a fixed `wo`, as gathering's arrays evaluate it.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum ReflectLobe {
+pub(super) enum ReflectLobe {
     /// f = colour / π on `wo`'s side.
     Lambertian,
     /// Blinn-Phong with this exponent (`blinn_phong`).

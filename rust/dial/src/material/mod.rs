@@ -46,7 +46,8 @@ mod tests;
 
 pub use blinn_phong::exponent as blinn_phong_exponent;
 pub use fresnel::{fresnel_dielectric, relative_eta, MAX_IOR};
-pub use layer::{LayerSample, ReflectLobe};
+pub use layer::LayerSample;
+use layer::ReflectLobe;
 pub use specular::{mirror, refract};
 
 /// Layers with κ above this are specular (the paper uses 0.2).
@@ -334,8 +335,13 @@ impl Material {
 
     /// BSDF and pdf in one pass over the layers (what next-event estimation needs).
     pub fn eval_pdf_filtered(&self, wo: Vec3, wi: Vec3, filter: LayerFilter) -> (Vec3, f32) {
-        let taken = self.weighted_layers(wo).filter(|&(layer, p)| p > 0.0 && filter.accepts(layer, self.specular_threshold) && !layer.is_delta());
-        mix(taken.map(|(layer, p)| (p, layer.eval_pdf(wo, wi))))
+        mix(self.evaluated_layers(wo, filter).map(|(layer, p)| (p, layer.eval_pdf(wo, wi))))
+    }
+
+    /// The layers a filtered evaluation at `wo` sums, with their probabilities: those `filter`
+    /// accepts that have a share there and are not deltas.
+    fn evaluated_layers(&self, wo: Vec3, filter: LayerFilter) -> impl Iterator<Item = (&Layer, f32)> + '_ {
+        self.weighted_layers(wo).filter(move |&(layer, p)| p > 0.0 && filter.accepts(layer, self.specular_threshold) && !layer.is_delta())
     }
 
     /// The layers `filter` accepts at a fixed `wo` (an eye vertex's), their probabilities and
@@ -345,11 +351,9 @@ impl Material {
     pub fn at_wo(&self, wo: Vec3, filter: LayerFilter) -> Option<BsdfAtWo> {
         let mut out = BsdfAtWo { layers: [None; BsdfAtWo::CAPACITY] };
         let mut slots = out.layers.iter_mut();
-        for (layer, p) in self.weighted_layers(wo) {
-            if p > 0.0 && filter.accepts(layer, self.specular_threshold) && !layer.is_delta() {
-                if let Some(at) = layer.at(wo) {
-                    *slots.next()? = Some((at, p));
-                }
+        for (layer, p) in self.evaluated_layers(wo, filter) {
+            if let Some(at) = layer.at(wo) {
+                *slots.next()? = Some((at, p));
             }
         }
         Some(out)
