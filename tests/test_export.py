@@ -395,8 +395,9 @@ def test_spot_light_size_blend_and_axes(clean_scene):
 
 @pytest.mark.parametrize("shape, size, size_y, scale, expected", [
     ('RECTANGLE', 2.0, 0.5, (3.0, 2.0, 1.0), ("rectangle", 6.0, 1.0)),
-    ('SQUARE', 1.5, 0.1, (1.0, 2.0, 1.0), ("square", 1.5, 3.0)),  # size_y is ignored for squares
-    ('DISK', 1.0, 0.3, (2.0, 2.0, 5.0), ("disk", 2.0, 2.0)),
+    # size_y is ignored for squares and disks; the object's scale makes them rectangles and ellipses.
+    ('SQUARE', 1.5, 0.1, (1.0, 2.0, 1.0), ("rectangle", 1.5, 3.0)),
+    ('DISK', 1.0, 0.3, (2.0, 2.0, 5.0), ("ellipse", 2.0, 2.0)),
     ('ELLIPSE', 1.0, 0.4, (1.0, 1.0, 1.0), ("ellipse", 1.0, 0.4)),
 ])
 def test_area_light_shape_and_size_with_object_scale(clean_scene, shape, size, size_y, scale, expected):

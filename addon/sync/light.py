@@ -10,7 +10,9 @@ import math
 
 import numpy as np
 
-AREA_SHAPES = {"SQUARE": "square", "RECTANGLE": "rectangle", "DISK": "disk", "ELLIPSE": "ellipse"}
+# Blender's area shapes -> the core's, after object scale: a square or disk on an object scaled
+# unevenly in X and Y is the rectangle or ellipse it looks like, so both export the two sides.
+AREA_SHAPES = {"SQUARE": "rectangle", "RECTANGLE": "rectangle", "DISK": "ellipse", "ELLIPSE": "ellipse"}
 
 
 def _unit(v):

@@ -335,8 +335,8 @@ def _input_values(node, name, groups, ctx):
     if source.bl_idname in ("ShaderNodeRGB", "ShaderNodeValue") and hasattr(out_socket, "default_value"):
         return _as_tuple(out_socket.default_value)
     ctx.warn(
-        f"input '{name}' of '{node.name}' is driven by a {source.bl_label} node, which Dial cannot "
-        f"evaluate; using the input's own value"
+        f"input '{name}' of '{node.name}' is driven by the {source.bl_label} node '{source.name}', which Dial "
+        f"cannot evaluate; using the input's own value"
     )
     return _as_tuple(socket.default_value) if hasattr(socket, "default_value") else None
 
@@ -534,18 +534,52 @@ SHADER_CONVERTERS = {
 # Whole materials
 
 
+def active_output(node_tree):
+    """The material (or world) output node Cycles would use, or None."""
+    return node_tree.get_output_node('CYCLES')
+
+
 def active_surface_socket(node_tree):
     """The Surface input of the material output Cycles would use, or None."""
-    output = node_tree.get_output_node('CYCLES')
+    output = active_output(node_tree)
     if output is None:
         return None
     return output.inputs.get("Surface")
+
+
+def output_input_is_linked(output, name):
+    """Whether the output node's input ``name`` (Volume, Displacement) leads to a node."""
+    socket = output.inputs.get(name) if output is not None else None
+    return socket is not None and find_source(socket)[0] is not None
+
+
+def _surface_shader(tree, surface, ctx):
+    """The shader of the Surface input, with the Volume and Displacement inputs Dial does not model warned about."""
+    output = active_output(tree)
+    has_volume = output_input_is_linked(output, "Volume")
+    if output_input_is_linked(output, "Displacement"):
+        ctx.warn("displacement is not modelled; the surface is rendered undisplaced")
+    if has_volume:
+        ctx.warn("volumes are not modelled; the Volume input is ignored")
+    return shader_from_socket(surface, (), ctx)
 
 
 def _uses_nodes(material):
     with _py_warnings.catch_warnings():
         _py_warnings.simplefilter("ignore", DeprecationWarning)
         return bool(getattr(material, "use_nodes", True))
+
+
+def is_volume_only(material):
+    """A material with a Volume shader and nothing on Surface: Cycles renders its surface as a
+    transparent boundary that light crosses unchanged."""
+    tree = material.node_tree
+    if tree is None or not _uses_nodes(material):
+        return False
+    output = active_output(tree)
+    surface = output.inputs.get("Surface") if output is not None else None
+    unlinked = surface is None or find_source(surface)[0] is None
+    return unlinked and output_input_is_linked(output, "Volume")
 
 
 def convert_material(material, warnings):
@@ -560,13 +594,16 @@ def convert_material(material, warnings):
         ctx.warn("no active Material Output with a Surface input; using the viewport display colour")
         return diffuse_material_dict(name, tuple(material.diffuse_color)[:3])
     try:
-        shader = shader_from_socket(surface, (), ctx)
+        shader = _surface_shader(tree, surface, ctx)
     except Exception as error:  # a node layout we did not foresee must not stop the render
         ctx.warn(f"could not be read ({type(error).__name__}: {error}); using a grey diffuse surface")
         shader = Shader.single(reflect_layer(0.0, DEFAULT_GREY))
     # The nodes' Dispersion input where it exists and is set, else the material's Dial setting.
     dispersion = shader.dispersion or material_setting_dispersion(material)
     return material_dict(name, shader, dispersion)
+
+
+PASS_THROUGH = -1  # MaterialTable.index_of for surfaces that are left out
 
 
 class MaterialTable:
@@ -578,7 +615,9 @@ class MaterialTable:
         self._index_by_key = {}
 
     def index_of(self, material):
-        """Index of a Blender material (None: the default grey diffuse)."""
+        """Index of a Blender material (None: the default grey diffuse), or PASS_THROUGH for a
+        surface light crosses unchanged (a volume-only material): its triangles are left out,
+        which renders exactly what a white straight-through surface would, with no rays spent."""
         if material is None:
             key = None
         else:
@@ -586,6 +625,13 @@ class MaterialTable:
             key = original.session_uid if hasattr(original, "session_uid") else original.name_full
         index = self._index_by_key.get(key)
         if index is None:
+            if material is not None and is_volume_only(material):
+                NodeContext(material.name, self.warnings).warn(
+                    "volumes are not modelled; the volume-only material is rendered as a transparent boundary "
+                    "(its surface is left out)"
+                )
+                self._index_by_key[key] = PASS_THROUGH
+                return PASS_THROUGH
             if material is None:
                 converted = default_material_dict()
             else:

@@ -9,6 +9,7 @@ geometric normal (from the winding) still agrees with the shading normals.
 import numpy as np
 
 from .camera import SyncCancelled
+from .material import PASS_THROUGH
 
 # Object types whose evaluated form can be turned into a mesh with to_mesh().
 MESH_LIKE_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
@@ -201,6 +202,11 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         slot_materials = local.slot_materials or [None]
         slot_to_global = np.array([material_table.index_of(m) for m in slot_materials], dtype=np.int64)
         slot_ids = np.clip(slot_ids, 0, len(slot_to_global) - 1)
+        rendered = slot_to_global[slot_ids] != PASS_THROUGH
+        if not rendered.all():
+            triangles, normals, slot_ids = triangles[rendered], normals[rendered], slot_ids[rendered]
+            if not len(triangles):
+                continue
 
         pos_parts.append(positions.astype(np.float32))
         tri_parts.append((triangles + vertex_offset).astype(np.uint32))

@@ -11,7 +11,7 @@ import warnings as _py_warnings
 
 import numpy as np
 
-from .material import find_source
+from .material import find_source, output_input_is_linked
 
 
 class _WorldContext:
@@ -65,7 +65,8 @@ def _color_input(node, name, groups, ctx):
             ctx.warn("environment textures are not supported; using the image's average colour")
             return average
     ctx.warn(
-        f"the {source.bl_label} node driving '{name}' is not supported; using the world's viewport colour"
+        f"the {source.bl_label} node '{source.name}' driving '{name}' is not supported; using the world's "
+        f"viewport colour"
     )
     return ctx.fallback()
 
@@ -78,7 +79,7 @@ def _float_input(node, name, groups, ctx):
         return float(holder.default_value)
     if source.bl_idname == "ShaderNodeValue":
         return float(out_socket.default_value)
-    ctx.warn(f"the {source.bl_label} node driving '{name}' is not supported; using the unlinked value")
+    ctx.warn(f"the {source.bl_label} node '{source.name}' driving '{name}' is not supported; using the unlinked value")
     return float(socket.default_value)
 
 
@@ -98,7 +99,7 @@ def _radiance(socket, groups, ctx, depth=0):
         return _radiance(node.inputs[0], node_groups, ctx, depth + 1) + _radiance(
             node.inputs[1], node_groups, ctx, depth + 1
         )
-    ctx.warn(f"the {node.bl_label} node is not supported; using the world's viewport colour")
+    ctx.warn(f"the {node.bl_label} node '{node.name}' is not supported; using the world's viewport colour")
     return ctx.fallback()
 
 
@@ -120,6 +121,8 @@ def sync_world(depsgraph, warnings):
     else:
         output = tree.get_output_node('CYCLES')
         surface = output.inputs.get("Surface") if output is not None else None
+        if output_input_is_linked(output, "Volume"):
+            ctx.warn("volumes are not modelled; the world's Volume input is ignored")
         if surface is None:
             radiance = np.zeros(3)
         else:

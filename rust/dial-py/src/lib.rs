@@ -45,6 +45,7 @@ fn dial_core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<session::Session>()?;
     m.add_function(wrap_pyfunction!(session::_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(session::memory_estimate, m)?)?;
+    m.add_function(wrap_pyfunction!(session::check_memory, m)?)?;
     m.add_function(wrap_pyfunction!(benchmark::bvh_stats, m)?)?;
     m.add_function(wrap_pyfunction!(benchmark::visibility_benchmark, m)?)?;
     Ok(())

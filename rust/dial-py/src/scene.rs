@@ -131,8 +131,7 @@ fn light(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<LightDesc> {
             let shape: String = f.get_or("shape", "square".to_string())?;
             let size_u = f.finite("size_u", None)?;
             let (ellipse, size_v) = match shape.as_str() {
-                "square" => (false, size_u),
-                "disk" => (true, size_u),
+                "square" | "disk" => (shape == "disk", equal_side(&f, size_u, &shape, index)?),
                 "rectangle" => (false, f.finite("size_v", None)?),
                 "ellipse" => (true, f.finite("size_v", None)?),
                 other => return Err(InvalidSceneError::new_err(format!("lights[{index}]: unknown area shape '{other}'"))),
@@ -152,6 +151,18 @@ fn light(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<LightDesc> {
     };
     f.no_unknown_keys()?;
     Ok(light)
+}
+
+/// A square's or disk's second side: `size_v` may be given, and must then equal `size_u`.
+fn equal_side(f: &Fields<'_, '_>, size_u: f32, shape: &str, index: usize) -> PyResult<f32> {
+    let size_v = f.finite("size_v", Some(size_u))?;
+    if size_v != size_u {
+        let wider = if shape == "disk" { "ellipse" } else { "rectangle" };
+        return Err(InvalidSceneError::new_err(format!(
+            "lights[{index}]: a {shape} has equal sides but size_u = {size_u} and size_v = {size_v}; use shape '{wider}'"
+        )));
+    }
+    Ok(size_v)
 }
 
 fn camera_desc(obj: &Bound<'_, PyAny>) -> PyResult<CameraDesc> {

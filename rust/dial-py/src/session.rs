@@ -144,6 +144,17 @@ pub fn memory_estimate(width: u32, height: u32, integrator: &str, technique_pass
     Ok(settings.memory_estimate())
 }
 
+/// Refuses, before anything is allocated, a render of this size that would not fit in the memory
+/// available: the core's buffers (`memory_estimate`) plus `host_bytes` the caller will allocate
+/// for it (Blender's render result and its copies). Raises InvalidSettingsError with the size needed.
+#[pyfunction]
+#[pyo3(signature = (width, height, integrator="dial", technique_passes=false, host_bytes=0))]
+pub fn check_memory(width: u32, height: u32, integrator: &str, technique_passes: bool, host_bytes: u64) -> PyResult<()> {
+    let settings = RenderSettings { technique_passes, ..RenderSettings::new(width, height, IntegratorKind::parse(integrator).map_err(to_py_err)?) };
+    settings.validate().map_err(to_py_err)?;
+    dial::session::check_memory(&settings, host_bytes, dial::session::available_memory().map_err(to_py_err)?).map_err(to_py_err)
+}
+
 /// Which optional techniques ran at all ("model only what the scene requires").
 fn set_technique_flags(d: &Bound<'_, PyDict>, t: &dial::integrator::PassStats) -> PyResult<()> {
     d.set_item("caustics_ran", t.caustics_ran)?;

@@ -133,7 +133,7 @@ impl Session {
     pub fn new(scene: Arc<Scene>, settings: RenderSettings) -> Result<Session> {
         settings.validate()?;
         scene.camera.check_resolution(settings.width, settings.height)?;
-        check_memory(&settings, available_memory()?)?;
+        check_memory(&settings, 0, available_memory()?)?;
         let shared = Arc::new(Shared {
             film: Mutex::new(if settings.technique_passes {
                 Film::with_techniques(settings.width, settings.height)
@@ -215,15 +215,17 @@ impl Session {
     }
 }
 
-/// Refuses a render whose `memory_estimate` exceeds the memory available (`None`: unknown,
-/// nothing is checked): an allocation that fails would abort the host process.
-pub fn check_memory(settings: &RenderSettings, available: Option<u64>) -> Result<()> {
-    let needed = settings.memory_estimate();
+/// Refuses a render whose `memory_estimate` plus `host_bytes` (what the caller allocates for
+/// the same render: Blender's render result and its copies) exceeds the memory available
+/// (`None`: unknown, nothing is checked): an allocation that fails would abort the host process.
+pub fn check_memory(settings: &RenderSettings, host_bytes: u64, available: Option<u64>) -> Result<()> {
+    let needed = settings.memory_estimate().saturating_add(host_bytes);
     match available {
         Some(available) if needed > available => {
             let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+            let what = if host_bytes > 0 { "film, one pass's buffers and the render result" } else { "film and one pass's buffers" };
             Err(DialError::InvalidSettings(format!(
-                "a {}x{} render needs about {:.1} GiB (film and one pass's buffers) but only {:.1} GiB of memory is available; lower the resolution",
+                "a {}x{} render needs about {:.1} GiB ({what}) but only {:.1} GiB of memory is available; lower the resolution",
                 settings.width,
                 settings.height,
                 gib(needed),
@@ -346,10 +348,10 @@ mod tests {
         let needed = settings.memory_estimate();
         // The film alone is 4096² × 2 × 12 bytes; one pass's eye vertices come on top.
         assert!(needed > 4096 * 4096 * 24 * 4, "{needed}");
-        let message = check_memory(&settings, Some(needed - 1)).unwrap_err().to_string();
+        let message = check_memory(&settings, 0, Some(needed - 1)).unwrap_err().to_string();
         assert!(message.contains("4096x4096") && message.contains("GiB") && message.contains("lower the resolution"), "{message}");
-        assert!(check_memory(&settings, Some(needed)).is_ok());
-        assert!(check_memory(&settings, None).is_ok(), "unknown memory: nothing is refused");
+        assert!(check_memory(&settings, 0, Some(needed)).is_ok());
+        assert!(check_memory(&settings, 0, None).is_ok(), "unknown memory: nothing is refused");
     }
 
     #[test]
