@@ -261,14 +261,18 @@ def render(args):
     import numpy as np
 
     from . import engine
-    from .engine import render_resolution
     from .properties import TECHNIQUE_PASSES
 
     technique_passes = engine.uses_technique_passes(scene)
     if technique_passes and extension == ".png":
         print("Dial: the file asks for technique passes; a .png holds only the combined image", flush=True)
 
-    width, height = render_resolution(scene)
+    frame = engine.RenderFrame.from_scene(scene)
+    width, height = frame.width, frame.height
+    try:
+        engine.check_render_memory(frame, engine.RenderSettings.from_scene(scene), len(engine.render_views(scene)))
+    except Exception as error:  # dial_core.InvalidSettingsError: too large for this machine
+        raise UsageError(str(error)) from error
     passes = scene.dial.passes
     limit = scene.dial.time_limit
     source = "factory startup" if args.factory_startup else args.file
@@ -288,6 +292,7 @@ def render(args):
     existed_before = os.path.exists(output)
     engine.last_outcome = None
     engine.outcomes_by_view_layer.clear()
+    engine.outcomes_by_view.clear()
     write_still = extension != ".npy"
     if write_still:
         configure_image_output(scene, output, extension, multilayer=technique_passes and extension == ".exr")
@@ -315,7 +320,8 @@ def render(args):
         chosen = _npy_outcome(bpy, scene, engine)
         if len(engine.outcomes_by_view_layer) > 1:
             print(f"Dial: {len(engine.outcomes_by_view_layer)} view layers rendered; the .npy holds '{chosen.view_layer}'")
-        np.save(output, np.ascontiguousarray(chosen.image, dtype=np.float32))
+        image = chosen.image if chosen.alpha is None else np.dstack((chosen.image, chosen.alpha))
+        np.save(output, np.ascontiguousarray(image, dtype=np.float32))
         if technique_passes:
             missing = [name for name, _pass, _what in TECHNIQUE_PASSES if name not in chosen.techniques]
             if missing:

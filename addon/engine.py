@@ -96,6 +96,8 @@ class RenderOutcome:
     """The result of one render: the image and what happened on the way."""
 
     image: np.ndarray  # float32 (H, W, 3), linear scene-referred RGB, top row first
+    # float32 (H, W) coverage with Film > Transparent, else None (every pixel opaque)
+    alpha: np.ndarray = None
     passes: int = 0
     elapsed: float = 0.0
     stats: dict = field(default_factory=dict)
@@ -103,6 +105,7 @@ class RenderOutcome:
     error: str = ""
     cancelled: bool = False
     view_layer: str = ""
+    view: str = ""  # the multiview eye ("left", "right"), "" without multiview
     # With technique passes: {dial_core technique name: float32 (H, W, 3)}, like ``image``.
     techniques: dict = field(default_factory=dict)
 
@@ -116,7 +119,8 @@ def uses_technique_passes(scene):
 # The most recent outcomes of final renders through the RenderEngine: in background mode
 # Blender's "Render Result" has no readable pixels, so the CLI takes the image from here.
 last_outcome = None
-outcomes_by_view_layer = {}
+outcomes_by_view_layer = {}  # view layer name -> its outcome (the first view's with multiview)
+outcomes_by_view = {}  # (view layer name, view name) -> outcome; view "" without multiview
 
 
 def render_resolution(scene):
@@ -126,6 +130,66 @@ def render_resolution(scene):
     width = max(1, render.resolution_x * percentage // 100)
     height = max(1, render.resolution_y * percentage // 100)
     return width, height
+
+
+@dataclass
+class RenderFrame:
+    """The pixels a render covers: Blender's frame, or with a render border the window of it
+    that Blender's render result holds (x, y_top: its top-left pixel, y from the top)."""
+
+    full_width: int
+    full_height: int
+    x: int
+    y_top: int
+    width: int
+    height: int
+
+    @classmethod
+    def from_scene(cls, scene):
+        full_width, full_height = render_resolution(scene)
+        render = scene.render
+        if not render.use_border:
+            return cls(full_width, full_height, 0, 0, full_width, full_height)
+        # Blender's own rounding of the border to pixels (the render result's size).
+        x0, x1 = (int(f * full_width) for f in (render.border_min_x, render.border_max_x))
+        y0, y1 = (int(f * full_height) for f in (render.border_min_y, render.border_max_y))
+        x0, y0 = min(max(x0, 0), full_width - 1), min(max(y0, 0), full_height - 1)
+        x1, y1 = min(max(x1, x0 + 1), full_width), min(max(y1, y0 + 1), full_height)
+        return cls(full_width, full_height, x0, full_height - y1, x1 - x0, y1 - y0)
+
+    def camera_border(self):
+        """The camera dict's "border" (None for the full frame)."""
+        if (self.width, self.height) == (self.full_width, self.full_height):
+            return None
+        return {"full_width": self.full_width, "full_height": self.full_height, "x": self.x, "y": self.y_top}
+
+
+def render_views(scene):
+    """The views a final render makes: [""] without multiview, else each eye or view in use."""
+    render = scene.render
+    if not render.use_multiview:
+        return [""]
+    names = [view.name for view in render.views if view.use]
+    if render.views_format == 'STEREO_3D':
+        names = [name for name in names if name in ("left", "right")]
+    return names or [""]
+
+
+# Bytes per pixel Dial's Python side and Blender allocate for a final render besides the core's
+# buffers: Blender's render result (RGBA float per view, RGB per technique pass), the outcome's
+# RGB and alpha, and the flipped copy written into each pass.
+HOST_BYTES_PER_PIXEL = 16 + 12 + 4 + 16
+HOST_BYTES_PER_TECHNIQUE_PIXEL = 12 + 12 + 12
+
+
+def check_render_memory(frame, settings, views=1):
+    """Refuses, before anything is allocated, a render that would not fit in memory
+    (dial_core.InvalidSettingsError naming the size needed)."""
+    dial_core = import_core()
+    techniques = settings.technique_passes and settings.integrator == "dial"
+    per_pixel = HOST_BYTES_PER_PIXEL + (4 * HOST_BYTES_PER_TECHNIQUE_PIXEL if techniques else 0)
+    host = frame.width * frame.height * per_pixel * max(views, 1)
+    dial_core.check_memory(frame.width, frame.height, settings.integrator, techniques, host)
 
 
 class CoreMissingError(RuntimeError):
@@ -156,6 +220,7 @@ def build_core_scene(data, specular_threshold=0.2):
         world=data.world,
         camera=data.camera,
         specular_threshold=specular_threshold,
+        transparent_background=bool(getattr(data, "transparent_background", False)),
     )
 
 
@@ -250,6 +315,45 @@ def resolve_halt_condition(settings, can_be_stopped, warn):
     return replace(settings, passes=BACKGROUND_FALLBACK_PASSES)
 
 
+def prepare_scene(depsgraph, settings, frame, should_stop=None, warn=None):
+    """Sync ``depsgraph`` and build its core scene for ``frame``: (core scene, camera dict,
+    transparent background), or None when ``should_stop()`` turned True first."""
+    try:
+        data = sync.sync_depsgraph(depsgraph, should_stop)
+    except sync.SyncCancelled:
+        return None
+    for message in data.warnings:
+        if warn is not None:
+            warn(message)
+    border = frame.camera_border()
+    if border is not None:
+        data.camera = dict(data.camera, border=border)
+    core_scene = build_core_scene_stoppable(data, settings.specular_threshold, should_stop)
+    if core_scene is None:
+        return None
+    return core_scene, data.camera, data.transparent_background
+
+
+def render_view(core_scene, frame, settings, transparent, view_layer="", view="", on_progress=None, on_image=None,
+                should_stop=None):
+    """Render one view of a built scene; returns its RenderOutcome (warnings left to the caller)."""
+    techniques = {}
+    rgba, stats, cancelled = run_session(
+        core_scene, frame.width, frame.height, settings, on_progress, on_image, should_stop, techniques=techniques
+    )
+    return RenderOutcome(
+        image=rgba_to_rgb(rgba),
+        alpha=rgba_alpha(rgba) if transparent else None,
+        passes=int(_stat(stats, "passes")),
+        elapsed=float(_stat(stats, "elapsed", 0.0)),
+        stats=dict(stats),
+        cancelled=cancelled,
+        view_layer=view_layer,
+        view=view,
+        techniques={name: rgba_to_rgb(image) for name, image in techniques.items()},
+    )
+
+
 def render_scene(
     depsgraph,
     settings=None,
@@ -260,12 +364,18 @@ def render_scene(
     should_stop=None,
     on_warning=None,
 ):
-    """Sync ``depsgraph`` and render it; returns a RenderOutcome. Exceptions propagate."""
+    """Sync ``depsgraph`` and render it; returns a RenderOutcome. Exceptions propagate.
+
+    Without ``width`` and ``height`` the scene's resolution and render border apply; with
+    them, the whole frame at that size.
+    """
     scene = depsgraph.scene
     if settings is None:
         settings = RenderSettings.from_scene(scene)
     if width is None or height is None:
-        width, height = render_resolution(scene)
+        frame = RenderFrame.from_scene(scene)
+    else:
+        frame = RenderFrame(width, height, 0, 0, width, height)
     warnings = []
 
     def warn(message):
@@ -273,35 +383,17 @@ def render_scene(
         if on_warning is not None:
             on_warning(message)
 
-    def cancelled_before_the_first_pass():
-        return RenderOutcome(image=np.zeros((height, width, 3), dtype=np.float32), warnings=warnings, cancelled=True,
-                             view_layer=depsgraph.view_layer.name)
-
-    try:
-        data = sync.sync_depsgraph(depsgraph, should_stop)
-    except sync.SyncCancelled:
-        return cancelled_before_the_first_pass()
-    for message in data.warnings:
-        warn(message)
     can_be_stopped = should_stop is not None and not bpy.app.background
     settings = resolve_halt_condition(settings, can_be_stopped, warn)
-    core_scene = build_core_scene_stoppable(data, settings.specular_threshold, should_stop)
-    if core_scene is None:
-        return cancelled_before_the_first_pass()
-    techniques = {}
-    rgba, stats, cancelled = run_session(
-        core_scene, width, height, settings, on_progress, on_image, should_stop, techniques=techniques
-    )
-    return RenderOutcome(
-        image=rgba_to_rgb(rgba),
-        passes=int(_stat(stats, "passes")),
-        elapsed=float(_stat(stats, "elapsed", 0.0)),
-        stats=dict(stats),
-        warnings=warnings,
-        cancelled=cancelled,
-        view_layer=depsgraph.view_layer.name,
-        techniques={name: rgba_to_rgb(image) for name, image in techniques.items()},
-    )
+    prepared = prepare_scene(depsgraph, settings, frame, should_stop, warn)
+    if prepared is None:
+        return RenderOutcome(image=np.zeros((frame.height, frame.width, 3), dtype=np.float32), warnings=warnings,
+                             cancelled=True, view_layer=depsgraph.view_layer.name)
+    core_scene, _camera, transparent = prepared
+    outcome = render_view(core_scene, frame, settings, transparent, depsgraph.view_layer.name, "", on_progress,
+                          on_image, should_stop)
+    outcome.warnings = warnings
+    return outcome
 
 
 def render_scene_to_array(depsgraph, settings=None, width=None, height=None, on_progress=None):
@@ -312,6 +404,11 @@ def render_scene_to_array(depsgraph, settings=None, width=None, height=None, on_
 def rgba_to_rgb(rgba):
     image = np.asarray(rgba, dtype=np.float32)[..., :3]
     return np.ascontiguousarray(np.nan_to_num(image, nan=0.0, posinf=0.0, neginf=0.0))
+
+
+def rgba_alpha(rgba):
+    alpha = np.asarray(rgba, dtype=np.float32)[..., 3]
+    return np.ascontiguousarray(np.clip(np.nan_to_num(alpha, nan=1.0), 0.0, 1.0))
 
 
 # ---------------------------------------------------------------------------
@@ -390,28 +487,20 @@ def progress_fraction(stats, settings):
     return 0.0
 
 
-def border_offset(scene, width, height):
-    """Pixel offset (x, y from the bottom) of the render border, which Blender's result covers."""
-    render = scene.render
-    if not render.use_border:
-        return 0, 0
-    return int(render.border_min_x * width), int(render.border_min_y * height)
-
-
-def write_render_result(result, rgb, offset=(0, 0), techniques=None):
+def write_render_result(result, rgb, alpha=None, techniques=None):
     """Write a top-row-first RGB image into the Combined pass (Blender's row 0 is the bottom).
 
-    The result may cover only the render border: the region at ``offset`` (x, y from the
-    bottom) of the full image is written then. ``techniques`` ({dial_core technique name:
-    RGB image}) go into the passes update_render_passes registered ("Dial Direct", ...).
+    ``rgb`` covers the result (the render border's pixels when there is one). ``alpha``
+    (H, W) goes into Combined's alpha (1 without it). ``techniques`` ({dial_core technique
+    name: RGB image}) go into the passes update_render_passes registered ("Dial Direct", ...).
     """
     passes = result.layers[0].passes
-    _write_pass(passes["Combined"], result, rgb, offset, channels=4)
+    _write_pass(passes["Combined"], result, rgb, channels=4, alpha=alpha)
     for name, pass_name, _what in TECHNIQUE_PASSES:
         if techniques and name in techniques:
             render_pass = _find_pass(passes, pass_name)
             if render_pass is not None:
-                _write_pass(render_pass, result, techniques[name], offset, channels=render_pass.channels)
+                _write_pass(render_pass, result, techniques[name], channels=render_pass.channels)
 
 
 def _find_pass(passes, name):
@@ -421,15 +510,16 @@ def _find_pass(passes, name):
         return None
 
 
-def _write_pass(render_pass, result, rgb, offset, channels):
+def _write_pass(render_pass, result, rgb, channels, alpha=None):
     width, height = result.resolution_x, result.resolution_y
-    bottom_up = rgb[::-1]
-    x0, y0 = offset
-    region = bottom_up[y0:y0 + height, x0:x0 + width, :3]
+    region = rgb[::-1][:height, :width, :3]
     image = np.zeros((height, width, channels), dtype=np.float32)
+    image[: region.shape[0], : region.shape[1], :3] = region
     if channels == 4:
         image[..., 3] = 1.0
-    image[: region.shape[0], : region.shape[1], :3] = region
+        if alpha is not None:
+            coverage = alpha[::-1][:height, :width]
+            image[: coverage.shape[0], : coverage.shape[1], 3] = coverage
     image = np.nan_to_num(image, nan=0.0, posinf=0.0, neginf=0.0)
     render_pass.rect.foreach_set(image.reshape(-1))
 
@@ -446,73 +536,121 @@ def register_render_passes(engine, scene, view_layer):
 
 
 def render_final(engine, depsgraph):
-    """RenderEngine.render: never raises; errors become reports and a black image."""
+    """RenderEngine.render: never raises; errors become reports and a black image.
+
+    The scene is synced and built once; each multiview eye is then rendered with its own
+    camera into its own view of the render result, covering the render border's pixels only.
+    """
     global last_outcome
     scene = depsgraph.scene
-    view_layer = depsgraph.view_layer
-    width, height = render_resolution(scene)
+    layer_name = depsgraph.view_layer.name
+    frame = RenderFrame.from_scene(scene)
     settings = RenderSettings.from_scene(scene)
+    views = render_views(scene)
     background = bpy.app.background
-    outcome = RenderOutcome(image=np.zeros((height, width, 3), dtype=np.float32), view_layer=view_layer.name)
+    report_warning = _warning_reporter(engine)
+    warnings = []
 
-    offset = border_offset(scene, width, height)
-    result = engine.begin_result(0, 0, width, height, layer=view_layer.name)
-    try:
-        shown_max = settings.passes if settings.has_halt_condition() else (
-            BACKGROUND_FALLBACK_PASSES if background else 0
-        )
+    def warn(message):
+        warnings.append(message)
+        report_warning(message)
 
-        warning_count = 0
-
-        def on_warning(message):
-            nonlocal warning_count
-            warning_count += 1
-            if warning_count <= MAX_WARNING_REPORTS:
-                engine.report({'WARNING'}, message)  # Blender prints reports in background mode
-
-        def on_progress(stats):
-            engine.update_stats("", stats_line(stats, shown_max))
-            engine.update_progress(progress_fraction(stats, replace(settings, passes=shown_max)))
-            if background:
-                print(console_progress_line(stats, shown_max), flush=True)
-
-        def on_image(rgba, _stats):
-            write_render_result(result, rgba_to_rgb(rgba), offset)
-            engine.update_result(result)
-
-        engine.update_stats("", "Dial | Syncing scene")
-        outcome = render_scene(
-            depsgraph,
-            settings,
-            width,
-            height,
-            on_progress=on_progress,
-            on_image=None if background else on_image,
-            should_stop=engine.test_break,
-            on_warning=on_warning,
-        )
-        if warning_count > MAX_WARNING_REPORTS:
-            engine.report({'WARNING'}, f"... and {warning_count - MAX_WARNING_REPORTS} more warnings")
-        if background:
-            state = "cancelled" if outcome.cancelled else "done"
-            print(f"Dial: {state}: {outcome.passes} passes in {outcome.elapsed:.2f} s", flush=True)
-    except Exception as error:
+    def failed(error):
         message = _error_message(error)
-        outcome.error = message
         engine.report({'ERROR'}, message)
         if not _is_user_facing(error):
             traceback.print_exc()  # a bug: the traceback goes to the console
-    finally:
+        return message
+
+    try:
+        check_render_memory(frame, settings, len(views))
+    except Exception as error:  # refused before Blender or Dial allocate the image
+        outcome = RenderOutcome(image=np.zeros((0, 0, 3), dtype=np.float32), error=failed(error), view_layer=layer_name)
+        last_outcome = outcomes_by_view_layer[layer_name] = outcome
+        return
+
+    prepared, error_message = None, ""
+    engine.update_stats("", "Dial | Syncing scene")
+    try:
+        settings = resolve_halt_condition(settings, not background, warn)
+        prepared = prepare_scene(depsgraph, settings, frame, engine.test_break, warn)
+    except Exception as error:
+        error_message = failed(error)
+    outcomes = []
+    for view in views:
+        outcome = RenderOutcome(image=np.zeros((frame.height, frame.width, 3), dtype=np.float32), warnings=warnings,
+                                error=error_message, cancelled=prepared is None and not error_message,
+                                view_layer=layer_name, view=view)
+        result = engine.begin_result(0, 0, frame.full_width, frame.full_height, layer=layer_name, view=view)
         try:
-            write_render_result(result, outcome.image, offset, outcome.techniques)
-        except Exception as error:  # nothing may escape render()
-            if not outcome.error:
-                outcome.error = _error_message(error)
-                engine.report({'ERROR'}, outcome.error)
-            traceback.print_exc()
-        engine.end_result(result)
-    last_outcome = outcome
-    outcomes_by_view_layer[outcome.view_layer] = outcome
+            if prepared is not None and not error_message and not (outcomes and outcomes[-1].cancelled):
+                outcome = _render_final_view(engine, depsgraph, prepared, frame, settings, view, result)
+                outcome.warnings = warnings
+        except Exception as error:
+            outcome.error = error_message = failed(error)
+        finally:
+            try:
+                write_render_result(result, outcome.image, outcome.alpha, outcome.techniques)
+            except Exception as error:  # nothing may escape render()
+                if not outcome.error:
+                    outcome.error = failed(error)
+            engine.end_result(result)
+        outcomes.append(outcome)
+    report_warning(None)
+    last_outcome = outcomes[0]
+    outcomes_by_view_layer[layer_name] = outcomes[0]
+    for outcome in outcomes:
+        outcomes_by_view[(layer_name, outcome.view)] = outcome
+
+
+def _render_final_view(engine, depsgraph, prepared, frame, settings, view, result):
+    """One view of render_final: progress, interactive refreshes and the console line."""
+    core_scene, camera, transparent = prepared
+    background = bpy.app.background
+    if view:
+        engine.active_view_set(view)
+        camera_object = depsgraph.scene.camera
+        matrix = engine.camera_model_matrix(camera_object, use_spherical_stereo=False)
+        shift_x = engine.camera_shift_x(camera_object, use_spherical_stereo=False)
+        core_scene = core_scene.with_camera(sync.camera_for_view(camera, matrix, shift_x))
+    shown_max = settings.passes  # 0: until Esc (a render that cannot be stopped has a pass count by now)
+    label = f"Dial | View {view}" if view else "Dial"
+
+    def on_progress(stats):
+        engine.update_stats("", stats_line(stats, shown_max).replace("Dial", label, 1))
+        engine.update_progress(progress_fraction(stats, replace(settings, passes=shown_max)))
+        if background:
+            print(console_progress_line(stats, shown_max), flush=True)
+
+    def on_image(rgba, _stats):
+        write_render_result(result, rgba_to_rgb(rgba), rgba_alpha(rgba) if transparent else None)
+        engine.update_result(result)
+
+    outcome = render_view(core_scene, frame, settings, transparent, depsgraph.view_layer.name, view, on_progress,
+                          None if background else on_image, engine.test_break)
+    if background:
+        state = "cancelled" if outcome.cancelled else "done"
+        which = f" view {view}" if view else ""
+        print(f"Dial: {state}{which}: {outcome.passes} passes in {outcome.elapsed:.2f} s", flush=True)
+    return outcome
+
+
+def _warning_reporter(engine):
+    """report(message) puts a warning in Blender's report, the first MAX_WARNING_REPORTS of
+    them; report(None) then summarises the rest in one line."""
+    count = 0
+
+    def report(message):
+        nonlocal count
+        if message is None:
+            if count > MAX_WARNING_REPORTS:
+                engine.report({'WARNING'}, f"... and {count - MAX_WARNING_REPORTS} more warnings")
+            return
+        count += 1
+        if count <= MAX_WARNING_REPORTS:
+            engine.report({'WARNING'}, message)  # Blender prints reports in background mode
+
+    return report
 
 
 USER_FACING_ERRORS = (sync.SyncError, CoreMissingError)

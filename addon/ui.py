@@ -102,6 +102,22 @@ class RENDER_PT_dial_light_transport(DialPanel, Panel):
         layout.prop(dial, "specular_threshold")
 
 
+class RENDER_PT_dial_film(DialPanel, Panel):
+    """Film > Transparent, as Cycles shows it: alpha from the camera rays' coverage."""
+
+    bl_label = "Film"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "render"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(context.scene.render, "film_transparent", text="Transparent")
+
+
 class VIEWLAYER_PT_dial_passes(DialPanel, Panel):
     bl_label = "Passes"
     bl_space_type = 'PROPERTIES'
@@ -275,6 +291,7 @@ classes = (
     RENDER_PT_dial_sampling,
     RENDER_PT_dial_light_paths,
     RENDER_PT_dial_light_transport,
+    RENDER_PT_dial_film,
     VIEWLAYER_PT_dial_passes,
     DIAL_LIGHT_PT_light,
     DIAL_LIGHT_PT_beam_shape,

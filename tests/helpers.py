@@ -116,6 +116,7 @@ def render_outcome(scene, width=None, height=None, passes=None, seed=None, integ
         bpy.context.window.scene = scene
     engine.last_outcome = None
     engine.outcomes_by_view_layer.clear()
+    engine.outcomes_by_view.clear()
     blender_error = None
     try:
         bpy.ops.render.render(write_still=write_still, scene=scene.name)
@@ -167,7 +168,7 @@ class FakeRenderEngine:
         self.ended = False
         self.results = []
 
-    def begin_result(self, x, y, width, height, layer=None):
+    def begin_result(self, x, y, width, height, layer=None, view=""):
         result = types.SimpleNamespace(resolution_x=width, resolution_y=height, layer=layer)
         result.combined = _FakePass(width, height)
         result.layers = [types.SimpleNamespace(passes={"Combined": result.combined})]

@@ -122,3 +122,129 @@ def test_a_texture_warning_names_the_node_and_reads_well(dial_addon):
     message = next(w for w in outcome.warnings if "Base Color" in w)
     assert f"driven by the Image Texture node '{texture.name}'" in message
     assert " a Image" not in message and " a Attribute" not in message
+
+
+# ---------------------------------------------------------------------------
+# 4. Film > Transparent: alpha is the camera rays' coverage; the world still lights the scene
+
+
+@pytest.mark.parametrize("integrator", ["path", "dial"])
+def test_film_transparent_hides_the_world_from_the_camera_only(dial_addon, integrator):
+    scene = startup()
+    opaque = render(scene, passes=4, seed=2, integrator=integrator)
+    scene.render.film_transparent = True
+    transparent = render(scene, passes=4, seed=2, integrator=integrator)
+    alpha = transparent.alpha
+    assert opaque.alpha is None and alpha.shape == SIZE[::-1]
+    covered, empty = alpha == 1.0, alpha == 0.0
+    assert covered.sum() > 50 and empty.sum() > 50, "the cube covers part of the frame, the world the rest"
+    # Where the camera sees the world: no world, nothing else; where it sees the cube: the same
+    # light as in the opaque render (same seed, same samples): the world still lights it.
+    assert (transparent.image[empty] == 0.0).all() and (opaque.image[empty] > 0.0).all()
+    np.testing.assert_array_equal(transparent.image[covered], opaque.image[covered])
+
+
+def test_a_transparent_bsdf_in_front_of_the_world_is_partly_transparent(dial_addon):
+    scene = helpers.factory_empty_scene()
+    scene.render.film_transparent = True
+    helpers.add_camera()
+    # Half the light passes straight through a 50 % grey Transparent BSDF: alpha 1 - 0.5.
+    sheet = helpers.material_with("Sheet", "ShaderNodeBsdfTransparent", Color=(0.5, 0.5, 0.5))
+    helpers.quad("Sheet", (0.0, 0.0, -2.0), 4.0, 4.0, [sheet])
+    world = bpy.data.worlds.new("World")
+    world.color = (0.2, 0.2, 0.2)
+    scene.world = world
+    outcome = render(scene, width=8, height=8, passes=2, seed=0, integrator="path")
+    np.testing.assert_allclose(outcome.alpha, 0.5, atol=1e-6)
+    assert (outcome.image == 0.0).all(), "what the sheet lets through shows no world"
+
+
+def test_film_transparent_alpha_matches_cycles(dial_addon, tmp_path):
+    """Coverage is geometry, shared with Cycles: the alpha of the default cube agrees pixel by
+    pixel but for the anti-aliased silhouette, whose coverage both estimate from their samples."""
+    scene = startup()
+    scene.render.film_transparent = True
+    dial_alpha = render(scene, passes=64, seed=1, integrator="path").alpha
+    import cycles_reference
+
+    cycles_reference.configure_cycles(scene, 64, 1, 4)
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+    scene.render.image_settings.color_mode = "RGBA"
+    scene.render.filepath = str(tmp_path / "cycles.exr")
+    bpy.ops.render.render(write_still=True)
+    cycles_alpha = helpers.load_image_top_first(str(tmp_path / "cycles.exr"))[0][..., 3]
+    # 64 samples of a pixel on the silhouette: binomial noise, sd <= 0.5 / 8 per renderer.
+    assert np.abs(dial_alpha - cycles_alpha).max() < 6 * 0.5 / 8 * math.sqrt(2)
+    assert abs(dial_alpha.mean() - cycles_alpha.mean()) < 0.01
+
+
+# ---------------------------------------------------------------------------
+# 5. A render border renders (and allocates) only its pixels
+
+
+@pytest.mark.parametrize("crop", [False, True])
+def test_a_render_border_renders_only_its_pixels_as_the_full_frame_would(dial_addon, crop):
+    scene = startup(passes=4)
+    scene.render.resolution_x, scene.render.resolution_y = 101, 77
+    full = render(scene, passes=4, seed=5, integrator="path").image
+    scene.render.use_border = True
+    scene.render.use_crop_to_border = crop
+    scene.render.border_min_x, scene.render.border_max_x = 0.333, 0.777
+    scene.render.border_min_y, scene.render.border_max_y = 0.15, 0.61
+    window = render(scene, passes=4, seed=5, integrator="path").image
+    # Blender's border for 101 x 77: x 33..78, y 11..47 from the bottom (its render result is 45 x 35).
+    assert window.shape == (35, 45, 3)
+    top = 77 - 46
+    # The same pixels see the same scene; their samples differ (pixel index seeds them): compare
+    # the border's mean with the full render's at 4 passes, and the image structure.
+    expected = full[top:top + 35, 33:78]
+    assert window.mean() == pytest.approx(expected.mean(), rel=0.05)
+    assert np.corrcoef(window.mean(axis=2).ravel(), expected.mean(axis=2).ravel())[0, 1] > 0.9
+
+
+# ---------------------------------------------------------------------------
+# 3. Stereo: every view is rendered with its own eye
+
+
+def test_stereo_renders_both_eyes_each_from_its_own_camera(dial_addon):
+    from dial import engine
+
+    scene = startup(passes=4)
+    scene.render.use_multiview = True
+    scene.render.views_format = 'STEREO_3D'
+    bpy.data.cameras["Camera"].stereo.interocular_distance = 0.3  # a visible parallax at 48 pixels
+    render(scene, passes=4, seed=1, integrator="path")
+    left, right = (engine.outcomes_by_view[("ViewLayer", eye)] for eye in ("left", "right"))
+    for eye in (left, right):
+        assert not eye.error and eye.passes == 4 and eye.image.mean() > 0.02
+    # The eyes see the cube from 0.3 m apart: not the same image.
+    assert np.abs(left.image - right.image).mean() > 0.1 * left.image.mean()
+    # The left eye is the camera itself (Blender's default pivot): it is the mono render.
+    scene.render.use_multiview = False
+    mono = render(scene, passes=4, seed=1, integrator="path")
+    np.testing.assert_array_equal(left.image, mono.image)
+
+
+# ---------------------------------------------------------------------------
+# 6. An impossible resolution is refused before anything is allocated
+
+
+def test_an_impossible_resolution_is_refused_with_the_size_it_needs(dial_addon):
+    scene = startup()
+    scene.render.resolution_x = scene.render.resolution_y = 60000
+    outcome = helpers.render_outcome(scene, allow_error=True)
+    assert "60000x60000 is too large" in outcome.error and "GiB" in outcome.error, outcome.error
+    assert outcome.image.size == 0
+
+
+def test_the_cli_refuses_an_impossible_resolution_before_rendering(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "huge.png"
+    run = subprocess.run([sys.executable, "-m", "dial", "render", "--factory-startup", "--resolution", "60000x60000",
+                          "--output", str(out)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 2, run.stdout + run.stderr
+    assert "60000x60000 is too large" in run.stderr and "GiB" in run.stderr
+    assert not out.exists()

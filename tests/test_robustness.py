@@ -376,14 +376,16 @@ def test_an_object_without_material_renders_as_the_default_grey(clean_scene):
     assert np.isfinite(outcome.image).all() and outcome.image.mean() > 0.0
 
 
-def test_a_resolution_dial_cannot_allocate_is_a_report_and_a_black_image(clean_scene, monkeypatch):
+def test_a_resolution_dial_cannot_allocate_is_a_report_before_anything_is_allocated(clean_scene, monkeypatch):
     # The memory limit stands in for a machine too small for the render; the check is the
-    # same one that refuses 2^28 pixels on this machine (test above).
+    # same one that refuses 2^28 pixels on this machine (test above). It runs before Blender's
+    # render result or Dial's image exist, so the outcome has no image at all.
     monkeypatch.setenv("DIAL_MEMORY_LIMIT_MB", "16")
     scene = helpers.lit_test_scene()
     outcome = helpers.render_outcome(scene, 512, 512, passes=1, allow_error=True)
     assert "needs about" in outcome.error and "lower the resolution" in outcome.error
-    assert outcome.image.shape == (512, 512, 3) and np.all(outcome.image == 0)
+    assert "the render result" in outcome.error  # Blender's buffers are counted too
+    assert outcome.image.size == 0 and outcome.passes == 0
 
 
 @pytest.mark.parametrize("damage", ["truncated_half", "truncated_95", "header_only", "garbage", "empty"])

@@ -6,13 +6,14 @@
 
 import numpy as np
 
-from .camera import SyncCancelled, SyncError, sync_camera
+from .camera import SyncCancelled, SyncError, camera_for_view, sync_camera
+from .features import sync_feature_warnings
 from .light import sync_lights
 from .material import MaterialTable, default_material_dict
 from .mesh import sync_geometry
 from .world import sync_world
 
-__all__ = ["SceneData", "SyncCancelled", "SyncError", "SyncWarnings", "sync_depsgraph"]
+__all__ = ["SceneData", "camera_for_view", "SyncCancelled", "SyncError", "SyncWarnings", "sync_depsgraph"]
 
 
 class SyncWarnings:
@@ -47,8 +48,10 @@ class SyncWarnings:
 class SceneData:
     """Everything dial_core.Scene takes, plus the warnings found on the way."""
 
-    def __init__(self, geometry, materials, lights, world, camera, warnings):
+    def __init__(self, geometry, materials, lights, world, camera, warnings, transparent_background=False):
         self.geometry = geometry
+        # Film > Transparent: camera rays see no world (alpha 0 there); the world still lights.
+        self.transparent_background = transparent_background
         self.materials = materials
         self.lights = lights
         self.world = world
@@ -93,10 +96,13 @@ def sync_depsgraph(depsgraph, should_stop=None):
     geometry = sync_geometry(depsgraph, material_table, warnings, should_stop)
     lights = sync_lights(depsgraph, warnings)
     world = sync_world(depsgraph, warnings)
+    sync_feature_warnings(depsgraph, warnings)
     materials = material_table.materials
     if not materials:
         materials = [default_material_dict()]  # an empty scene still gets a valid table
-    data = SceneData(geometry, materials, lights, world, camera, warnings)
+    scene = depsgraph.scene_eval if hasattr(depsgraph, "scene_eval") else depsgraph.scene
+    transparent = bool(scene.render.film_transparent)
+    data = SceneData(geometry, materials, lights, world, camera, warnings, transparent)
     if data.is_empty_of_light():
         warnings.add("The scene has no lights, no emissive materials and a black world: the image will be black")
     return data

@@ -89,3 +89,11 @@ def sync_camera(depsgraph, warnings):
         "pixel_aspect": (float(render.pixel_aspect_x), float(render.pixel_aspect_y)),
         "dof": dof,
     }
+
+
+def camera_for_view(camera, matrix_world, shift_x):
+    """The camera dict of one multiview eye: Blender's per-view model matrix
+    (RenderEngine.camera_model_matrix) and horizontal shift (camera_shift_x) in place of the
+    camera object's own."""
+    matrix = _orthonormal_camera_matrix(matrix_world)
+    return dict(camera, matrix=[float(v) for v in matrix.reshape(-1)], shift_x=float(shift_x))

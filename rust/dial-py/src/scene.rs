@@ -2,7 +2,7 @@
 use crate::convert::{f32_rows, u32_rows, Fields};
 use crate::{detached, InvalidSceneError};
 use dial::camera::SensorFit;
-use dial::{ApertureDesc, CameraDesc, Component, Layer, LayerKind, LightDesc, LightShape, Material, Projection, SceneDesc};
+use dial::{ApertureDesc, Border, CameraDesc, Component, Layer, LayerKind, LightDesc, LightShape, Material, Projection, SceneDesc};
 use glam::{Mat4, Vec2, Vec3};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
@@ -16,7 +16,7 @@ pub struct Scene {
 #[pymethods]
 impl Scene {
     #[new]
-    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None, specular_threshold=0.2))]
+    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None, specular_threshold=0.2, transparent_background=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -29,6 +29,7 @@ impl Scene {
         lights: Option<&Bound<'_, PyAny>>,
         world: Option<(f32, f32, f32)>,
         specular_threshold: f32,
+        transparent_background: bool,
     ) -> PyResult<Scene> {
         let desc = SceneDesc {
             positions: f32_rows::<3>(positions, "positions", &[3])?,
@@ -45,9 +46,19 @@ impl Scene {
             world: world.map(|w| Vec3::new(w.0, w.1, w.2)),
             camera: camera_desc(camera)?,
             specular_threshold,
+            transparent_background,
         };
         let inner = detached(py, move || dial::Scene::build(desc))?;
         Ok(Scene { inner: Arc::new(inner) })
+    }
+
+    /// The same scene seen by another camera (a camera dict as `Scene` takes): a stereo eye
+    /// or another border. The geometry, BVH and emitters are shared, not built again.
+    fn with_camera(&self, py: Python<'_>, camera: &Bound<'_, PyAny>) -> PyResult<Scene> {
+        let desc = camera_desc(camera)?;
+        let inner = self.inner.clone();
+        let view = detached(py, move || inner.with_camera(&desc))?;
+        Ok(Scene { inner: Arc::new(view) })
     }
 
     #[getter]
@@ -201,6 +212,15 @@ fn camera_desc(obj: &Bound<'_, PyAny>) -> PyResult<CameraDesc> {
             Some(aperture)
         }
     };
+    let border = match f.item("border")? {
+        None => None,
+        Some(border) => {
+            let g = Fields::new(&border, "camera['border']")?;
+            let border = Border { full_width: g.get("full_width")?, full_height: g.get("full_height")?, x: g.get("x")?, y: g.get("y")? };
+            g.no_unknown_keys()?;
+            Some(border)
+        }
+    };
     let camera = CameraDesc {
         projection,
         camera_to_world,
@@ -214,6 +234,7 @@ fn camera_desc(obj: &Bound<'_, PyAny>) -> PyResult<CameraDesc> {
         clip_end: f.finite("clip_end", Some(d.clip_end))?,
         pixel_aspect: Vec2::new(pa.0, pa.1),
         aperture,
+        border,
     };
     f.no_unknown_keys()?;
     Ok(camera)

@@ -34,6 +34,18 @@ pub struct ApertureDesc {
     pub ratio: f32,
 }
 
+/// Blender's render border: the render is the window of `width` × `height` pixels (the
+/// session's size) whose top-left pixel is (`x`, `y`) in a frame of `full_width` ×
+/// `full_height`. The view plane is the full frame's, cut to the window, so every pixel sees
+/// what it sees in the full render.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Border {
+    pub full_width: u32,
+    pub full_height: u32,
+    pub x: u32,
+    pub y: u32,
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct CameraDesc {
     pub projection: Projection,
@@ -50,6 +62,8 @@ pub struct CameraDesc {
     pub clip_end: f32,
     pub pixel_aspect: Vec2,
     pub aperture: Option<ApertureDesc>,
+    /// A render border; None renders the full frame.
+    pub border: Option<Border>,
 }
 
 impl Default for CameraDesc {
@@ -67,6 +81,7 @@ impl Default for CameraDesc {
             clip_end: 1000.0,
             pixel_aspect: Vec2::ONE,
             aperture: None,
+            border: None,
         }
     }
 }
@@ -127,6 +142,9 @@ impl Camera {
         else {
             return bad("the camera matrix is not finite or is singular");
         };
+        if desc.border.is_some_and(|b| b.full_width == 0 || b.full_height == 0) {
+            return bad("a render border needs a frame of at least one pixel");
+        }
         let forward = -back;
         let lens_radius = match desc.aperture {
             Some(a) if desc.projection == Projection::Perspective && a.fstop > 0.0 && a.fstop.is_finite() => {
@@ -144,6 +162,14 @@ impl Camera {
     /// than the lens, a huge shift or an extreme pixel aspect overflows the view plane (or the
     /// focus point of depth of field) in f32. The extremes are at the image corners.
     pub fn check_resolution(&self, width: u32, height: u32) -> Result<()> {
+        if let Some(b) = self.desc.border {
+            if b.x as u64 + width as u64 > b.full_width as u64 || b.y as u64 + height as u64 > b.full_height as u64 {
+                return Err(DialError::InvalidScene(format!(
+                    "camera: the border's {width}x{height} pixels at ({}, {}) do not fit in its {}x{} frame",
+                    b.x, b.y, b.full_width, b.full_height
+                )));
+            }
+        }
         let vp = self.view_plane(width, height);
         let (w, h) = (width as f32, height as f32);
         for raster in [Vec2::ZERO, Vec2::new(w, 0.0), Vec2::new(0.0, h), Vec2::new(w, h), Vec2::new(0.5 * w, 0.5 * h)] {
@@ -172,7 +198,19 @@ impl Camera {
         self.forward
     }
 
+    /// The view plane of a `width` × `height` render: the whole frame's, or with a border the
+    /// window of the full frame's view plane those pixels cover.
     pub fn view_plane(&self, width: u32, height: u32) -> ViewPlane {
+        let Some(b) = self.desc.border else { return self.frame_view_plane(width, height) };
+        let full = self.frame_view_plane(b.full_width, b.full_height);
+        let px = (full.right - full.left) / b.full_width as f32;
+        let py = (full.top - full.bottom) / b.full_height as f32;
+        let left = full.left + px * b.x as f32;
+        let top = full.top - py * b.y as f32;
+        ViewPlane { left, right: left + px * width as f32, top, bottom: top - py * height as f32 }
+    }
+
+    fn frame_view_plane(&self, width: u32, height: u32) -> ViewPlane {
         let d = &self.desc;
         let x_ratio = width as f32 * d.pixel_aspect.x;
         let y_ratio = height as f32 * d.pixel_aspect.y;
@@ -266,6 +304,25 @@ mod tests {
 
     fn cam(fit: SensorFit) -> Camera {
         Camera::new(&CameraDesc { sensor_fit: fit, ..CameraDesc::default() }).unwrap()
+    }
+
+    #[test]
+    fn a_border_pixel_sees_what_the_same_pixel_of_the_full_frame_sees() {
+        for projection in [Projection::Perspective, Projection::Orthographic] {
+            let full = CameraDesc { projection, shift: Vec2::new(0.1, -0.05), ..CameraDesc::default() };
+            let border = Border { full_width: 200, full_height: 100, x: 30, y: 55 };
+            let (frame, window) = (Camera::new(&full).unwrap(), Camera::new(&CameraDesc { border: Some(border), ..full }).unwrap());
+            let (vp_frame, vp_window) = (frame.view_plane(200, 100), window.view_plane(40, 20));
+            window.check_resolution(40, 20).unwrap();
+            for (x, y) in [(0.0, 0.0), (39.5, 19.5), (12.25, 7.75)] {
+                let a = frame.generate_ray(&vp_frame, 200, 100, Vec2::new(30.0 + x, 55.0 + y), Vec2::ZERO);
+                let b = window.generate_ray(&vp_window, 40, 20, Vec2::new(x, y), Vec2::ZERO);
+                assert!((a.ray.dir - b.ray.dir).length() < 1e-5 && (a.ray.origin - b.ray.origin).length() < 1e-5, "{projection:?} at ({x}, {y})");
+                assert!((a.dddx - b.dddx).length() < 1e-5 && (a.dpdx - b.dpdx).length() < 1e-5, "the same pixel footprint");
+            }
+            assert!(window.check_resolution(171, 20).is_err(), "a window past the frame's right edge is refused");
+            assert!(window.check_resolution(40, 46).is_err(), "and past its bottom");
+        }
     }
 
     #[test]

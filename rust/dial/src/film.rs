@@ -12,6 +12,9 @@ pub struct Film {
     /// Sums of each technique's part (`Technique::ALL` order), only when render passes per
     /// technique were asked for.
     techniques: Option<[Vec<Vec3>; 4]>,
+    /// Sum of each pixel's alpha (coverage) over the passes, only for a transparent background;
+    /// without it every pixel is opaque.
+    alpha: Option<Vec<f32>>,
     /// Samples the integrator returned non-finite, replaced by zero (should stay 0).
     pub rejected_samples: u64,
 }
@@ -19,7 +22,13 @@ pub struct Film {
 impl Film {
     pub fn new(width: u32, height: u32) -> Film {
         let n = width as usize * height as usize;
-        Film { width, height, sums: [vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]], passes: [0, 0], techniques: None, rejected_samples: 0 }
+        Film { width, height, sums: [vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]], passes: [0, 0], techniques: None, alpha: None, rejected_samples: 0 }
+    }
+
+    /// The same film, averaging each pixel's alpha too when `with_alpha` (a transparent background).
+    pub fn with_alpha(mut self, with_alpha: bool) -> Film {
+        self.alpha = with_alpha.then(|| vec![0.0; self.sums[0].len()]);
+        self
     }
 
     /// A film that also averages each technique's part.
@@ -43,14 +52,26 @@ impl Film {
                 }
             }
         }
+        if let (Some(sum), Some(alpha)) = (&mut self.alpha, &out.alpha) {
+            for (s, &a) in sum.iter_mut().zip(alpha) {
+                if a.is_finite() {
+                    *s += a;
+                }
+            }
+        }
         self.add_pass(&out.combined);
+    }
+
+    /// Pixel `i`'s average alpha, clamped to [0, 1] (a pass's estimate may fall outside).
+    fn alpha_at(&self, i: usize, passes: f32) -> f32 {
+        self.alpha.as_ref().map_or(1.0, |a| (a[i] / passes).clamp(0.0, 1.0))
     }
 
     /// The average of one technique's part, RGBA like `rgba` (None without technique passes).
     pub fn technique_rgba(&self, technique: crate::integrator::Technique) -> Option<Vec<f32>> {
         let sums = self.techniques.as_ref()?;
         let n = self.pass_count().max(1) as f32;
-        Some(sums[technique as usize].iter().flat_map(|c| [c.x / n, c.y / n, c.z / n, 1.0]).collect())
+        Some(sums[technique as usize].iter().enumerate().flat_map(|(i, c)| [c.x / n, c.y / n, c.z / n, self.alpha_at(i, n)]).collect())
     }
 
     pub fn width(&self) -> u32 {
@@ -82,13 +103,13 @@ impl Film {
         self.passes[half] += 1;
     }
 
-    /// The average of all passes, RGBA float32 (alpha 1), top row first.
+    /// The average of all passes, RGBA float32 (alpha 1 unless the film keeps alpha), top row first.
     pub fn rgba(&self) -> Vec<f32> {
         let n = self.pass_count().max(1) as f32;
         let mut out = Vec::with_capacity(self.sums[0].len() * 4);
-        for (a, b) in self.sums[0].iter().zip(&self.sums[1]) {
+        for (i, (a, b)) in self.sums[0].iter().zip(&self.sums[1]).enumerate() {
             let c = (*a + *b) / n;
-            out.extend_from_slice(&[c.x, c.y, c.z, 1.0]);
+            out.extend_from_slice(&[c.x, c.y, c.z, self.alpha_at(i, n)]);
         }
         out
     }

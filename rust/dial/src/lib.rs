@@ -18,11 +18,11 @@ pub mod scene;
 pub mod session;
 pub mod spectral;
 
-pub use camera::{Camera, CameraDesc, Projection, ApertureDesc};
+pub use camera::{ApertureDesc, Border, Camera, CameraDesc, Projection};
 pub use emitter::{LightDesc, LightShape};
 pub use error::DialError;
 pub use film::Film;
 pub use integrator::IntegratorKind;
 pub use material::{Component, Layer, LayerKind, Material};
-pub use scene::{Scene, SceneDesc};
+pub use scene::{Scene, SceneDesc, SceneShared};
 pub use session::{RenderSettings, Session, SessionStats};

@@ -7,6 +7,7 @@ use crate::error::{DialError, Result};
 use crate::material::Material;
 use glam::Vec3;
 use std::borrow::Cow;
+use std::sync::Arc;
 
 #[derive(Clone, Debug)]
 pub struct SceneDesc {
@@ -21,6 +22,8 @@ pub struct SceneDesc {
     /// Constant background radiance (colour × strength), W/(m² sr).
     pub world: Option<Vec3>,
     pub camera: CameraDesc,
+    /// Film Transparent (`SceneShared::transparent_background`).
+    pub transparent_background: bool,
     /// κ above which a layer is specular (the paper's 0.2), for every material.
     pub specular_threshold: f32,
 }
@@ -51,7 +54,23 @@ impl SurfacePoint {
     }
 }
 
+/// A scene as one camera sees it: the shared geometry, materials and emitters (reached through
+/// `Deref`) and the camera. `with_camera` makes another view of the same geometry (a stereo
+/// eye) without building anything again.
 pub struct Scene {
+    shared: Arc<SceneShared>,
+    pub camera: Camera,
+}
+
+impl std::ops::Deref for Scene {
+    type Target = SceneShared;
+    fn deref(&self) -> &SceneShared {
+        &self.shared
+    }
+}
+
+/// What every view of a scene shares: the BVH, the shading data and the emitters.
+pub struct SceneShared {
     pub accel: Accel,
     shading_normals: Option<Vec<[Vec3; 3]>>,
     pub material_ids: Vec<u32>,
@@ -60,7 +79,10 @@ pub struct Scene {
     /// for every eye vertex of every pass.
     constant_diffuse: Vec<Option<[Vec3; 2]>>,
     pub emitters: Emitters,
-    pub camera: Camera,
+    /// Film Transparent: camera rays that leave the scene, straight or through surfaces light
+    /// crosses unchanged, see no world and make the pixel transparent (alpha); the world still
+    /// lights the scene.
+    pub transparent_background: bool,
     /// Triangles whose material has a specular layer (κ above the threshold): the only
     /// geometry caustic photons and projection maps care about.
     pub specular_prims: Vec<u32>,
@@ -96,6 +118,19 @@ pub fn spawn_offset(p: Vec3) -> f32 {
 
 impl Scene {
     pub fn build(desc: SceneDesc) -> Result<Scene> {
+        let (shared, camera) = SceneShared::build(desc)?;
+        Ok(Scene { shared: Arc::new(shared), camera })
+    }
+
+    /// The same scene seen by another camera; the geometry is shared, not copied.
+    pub fn with_camera(&self, camera: &CameraDesc) -> Result<Scene> {
+        Ok(Scene { shared: self.shared.clone(), camera: Camera::new(camera)? })
+    }
+}
+
+impl SceneShared {
+    /// The shared part and the camera, checked in this order: the arrays, the camera, the emitters.
+    fn build(desc: SceneDesc) -> Result<(SceneShared, Camera)> {
         validate(&desc)?;
         let pos = |i: u32| Vec3::from(desc.positions[i as usize]);
         let tris: Vec<TriangleVerts> = desc
@@ -119,7 +154,7 @@ impl Scene {
         let specular_prims = desc.material_ids.iter().enumerate().filter(|(_, &m)| is_specular[m as usize]).map(|(i, _)| i as u32).collect();
         let has_dispersion = desc.material_ids.iter().any(|&m| materials[m as usize].dispersion > 0.0);
         let constant_diffuse = materials.iter().map(Material::constant_diffuse).collect();
-        Ok(Scene {
+        let shared = SceneShared {
             constant_diffuse,
             specular_prims,
             has_dispersion,
@@ -128,10 +163,11 @@ impl Scene {
             material_ids: desc.material_ids,
             materials,
             emitters,
-            camera,
+            transparent_background: desc.transparent_background,
             bounds_center,
             bounds_radius,
-        })
+        };
+        Ok((shared, camera))
     }
 
     pub fn intersect(&self, ray: &Ray) -> Option<(Hit, SurfacePoint)> {

@@ -65,7 +65,10 @@ impl RenderSettings {
         let pixels = self.width as u64 * self.height as u64;
         let v3 = std::mem::size_of::<glam::Vec3>() as u64;
         let techniques = if self.technique_passes { 4 } else { 0 };
-        let film = v3 * (2 + techniques);
+        // The alpha sums of film and output are counted whether the background is
+        // transparent or not (4 bytes each): the estimate stays an upper bound.
+        let alpha = 2 * std::mem::size_of::<f32>() as u64;
+        let film = v3 * (2 + techniques) + alpha;
         let output = v3 * (1 + techniques);
         let image = 2 * 4 * std::mem::size_of::<f32>() as u64;
         let pass = match self.integrator {
@@ -83,7 +86,11 @@ impl RenderSettings {
             return bad(format!("resolution {}x{} must be between 1 and 65536 on each side", self.width, self.height));
         }
         if (self.width as u64) * (self.height as u64) > 1 << 28 {
-            return bad(format!("resolution {}x{} is too large", self.width, self.height));
+            let gib = self.memory_estimate() as f64 / (1u64 << 30) as f64;
+            return bad(format!(
+                "resolution {}x{} is too large: its buffers alone would need about {gib:.0} GiB; Dial renders at most 2^28 pixels (268 million)",
+                self.width, self.height
+            ));
         }
         if !self.time_limit.is_finite() || self.time_limit < 0.0 {
             return bad(format!("time limit {} must be ≥ 0", self.time_limit));
@@ -135,11 +142,10 @@ impl Session {
         scene.camera.check_resolution(settings.width, settings.height)?;
         check_memory(&settings, 0, available_memory()?)?;
         let shared = Arc::new(Shared {
-            film: Mutex::new(if settings.technique_passes {
-                Film::with_techniques(settings.width, settings.height)
-            } else {
-                Film::new(settings.width, settings.height)
-            }),
+            film: Mutex::new(
+                if settings.technique_passes { Film::with_techniques(settings.width, settings.height) } else { Film::new(settings.width, settings.height) }
+                    .with_alpha(scene.transparent_background),
+            ),
             stats: Mutex::new(SessionStats::default()),
             stop: AtomicBool::new(false),
         });
@@ -268,7 +274,7 @@ impl Drop for Session {
 
 fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
     let start = Instant::now();
-    let mut output = PassOutput::new(settings.width as usize * settings.height as usize, settings.technique_passes);
+    let mut output = PassOutput::new(settings.width as usize * settings.height as usize, settings.technique_passes).with_alpha(scene.transparent_background);
     let mut totals = PassStats::default();
     let mut pass = 0u32;
     loop {

@@ -56,7 +56,7 @@ pub fn look_at(eye: Vec3, target: Vec3) -> CameraDesc {
 }
 
 pub fn scene(positions: Vec<[f32; 3]>, triangles: Vec<[u32; 3]>, material_ids: Vec<u32>, materials: Vec<Material>, camera: CameraDesc) -> SceneDesc {
-    SceneDesc { positions, triangles, normals: None, material_ids, materials, lights: Vec::new(), world: None, camera, specular_threshold: dial::material::SPECULAR_THRESHOLD }
+    SceneDesc { positions, triangles, normals: None, material_ids, materials, lights: Vec::new(), world: None, camera, specular_threshold: dial::material::SPECULAR_THRESHOLD, transparent_background: false }
 }
 
 pub fn layered(name: &str, layers: Vec<Layer>, emission: Vec3) -> Material {

@@ -254,6 +254,7 @@ fn camera(u: &mut Unstructured) -> Result<CameraDesc> {
         clip_end: pick(u, d.clip_end)?,
         pixel_aspect: Vec2::new(pick(u, 1.0)?, pick(u, 1.0)?),
         aperture,
+        border: None,
     })
 }
 
@@ -298,7 +299,7 @@ pub fn decode(data: &[u8]) -> Result<Case> {
         _ => dial::material::SPECULAR_THRESHOLD,
     };
     let camera = camera(u)?;
-    let scene = SceneDesc { positions, triangles, normals, material_ids, materials, lights, world, camera, specular_threshold };
+    let scene = SceneDesc { positions, triangles, normals, material_ids, materials, lights, world, camera, specular_threshold, transparent_background: false };
 
     let defaults = DialSettings::default();
     let dial = DialSettings {

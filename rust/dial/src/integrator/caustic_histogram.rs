@@ -666,7 +666,7 @@ mod tests {
             let right = fwd.cross(Vec3::Z).try_normalize().unwrap_or(Vec3::X);
             let up = right.cross(fwd);
             let camera = CameraDesc { camera_to_world: Mat4::from_cols(right.extend(0.0), up.extend(0.0), (-fwd).extend(0.0), eye.extend(1.0)), clip_start: 0.05, ..CameraDesc::default() };
-            let desc = SceneDesc { positions: self.positions, triangles: self.triangles, normals: Some(self.normals), material_ids: self.material_ids, materials: self.materials, lights: self.lights, world: None, camera, specular_threshold: crate::material::SPECULAR_THRESHOLD };
+            let desc = SceneDesc { positions: self.positions, triangles: self.triangles, normals: Some(self.normals), material_ids: self.material_ids, materials: self.materials, lights: self.lights, world: None, camera, specular_threshold: crate::material::SPECULAR_THRESHOLD, transparent_background: false };
             Scene::build(desc).expect("valid test scene")
         }
     }

@@ -99,6 +99,9 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut PassOutput) -> Pa
     for (pixel, le) in eye.direct.iter().enumerate() {
         out.add(pixel, Technique::Direct, *le);
     }
+    if let (Some(alpha), Some(out_alpha)) = (&eye.alpha, &mut out.alpha) {
+        out_alpha.copy_from_slice(alpha);
+    }
     stats.eye_seconds = start.elapsed().as_secs_f64();
 
     let start = Instant::now();

@@ -15,7 +15,7 @@
 //!
 //! Settings: `max_bounces` (Dial's bounce limit), `SPECULAR_THRESHOLD` (κ = 0.2, in material).
 use super::ray_differential::{normal_differentials, RayDifferential};
-use super::PassContext;
+use super::{PassContext, Transparency};
 use crate::camera::ViewPlane;
 use crate::material::{BsdfAtWo, GlossyForm, LayerFilter, LayerKind, Material};
 use crate::math::rng::Purpose;
@@ -139,32 +139,43 @@ pub struct EyePaths {
     pub vertices: Vec<EyeVertex>,
     /// ES*L radiance per pixel.
     pub direct: Vec<Vec3>,
+    /// Alpha per pixel (1 - the camera path's transparency) when the background is transparent.
+    pub alpha: Option<Vec<f32>>,
     pub rays: u64,
 }
 
 pub fn trace(scene: &Scene, ctx: &PassContext) -> EyePaths {
     let vp = scene.camera.view_plane(ctx.width, ctx.height);
     let width = ctx.width as usize;
-    let rows: Vec<(Vec<Vec3>, Vec<EyeVertex>, u64)> = (0..ctx.height as usize)
+    let transparent = scene.transparent_background;
+    let rows: Vec<(Vec<Vec3>, Vec<EyeVertex>, Vec<f32>, u64)> = (0..ctx.height as usize)
         .into_par_iter()
         .map(|y| {
             let mut direct = Vec::with_capacity(width);
             let mut vertices = Vec::with_capacity(width);
+            let mut alpha = Vec::with_capacity(if transparent { width } else { 0 });
             let mut rays = 0;
             for x in 0..width {
                 let pixel = (y * width + x) as u32;
                 let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::Pixel, pixel as u64);
-                let (le, vertex) = trace_pixel(scene, ctx, &vp, x as u32, y as u32, pixel, &mut s, &mut rays);
+                let (le, vertex, transparency) = trace_pixel(scene, ctx, &vp, x as u32, y as u32, pixel, &mut s, &mut rays);
                 direct.push(le);
                 vertices.extend(vertex);
+                if transparent {
+                    alpha.push(1.0 - transparency);
+                }
             }
-            (direct, vertices, rays)
+            (direct, vertices, alpha, rays)
         })
         .collect();
-    let mut out = EyePaths { vertices: Vec::new(), direct: Vec::with_capacity(width * ctx.height as usize), rays: 0 };
-    for (direct, vertices, rays) in rows {
+    let pixels = width * ctx.height as usize;
+    let mut out = EyePaths { vertices: Vec::new(), direct: Vec::with_capacity(pixels), alpha: transparent.then(|| Vec::with_capacity(pixels)), rays: 0 };
+    for (direct, vertices, alpha, rays) in rows {
         out.direct.extend(direct);
         out.vertices.extend(vertices);
+        if let Some(a) = &mut out.alpha {
+            a.extend(alpha);
+        }
         out.rays += rays;
     }
     out
@@ -180,7 +191,9 @@ struct Previous {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32, pixel: u32, s: &mut Sampler, rays: &mut u64) -> (Vec3, Option<EyeVertex>) {
+/// The pixel's ES*L radiance, its eye vertex (if the path reached a diffuse layer) and its
+/// transparency (`Transparency`: 0 unless the background is transparent).
+fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32, pixel: u32, s: &mut Sampler, rays: &mut u64) -> (Vec3, Option<EyeVertex>, f32) {
     let raster = Vec2::new(x as f32, y as f32) + s.next_2d();
     let cam = scene.camera.generate_ray(vp, ctx.width, ctx.height, raster, s.next_2d());
     // Started at half a pixel, as the paper sizes its bins.
@@ -191,6 +204,7 @@ fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32,
     let mut direct = Vec3::ZERO;
     let mut spectrum = PathSpectrum::default();
     let mut prev: Option<Previous> = None;
+    let mut see_through = Transparency::new(scene);
     for depth in 0..=ctx.max_bounces {
         *rays += 1;
         let hit = scene.intersect(&ray);
@@ -205,6 +219,9 @@ fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32,
             }
         }
         let Some((_, sp)) = hit else {
+            if see_through.straight {
+                return (direct, None, see_through.escaped(beta));
+            }
             for (le, pdf) in emitters.escaped(ray.dir.normalize(), prev.is_some()) {
                 direct += beta * le * mis(pdf);
             }
@@ -233,7 +250,7 @@ fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32,
         if u_layer < diffuse_mass {
             let radius = clamp_radius(scene, diff.footprint());
             let vertex = EyeVertex { pixel, sp, wo: wo_world, throughput: beta / diffuse_mass, radius, specular: depth > 0, spectrum };
-            return (direct, Some(vertex));
+            return (direct, Some(vertex), 0.0);
         }
         if depth == ctx.max_bounces {
             break;
@@ -248,6 +265,7 @@ fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32,
             break;
         }
         scatter_differentials(scene, &mut diff, &sp, dir, wi_world, &material, transmits);
+        see_through.scattered(&bs, dir, wi_world);
         beta *= bs.weight;
         prev = Some(Previous { p: sp.p, pdf: bs.pdf, delta: bs.delta, specular_mass });
         if depth >= RR_START && !roulette(&mut beta, s.next_f32()) {
@@ -255,7 +273,7 @@ fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32,
         }
         ray = scene.spawn_ray(&sp, wi_world);
     }
-    (direct, None)
+    (direct, None, 0.0)
 }
 
 /// Bins stay between a millionth and a hundredth of the scene's size: a grazing footprint

@@ -69,19 +69,30 @@ impl Technique {
     }
 }
 
-/// One pass's estimates: the combined image and, when asked for, each technique's part.
+/// One pass's estimates: the combined image and, when asked for, each technique's part and
+/// each pixel's alpha (coverage, with a transparent background).
 pub struct PassOutput {
     pub combined: Vec<Vec3>,
     pub techniques: Option<[Vec<Vec3>; 4]>,
+    pub alpha: Option<Vec<f32>>,
 }
 
 impl PassOutput {
     pub fn new(pixels: usize, with_techniques: bool) -> PassOutput {
-        PassOutput { combined: vec![Vec3::ZERO; pixels], techniques: with_techniques.then(|| std::array::from_fn(|_| vec![Vec3::ZERO; pixels])) }
+        PassOutput { combined: vec![Vec3::ZERO; pixels], techniques: with_techniques.then(|| std::array::from_fn(|_| vec![Vec3::ZERO; pixels])), alpha: None }
+    }
+
+    /// The same with an alpha per pixel (for a scene whose background is transparent).
+    pub fn with_alpha(mut self, with_alpha: bool) -> PassOutput {
+        self.alpha = with_alpha.then(|| vec![1.0; self.combined.len()]);
+        self
     }
 
     fn clear(&mut self) {
         self.combined.fill(Vec3::ZERO);
+        if let Some(a) = &mut self.alpha {
+            a.fill(1.0);
+        }
         if let Some(t) = &mut self.techniques {
             t.iter_mut().for_each(|b| b.fill(Vec3::ZERO));
         }
@@ -173,9 +184,33 @@ pub fn render_pass(kind: IntegratorKind, scene: &Scene, ctx: &PassContext, out: 
     match kind {
         IntegratorKind::Path => {
             // The reference does not split path space: its technique parts stay zero.
-            let rays = path::render_pass(scene, ctx, &mut out.combined);
+            let rays = path::render_pass(scene, ctx, &mut out.combined, out.alpha.as_deref_mut());
             PassStats { rays: RayCounts { eye: rays, ..RayCounts::default() }, ..PassStats::default() }
         }
         IntegratorKind::Dial => dial::render_pass(scene, ctx, out),
+    }
+}
+
+/// Film Transparent along one camera path: whether the path has only crossed surfaces straight
+/// through (Transparent BSDF, volume boundaries: a delta transmission that keeps the direction),
+/// so that leaving the scene makes the pixel transparent instead of showing the world. Cycles
+/// treats camera rays so: the world is hidden from them, and still lights everything else.
+pub(crate) struct Transparency {
+    pub straight: bool,
+}
+
+impl Transparency {
+    pub fn new(scene: &Scene) -> Transparency {
+        Transparency { straight: scene.transparent_background }
+    }
+
+    /// After a scattering event from direction `dir` to `wi` sampled as `bs`.
+    pub fn scattered(&mut self, bs: &crate::material::BsdfSample, dir: Vec3, wi: Vec3) {
+        self.straight &= bs.delta && bs.kind == crate::material::LayerKind::Transmit && wi.dot(dir.normalize()) > 1.0 - 1e-6;
+    }
+
+    /// The transparency an escaped straight path with throughput `beta` estimates: its mean.
+    pub fn escaped(&self, beta: Vec3) -> f32 {
+        (beta.x + beta.y + beta.z) / 3.0
     }
 }

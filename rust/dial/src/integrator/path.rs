@@ -5,7 +5,7 @@
 //! Settings: `max_bounces` (default 12, as Cycles' Total bounces: scattering events after the
 //! camera hit). Blender's point, spot and area lights are invisible to camera rays and seen
 //! by every later ray, as in Cycles.
-use super::PassContext;
+use super::{PassContext, Transparency};
 use crate::accel::Ray;
 use crate::camera::ViewPlane;
 use crate::material::{LayerKind, Material};
@@ -20,27 +20,39 @@ use rayon::prelude::*;
 /// Depth from which Russian roulette may end a path.
 const RR_START: u32 = 3;
 
-pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut [Vec3]) -> u64 {
+/// Renders one pass into `out`, and each pixel's coverage into `alpha` when the scene's
+/// background is transparent (`alpha` then has a value per pixel).
+pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut [Vec3], alpha: Option<&mut [f32]>) -> u64 {
     let vp = scene.camera.view_plane(ctx.width, ctx.height);
     let width = ctx.width as usize;
-    out.par_chunks_mut(width)
-        .enumerate()
-        .map(|(y, row)| {
-            let mut rays = 0u64;
-            for (x, px) in row.iter_mut().enumerate() {
-                let index = (y * width + x) as u64;
-                let mut sampler = Sampler::new(ctx.seed, ctx.pass, Purpose::Pixel, index);
-                *px = pixel(scene, ctx, &vp, x as u32, y as u32, &mut sampler, &mut rays);
+    let render_row = |y: usize, row: &mut [Vec3], mut alpha_row: Option<&mut [f32]>| -> u64 {
+        let mut rays = 0u64;
+        for (x, px) in row.iter_mut().enumerate() {
+            let index = (y * width + x) as u64;
+            let mut sampler = Sampler::new(ctx.seed, ctx.pass, Purpose::Pixel, index);
+            let (l, transparency) = pixel(scene, ctx, &vp, x as u32, y as u32, &mut sampler, &mut rays);
+            *px = l;
+            if let Some(a) = alpha_row.as_deref_mut() {
+                a[x] = 1.0 - transparency;
             }
-            rays
-        })
-        .sum()
+        }
+        rays
+    };
+    match alpha {
+        Some(alpha) => out.par_chunks_mut(width).zip(alpha.par_chunks_mut(width)).enumerate().map(|(y, (row, a))| render_row(y, row, Some(a))).sum(),
+        None => out.par_chunks_mut(width).enumerate().map(|(y, row)| render_row(y, row, None)).sum(),
+    }
 }
 
-fn pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+fn pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32, s: &mut Sampler, rays: &mut u64) -> (Vec3, f32) {
     let raster = Vec2::new(x as f32, y as f32) + s.next_2d();
     let cam = scene.camera.generate_ray(vp, ctx.width, ctx.height, raster, s.next_2d());
-    li(scene, cam.ray, ctx.max_bounces, s, rays)
+    li_camera(scene, cam.ray, ctx.max_bounces, s, rays)
+}
+
+/// Radiance arriving along `ray` (its tmin/tmax are the clipping range).
+pub fn li(scene: &Scene, ray: Ray, max_bounces: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+    li_camera(scene, ray, max_bounces, s, rays).0
 }
 
 /// The previous scattering vertex, for weighting emission found by BSDF sampling.
@@ -50,11 +62,14 @@ struct Previous {
     delta: bool,
 }
 
-/// Radiance arriving along `ray` (the camera ray; its tmin/tmax are the clipping range).
-pub fn li(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+/// Radiance arriving along the camera ray `ray`, and the transparency it found: with a
+/// transparent background, the throughput of a ray that left the scene having only crossed
+/// surfaces straight through (`Transparency`), whose world is then not seen; else 0.
+fn li_camera(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: &mut u64) -> (Vec3, f32) {
     let emitters = &scene.emitters;
     let mut radiance = Vec3::ZERO;
     let mut beta = Vec3::ONE;
+    let mut see_through = Transparency::new(scene);
     let mut spectrum = PathSpectrum::default();
     let mut prev: Option<Previous> = None;
     for depth in 0..=max_bounces + 1 {
@@ -72,6 +87,9 @@ pub fn li(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: 
             }
         }
         let Some((_, sp)) = hit else {
+            if see_through.straight {
+                return (radiance, see_through.escaped(beta));
+            }
             let dir = ray.dir.normalize();
             for (le, pdf) in emitters.escaped(dir, prev.is_some()) {
                 radiance += beta * le * mis(pdf);
@@ -104,6 +122,7 @@ pub fn li(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: 
         if transmits != (bs.kind == LayerKind::Transmit) || !same_side(wi_world, sp.ng, sp.ns) {
             break; // the shading normal sent the sample through the geometric surface
         }
+        see_through.scattered(&bs, ray.dir, wi_world);
         beta *= bs.weight;
         prev = Some(Previous { p: sp.p, pdf: bs.pdf, delta: bs.delta });
         if depth >= RR_START && !roulette(&mut beta, s.next_f32()) {
@@ -111,7 +130,7 @@ pub fn li(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: 
         }
         ray = scene.spawn_ray(&sp, wi_world);
     }
-    radiance
+    (radiance, 0.0)
 }
 
 /// Whether `w` is on the same side of the geometric and the shading normal.

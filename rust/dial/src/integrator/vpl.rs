@@ -19,7 +19,7 @@ use crate::material::{LayerFilter, LayerKind, Material};
 use crate::math::rng::Purpose;
 use crate::math::sampling::{concentric_disk, cosine_hemisphere, uniform_cone, uniform_sphere};
 use crate::math::{max_component, Frame, Sampler};
-use crate::scene::{Scene, SurfacePoint};
+use crate::scene::{Scene, SceneShared, SurfacePoint};
 use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
@@ -261,13 +261,13 @@ impl Connection {
         !scene.accel.occluded(&self.shadow_ray(v))
     }
 
-    /// The visibility ray from the eye vertex `v` (`Scene::shadow_ray`, `Scene::occluded_dir`).
+    /// The visibility ray from the eye vertex `v` (`SceneShared::shadow_ray`, `Scene::occluded_dir`).
     #[inline(always)]
     pub fn shadow_ray(&self, v: &EyeVertex) -> Ray {
         match self.target {
-            ShadowTarget::Point { p, n } => Scene::shadow_ray(&v.sp, p, n),
-            ShadowTarget::End(p) => Scene::shadow_ray(&v.sp, p, Vec3::ZERO),
-            ShadowTarget::Direction(d) => Scene::shadow_ray_dir(&v.sp, d),
+            ShadowTarget::Point { p, n } => SceneShared::shadow_ray(&v.sp, p, n),
+            ShadowTarget::End(p) => SceneShared::shadow_ray(&v.sp, p, Vec3::ZERO),
+            ShadowTarget::Direction(d) => SceneShared::shadow_ray_dir(&v.sp, d),
         }
     }
 }
@@ -357,7 +357,7 @@ pub struct PreparedVpl<'a> {
     li: Vec3,
     /// `Material::constant_diffuse` by side of the shading normal, for a direction-free BSDF.
     constant: Option<[Vec3; 2]>,
-    /// The VPL's point pushed off its surface along +ng and -ng (`Scene::shadow_ray`'s end).
+    /// The VPL's point pushed off its surface along +ng and -ng (`SceneShared::shadow_ray`'s end).
     ends: [Vec3; 2],
 }
 
