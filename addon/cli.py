@@ -307,7 +307,8 @@ def render(args):
     if outcome is None:
         print("dial: error: the render did not run (is a view layer enabled for rendering?)", file=sys.stderr)
         return 1
-    failed = [o for o in engine.outcomes_by_view_layer.values() if o.error]
+    failed = [o for o in list(engine.outcomes_by_view_layer.values()) + list(engine.outcomes_by_view.values()) if o.error]
+    failed = list({id(o): o for o in failed}.values())
     if failed:
         for failure in failed:
             print(f"dial: error: {failure.error}", file=sys.stderr)
@@ -320,8 +321,15 @@ def render(args):
         chosen = _npy_outcome(bpy, scene, engine)
         if len(engine.outcomes_by_view_layer) > 1:
             print(f"Dial: {len(engine.outcomes_by_view_layer)} view layers rendered; the .npy holds '{chosen.view_layer}'")
-        image = chosen.image if chosen.alpha is None else np.dstack((chosen.image, chosen.alpha))
-        np.save(output, np.ascontiguousarray(image, dtype=np.float32))
+        eyes = [o for (layer, view), o in engine.outcomes_by_view.items() if layer == chosen.view_layer and view]
+        if eyes:  # multiview: one file per view, named as Blender names them (OUT_L.npy, OUT_R.npy)
+            for eye in eyes:
+                path = view_path(output, scene, eye.view)
+                np.save(path, np.ascontiguousarray(outcome_pixels(eye), dtype=np.float32))
+                also_written.append(path)
+            output = also_written.pop(0)
+        else:
+            np.save(output, np.ascontiguousarray(outcome_pixels(chosen), dtype=np.float32))
         if technique_passes:
             missing = [name for name, _pass, _what in TECHNIQUE_PASSES if name not in chosen.techniques]
             if missing:
@@ -332,12 +340,31 @@ def render(args):
                 np.save(path, np.ascontiguousarray(chosen.techniques[name], dtype=np.float32))
                 also_written.append(path)
     elif not os.path.exists(output):
-        print(f"dial: error: Blender did not write {output}", file=sys.stderr)
-        return 1
+        views = [view for (_layer, view) in engine.outcomes_by_view if view]
+        written = [view_path(output, scene, view) for view in views]
+        if not written or not all(os.path.exists(path) for path in written):
+            print(f"dial: error: Blender did not write {output}", file=sys.stderr)
+            return 1
+        output, also_written = written[0], written[1:]  # Blender wrote one file per view
     print(f"Dial: wrote {output}", flush=True)
     for path in also_written:
         print(f"Dial: wrote {path}", flush=True)
     return 0
+
+
+def outcome_pixels(outcome):
+    """H x W x 3 RGB, or H x W x 4 RGBA when the render has alpha (Film Transparent, holdouts)."""
+    import numpy as np
+
+    return outcome.image if outcome.alpha is None else np.dstack((outcome.image, outcome.alpha))
+
+
+def view_path(output, scene, view):
+    """OUT.ext -> OUT_L.ext: Blender's file name for one view of a multiview render."""
+    root, extension = os.path.splitext(output)
+    found = scene.render.views.get(view)
+    suffix = found.file_suffix if found is not None else f"_{view}"
+    return f"{root}{suffix}{extension}"
 
 
 def technique_path(output, name):

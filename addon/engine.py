@@ -317,7 +317,7 @@ def resolve_halt_condition(settings, can_be_stopped, warn):
 
 def prepare_scene(depsgraph, settings, frame, should_stop=None, warn=None):
     """Sync ``depsgraph`` and build its core scene for ``frame``: (core scene, camera dict,
-    transparent background), or None when ``should_stop()`` turned True first."""
+    whether the image has alpha), or None when ``should_stop()`` turned True first."""
     try:
         data = sync.sync_depsgraph(depsgraph, should_stop)
     except sync.SyncCancelled:
@@ -331,19 +331,20 @@ def prepare_scene(depsgraph, settings, frame, should_stop=None, warn=None):
     core_scene = build_core_scene_stoppable(data, settings.specular_threshold, should_stop)
     if core_scene is None:
         return None
-    return core_scene, data.camera, data.transparent_background
+    return core_scene, data.camera, bool(core_scene.has_alpha)
 
 
-def render_view(core_scene, frame, settings, transparent, view_layer="", view="", on_progress=None, on_image=None,
+def render_view(core_scene, frame, settings, with_alpha, view_layer="", view="", on_progress=None, on_image=None,
                 should_stop=None):
-    """Render one view of a built scene; returns its RenderOutcome (warnings left to the caller)."""
+    """Render one view of a built scene; returns its RenderOutcome (warnings left to the caller).
+    ``with_alpha``: the outcome keeps the image's alpha (Film Transparent, holdouts)."""
     techniques = {}
     rgba, stats, cancelled = run_session(
         core_scene, frame.width, frame.height, settings, on_progress, on_image, should_stop, techniques=techniques
     )
     return RenderOutcome(
         image=rgba_to_rgb(rgba),
-        alpha=rgba_alpha(rgba) if transparent else None,
+        alpha=rgba_alpha(rgba) if with_alpha else None,
         passes=int(_stat(stats, "passes")),
         elapsed=float(_stat(stats, "elapsed", 0.0)),
         stats=dict(stats),
@@ -389,8 +390,8 @@ def render_scene(
     if prepared is None:
         return RenderOutcome(image=np.zeros((frame.height, frame.width, 3), dtype=np.float32), warnings=warnings,
                              cancelled=True, view_layer=depsgraph.view_layer.name)
-    core_scene, _camera, transparent = prepared
-    outcome = render_view(core_scene, frame, settings, transparent, depsgraph.view_layer.name, "", on_progress,
+    core_scene, _camera, with_alpha = prepared
+    outcome = render_view(core_scene, frame, settings, with_alpha, depsgraph.view_layer.name, "", on_progress,
                           on_image, should_stop)
     outcome.warnings = warnings
     return outcome
@@ -605,7 +606,7 @@ def render_final(engine, depsgraph):
 
 def _render_final_view(engine, depsgraph, prepared, frame, settings, view, result):
     """One view of render_final: progress, interactive refreshes and the console line."""
-    core_scene, camera, transparent = prepared
+    core_scene, camera, with_alpha = prepared
     background = bpy.app.background
     if view:
         engine.active_view_set(view)
@@ -623,10 +624,10 @@ def _render_final_view(engine, depsgraph, prepared, frame, settings, view, resul
             print(console_progress_line(stats, shown_max), flush=True)
 
     def on_image(rgba, _stats):
-        write_render_result(result, rgba_to_rgb(rgba), rgba_alpha(rgba) if transparent else None)
+        write_render_result(result, rgba_to_rgb(rgba), rgba_alpha(rgba) if with_alpha else None)
         engine.update_result(result)
 
-    outcome = render_view(core_scene, frame, settings, transparent, depsgraph.view_layer.name, view, on_progress,
+    outcome = render_view(core_scene, frame, settings, with_alpha, depsgraph.view_layer.name, view, on_progress,
                           None if background else on_image, engine.test_break)
     if background:
         state = "cancelled" if outcome.cancelled else "done"

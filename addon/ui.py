@@ -14,6 +14,8 @@ EXCLUDED_PANELS = {
     'NODE_DATA_PT_light',
     'DATA_PT_preview',  # Dial renders no previews
     'MATERIAL_PT_preview',
+    'OBJECT_PT_shading',  # holds only light and shadow linking, which Dial does not read (warned)
+    'MATERIAL_PT_freestyle_line',  # Dial draws no Freestyle lines (warned)
 }
 
 # Built-in panels without 'BLENDER_RENDER' that Dial uses anyway (skipped if absent).

@@ -165,18 +165,7 @@ def test_film_transparent_alpha_matches_cycles(dial_addon, tmp_path):
     scene = startup()
     scene.render.film_transparent = True
     dial_alpha = render(scene, passes=64, seed=1, integrator="path").alpha
-    import cycles_reference
-
-    cycles_reference.configure_cycles(scene, 64, 1, 4)
-    scene.render.image_settings.file_format = "OPEN_EXR"
-    scene.render.image_settings.color_depth = "32"
-    scene.render.image_settings.color_mode = "RGBA"
-    scene.render.filepath = str(tmp_path / "cycles.exr")
-    bpy.ops.render.render(write_still=True)
-    cycles_alpha = helpers.load_image_top_first(str(tmp_path / "cycles.exr"))[0][..., 3]
-    # 64 samples of a pixel on the silhouette: binomial noise, sd <= 0.5 / 8 per renderer.
-    assert np.abs(dial_alpha - cycles_alpha).max() < 6 * 0.5 / 8 * math.sqrt(2)
-    assert abs(dial_alpha.mean() - cycles_alpha.mean()) < 0.01
+    assert_alpha_matches_cycles(scene, dial_alpha, tmp_path)
 
 
 # ---------------------------------------------------------------------------
@@ -248,3 +237,109 @@ def test_the_cli_refuses_an_impossible_resolution_before_rendering(tmp_path):
     assert run.returncode == 2, run.stdout + run.stderr
     assert "60000x60000 is too large" in run.stderr and "GiB" in run.stderr
     assert not out.exists()
+
+
+# ---------------------------------------------------------------------------
+# 7. Holdout (object, collection, shader) and camera ray visibility
+
+
+def floor_under_the_cube():
+    helpers.quad("Floor", (0.0, 0.0, -1.0), 6.0, 6.0, [helpers.diffuse_material("Floor")])
+
+
+@pytest.mark.parametrize("integrator", ["path", "dial"])
+@pytest.mark.parametrize("how", ["object", "collection"])
+def test_a_holdout_cube_is_a_hole_with_alpha_zero_and_nothing_else_changes(dial_addon, how, integrator):
+    scene = startup()
+    normal = render(scene, passes=4, seed=2, integrator=integrator)
+    if how == "object":
+        bpy.data.objects["Cube"].is_holdout = True
+    else:
+        bpy.context.view_layer.layer_collection.children["Collection"].holdout = True
+    holdout = render(scene, passes=4, seed=2, integrator=integrator)
+    hole, rest = holdout.alpha == 0.0, holdout.alpha == 1.0
+    assert hole.sum() > 50 and rest.sum() > 50 and hole.sum() + rest.sum() > 0.8 * hole.size
+    assert (holdout.image[hole] == 0.0).all() and normal.image[hole].mean() > 0.01
+    # Pixels whose camera rays miss the cube: the same samples, the same values.
+    np.testing.assert_array_equal(holdout.image[rest], normal.image[rest])
+
+
+def test_a_holdout_shader_mixed_half_and_half_gives_half_alpha(dial_addon):
+    scene = startup()
+    tree = bpy.data.materials["Material"].node_tree
+    mix = tree.nodes.new('ShaderNodeMixShader')
+    tree.links.new(tree.nodes["Principled BSDF"].outputs[0], mix.inputs[1])
+    tree.links.new(tree.nodes.new('ShaderNodeHoldout').outputs[0], mix.inputs[2])
+    tree.links.new(mix.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
+    outcome = render(scene, passes=4, seed=2, integrator="path")
+    assert not [w for w in outcome.warnings if "Holdout" in w], outcome.warnings
+    # The camera's first hit on the cube is half holdout, exactly (no sampling involved):
+    # 0.5 inside the silhouette, between 0.5 and 1 on it (its pixels are partly cube).
+    alpha = outcome.alpha
+    assert (np.abs(alpha - 0.5) < 1e-6).sum() > 50 and (alpha == 1.0).sum() > 50
+    assert alpha.min() > 0.5 - 1e-6
+
+
+@pytest.mark.parametrize("integrator", ["path", "dial"])
+def test_a_cube_invisible_to_the_camera_still_casts_its_shadow(dial_addon, integrator):
+    scene = startup()
+    scene.world = None
+    floor_under_the_cube()
+    bpy.data.objects["Light"].location = (0.0, 0.0, 6.0)  # right above: the shadow is under the cube
+    cube = bpy.data.objects["Cube"]
+    cube.visible_camera = False
+    hidden = render(scene, passes=16, seed=4, integrator=integrator).image
+    assert not any("Cube" in w for w in helpers.render_outcome(scene).warnings)
+    cube.visible_camera = True
+    cube.hide_render = True
+    absent = render(scene, passes=16, seed=4, integrator=integrator).image
+    # The camera sees the floor through the cube in both; only with the cube there is the
+    # floor under it in its shadow, a large part of the view.
+    assert hidden.mean() < 0.95 * absent.mean()
+    in_shadow = hidden.mean(axis=2) < 0.5 * absent.mean(axis=2)
+    assert in_shadow.sum() > 20, in_shadow.sum()
+    cube.hide_render = False
+    seen = render(scene, passes=16, seed=4, integrator=integrator).image
+    assert np.abs(seen - hidden).max() > 0.1, "the camera saw the cube anyway"
+
+
+def test_holdout_alpha_matches_cycles(dial_addon, tmp_path):
+    scene = startup()
+    bpy.data.objects["Cube"].is_holdout = True
+    dial_alpha = render(scene, passes=64, seed=1, integrator="path").alpha
+    assert_alpha_matches_cycles(scene, dial_alpha, tmp_path)
+
+
+def assert_alpha_matches_cycles(scene, dial_alpha, tmp_path):
+    import cycles_reference
+
+    cycles_reference.configure_cycles(scene, 64, 1, 4)
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+    scene.render.image_settings.color_mode = "RGBA"
+    scene.render.filepath = str(tmp_path / "cycles.exr")
+    bpy.ops.render.render(write_still=True)
+    cycles_alpha = helpers.load_image_top_first(str(tmp_path / "cycles.exr"))[0][..., 3]
+    # 64 samples of a pixel on the silhouette: binomial noise, sd <= 0.5 / 8 per renderer.
+    assert np.abs(dial_alpha - cycles_alpha).max() < 6 * 0.5 / 8 * math.sqrt(2)
+    assert abs(dial_alpha.mean() - cycles_alpha.mean()) < 0.01
+
+
+def test_the_cli_writes_each_stereo_view_as_blender_names_it(dial_addon, tmp_path):
+    import subprocess
+    import sys
+
+    scene = startup()
+    scene.render.use_multiview, scene.render.views_format = True, 'STEREO_3D'
+    blend = tmp_path / "stereo.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    for extension in (".npy", ".png"):
+        out = tmp_path / f"eyes{extension}"
+        run = subprocess.run([sys.executable, "-m", "dial", "render", str(blend), "--output", str(out), "--passes", "2"],
+                             capture_output=True, text=True, timeout=300)
+        assert run.returncode == 0, run.stdout + run.stderr
+        for eye in ("_L", "_R"):
+            path = tmp_path / f"eyes{eye}{extension}"
+            assert path.exists() and f"Dial: wrote {path}" in run.stdout, run.stdout
+    left, right = np.load(tmp_path / "eyes_L.npy"), np.load(tmp_path / "eyes_R.npy")
+    assert left.shape == right.shape == (SIZE[1], SIZE[0], 3) and not np.array_equal(left, right)

@@ -59,7 +59,35 @@ def render_dial(passes, seed, size):
     ("lights_room", 64, 512, 512),
 ])
 def test_path_agrees_with_cycles_on_block_means(name, size, dial_passes, cycles_samples):
-    scene = open_scene(name, size)
+    assert_agrees_with_cycles(name, open_scene(name, size), size, dial_passes, cycles_samples)
+
+
+@pytest.mark.parametrize("shape", ['SQUARE', 'DISK'])
+def test_a_stretched_square_or_disk_area_light_agrees_with_cycles(shape):
+    """Blender's default area light shapes on an unevenly scaled object: a rectangle or an
+    ellipse in both renderers (issue 13: Dial once refused them)."""
+    bpy.ops.wm.read_homefile(use_factory_startup=True)
+    if not dial.is_registered():
+        dial.register()
+    scene = bpy.context.scene
+    scene.render.resolution_x = scene.render.resolution_y = 64
+    scene.render.resolution_percentage = 100
+    scene.world = None  # the area light alone: its shape matters most
+    tree = bpy.data.materials["Material"].node_tree  # Lambertian: physics both renderers share
+    diffuse = tree.nodes.new('ShaderNodeBsdfDiffuse')
+    tree.links.new(diffuse.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
+    light = bpy.data.lights["Light"]
+    light.type = 'AREA'
+    light = bpy.data.lights["Light"]
+    light.shape, light.size, light.energy = shape, 1.0, 2000.0
+    lamp = bpy.data.objects["Light"]
+    lamp.scale = (3.0, 0.4, 1.0)
+    lamp.rotation_mode = 'QUATERNION'
+    lamp.rotation_quaternion = (-lamp.location).to_track_quat('-Z', 'Y')
+    assert_agrees_with_cycles(f"startup cube, stretched {shape.lower()} light", scene, 64, 256, 256)
+
+
+def assert_agrees_with_cycles(name, scene, size, dial_passes, cycles_samples):
     dial_runs = [render_dial(dial_passes, seed, size) for seed in (11, 12)]
     cycles_runs = [cycles_reference.render_cycles(scene, cycles_samples, seed, BOUNCES) for seed in (11, 12)]
     for image in dial_runs + cycles_runs:

@@ -11,7 +11,8 @@ light, camera), rendered through the add-on at 8 x 6 pixels. The cases:
   Color;
 - every such node type again in the world, into the Background's Color;
 - Film and render settings: transparent, border with and without crop, resolution
-  percentage, stereo, motion blur.
+  percentage, stereo, motion blur; object and collection settings: holdout, ray visibility,
+  shadow catcher, light and shadow linking.
 
 "Modelled" is checked as far as a tiny render can: a light lights the scene, an object
 exports triangles, a converted shader node is one the material export has a converter for,
@@ -264,6 +265,24 @@ def test_stereo_renders_both_views(dial_addon):
     assert views == ["left", "right"]
 
 
+def test_freestyle_is_named(dial_addon):
+    scene = startup()
+    scene.render.use_freestyle = True
+    outcome = render(scene)
+    note = warned(outcome, "Freestyle")
+    record("freestyle", f"warns: {note}")
+    assert note
+
+
+def test_panels_of_settings_dial_does_not_read_are_hidden(dial_addon):
+    from dial import ui
+
+    shown = {panel.__name__ for panel in ui.compatible_builtin_panels()}
+    assert not {"OBJECT_PT_shading", "MATERIAL_PT_freestyle_line"} & shown  # linking, Freestyle
+    assert {"DATA_PT_camera_stereoscopy", "OBJECT_PT_visibility", "DATA_PT_camera_dof"} <= shown
+    assert "RENDER_PT_dial_film" in dir(bpy.types)
+
+
 def test_motion_blur_is_named(dial_addon):
     scene = startup()
     scene.render.use_motion_blur = True
@@ -273,10 +292,23 @@ def test_motion_blur_is_named(dial_addon):
     assert note
 
 
+def test_object_holdout_and_camera_visibility_are_modelled(dial_addon):
+    scene = startup()
+    normal = render(scene)
+    cube = bpy.data.objects["Cube"]
+    cube.is_holdout = True
+    holdout = render(scene)
+    cube.is_holdout, cube.visible_camera = False, False
+    hidden = render(scene)
+    record("object holdout", f"modelled: alpha {holdout.alpha.min():.0f} on the cube")
+    record("object visible_camera = False", "modelled: camera rays pass it")
+    assert holdout.alpha is not None and holdout.alpha.min() == 0.0 and not warned(holdout, "holdout")
+    assert hidden.image.std() < normal.image.std() and not warned(hidden, "Object 'Cube'")
+
+
 @pytest.mark.parametrize("setting, value, words", [
-    ("visible_camera", False, "ray visibility"),
     ("visible_shadow", False, "ray visibility"),
-    ("is_holdout", True, "holdout"),
+    ("visible_diffuse", False, "ray visibility"),
     ("is_shadow_catcher", True, "shadow catcher"),
 ])
 def test_object_render_settings_are_named(dial_addon, setting, value, words):
@@ -299,10 +331,9 @@ def test_light_and_shadow_linking_are_named(dial_addon):
     assert all(notes), outcome.warnings
 
 
-def test_a_holdout_collection_is_named(dial_addon):
+def test_a_holdout_collection_is_modelled(dial_addon):
     scene = startup()
     bpy.context.view_layer.layer_collection.children["Collection"].holdout = True
     outcome = render(scene)
-    note = warned(outcome, "Collection 'Collection'", "holdout")
-    record("collection holdout", f"warns: {note}")
-    assert note
+    record("collection holdout", f"modelled: alpha {outcome.alpha.min():.0f} on its objects")
+    assert outcome.alpha.min() == 0.0 and not warned(outcome, "holdout")

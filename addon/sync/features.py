@@ -3,8 +3,9 @@ in a warning (object and feature), so that nothing a user set is ignored silentl
 
 Object types Dial cannot turn into triangles (hair curves, point clouds, volume objects,
 grease pencil) are skipped by the mesh export and reported here; so are per-object settings
-(ray visibility, holdout, shadow catcher, light and shadow linking, hair particles) and
-render settings (motion blur). Material-level features (volumes, displacement, unknown
+(ray visibility other than the camera's, shadow catcher, light and shadow linking, hair
+particles) and render settings (motion blur). Holdout and camera visibility are modelled
+(sync/mesh.py, the core's CameraResponse). Material-level features (volumes, displacement, unknown
 nodes) are reported by the material export.
 """
 
@@ -17,8 +18,8 @@ UNRENDERED_TYPES = {
     "GREASEPENCIL": "grease pencil",
 }
 
+# Camera visibility is modelled (camera rays pass the object); these are not.
 RAY_VISIBILITY = (
-    ("visible_camera", "camera"),
     ("visible_diffuse", "diffuse"),
     ("visible_glossy", "glossy"),
     ("visible_transmission", "transmission"),
@@ -37,7 +38,7 @@ def light_visibility_warnings(obj):
     messages = []
     if getattr(obj, "visible_camera", False):
         messages.append(f"Light '{name}': camera visibility is not modelled; the light stays invisible to the camera")
-    hidden = [label for attribute, label in RAY_VISIBILITY[1:] if not getattr(obj, attribute, True)]
+    hidden = [label for attribute, label in RAY_VISIBILITY if not getattr(obj, attribute, True)]
     if hidden:
         messages.append(f"Light '{name}': ray visibility is not modelled; it lights {', '.join(hidden)} rays too")
     return messages
@@ -70,8 +71,6 @@ def object_feature_warnings(obj):
     hidden = [label for attribute, label in RAY_VISIBILITY if not getattr(obj, attribute, True)]
     if hidden:
         messages.append(f"Object '{name}': ray visibility is not modelled; it is visible to {', '.join(hidden)} rays too")
-    if getattr(obj, "is_holdout", False):
-        messages.append(f"Object '{name}': holdout is not modelled; rendered as a normal object")
     if getattr(obj, "is_shadow_catcher", False):
         messages.append(f"Object '{name}': shadow catcher is not modelled; rendered as a normal object")
     for system in getattr(obj, "particle_systems", ()):
@@ -81,23 +80,13 @@ def object_feature_warnings(obj):
     return messages
 
 
-def holdout_collection_warnings(layer_collection):
-    """Collections marked Holdout in the view layer (recursively)."""
-    messages = []
-    if layer_collection.holdout and not layer_collection.exclude:
-        messages.append(f"Collection '{layer_collection.name}': holdout is not modelled; rendered as normal objects")
-    for child in layer_collection.children:
-        messages.extend(holdout_collection_warnings(child))
-    return messages
-
-
 def sync_feature_warnings(depsgraph, warnings):
     """Adds a warning for each unmodelled feature the evaluated scene uses."""
     scene = depsgraph.scene_eval if hasattr(depsgraph, "scene_eval") else depsgraph.scene
     if scene.render.use_motion_blur:
         warnings.add("Motion blur is not modelled; objects are rendered at the frame's time")
-    view_layer = depsgraph.view_layer
-    warnings.extend(holdout_collection_warnings(view_layer.layer_collection))
+    if getattr(scene.render, "use_freestyle", False):
+        warnings.add("Freestyle lines are not drawn by Dial")
     seen = set()
     for instance in depsgraph.object_instances:
         obj = instance.object

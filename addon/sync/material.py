@@ -43,9 +43,10 @@ roughness 0 is a perfect mirror (kappa 1), roughness 0.2 or less the sharpest gl
 | Transparent BSDF        | transmit(1, Color, ior 1) (straight through)                                    |
 | Subsurface Scattering   | reflect(0, Color), with a warning (no subsurface transport)                     |
 | Emission                | no layers, emission = Color x Strength                                          |
+| Holdout                 | no layers, holdout 1: camera rays see nothing, the pixel's alpha drops          |
 | Mix Shader              | components of both inputs, weights x (1 - Fac) and x Fac; emission mixed alike  |
 | Add Shader              | components of both inputs, weights scaled to sum <= 1 (warning); emission added |
-| anything else           | reflect(0, grey 0.8), with a warning (Toon, Hair, Sheen, Holdout, Volume, ...)  |
+| anything else           | reflect(0, grey 0.8), with a warning (Toon, Hair, Sheen, Volume, ...)           |
 | Dispersion (material)   | dispersion = 1/V_d: the Dispersion input of a Glass, Principled (Transmission   |
 |                         |   Weight > 0) or Refraction BSDF where Blender has one and it is > 0, else      |
 |                         |   1 / material.dial.dispersion_abbe (the Abbe number V_d; 0 = none); 0 when no  |
@@ -130,12 +131,13 @@ def specular_ior(ior, level):
 class Shader:
     """What a shader socket carries: weighted components (each a list of layers) and emission."""
 
-    __slots__ = ("components", "emission", "dispersion")
+    __slots__ = ("components", "emission", "dispersion", "holdout")
 
-    def __init__(self, components=None, emission=(0.0, 0.0, 0.0), dispersion=0.0):
+    def __init__(self, components=None, emission=(0.0, 0.0, 0.0), dispersion=0.0, holdout=0.0):
         self.components = components or []  # list of (weight, layers)
         self.emission = tuple(float(c) for c in emission)
         self.dispersion = _dispersion_value(dispersion)  # inverse Abbe number, 0 = none
+        self.holdout = _clamp01(holdout)  # share of the surface that is a Holdout shader
 
     @classmethod
     def single(cls, *layers, emission=(0.0, 0.0, 0.0), dispersion=0.0):
@@ -146,6 +148,7 @@ class Shader:
             [(weight * factor, layers) for weight, layers in self.components],
             tuple(c * factor for c in self.emission),
             self.dispersion if factor > 0.0 else 0.0,
+            self.holdout * factor,
         )
 
     def plus(self, other):
@@ -154,6 +157,7 @@ class Shader:
             self.components + other.components,
             tuple(a + b for a, b in zip(self.emission, other.emission)),
             max(self.dispersion, other.dispersion),
+            self.holdout + other.holdout,
         )
 
     def total_weight(self):
@@ -173,12 +177,27 @@ def material_dict(name, shader, dispersion=None):
         for component in components
         for layer in component["layers"]
     )
-    return {
+    result = {
         "name": name,
         "emission": tuple(max(c, 0.0) for c in shader.emission),
         "components": components,
         "dispersion": dispersion if refracts else 0.0,
     }
+    if shader.holdout > 0.0:
+        result["holdout"] = shader.holdout
+    return result
+
+
+def camera_variant(material, holdout, camera_visible):
+    """``material`` (a dial_core material dict) as an object's camera settings make it: Holdout
+    (object or collection) makes the whole surface a holdout for camera rays; Ray Visibility >
+    Camera off lets camera rays pass. Other rays see the material unchanged."""
+    variant = dict(material)
+    if holdout:
+        variant["holdout"] = 1.0
+    if not camera_visible:
+        variant["camera_visible"] = False
+    return variant
 
 
 def _dispersion_value(x):
@@ -479,6 +498,11 @@ def convert_subsurface(node, groups, ctx):
     return Shader.single(reflect_layer(0.0, input_color(node, "Color", groups, ctx)))
 
 
+def convert_holdout(node, groups, ctx):
+    """Camera rays see nothing there and the pixel's alpha drops; other rays find no BSDF."""
+    return Shader(holdout=1.0)
+
+
 def convert_emission(node, groups, ctx):
     return Shader(emission=_emission(node, "Color", "Strength", groups, ctx))
 
@@ -525,6 +549,7 @@ SHADER_CONVERTERS = {
     "ShaderNodeBsdfTransparent": convert_transparent,
     "ShaderNodeSubsurfaceScattering": convert_subsurface,
     "ShaderNodeEmission": convert_emission,
+    "ShaderNodeHoldout": convert_holdout,
     "ShaderNodeMixShader": convert_mix_shader,
     "ShaderNodeAddShader": convert_add_shader,
 }
@@ -613,6 +638,18 @@ class MaterialTable:
         self.warnings = warnings
         self.materials = []
         self._index_by_key = {}
+
+    def index_for_object(self, material, holdout=False, camera_visible=True):
+        """``index_of``, for an object whose Holdout or camera visibility changes what camera
+        rays see: such objects get a variant of the material (one per combination)."""
+        index = self.index_of(material)
+        if index == PASS_THROUGH or (not holdout and camera_visible):
+            return index
+        key = ("camera", index, bool(holdout), bool(camera_visible))
+        if key not in self._index_by_key:
+            self._index_by_key[key] = len(self.materials)
+            self.materials.append(camera_variant(self.materials[index], holdout, camera_visible))
+        return self._index_by_key[key]
 
     def index_of(self, material):
         """Index of a Blender material (None: the default grey diffuse), or PASS_THROUGH for a

@@ -153,6 +153,31 @@ def _iter_mesh_instances(depsgraph):
         yield obj, matrix
 
 
+def holdout_objects(view_layer):
+    """Names of the objects in collections set to Holdout in the view layer."""
+    names = set()
+
+    def visit(layer_collection, holdout):
+        if layer_collection.exclude:
+            return
+        holdout = holdout or layer_collection.holdout
+        if holdout:
+            names.update(obj.name_full for obj in layer_collection.collection.objects)
+        for child in layer_collection.children:
+            visit(child, holdout)
+
+    visit(view_layer.layer_collection, False)
+    return names
+
+
+def camera_settings(obj, holdout_names):
+    """(holdout, visible to camera rays) of an object instance: Object > Visibility > Holdout or
+    a Holdout collection, and Ray Visibility > Camera."""
+    original = obj.original
+    holdout = bool(getattr(obj, "is_holdout", False)) or original.name_full in holdout_names
+    return holdout, bool(getattr(obj, "visible_camera", True))
+
+
 def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
     """Read all triangles of the depsgraph into one ``Geometry``.
 
@@ -160,6 +185,7 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
     raised, so Esc during the export of a large scene ends it there.
     """
     cache = {}
+    holdout_names = holdout_objects(depsgraph.view_layer)
     pos_parts, tri_parts, nrm_parts, mat_parts = [], [], [], []
     vertex_offset = 0
     object_count = 0
@@ -200,7 +226,9 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         normals = _normalize_normals(normals, positions, triangles)
 
         slot_materials = local.slot_materials or [None]
-        slot_to_global = np.array([material_table.index_of(m) for m in slot_materials], dtype=np.int64)
+        holdout, camera_visible = camera_settings(obj, holdout_names)
+        slot_to_global = np.array([material_table.index_for_object(m, holdout, camera_visible) for m in slot_materials],
+                                  dtype=np.int64)
         slot_ids = np.clip(slot_ids, 0, len(slot_to_global) - 1)
         rendered = slot_to_global[slot_ids] != PASS_THROUGH
         if not rendered.all():

@@ -61,6 +61,13 @@ impl Scene {
         Ok(Scene { inner: Arc::new(view) })
     }
 
+    /// Whether the image has an alpha other than 1 somewhere (a transparent background or a
+    /// holdout): Session.image()'s alpha channel is then worth reading.
+    #[getter]
+    fn has_alpha(&self) -> bool {
+        self.inner.has_alpha
+    }
+
     #[getter]
     fn triangle_count(&self) -> usize {
         self.inner.triangle_count()
@@ -102,9 +109,10 @@ fn material(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<Material> {
         }
     }
     let dispersion = f.finite("dispersion", Some(0.0))?;
+    let camera = dial::material::CameraResponse { holdout: f.finite("holdout", Some(0.0))?, visible: f.get_or("camera_visible", true)? };
     f.item("name")?;
     f.no_unknown_keys()?;
-    Ok(Material { name, components, emission, dispersion, specular_threshold: dial::material::SPECULAR_THRESHOLD })
+    Ok(Material { name, components, emission, dispersion, specular_threshold: dial::material::SPECULAR_THRESHOLD, camera })
 }
 
 fn layer(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Layer> {

@@ -83,6 +83,11 @@ pub struct SceneShared {
     /// crosses unchanged, see no world and make the pixel transparent (alpha); the world still
     /// lights the scene.
     pub transparent_background: bool,
+    /// Some triangle's material changes what camera rays see (`CameraResponse`: holdout or
+    /// camera visibility): eye paths then check each camera hit.
+    pub has_camera_response: bool,
+    /// The image has an alpha other than 1 somewhere: a transparent background or a holdout.
+    pub has_alpha: bool,
     /// Triangles whose material has a specular layer (κ above the threshold): the only
     /// geometry caustic photons and projection maps care about.
     pub specular_prims: Vec<u32>,
@@ -153,6 +158,9 @@ impl SceneShared {
         let is_specular: Vec<bool> = materials.iter().map(|m| m.layers().any(|l| m.is_specular_layer(l))).collect();
         let specular_prims = desc.material_ids.iter().enumerate().filter(|(_, &m)| is_specular[m as usize]).map(|(i, _)| i as u32).collect();
         let has_dispersion = desc.material_ids.iter().any(|&m| materials[m as usize].dispersion > 0.0);
+        let used = |f: &dyn Fn(&Material) -> bool| desc.material_ids.iter().any(|&m| f(&materials[m as usize]));
+        let has_holdout = used(&|m| m.camera.holdout > 0.0);
+        let has_camera_response = has_holdout || used(&|m| !m.camera.visible);
         let constant_diffuse = materials.iter().map(Material::constant_diffuse).collect();
         let shared = SceneShared {
             constant_diffuse,
@@ -164,6 +172,8 @@ impl SceneShared {
             materials,
             emitters,
             transparent_background: desc.transparent_background,
+            has_camera_response,
+            has_alpha: desc.transparent_background || has_holdout,
             bounds_center,
             bounds_radius,
         };
@@ -326,6 +336,9 @@ fn validate(desc: &SceneDesc) -> Result<()> {
 
 /// Rejects material values no lobe can work with (non-finite, negative).
 fn validate_material(m: &Material) -> std::result::Result<(), String> {
+    if !(0.0..=1.0).contains(&m.camera.holdout) {
+        return Err(format!("holdout {} must be in [0, 1]", m.camera.holdout));
+    }
     if !m.dispersion.is_finite() || m.dispersion < 0.0 {
         return Err(format!("dispersion {} must be finite and non-negative", m.dispersion));
     }

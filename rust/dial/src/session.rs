@@ -144,7 +144,7 @@ impl Session {
         let shared = Arc::new(Shared {
             film: Mutex::new(
                 if settings.technique_passes { Film::with_techniques(settings.width, settings.height) } else { Film::new(settings.width, settings.height) }
-                    .with_alpha(scene.transparent_background),
+                    .with_alpha(scene.has_alpha),
             ),
             stats: Mutex::new(SessionStats::default()),
             stop: AtomicBool::new(false),
@@ -274,7 +274,7 @@ impl Drop for Session {
 
 fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
     let start = Instant::now();
-    let mut output = PassOutput::new(settings.width as usize * settings.height as usize, settings.technique_passes).with_alpha(scene.transparent_background);
+    let mut output = PassOutput::new(settings.width as usize * settings.height as usize, settings.technique_passes).with_alpha(scene.has_alpha);
     let mut totals = PassStats::default();
     let mut pass = 0u32;
     loop {

@@ -10,6 +10,7 @@ pub fn lambert(name: &str, albedo: f32, emission: f32) -> Material {
         emission: Vec3::splat(emission),
         dispersion: 0.0,
         specular_threshold: dial::material::SPECULAR_THRESHOLD,
+        camera: Default::default(),
     }
 }
 
@@ -60,7 +61,7 @@ pub fn scene(positions: Vec<[f32; 3]>, triangles: Vec<[u32; 3]>, material_ids: V
 }
 
 pub fn layered(name: &str, layers: Vec<Layer>, emission: Vec3) -> Material {
-    Material { name: name.into(), components: vec![Component { weight: 1.0, layers }], emission, dispersion: 0.0, specular_threshold: dial::material::SPECULAR_THRESHOLD }
+    Material { name: name.into(), components: vec![Component { weight: 1.0, layers }], emission, dispersion: 0.0, specular_threshold: dial::material::SPECULAR_THRESHOLD, camera: Default::default() }
 }
 
 pub fn reflect(kappa: f32, color: Vec3) -> Layer {

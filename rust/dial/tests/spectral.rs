@@ -19,6 +19,7 @@ fn glass(ior: f32, dispersion: f32) -> Material {
         emission: Vec3::ZERO,
         dispersion,
         specular_threshold: dial::material::SPECULAR_THRESHOLD,
+        camera: Default::default(),
     }
 }
 

@@ -182,6 +182,7 @@ fn material(u: &mut Unstructured, i: usize) -> Result<Material> {
         dispersion,
         // Scene::build overwrites it with the scene's threshold.
         specular_threshold: any_f32(u)?,
+        camera: dial::material::CameraResponse { holdout: any_f32(u)?, visible: u.arbitrary()? },
     })
 }
 

@@ -569,7 +569,7 @@ mod tests {
 
     fn material(name: &str, layers: Vec<Layer>, emission: f32) -> Material {
         let components = if layers.is_empty() { Vec::new() } else { vec![Component { weight: 1.0, layers }] };
-        Material { name: name.into(), components, emission: Vec3::splat(emission), dispersion: 0.0, specular_threshold: crate::material::SPECULAR_THRESHOLD }
+        Material { name: name.into(), components, emission: Vec3::splat(emission), dispersion: 0.0, specular_threshold: crate::material::SPECULAR_THRESHOLD, camera: Default::default() }
     }
 
     fn lambert(albedo: f32) -> Material {

@@ -15,7 +15,7 @@
 //!
 //! Settings: `max_bounces` (Dial's bounce limit), `SPECULAR_THRESHOLD` (κ = 0.2, in material).
 use super::ray_differential::{normal_differentials, RayDifferential};
-use super::{PassContext, Transparency};
+use super::{CameraPath, PassContext};
 use crate::camera::ViewPlane;
 use crate::material::{BsdfAtWo, GlossyForm, LayerFilter, LayerKind, Material};
 use crate::math::rng::Purpose;
@@ -147,7 +147,7 @@ pub struct EyePaths {
 pub fn trace(scene: &Scene, ctx: &PassContext) -> EyePaths {
     let vp = scene.camera.view_plane(ctx.width, ctx.height);
     let width = ctx.width as usize;
-    let transparent = scene.transparent_background;
+    let transparent = scene.has_alpha;
     let rows: Vec<(Vec<Vec3>, Vec<EyeVertex>, Vec<f32>, u64)> = (0..ctx.height as usize)
         .into_par_iter()
         .map(|y| {
@@ -158,11 +158,11 @@ pub fn trace(scene: &Scene, ctx: &PassContext) -> EyePaths {
             for x in 0..width {
                 let pixel = (y * width + x) as u32;
                 let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::Pixel, pixel as u64);
-                let (le, vertex, transparency) = trace_pixel(scene, ctx, &vp, x as u32, y as u32, pixel, &mut s, &mut rays);
+                let (le, vertex, pixel_alpha) = trace_pixel(scene, ctx, &vp, x as u32, y as u32, pixel, &mut s, &mut rays);
                 direct.push(le);
                 vertices.extend(vertex);
                 if transparent {
-                    alpha.push(1.0 - transparency);
+                    alpha.push(pixel_alpha);
                 }
             }
             (direct, vertices, alpha, rays)
@@ -192,7 +192,7 @@ struct Previous {
 
 #[allow(clippy::too_many_arguments)]
 /// The pixel's ES*L radiance, its eye vertex (if the path reached a diffuse layer) and its
-/// transparency (`Transparency`: 0 unless the background is transparent).
+/// alpha from this path (`CameraPath`).
 fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32, pixel: u32, s: &mut Sampler, rays: &mut u64) -> (Vec3, Option<EyeVertex>, f32) {
     let raster = Vec2::new(x as f32, y as f32) + s.next_2d();
     let cam = scene.camera.generate_ray(vp, ctx.width, ctx.height, raster, s.next_2d());
@@ -204,10 +204,10 @@ fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32,
     let mut direct = Vec3::ZERO;
     let mut spectrum = PathSpectrum::default();
     let mut prev: Option<Previous> = None;
-    let mut see_through = Transparency::new(scene);
+    let mut camera = CameraPath::new(scene);
     for depth in 0..=ctx.max_bounces {
         *rays += 1;
-        let hit = scene.intersect(&ray);
+        let hit = camera.intersect(scene, &mut ray, rays);
         let t_surface = hit.map_or(ray.tmax, |h| h.0.t);
         let mis = |pdf_light: f32| match &prev {
             Some(p) if !p.delta => power_heuristic(p.pdf, p.specular_mass * pdf_light),
@@ -219,8 +219,8 @@ fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32,
             }
         }
         let Some((_, sp)) = hit else {
-            if see_through.straight {
-                return (direct, None, see_through.escaped(beta));
+            if camera.hides_world() {
+                return (direct, None, camera.alpha(Some(beta)));
             }
             for (le, pdf) in emitters.escaped(ray.dir.normalize(), prev.is_some()) {
                 direct += beta * le * mis(pdf);
@@ -228,8 +228,11 @@ fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32,
             break;
         };
         let dir = ray.dir.normalize();
-        diff.transfer(dir, t_surface * ray.dir.length(), sp.ng);
+        diff.transfer(dir, t_surface * ray.dir.length() + camera.take_passed_distance(), sp.ng);
         let scene_material = scene.material(&sp);
+        if camera.holdout(scene_material, beta) {
+            return (direct, None, camera.alpha(None));
+        }
         let material = spectral::resolve(scene_material, &mut spectrum, &mut beta, s.next_f32());
         if material.is_emissive() {
             let w = match (&prev, emitters.triangle_light(sp.prim)) {
@@ -250,7 +253,7 @@ fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32,
         if u_layer < diffuse_mass {
             let radius = clamp_radius(scene, diff.footprint());
             let vertex = EyeVertex { pixel, sp, wo: wo_world, throughput: beta / diffuse_mass, radius, specular: depth > 0, spectrum };
-            return (direct, Some(vertex), 0.0);
+            return (direct, Some(vertex), camera.alpha(None));
         }
         if depth == ctx.max_bounces {
             break;
@@ -265,7 +268,7 @@ fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32,
             break;
         }
         scatter_differentials(scene, &mut diff, &sp, dir, wi_world, &material, transmits);
-        see_through.scattered(&bs, dir, wi_world);
+        camera.scattered(&bs, dir, wi_world);
         beta *= bs.weight;
         prev = Some(Previous { p: sp.p, pdf: bs.pdf, delta: bs.delta, specular_mass });
         if depth >= RR_START && !roulette(&mut beta, s.next_f32()) {
@@ -273,7 +276,7 @@ fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32,
         }
         ray = scene.spawn_ray(&sp, wi_world);
     }
-    (direct, None, 0.0)
+    (direct, None, camera.alpha(None))
 }
 
 /// Bins stay between a millionth and a hundredth of the scene's size: a grazing footprint

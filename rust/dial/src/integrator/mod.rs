@@ -10,7 +10,8 @@ pub mod visibility_benchmark;
 pub mod vpl;
 
 use crate::error::{DialError, Result};
-use crate::scene::Scene;
+use crate::accel::{Hit, Ray};
+use crate::scene::{offset_origin, Scene, SurfacePoint};
 use glam::Vec3;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -191,26 +192,90 @@ pub fn render_pass(kind: IntegratorKind, scene: &Scene, ctx: &PassContext, out: 
     }
 }
 
-/// Film Transparent along one camera path: whether the path has only crossed surfaces straight
-/// through (Transparent BSDF, volume boundaries: a delta transmission that keeps the direction),
-/// so that leaving the scene makes the pixel transparent instead of showing the world. Cycles
-/// treats camera rays so: the world is hidden from them, and still lights everything else.
-pub(crate) struct Transparency {
-    pub straight: bool,
+/// What the camera ray sees along one eye path, for the pixel's alpha. The path is the camera's
+/// while it has only crossed surfaces straight through (Transparent BSDF: a delta transmission
+/// that keeps the direction). Along it, as in Cycles: surfaces invisible to the camera are
+/// passed, holdouts take their share of the pixel (alpha 0, nothing shown), and with a
+/// transparent background leaving the scene shows no world and leaves that share transparent.
+/// Every other ray sees the scene as it is.
+pub(crate) struct CameraPath {
+    /// Still the camera's ray.
+    pub camera: bool,
+    transparent_background: bool,
+    check_hits: bool,
+    /// Expected share of the pixel taken by holdouts so far.
+    holdout: f32,
+    /// Surfaces passed because the camera does not see them (bounded by MAX_PASSED_SURFACES).
+    passed: u32,
+    /// Distance the ray travelled to surfaces it passed since `take_passed_distance`.
+    passed_distance: f32,
 }
 
-impl Transparency {
-    pub fn new(scene: &Scene) -> Transparency {
-        Transparency { straight: scene.transparent_background }
+/// Most invisible surfaces one camera ray passes (a guard, far above any real scene's count).
+const MAX_PASSED_SURFACES: u32 = 1024;
+
+impl CameraPath {
+    pub fn new(scene: &Scene) -> CameraPath {
+        CameraPath { camera: true, transparent_background: scene.transparent_background, check_hits: scene.has_camera_response, holdout: 0.0, passed: 0, passed_distance: 0.0 }
+    }
+
+    /// The first hit along `ray` that this path sees: while it is the camera's ray, surfaces
+    /// invisible to the camera are passed (`ray` then starts past them, within the same clip
+    /// range; each pass is counted in `rays`).
+    pub fn intersect(&mut self, scene: &Scene, ray: &mut Ray, rays: &mut u64) -> Option<(Hit, SurfacePoint)> {
+        loop {
+            let hit = scene.intersect(ray);
+            match hit {
+                Some((h, sp)) if self.camera && self.check_hits && !scene.material(&sp).camera.visible && self.passed < MAX_PASSED_SURFACES => {
+                    self.passed += 1;
+                    self.passed_distance += h.t * ray.dir.length();
+                    *rays += 1;
+                    let origin = offset_origin(sp.p, sp.ng, sp.offset, ray.dir);
+                    *ray = Ray { origin, dir: ray.dir, tmin: 0.0, tmax: ray.tmax - h.t };
+                }
+                other => return other,
+            }
+        }
+    }
+
+    /// The distance travelled through passed surfaces since the last call (ray differentials
+    /// spread over the whole way from the camera).
+    pub fn take_passed_distance(&mut self) -> f32 {
+        std::mem::take(&mut self.passed_distance)
+    }
+
+    /// The camera's ray met a surface of `material` with throughput `beta`: a holdout takes its
+    /// share of the pixel. True when the surface is all holdout and the path ends there.
+    pub fn holdout(&mut self, material: &crate::material::Material, beta: Vec3) -> bool {
+        if !self.camera || material.camera.holdout <= 0.0 {
+            return false;
+        }
+        self.holdout += mean(beta) * material.camera.holdout;
+        material.camera.holdout >= 1.0
     }
 
     /// After a scattering event from direction `dir` to `wi` sampled as `bs`.
     pub fn scattered(&mut self, bs: &crate::material::BsdfSample, dir: Vec3, wi: Vec3) {
-        self.straight &= bs.delta && bs.kind == crate::material::LayerKind::Transmit && wi.dot(dir.normalize()) > 1.0 - 1e-6;
+        self.camera &= bs.delta && bs.kind == crate::material::LayerKind::Transmit && wi.dot(dir.normalize()) > 1.0 - 1e-6;
     }
 
-    /// The transparency an escaped straight path with throughput `beta` estimates: its mean.
-    pub fn escaped(&self, beta: Vec3) -> f32 {
-        (beta.x + beta.y + beta.z) / 3.0
+    /// Whether leaving the scene now hides the world: the camera's ray with a transparent background.
+    pub fn hides_world(&self) -> bool {
+        self.camera && self.transparent_background
     }
+
+    /// The pixel's alpha from this path, leaving the scene with throughput `beta` (`escaped`)
+    /// or ending on a surface: 1 less the holdouts' share and the share that went out
+    /// through a transparent background.
+    pub fn alpha(&self, escaped: Option<Vec3>) -> f32 {
+        let transparency = match escaped {
+            Some(beta) if self.hides_world() => mean(beta),
+            _ => 0.0,
+        };
+        1.0 - self.holdout - transparency
+    }
+}
+
+fn mean(v: Vec3) -> f32 {
+    (v.x + v.y + v.z) / 3.0
 }

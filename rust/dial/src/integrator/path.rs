@@ -5,7 +5,7 @@
 //! Settings: `max_bounces` (default 12, as Cycles' Total bounces: scattering events after the
 //! camera hit). Blender's point, spot and area lights are invisible to camera rays and seen
 //! by every later ray, as in Cycles.
-use super::{PassContext, Transparency};
+use super::{CameraPath, PassContext};
 use crate::accel::Ray;
 use crate::camera::ViewPlane;
 use crate::material::{LayerKind, Material};
@@ -20,8 +20,8 @@ use rayon::prelude::*;
 /// Depth from which Russian roulette may end a path.
 const RR_START: u32 = 3;
 
-/// Renders one pass into `out`, and each pixel's coverage into `alpha` when the scene's
-/// background is transparent (`alpha` then has a value per pixel).
+/// Renders one pass into `out`, and each pixel's alpha into `alpha` when the image has one
+/// (`Scene::has_alpha`: a transparent background or a holdout).
 pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut [Vec3], alpha: Option<&mut [f32]>) -> u64 {
     let vp = scene.camera.view_plane(ctx.width, ctx.height);
     let width = ctx.width as usize;
@@ -30,10 +30,10 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut [Vec3], alpha: Op
         for (x, px) in row.iter_mut().enumerate() {
             let index = (y * width + x) as u64;
             let mut sampler = Sampler::new(ctx.seed, ctx.pass, Purpose::Pixel, index);
-            let (l, transparency) = pixel(scene, ctx, &vp, x as u32, y as u32, &mut sampler, &mut rays);
+            let (l, alpha) = pixel(scene, ctx, &vp, x as u32, y as u32, &mut sampler, &mut rays);
             *px = l;
             if let Some(a) = alpha_row.as_deref_mut() {
-                a[x] = 1.0 - transparency;
+                a[x] = alpha;
             }
         }
         rays
@@ -62,19 +62,18 @@ struct Previous {
     delta: bool,
 }
 
-/// Radiance arriving along the camera ray `ray`, and the transparency it found: with a
-/// transparent background, the throughput of a ray that left the scene having only crossed
-/// surfaces straight through (`Transparency`), whose world is then not seen; else 0.
+/// Radiance arriving along the camera ray `ray`, and the pixel's alpha from this path
+/// (`CameraPath`: holdouts, camera visibility, a transparent background).
 fn li_camera(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: &mut u64) -> (Vec3, f32) {
     let emitters = &scene.emitters;
     let mut radiance = Vec3::ZERO;
     let mut beta = Vec3::ONE;
-    let mut see_through = Transparency::new(scene);
+    let mut camera = CameraPath::new(scene);
     let mut spectrum = PathSpectrum::default();
     let mut prev: Option<Previous> = None;
     for depth in 0..=max_bounces + 1 {
         *rays += 1;
-        let hit = scene.intersect(&ray);
+        let hit = camera.intersect(scene, &mut ray, rays);
         let t_surface = hit.map_or(ray.tmax, |h| h.0.t);
         // Emission reached by BSDF sampling, weighted against next-event estimation's pdf.
         let mis = |pdf_light: f32| match &prev {
@@ -87,8 +86,8 @@ fn li_camera(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, ray
             }
         }
         let Some((_, sp)) = hit else {
-            if see_through.straight {
-                return (radiance, see_through.escaped(beta));
+            if camera.hides_world() {
+                return (radiance, camera.alpha(Some(beta)));
             }
             let dir = ray.dir.normalize();
             for (le, pdf) in emitters.escaped(dir, prev.is_some()) {
@@ -96,6 +95,9 @@ fn li_camera(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, ray
             }
             break;
         };
+        if camera.holdout(scene.material(&sp), beta) {
+            return (radiance, camera.alpha(None));
+        }
         let material = spectral::resolve(scene.material(&sp), &mut spectrum, &mut beta, s.next_f32());
         if material.is_emissive() {
             let w = match (&prev, emitters.triangle_light(sp.prim)) {
@@ -122,7 +124,7 @@ fn li_camera(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, ray
         if transmits != (bs.kind == LayerKind::Transmit) || !same_side(wi_world, sp.ng, sp.ns) {
             break; // the shading normal sent the sample through the geometric surface
         }
-        see_through.scattered(&bs, ray.dir, wi_world);
+        camera.scattered(&bs, ray.dir, wi_world);
         beta *= bs.weight;
         prev = Some(Previous { p: sp.p, pdf: bs.pdf, delta: bs.delta });
         if depth >= RR_START && !roulette(&mut beta, s.next_f32()) {
@@ -130,7 +132,7 @@ fn li_camera(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, ray
         }
         ray = scene.spawn_ray(&sp, wi_world);
     }
-    (radiance, 0.0)
+    (radiance, camera.alpha(None))
 }
 
 /// Whether `w` is on the same side of the geometric and the shading normal.

@@ -95,6 +95,26 @@ pub struct Material {
     /// Layers with κ above this are specular in the paper's partition (Scene::build sets
     /// every material's to the scene's setting; the paper's is 0.2).
     pub specular_threshold: f32,
+    /// How camera rays see the material (Blender's holdout and camera visibility).
+    pub camera: CameraResponse,
+}
+
+/// What a camera ray (or a ray that has only crossed straight-through surfaces since the
+/// camera) makes of a surface; every other ray sees the material as it is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraResponse {
+    /// The share of the surface that is a holdout (Holdout shader, object or collection): it
+    /// shows nothing and makes that share of the pixel transparent (alpha), in [0, 1].
+    pub holdout: f32,
+    /// False: camera rays pass through the surface as if it were not there (Blender's Ray
+    /// Visibility > Camera); it still reflects, casts shadows and emits for every other ray.
+    pub visible: bool,
+}
+
+impl Default for CameraResponse {
+    fn default() -> CameraResponse {
+        CameraResponse { holdout: 0.0, visible: true }
+    }
 }
 
 /// Which layers a query sees: the paper's integrator handles diffuse layers
@@ -218,6 +238,7 @@ impl Material {
             emission: Vec3::ZERO,
             dispersion: 0.0,
             specular_threshold: SPECULAR_THRESHOLD,
+            camera: CameraResponse::default(),
         }
     }
 

@@ -44,6 +44,7 @@ fn material(name: &str, components: Vec<(f32, Vec<Layer>)>) -> Material {
         emission: Vec3::ZERO,
         dispersion: 0.0,
         specular_threshold: SPECULAR_THRESHOLD,
+        camera: Default::default(),
     }
 }
 
