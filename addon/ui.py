@@ -120,6 +120,28 @@ class RENDER_PT_dial_film(DialPanel, Panel):
         layout.prop(context.scene.render, "film_transparent", text="Transparent")
 
 
+class DIAL_OBJECT_PT_ray_visibility(DialPanel, Panel):
+    """Object > Visibility > Ray Visibility: the camera's, which Dial reads (Blender's Visibility
+    panel draws ray visibility only for EEVEE and Cycles)."""
+
+    bl_label = "Ray Visibility"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "object"
+    bl_parent_id = "OBJECT_PT_visibility"
+
+    GEOMETRY_TYPES = {'MESH', 'CURVE', 'SURFACE', 'META', 'FONT'}
+
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and context.object is not None and context.object.type in cls.GEOMETRY_TYPES
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.prop(context.object, "visible_camera", text="Camera", toggle=False)
+
+
 class VIEWLAYER_PT_dial_passes(DialPanel, Panel):
     bl_label = "Passes"
     bl_space_type = 'PROPERTIES'
@@ -294,6 +316,7 @@ classes = (
     RENDER_PT_dial_light_paths,
     RENDER_PT_dial_light_transport,
     RENDER_PT_dial_film,
+    DIAL_OBJECT_PT_ray_visibility,
     VIEWLAYER_PT_dial_passes,
     DIAL_LIGHT_PT_light,
     DIAL_LIGHT_PT_beam_shape,

@@ -280,7 +280,8 @@ def test_panels_of_settings_dial_does_not_read_are_hidden(dial_addon):
     shown = {panel.__name__ for panel in ui.compatible_builtin_panels()}
     assert not {"OBJECT_PT_shading", "MATERIAL_PT_freestyle_line"} & shown  # linking, Freestyle
     assert {"DATA_PT_camera_stereoscopy", "OBJECT_PT_visibility", "DATA_PT_camera_dof"} <= shown
-    assert "RENDER_PT_dial_film" in dir(bpy.types)
+    assert "RENDER_PT_dial_film" in dir(bpy.types)  # Film > Transparent
+    assert bpy.types.DIAL_OBJECT_PT_ray_visibility.bl_parent_id == "OBJECT_PT_visibility"  # camera visibility
 
 
 def test_motion_blur_is_named(dial_addon):
