@@ -265,15 +265,6 @@ def test_stereo_renders_both_views(dial_addon):
     assert views == ["left", "right"]
 
 
-def test_freestyle_is_named(dial_addon):
-    scene = startup()
-    scene.render.use_freestyle = True
-    outcome = render(scene)
-    note = warned(outcome, "Freestyle")
-    record("freestyle", f"warns: {note}")
-    assert note
-
-
 def test_panels_of_settings_dial_does_not_read_are_hidden(dial_addon):
     from dial import ui
 
@@ -284,12 +275,13 @@ def test_panels_of_settings_dial_does_not_read_are_hidden(dial_addon):
     assert bpy.types.DIAL_OBJECT_PT_ray_visibility.bl_parent_id == "OBJECT_PT_visibility"  # camera visibility
 
 
-def test_motion_blur_is_named(dial_addon):
+@pytest.mark.parametrize("setting, words", [("use_motion_blur", "Motion blur"), ("use_freestyle", "Freestyle")])
+def test_unmodelled_render_settings_are_named(dial_addon, setting, words):
     scene = startup()
-    scene.render.use_motion_blur = True
+    setattr(scene.render, setting, True)
     outcome = render(scene)
-    note = warned(outcome, "Motion blur")
-    record("motion blur", f"warns: {note}")
+    note = warned(outcome, words)
+    record(f"render {setting}", f"warns: {note}")
     assert note
 
 
