@@ -579,12 +579,13 @@ def render_final(engine, depsgraph):
         error_message = failed(error)
     outcomes = []
     for view in views:
+        stopped = prepared is None or any(o.cancelled for o in outcomes)  # Esc: the views left stay black
         outcome = RenderOutcome(image=np.zeros((frame.height, frame.width, 3), dtype=np.float32), warnings=warnings,
-                                error=error_message, cancelled=prepared is None and not error_message,
+                                error=error_message, cancelled=stopped and not error_message,
                                 view_layer=layer_name, view=view)
         result = engine.begin_result(0, 0, frame.full_width, frame.full_height, layer=layer_name, view=view)
         try:
-            if prepared is not None and not error_message and not (outcomes and outcomes[-1].cancelled):
+            if not stopped and not error_message:
                 outcome = _render_final_view(engine, depsgraph, prepared, frame, settings, view, result)
                 outcome.warnings = warnings
         except Exception as error:

@@ -167,6 +167,7 @@ class FakeRenderEngine:
         self.updates = 0
         self.ended = False
         self.results = []
+        self.views = []
 
     def begin_result(self, x, y, width, height, layer=None, view=""):
         result = types.SimpleNamespace(resolution_x=width, resolution_y=height, layer=layer)
@@ -178,6 +179,15 @@ class FakeRenderEngine:
 
     def update_result(self, result):
         self.updates += 1
+
+    def active_view_set(self, view):
+        self.views.append(view)
+
+    def camera_model_matrix(self, camera, use_spherical_stereo=False):
+        return camera.matrix_world  # both eyes at the camera: enough to drive the view loop
+
+    def camera_shift_x(self, camera, use_spherical_stereo=False):
+        return camera.data.shift_x
 
     def end_result(self, result):
         self.ended = True

@@ -343,3 +343,18 @@ def test_the_cli_writes_each_stereo_view_as_blender_names_it(dial_addon, tmp_pat
             assert path.exists() and f"Dial: wrote {path}" in run.stdout, run.stdout
     left, right = np.load(tmp_path / "eyes_L.npy"), np.load(tmp_path / "eyes_R.npy")
     assert left.shape == right.shape == (SIZE[1], SIZE[0], 3) and not np.array_equal(left, right)
+
+
+def test_esc_during_the_left_eye_leaves_the_right_one_black_and_says_cancelled(dial_addon):
+    from dial import engine
+
+    scene = startup(passes=100_000)  # far more than 0.5 s: Esc ends it
+    scene.render.use_multiview, scene.render.views_format = True, 'STEREO_3D'
+    fake = helpers.FakeRenderEngine(stop_after=0.5)
+    engine.outcomes_by_view.clear()
+    engine.render_final(fake, bpy.context.evaluated_depsgraph_get())
+    left, right = (engine.outcomes_by_view[("ViewLayer", eye)] for eye in ("left", "right"))
+    assert left.cancelled and left.passes >= 1 and not left.error
+    assert right.cancelled and right.passes == 0 and not right.image.any()
+    assert fake.views == ["left"], "the right eye was not started"
+    assert len(fake.results) == 2 and fake.ended  # each view's result was written and ended
