@@ -62,20 +62,53 @@ def test_path_agrees_with_cycles_on_block_means(name, size, dial_passes, cycles_
     assert_agrees_with_cycles(name, open_scene(name, size), size, dial_passes, cycles_samples)
 
 
-@pytest.mark.parametrize("shape", ['SQUARE', 'DISK'])
-def test_a_stretched_square_or_disk_area_light_agrees_with_cycles(shape):
-    """Blender's default area light shapes on an unevenly scaled object: a rectangle or an
-    ellipse in both renderers (issue 13: Dial once refused them)."""
+def diffuse_startup_scene(size):
+    """Blender's startup cube, its material made Lambertian (physics both renderers share)."""
     bpy.ops.wm.read_homefile(use_factory_startup=True)
     if not dial.is_registered():
         dial.register()
     scene = bpy.context.scene
-    scene.render.resolution_x = scene.render.resolution_y = 64
+    scene.render.resolution_x = scene.render.resolution_y = size
     scene.render.resolution_percentage = 100
-    scene.world = None  # the area light alone: its shape matters most
-    tree = bpy.data.materials["Material"].node_tree  # Lambertian: physics both renderers share
+    tree = bpy.data.materials["Material"].node_tree
     diffuse = tree.nodes.new('ShaderNodeBsdfDiffuse')
     tree.links.new(diffuse.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
+    return scene
+
+
+def test_the_right_eye_of_a_stereo_render_agrees_with_cycles(tmp_path):
+    """Each eye has its own camera (Blender's per-view matrix and shift): the right eye of the
+    default cube, 0.3 m from the left, against Cycles' right eye."""
+    import helpers
+
+    size = 64
+    scene = diffuse_startup_scene(size)
+    scene.render.use_multiview, scene.render.views_format = True, 'STEREO_3D'
+    bpy.data.cameras["Camera"].stereo.interocular_distance = 0.3
+    dial_runs = []
+    for seed in (11, 12):
+        helpers.render_outcome(scene, passes=256, seed=seed, integrator="path", max_bounces=BOUNCES)
+        dial_runs.append(engine.outcomes_by_view[("ViewLayer", "right")].image)
+    cycles_runs = []
+    for seed in (11, 12):
+        cycles_reference.configure_cycles(scene, 256, seed, BOUNCES)
+        settings = scene.render.image_settings
+        settings.file_format, settings.color_depth, settings.color_mode = "OPEN_EXR", "32", "RGB"
+        scene.render.filepath = str(tmp_path / f"cycles{seed}.exr")
+        bpy.ops.render.render(write_still=True)
+        cycles_runs.append(helpers.load_image_top_first(str(tmp_path / f"cycles{seed}_R.exr"))[0][..., :3])
+    assert_runs_agree("startup cube, right eye", dial_runs, cycles_runs, size)
+    # The eyes differ by more than the noise: the test sees which eye it compares.
+    left = engine.outcomes_by_view[("ViewLayer", "left")].image
+    assert np.abs(cycles_reference.block_means(left, BLOCK) - cycles_reference.block_means(dial_runs[1], BLOCK)).max() > 0.05
+
+
+@pytest.mark.parametrize("shape", ['SQUARE', 'DISK'])
+def test_a_stretched_square_or_disk_area_light_agrees_with_cycles(shape):
+    """Blender's default area light shapes on an unevenly scaled object: a rectangle or an
+    ellipse in both renderers (issue 13: Dial once refused them)."""
+    scene = diffuse_startup_scene(64)
+    scene.world = None  # the area light alone: its shape matters most
     light = bpy.data.lights["Light"]
     light.type = 'AREA'
     light = bpy.data.lights["Light"]
@@ -90,6 +123,10 @@ def test_a_stretched_square_or_disk_area_light_agrees_with_cycles(shape):
 def assert_agrees_with_cycles(name, scene, size, dial_passes, cycles_samples):
     dial_runs = [render_dial(dial_passes, seed, size) for seed in (11, 12)]
     cycles_runs = [cycles_reference.render_cycles(scene, cycles_samples, seed, BOUNCES) for seed in (11, 12)]
+    assert_runs_agree(name, dial_runs, cycles_runs, size)
+
+
+def assert_runs_agree(name, dial_runs, cycles_runs, size):
     for image in dial_runs + cycles_runs:
         assert image.shape == (size, size, 3) and np.isfinite(image).all()
     z, dial_means, cycles_means = cycles_reference.block_z_scores(dial_runs, cycles_runs, BLOCK)
