@@ -182,7 +182,8 @@ fn material(u: &mut Unstructured, i: usize) -> Result<Material> {
         dispersion,
         // Scene::build overwrites it with the scene's threshold.
         specular_threshold: any_f32(u)?,
-        camera: dial::material::CameraResponse { holdout: any_f32(u)?, visible: u.arbitrary()? },
+        // Drawn last, from the bytes left (`camera_settings`), so that saved inputs decode as before.
+        camera: dial::material::CameraResponse::default(),
     })
 }
 
@@ -300,7 +301,7 @@ pub fn decode(data: &[u8]) -> Result<Case> {
         _ => dial::material::SPECULAR_THRESHOLD,
     };
     let camera = camera(u)?;
-    let scene = SceneDesc { positions, triangles, normals, material_ids, materials, lights, world, camera, specular_threshold, transparent_background: false };
+    let mut scene = SceneDesc { positions, triangles, normals, material_ids, materials, lights, world, camera, specular_threshold, transparent_background: false };
 
     let defaults = DialSettings::default();
     let dial = DialSettings {
@@ -315,16 +316,40 @@ pub fn decode(data: &[u8]) -> Result<Case> {
         indirect_caustic_depth: u.int_in_range(0..=3)?,
         shadow_roulette: if u.ratio(1u8, 4)? { unit_f32(u)? } else { defaults.shadow_roulette },
     };
-    Ok(Case {
-        scene,
-        width: u.int_in_range(1..=6)?,
-        height: u.int_in_range(1..=6)?,
-        seed: u.arbitrary()?,
-        pass: u.int_in_range(0..=3)?,
-        max_bounces: *u.choose(&[0, 1, 2, 4, 12])?,
-        dial,
-        technique_passes: u.arbitrary()?,
-    })
+    let (width, height) = (u.int_in_range(1..=6)?, u.int_in_range(1..=6)?);
+    let (seed, pass, max_bounces) = (u.arbitrary()?, u.int_in_range(0..=3)?, *u.choose(&[0, 1, 2, 4, 12])?);
+    let technique_passes = u.arbitrary()?;
+    camera_settings(u, &mut scene, width, height)?;
+    Ok(Case { scene, width, height, seed, pass, max_bounces, dial, technique_passes })
+}
+
+/// What camera rays see (holdouts, camera visibility, a transparent background) and a render
+/// border, from the bytes left after everything else: none left, none of them (the inputs saved
+/// before these settings existed decode to the scenes they were saved for).
+fn camera_settings(u: &mut Unstructured, scene: &mut SceneDesc, width: u32, height: u32) -> Result<()> {
+    if u.is_empty() {
+        return Ok(());
+    }
+    scene.transparent_background = u.arbitrary()?;
+    for m in &mut scene.materials {
+        let holdout = match u.int_in_range(0u8..=7)? {
+            0 => 1.0,
+            1 => 0.5,
+            2 if wild(u)? => any_f32_wild(u)?,
+            _ => 0.0,
+        };
+        m.camera = dial::material::CameraResponse { holdout, visible: !u.ratio(1u8, 4)? };
+    }
+    if u.ratio(1u8, 3)? {
+        let (x, y) = (u.int_in_range(0..=4)?, u.int_in_range(0..=4)?);
+        let (full_width, full_height) = if wild(u)? {
+            (u.int_in_range(0..=width)?, u.int_in_range(0..=height)?) // too small for the window: refused
+        } else {
+            (x + width + u.int_in_range(0..=4)?, y + height + u.int_in_range(0..=4)?)
+        };
+        scene.camera.border = Some(dial::camera::Border { full_width, full_height, x, y });
+    }
+    Ok(())
 }
 
 /// One worker thread for every pass: deterministic, and no thread-pool start per input.
@@ -439,9 +464,13 @@ pub fn check(case: Case) -> Outcome {
             dial: case.dial,
         };
         let pixels = (case.width * case.height) as usize;
-        let mut out = PassOutput::new(pixels, case.technique_passes);
+        let mut out = PassOutput::new(pixels, case.technique_passes).with_alpha(scene.has_alpha);
         pool().install(|| render_pass(kind, &scene, &ctx, &mut out));
         outcome.passes += 1;
+        if let Some(alpha) = &out.alpha {
+            // A pass's alpha may leave [0, 1] (the film clamps the average) but never be NaN.
+            assert!(alpha.iter().all(|a| a.is_finite()), "{kind:?}: a non-finite alpha");
+        }
         assert_eq!(out.combined.len(), pixels);
         for (i, v) in out.combined.iter().enumerate() {
             assert!(v.is_finite() && v.min_element() >= 0.0, "{kind:?}: pixel {i} = {v} (not finite or negative)");
