@@ -358,3 +358,26 @@ def test_esc_during_the_left_eye_leaves_the_right_one_black_and_says_cancelled(d
     assert right.cancelled and right.passes == 0 and not right.image.any()
     assert fake.views == ["left"], "the right eye was not started"
     assert len(fake.results) == 2 and fake.ended  # each view's result was written and ended
+
+
+@pytest.mark.parametrize("crop", [False, True])
+def test_the_cli_writes_a_border_render_where_blender_puts_it(dial_addon, tmp_path, crop):
+    import subprocess
+    import sys
+
+    scene = startup()
+    scene.render.resolution_x, scene.render.resolution_y = 101, 77
+    scene.render.use_border, scene.render.use_crop_to_border = True, crop
+    scene.render.border_min_x, scene.render.border_max_x = 0.333, 0.777
+    scene.render.border_min_y, scene.render.border_max_y = 0.15, 0.61
+    blend, out = tmp_path / "border.blend", tmp_path / "border.exr"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    run = subprocess.run([sys.executable, "-m", "dial", "render", str(blend), "--output", str(out), "--passes", "2",
+                          "--integrator", "path"], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stdout + run.stderr
+    image = helpers.load_image_top_first(str(out))[0]
+    lit = np.argwhere(image[..., :3].sum(axis=2) > 0)
+    # The border's 45 x 35 pixels: the whole image when cropped, else at x 33, 31 rows from the top.
+    x0, y0 = (0, 0) if crop else (33, 31)
+    assert image.shape[:2] == ((35, 45) if crop else (77, 101))
+    assert (lit.min(axis=0) == (y0, x0)).all() and (lit.max(axis=0) == (y0 + 34, x0 + 44)).all()
