@@ -30,8 +30,17 @@ MAX_RESOLUTION = 65536
 MAX_VPL_PATHS = 1 << 20  # the core's limits (DialSettings::validate), also the properties' max
 MAX_PHOTONS = 1 << 28
 # Attributes of scene.dial set from the light transport options (argparse dest = attribute).
-TRANSPORT_OPTIONS = ("vpl_paths", "photons", "clamp_distance", "bias_compensation", "culling", "projection_maps",
-                     "indirect_caustic_depth", "specular_threshold", "technique_passes")
+TRANSPORT_OPTIONS = (
+    "vpl_paths",
+    "photons",
+    "clamp_distance",
+    "bias_compensation",
+    "culling",
+    "projection_maps",
+    "indirect_caustic_depth",
+    "specular_threshold",
+    "technique_passes",
+)
 
 
 class UsageError(Exception):
@@ -71,12 +80,18 @@ def build_parser():
         help="render Blender's factory startup scene (cube, light, camera) instead of a file",
     )
     render.add_argument(
-        "-o", "--output", required=True, metavar="OUT", help="output image: .exr (linear float), .png (view transform), .npy (linear float32 HxWx3)"
+        "-o",
+        "--output",
+        required=True,
+        metavar="OUT",
+        help="output image: .exr (linear float), .png (view transform), .npy (linear float32 HxWx3)",
     )
     render.add_argument("--passes", type=int, metavar="N", help="number of passes (0 = no pass limit)")
     render.add_argument("--time-limit", type=float, metavar="S", help="time limit in seconds (0 = none)")
     render.add_argument(
-        "--noise-target", type=float, metavar="E",
+        "--noise-target",
+        type=float,
+        metavar="E",
         help="stop once the estimated noise (squared error relative to the image's mean square) is below E",
     )
     render.add_argument(
@@ -101,16 +116,25 @@ def build_parser():
     transport.add_argument(
         "--bias-compensation", action=argparse.BooleanOptionalAction, help="compensate the clamp (paper: off)"
     )
-    transport.add_argument("--culling", action=argparse.BooleanOptionalAction, help="stochastic VPL culling (paper: on)")
     transport.add_argument(
-        "--projection-maps", action=argparse.BooleanOptionalAction, help="aim caustic photons at specular surfaces (paper: on)"
+        "--culling", action=argparse.BooleanOptionalAction, help="stochastic VPL culling (paper: on)"
     )
     transport.add_argument(
-        "--indirect-caustics", dest="indirect_caustic_depth", type=int, metavar="DEPTH",
+        "--projection-maps",
+        action=argparse.BooleanOptionalAction,
+        help="aim caustic photons at specular surfaces (paper: on)",
+    )
+    transport.add_argument(
+        "--indirect-caustics",
+        dest="indirect_caustic_depth",
+        type=int,
+        metavar="DEPTH",
         help="caustic photons also from VPLs of light depth up to DEPTH (paper: 0 = off)",
     )
     transport.add_argument(
-        "--specular-threshold", type=float, metavar="K",
+        "--specular-threshold",
+        type=float,
+        metavar="K",
         help="glossiness κ above which a layer is specular (paper: 0.2)",
     )
     transport.add_argument(
@@ -194,7 +218,7 @@ def load_scene(args):
 
 
 def apply_overrides(scene, args, resolution):
-    scene.render.engine = 'DIAL'
+    scene.render.engine = "DIAL"
     dial = scene.dial
     if args.passes is not None:
         dial.passes = args.passes
@@ -212,9 +236,9 @@ def apply_overrides(scene, args, resolution):
             setattr(dial, name, value)
     if args.threads is not None:
         if args.threads == 0:
-            scene.render.threads_mode = 'AUTO'
+            scene.render.threads_mode = "AUTO"
         else:
-            scene.render.threads_mode = 'FIXED'
+            scene.render.threads_mode = "FIXED"
             scene.render.threads = args.threads
     if resolution is not None:
         scene.render.resolution_x, scene.render.resolution_y = resolution
@@ -228,22 +252,22 @@ def configure_image_output(scene, output, extension, multilayer=False):
     settings = scene.render.image_settings
     if multilayer:
         if hasattr(settings, "media_type"):  # Blender 5.0 lists OPEN_EXR_MULTILAYER under this type
-            settings.media_type = 'MULTI_LAYER_IMAGE'
-        settings.file_format = 'OPEN_EXR_MULTILAYER'
-        settings.color_depth = '32'
-        settings.exr_codec = 'ZIP'
+            settings.media_type = "MULTI_LAYER_IMAGE"
+        settings.file_format = "OPEN_EXR_MULTILAYER"
+        settings.color_depth = "32"
+        settings.exr_codec = "ZIP"
         scene.render.filepath = output
         scene.render.use_file_extension = True
         return
     if hasattr(settings, "media_type"):
-        settings.media_type = 'IMAGE'
+        settings.media_type = "IMAGE"
     settings.file_format = OUTPUT_FORMATS[extension]
-    settings.color_mode = 'RGB'
+    settings.color_mode = "RGB"
     if extension == ".exr":
-        settings.color_depth = '32'
-        settings.exr_codec = 'ZIP'
+        settings.color_depth = "32"
+        settings.exr_codec = "ZIP"
     else:
-        settings.color_depth = '8'
+        settings.color_depth = "8"
     scene.render.filepath = output
     scene.render.use_file_extension = True
 
@@ -307,7 +331,9 @@ def render(args):
     if outcome is None:
         print("dial: error: the render did not run (is a view layer enabled for rendering?)", file=sys.stderr)
         return 1
-    failed = [o for o in list(engine.outcomes_by_view_layer.values()) + list(engine.outcomes_by_view.values()) if o.error]
+    failed = [
+        o for o in list(engine.outcomes_by_view_layer.values()) + list(engine.outcomes_by_view.values()) if o.error
+    ]
     failed = list({id(o): o for o in failed}.values())
     if failed:
         for failure in failed:
@@ -320,7 +346,9 @@ def render(args):
     if extension == ".npy":
         chosen = _npy_outcome(bpy, scene, engine)
         if len(engine.outcomes_by_view_layer) > 1:
-            print(f"Dial: {len(engine.outcomes_by_view_layer)} view layers rendered; the .npy holds '{chosen.view_layer}'")
+            print(
+                f"Dial: {len(engine.outcomes_by_view_layer)} view layers rendered; the .npy holds '{chosen.view_layer}'"
+            )
         eyes = [o for (layer, view), o in engine.outcomes_by_view.items() if layer == chosen.view_layer and view]
         if eyes:  # multiview: one file per view, named as Blender names them (OUT_L.npy, OUT_R.npy)
             for eye in eyes:

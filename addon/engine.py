@@ -48,7 +48,7 @@ class RenderSettings:
     @classmethod
     def from_scene(cls, scene):
         dial = scene.dial
-        threads = scene.render.threads if scene.render.threads_mode == 'FIXED' else 0
+        threads = scene.render.threads if scene.render.threads_mode == "FIXED" else 0
         return cls(
             integrator=dial.integrator,
             passes=int(dial.passes),
@@ -170,7 +170,7 @@ def render_views(scene):
     if not render.use_multiview:
         return [""]
     names = [view.name for view in render.views if view.use]
-    if render.views_format == 'STEREO_3D':
+    if render.views_format == "STEREO_3D":
         names = [name for name in names if name in ("left", "right")]
     return names or [""]
 
@@ -255,8 +255,9 @@ def _stat(stats, key, default=0):
     return default if value is None else value
 
 
-def run_session(core_scene, width, height, settings, on_progress=None, on_image=None, should_stop=None,
-                techniques=None):
+def run_session(
+    core_scene, width, height, settings, on_progress=None, on_image=None, should_stop=None, techniques=None
+):
     """Render passes until a halt condition or ``should_stop()``; returns (rgba, stats, cancelled).
 
     ``on_progress(stats)`` is called whenever the pass count rises; ``on_image(rgba, stats)``
@@ -334,8 +335,9 @@ def prepare_scene(depsgraph, settings, frame, should_stop=None, warn=None):
     return core_scene, data.camera, bool(core_scene.has_alpha)
 
 
-def render_view(core_scene, frame, settings, with_alpha, view_layer="", view="", on_progress=None, on_image=None,
-                should_stop=None):
+def render_view(
+    core_scene, frame, settings, with_alpha, view_layer="", view="", on_progress=None, on_image=None, should_stop=None
+):
     """Render one view of a built scene; returns its RenderOutcome (warnings left to the caller).
     ``with_alpha``: the outcome keeps the image's alpha (Film Transparent, holdouts)."""
     techniques = {}
@@ -388,11 +390,16 @@ def render_scene(
     settings = resolve_halt_condition(settings, can_be_stopped, warn)
     prepared = prepare_scene(depsgraph, settings, frame, should_stop, warn)
     if prepared is None:
-        return RenderOutcome(image=np.zeros((frame.height, frame.width, 3), dtype=np.float32), warnings=warnings,
-                             cancelled=True, view_layer=depsgraph.view_layer.name)
+        return RenderOutcome(
+            image=np.zeros((frame.height, frame.width, 3), dtype=np.float32),
+            warnings=warnings,
+            cancelled=True,
+            view_layer=depsgraph.view_layer.name,
+        )
     core_scene, _camera, with_alpha = prepared
-    outcome = render_view(core_scene, frame, settings, with_alpha, depsgraph.view_layer.name, "", on_progress,
-                          on_image, should_stop)
+    outcome = render_view(
+        core_scene, frame, settings, with_alpha, depsgraph.view_layer.name, "", on_progress, on_image, should_stop
+    )
     outcome.warnings = warnings
     return outcome
 
@@ -530,10 +537,10 @@ def register_render_passes(engine, scene, view_layer):
 
     Combined must be registered too, or the compositor's Render Layers node loses its Image.
     """
-    engine.register_pass(scene, view_layer, "Combined", 4, "RGBA", 'COLOR')
+    engine.register_pass(scene, view_layer, "Combined", 4, "RGBA", "COLOR")
     if scene is not None and getattr(scene, "dial", None) is not None and uses_technique_passes(scene):
         for _name, pass_name, _what in TECHNIQUE_PASSES:
-            engine.register_pass(scene, view_layer, pass_name, 3, "RGB", 'COLOR')
+            engine.register_pass(scene, view_layer, pass_name, 3, "RGB", "COLOR")
 
 
 def render_final(engine, depsgraph):
@@ -558,7 +565,7 @@ def render_final(engine, depsgraph):
 
     def failed(error):
         message = _error_message(error)
-        engine.report({'ERROR'}, message)
+        engine.report({"ERROR"}, message)
         if not _is_user_facing(error):
             traceback.print_exc()  # a bug: the traceback goes to the console
         return message
@@ -580,9 +587,14 @@ def render_final(engine, depsgraph):
     outcomes = []
     for view in views:
         stopped = prepared is None or any(o.cancelled for o in outcomes)  # Esc: the views left stay black
-        outcome = RenderOutcome(image=np.zeros((frame.height, frame.width, 3), dtype=np.float32), warnings=warnings,
-                                error=error_message, cancelled=stopped and not error_message,
-                                view_layer=layer_name, view=view)
+        outcome = RenderOutcome(
+            image=np.zeros((frame.height, frame.width, 3), dtype=np.float32),
+            warnings=warnings,
+            error=error_message,
+            cancelled=stopped and not error_message,
+            view_layer=layer_name,
+            view=view,
+        )
         result = engine.begin_result(0, 0, frame.full_width, frame.full_height, layer=layer_name, view=view)
         try:
             if not stopped and not error_message:
@@ -628,8 +640,17 @@ def _render_final_view(engine, depsgraph, prepared, frame, settings, view, resul
         write_render_result(result, rgba_to_rgb(rgba), rgba_alpha(rgba) if with_alpha else None)
         engine.update_result(result)
 
-    outcome = render_view(core_scene, frame, settings, with_alpha, depsgraph.view_layer.name, view, on_progress,
-                          None if background else on_image, engine.test_break)
+    outcome = render_view(
+        core_scene,
+        frame,
+        settings,
+        with_alpha,
+        depsgraph.view_layer.name,
+        view,
+        on_progress,
+        None if background else on_image,
+        engine.test_break,
+    )
     if background:
         state = "cancelled" if outcome.cancelled else "done"
         which = f" view {view}" if view else ""
@@ -646,11 +667,11 @@ def _warning_reporter(engine):
         nonlocal count
         if message is None:
             if count > MAX_WARNING_REPORTS:
-                engine.report({'WARNING'}, f"... and {count - MAX_WARNING_REPORTS} more warnings")
+                engine.report({"WARNING"}, f"... and {count - MAX_WARNING_REPORTS} more warnings")
             return
         count += 1
         if count <= MAX_WARNING_REPORTS:
-            engine.report({'WARNING'}, message)  # Blender prints reports in background mode
+            engine.report({"WARNING"}, message)  # Blender prints reports in background mode
 
     return report
 

@@ -75,8 +75,8 @@ class DialSceneSettings(bpy.types.PropertyGroup):
         description="Stop after this many seconds; 0 means no time limit",
         default=0.0,
         min=0.0,
-        subtype='TIME_ABSOLUTE',
-        unit='TIME_ABSOLUTE',
+        subtype="TIME_ABSOLUTE",
+        unit="TIME_ABSOLUTE",
     )
     seed: IntProperty(
         name="Seed",

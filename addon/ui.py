@@ -5,24 +5,24 @@ from bpy.types import Panel
 
 from .properties import TECHNIQUE_PASSES
 
-ENGINE = 'DIAL'
+ENGINE = "DIAL"
 
 # Built-in panels that list 'BLENDER_RENDER' but that Dial replaces or cannot use.
 EXCLUDED_PANELS = {
-    'DATA_PT_light',  # only draws the type: DIAL_LIGHT_PT_light draws what Dial reads
-    'DATA_PT_spot',  # DIAL_LIGHT_PT_beam_shape
-    'NODE_DATA_PT_light',
-    'DATA_PT_preview',  # Dial renders no previews
-    'MATERIAL_PT_preview',
-    'OBJECT_PT_shading',  # holds only light and shadow linking, which Dial does not read (warned)
-    'MATERIAL_PT_freestyle_line',  # Dial draws no Freestyle lines (warned)
+    "DATA_PT_light",  # only draws the type: DIAL_LIGHT_PT_light draws what Dial reads
+    "DATA_PT_spot",  # DIAL_LIGHT_PT_beam_shape
+    "NODE_DATA_PT_light",
+    "DATA_PT_preview",  # Dial renders no previews
+    "MATERIAL_PT_preview",
+    "OBJECT_PT_shading",  # holds only light and shadow linking, which Dial does not read (warned)
+    "MATERIAL_PT_freestyle_line",  # Dial draws no Freestyle lines (warned)
 }
 
 # Built-in panels without 'BLENDER_RENDER' that Dial uses anyway (skipped if absent).
 EXTRA_PANELS = (
-    'DATA_PT_camera_dof',
-    'DATA_PT_camera_dof_aperture',
-    'EEVEE_MATERIAL_PT_context_material',  # the material slot list
+    "DATA_PT_camera_dof",
+    "DATA_PT_camera_dof_aperture",
+    "EEVEE_MATERIAL_PT_context_material",  # the material slot list
 )
 
 
@@ -36,8 +36,8 @@ class DialPanel:
 
 class RENDER_PT_dial_sampling(DialPanel, Panel):
     bl_label = "Sampling"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
     bl_context = "render"
 
     def draw(self, context):
@@ -56,11 +56,11 @@ class RENDER_PT_dial_sampling(DialPanel, Panel):
 
 class RENDER_PT_dial_light_paths(DialPanel, Panel):
     bl_label = "Light Paths"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
     bl_context = "render"
     bl_parent_id = "RENDER_PT_dial_sampling"
-    bl_options = {'DEFAULT_CLOSED'}
+    bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
         layout = self.layout
@@ -73,13 +73,13 @@ class RENDER_PT_dial_light_transport(DialPanel, Panel):
     """Settings of the dial integrator (the paper's progressive renderer)."""
 
     bl_label = "Light Transport"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
     bl_context = "render"
 
     @classmethod
     def poll(cls, context):
-        return super().poll(context) and context.scene.dial.integrator == 'dial'
+        return super().poll(context) and context.scene.dial.integrator == "dial"
 
     def draw(self, context):
         layout = self.layout
@@ -108,10 +108,10 @@ class RENDER_PT_dial_film(DialPanel, Panel):
     """Film > Transparent, as Cycles shows it: alpha from the camera rays' coverage."""
 
     bl_label = "Film"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
     bl_context = "render"
-    bl_options = {'DEFAULT_CLOSED'}
+    bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
         layout = self.layout
@@ -125,12 +125,12 @@ class DIAL_OBJECT_PT_ray_visibility(DialPanel, Panel):
     panel draws ray visibility only for EEVEE and Cycles)."""
 
     bl_label = "Ray Visibility"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
     bl_context = "object"
     bl_parent_id = "OBJECT_PT_visibility"
 
-    GEOMETRY_TYPES = {'MESH', 'CURVE', 'SURFACE', 'META', 'FONT'}
+    GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT"}
 
     @classmethod
     def poll(cls, context):
@@ -144,8 +144,8 @@ class DIAL_OBJECT_PT_ray_visibility(DialPanel, Panel):
 
 class VIEWLAYER_PT_dial_passes(DialPanel, Panel):
     bl_label = "Passes"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
     bl_context = "view_layer"
 
     def draw(self, context):
@@ -154,9 +154,9 @@ class VIEWLAYER_PT_dial_passes(DialPanel, Panel):
         layout.use_property_decorate = False
         dial = context.scene.dial
         col = layout.column(heading="Dial")
-        col.active = dial.integrator == 'dial'
+        col.active = dial.integrator == "dial"
         col.prop(dial, "technique_passes")
-        if dial.integrator != 'dial':
+        if dial.integrator != "dial":
             col.label(text="Only with the Dial integrator")
         elif dial.technique_passes:
             for _name, pass_name, _what in TECHNIQUE_PASSES:
@@ -165,8 +165,8 @@ class VIEWLAYER_PT_dial_passes(DialPanel, Panel):
 
 class DIAL_LIGHT_PT_light(DialPanel, Panel):
     bl_label = "Light"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
     bl_context = "data"
 
     @classmethod
@@ -201,15 +201,15 @@ class DIAL_LIGHT_PT_light(DialPanel, Panel):
 
         layout.separator()
         col = layout.column()
-        if light.type in {'POINT', 'SPOT'}:
+        if light.type in {"POINT", "SPOT"}:
             col.prop(light, "use_soft_falloff")
             col.prop(light, "shadow_soft_size", text="Radius")
-        elif light.type == 'SUN':
+        elif light.type == "SUN":
             col.prop(light, "angle")
-        elif light.type == 'AREA':
+        elif light.type == "AREA":
             col.prop(light, "shape")
             sub = col.column(align=True)
-            if light.shape in {'SQUARE', 'DISK'}:
+            if light.shape in {"SQUARE", "DISK"}:
                 sub.prop(light, "size")
             else:
                 sub.prop(light, "size", text="Size X")
@@ -218,21 +218,21 @@ class DIAL_LIGHT_PT_light(DialPanel, Panel):
 
 class DIAL_LIGHT_PT_beam_shape(DialPanel, Panel):
     bl_label = "Beam Shape"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
     bl_context = "data"
     bl_parent_id = "DIAL_LIGHT_PT_light"
 
     @classmethod
     def poll(cls, context):
-        return context.light is not None and context.light.type in {'SPOT', 'AREA'} and super().poll(context)
+        return context.light is not None and context.light.type in {"SPOT", "AREA"} and super().poll(context)
 
     def draw(self, context):
         layout = self.layout
         layout.use_property_split = True
         light = context.light
         col = layout.column()
-        if light.type == 'SPOT':
+        if light.type == "SPOT":
             col.prop(light, "spot_size", text="Angle")
             col.prop(light, "spot_blend", text="Blend", slider=True)
             col.prop(light, "show_cone")
@@ -245,7 +245,7 @@ def draw_node_surface(layout, id_data, input_name="Surface"):
     tree = id_data.node_tree
     if tree is None:
         return False
-    output = tree.get_output_node('CYCLES')
+    output = tree.get_output_node("CYCLES")
     if output is None:
         layout.label(text="No output node")
         return True
@@ -259,8 +259,8 @@ def draw_node_surface(layout, id_data, input_name="Surface"):
 
 class DIAL_MATERIAL_PT_surface(DialPanel, Panel):
     bl_label = "Surface"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
     bl_context = "material"
 
     @classmethod
@@ -271,17 +271,17 @@ class DIAL_MATERIAL_PT_surface(DialPanel, Panel):
         layout = self.layout
         material = context.material
         if not draw_node_surface(layout, material):
-            layout.prop(material, "use_nodes", icon='NODETREE')
+            layout.prop(material, "use_nodes", icon="NODETREE")
             layout.use_property_split = True
             layout.prop(material, "diffuse_color", text="Color")
 
 
 class DIAL_MATERIAL_PT_settings(DialPanel, Panel):
     bl_label = "Dial"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
     bl_context = "material"
-    bl_options = {'DEFAULT_CLOSED'}
+    bl_options = {"DEFAULT_CLOSED"}
 
     @classmethod
     def poll(cls, context):
@@ -295,8 +295,8 @@ class DIAL_MATERIAL_PT_settings(DialPanel, Panel):
 
 class DIAL_WORLD_PT_surface(DialPanel, Panel):
     bl_label = "Surface"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
     bl_context = "world"
 
     @classmethod
@@ -333,7 +333,7 @@ def compatible_builtin_panels():
         engines = getattr(panel, "COMPAT_ENGINES", None)
         if engines is None or panel.__name__ in EXCLUDED_PANELS:
             continue
-        if 'BLENDER_RENDER' in engines or panel.__name__ in EXTRA_PANELS:
+        if "BLENDER_RENDER" in engines or panel.__name__ in EXTRA_PANELS:
             panels.append(panel)
     return panels
 

@@ -6,6 +6,7 @@ constant however long a render runs).
 
 Prints one Markdown table row per scene; bench/RESULTS.md keeps the figures with the command.
 """
+
 import argparse
 import pathlib
 import resource
@@ -31,11 +32,14 @@ def main():
     args = parser.parse_args()
 
     import dial
+
     if not dial.is_registered():
         dial.register()
     from dial import engine
 
-    print(f"| scene | {args.size}² px | passes | s/pass | Mrays/s | peak RSS after {args.passes} / {4 * args.passes} passes (MiB) | time shares (the paper's Figure 11) | VPLs kept / stored per pass | photons traced / emitted |")
+    print(
+        f"| scene | {args.size}² px | passes | s/pass | Mrays/s | peak RSS after {args.passes} / {4 * args.passes} passes (MiB) | time shares (the paper's Figure 11) | VPLs kept / stored per pass | photons traced / emitted |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for name in args.scenes:
         bpy.ops.wm.open_mainfile(filepath=str(REPO / "blend_scenes" / f"{name}.blend"))
@@ -56,8 +60,10 @@ def main():
         vpls = f"{stats.get('vpls_kept_per_pass', 0):.1f} / {stats.get('vpls_stored_per_pass', 0):.1f}"
         emitted = stats.get("photons_emitted", 0)
         photons = f"{stats.get('photons_traced', 0) / emitted:.3f}" if emitted else "-"
-        print(f"| {name} | {args.size}² | {4 * args.passes} | {stats['seconds_per_pass']:.3f} | "
-              f"{stats['rays_per_second'] / 1e6:.2f} | {rss_short:.0f} / {rss_long:.0f} | {shares} | {vpls} | {photons} |")
+        print(
+            f"| {name} | {args.size}² | {4 * args.passes} | {stats['seconds_per_pass']:.3f} | "
+            f"{stats['rays_per_second'] / 1e6:.2f} | {rss_short:.0f} / {rss_long:.0f} | {shares} | {vpls} | {photons} |"
+        )
         sys.stdout.flush()
 
 

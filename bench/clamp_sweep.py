@@ -6,6 +6,7 @@ each), and its error floor (two 512-pass halves) per clamp distance:
 The figures behind the default clamp distance (docs/benchmarks.md). The reference is the
 benchmark's cached one (bench/cache/).
 """
+
 import argparse
 import sys
 
@@ -24,7 +25,11 @@ def main():
     parser.add_argument("--passes", default="16,64")
     parser.add_argument("--floor-passes", type=int, default=512)
     parser.add_argument("--size", type=int, default=128)
-    parser.add_argument("--bias-compensation", action="store_true", help="render with bias compensation on (default off, as a user gets)")
+    parser.add_argument(
+        "--bias-compensation",
+        action="store_true",
+        help="render with bias compensation on (default off, as a user gets)",
+    )
     args = parser.parse_args()
     settings = {"bias_compensation": True} if args.bias_compensation else {}
     blend = scenes.REPO / "blend_scenes" / f"{args.scene}.blend"
@@ -34,15 +39,27 @@ def main():
     print(f"reference: path {info['budget']} passes, own relMSE {noise:.1e}")
     for clamp in (float(c) for c in args.clamps.split(",")):
         for passes in (int(p) for p in args.passes.split(",")):
-            runs = [scenes.render_dial("dial", passes, seed, args.size, clamp_distance=clamp, **settings) for seed in (11, 12, 13)]
+            runs = [
+                scenes.render_dial("dial", passes, seed, args.size, clamp_distance=clamp, **settings)
+                for seed in (11, 12, 13)
+            ]
             errors = [metrics.rel_mse(r.image, ref) - noise for r in runs]
             ratio = np.mean([r.image.mean() for r in runs]) / ref.mean()
-            print(f"clamp {clamp}: {passes} passes in {np.mean([r.seconds for r in runs]):.2f} s, relMSE {np.mean(errors):.2e} "
-                  f"± {np.std(errors) / np.sqrt(len(errors)):.1e}, image mean / reference {ratio:.4f}", flush=True)
-        halves = [scenes.render_dial("dial", args.floor_passes, seed, args.size, clamp_distance=clamp, **settings) for seed in (21, 22)]
+            print(
+                f"clamp {clamp}: {passes} passes in {np.mean([r.seconds for r in runs]):.2f} s, relMSE {np.mean(errors):.2e} "
+                f"± {np.std(errors) / np.sqrt(len(errors)):.1e}, image mean / reference {ratio:.4f}",
+                flush=True,
+            )
+        halves = [
+            scenes.render_dial("dial", args.floor_passes, seed, args.size, clamp_distance=clamp, **settings)
+            for seed in (21, 22)
+        ]
         mean = 0.5 * (halves[0].image + halves[1].image)
         own = metrics.reference_noise(halves[0].image, halves[1].image)
-        print(f"clamp {clamp}: floor after {2 * args.floor_passes} passes {metrics.rel_mse(mean, ref) - own - noise:.1e} (own noise {own:.1e})", flush=True)
+        print(
+            f"clamp {clamp}: floor after {2 * args.floor_passes} passes {metrics.rel_mse(mean, ref) - own - noise:.1e} (own noise {own:.1e})",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ about relMSE(a, b)/4 as its own error (each half has twice the final variance, t
 of the halves four times), and that error adds to every measurement against it, so the
 benchmark reports the measured relMSE minus the reference's own.
 """
+
 import math
 
 import numpy as np
@@ -22,7 +23,10 @@ def rmse(image, reference):
 def flip(image, reference):
     """Mean HDR-FLIP (the flip-evaluator package); needs linear, non-negative images."""
     import flip_evaluator
-    clean = lambda x: np.ascontiguousarray(np.clip(np.nan_to_num(x), 0.0, None), dtype=np.float32)
+
+    def clean(x):
+        return np.ascontiguousarray(np.clip(np.nan_to_num(x), 0.0, None), dtype=np.float32)
+
     _, mean, _ = flip_evaluator.evaluate(clean(reference), clean(image), "HDR", applyMagma=False)
     return float(mean)
 

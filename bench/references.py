@@ -9,6 +9,7 @@ add-on's export), so a change to the physics or to the export is never measured 
 reference the old code rendered. (A key of the core's version alone kept `path` references
 from before issue 5's glossy change.)
 """
+
 import functools
 import hashlib
 import json
@@ -44,6 +45,7 @@ def _key(blend, renderer, size, budget):
     version = ""
     if renderer != "cycles":
         import dial_core
+
         version = f"{dial_core.__version__}.{dial_sources_digest()}"
     return f"{pathlib.Path(blend).stem}-{renderer}-{size}-{budget}-{digest}-{version}"
 
@@ -94,5 +96,5 @@ def block_z(image_a, diff_a, image_b, diff_b, block=8):
     def means(x):
         return x[: hb * block, : wb * block].reshape(hb, block, wb, block, c).mean(axis=(1, 3))
 
-    var = (means(diff_a ** 2 / 4.0) + means(diff_b ** 2 / 4.0)) / (block * block)
+    var = (means(diff_a**2 / 4.0) + means(diff_b**2 / 4.0)) / (block * block)
     return (means(image_a) - means(image_b)) / np.sqrt(np.maximum(var, 1e-20))

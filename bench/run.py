@@ -11,6 +11,7 @@ the benchmark working (it asserts nothing about speed). The full run is for peop
 Every render is a fresh render of the scene (export and BVH included), and the renderers take
 turns at each budget so that drift of the machine hits all of them alike.
 """
+
 import argparse
 import json
 import pathlib
@@ -29,7 +30,16 @@ import references  # noqa: E402
 import scenes  # noqa: E402
 import throughput  # noqa: E402
 
-SCENES = ["cornell_box", "cornell_spheres", "caustic", "lamp_in_glass", "roughness_spheres", "depth_of_field", "lights_room", "prism"]
+SCENES = [
+    "cornell_box",
+    "cornell_spheres",
+    "caustic",
+    "lamp_in_glass",
+    "roughness_spheres",
+    "depth_of_field",
+    "lights_room",
+    "prism",
+]
 # Scenes whose physics Cycles shares with Dial (Lambertian, perfect mirror, smooth glass,
 # Blender lights): Cycles' converged image is a second reference for them.
 CYCLES_SHARES = {"cornell_box", "cornell_spheres", "caustic", "lamp_in_glass", "lights_room"}
@@ -93,7 +103,9 @@ def convergence(config, blend, name, reference, ref_noise):
                 point["stats"] = summarize_stats(render.stats)
             points.append(point)
             images[(renderer, budget)] = render.image
-            log(f"  {renderer:6} {budget:6} {render.seconds:8.3f} s  relMSE {point['rel_mse']:.3e}  FLIP {point['flip']:.4f}")
+            log(
+                f"  {renderer:6} {budget:6} {render.seconds:8.3f} s  relMSE {point['rel_mse']:.3e}  FLIP {point['flip']:.4f}"
+            )
             if render.seconds > config.max_seconds or point["rel_mse"] < config.stop_error:
                 active.discard(renderer)
         budget *= 2
@@ -123,7 +135,10 @@ def error_floor(config, reference, ref_noise):
     independent halves against the reference, less both images' own noise."""
     out = {}
     for compensation in (False, True):
-        halves = [scenes.render_dial("dial", config.floor_passes, seed, config.size, bias_compensation=compensation) for seed in (21, 22)]
+        halves = [
+            scenes.render_dial("dial", config.floor_passes, seed, config.size, bias_compensation=compensation)
+            for seed in (21, 22)
+        ]
         mean = 0.5 * (halves[0].image + halves[1].image)
         own = metrics.reference_noise(halves[0].image, halves[1].image)
         total = metrics.rel_mse(mean, reference)
@@ -134,7 +149,9 @@ def error_floor(config, reference, ref_noise):
             "own_noise": own,
             "floor": total - own - ref_noise,
         }
-        log(f"  floor, compensation {'on ' if compensation else 'off'}: {out['on' if compensation else 'off']['floor']:.2e} (own noise {own:.1e})")
+        log(
+            f"  floor, compensation {'on ' if compensation else 'off'}: {out['on' if compensation else 'off']['floor']:.2e} (own noise {own:.1e})"
+        )
     return out
 
 
@@ -147,7 +164,10 @@ def times_to_targets(points):
         out[renderer] = {}
         for target in TARGETS:
             reached = metrics.time_to_reach(series, target)
-            out[renderer][f"{target:g}"] = {"seconds": reached, "extrapolated": None if reached is not None else metrics.extrapolated_time(series, target)}
+            out[renderer][f"{target:g}"] = {
+                "seconds": reached,
+                "extrapolated": None if reached is not None else metrics.extrapolated_time(series, target),
+            }
     return out
 
 
@@ -156,17 +176,31 @@ def dial_reference(config, blend, path_reference, path_info, result):
     lights): dial with bias compensation converged, checked against path's reference on
     block means (where path's noise averages out) and used as the reference instead."""
     args = dict(target_noise=config.reference_noise, max_seconds=config.reference_seconds)
-    image, info = references.reference(blend, "dial_compensated", config.size, config.reference_budget // 8, log=log, **args)
-    z = references.block_z(image, references.half_difference(blend, "dial_compensated", config.size, config.reference_budget // 8, **args),
-                           path_reference, references.half_difference(blend, "path", config.size, config.reference_budget,
-                                                                      target_noise=config.reference_noise, max_seconds=config.reference_seconds))
+    image, info = references.reference(
+        blend, "dial_compensated", config.size, config.reference_budget // 8, log=log, **args
+    )
+    z = references.block_z(
+        image,
+        references.half_difference(blend, "dial_compensated", config.size, config.reference_budget // 8, **args),
+        path_reference,
+        references.half_difference(
+            blend,
+            "path",
+            config.size,
+            config.reference_budget,
+            target_noise=config.reference_noise,
+            max_seconds=config.reference_seconds,
+        ),
+    )
     info["path_reference"] = path_info
     info["block_z_max"] = float(np.abs(z).max())
     info["block_z_mean"] = float(z.mean())
     info["mean_ratio_to_path"] = float(image.mean() / max(path_reference.mean(), 1e-12))
-    log(f"  path's reference is too noisy ({path_info['noise_rel_mse']:.1e}): reference dial+compensation, {info['budget']} passes, "
+    log(
+        f"  path's reference is too noisy ({path_info['noise_rel_mse']:.1e}): reference dial+compensation, {info['budget']} passes, "
         f"own relMSE {info['noise_rel_mse']:.1e}; 8×8 block z against path max {info['block_z_max']:.1f}, mean {info['block_z_mean']:+.2f}, "
-        f"mean ratio {info['mean_ratio_to_path']:.4f}")
+        f"mean ratio {info['mean_ratio_to_path']:.4f}"
+    )
     result["reference"] = info
     return image, info
 
@@ -176,17 +210,36 @@ def bench_scene(config, blend, out_dir):
     log(f"{name}:")
     scenes.ensure_dial()
     scenes.open_scene(blend, config.size)
-    reference, ref_info = references.reference(blend, "path", config.size, config.reference_budget, log=log,
-                                               target_noise=config.reference_noise, max_seconds=config.reference_seconds)
+    reference, ref_info = references.reference(
+        blend,
+        "path",
+        config.size,
+        config.reference_budget,
+        log=log,
+        target_noise=config.reference_noise,
+        max_seconds=config.reference_seconds,
+    )
     result = {"scene": name, "size": config.size, "reference": ref_info}
     log(f"  reference: path, {ref_info['budget']} passes, own relMSE {ref_info['noise_rel_mse']:.1e}")
     if name in CYCLES_SHARES:
-        cycles_ref, cycles_info = references.reference(blend, "cycles", config.size, config.reference_budget // 2, log=log,
-                                                       target_noise=config.reference_noise, max_seconds=config.reference_seconds / 2)
+        cycles_ref, cycles_info = references.reference(
+            blend,
+            "cycles",
+            config.size,
+            config.reference_budget // 2,
+            log=log,
+            target_noise=config.reference_noise,
+            max_seconds=config.reference_seconds / 2,
+        )
         difference = metrics.rel_mse(cycles_ref, reference) - ref_info["noise_rel_mse"] - cycles_info["noise_rel_mse"]
-        result["cycles_reference"] = dict(cycles_info, rel_mse_to_path_reference=difference,
-                                          mean_ratio=float(cycles_ref.mean() / max(reference.mean(), 1e-12)))
-        log(f"  Cycles reference {cycles_info['budget']} samples: relMSE to the path reference {difference:.1e} beyond both noises, mean ratio {result['cycles_reference']['mean_ratio']:.4f}")
+        result["cycles_reference"] = dict(
+            cycles_info,
+            rel_mse_to_path_reference=difference,
+            mean_ratio=float(cycles_ref.mean() / max(reference.mean(), 1e-12)),
+        )
+        log(
+            f"  Cycles reference {cycles_info['budget']} samples: relMSE to the path reference {difference:.1e} beyond both noises, mean ratio {result['cycles_reference']['mean_ratio']:.4f}"
+        )
     if ref_info["noise_rel_mse"] > config.reference_limit:
         reference, ref_info = dial_reference(config, blend, reference, ref_info, result)
 
@@ -196,6 +249,7 @@ def bench_scene(config, blend, out_dir):
     result["floor"] = error_floor(config, reference, ref_info["noise_rel_mse"])
     result["visibility"] = throughput.visibility(config.size)
     import report
+
     report.convergence_plot(result, out_dir / f"convergence_{name}.png")
     report.equal_time_crops(result, images, reference, out_dir / f"equal_time_{name}.png")
     return result
@@ -203,8 +257,12 @@ def bench_scene(config, blend, out_dir):
 
 def machine():
     try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=HERE, capture_output=True, text=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=HERE, capture_output=True, text=True).stdout.strip()
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=HERE, capture_output=True, text=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"], cwd=HERE, capture_output=True, text=True
+        ).stdout.strip()
     except OSError:
         commit, dirty = "unknown", ""
     cpu = "unknown"
@@ -217,21 +275,36 @@ def machine():
         pass
     import bpy
     import os
-    return {"commit": commit + ("+changes" if dirty else ""), "cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
-            "blender": bpy.app.version_string, "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
+
+    return {
+        "commit": commit + ("+changes" if dirty else ""),
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "blender": bpy.app.version_string,
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+    }
 
 
 def merged(old, new):
     """`old` results with the scenes (and memory, BVH figures) of `new` put in their place."""
     names = {r["scene"] for r in new["scenes"]}
     out = dict(new)
-    out["scenes"] = [next(n for n in new["scenes"] if n["scene"] == r["scene"]) if r["scene"] in names else r for r in old["scenes"]]
+    out["scenes"] = [
+        next(n for n in new["scenes"] if n["scene"] == r["scene"]) if r["scene"] in names else r for r in old["scenes"]
+    ]
     out["scenes"] += [r for r in new["scenes"] if r["scene"] not in {o["scene"] for o in old["scenes"]}]
     out["command"] = f"{old['command']}; then {new['command']}"
     # The runs may come from different machines (this project's VM has changed between
     # sessions): the header names both.
-    cpu = new["machine"]["cpu"] if old["machine"]["cpu"] == new["machine"]["cpu"] else f"{old['machine']['cpu']} (then {new['machine']['cpu']})"
-    out["machine"] = dict(new["machine"], commit=f"{old['machine']['commit']} (then {new['machine']['commit']})", cpu=cpu)
+    cpu = (
+        new["machine"]["cpu"]
+        if old["machine"]["cpu"] == new["machine"]["cpu"]
+        else f"{old['machine']['cpu']} (then {new['machine']['cpu']})"
+    )
+    out["machine"] = dict(
+        new["machine"], commit=f"{old['machine']['commit']} (then {new['machine']['commit']})", cpu=cpu
+    )
     out["seconds"] = old["seconds"] + new["seconds"]
     return out
 
@@ -241,11 +314,23 @@ def main(argv=None):
     parser.add_argument("files", nargs="*", help="more .blend files to benchmark")
     parser.add_argument("--quick", action="store_true", help="small images and budgets (CI)")
     parser.add_argument("--size", type=int, default=0, help="image side in pixels (default 128, quick 32)")
-    parser.add_argument("--seconds", type=float, default=0.0, help="stop doubling a renderer's budget after a render this long")
-    parser.add_argument("--scenes", nargs="*", default=None, help=f"sample scenes (default: all of {', '.join(SCENES)})")
-    parser.add_argument("--out", default=str(HERE.parent / "out" / "bench"), help="directory for results.json and plots")
-    parser.add_argument("--doc", action="store_true", help="also rewrite the generated part of docs/benchmarks.md (plots into docs/benchmarks/)")
-    parser.add_argument("--merge", action="store_true", help="with --doc: replace only this run's scenes in the existing results.json")
+    parser.add_argument(
+        "--seconds", type=float, default=0.0, help="stop doubling a renderer's budget after a render this long"
+    )
+    parser.add_argument(
+        "--scenes", nargs="*", default=None, help=f"sample scenes (default: all of {', '.join(SCENES)})"
+    )
+    parser.add_argument(
+        "--out", default=str(HERE.parent / "out" / "bench"), help="directory for results.json and plots"
+    )
+    parser.add_argument(
+        "--doc",
+        action="store_true",
+        help="also rewrite the generated part of docs/benchmarks.md (plots into docs/benchmarks/)",
+    )
+    parser.add_argument(
+        "--merge", action="store_true", help="with --doc: replace only this run's scenes in the existing results.json"
+    )
     args = parser.parse_args(argv)
     config = Config(args.quick, args.size, args.seconds)
     out_dir = pathlib.Path(args.out)
@@ -260,19 +345,28 @@ def main(argv=None):
         parser.error("no such .blend: " + ", ".join(missing))
 
     started = time.perf_counter()
-    results = {"machine": machine(), "command": " ".join(["bench/bench"] + (argv if argv is not None else sys.argv[1:])),
-               "config": vars(config), "scenes": []}
+    results = {
+        "machine": machine(),
+        "command": " ".join(["bench/bench"] + (argv if argv is not None else sys.argv[1:])),
+        "config": vars(config),
+        "scenes": [],
+    }
     for blend in blends:
         results["scenes"].append(bench_scene(config, blend, out_dir))
     scenes.ensure_dial()
     scenes.open_scene(scenes.REPO / "blend_scenes" / "cornell_box.blend", config.memory_size)
     checkpoints = sorted({1, 10, 20, 50, 100, 200, 500, config.memory_passes} & set(range(1, config.memory_passes + 1)))
-    results["memory"] = {"scene": "cornell_box", "size": config.memory_size, "samples": throughput.memory_against_passes(config.memory_size, config.memory_passes, checkpoints=checkpoints)}
+    results["memory"] = {
+        "scene": "cornell_box",
+        "size": config.memory_size,
+        "samples": throughput.memory_against_passes(config.memory_size, config.memory_passes, checkpoints=checkpoints),
+    }
     log(f"memory (resident MiB at passes): {results['memory']['samples']}")
     results["bvh"] = throughput.million_triangle_bvh(config.bvh_triangles)
     log(f"BVH: {results['bvh']}")
     results["seconds"] = time.perf_counter() - started
     import report
+
     report.memory_plot(results["memory"], out_dir / "memory.png")
     previous = out_dir / "results.json"
     if args.merge and previous.exists():

@@ -4,6 +4,7 @@ Every render here is timed as the user waits for it: from the start of the rende
 the finished image, scene export and acceleration structure included (Dial: sync, BVH and
 passes; Cycles: its own sync, BVH and samples). Reading the image back is not timed.
 """
+
 import pathlib
 import sys
 import time
@@ -41,9 +42,11 @@ def open_scene(path, size):
 
 def ensure_dial():
     import dial
+
     if not dial.is_registered():
         dial.register()
     from dial import engine
+
     return engine
 
 
@@ -51,7 +54,9 @@ def render_dial(integrator, passes, seed, size, **dial_settings):
     """A fresh Dial render of the open scene with `passes` passes (defaults unless given)."""
     engine = ensure_dial()
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    settings = engine.RenderSettings(integrator=integrator, passes=passes, seed=seed, max_bounces=BOUNCES, **dial_settings)
+    settings = engine.RenderSettings(
+        integrator=integrator, passes=passes, seed=seed, max_bounces=BOUNCES, **dial_settings
+    )
     start = time.perf_counter()
     outcome = engine.render_scene(depsgraph, settings, size, size)
     seconds = time.perf_counter() - start

@@ -2,6 +2,7 @@
 rays per second by kind, Dial's visibility rays against obvhs' own occlusion rate, resident
 memory against the pass count, and the BVH's build time and size on a million triangles.
 """
+
 import time
 
 import bpy
@@ -22,6 +23,7 @@ def resident_mib():
 def core_scene_of_open_file():
     engine = scenes.ensure_dial()
     from dial import sync
+
     data = sync.sync_depsgraph(bpy.context.evaluated_depsgraph_get())
     return engine.build_core_scene(data)
 
@@ -46,17 +48,21 @@ def visibility(size, seed=1):
     obvhs), and with the default roulette under "with_roulette" (fewer rays, same work per
     connection, so a lower rate per ray but less time per pass)."""
     import dial_core
+
     core = core_scene_of_open_file()
     result = dial_core.visibility_benchmark(core, size, size, seed=seed, threads=2, repeats=3, shadow_roulette=0.0)
     if result is not None:
         result = dict(result)
-        result["with_roulette"] = dict(dial_core.visibility_benchmark(core, size, size, seed=seed, threads=2, repeats=3))
+        result["with_roulette"] = dict(
+            dial_core.visibility_benchmark(core, size, size, seed=seed, threads=2, repeats=3)
+        )
     return result
 
 
 def memory_against_passes(size, passes, integrator="dial", checkpoints=None):
     """[(pass, resident MiB)] while one session renders the open scene for `passes` passes."""
     import dial_core
+
     core = core_scene_of_open_file()
     checkpoints = sorted(checkpoints or {1, 10, 100, passes})
     session = dial_core.Session(core, size, size, integrator=integrator, seed=1, max_passes=passes, threads=2)
@@ -80,15 +86,35 @@ def memory_against_passes(size, passes, integrator="dial", checkpoints=None):
 def million_triangle_bvh(target=1_000_000):
     """Builds a core scene of a wavy grid with at least `target` triangles; BVH figures."""
     import dial_core
+
     n = int(np.ceil(np.sqrt(target / 2.0)))
     u, v = np.meshgrid(np.linspace(-1, 1, n + 1, dtype=np.float32), np.linspace(-1, 1, n + 1, dtype=np.float32))
     z = 0.05 * np.sin(17 * u) * np.cos(13 * v)
     positions = np.stack([u, v, z], -1).reshape(-1, 3).astype(np.float32)
     i = np.arange(n, dtype=np.uint32)
     a = (i[None, :] + (n + 1) * i[:, None]).reshape(-1)
-    tris = np.concatenate([np.stack([a, a + 1, a + n + 2], -1), np.stack([a, a + n + 2, a + n + 1], -1)]).astype(np.uint32)
-    material = {"name": "grey", "emission": (0.0, 0.0, 0.0), "components": [{"weight": 1.0, "layers": [
-        {"kind": "reflect", "kappa": 0.0, "color": (0.5, 0.5, 0.5), "ior": 1.5, "weight": 1.0, "fresnel": False}]}]}
+    tris = np.concatenate([np.stack([a, a + 1, a + n + 2], -1), np.stack([a, a + n + 2, a + n + 1], -1)]).astype(
+        np.uint32
+    )
+    material = {
+        "name": "grey",
+        "emission": (0.0, 0.0, 0.0),
+        "components": [
+            {
+                "weight": 1.0,
+                "layers": [
+                    {
+                        "kind": "reflect",
+                        "kappa": 0.0,
+                        "color": (0.5, 0.5, 0.5),
+                        "ior": 1.5,
+                        "weight": 1.0,
+                        "fresnel": False,
+                    }
+                ],
+            }
+        ],
+    }
     camera = {"type": "persp", "matrix": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 3, 0, 0, 0, 1], "lens": 40.0}
     rss_before = resident_mib()
     start = time.perf_counter()

@@ -7,6 +7,7 @@ ray cast: --shadow-roulette 0). The core function is dial::integrator::visibilit
 the full benchmark runs it per scene. An older build's binding (PYTHONPATH pointing at it) prints
 gathering/obvhs alone.
 """
+
 import argparse
 import sys
 
@@ -24,23 +25,45 @@ def main():
     parser.add_argument("--shadow-roulette", type=float, default=0.2, help="0: every visibility ray cast")
     args = parser.parse_args()
     import dial_core
+
     for scene in args.scenes:
         scenes.open_scene(scenes.REPO / "blend_scenes" / f"{scene}.blend", args.size)
         core = throughput.core_scene_of_open_file()
         for _ in range(args.runs):
-            b = dial_core.visibility_benchmark(core, args.size, args.size, seed=1, threads=2, repeats=args.repeats,
-                                               shadow_roulette=args.shadow_roulette)
+            b = dial_core.visibility_benchmark(
+                core,
+                args.size,
+                args.size,
+                seed=1,
+                threads=2,
+                repeats=args.repeats,
+                shadow_roulette=args.shadow_roulette,
+            )
             g, o = b["gather_rays_per_second"] / 1e6, b["obvhs_occlusion_rays_per_second"] / 1e6
             if "connect_seconds" not in b:
                 # A binding from before the split timings (an older commit's, through PYTHONPATH).
-                print(f"{scene} {args.size}²: gathering {g:.1f} ({b['gather_seconds'] * 1e3:.1f} ms), obvhs occlusion {o:.1f} Mrays/s; "
-                      f"gathering/obvhs {g / o:.2f}", flush=True)
+                print(
+                    f"{scene} {args.size}²: gathering {g:.1f} ({b['gather_seconds'] * 1e3:.1f} ms), obvhs occlusion {o:.1f} Mrays/s; "
+                    f"gathering/obvhs {g / o:.2f}",
+                    flush=True,
+                )
                 continue
-            v, d, p = (b[k] / 1e6 for k in ("visibility_stage_rays_per_second", "dial_occlusion_rays_per_second", "packet_occlusion_rays_per_second"))
-            print(f"{scene} {args.size}²: gathering {g:.1f} ({b['gather_seconds'] * 1e3:.1f} ms, of which connections "
-                  f"{b['connect_seconds'] * 1e3:.1f} ms; visibility stage {v:.1f}), Dial occlusion {d:.1f}, in packets {p:.1f}, "
-                  f"obvhs occlusion {o:.1f} Mrays/s; gathering/obvhs {g / o:.2f}, visibility stage/obvhs {v / o:.2f}, "
-                  f"Dial/obvhs {d / o:.2f}, packets/obvhs {p / o:.2f}", flush=True)
+            v, d, p = (
+                b[k] / 1e6
+                for k in (
+                    "visibility_stage_rays_per_second",
+                    "dial_occlusion_rays_per_second",
+                    "packet_occlusion_rays_per_second",
+                )
+            )
+            print(
+                f"{scene} {args.size}²: gathering {g:.1f} ({b['gather_seconds'] * 1e3:.1f} ms, of which connections "
+                f"{b['connect_seconds'] * 1e3:.1f} ms; visibility stage {v:.1f}), Dial occlusion {d:.1f}, in packets {p:.1f}, "
+                f"obvhs occlusion {o:.1f} Mrays/s; gathering/obvhs {g / o:.2f}, visibility stage/obvhs {v / o:.2f}, "
+                f"Dial/obvhs {d / o:.2f}, packets/obvhs {p / o:.2f}",
+                flush=True,
+            )
+
 
 if __name__ == "__main__":
     main()

@@ -16,11 +16,12 @@ if [ ! -x .venv/bin/python ]; then
     "$PYTHON" -m venv .venv
 fi
 PIP=".venv/bin/python -m pip"
-if ! .venv/bin/python -c 'import bpy, numpy, pytest, maturin, flip_evaluator, matplotlib, hypothesis' 2>/dev/null; then
+if ! .venv/bin/python -c 'import bpy, numpy, pytest, maturin, flip_evaluator, matplotlib, hypothesis' 2>/dev/null \
+        || [ ! -x .venv/bin/ruff ]; then
     $PIP install --quiet --upgrade pip
     # flip-evaluator and matplotlib are the benchmark's (bench/): FLIP error and its plots.
-    # hypothesis: the binding's fuzz tests (tests/test_fuzz_api.py).
-    $PIP install --quiet "bpy==5.0.1" "numpy<2" "pytest>=7" "maturin>=1.5,<2" "flip-evaluator>=1.6,<2" "matplotlib>=3.8,<4" "hypothesis>=6.100,<7"
+    # hypothesis: the binding's fuzz tests (tests/test_fuzz_api.py); ruff (pinned: its formatter is checked): scripts/lint.sh.
+    $PIP install --quiet "bpy==5.0.1" "numpy<2" "pytest>=7" "maturin>=1.5,<2" "flip-evaluator>=1.6,<2" "matplotlib>=3.8,<4" "hypothesis>=6.100,<7" "ruff==0.17.8"
 fi
 
 # The binding, built in release mode (the renderer is far too slow unoptimised).

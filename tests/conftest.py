@@ -14,7 +14,7 @@ TESTS = os.path.dirname(os.path.abspath(__file__))
 if TESTS not in sys.path:
     sys.path.insert(0, TESTS)  # helpers.py and cycles_reference.py import as top-level modules
 
-import bpy  # noqa: E402  (first: the add-on imports bpy at import time)
+import bpy  # noqa: E402,F401  (first: the add-on imports bpy at import time)
 import pytest  # noqa: E402
 
 import helpers  # noqa: E402

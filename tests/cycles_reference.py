@@ -11,6 +11,7 @@ variance (E[(x1-x2)²]/2 = σ²), and a block mean of n pixels averaged over bot
 variance Σσ²/(2n²). Block means are sensitive to bias (a constant offset adds up over the
 block) while the noise shrinks by √n, so a z-score per block is the test.
 """
+
 import os
 import tempfile
 import time
@@ -28,7 +29,14 @@ def configure_cycles(scene, samples, seed, bounces, threads=2):
     c.use_denoising = False
     c.pixel_filter_type = "BOX"
     c.filter_width = 1.0
-    for name in ("max_bounces", "diffuse_bounces", "glossy_bounces", "transmission_bounces", "transparent_max_bounces", "volume_bounces"):
+    for name in (
+        "max_bounces",
+        "diffuse_bounces",
+        "glossy_bounces",
+        "transmission_bounces",
+        "transparent_max_bounces",
+        "volume_bounces",
+    ):
         setattr(c, name, bounces)
     c.sample_clamp_direct = 0.0
     c.sample_clamp_indirect = 0.0

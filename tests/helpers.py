@@ -27,7 +27,16 @@ from dial import engine, sync
 TESTS = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(TESTS)
 BLEND_DIR = os.path.join(REPO, "blend_scenes")
-SCENE_NAMES = ("cornell_box", "cornell_spheres", "caustic", "roughness_spheres", "depth_of_field", "lights_room", "prism", "lamp_in_glass")
+SCENE_NAMES = (
+    "cornell_box",
+    "cornell_spheres",
+    "caustic",
+    "roughness_spheres",
+    "depth_of_field",
+    "lights_room",
+    "prism",
+    "lamp_in_glass",
+)
 VENV_BIN = os.path.dirname(sys.executable)
 
 
@@ -55,7 +64,7 @@ def factory_empty_scene():
     bpy.ops.wm.read_factory_settings(use_empty=True)
     ensure_registered()
     scene = bpy.context.scene
-    scene.render.engine = 'DIAL'
+    scene.render.engine = "DIAL"
     return scene
 
 
@@ -64,7 +73,7 @@ def factory_startup_scene():
     bpy.ops.wm.read_homefile(use_factory_startup=True)
     ensure_registered()
     scene = bpy.context.scene
-    scene.render.engine = 'DIAL'
+    scene.render.engine = "DIAL"
     return scene
 
 
@@ -77,7 +86,7 @@ class RenderFailed(AssertionError):
 
 
 def configure_dial(scene, width, height, passes, seed=0, integrator="path", max_bounces=12, time_limit=0.0):
-    scene.render.engine = 'DIAL'
+    scene.render.engine = "DIAL"
     scene.render.resolution_x = int(width)
     scene.render.resolution_y = int(height)
     scene.render.resolution_percentage = 100
@@ -89,14 +98,23 @@ def configure_dial(scene, width, height, passes, seed=0, integrator="path", max_
     dial_settings.max_bounces = int(max_bounces)
 
 
-def render_outcome(scene, width=None, height=None, passes=None, seed=None, integrator=None, max_bounces=None,
-                   write_still=False, allow_error=False):
+def render_outcome(
+    scene,
+    width=None,
+    height=None,
+    passes=None,
+    seed=None,
+    integrator=None,
+    max_bounces=None,
+    write_still=False,
+    allow_error=False,
+):
     """Render ``scene`` with bpy.ops.render.render (engine DIAL); returns the engine's RenderOutcome.
 
     Arguments left at None keep the scene's own settings. Raises RenderFailed when the
     engine did not run or reported an error (unless ``allow_error``).
     """
-    scene.render.engine = 'DIAL'
+    scene.render.engine = "DIAL"
     if width is not None:
         scene.render.resolution_x = int(width)
         scene.render.resolution_percentage = 100
@@ -285,7 +303,7 @@ def add_camera(location=(0.0, 0.0, 0.0), rotation=(0.0, 0.0, 0.0), lens=50.0, na
     """A camera (by default at the origin looking down -Z, up +Y), made the scene camera."""
     data = bpy.data.cameras.new(name)
     data.lens = lens
-    data.sensor_fit = 'AUTO'
+    data.sensor_fit = "AUTO"
     obj = link(bpy.data.objects.new(name, data))
     obj.location = location
     obj.rotation_euler = rotation
@@ -336,8 +354,12 @@ def mesh_object(name, vertices, faces, materials=(), material_indices=None, coll
 def quad(name, center, half_u, half_v, materials=(), collection=None, **transform):
     """An axis-aligned quad in the XY plane at ``center``, counter-clockwise seen from +Z."""
     cx, cy, cz = center
-    vertices = [(cx - half_u, cy - half_v, cz), (cx + half_u, cy - half_v, cz),
-                (cx + half_u, cy + half_v, cz), (cx - half_u, cy + half_v, cz)]
+    vertices = [
+        (cx - half_u, cy - half_v, cz),
+        (cx + half_u, cy - half_v, cz),
+        (cx + half_u, cy + half_v, cz),
+        (cx - half_u, cy + half_v, cz),
+    ]
     return mesh_object(name, vertices, [(0, 1, 2, 3)], materials, collection=collection, **transform)
 
 
@@ -367,7 +389,7 @@ def lit_test_scene():
     scene = factory_empty_scene()
     add_camera()
     quad("Wall", (0.0, 0.0, -4.0), 4.0, 4.0, [diffuse_material("Grey")])
-    add_light("Lamp", 'POINT', location=(0.0, 0.0, 1.0), energy=500.0)
+    add_light("Lamp", "POINT", location=(0.0, 0.0, 1.0), energy=500.0)
     return scene
 
 

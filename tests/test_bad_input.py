@@ -46,7 +46,9 @@ def test_nan_vertices_skip_their_triangles_with_a_warning(clean_scene):
     data = export_through_render(scene)
     outcome = engine.last_outcome
     assert not outcome.error and np.isfinite(outcome.image).all()
-    assert outcome.warnings == ["Object 'Broken': 1 triangles with non-finite (NaN/Inf) vertex coordinates were skipped"]
+    assert outcome.warnings == [
+        "Object 'Broken': 1 triangles with non-finite (NaN/Inf) vertex coordinates were skipped"
+    ]
     assert data.geometry.triangle_count == 2 + 1  # the wall's two, and the finite triangle of 'Broken'
     assert np.isfinite(data.positions).all()
 
@@ -76,7 +78,9 @@ def test_only_empty_meshes_and_no_light_warns_black(clean_scene):
     scene.collection.objects.link(bpy.data.objects.new("Empty Mesh", bpy.data.meshes.new("Empty Mesh")))
     outcome = render(scene)
     assert not outcome.error
-    assert outcome.warnings == ["The scene has no lights, no emissive materials and a black world: the image will be black"]
+    assert outcome.warnings == [
+        "The scene has no lights, no emissive materials and a black world: the image will be black"
+    ]
     assert not outcome.image.any()
 
 
@@ -132,19 +136,26 @@ def test_absurd_light_energy_scales_the_image_linearly(clean_scene):
     np.testing.assert_allclose(outcome.image.astype(np.float64), reference * 1e30, rtol=1e-4)
 
 
-@pytest.mark.parametrize("energy, message", [
-    (float("inf"), "its power is not finite"),
-    (float("nan"), "its power is not finite"),
-    (-100.0, "negative power"),
-])
+@pytest.mark.parametrize(
+    "energy, message",
+    [
+        (float("inf"), "its power is not finite"),
+        (float("nan"), "its power is not finite"),
+        (-100.0, "negative power"),
+    ],
+)
 def test_non_finite_or_negative_light_energy_is_skipped_with_a_warning(clean_scene, energy, message):
     scene = lit_test_scene()
     reference = render(scene, seed=3).image
-    bad = helpers.add_light("Bad Lamp", 'POINT', location=(1.0, 0.0, 0.0))
+    bad = helpers.add_light("Bad Lamp", "POINT", location=(1.0, 0.0, 0.0))
     bad.data.energy = energy  # Blender stores inf, NaN and negative energies as given
     outcome = render(scene, seed=3)
     assert not outcome.error
-    assert len(outcome.warnings) == 1 and outcome.warnings[0].startswith("Light 'Bad Lamp': ") and message in outcome.warnings[0]
+    assert (
+        len(outcome.warnings) == 1
+        and outcome.warnings[0].startswith("Light 'Bad Lamp': ")
+        and message in outcome.warnings[0]
+    )
     # The bad light is left out and the rest renders as before, to the bit (same seed).
     np.testing.assert_array_equal(outcome.image, reference)
 
@@ -152,7 +163,7 @@ def test_non_finite_or_negative_light_energy_is_skipped_with_a_warning(clean_sce
 def test_light_with_nan_location_is_skipped_with_a_warning(clean_scene):
     scene = lit_test_scene()
     reference = render(scene, seed=3).image
-    helpers.add_light("Lost Lamp", 'POINT', location=(float("nan"), 0.0, 0.0))
+    helpers.add_light("Lost Lamp", "POINT", location=(float("nan"), 0.0, 0.0))
     outcome = render(scene, seed=3)
     assert not outcome.error
     assert outcome.warnings == ["Light 'Lost Lamp': its transform is not finite (NaN/Inf); skipped"]
@@ -192,12 +203,18 @@ def test_non_finite_emission_strength_is_a_clear_error_not_an_exception(clean_sc
 def test_tiny_and_huge_objects_render_the_same(clean_scene, scale):
     # A 2 m diffuse floor (albedo 0.8) scaled by ``scale``, lit by a sun straight down
     # (3 W/m^2), seen from 2 x scale above: every pixel shows radiance 0.8 x 3 / pi.
-    helpers.quad("Floor", (0.0, 0.0, 0.0), 1.0, 1.0, [helpers.diffuse_material("Floor", (0.8, 0.8, 0.8))],
-                 scale=(scale, scale, scale))
+    helpers.quad(
+        "Floor",
+        (0.0, 0.0, 0.0),
+        1.0,
+        1.0,
+        [helpers.diffuse_material("Floor", (0.8, 0.8, 0.8))],
+        scale=(scale, scale, scale),
+    )
     camera = helpers.add_camera(location=(0.0, 0.0, 2.0 * scale))
     camera.data.clip_start = 0.1 * scale
     camera.data.clip_end = 100.0 * scale
-    helpers.add_light("Sun", 'SUN', energy=3.0, angle=math.radians(0.5))
+    helpers.add_light("Sun", "SUN", energy=3.0, angle=math.radians(0.5))
     outcome = render(clean_scene, passes=2)
     assert not outcome.error and outcome.warnings == []
     expected = 0.8 * 3.0 / math.pi

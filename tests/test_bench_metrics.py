@@ -1,5 +1,6 @@
 """The benchmark's own arithmetic (bench/metrics.py): the relMSE, a reference's noise from its
 halves, and the time to reach an error, on inputs whose answers are known."""
+
 import math
 import os
 import sys
@@ -47,6 +48,7 @@ def test_the_report_takes_a_merge_of_runs_from_before_and_after_the_split_visibi
     # older scenes. Each scene's visibility line must say what its own run measured.
     import json
     import report
+
     path = os.path.join(os.path.dirname(__file__), "..", "docs", "benchmarks", "results.json")
     results = json.load(open(path))
     kinds = {"visibility_stage_rays_per_second" in r["visibility"] for r in results["scenes"] if "visibility" in r}
@@ -59,10 +61,20 @@ def test_the_report_takes_a_merge_of_runs_from_before_and_after_the_split_visibi
 
 def test_a_merge_of_runs_on_two_machines_names_both():
     import run
+
     machine = {"commit": "a", "cpu": "Xeon", "cores": 2, "python": "3.11", "blender": "5.0.1", "date": "d"}
-    old = {"machine": machine, "command": "bench/bench --doc", "seconds": 10.0, "scenes": [{"scene": "x"}, {"scene": "y"}]}
-    new = {"machine": dict(machine, commit="b", cpu="EPYC"), "command": "bench/bench --doc --merge --scenes y", "seconds": 2.0,
-           "scenes": [{"scene": "y", "new": True}]}
+    old = {
+        "machine": machine,
+        "command": "bench/bench --doc",
+        "seconds": 10.0,
+        "scenes": [{"scene": "x"}, {"scene": "y"}],
+    }
+    new = {
+        "machine": dict(machine, commit="b", cpu="EPYC"),
+        "command": "bench/bench --doc --merge --scenes y",
+        "seconds": 2.0,
+        "scenes": [{"scene": "y", "new": True}],
+    }
     merged = run.merged(old, new)
     assert merged["machine"]["cpu"] == "Xeon (then EPYC)" and merged["machine"]["commit"] == "a (then b)"
     assert [s["scene"] for s in merged["scenes"]] == ["x", "y"] and merged["scenes"][1]["new"]

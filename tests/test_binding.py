@@ -1,4 +1,5 @@
 """The dial_core binding on its own: validation messages, panics, stop, stats."""
+
 import time
 
 import numpy as np
@@ -10,9 +11,18 @@ CAMERA = {"type": "persp", "matrix": [1, 0, 0, 0, 0, 0, -1, -3.5, 0, 1, 0, 1, 0,
 
 
 def lambert(name, color, emission=(0.0, 0.0, 0.0)):
-    return {"name": name, "emission": emission,
-            "components": [{"weight": 1.0, "layers": [
-                {"kind": "reflect", "kappa": 0.0, "color": color, "ior": 1.5, "weight": 1.0, "fresnel": False}]}]}
+    return {
+        "name": name,
+        "emission": emission,
+        "components": [
+            {
+                "weight": 1.0,
+                "layers": [
+                    {"kind": "reflect", "kappa": 0.0, "color": color, "ior": 1.5, "weight": 1.0, "fresnel": False}
+                ],
+            }
+        ],
+    }
 
 
 def quad_scene(emission=(5.0, 5.0, 5.0)):
@@ -37,20 +47,32 @@ def test_a_small_scene_renders_finite_and_lit():
     assert stats["rays_per_second"] > 0
 
 
-@pytest.mark.parametrize("change, message", [
-    (lambda a: a.update(positions=a["positions"].astype(np.float64)), "positions must be a float32"),
-    (lambda a: a.update(positions=a["positions"][:, :2].copy()), "positions must have shape (N, 3)"),
-    (lambda a: a["positions"].__setitem__((1, 2), np.nan), "positions holds a non-finite value at row 1"),
-    (lambda a: a["triangles"].__setitem__((1, 2), 99), "triangles[1]"),
-    (lambda a: a.update(material_ids=np.array([0, 5], np.uint32)), "material_ids[1] = 5"),
-    (lambda a: a.update(materials=[{"name": "bad", "components": [{"layers": [{"kind": "glow", "kappa": 0, "color": (1, 1, 1)}]}]}]), "kind 'glow'"),
-    (lambda a: a.update(camera={"matrix": [0.0] * 16}), "singular"),
-    (lambda a: a.update(lights=[{"type": "laser", "power": (1, 1, 1)}]), "unknown light type 'laser'"),
-    (lambda a: a.update(lights=[{"type": "point", "power": (float("inf"), 1, 1)}]), "not finite"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda a: a.update(positions=a["positions"].astype(np.float64)), "positions must be a float32"),
+        (lambda a: a.update(positions=a["positions"][:, :2].copy()), "positions must have shape (N, 3)"),
+        (lambda a: a["positions"].__setitem__((1, 2), np.nan), "positions holds a non-finite value at row 1"),
+        (lambda a: a["triangles"].__setitem__((1, 2), 99), "triangles[1]"),
+        (lambda a: a.update(material_ids=np.array([0, 5], np.uint32)), "material_ids[1] = 5"),
+        (
+            lambda a: a.update(
+                materials=[
+                    {"name": "bad", "components": [{"layers": [{"kind": "glow", "kappa": 0, "color": (1, 1, 1)}]}]}
+                ]
+            ),
+            "kind 'glow'",
+        ),
+        (lambda a: a.update(camera={"matrix": [0.0] * 16}), "singular"),
+        (lambda a: a.update(lights=[{"type": "laser", "power": (1, 1, 1)}]), "unknown light type 'laser'"),
+        (lambda a: a.update(lights=[{"type": "point", "power": (float("inf"), 1, 1)}]), "not finite"),
+    ],
+)
 def test_bad_scenes_raise_an_error_naming_what_is_wrong(change, message):
     positions, triangles, material_ids, materials = quad_scene()
-    args = dict(positions=positions, triangles=triangles, material_ids=material_ids, materials=materials, camera=dict(CAMERA))
+    args = dict(
+        positions=positions, triangles=triangles, material_ids=material_ids, materials=materials, camera=dict(CAMERA)
+    )
     change(args)
     with pytest.raises(dial_core.InvalidSceneError, match=None) as info:
         dial_core.Scene(**args)
@@ -83,7 +105,9 @@ def test_a_rust_panic_becomes_a_python_exception():
 
 
 def test_empty_scene_and_no_lights_give_a_black_finite_image():
-    empty = dial_core.Scene(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32), np.zeros(0, np.uint32), [], camera=CAMERA)
+    empty = dial_core.Scene(
+        np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32), np.zeros(0, np.uint32), [], camera=CAMERA
+    )
     session = dial_core.Session(empty, 8, 8, max_passes=1)
     session.start()
     session.wait()
@@ -118,7 +142,9 @@ def test_the_visibility_benchmark_refuses_bad_sizes_and_skips_empty_scenes():
         dial_core.visibility_benchmark(scene, 0, 8)
     with pytest.raises(dial_core.InvalidSettingsError, match="shadow roulette"):
         dial_core.visibility_benchmark(scene, 8, 8, shadow_roulette=2.0)
-    empty = dial_core.Scene(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32), np.zeros(0, np.uint32), [], camera=CAMERA)
+    empty = dial_core.Scene(
+        np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32), np.zeros(0, np.uint32), [], camera=CAMERA
+    )
     assert dial_core.visibility_benchmark(empty, 8, 8) is None
     stats = dial_core.bvh_stats(empty)
     assert stats["triangles"] == 0 and stats["bvh_bytes"] == 0

@@ -33,11 +33,11 @@ def render(scene, **kwargs):
 # 1. Area lights of every shape, scaled as Blender allows
 
 
-@pytest.mark.parametrize("shape", ['SQUARE', 'RECTANGLE', 'DISK', 'ELLIPSE'])
+@pytest.mark.parametrize("shape", ["SQUARE", "RECTANGLE", "DISK", "ELLIPSE"])
 def test_the_default_area_light_of_every_shape_renders(dial_addon, shape):
     scene = startup()
     light = bpy.data.lights["Light"]
-    light.type = 'AREA'
+    light.type = "AREA"
     light = bpy.data.lights["Light"]  # the type change gives the ID another Python class
     light.shape = shape
     light.energy = 1000.0
@@ -46,15 +46,17 @@ def test_the_default_area_light_of_every_shape_renders(dial_addon, shape):
     assert outcome.image.mean() > 0.01, "the area light lit nothing"
 
 
-@pytest.mark.parametrize("shape, stretched", [('SQUARE', 'RECTANGLE'), ('DISK', 'ELLIPSE')])
+@pytest.mark.parametrize("shape, stretched", [("SQUARE", "RECTANGLE"), ("DISK", "ELLIPSE")])
 def test_a_square_or_disk_on_an_unevenly_scaled_object_renders_as_the_rectangle_or_ellipse_it_is(
-        dial_addon, shape, stretched):
+    dial_addon, shape, stretched
+):
     def lit_by(light_shape, size, size_y, scale):
         scene = helpers.lit_test_scene()
         bpy.data.objects.remove(bpy.data.objects["Lamp"])
         # Facing the wall (-Z), 1 m in front of it, stretched along X by the object's scale.
-        lamp = helpers.add_light("Area", 'AREA', (0.0, 0.0, -3.0), energy=50.0, shape=light_shape,
-                                 size=size, size_y=size_y)
+        lamp = helpers.add_light(
+            "Area", "AREA", (0.0, 0.0, -3.0), energy=50.0, shape=light_shape, size=size, size_y=size_y
+        )
         lamp.scale = scale
         return render(scene, width=32, height=32, passes=64, seed=3, integrator="path").image
 
@@ -78,7 +80,7 @@ def replace_surface_with_volume(material):
     for node in list(tree.nodes):
         if node.bl_idname != "ShaderNodeOutputMaterial":
             tree.nodes.remove(node)
-    volume = tree.nodes.new('ShaderNodeVolumePrincipled')
+    volume = tree.nodes.new("ShaderNodeVolumePrincipled")
     tree.links.new(volume.outputs[0], tree.nodes["Material Output"].inputs["Volume"])
 
 
@@ -89,8 +91,9 @@ def test_a_volume_only_cube_is_a_transparent_boundary_and_says_so(dial_addon):
     replace_surface_with_volume(cube_material)
     helpers.cube("Smoke", [cube_material], size=0.8, location=(0.0, 0.0, -2.0))
     outcome = render(scene, width=32, height=32, passes=16, seed=1, integrator="path")
-    assert any("Material 'Smoke': volumes are not modelled" in w and "transparent boundary" in w
-               for w in outcome.warnings), outcome.warnings
+    assert any(
+        "Material 'Smoke': volumes are not modelled" in w and "transparent boundary" in w for w in outcome.warnings
+    ), outcome.warnings
     # Straight through: the wall behind looks as without the cube (not a black box).
     centre = helpers.region(outcome.image, 0.4, 0.6, 0.4, 0.6)
     assert centre == pytest.approx(helpers.region(wall_only, 0.4, 0.6, 0.4, 0.6), rel=1e-3)
@@ -101,8 +104,8 @@ def test_a_volume_beside_a_surface_shader_and_displacement_are_named_in_warnings
     material = bpy.data.materials["Material"]
     tree = material.node_tree
     output = tree.nodes["Material Output"]
-    tree.links.new(tree.nodes.new('ShaderNodeVolumeAbsorption').outputs[0], output.inputs["Volume"])
-    tree.links.new(tree.nodes.new('ShaderNodeDisplacement').outputs[0], output.inputs["Displacement"])
+    tree.links.new(tree.nodes.new("ShaderNodeVolumeAbsorption").outputs[0], output.inputs["Volume"])
+    tree.links.new(tree.nodes.new("ShaderNodeDisplacement").outputs[0], output.inputs["Displacement"])
     outcome = render(scene)
     text = " | ".join(outcome.warnings)
     assert "Material 'Material': volumes are not modelled; the Volume input is ignored" in text
@@ -116,7 +119,7 @@ def test_a_volume_beside_a_surface_shader_and_displacement_are_named_in_warnings
 def test_a_texture_warning_names_the_node_and_reads_well(dial_addon):
     scene = startup()
     tree = bpy.data.materials["Material"].node_tree
-    texture = tree.nodes.new('ShaderNodeTexImage')
+    texture = tree.nodes.new("ShaderNodeTexImage")
     tree.links.new(texture.outputs["Color"], tree.nodes["Principled BSDF"].inputs["Base Color"])
     outcome = render(scene)
     message = next(w for w in outcome.warnings if "Base Color" in w)
@@ -187,7 +190,7 @@ def test_a_render_border_renders_only_its_pixels_as_the_full_frame_would(dial_ad
     top = 77 - 46
     # The same pixels see the same scene; their samples differ (pixel index seeds them): compare
     # the border's mean with the full render's at 4 passes, and the image structure.
-    expected = full[top:top + 35, 33:78]
+    expected = full[top : top + 35, 33:78]
     assert window.mean() == pytest.approx(expected.mean(), rel=0.05)
     assert np.corrcoef(window.mean(axis=2).ravel(), expected.mean(axis=2).ravel())[0, 1] > 0.9
 
@@ -201,7 +204,7 @@ def test_stereo_renders_both_eyes_each_from_its_own_camera(dial_addon):
 
     scene = startup(passes=4)
     scene.render.use_multiview = True
-    scene.render.views_format = 'STEREO_3D'
+    scene.render.views_format = "STEREO_3D"
     bpy.data.cameras["Camera"].stereo.interocular_distance = 0.3  # a visible parallax at 48 pixels
     render(scene, passes=4, seed=1, integrator="path")
     left, right = (engine.outcomes_by_view[("ViewLayer", eye)] for eye in ("left", "right"))
@@ -232,8 +235,22 @@ def test_the_cli_refuses_an_impossible_resolution_before_rendering(tmp_path):
     import sys
 
     out = tmp_path / "huge.png"
-    run = subprocess.run([sys.executable, "-m", "dial", "render", "--factory-startup", "--resolution", "60000x60000",
-                          "--output", str(out)], capture_output=True, text=True, timeout=300)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "dial",
+            "render",
+            "--factory-startup",
+            "--resolution",
+            "60000x60000",
+            "--output",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert run.returncode == 2, run.stdout + run.stderr
     assert "60000x60000 is too large" in run.stderr and "GiB" in run.stderr
     assert not out.exists()
@@ -267,9 +284,9 @@ def test_a_holdout_cube_is_a_hole_with_alpha_zero_and_nothing_else_changes(dial_
 def test_a_holdout_shader_mixed_half_and_half_gives_half_alpha(dial_addon):
     scene = startup()
     tree = bpy.data.materials["Material"].node_tree
-    mix = tree.nodes.new('ShaderNodeMixShader')
+    mix = tree.nodes.new("ShaderNodeMixShader")
     tree.links.new(tree.nodes["Principled BSDF"].outputs[0], mix.inputs[1])
-    tree.links.new(tree.nodes.new('ShaderNodeHoldout').outputs[0], mix.inputs[2])
+    tree.links.new(tree.nodes.new("ShaderNodeHoldout").outputs[0], mix.inputs[2])
     tree.links.new(mix.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
     outcome = render(scene, passes=4, seed=2, integrator="path")
     assert not [w for w in outcome.warnings if "Holdout" in w], outcome.warnings
@@ -330,13 +347,17 @@ def test_the_cli_writes_each_stereo_view_as_blender_names_it(dial_addon, tmp_pat
     import sys
 
     scene = startup()
-    scene.render.use_multiview, scene.render.views_format = True, 'STEREO_3D'
+    scene.render.use_multiview, scene.render.views_format = True, "STEREO_3D"
     blend = tmp_path / "stereo.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
     for extension in (".npy", ".png"):
         out = tmp_path / f"eyes{extension}"
-        run = subprocess.run([sys.executable, "-m", "dial", "render", str(blend), "--output", str(out), "--passes", "2"],
-                             capture_output=True, text=True, timeout=300)
+        run = subprocess.run(
+            [sys.executable, "-m", "dial", "render", str(blend), "--output", str(out), "--passes", "2"],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert run.returncode == 0, run.stdout + run.stderr
         for eye in ("_L", "_R"):
             path = tmp_path / f"eyes{eye}{extension}"
@@ -349,7 +370,7 @@ def test_esc_during_the_left_eye_leaves_the_right_one_black_and_says_cancelled(d
     from dial import engine
 
     scene = startup(passes=100_000)  # far more than 0.5 s: Esc ends it
-    scene.render.use_multiview, scene.render.views_format = True, 'STEREO_3D'
+    scene.render.use_multiview, scene.render.views_format = True, "STEREO_3D"
     fake = helpers.FakeRenderEngine(stop_after=0.5)
     engine.outcomes_by_view.clear()
     engine.render_final(fake, bpy.context.evaluated_depsgraph_get())
@@ -372,8 +393,24 @@ def test_the_cli_writes_a_border_render_where_blender_puts_it(dial_addon, tmp_pa
     scene.render.border_min_y, scene.render.border_max_y = 0.15, 0.61
     blend, out = tmp_path / "border.blend", tmp_path / "border.exr"
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
-    run = subprocess.run([sys.executable, "-m", "dial", "render", str(blend), "--output", str(out), "--passes", "2",
-                          "--integrator", "path"], capture_output=True, text=True, timeout=300)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "dial",
+            "render",
+            str(blend),
+            "--output",
+            str(out),
+            "--passes",
+            "2",
+            "--integrator",
+            "path",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert run.returncode == 0, run.stdout + run.stderr
     image = helpers.load_image_top_first(str(out))[0]
     lit = np.argwhere(image[..., :3].sum(axis=2) > 0)

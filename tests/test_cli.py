@@ -122,11 +122,15 @@ def test_cli_bad_arguments_exit_non_zero_with_a_message(tmp_path, args, message)
     assert not os.path.exists(tmp_path / "y.png")
 
 
-@pytest.mark.parametrize("args, message", BAD_ARGUMENTS + [
-    (["render", CORNELL, "--output", "{tmp}/y.png", "--resolution", "0x30"], "bad --resolution '0x30'"),
-    (["render", CORNELL, "--output", "{tmp}/y.tiff"], "unsupported output"),
-    (["render", CORNELL, "--output", "{tmp}/y.png", "--threads", "-2"], "--threads must be 0 or more"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    BAD_ARGUMENTS
+    + [
+        (["render", CORNELL, "--output", "{tmp}/y.png", "--resolution", "0x30"], "bad --resolution '0x30'"),
+        (["render", CORNELL, "--output", "{tmp}/y.tiff"], "unsupported output"),
+        (["render", CORNELL, "--output", "{tmp}/y.png", "--threads", "-2"], "--threads must be 0 or more"),
+    ],
+)
 def test_cli_main_in_process_exits_2_with_a_message(tmp_path, capsys, args, message):
     # The same argument errors through cli.main in this process (no Blender start-up).
     from dial import cli

@@ -15,6 +15,7 @@ Power of the gates, measured by scaling Dial's images before the comparison
 three scenes (max |z| 5.1–8.4, mean z 0.9–1.6); 0.5 % fails the mean-z gate in the Cornell
 box and the lights room (0.69, 0.82 against 0.5); unbiased, max |z| is 2.9–3.0.
 """
+
 import math
 import statistics
 
@@ -45,6 +46,7 @@ def open_scene(name, size):
 
 def dial_repo():
     import pathlib
+
     return str(pathlib.Path(__file__).resolve().parent.parent)
 
 
@@ -53,11 +55,14 @@ def render_dial(passes, seed, size):
     return engine.render_scene_to_array(bpy.context.evaluated_depsgraph_get(), settings, size, size)
 
 
-@pytest.mark.parametrize("name, size, dial_passes, cycles_samples", [
-    ("cornell_box", 64, 256, 256),
-    ("cornell_spheres", 64, 512, 512),
-    ("lights_room", 64, 512, 512),
-])
+@pytest.mark.parametrize(
+    "name, size, dial_passes, cycles_samples",
+    [
+        ("cornell_box", 64, 256, 256),
+        ("cornell_spheres", 64, 512, 512),
+        ("lights_room", 64, 512, 512),
+    ],
+)
 def test_path_agrees_with_cycles_on_block_means(name, size, dial_passes, cycles_samples):
     assert_agrees_with_cycles(name, open_scene(name, size), size, dial_passes, cycles_samples)
 
@@ -71,7 +76,7 @@ def diffuse_startup_scene(size):
     scene.render.resolution_x = scene.render.resolution_y = size
     scene.render.resolution_percentage = 100
     tree = bpy.data.materials["Material"].node_tree
-    diffuse = tree.nodes.new('ShaderNodeBsdfDiffuse')
+    diffuse = tree.nodes.new("ShaderNodeBsdfDiffuse")
     tree.links.new(diffuse.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
     return scene
 
@@ -83,7 +88,7 @@ def test_the_right_eye_of_a_stereo_render_agrees_with_cycles(tmp_path):
 
     size = 64
     scene = diffuse_startup_scene(size)
-    scene.render.use_multiview, scene.render.views_format = True, 'STEREO_3D'
+    scene.render.use_multiview, scene.render.views_format = True, "STEREO_3D"
     bpy.data.cameras["Camera"].stereo.interocular_distance = 0.3
     dial_runs = []
     for seed in (11, 12):
@@ -100,23 +105,26 @@ def test_the_right_eye_of_a_stereo_render_agrees_with_cycles(tmp_path):
     assert_runs_agree("startup cube, right eye", dial_runs, cycles_runs, size)
     # The eyes differ by more than the noise: the test sees which eye it compares.
     left = engine.outcomes_by_view[("ViewLayer", "left")].image
-    assert np.abs(cycles_reference.block_means(left, BLOCK) - cycles_reference.block_means(dial_runs[1], BLOCK)).max() > 0.05
+    assert (
+        np.abs(cycles_reference.block_means(left, BLOCK) - cycles_reference.block_means(dial_runs[1], BLOCK)).max()
+        > 0.05
+    )
 
 
-@pytest.mark.parametrize("shape", ['SQUARE', 'DISK'])
+@pytest.mark.parametrize("shape", ["SQUARE", "DISK"])
 def test_a_stretched_square_or_disk_area_light_agrees_with_cycles(shape):
     """Blender's default area light shapes on an unevenly scaled object: a rectangle or an
     ellipse in both renderers (issue 13: Dial once refused them)."""
     scene = diffuse_startup_scene(64)
     scene.world = None  # the area light alone: its shape matters most
     light = bpy.data.lights["Light"]
-    light.type = 'AREA'
+    light.type = "AREA"
     light = bpy.data.lights["Light"]
     light.shape, light.size, light.energy = shape, 1.0, 2000.0
     lamp = bpy.data.objects["Light"]
     lamp.scale = (3.0, 0.4, 1.0)
-    lamp.rotation_mode = 'QUATERNION'
-    lamp.rotation_quaternion = (-lamp.location).to_track_quat('-Z', 'Y')
+    lamp.rotation_mode = "QUATERNION"
+    lamp.rotation_quaternion = (-lamp.location).to_track_quat("-Z", "Y")
     assert_agrees_with_cycles(f"startup cube, stretched {shape.lower()} light", scene, 64, 256, 256)
 
 
@@ -134,9 +142,11 @@ def assert_runs_agree(name, dial_runs, cycles_runs, size):
     z_max = statistics.NormalDist().inv_cdf(1.0 - FAMILY_FALSE_ALARM / (2 * comparisons))
     worst = np.unravel_index(np.abs(z).argmax(), z.shape)
     ratio = dial_means.sum() / cycles_means.sum()
-    detail = (f"{name}: max |z| {np.abs(z).max():.2f} at block {worst[:2]} channel {worst[2]} "
-              f"(Dial {dial_means[worst]:.4f}, Cycles {cycles_means[worst]:.4f}); "
-              f"mean z {z.mean():.3f}; image mean ratio Dial/Cycles {ratio:.4f}")
+    detail = (
+        f"{name}: max |z| {np.abs(z).max():.2f} at block {worst[:2]} channel {worst[2]} "
+        f"(Dial {dial_means[worst]:.4f}, Cycles {cycles_means[worst]:.4f}); "
+        f"mean z {z.mean():.3f}; image mean ratio Dial/Cycles {ratio:.4f}"
+    )
     print(detail)
     assert np.abs(z).max() < z_max, detail
     blocks = z.shape[0] * z.shape[1]

@@ -28,8 +28,15 @@ DIAL = os.path.join(helpers.VENV_BIN, "dial")
 TIMEOUT = 120
 TECHNIQUES = ("direct", "vpl", "specular", "caustic")
 PASS_NAMES = ("Dial Direct", "Dial VPL", "Dial Specular Gathering", "Dial Caustic")
-PAPER_DEFAULTS = dict(vpl_paths=16, photons=100_000, clamp_distance=0.1, bias_compensation=False, culling=True,
-                      projection_maps=True, indirect_caustic_depth=0)
+PAPER_DEFAULTS = dict(
+    vpl_paths=16,
+    photons=100_000,
+    clamp_distance=0.1,
+    bias_compensation=False,
+    culling=True,
+    projection_maps=True,
+    indirect_caustic_depth=0,
+)
 
 # The technique images sum to the combined one up to float32 rounding only: the core adds
 # every contribution to the combined buffer and to its technique's buffer, and the parts are
@@ -50,7 +57,7 @@ def run(args):
 
 def test_a_new_scene_uses_the_dial_integrator_with_the_papers_defaults(clean_scene):
     settings = clean_scene.dial
-    assert settings.integrator == 'dial'
+    assert settings.integrator == "dial"
     assert properties.INTEGRATOR_IDS[0] == "dial" and "path" in properties.INTEGRATOR_IDS
     names = {item.identifier: item.name for item in settings.bl_rna.properties["integrator"].enum_items}
     assert names == {"dial": "Dial (progressive point-light GI)", "path": "Path Tracing (reference)"}
@@ -66,9 +73,9 @@ def test_a_new_scene_uses_the_dial_integrator_with_the_papers_defaults(clean_sce
 def test_files_that_chose_path_keep_it(clean_scene):
     # A .blend stores an enum as its number: "path" keeps the 0 it had before "dial" existed,
     # so a file saved with path before this change still opens with path.
-    clean_scene.dial.integrator = 'path'
+    clean_scene.dial.integrator = "path"
     assert clean_scene.dial["integrator"] == 0
-    clean_scene.dial.integrator = 'dial'
+    clean_scene.dial.integrator = "dial"
     assert clean_scene.dial["integrator"] == 1
 
 
@@ -111,8 +118,15 @@ def test_the_papers_defaults_reach_the_session(clean_scene, recorded_sessions):
 
 def test_changed_settings_reach_the_session(clean_scene, recorded_sessions):
     scene = helpers.lit_test_scene()
-    changed = dict(vpl_paths=7, photons=1234, clamp_distance=0.05, bias_compensation=True, culling=False,
-                   projection_maps=False, indirect_caustic_depth=2)
+    changed = dict(
+        vpl_paths=7,
+        photons=1234,
+        clamp_distance=0.05,
+        bias_compensation=True,
+        culling=False,
+        projection_maps=False,
+        indirect_caustic_depth=2,
+    )
     for key, value in changed.items():
         setattr(scene.dial, key, value)
     scene.dial.technique_passes = True
@@ -132,10 +146,26 @@ def test_changed_settings_reach_the_session(clean_scene, recorded_sessions):
 
 
 def test_cli_options_set_the_scene_settings(clean_scene):
-    args = cli.build_parser().parse_args([
-        "render", SPHERES, "-o", "x.npy", "--vpl-paths", "5", "--photons", "0", "--clamp-distance", "0.1",
-        "--bias-compensation", "--no-culling", "--no-projection-maps", "--technique-passes", "--indirect-caustics", "3",
-    ])
+    args = cli.build_parser().parse_args(
+        [
+            "render",
+            SPHERES,
+            "-o",
+            "x.npy",
+            "--vpl-paths",
+            "5",
+            "--photons",
+            "0",
+            "--clamp-distance",
+            "0.1",
+            "--bias-compensation",
+            "--no-culling",
+            "--no-projection-maps",
+            "--technique-passes",
+            "--indirect-caustics",
+            "3",
+        ]
+    )
     cli.apply_overrides(clean_scene, args, None)
     settings = clean_scene.dial
     assert (settings.vpl_paths, settings.photons) == (5, 0)
@@ -146,17 +176,23 @@ def test_cli_options_set_the_scene_settings(clean_scene):
     cli.apply_overrides(clean_scene, args, None)
     assert settings.specular_threshold == pytest.approx(0.5)
     assert engine.RenderSettings.from_scene(clean_scene).specular_threshold == pytest.approx(0.5)
-    cli.apply_overrides(clean_scene, cli.build_parser().parse_args(
-        ["render", SPHERES, "-o", "x.npy", "--culling", "--no-technique-passes"]), None)
+    cli.apply_overrides(
+        clean_scene,
+        cli.build_parser().parse_args(["render", SPHERES, "-o", "x.npy", "--culling", "--no-technique-passes"]),
+        None,
+    )
     assert settings.culling and not settings.technique_passes and settings.vpl_paths == 5
 
 
-@pytest.mark.parametrize("extra, message", [
-    (["--vpl-paths", "0"], "--vpl-paths must be between 1 and"),
-    (["--photons", "-1"], "--photons must be between 0 and"),
-    (["--clamp-distance", "1.5"], "--clamp-distance must be between 0 and 1"),
-    (["--technique-passes", "--integrator", "path"], "--technique-passes needs the dial integrator"),
-])
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--vpl-paths", "0"], "--vpl-paths must be between 1 and"),
+        (["--photons", "-1"], "--photons must be between 0 and"),
+        (["--clamp-distance", "1.5"], "--clamp-distance must be between 0 and 1"),
+        (["--technique-passes", "--integrator", "path"], "--technique-passes needs the dial integrator"),
+    ],
+)
 def test_cli_rejects_bad_light_transport_options(tmp_path, capsys, extra, message):
     with pytest.raises(SystemExit) as info:
         cli.main(["render", SPHERES, "--output", str(tmp_path / "y.npy")] + extra)
@@ -200,19 +236,19 @@ class _Layout:
 
 def _draw(panel, scene):
     log = []
-    panel.draw(types.SimpleNamespace(layout=_Layout(log)), types.SimpleNamespace(scene=scene, engine='DIAL'))
+    panel.draw(types.SimpleNamespace(layout=_Layout(log)), types.SimpleNamespace(scene=scene, engine="DIAL"))
     return log
 
 
 def test_light_transport_panel_is_registered_and_shows_the_settings(clean_scene):
     panel = bpy.types.RENDER_PT_dial_light_transport
     assert panel.bl_context == "render" and panel.is_registered
-    context = types.SimpleNamespace(engine='DIAL', scene=clean_scene)
+    context = types.SimpleNamespace(engine="DIAL", scene=clean_scene)
     assert panel.poll(context)
-    clean_scene.dial.integrator = 'path'
+    clean_scene.dial.integrator = "path"
     assert not panel.poll(context)  # shown only for the dial integrator
-    assert not panel.poll(types.SimpleNamespace(engine='CYCLES', scene=clean_scene))
-    clean_scene.dial.integrator = 'dial'
+    assert not panel.poll(types.SimpleNamespace(engine="CYCLES", scene=clean_scene))
+    clean_scene.dial.integrator = "dial"
 
     log = _draw(panel, clean_scene)
     shown = {name for kind, name, _active in log if kind == "prop"}
@@ -223,7 +259,7 @@ def test_view_layer_panel_toggles_the_technique_passes(clean_scene):
     panel = bpy.types.VIEWLAYER_PT_dial_passes
     assert panel.bl_context == "view_layer" and panel.is_registered
     assert ("prop", "technique_passes", True) in _draw(panel, clean_scene)
-    clean_scene.dial.integrator = 'path'
+    clean_scene.dial.integrator = "path"
     assert ("prop", "technique_passes", False) in _draw(panel, clean_scene)  # greyed out
 
 
@@ -246,11 +282,11 @@ def _registered(scene):
 
 
 def test_update_render_passes_registers_the_four_technique_passes(clean_scene):
-    combined = ("Combined", 4, "RGBA", 'COLOR')
+    combined = ("Combined", 4, "RGBA", "COLOR")
     assert _registered(clean_scene) == [combined]  # off by default
     clean_scene.dial.technique_passes = True
-    assert _registered(clean_scene) == [combined] + [(name, 3, "RGB", 'COLOR') for name in PASS_NAMES]
-    clean_scene.dial.integrator = 'path'
+    assert _registered(clean_scene) == [combined] + [(name, 3, "RGB", "COLOR") for name in PASS_NAMES]
+    clean_scene.dial.integrator = "path"
     assert _registered(clean_scene) == [combined]
 
 
@@ -283,7 +319,7 @@ def test_technique_passes_are_written_into_blenders_render_result(clean_scene, m
     scene = helpers.lit_test_scene()
     scene.dial.technique_passes = True
     outcome = render_outcome(scene, 12, 8, passes=2)
-    (passes, techniques), = written
+    ((passes, techniques),) = written
     # Blender made the passes update_render_passes registered; the engine filled them.
     assert passes == [("Combined", 4)] + [(name, 3) for name in PASS_NAMES]
     assert set(techniques) == set(TECHNIQUES)
@@ -305,7 +341,9 @@ def test_write_render_result_flips_technique_passes_like_combined():
             recorded[self.name] = np.array(values).reshape(height, width, self.channels)
 
     passes = {"Combined": Pass("Combined", 4), "Dial VPL": Pass("Dial VPL", 3)}
-    result = types.SimpleNamespace(resolution_x=width, resolution_y=height, layers=[types.SimpleNamespace(passes=passes)])
+    result = types.SimpleNamespace(
+        resolution_x=width, resolution_y=height, layers=[types.SimpleNamespace(passes=passes)]
+    )
     engine.write_render_result(result, rgb, techniques={"vpl": 2 * rgb, "direct": rgb})  # no Dial Direct pass: skipped
     np.testing.assert_array_equal(recorded["Combined"][::-1, :, :3], rgb)
     np.testing.assert_array_equal(recorded["Dial VPL"][::-1], 2 * rgb)
@@ -323,8 +361,19 @@ def cli_passes(tmp_path_factory):
     results = {}
     for extension in (".npy", ".exr"):
         path = str(out / ("spheres" + extension))
-        args = ["render", SPHERES, "-o", path, "--passes", "3", "--resolution", "40x30", "--seed", "2",
-                "--technique-passes"]
+        args = [
+            "render",
+            SPHERES,
+            "-o",
+            path,
+            "--passes",
+            "3",
+            "--resolution",
+            "40x30",
+            "--seed",
+            "2",
+            "--technique-passes",
+        ]
         results[extension] = (path, run(args))
     return results
 
@@ -382,7 +431,7 @@ def read_exr(path):
                 break
             end = data.index(b"\0", position)
             size = struct.unpack_from("<i", data, end + 1)[0]
-            attributes[name] = data[end + 5:end + 5 + size]
+            attributes[name] = data[end + 5 : end + 5 + size]
             position = end + 5 + size
         headers.append(attributes)
         if not multipart or data[position] == 0:
@@ -399,7 +448,9 @@ def read_exr(path):
         raw, channels, k = header["channels"], [], 0
         while raw[k] != 0:
             end = raw.index(b"\0", k)
-            channels.append((raw[k:end].decode(), np.float16 if struct.unpack_from("<i", raw, end + 1)[0] == 1 else np.float32))
+            channels.append(
+                (raw[k:end].decode(), np.float16 if struct.unpack_from("<i", raw, end + 1)[0] == 1 else np.float32)
+            )
             k = end + 17
         parts.append((x1 - x0 + 1, y0, y1, compression, lines, offsets, channels))
     planes = {}
@@ -408,7 +459,7 @@ def read_exr(path):
         for offset in offsets:
             offset += 4 if multipart else 0  # the part number
             y, size = struct.unpack_from("<ii", data, offset)
-            block = data[offset + 8:offset + 8 + size]
+            block = data[offset + 8 : offset + 8 + size]
             rows = min(lines, y1 - y + 1)
             if compression and size < sum(width * rows * np.dtype(t).itemsize for _n, t in channels):
                 b = np.frombuffer(zlib.decompress(block), np.uint8).astype(np.int64)
@@ -421,7 +472,7 @@ def read_exr(path):
             for row in range(rows):
                 for name, kind in channels:
                     n = width * np.dtype(kind).itemsize
-                    part[name][y - y0 + row] = np.frombuffer(block[at:at + n], kind)
+                    part[name][y - y0 + row] = np.frombuffer(block[at : at + n], kind)
                     at += n
         planes.update(part)
     return planes
@@ -451,16 +502,29 @@ def test_cli_exr_is_multilayer_with_the_technique_passes(cli_passes):
 
 
 def _stats(**techniques):
-    times = dict(eye_paths=0.0, vpl=0.0, caustic=0.0, bias_compensation=0.0, caustics_ran=False,
-                 spectral_ran=False, bias_compensation_ran=False)
+    times = dict(
+        eye_paths=0.0,
+        vpl=0.0,
+        caustic=0.0,
+        bias_compensation=0.0,
+        caustics_ran=False,
+        spectral_ran=False,
+        bias_compensation_ran=False,
+    )
     times.update(techniques)
-    return {"passes": 3, "seconds_per_pass": 0.12, "rays_per_second": 4.1e6, "techniques": times,
-            "vpls_kept_per_pass": 9.2}
+    return {
+        "passes": 3,
+        "seconds_per_pass": 0.12,
+        "rays_per_second": 4.1e6,
+        "techniques": times,
+        "vpls_kept_per_pass": 9.2,
+    }
 
 
 def test_stats_line_lists_the_share_of_each_technique_that_ran():
-    stats = _stats(eye_paths=0.12, vpl=0.61, caustic=0.22, bias_compensation=0.05, caustics_ran=True,
-                   bias_compensation_ran=True)
+    stats = _stats(
+        eye_paths=0.12, vpl=0.61, caustic=0.22, bias_compensation=0.05, caustics_ran=True, bias_compensation_ran=True
+    )
     assert engine.stats_line(stats, 64) == (
         "Dial | Pass 3/64 | 0.12 s/pass | 4.1 M rays/s | VPL 61% caustic 22% eye 12% bias comp. 5% | 9 VPLs"
     )
@@ -482,7 +546,10 @@ def test_stats_line_of_a_dial_render_has_the_technique_shares(clean_scene):
     scene = helpers.lit_test_scene()
     outcome = render_outcome(scene, 8, 8, passes=2)
     line = engine.stats_line(outcome.stats, 2)
-    assert re.fullmatch(r"Dial \| Pass 2/2 \| [\d.]+ s/pass \| [\d.]+ M rays/s \| noise [\d.]+e[-+]\d+ \| (VPL|eye) \d+% (VPL|eye) \d+% \| \d+ VPLs", line), line
+    assert re.fullmatch(
+        r"Dial \| Pass 2/2 \| [\d.]+ s/pass \| [\d.]+ M rays/s \| noise [\d.]+e[-+]\d+ \| (VPL|eye) \d+% (VPL|eye) \d+% \| \d+ VPLs",
+        line,
+    ), line
 
 
 def test_a_noise_target_stops_the_render_there(clean_scene):

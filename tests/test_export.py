@@ -54,7 +54,7 @@ def test_collection_instances_export_each_instance(clean_scene):
     cube("Instanced Cube", [diffuse_material("Grey")], collection=source)
     for i, x in enumerate((-3.0, 3.0)):
         empty = bpy.data.objects.new(f"Instance {i}", None)
-        empty.instance_type = 'COLLECTION'
+        empty.instance_type = "COLLECTION"
         empty.instance_collection = source
         empty.location = (x, 0.0, 0.0)
         scene.collection.objects.link(empty)
@@ -69,7 +69,7 @@ def test_collection_instances_export_each_instance(clean_scene):
 def test_vertex_instancing_exports_one_copy_per_vertex(clean_scene):
     scene = _scene_with_camera()
     points = helpers.mesh_object("Points", [(-3, 0, 0), (0, 3, 0), (3, 0, 0)], [(0, 1, 2)])
-    points.instance_type = 'VERTS'
+    points.instance_type = "VERTS"
     child = cube("Child", [diffuse_material("Grey")], size=0.5)
     child.parent = points
     data = export_through_render(scene)
@@ -84,8 +84,8 @@ def test_vertex_instancing_exports_one_copy_per_vertex(clean_scene):
 def test_geometry_nodes_instances_are_exported(clean_scene):
     scene = _scene_with_camera()
     holder = quad("Holder", (0.0, 0.0, 0.0), 0.1, 0.1, [diffuse_material("Grey")])
-    tree = bpy.data.node_groups.new("Instancer", 'GeometryNodeTree')
-    tree.interface.new_socket("Geometry", in_out='OUTPUT', socket_type='NodeSocketGeometry')
+    tree = bpy.data.node_groups.new("Instancer", "GeometryNodeTree")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
     nodes, links = tree.nodes, tree.links
     output = nodes.new("NodeGroupOutput")
     line = nodes.new("GeometryNodeMeshLine")
@@ -96,7 +96,7 @@ def test_geometry_nodes_instances_are_exported(clean_scene):
     links.new(line.outputs["Mesh"], on_points.inputs["Points"])
     links.new(box.outputs["Mesh"], on_points.inputs["Instance"])
     links.new(on_points.outputs["Instances"], output.inputs["Geometry"])
-    modifier = holder.modifiers.new("Instancer", 'NODES')
+    modifier = holder.modifiers.new("Instancer", "NODES")
     modifier.node_group = tree
     data = export_through_render(scene)
     # Four instances of 12 triangles each (the holder's own quad is replaced by the output).
@@ -177,9 +177,9 @@ def test_objects_hidden_from_render_and_excluded_collections_are_left_out(clean_
     scene.collection.children.link(no_render)
     cube("In Not Rendered", [grey], collection=no_render, location=(0.0, -5.0, 0.0))
     no_render.hide_render = True
-    lamp = helpers.add_light("Hidden Lamp", 'POINT', (0.0, 0.0, 5.0))
+    lamp = helpers.add_light("Hidden Lamp", "POINT", (0.0, 0.0, 5.0))
     lamp.hide_render = True
-    helpers.add_light("Lamp", 'POINT', (0.0, 0.0, 6.0))
+    helpers.add_light("Lamp", "POINT", (0.0, 0.0, 6.0))
 
     data = export_through_render(scene)
     assert data.geometry.object_count == 2 and data.geometry.triangle_count == 24
@@ -198,7 +198,7 @@ def test_objects_hidden_from_render_and_excluded_collections_are_left_out(clean_
 def test_modifiers_are_applied_at_render_levels(clean_scene):
     scene = _scene_with_camera()
     obj = cube("Subdivided", [diffuse_material("Grey")])
-    modifier = obj.modifiers.new("Subdivision", 'SUBSURF')
+    modifier = obj.modifiers.new("Subdivision", "SUBSURF")
     modifier.levels = 0  # viewport
     modifier.render_levels = 2
     viewport = helpers.viewport_export()
@@ -215,7 +215,11 @@ def test_modifiers_are_applied_at_render_levels(clean_scene):
 
 def test_material_slots_map_to_the_right_materials(clean_scene):
     scene = _scene_with_camera()
-    red, blue, gold = diffuse_material("Red", (0.8, 0.1, 0.1)), diffuse_material("Blue", (0.1, 0.1, 0.8)), diffuse_material("Gold", (0.8, 0.6, 0.1))
+    red, blue, gold = (
+        diffuse_material("Red", (0.8, 0.1, 0.1)),
+        diffuse_material("Blue", (0.1, 0.1, 0.8)),
+        diffuse_material("Gold", (0.8, 0.6, 0.1)),
+    )
     vertices = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (2, 0, 0), (3, 0, 0), (3, 1, 0), (2, 1, 0)]
     faces = [(0, 1, 2, 3), (4, 5, 6, 7)]  # left quad slot 1 (Blue), right quad slot 0 (Red)
     first = helpers.mesh_object("Two Slots", vertices, faces, [red, blue], material_indices=[1, 0])
@@ -223,7 +227,7 @@ def test_material_slots_map_to_the_right_materials(clean_scene):
     second = bpy.data.objects.new("Override", first.data)
     scene.collection.objects.link(second)
     second.location = (0.0, 5.0, 0.0)
-    second.material_slots[0].link = 'OBJECT'
+    second.material_slots[0].link = "OBJECT"
     second.material_slots[0].material = gold
     empty_slot = helpers.mesh_object("No Material", [(0, 0, 3), (1, 0, 3), (1, 1, 3)], [(0, 1, 2)])
 
@@ -284,7 +288,7 @@ def test_camera_sensor_fit_shift_and_matrix_reach_the_camera_dict(clean_scene):
     camera = add_camera(location=(1.0, 2.0, 3.0), rotation=(0.0, 0.0, math.radians(90.0)), lens=35.0)
     camera.scale = (2.0, 2.0, 2.0)  # scale is removed from the camera matrix
     data = camera.data
-    data.sensor_fit = 'VERTICAL'
+    data.sensor_fit = "VERTICAL"
     data.sensor_width = 30.0
     data.sensor_height = 20.0
     data.shift_x = 0.1
@@ -301,10 +305,10 @@ def test_camera_sensor_fit_shift_and_matrix_reach_the_camera_dict(clean_scene):
     assert (result["clip_start"], result["clip_end"]) == pytest.approx((0.2, 50.0))
     assert result["pixel_aspect"] == pytest.approx((2.0, 1.0))
     matrix = np.array(result["matrix"]).reshape(4, 4)
-    expected = np.array(Matrix.Translation((1.0, 2.0, 3.0)) @ Matrix.Rotation(math.radians(90.0), 4, 'Z'))
+    expected = np.array(Matrix.Translation((1.0, 2.0, 3.0)) @ Matrix.Rotation(math.radians(90.0), 4, "Z"))
     np.testing.assert_allclose(matrix, expected, atol=1e-6)  # row-major camera-to-world, unit axes
 
-    data.type = 'ORTHO'
+    data.type = "ORTHO"
     data.ortho_scale = 3.5
     data.dof.use_dof = True
     warnings = SyncWarnings()
@@ -324,7 +328,7 @@ def test_missing_camera_is_a_clear_error(clean_scene):
     engine.render_final(fake, bpy.context.evaluated_depsgraph_get())
     outcome = engine.last_outcome
     assert "has no active camera" in outcome.error
-    assert [kind for kind, message in fake.reports] == [{'ERROR'}]
+    assert [kind for kind, message in fake.reports] == [{"ERROR"}]
     assert outcome.image.shape == (6, 8, 3) and not outcome.image.any()
     written = fake.results[0].combined.writes
     assert len(written) == 1 and not written[0][..., :3].any() and fake.ended
@@ -358,10 +362,10 @@ def _light_dicts():
 
 
 def test_light_power_is_colour_times_energy_times_two_to_the_exposure(clean_scene):
-    lamp = helpers.add_light("Point", 'POINT', (1.0, 2.0, 3.0), energy=100.0, shadow_soft_size=0.25)
+    lamp = helpers.add_light("Point", "POINT", (1.0, 2.0, 3.0), energy=100.0, shadow_soft_size=0.25)
     lamp.data.color = (1.0, 0.5, 0.25)
     lamp.data.exposure = 1.0
-    sun = helpers.add_light("Sun", 'SUN', (0.0, 0.0, 10.0), energy=3.0, angle=math.radians(2.0))
+    sun = helpers.add_light("Sun", "SUN", (0.0, 0.0, 10.0), energy=3.0, angle=math.radians(2.0))
     sun.rotation_euler = (math.radians(90.0), 0.0, 0.0)  # -Z turned to +Y
     lights, warnings = _light_dicts()
     point = lights[(1.0, 2.0, 3.0)]
@@ -377,8 +381,9 @@ def test_light_power_is_colour_times_energy_times_two_to_the_exposure(clean_scen
 
 
 def test_spot_light_size_blend_and_axes(clean_scene):
-    spot = helpers.add_light("Spot", 'SPOT', (0.0, 0.0, 4.0), energy=50.0,
-                             spot_size=math.radians(40.0), spot_blend=0.3, shadow_soft_size=0.1)
+    spot = helpers.add_light(
+        "Spot", "SPOT", (0.0, 0.0, 4.0), energy=50.0, spot_size=math.radians(40.0), spot_blend=0.3, shadow_soft_size=0.1
+    )
     spot.rotation_euler = (0.0, math.radians(90.0), 0.0)  # -Z turned to -X
     spot.scale = (2.0, 1.0, 1.0)
     lights, warnings = _light_dicts()
@@ -393,15 +398,18 @@ def test_spot_light_size_blend_and_axes(clean_scene):
     assert result["power"] == pytest.approx((50.0, 50.0, 50.0))  # energy as if the cone did not limit it
 
 
-@pytest.mark.parametrize("shape, size, size_y, scale, expected", [
-    ('RECTANGLE', 2.0, 0.5, (3.0, 2.0, 1.0), ("rectangle", 6.0, 1.0)),
-    # size_y is ignored for squares and disks; the object's scale makes them rectangles and ellipses.
-    ('SQUARE', 1.5, 0.1, (1.0, 2.0, 1.0), ("rectangle", 1.5, 3.0)),
-    ('DISK', 1.0, 0.3, (2.0, 2.0, 5.0), ("ellipse", 2.0, 2.0)),
-    ('ELLIPSE', 1.0, 0.4, (1.0, 1.0, 1.0), ("ellipse", 1.0, 0.4)),
-])
+@pytest.mark.parametrize(
+    "shape, size, size_y, scale, expected",
+    [
+        ("RECTANGLE", 2.0, 0.5, (3.0, 2.0, 1.0), ("rectangle", 6.0, 1.0)),
+        # size_y is ignored for squares and disks; the object's scale makes them rectangles and ellipses.
+        ("SQUARE", 1.5, 0.1, (1.0, 2.0, 1.0), ("rectangle", 1.5, 3.0)),
+        ("DISK", 1.0, 0.3, (2.0, 2.0, 5.0), ("ellipse", 2.0, 2.0)),
+        ("ELLIPSE", 1.0, 0.4, (1.0, 1.0, 1.0), ("ellipse", 1.0, 0.4)),
+    ],
+)
 def test_area_light_shape_and_size_with_object_scale(clean_scene, shape, size, size_y, scale, expected):
-    area = helpers.add_light("Area", 'AREA', (0.0, 0.0, 2.0), energy=80.0, shape=shape, size=size, size_y=size_y)
+    area = helpers.add_light("Area", "AREA", (0.0, 0.0, 2.0), energy=80.0, shape=shape, size=size, size_y=size_y)
     area.scale = scale
     lights, _ = _light_dicts()
     result = lights[(0.0, 0.0, 2.0)]
@@ -413,7 +421,7 @@ def test_area_light_shape_and_size_with_object_scale(clean_scene, shape, size, s
 
 
 def test_area_light_without_normalize_scales_power_by_its_area(clean_scene):
-    area = helpers.add_light("Area", 'AREA', (0.0, 0.0, 2.0), energy=10.0, shape='RECTANGLE', size=2.0, size_y=0.5)
+    area = helpers.add_light("Area", "AREA", (0.0, 0.0, 2.0), energy=10.0, shape="RECTANGLE", size=2.0, size_y=0.5)
     area.data.normalize = False
     area.scale = (2.0, 1.0, 1.0)
     lights, _ = _light_dicts()
@@ -422,9 +430,9 @@ def test_area_light_without_normalize_scales_power_by_its_area(clean_scene):
 
 
 def test_light_direction_follows_rotation(clean_scene):
-    lamp = helpers.add_light("Spot", 'SPOT', (0.0, 0.0, 0.0), energy=10.0)
-    lamp.rotation_mode = 'QUATERNION'
-    lamp.rotation_quaternion = Vector((1.0, 1.0, 0.0)).to_track_quat('-Z', 'Y')  # aim -Z along (1, 1, 0)
+    lamp = helpers.add_light("Spot", "SPOT", (0.0, 0.0, 0.0), energy=10.0)
+    lamp.rotation_mode = "QUATERNION"
+    lamp.rotation_quaternion = Vector((1.0, 1.0, 0.0)).to_track_quat("-Z", "Y")  # aim -Z along (1, 1, 0)
     lights, _ = _light_dicts()
     result = lights[(0.0, 0.0, 0.0)]
     assert result["direction"] == pytest.approx((math.sqrt(0.5), math.sqrt(0.5), 0.0), abs=1e-6)

@@ -69,8 +69,8 @@ def warned(outcome, *words):
 # Lights
 
 
-LIGHT_CASES = [(kind, None) for kind in ('POINT', 'SPOT', 'SUN')] + [
-    ('AREA', shape) for shape in ('SQUARE', 'RECTANGLE', 'DISK', 'ELLIPSE')
+LIGHT_CASES = [(kind, None) for kind in ("POINT", "SPOT", "SUN")] + [
+    ("AREA", shape) for shape in ("SQUARE", "RECTANGLE", "DISK", "ELLIPSE")
 ]
 
 
@@ -84,18 +84,20 @@ def test_every_light_type_shape_and_scale_lights_the_scene(dial_addon, kind, sha
     light = bpy.data.lights["Light"]
     if shape is not None:
         light.shape = shape
-    light.energy = 5.0 if kind == 'SUN' else 1000.0
+    light.energy = 5.0 if kind == "SUN" else 1000.0
     lamp = bpy.data.objects["Light"]
     lamp.scale = scale
-    lamp.rotation_mode = 'QUATERNION'  # -Z towards the cube, for spot, sun and area lights
-    lamp.rotation_quaternion = (-lamp.location).to_track_quat('-Z', 'Y')
+    lamp.rotation_mode = "QUATERNION"  # -Z towards the cube, for spot, sun and area lights
+    lamp.rotation_quaternion = (-lamp.location).to_track_quat("-Z", "Y")
     outcome = render(scene)
     lit = outcome.image.mean() > 0.0
     note = warned(outcome, "Light 'Light'")
-    record(f"light {kind.lower()} {shape.lower() if shape else ''} scale {scale[:2]}",
-           "lights the scene" + (f"; warns: {note}" if note else ""))
+    record(
+        f"light {kind.lower()} {shape.lower() if shape else ''} scale {scale[:2]}",
+        "lights the scene" + (f"; warns: {note}" if note else ""),
+    )
     assert lit, "the light lit nothing"
-    if kind == 'SPOT' and scale[0] != scale[1]:
+    if kind == "SPOT" and scale[0] != scale[1]:
         assert note and "non-uniformly scaled spot cone" in note
 
 
@@ -105,29 +107,29 @@ def test_every_light_type_shape_and_scale_lights_the_scene(dial_addon, kind, sha
 
 def add_object_of_type(kind):
     """An object of ``kind`` in front of the camera; returns it."""
-    if kind == 'MESH':
+    if kind == "MESH":
         bpy.ops.mesh.primitive_uv_sphere_add(radius=0.5, location=(0.0, 0.0, 1.5))
-    elif kind == 'CURVE':
+    elif kind == "CURVE":
         bpy.ops.curve.primitive_bezier_circle_add(location=(0.0, 0.0, 1.5))
         bpy.context.object.data.bevel_depth = 0.1
-    elif kind == 'SURFACE':
+    elif kind == "SURFACE":
         bpy.ops.surface.primitive_nurbs_surface_sphere_add(location=(0.0, 0.0, 1.5))
-    elif kind == 'FONT':
+    elif kind == "FONT":
         bpy.ops.object.text_add(location=(0.0, 0.0, 1.5))
         bpy.context.object.data.extrude = 0.1
-    elif kind == 'META':
+    elif kind == "META":
         bpy.ops.object.metaball_add(location=(0.0, 0.0, 1.5))
-    elif kind == 'CURVES':
+    elif kind == "CURVES":
         bpy.ops.object.curves_empty_hair_add(location=(0.0, 0.0, 1.5))
-    elif kind == 'POINTCLOUD':
+    elif kind == "POINTCLOUD":
         return helpers.link(bpy.data.objects.new("Points", bpy.data.pointclouds.new("Points")))
-    elif kind == 'VOLUME':
+    elif kind == "VOLUME":
         return helpers.link(bpy.data.objects.new("Fog", bpy.data.volumes.new("Fog")))
     return bpy.context.object
 
 
-RENDERED_TYPES = ('MESH', 'CURVE', 'SURFACE', 'FONT', 'META')
-SKIPPED_TYPES = ('CURVES', 'POINTCLOUD', 'VOLUME')
+RENDERED_TYPES = ("MESH", "CURVE", "SURFACE", "FONT", "META")
+SKIPPED_TYPES = ("CURVES", "POINTCLOUD", "VOLUME")
 
 
 @pytest.mark.parametrize("kind", RENDERED_TYPES + SKIPPED_TYPES)
@@ -168,9 +170,9 @@ FOLLOWED = {"ShaderNodeRGB", "ShaderNodeValue", "ShaderNodeGroup"}
 def plug(tree, node, target_socket):
     """Links the node's first enabled output that fits ``target_socket`` (shader into shader,
     value into value); False if it has none."""
-    wants_shader = target_socket.type == 'SHADER'
+    wants_shader = target_socket.type == "SHADER"
     for output in node.outputs:
-        if output.enabled and (output.type == 'SHADER') == wants_shader:
+        if output.enabled and (output.type == "SHADER") == wants_shader:
             tree.links.new(output, target_socket)
             return True
     return False
@@ -192,14 +194,19 @@ def test_every_shader_node_in_a_material_renders_and_is_converted_or_named(dial_
         pytest.skip(f"{idname} cannot be added to a material")
     output = tree.nodes["Material Output"]
     principled = tree.nodes["Principled BSDF"]
-    if not (plug(tree, node, output.inputs["Surface"]) or plug(tree, node, principled.inputs["Base Color"])
-            or plug(tree, node, output.inputs["Volume"])):
+    if not (
+        plug(tree, node, output.inputs["Surface"])
+        or plug(tree, node, principled.inputs["Base Color"])
+        or plug(tree, node, output.inputs["Volume"])
+    ):
         record(f"material node {idname}", "no output to plug (not rendered)")
         pytest.skip(f"{idname} has no output that fits")
     outcome = render(scene)
     note = warned(outcome, f"'{node.name}'") or warned(outcome, "Material 'Material'")
     modelled = idname in SHADER_CONVERTERS or idname in FOLLOWED
-    record(f"material node {idname}", "converted" + (f"; warns: {note}" if note else "") if modelled else f"warns: {note}")
+    record(
+        f"material node {idname}", "converted" + (f"; warns: {note}" if note else "") if modelled else f"warns: {note}"
+    )
     assert modelled or note, f"{idname} was neither converted nor named in a warning: {outcome.warnings}"
 
 
@@ -219,8 +226,14 @@ def test_every_shader_node_in_the_world_renders_and_is_modelled_or_named(dial_ad
         pytest.skip(f"{idname} has no output that fits")
     outcome = render(scene)
     note = warned(outcome, "World")
-    modelled = idname in {"ShaderNodeBackground", "ShaderNodeEmission", "ShaderNodeMixShader", "ShaderNodeAddShader",
-                          "ShaderNodeRGB", "ShaderNodeValue"}
+    modelled = idname in {
+        "ShaderNodeBackground",
+        "ShaderNodeEmission",
+        "ShaderNodeMixShader",
+        "ShaderNodeAddShader",
+        "ShaderNodeRGB",
+        "ShaderNodeValue",
+    }
     record(f"world node {idname}", "modelled" if modelled and not note else f"warns: {note}")
     assert modelled or note, f"{idname} in the world was neither modelled nor named: {outcome.warnings}"
 
@@ -244,7 +257,9 @@ def test_a_border_renders_its_pixels(dial_addon, crop):
     scene.render.border_min_x, scene.render.border_max_x = 0.25, 0.75
     scene.render.border_min_y, scene.render.border_max_y = 0.0, 0.5
     outcome = render(scene)
-    record(f"render border, crop {crop}", f"modelled: {outcome.image.shape[1]}x{outcome.image.shape[0]} pixels rendered")
+    record(
+        f"render border, crop {crop}", f"modelled: {outcome.image.shape[1]}x{outcome.image.shape[0]} pixels rendered"
+    )
     assert outcome.image.shape == (3, 4, 3)
 
 
@@ -258,7 +273,7 @@ def test_resolution_percentage_scales_the_render(dial_addon):
 
 def test_stereo_renders_both_views(dial_addon):
     scene = startup()
-    scene.render.use_multiview, scene.render.views_format = True, 'STEREO_3D'
+    scene.render.use_multiview, scene.render.views_format = True, "STEREO_3D"
     render(scene)
     views = sorted(view for layer, view in engine.outcomes_by_view)
     record("stereo 3D", f"modelled: views {', '.join(views)}")
@@ -299,11 +314,14 @@ def test_object_holdout_and_camera_visibility_are_modelled(dial_addon):
     assert hidden.image.std() < normal.image.std() and not warned(hidden, "Object 'Cube'")
 
 
-@pytest.mark.parametrize("setting, value, words", [
-    ("visible_shadow", False, "ray visibility"),
-    ("visible_diffuse", False, "ray visibility"),
-    ("is_shadow_catcher", True, "shadow catcher"),
-])
+@pytest.mark.parametrize(
+    "setting, value, words",
+    [
+        ("visible_shadow", False, "ray visibility"),
+        ("visible_diffuse", False, "ray visibility"),
+        ("is_shadow_catcher", True, "shadow catcher"),
+    ],
+)
 def test_object_render_settings_are_named(dial_addon, setting, value, words):
     scene = startup()
     setattr(bpy.data.objects["Cube"], setting, value)

@@ -51,16 +51,42 @@ def fuzz_settings(ci_examples):
 # ---------------------------------------------------------------------------------------
 # Values
 
-SPECIAL = [math.nan, math.inf, -math.inf, 0.0, -0.0, 1e-40, -1e-40, 1e-30, 1.17549435e-38,
-           3.4028235e38, -3.4028235e38, 1e17, -1e17, 1.0000001e17, 1e18, 1e30, 1e39]
+SPECIAL = [
+    math.nan,
+    math.inf,
+    -math.inf,
+    0.0,
+    -0.0,
+    1e-40,
+    -1e-40,
+    1e-30,
+    1.17549435e-38,
+    3.4028235e38,
+    -3.4028235e38,
+    1e17,
+    -1e17,
+    1.0000001e17,
+    1e18,
+    1e30,
+    1e39,
+]
 
-any_float = st.one_of(st.floats(-4, 4, width=32), st.sampled_from(SPECIAL),
-                      st.floats(width=32, allow_nan=True, allow_infinity=True))
+any_float = st.one_of(
+    st.floats(-4, 4, width=32), st.sampled_from(SPECIAL), st.floats(width=32, allow_nan=True, allow_infinity=True)
+)
 
 # Values of the wrong Python type where a dict wants a number, a bool, a string or a tuple.
-wrong = st.one_of(st.none(), st.text(max_size=4), st.booleans(), st.integers(-(2 ** 70), 2 ** 70),
-                  st.lists(st.floats(-2, 2), max_size=4), st.dictionaries(st.text(max_size=2), st.integers(), max_size=2),
-                  st.just(np.float32(1.5)), st.just(np.array([1.0, 2.0, 3.0])), st.just(b"\x00"))
+wrong = st.one_of(
+    st.none(),
+    st.text(max_size=4),
+    st.booleans(),
+    st.integers(-(2**70), 2**70),
+    st.lists(st.floats(-2, 2), max_size=4),
+    st.dictionaries(st.text(max_size=2), st.integers(), max_size=2),
+    st.just(np.float32(1.5)),
+    st.just(np.array([1.0, 2.0, 3.0])),
+    st.just(b"\x00"),
+)
 
 GOOD_MATRICES = [
     # From (0, -3.5, 1) looking along +Y (tests/test_binding.py's camera), and from (0, 0, 6) along −Z.
@@ -76,9 +102,26 @@ def f32_bits(x):
     return struct.unpack("<I", struct.pack("<f", x))[0]
 
 
-SPECIAL_BITS = [0x7FC00000, 0x7FA00001, 0xFFC00000, 0x7F800000, 0xFF800000, 0x00000000, 0x80000000,
-                0x00000001, 0x007FFFFF, 0x80000001, 0x00800000, 0x7F7FFFFF, 0xFF7FFFFF,
-                f32_bits(1e17), f32_bits(-1e17), f32_bits(1.0000001e17), f32_bits(1e18), f32_bits(1e30)]
+SPECIAL_BITS = [
+    0x7FC00000,
+    0x7FA00001,
+    0xFFC00000,
+    0x7F800000,
+    0xFF800000,
+    0x00000000,
+    0x80000000,
+    0x00000001,
+    0x007FFFFF,
+    0x80000001,
+    0x00800000,
+    0x7F7FFFFF,
+    0xFF7FFFFF,
+    f32_bits(1e17),
+    f32_bits(-1e17),
+    f32_bits(1.0000001e17),
+    f32_bits(1e18),
+    f32_bits(1e30),
+]
 
 FLOAT_DTYPES = [np.float64, np.float16, np.int32, np.uint32, np.int64, np.uint8, np.bool_, np.complex64, ">f4"]
 INDEX_DTYPES = [np.int32, np.int64, np.uint64, np.uint16, np.uint8, np.float32, np.float64, ">u4"]
@@ -126,19 +169,34 @@ def scene_args(chaos):
     fraction = usually(unit, any_float, wrong)
 
     def vec3(element):
-        return usually(st.tuples(element, element, element),
-                       st.lists(element, min_size=3, max_size=3), st.tuples(element, element),
-                       st.tuples(element, element, element, element), wrong)
+        return usually(
+            st.tuples(element, element, element),
+            st.lists(element, min_size=3, max_size=3),
+            st.tuples(element, element),
+            st.tuples(element, element, element, element),
+            wrong,
+        )
 
-    direction = usually(st.one_of(st.sampled_from([(0.0, 0.0, -1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)]),
-                                  st.tuples(*[st.integers(-8, 8)] * 3).map(lambda v: (v[0] / 8, v[1] / 8, v[2] / 8 if any(v) else 1.0))),
-                        st.just((0.0, 0.0, 0.0)), vec3(any_float))
+    direction = usually(
+        st.one_of(
+            st.sampled_from([(0.0, 0.0, -1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)]),
+            st.tuples(*[st.integers(-8, 8)] * 3).map(lambda v: (v[0] / 8, v[1] / 8, v[2] / 8 if any(v) else 1.0)),
+        ),
+        st.just((0.0, 0.0, 0.0)),
+        vec3(any_float),
+    )
 
     layer = st.fixed_dictionaries(
-        {"kind": usually(st.sampled_from(["reflect", "transmit"]), st.text(max_size=8), wrong),
-         "kappa": fraction, "color": vec3(unit)},
-        optional={"ior": usually(st.floats(1, 3, width=32), any_float, wrong),
-                  "weight": fraction, "fresnel": usually(st.booleans(), wrong)},
+        {
+            "kind": usually(st.sampled_from(["reflect", "transmit"]), st.text(max_size=8), wrong),
+            "kappa": fraction,
+            "color": vec3(unit),
+        },
+        optional={
+            "ior": usually(st.floats(1, 3, width=32), any_float, wrong),
+            "weight": fraction,
+            "fresnel": usually(st.booleans(), wrong),
+        },
     )
     component = st.fixed_dictionaries(
         {"layers": usually(st.lists(layer, max_size=3), wrong)},
@@ -147,10 +205,12 @@ def scene_args(chaos):
     material = usually(
         st.fixed_dictionaries(
             {},
-            optional={"name": usually(st.text(max_size=12), wrong),
-                      "emission": vec3(usually(size, any_float)),
-                      "components": usually(st.lists(component, max_size=3), wrong),
-                      "dispersion": usually(st.sampled_from([0.0, 0.02]), any_float, wrong)},
+            optional={
+                "name": usually(st.text(max_size=12), wrong),
+                "emission": vec3(usually(size, any_float)),
+                "components": usually(st.lists(component, max_size=3), wrong),
+                "dispersion": usually(st.sampled_from([0.0, 0.02]), any_float, wrong),
+            },
         ),
         wrong,
     )
@@ -159,7 +219,12 @@ def scene_args(chaos):
     # of other types and shapes turn up too, and required ones may be missing.
     light_keys = {
         "point": {"radius": positive, "soft_falloff": usually(st.booleans(), wrong)},
-        "spot": {"radius": positive, "spot_size": positive, "spot_blend": fraction, "soft_falloff": usually(st.booleans(), wrong)},
+        "spot": {
+            "radius": positive,
+            "spot_size": positive,
+            "spot_blend": fraction,
+            "soft_falloff": usually(st.booleans(), wrong),
+        },
         "sun": {"angle": positive},
         "area": {"size_u": positive},
     }
@@ -184,16 +249,27 @@ def scene_args(chaos):
         if chaos:
             keys.update({k: v for k, v in stray.items() if k not in keys and draw(st.integers(0, 7)) == 0})
         must = {k: keys.pop(k) for k in (required.get(kind, []) if chaos == 0 else [])}
-        return draw(st.fixed_dictionaries(
-            {"type": st.just(kind), "power": usually(vec3(st.floats(0, 1000, width=32)), vec3(any_float)), **must},
-            optional={"position": vec3(usually(st.floats(-4, 4, width=32), any_float)), "direction": direction,
-                      "axis_u": direction, "axis_v": direction, **keys},
-        ))
+        return draw(
+            st.fixed_dictionaries(
+                {"type": st.just(kind), "power": usually(vec3(st.floats(0, 1000, width=32)), vec3(any_float)), **must},
+                optional={
+                    "position": vec3(usually(st.floats(-4, 4, width=32), any_float)),
+                    "direction": direction,
+                    "axis_u": direction,
+                    "axis_v": direction,
+                    **keys,
+                },
+            )
+        )
 
     @st.composite
     def matrix(draw):
         m = [float(x) for x in draw(st.sampled_from(GOOD_MATRICES))]
-        how = draw(st.sampled_from(["good"] * (8 if chaos < 2 else 3) + (["perturbed", "random", "length", "wrong"] if chaos else [])))
+        how = draw(
+            st.sampled_from(
+                ["good"] * (8 if chaos < 2 else 3) + (["perturbed", "random", "length", "wrong"] if chaos else [])
+            )
+        )
         if how == "perturbed":
             for i in draw(st.lists(st.integers(0, 15), min_size=1, max_size=4)):
                 m[i] = draw(any_float)
@@ -207,40 +283,64 @@ def scene_args(chaos):
 
     dof = st.fixed_dictionaries(
         {"focus_distance": positive, "fstop": positive},
-        optional={"blades": usually(st.sampled_from([0, 3, 6]), st.integers(-5, 2 ** 40), wrong),
-                  "rotation": number, "ratio": usually(st.floats(0.5, 2, width=32), any_float, wrong)},
+        optional={
+            "blades": usually(st.sampled_from([0, 3, 6]), st.integers(-5, 2**40), wrong),
+            "rotation": number,
+            "ratio": usually(st.floats(0.5, 2, width=32), any_float, wrong),
+        },
     )
     camera = usually(
         st.fixed_dictionaries(
             {"matrix": matrix()},
-            optional={"type": usually(st.sampled_from(["persp", "ortho"]), st.text(max_size=5), wrong),
-                      "lens": usually(st.floats(1, 200, width=32), any_float, wrong),
-                      "sensor_width": usually(st.floats(1, 100, width=32), any_float, wrong),
-                      "sensor_height": usually(st.floats(1, 100, width=32), any_float, wrong),
-                      "sensor_fit": usually(st.sampled_from(["AUTO", "HORIZONTAL", "VERTICAL"]), st.text(max_size=5), wrong),
-                      "shift_x": number, "shift_y": number, "ortho_scale": usually(st.floats(0.125, 20, width=32), any_float, wrong),
-                      "clip_start": usually(st.sampled_from([0.0, 0.1, 1.0]), any_float, wrong),
-                      "clip_end": usually(st.sampled_from([100.0, 1000.0]), any_float, wrong),
-                      "pixel_aspect": usually(st.tuples(st.floats(0.5, 2, width=32), st.floats(0.5, 2, width=32)),
-                                              st.tuples(any_float, any_float), wrong),
-                      "dof": usually(st.none(), dof, wrong)},
+            optional={
+                "type": usually(st.sampled_from(["persp", "ortho"]), st.text(max_size=5), wrong),
+                "lens": usually(st.floats(1, 200, width=32), any_float, wrong),
+                "sensor_width": usually(st.floats(1, 100, width=32), any_float, wrong),
+                "sensor_height": usually(st.floats(1, 100, width=32), any_float, wrong),
+                "sensor_fit": usually(st.sampled_from(["AUTO", "HORIZONTAL", "VERTICAL"]), st.text(max_size=5), wrong),
+                "shift_x": number,
+                "shift_y": number,
+                "ortho_scale": usually(st.floats(0.125, 20, width=32), any_float, wrong),
+                "clip_start": usually(st.sampled_from([0.0, 0.1, 1.0]), any_float, wrong),
+                "clip_end": usually(st.sampled_from([100.0, 1000.0]), any_float, wrong),
+                "pixel_aspect": usually(
+                    st.tuples(st.floats(0.5, 2, width=32), st.floats(0.5, 2, width=32)),
+                    st.tuples(any_float, any_float),
+                    wrong,
+                ),
+                "dof": usually(st.none(), dof, wrong),
+            },
         ),
         wrong,
     )
 
     def f32_elements(sane):
         """Bit patterns of float32 values: `sane` ones, with chaos special or any bits."""
-        return usually(sane.map(f32_bits), st.sampled_from(SPECIAL_BITS), st.integers(0, 2 ** 32 - 1))
+        return usually(sane.map(f32_bits), st.sampled_from(SPECIAL_BITS), st.integers(0, 2**32 - 1))
 
     @st.composite
     def array(draw, shape, dtype, elements, bad_dtypes):
         """`dtype` of `shape` with `elements`; with chaos sometimes another dtype or shape."""
         if chaos and draw(st.integers(0, 15 if chaos == 1 else 5)) == 0:
-            shape = draw(st.sampled_from([shape[:1], shape + (1,), shape[:1] + (2,) * (len(shape) - 1), (), (0,),
-                                          (shape[0], 4) if len(shape) > 1 else (shape[0], 1)]))
+            shape = draw(
+                st.sampled_from(
+                    [
+                        shape[:1],
+                        shape + (1,),
+                        shape[:1] + (2,) * (len(shape) - 1),
+                        (),
+                        (0,),
+                        (shape[0], 4) if len(shape) > 1 else (shape[0], 1),
+                    ]
+                )
+            )
         if chaos and draw(st.integers(0, 15 if chaos == 1 else 5)) == 0:
             dtype = np.dtype(draw(st.sampled_from(bad_dtypes)))
-            a = draw(hnp.arrays(dtype, shape, elements=hnp.from_dtype(dtype, allow_subnormal=False) if dtype.kind in "fc" else None))
+            a = draw(
+                hnp.arrays(
+                    dtype, shape, elements=hnp.from_dtype(dtype, allow_subnormal=False) if dtype.kind in "fc" else None
+                )
+            )
         elif np.dtype(dtype) == np.float32:
             a = draw(hnp.arrays(np.uint32, shape, elements=elements)).view(np.float32)
         else:
@@ -252,9 +352,9 @@ def scene_args(chaos):
         n_vertices = draw(st.integers(0, 12))
         n_triangles = draw(st.integers(0, 10)) if n_vertices and n_materials else 0
         positions = draw(array((n_vertices, 3), np.float32, f32_elements(st.floats(-4, 4, width=32)), FLOAT_DTYPES))
-        vertex = usually(st.integers(0, max(n_vertices - 1, 0)), st.integers(0, 2 ** 32 - 1), st.just(n_vertices))
+        vertex = usually(st.integers(0, max(n_vertices - 1, 0)), st.integers(0, 2**32 - 1), st.just(n_vertices))
         triangles = draw(array((n_triangles, 3), np.uint32, vertex, INDEX_DTYPES))
-        material_id = usually(st.integers(0, max(n_materials - 1, 0)), st.integers(0, 2 ** 32 - 1), st.just(n_materials))
+        material_id = usually(st.integers(0, max(n_materials - 1, 0)), st.integers(0, 2**32 - 1), st.just(n_materials))
         n_ids = draw(usually(st.just(n_triangles), st.integers(0, 12)))
         material_ids = draw(array((n_ids,), np.uint32, material_id, INDEX_DTYPES))
         unit_vectors = f32_elements(st.floats(-1, 1, width=32))
@@ -272,7 +372,9 @@ def scene_args(chaos):
         if draw(st.integers(0, 3)):
             kwargs["lights"] = draw(usually(st.lists(light(), max_size=3), wrong))
         if draw(st.booleans()):
-            kwargs["world"] = draw(usually(st.one_of(st.none(), st.tuples(size, size, size)), st.tuples(any_float, any_float, any_float)))
+            kwargs["world"] = draw(
+                usually(st.one_of(st.none(), st.tuples(size, size, size)), st.tuples(any_float, any_float, any_float))
+            )
         if draw(st.booleans()):
             kwargs["specular_threshold"] = draw(usually(st.sampled_from([0.2, 0.0, 0.5, 0.999]), any_float))
         return (positions, triangles, material_ids, materials), kwargs
@@ -283,21 +385,23 @@ def scene_args(chaos):
 # Half the examples valid, a quarter with an odd bad value, a quarter with many.
 any_scene_args = st.one_of(scene_args(0), scene_args(0), scene_args(1), scene_args(2))
 
-session_args = st.fixed_dictionaries({
-    "width": st.integers(1, 6),
-    "height": st.integers(1, 6),
-    "seed": st.integers(0, 2 ** 64 - 1),
-    "max_bounces": st.sampled_from([0, 1, 3, 12]),
-    "vpl_paths": st.integers(0, 4),
-    "photons": st.sampled_from([0, 1, 100, 1000]),
-    "clamp_distance": st.sampled_from([0.1, 0.0, 1.0]),
-    "bias_compensation": st.booleans(),
-    "culling": st.booleans(),
-    "projection_maps": st.booleans(),
-    "indirect_caustic_depth": st.integers(0, 2),
-    "technique_passes": st.booleans(),
-    "shadow_roulette": st.sampled_from([0.2, 0.0, 0.9]),
-})
+session_args = st.fixed_dictionaries(
+    {
+        "width": st.integers(1, 6),
+        "height": st.integers(1, 6),
+        "seed": st.integers(0, 2**64 - 1),
+        "max_bounces": st.sampled_from([0, 1, 3, 12]),
+        "vpl_paths": st.integers(0, 4),
+        "photons": st.sampled_from([0, 1, 100, 1000]),
+        "clamp_distance": st.sampled_from([0.1, 0.0, 1.0]),
+        "bias_compensation": st.booleans(),
+        "culling": st.booleans(),
+        "projection_maps": st.booleans(),
+        "indirect_caustic_depth": st.integers(0, 2),
+        "technique_passes": st.booleans(),
+        "shadow_roulette": st.sampled_from([0.2, 0.0, 0.9]),
+    }
+)
 
 # ---------------------------------------------------------------------------------------
 # Checks
@@ -329,7 +433,9 @@ def render_checked(scene, session_kwargs, integrator):
     assert np.isfinite(image).all(), image
     assert (image[..., :3] >= 0).all(), image
     assert (image[..., 3] == 1).all()
-    assert stats["rejected_samples"] == 0, f"{stats['rejected_samples']} non-finite or negative estimates were replaced by zero"
+    assert stats["rejected_samples"] == 0, (
+        f"{stats['rejected_samples']} non-finite or negative estimates were replaced by zero"
+    )
     if session_kwargs.get("technique_passes") and integrator == "dial":
         for name in ("direct", "vpl", "specular", "caustic"):
             part = session.technique_image(name)
@@ -350,7 +456,13 @@ def test_scene_raises_only_invalid_scene_errors_and_renders_finite(scene, sessio
     for integrator in ("path", "dial"):
         image = render_checked(built, session_kwargs, integrator)
         # --hypothesis-show-statistics shows how often the renders see anything.
-        event("refused by the Session" if image is None else "rendered, lit" if image[..., :3].max() > 0 else "rendered, black")
+        event(
+            "refused by the Session"
+            if image is None
+            else "rendered, lit"
+            if image[..., :3].max() > 0
+            else "rendered, black"
+        )
 
 
 # A lit, valid scene for the layout and typed-argument tests.
@@ -359,8 +471,11 @@ QUAD = (
     np.array([[0, 1, 2], [0, 2, 3]], np.uint32),
     np.array([0, 0], np.uint32),
 )
-GREY = {"name": "grey", "emission": (2.0, 2.0, 2.0), "components": [{"weight": 1.0, "layers": [
-    {"kind": "reflect", "kappa": 0.0, "color": (0.5, 0.5, 0.5)}]}]}
+GREY = {
+    "name": "grey",
+    "emission": (2.0, 2.0, 2.0),
+    "components": [{"weight": 1.0, "layers": [{"kind": "reflect", "kappa": 0.0, "color": (0.5, 0.5, 0.5)}]}],
+}
 CAMERA = {"type": "persp", "matrix": GOOD_MATRICES[0], "lens": 40.0}
 LIGHTS = [{"type": "point", "power": (50.0, 50.0, 50.0), "position": (0.0, -1.0, 1.0), "radius": 0.1}]
 
@@ -374,21 +489,29 @@ def render_image(scene, integrator="path"):
 def test_array_layouts_are_read_as_their_values_or_refused(data):
     """A strided, reversed, Fortran-order or read-only array with the right dtype and shape
     renders exactly as its C-contiguous copy, or is refused with InvalidSceneError."""
-    arrays = [data.draw(relayout(a.copy()), label=name) for a, name in zip(QUAD, ("positions", "triangles", "material_ids"))]
+    arrays = [
+        data.draw(relayout(a.copy()), label=name) for a, name in zip(QUAD, ("positions", "triangles", "material_ids"))
+    ]
     reference = dial_core.Scene(*QUAD, [GREY], camera=CAMERA, lights=LIGHTS)
     scene = build((*arrays, [GREY]), {"camera": CAMERA, "lights": LIGHTS})
     event("refused" if scene is None else "read")
     if scene is None:
         # Only what docs/binding-api.md rules out: a non-C-contiguous array, or no array at all.
-        assert any(not isinstance(a, np.ndarray) or not a.flags.c_contiguous for a in arrays), "a C-contiguous array of the right dtype was refused"
+        assert any(not isinstance(a, np.ndarray) or not a.flags.c_contiguous for a in arrays), (
+            "a C-contiguous array of the right dtype was refused"
+        )
         return
     assert scene.triangle_count == 2
     np.testing.assert_array_equal(render_image(scene), render_image(reference))
 
 
 @fuzz_settings(ci_examples=60)
-@given(world=st.one_of(st.none(), st.tuples(any_float, any_float, any_float), wrong, st.tuples(st.floats(0, 1), st.floats(0, 1))),
-       threshold=st.one_of(any_float, wrong))
+@given(
+    world=st.one_of(
+        st.none(), st.tuples(any_float, any_float, any_float), wrong, st.tuples(st.floats(0, 1), st.floats(0, 1))
+    ),
+    threshold=st.one_of(any_float, wrong),
+)
 def test_typed_arguments_raise_type_errors_or_invalid_scene(world, threshold):
     """`world` and `specular_threshold` are converted by pyo3: a value of the wrong Python
     type raises TypeError, a tuple of the wrong length ValueError, an int too large for a
@@ -420,17 +543,41 @@ def lambert(color):
 # What the fuzzers found (rust/fuzz/README.md): each of these built and then traced rays with
 # NaN or infinite origins or directions, or rendered an infinite pixel; each is now refused.
 FOUND_BY_FUZZING = [
-    ("an area light with a zero axis", {"lights": [{"type": "area", "power": (9.0, 6.0, 0.0), "size_u": 1.0, "axis_v": (0.0, 0.0, 0.0)}]},
-     "must be non-zero"),
-    ("a light at -3.4e38 m", {"lights": [{"type": "area", "power": (1.0, 5.0, 6.0), "size_u": 2.7, "position": (0.0, 2.4, -3.4028235e38)}]},
-     "lies beyond"),
-    ("a point light of radius 3e38 m", {"lights": [{"type": "point", "power": (1.0, 5.0, 6.0), "radius": 3e38}]}, "out-of-range size"),
+    (
+        "an area light with a zero axis",
+        {"lights": [{"type": "area", "power": (9.0, 6.0, 0.0), "size_u": 1.0, "axis_v": (0.0, 0.0, 0.0)}]},
+        "must be non-zero",
+    ),
+    (
+        "a light at -3.4e38 m",
+        {"lights": [{"type": "area", "power": (1.0, 5.0, 6.0), "size_u": 2.7, "position": (0.0, 2.4, -3.4028235e38)}]},
+        "lies beyond",
+    ),
+    (
+        "a point light of radius 3e38 m",
+        {"lights": [{"type": "point", "power": (1.0, 5.0, 6.0), "radius": 3e38}]},
+        "out-of-range size",
+    ),
     ("a layer colour of 2e23", {"materials": [lambert((2.1e23, 0.8, 0.9))]}, "must be in [0, 1]"),
-    ("a light of 3.4e38 W", {"lights": [{"type": "area", "shape": "ellipse", "power": (8.6, 0.0, 3.4028235e38), "size_u": 7.0, "size_v": 3.2}]},
-     "beyond the 1e30 W"),
-    ("a camera at -3.4e38 m", {"camera": {"matrix": [1, 0, 0, 0, 0, 0, -1, -3.5, 0, 1, 0, -3.4028235e38, 0, 0, 0, 1]}}, "lies beyond"),
-    ("a camera with a zero axis and a non-affine bottom row", {"camera": {"matrix": [0, 0, 0, 0, 0, 0, -1, -3.5, 0, 1, 0, 1, 1, 0, 0, 1]}},
-     "singular"),
+    (
+        "a light of 3.4e38 W",
+        {
+            "lights": [
+                {"type": "area", "shape": "ellipse", "power": (8.6, 0.0, 3.4028235e38), "size_u": 7.0, "size_v": 3.2}
+            ]
+        },
+        "beyond the 1e30 W",
+    ),
+    (
+        "a camera at -3.4e38 m",
+        {"camera": {"matrix": [1, 0, 0, 0, 0, 0, -1, -3.5, 0, 1, 0, -3.4028235e38, 0, 0, 0, 1]}},
+        "lies beyond",
+    ),
+    (
+        "a camera with a zero axis and a non-affine bottom row",
+        {"camera": {"matrix": [0, 0, 0, 0, 0, 0, -1, -3.5, 0, 1, 0, 1, 1, 0, 0, 1]}},
+        "singular",
+    ),
 ]
 
 
@@ -445,6 +592,8 @@ def test_what_fuzzing_found_is_refused(what, change, message):
 
 def test_a_view_plane_that_overflows_is_refused_by_the_session():
     """A sensor of 3.4e38 mm behind a 0.56 mm lens: every camera ray was NaN."""
-    scene = dial_core.Scene(*QUAD, [GREY], camera={"matrix": CAMERA["matrix"], "lens": 0.5625, "sensor_width": 3.4028235e38}, lights=LIGHTS)
+    scene = dial_core.Scene(
+        *QUAD, [GREY], camera={"matrix": CAMERA["matrix"], "lens": 0.5625, "sensor_width": 3.4028235e38}, lights=LIGHTS
+    )
     with pytest.raises(dial_core.InvalidSceneError, match="rays at 1x3 are not finite"):
         dial_core.Session(scene, 1, 3, max_passes=1)

@@ -32,7 +32,9 @@ def test_kappa_from_roughness_matches_the_documented_points():
 
 
 def test_principled_metallic_is_one_metal_component():
-    material = material_with("Metal", "ShaderNodeBsdfPrincipled", Base_Color=(0.9, 0.6, 0.5), Metallic=1.0, Roughness=0.3)
+    material = material_with(
+        "Metal", "ShaderNodeBsdfPrincipled", Base_Color=(0.9, 0.6, 0.5), Metallic=1.0, Roughness=0.3
+    )
     result, warnings = convert(material)
     assert not warnings
     assert len(result["components"]) == 1
@@ -58,12 +60,22 @@ def test_principled_half_metallic_splits_into_metal_and_dielectric():
 
 
 def test_principled_transmission_adds_a_transmit_layer_above_the_diffuse_one():
-    material = material_with("Clear", "ShaderNodeBsdfPrincipled", Base_Color=(1.0, 1.0, 1.0),
-                             Transmission_Weight=1.0, Roughness=0.0, IOR=1.45)
+    material = material_with(
+        "Clear",
+        "ShaderNodeBsdfPrincipled",
+        Base_Color=(1.0, 1.0, 1.0),
+        Transmission_Weight=1.0,
+        Roughness=0.0,
+        IOR=1.45,
+    )
     result, _ = convert(material)
     assert len(result["components"]) == 1
     layers = result["components"][0]["layers"]
-    assert [(l["kind"], l["fresnel"]) for l in layers] == [("reflect", True), ("transmit", False), ("reflect", False)]
+    assert [(layer["kind"], layer["fresnel"]) for layer in layers] == [
+        ("reflect", True),
+        ("transmit", False),
+        ("reflect", False),
+    ]
     specular, transmit, diffuse = layers
     assert specular["kappa"] == 1.0 and transmit["kappa"] == 1.0  # roughness 0: perfect mirror and refraction
     assert specular["ior"] == pytest.approx(specular_ior(1.45, 0.5)) == pytest.approx(1.45)
@@ -81,7 +93,7 @@ def test_principled_coat_is_a_fresnel_layer_on_top():
     assert coat["ior"] == pytest.approx(1.6)
     assert coat["kappa"] == pytest.approx(kappa_from_roughness(0.3))
     assert coat["color"] == (1.0, 1.0, 1.0)
-    assert [l["kind"] for l in layers] == ["reflect", "reflect", "reflect"]  # coat, specular, diffuse
+    assert [layer["kind"] for layer in layers] == ["reflect", "reflect", "reflect"]  # coat, specular, diffuse
 
 
 def test_principled_specular_level_changes_the_specular_ior_and_zero_removes_it():
@@ -93,28 +105,39 @@ def test_principled_specular_level_changes_the_specular_ior_and_zero_removes_it(
 
 
 def test_principled_emission_is_colour_times_strength():
-    result, _ = convert(material_with("Glow", "ShaderNodeBsdfPrincipled", Emission_Color=(1.0, 0.5, 0.0), Emission_Strength=4.0))
+    result, _ = convert(
+        material_with("Glow", "ShaderNodeBsdfPrincipled", Emission_Color=(1.0, 0.5, 0.0), Emission_Strength=4.0)
+    )
     assert result["emission"] == pytest.approx((4.0, 2.0, 0.0))
 
 
-@pytest.mark.parametrize("node_type, inputs, expected_layers", [
-    ("ShaderNodeBsdfDiffuse", {"Color": (0.2, 0.4, 0.6)}, [("reflect", 0.0, False)]),
-    ("ShaderNodeBsdfGlossy", {"Color": (0.9, 0.9, 0.9), "Roughness": 0.0}, [("reflect", 1.0, False)]),
-    ("ShaderNodeBsdfGlass", {"Color": (1.0, 1.0, 1.0), "Roughness": 0.0, "IOR": 1.33},
-     [("reflect", 1.0, True), ("transmit", 1.0, False)]),
-    ("ShaderNodeBsdfRefraction", {"Color": (1.0, 1.0, 1.0), "Roughness": 0.5, "IOR": 1.7},
-     [("transmit", kappa_from_roughness(0.5), False)]),
-    ("ShaderNodeBsdfTranslucent", {"Color": (0.5, 0.5, 0.5)}, [("transmit", 0.0, False)]),
-    ("ShaderNodeBsdfTransparent", {"Color": (1.0, 1.0, 1.0)}, [("transmit", 1.0, False)]),
-])
+@pytest.mark.parametrize(
+    "node_type, inputs, expected_layers",
+    [
+        ("ShaderNodeBsdfDiffuse", {"Color": (0.2, 0.4, 0.6)}, [("reflect", 0.0, False)]),
+        ("ShaderNodeBsdfGlossy", {"Color": (0.9, 0.9, 0.9), "Roughness": 0.0}, [("reflect", 1.0, False)]),
+        (
+            "ShaderNodeBsdfGlass",
+            {"Color": (1.0, 1.0, 1.0), "Roughness": 0.0, "IOR": 1.33},
+            [("reflect", 1.0, True), ("transmit", 1.0, False)],
+        ),
+        (
+            "ShaderNodeBsdfRefraction",
+            {"Color": (1.0, 1.0, 1.0), "Roughness": 0.5, "IOR": 1.7},
+            [("transmit", kappa_from_roughness(0.5), False)],
+        ),
+        ("ShaderNodeBsdfTranslucent", {"Color": (0.5, 0.5, 0.5)}, [("transmit", 0.0, False)]),
+        ("ShaderNodeBsdfTransparent", {"Color": (1.0, 1.0, 1.0)}, [("transmit", 1.0, False)]),
+    ],
+)
 def test_single_bsdf_nodes_convert_as_the_table_says(node_type, inputs, expected_layers):
     material = material_with("M", node_type, **{k.replace(" ", "_"): v for k, v in inputs.items()})
     result, warnings = convert(material)
     assert not warnings
     assert len(result["components"]) == 1 and result["components"][0]["weight"] == pytest.approx(1.0)
     layers = result["components"][0]["layers"]
-    assert [(l["kind"], l["fresnel"]) for l in layers] == [(k, f) for k, _kappa, f in expected_layers]
-    assert [l["kappa"] for l in layers] == pytest.approx([kappa for _k, kappa, _f in expected_layers])
+    assert [(layer["kind"], layer["fresnel"]) for layer in layers] == [(k, f) for k, _kappa, f in expected_layers]
+    assert [layer["kappa"] for layer in layers] == pytest.approx([kappa for _k, kappa, _f in expected_layers])
     for layer in layers:
         assert layer["color"] == pytest.approx(inputs["Color"])
         if "IOR" in inputs:
@@ -173,9 +196,11 @@ def test_add_shader_over_one_is_rescaled_with_a_warning():
 def test_unsupported_node_becomes_grey_diffuse_with_a_warning():
     result, warnings = convert(material_with("Cartoon", "ShaderNodeBsdfToon"))
     layers = result["components"][0]["layers"]
-    assert [(l["kind"], l["kappa"]) for l in layers] == [("reflect", 0.0)]
+    assert [(layer["kind"], layer["kappa"]) for layer in layers] == [("reflect", 0.0)]
     assert layers[0]["color"] == pytest.approx((0.8, 0.8, 0.8))
-    assert warnings == ["Material 'Cartoon': Dial cannot render the Toon BSDF node 'Toon BSDF'; using a grey diffuse surface instead"]
+    assert warnings == [
+        "Material 'Cartoon': Dial cannot render the Toon BSDF node 'Toon BSDF'; using a grey diffuse surface instead"
+    ]
 
 
 def test_value_rgb_and_reroute_nodes_are_followed():

@@ -162,8 +162,8 @@ SCENE_INTEGRATORS = {}
 @pytest.mark.parametrize("name", SCENE_NAMES)
 def test_sample_scene_renders_and_is_lit_where_light_falls(open_blend, name):
     scene = open_blend(name)
-    assert scene.render.engine == 'DIAL'
-    assert scene.dial.integrator == 'dial'  # the sample scenes keep the default
+    assert scene.render.engine == "DIAL"
+    assert scene.dial.integrator == "dial"  # the sample scenes keep the default
     outcome = render_outcome(scene, W, H, passes=PASSES, seed=1, integrator=SCENE_INTEGRATORS.get(name))
     image = outcome.image
     assert image.shape == (H, W, 3) and image.dtype == np.float32
@@ -174,7 +174,9 @@ def test_sample_scene_renders_and_is_lit_where_light_falls(open_blend, name):
     SCENE_CHECKS[name](image)
 
 
-@pytest.mark.parametrize("width, height, percentage", [(24, 40, 100), (40, 24, 100), (80, 60, 50), (4, 9, 100)])  # Blender clamps sizes to >= 4
+@pytest.mark.parametrize(
+    "width, height, percentage", [(24, 40, 100), (40, 24, 100), (80, 60, 50), (4, 9, 100)]
+)  # Blender clamps sizes to >= 4
 def test_render_size_follows_resolution_and_percentage(open_blend, width, height, percentage):
     scene = open_blend("cornell_box")
     scene.render.resolution_x, scene.render.resolution_y = width, height
@@ -223,14 +225,17 @@ def test_factory_startup_cube_renders_lit_in_process(startup_scene):
 
 
 def test_run_session_stops_on_request_and_returns_the_partial_image(open_blend):
-    scene = open_blend("cornell_box")
+    open_blend("cornell_box")
     data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
     core_scene = engine.build_core_scene(data)
     settings = engine.RenderSettings(passes=0, time_limit=60.0, seed=0)  # no pass limit, 60 s
     seen = []
     start = time.monotonic()
     rgba, stats, cancelled = engine.run_session(
-        core_scene, 48, 36, settings,
+        core_scene,
+        48,
+        36,
+        settings,
         on_progress=lambda s: seen.append(int(s["passes"])),
         should_stop=lambda: bool(seen) and seen[-1] >= 1,
     )
@@ -325,9 +330,9 @@ def test_render_result_rows_are_flipped_into_blender_order(clean_scene, tmp_path
     scene.render.resolution_percentage = 100
     scene.dial.passes = 1
     settings = scene.render.image_settings
-    settings.file_format = 'OPEN_EXR'
-    settings.color_depth = '32'
-    settings.color_mode = 'RGB'
+    settings.file_format = "OPEN_EXR"
+    settings.color_depth = "32"
+    settings.color_mode = "RGB"
     path = str(tmp_path / "flip.exr")
     scene.render.filepath = path
     scene.render.use_file_extension = False

@@ -23,7 +23,9 @@ from test_binding import CAMERA, lambert, quad_scene
 
 def scene_args(**changes):
     positions, triangles, material_ids, materials = quad_scene()
-    args = dict(positions=positions, triangles=triangles, material_ids=material_ids, materials=materials, camera=dict(CAMERA))
+    args = dict(
+        positions=positions, triangles=triangles, material_ids=material_ids, materials=materials, camera=dict(CAMERA)
+    )
     args.update(changes)
     return args
 
@@ -43,42 +45,69 @@ def test_non_finite_positions_are_refused_naming_the_row(value):
         dial_core.Scene(**scene_args(positions=positions))
 
 
-@pytest.mark.parametrize("triangles, message", [
-    # Signed indices (as numpy makes them by default): refused by dtype, so -1 never wraps.
-    (np.array([[0, 1, 2], [0, 2, -1]], np.int32), "triangles must be a uint32 numpy array, got int32"),
-    (np.array([[0, 1, 2], [0, 2, 3]], np.int64), "triangles must be a uint32 numpy array, got int64"),
-    (np.array([[0, 1, 2], [0, 2, 3]], np.float32), "triangles must be a uint32 numpy array, got float32"),
-    (np.array([[0, 1, 2], [0, 2, 0xFFFFFFFF]], np.uint32), "triangles[1] = [0, 2, 4294967295] indexes past the 4 positions"),
-    (np.array([[0, 1, 2, 3]], np.uint32), "triangles must have shape (N, 3)"),
-    (np.array([0, 1, 2], np.uint32), "triangles must have shape (N, 3)"),
-])
+@pytest.mark.parametrize(
+    "triangles, message",
+    [
+        # Signed indices (as numpy makes them by default): refused by dtype, so -1 never wraps.
+        (np.array([[0, 1, 2], [0, 2, -1]], np.int32), "triangles must be a uint32 numpy array, got int32"),
+        (np.array([[0, 1, 2], [0, 2, 3]], np.int64), "triangles must be a uint32 numpy array, got int64"),
+        (np.array([[0, 1, 2], [0, 2, 3]], np.float32), "triangles must be a uint32 numpy array, got float32"),
+        (
+            np.array([[0, 1, 2], [0, 2, 0xFFFFFFFF]], np.uint32),
+            "triangles[1] = [0, 2, 4294967295] indexes past the 4 positions",
+        ),
+        (np.array([[0, 1, 2, 3]], np.uint32), "triangles must have shape (N, 3)"),
+        (np.array([0, 1, 2], np.uint32), "triangles must have shape (N, 3)"),
+    ],
+)
 def test_bad_index_arrays_are_refused_with_what_was_expected(triangles, message):
     with pytest.raises(dial_core.InvalidSceneError) as info:
         dial_core.Scene(**scene_args(triangles=triangles, material_ids=np.zeros(len(triangles), np.uint32)))
     assert message in str(info.value)
 
 
-@pytest.mark.parametrize("change, message", [
-    (dict(material_ids=np.zeros((2, 2), np.uint32)), "material_ids must have shape (N), got [2, 2]"),
-    (dict(material_ids=np.zeros(3, np.uint32)), "material_ids has 3 entries for 2 triangles"),
-    (dict(positions=np.zeros(12, np.float32)), "positions must have shape (N, 3)"),
-    (dict(normals=np.zeros((2, 3), np.float32)), "normals must have shape (N, 3, 3)"),
-    (dict(materials="glass"), "materials"),
-    (dict(positions=[[0, 0, 0]] * 4), "positions must be a float32 numpy array"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (dict(material_ids=np.zeros((2, 2), np.uint32)), "material_ids must have shape (N), got [2, 2]"),
+        (dict(material_ids=np.zeros(3, np.uint32)), "material_ids has 3 entries for 2 triangles"),
+        (dict(positions=np.zeros(12, np.float32)), "positions must have shape (N, 3)"),
+        (dict(normals=np.zeros((2, 3), np.float32)), "normals must have shape (N, 3, 3)"),
+        (dict(materials="glass"), "materials"),
+        (dict(positions=[[0, 0, 0]] * 4), "positions must be a float32 numpy array"),
+    ],
+)
 def test_wrong_shapes_and_types_are_refused(change, message):
     with pytest.raises(dial_core.InvalidSceneError) as info:
         dial_core.Scene(**scene_args(**change))
     assert message in str(info.value)
 
 
-@pytest.mark.parametrize("change, message", [
-    (dict(lights=[{"type": "point", "power": (1, 1, 1), "location": (0, 0, 1)}]), "lights[0] has an unknown key 'location' (it takes: type, radius, soft_falloff, power, position"),
-    (dict(camera=dict(CAMERA, focal_length=50.0)), "camera has an unknown key 'focal_length'"),
-    (dict(materials=[dict(lambert("m", (0.5, 0.5, 0.5)), roughness=0.3)]), "material 'm' has an unknown key 'roughness'"),
-    (dict(materials=[{"name": "m", "components": [{"layers": [{"kind": "reflect", "kappa": 0, "color": (1, 1, 1), "colour": 1}]}]}]),
-     "material 'm' component 0 layer 0 has an unknown key 'colour'"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (
+            dict(lights=[{"type": "point", "power": (1, 1, 1), "location": (0, 0, 1)}]),
+            "lights[0] has an unknown key 'location' (it takes: type, radius, soft_falloff, power, position",
+        ),
+        (dict(camera=dict(CAMERA, focal_length=50.0)), "camera has an unknown key 'focal_length'"),
+        (
+            dict(materials=[dict(lambert("m", (0.5, 0.5, 0.5)), roughness=0.3)]),
+            "material 'm' has an unknown key 'roughness'",
+        ),
+        (
+            dict(
+                materials=[
+                    {
+                        "name": "m",
+                        "components": [{"layers": [{"kind": "reflect", "kappa": 0, "color": (1, 1, 1), "colour": 1}]}],
+                    }
+                ]
+            ),
+            "material 'm' component 0 layer 0 has an unknown key 'colour'",
+        ),
+    ],
+)
 def test_a_misspelt_or_unsupported_key_is_an_error_not_ignored(change, message):
     # A key nothing reads would otherwise be a setting silently dropped (a light at the origin
     # instead of where it was meant to be).
@@ -106,7 +135,9 @@ def test_empty_arrays_give_a_finite_black_image():
     lights = [{"type": "point", "power": (100.0, 100.0, 100.0), "position": (0.0, -1.0, 1.0)}]
     # Vertices but no triangles, and nothing at all, both with a light that has nothing to light.
     for positions in (quad_scene()[0], np.zeros((0, 3), np.float32)):
-        scene = dial_core.Scene(positions, np.zeros((0, 3), np.uint32), np.zeros(0, np.uint32), [], camera=CAMERA, lights=lights)
+        scene = dial_core.Scene(
+            positions, np.zeros((0, 3), np.uint32), np.zeros(0, np.uint32), [], camera=CAMERA, lights=lights
+        )
         assert scene.triangle_count == 0
         for integrator in ("dial", "path"):
             image = render(scene, integrator=integrator).image()
@@ -120,11 +151,20 @@ def test_ten_million_triangles_build_and_render():
     gx, gz = np.meshgrid(xs, xs + 1.0)
     positions = np.stack([gx.ravel(), np.zeros(gx.size, np.float32), gz.ravel()], axis=1).astype(np.float32)
     corner = (np.arange(n, dtype=np.uint32)[None, :] + (n + 1) * np.arange(n, dtype=np.uint32)[:, None]).ravel()
-    triangles = np.concatenate([np.stack([corner, corner + 1, corner + n + 2], 1), np.stack([corner, corner + n + 2, corner + n + 1], 1)])
+    triangles = np.concatenate(
+        [np.stack([corner, corner + 1, corner + n + 2], 1), np.stack([corner, corner + n + 2, corner + n + 1], 1)]
+    )
     del gx, gz, corner
     lights = [{"type": "point", "power": (200.0, 200.0, 200.0), "position": (0.0, -1.0, 1.0)}]
     start = time.monotonic()
-    scene = dial_core.Scene(positions, triangles, np.zeros(len(triangles), np.uint32), [lambert("grid", (0.5, 0.5, 0.5))], camera=CAMERA, lights=lights)
+    scene = dial_core.Scene(
+        positions,
+        triangles,
+        np.zeros(len(triangles), np.uint32),
+        [lambert("grid", (0.5, 0.5, 0.5))],
+        camera=CAMERA,
+        lights=lights,
+    )
     built = time.monotonic() - start
     assert scene.triangle_count == 2 * n * n > 10_000_000
     image = render(scene, 16, 12, passes=1).image()
@@ -182,8 +222,12 @@ def test_the_memory_estimate_bounds_the_measured_peak(size, integrator, passes):
     print(f"{size}² {integrator}: peak {measured / 2**20:.0f} MiB, estimate {estimate / 2**20:.0f} MiB")
     # An upper bound that is not wildly loose: the render never exceeds the estimate, and the
     # estimate is within 2x of what was used (plus 64 MiB for allocator and thread stacks).
-    assert measured <= estimate, f"{size}² {integrator}: measured {measured / 2**20:.0f} MiB > estimate {estimate / 2**20:.0f} MiB"
-    assert estimate <= 2 * measured + (64 << 20), f"{size}² {integrator}: estimate {estimate / 2**20:.0f} MiB, measured {measured / 2**20:.0f} MiB"
+    assert measured <= estimate, (
+        f"{size}² {integrator}: measured {measured / 2**20:.0f} MiB > estimate {estimate / 2**20:.0f} MiB"
+    )
+    assert estimate <= 2 * measured + (64 << 20), (
+        f"{size}² {integrator}: estimate {estimate / 2**20:.0f} MiB, measured {measured / 2**20:.0f} MiB"
+    )
 
 
 def available_memory():
@@ -197,7 +241,9 @@ def test_a_render_larger_than_the_memory_available_is_refused_before_allocating(
     if estimate <= available_memory():
         pytest.skip(f"this machine has more than the {estimate / 2**30:.0f} GiB such a render needs")
     start = time.monotonic()
-    with pytest.raises(dial_core.InvalidSettingsError, match=r"a 65536x4096 render needs about \d+\.\d GiB .* lower the resolution"):
+    with pytest.raises(
+        dial_core.InvalidSettingsError, match=r"a 65536x4096 render needs about \d+\.\d GiB .* lower the resolution"
+    ):
         dial_core.Session(dial_core.Scene(*quad_scene(), camera=CAMERA), width, height)
     assert time.monotonic() - start < 1.0, "refused after trying to allocate"
 
@@ -238,8 +284,11 @@ def test_a_panic_in_a_worker_thread_becomes_an_exception_and_the_next_render_wor
 
 
 def two_scenes():
-    lit_floor = dial_core.Scene(*quad_scene(emission=(0.0, 0.0, 0.0)), camera=CAMERA,
-                                lights=[{"type": "point", "power": (300.0, 200.0, 100.0), "position": (0.3, -1.0, 1.2)}])
+    lit_floor = dial_core.Scene(
+        *quad_scene(emission=(0.0, 0.0, 0.0)),
+        camera=CAMERA,
+        lights=[{"type": "point", "power": (300.0, 200.0, 100.0), "position": (0.3, -1.0, 1.2)}],
+    )
     glow = dial_core.Scene(*quad_scene(emission=(2.0, 3.0, 4.0)), camera=CAMERA)
     return lit_floor, glow
 
@@ -306,9 +355,9 @@ def many_objects_scene(count=40, subdivisions=0):
     for i in range(count):
         obj = helpers.cube(f"Cube {i}", [grey], size=0.3, location=((i % 8) - 3.5, (i // 8) - 2.0, 0.0))
         if subdivisions:
-            modifier = obj.modifiers.new("Subdivision", 'SUBSURF')
+            modifier = obj.modifiers.new("Subdivision", "SUBSURF")
             modifier.levels = modifier.render_levels = subdivisions
-    helpers.add_light("Lamp", 'POINT', location=(0.0, 0.0, 6.0), energy=2000.0)
+    helpers.add_light("Lamp", "POINT", location=(0.0, 0.0, 6.0), energy=2000.0)
     scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 32, 24, 100
     scene.dial.passes = 0
     scene.dial.time_limit = 0.0
@@ -371,7 +420,7 @@ def test_esc_during_a_pass_keeps_the_passes_so_far(clean_scene, monkeypatch):
 def test_an_object_without_material_renders_as_the_default_grey(clean_scene):
     helpers.add_camera()
     helpers.quad("Bare", (0.0, 0.0, -4.0), 4.0, 4.0)  # no material slot at all
-    helpers.add_light("Lamp", 'POINT', location=(0.0, 0.0, 1.0), energy=500.0)
+    helpers.add_light("Lamp", "POINT", location=(0.0, 0.0, 1.0), energy=500.0)
     outcome = helpers.render_outcome(bpy.context.scene, 16, 16, passes=4)
     assert np.isfinite(outcome.image).all() and outcome.image.mean() > 0.0
 
@@ -400,8 +449,22 @@ def test_the_batch_command_reports_a_damaged_blend_file(tmp_path, damage):
     }[damage]
     path = tmp_path / "damaged.blend"
     path.write_bytes(content)
-    proc = subprocess.run([os.path.join(helpers.VENV_BIN, "dial"), "render", str(path), "--output", str(tmp_path / "y.png"),
-                           "--passes", "1", "--resolution", "8x8"], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [
+            os.path.join(helpers.VENV_BIN, "dial"),
+            "render",
+            str(path),
+            "--output",
+            str(tmp_path / "y.png"),
+            "--passes",
+            "1",
+            "--resolution",
+            "8x8",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
     assert f"dial: error: cannot open {path}" in proc.stderr, proc.stderr
     assert "Traceback" not in proc.stderr and not (tmp_path / "y.png").exists()
@@ -414,7 +477,7 @@ def test_a_light_of_zero_or_vanishing_power_changes_nothing(clean_scene, energy)
     # 500 W) is never the one a light sample picks, and adds nothing float32 can hold.
     scene = helpers.lit_test_scene()
     reference = helpers.render_outcome(scene, 16, 16, passes=2, seed=4).image
-    helpers.add_light("Dim", 'POINT', location=(1.0, 0.0, -1.0), energy=energy)
+    helpers.add_light("Dim", "POINT", location=(1.0, 0.0, -1.0), energy=energy)
     outcome = helpers.render_outcome(scene, 16, 16, passes=2, seed=4)
     assert not outcome.warnings and np.isfinite(outcome.image).all()
     np.testing.assert_array_equal(outcome.image, reference)

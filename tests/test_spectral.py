@@ -92,7 +92,9 @@ class _Inputs(dict):
 
 def fake_node(bl_idname, **inputs):
     """A shader node as the converters see it: named inputs with values, nothing linked."""
-    sockets = _Inputs((name.replace("_", " "), _Socket(name.replace("_", " "), value)) for name, value in inputs.items())
+    sockets = _Inputs(
+        (name.replace("_", " "), _Socket(name.replace("_", " "), value)) for name, value in inputs.items()
+    )
     return types.SimpleNamespace(bl_idname=bl_idname, name=bl_idname, bl_label=bl_idname, inputs=sockets, mute=False)
 
 
@@ -109,7 +111,9 @@ def test_dispersion_input_of_glass_principled_and_refraction_stand_ins():
     assert convert_node(glass)[0]["dispersion"] == pytest.approx(0.04)
     refraction = fake_node("ShaderNodeBsdfRefraction", Color=white, Roughness=0.0, IOR=1.6, Dispersion=0.03)
     assert convert_node(refraction)[0]["dispersion"] == pytest.approx(0.03)
-    principled = fake_node("ShaderNodeBsdfPrincipled", Base_Color=white, Transmission_Weight=1.0, IOR=1.5, Dispersion=0.02)
+    principled = fake_node(
+        "ShaderNodeBsdfPrincipled", Base_Color=white, Transmission_Weight=1.0, IOR=1.5, Dispersion=0.02
+    )
     result, warnings = convert_node(principled)
     assert result["dispersion"] == pytest.approx(0.02) and not warnings
     # Blender's Principled disperses its transmission only.

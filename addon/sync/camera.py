@@ -31,7 +31,7 @@ def focus_distance(camera_data, camera_matrix, depsgraph):
     target_eval = target.evaluated_get(depsgraph)
     target_position = np.array(target_eval.matrix_world.translation, dtype=np.float64)
     subtarget = getattr(dof, "focus_subtarget", "")
-    if subtarget and target_eval.type == 'ARMATURE' and target_eval.pose is not None:
+    if subtarget and target_eval.type == "ARMATURE" and target_eval.pose is not None:
         bone = target_eval.pose.bones.get(subtarget)
         if bone is not None:
             world = np.array([list(r) for r in target_eval.matrix_world], dtype=np.float64)
@@ -46,19 +46,19 @@ def sync_camera(depsgraph, warnings):
     if camera_object is None:
         raise SyncError(f"Scene '{scene.name}' has no active camera")
     camera_object = camera_object.evaluated_get(depsgraph)
-    if camera_object.type != 'CAMERA':
-        raise SyncError(
-            f"The active camera '{camera_object.name}' of scene '{scene.name}' is not a camera object"
-        )
+    if camera_object.type != "CAMERA":
+        raise SyncError(f"The active camera '{camera_object.name}' of scene '{scene.name}' is not a camera object")
     cam = camera_object.data
     matrix = _orthonormal_camera_matrix(camera_object.matrix_world)
 
-    if cam.type == 'ORTHO':
+    if cam.type == "ORTHO":
         camera_type = "ortho"
     else:
         camera_type = "persp"
-        if cam.type != 'PERSP':
-            warnings.add(f"Camera '{camera_object.name}': {cam.type} cameras are not supported; rendered as perspective")
+        if cam.type != "PERSP":
+            warnings.add(
+                f"Camera '{camera_object.name}': {cam.type} cameras are not supported; rendered as perspective"
+            )
 
     dof = None
     if cam.dof.use_dof and cam.dof.aperture_fstop > 0.0:

@@ -66,16 +66,18 @@ def object_feature_warnings(obj):
     if obj.type in NOT_SURFACES:
         return messages
     messages.extend(linking_warnings(obj))
-    if obj.type == 'LIGHT':
+    if obj.type == "LIGHT":
         return messages + light_visibility_warnings(obj)
     hidden = [label for attribute, label in RAY_VISIBILITY if not getattr(obj, attribute, True)]
     if hidden:
-        messages.append(f"Object '{name}': ray visibility is not modelled; it is visible to {', '.join(hidden)} rays too")
+        messages.append(
+            f"Object '{name}': ray visibility is not modelled; it is visible to {', '.join(hidden)} rays too"
+        )
     if getattr(obj, "is_shadow_catcher", False):
         messages.append(f"Object '{name}': shadow catcher is not modelled; rendered as a normal object")
     for system in getattr(obj, "particle_systems", ()):
         settings = system.settings
-        if settings.type == 'HAIR' and settings.render_type == 'PATH':
+        if settings.type == "HAIR" and settings.render_type == "PATH":
             messages.append(f"Object '{name}': hair particles ('{system.name}') are not rendered by Dial; skipped")
     return messages
 

@@ -28,13 +28,13 @@ def light_color(light):
 
 
 def _emitting_area(light, size_u, size_v):
-    if light.type in ('POINT', 'SPOT'):
+    if light.type in ("POINT", "SPOT"):
         return math.pi * float(light.shadow_soft_size) ** 2
-    if light.type == 'SUN':
+    if light.type == "SUN":
         return math.pi * math.tan(float(light.angle) / 2.0) ** 2
-    if light.type == 'AREA':
+    if light.type == "AREA":
         area = size_u * size_v
-        return area * math.pi / 4.0 if light.shape in ('DISK', 'ELLIPSE') else area
+        return area * math.pi / 4.0 if light.shape in ("DISK", "ELLIPSE") else area
     return 0.0
 
 
@@ -50,34 +50,36 @@ def light_dict(obj, light, matrix_world, warnings):
     position = tuple(float(c) for c in m[:3, 3])
 
     exposure = float(getattr(light, "exposure", 0.0))
-    power = light_color(light) * float(light.energy) * (2.0 ** exposure)
+    power = light_color(light) * float(light.energy) * (2.0**exposure)
 
     kind = light.type
-    if kind == 'AREA' and getattr(getattr(light, "cycles", None), "is_portal", False):
+    if kind == "AREA" and getattr(getattr(light, "cycles", None), "is_portal", False):
         warnings.add(f"Light '{obj.name}': portals are not supported; skipped")
         return None
     if getattr(light, "use_nodes", False) and light.node_tree is not None:
         warnings.add(f"Light '{obj.name}': light nodes are ignored")
 
     result = {"position": position, "direction": direction}
-    if kind in ('POINT', 'SPOT'):
+    if kind in ("POINT", "SPOT"):
         result.update(
-            type="point" if kind == 'POINT' else "spot",
+            type="point" if kind == "POINT" else "spot",
             radius=float(light.shadow_soft_size),
             soft_falloff=bool(getattr(light, "use_soft_falloff", True)),
         )
-        if kind == 'SPOT':
+        if kind == "SPOT":
             result.update(spot_size=float(light.spot_size), spot_blend=float(light.spot_blend))
             if not math.isclose(scale_u, scale_v, rel_tol=1e-3):
-                warnings.add(f"Light '{obj.name}': a non-uniformly scaled spot cone (scale {scale_u:g} x {scale_v:g}) "
-                             f"is not supported; rendered as a round cone")
+                warnings.add(
+                    f"Light '{obj.name}': a non-uniformly scaled spot cone (scale {scale_u:g} x {scale_v:g}) "
+                    f"is not supported; rendered as a round cone"
+                )
         area = _emitting_area(light, 0.0, 0.0)
-    elif kind == 'SUN':
+    elif kind == "SUN":
         result.update(type="sun", angle=float(light.angle))
         area = _emitting_area(light, 0.0, 0.0)
-    elif kind == 'AREA':
+    elif kind == "AREA":
         size_u = float(light.size)
-        size_v = float(light.size_y) if light.shape in ('RECTANGLE', 'ELLIPSE') else float(light.size)
+        size_v = float(light.size_y) if light.shape in ("RECTANGLE", "ELLIPSE") else float(light.size)
         size_u *= scale_u
         size_v *= scale_v
         if size_u <= 0.0 or size_v <= 0.0:
@@ -93,8 +95,10 @@ def light_dict(obj, light, matrix_world, warnings):
         )
         spread = float(getattr(light, "spread", math.pi))
         if spread < math.pi - 1e-3:
-            warnings.add(f"Light '{obj.name}': area light spread ({math.degrees(spread):.0f}°) is not supported; "
-                         f"it emits into the whole hemisphere")
+            warnings.add(
+                f"Light '{obj.name}': area light spread ({math.degrees(spread):.0f}°) is not supported; "
+                f"it emits into the whole hemisphere"
+            )
         area = _emitting_area(light, size_u, size_v)
     else:
         warnings.add(f"Light '{obj.name}': light type {kind} is not supported; skipped")
@@ -106,7 +110,9 @@ def light_dict(obj, light, matrix_world, warnings):
         warnings.add(f"Light '{obj.name}': its power is not finite (energy {float(light.energy):g}); skipped")
         return None
     if np.any(power < 0.0):
-        warnings.add(f"Light '{obj.name}': negative power (energy {float(light.energy):g}) is not supported; treated as 0")
+        warnings.add(
+            f"Light '{obj.name}': negative power (energy {float(light.energy):g}) is not supported; treated as 0"
+        )
     if not np.any(power > 0.0):
         return None
     result["power"] = tuple(float(max(c, 0.0)) for c in power)
@@ -119,7 +125,7 @@ def sync_lights(depsgraph, warnings):
         if not inst.show_self:
             continue
         obj = inst.object
-        if obj.type != 'LIGHT':
+        if obj.type != "LIGHT":
             continue
         if getattr(obj.original, "hide_render", False):
             continue

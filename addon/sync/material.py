@@ -167,15 +167,11 @@ class Shader:
 def material_dict(name, shader, dispersion=None):
     """The dict dial_core reads; ``dispersion`` (1/V_d) overrides the shader's when not None."""
     components = [
-        {"weight": float(weight), "layers": layers}
-        for weight, layers in shader.components
-        if weight > 0.0 and layers
+        {"weight": float(weight), "layers": layers} for weight, layers in shader.components if weight > 0.0 and layers
     ]
     dispersion = _dispersion_value(shader.dispersion if dispersion is None else dispersion)
     refracts = any(
-        layer["kind"] == "transmit" and layer["ior"] != 1.0
-        for component in components
-        for layer in component["layers"]
+        layer["kind"] == "transmit" and layer["ior"] != 1.0 for component in components for layer in component["layers"]
     )
     result = {
         "name": name,
@@ -294,7 +290,7 @@ def find_source(input_socket, groups=()):
             socket = node.inputs[0]
             continue
         if node.mute:
-            passed = [l for l in node.internal_links if l.to_socket == out_socket]
+            passed = [link for link in node.internal_links if link.to_socket == out_socket]
             if not passed:
                 return None, None, groups, None
             socket = passed[0].from_socket
@@ -385,9 +381,7 @@ def shader_from_socket(socket, groups, ctx):
         return Shader()
     converter = SHADER_CONVERTERS.get(node.bl_idname)
     if converter is None:
-        ctx.warn(
-            f"Dial cannot render the {node.bl_label} node '{node.name}'; using a grey diffuse surface instead"
-        )
+        ctx.warn(f"Dial cannot render the {node.bl_label} node '{node.name}'; using a grey diffuse surface instead")
         return Shader.single(reflect_layer(0.0, DEFAULT_GREY))
     ctx.depth += 1
     try:
@@ -561,7 +555,7 @@ SHADER_CONVERTERS = {
 
 def active_output(node_tree):
     """The material (or world) output node Cycles would use, or None."""
-    return node_tree.get_output_node('CYCLES')
+    return node_tree.get_output_node("CYCLES")
 
 
 def active_surface_socket(node_tree):

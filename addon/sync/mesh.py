@@ -135,8 +135,8 @@ def _iter_mesh_instances(depsgraph):
     """
     presented = set()
     for inst in depsgraph.object_instances:
-        if inst.is_instance and inst.object.type == 'MESH' and inst.parent is not None:
-            if inst.parent.type in MESH_LIKE_TYPES and inst.parent.type != 'MESH':
+        if inst.is_instance and inst.object.type == "MESH" and inst.parent is not None:
+            if inst.parent.type in MESH_LIKE_TYPES and inst.parent.type != "MESH":
                 presented.add(inst.parent.original.name_full)
 
     for inst in depsgraph.object_instances:
@@ -145,7 +145,7 @@ def _iter_mesh_instances(depsgraph):
         obj = inst.object
         if obj.type not in MESH_LIKE_TYPES:
             continue
-        if obj.type != 'MESH' and not inst.is_instance and obj.original.name_full in presented:
+        if obj.type != "MESH" and not inst.is_instance and obj.original.name_full in presented:
             continue
         if getattr(obj.original, "hide_render", False):
             continue
@@ -199,7 +199,9 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
             try:
                 cache[key] = _read_local_mesh(obj)
             except Exception as error:  # one odd object must not stop the render
-                warnings.add(f"Object '{obj.name}': could not read its geometry ({type(error).__name__}: {error}); skipped")
+                warnings.add(
+                    f"Object '{obj.name}': could not read its geometry ({type(error).__name__}: {error}); skipped"
+                )
                 cache[key] = None
         local = cache[key]
         if local is None:
@@ -227,8 +229,9 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
 
         slot_materials = local.slot_materials or [None]
         holdout, camera_visible = camera_settings(obj, holdout_names)
-        slot_to_global = np.array([material_table.index_for_object(m, holdout, camera_visible) for m in slot_materials],
-                                  dtype=np.int64)
+        slot_to_global = np.array(
+            [material_table.index_for_object(m, holdout, camera_visible) for m in slot_materials], dtype=np.int64
+        )
         slot_ids = np.clip(slot_ids, 0, len(slot_to_global) - 1)
         rendered = slot_to_global[slot_ids] != PASS_THROUGH
         if not rendered.all():

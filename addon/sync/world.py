@@ -119,7 +119,7 @@ def sync_world(depsgraph, warnings):
     if tree is None or not _uses_nodes(world):
         radiance = ctx.fallback()
     else:
-        output = tree.get_output_node('CYCLES')
+        output = tree.get_output_node("CYCLES")
         surface = output.inputs.get("Surface") if output is not None else None
         if output_input_is_linked(output, "Volume"):
             ctx.warn("volumes are not modelled; the world's Volume input is ignored")

@@ -5,14 +5,16 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyDictMethods};
 
 fn dtype_name(obj: &Bound<'_, PyAny>) -> String {
-    obj.getattr("dtype").and_then(|d| d.str()).map(|s| s.to_string()).unwrap_or_else(|_| obj.get_type().name().map(|n| n.to_string()).unwrap_or_default())
+    obj.getattr("dtype")
+        .and_then(|d| d.str())
+        .map(|s| s.to_string())
+        .unwrap_or_else(|_| obj.get_type().name().map(|n| n.to_string()).unwrap_or_default())
 }
 
 /// A float32 array of shape (n, inner...) copied into rows of `N` floats.
 pub fn f32_rows<const N: usize>(obj: &Bound<'_, PyAny>, name: &str, inner: &[usize]) -> PyResult<Vec<[f32; N]>> {
-    let arr: PyReadonlyArrayDyn<f32> = obj
-        .extract()
-        .map_err(|_| InvalidSceneError::new_err(format!("{name} must be a float32 numpy array, got {}", dtype_name(obj))))?;
+    let arr: PyReadonlyArrayDyn<f32> =
+        obj.extract().map_err(|_| InvalidSceneError::new_err(format!("{name} must be a float32 numpy array, got {}", dtype_name(obj))))?;
     check_shape(arr.shape(), name, inner)?;
     let view = arr.as_array();
     let flat: Vec<f32> = view.iter().copied().collect();
@@ -23,9 +25,8 @@ pub fn f32_rows<const N: usize>(obj: &Bound<'_, PyAny>, name: &str, inner: &[usi
 }
 
 pub fn u32_rows<const N: usize>(obj: &Bound<'_, PyAny>, name: &str, inner: &[usize]) -> PyResult<Vec<[u32; N]>> {
-    let arr: PyReadonlyArrayDyn<u32> = obj
-        .extract()
-        .map_err(|_| InvalidSceneError::new_err(format!("{name} must be a uint32 numpy array, got {}", dtype_name(obj))))?;
+    let arr: PyReadonlyArrayDyn<u32> =
+        obj.extract().map_err(|_| InvalidSceneError::new_err(format!("{name} must be a uint32 numpy array, got {}", dtype_name(obj))))?;
     check_shape(arr.shape(), name, inner)?;
     let flat: Vec<u32> = arr.as_array().iter().copied().collect();
     Ok(flat.chunks_exact(N).map(|c| c.try_into().unwrap()).collect())
@@ -68,8 +69,12 @@ impl<'a, 'py> Fields<'a, 'py> {
         let read = self.read.borrow();
         for key in self.dict.keys() {
             let key = key.str()?.to_string();
-            if !read.iter().any(|k| *k == key) {
-                return Err(InvalidSceneError::new_err(format!("{} has an unknown key '{key}' (it takes: {})", self.what, read.join(", "))));
+            if !read.contains(&key) {
+                return Err(InvalidSceneError::new_err(format!(
+                    "{} has an unknown key '{key}' (it takes: {})",
+                    self.what,
+                    read.join(", ")
+                )));
             }
         }
         Ok(())
@@ -78,13 +83,19 @@ impl<'a, 'py> Fields<'a, 'py> {
     pub fn get<T: FromPyObjectOwned<'py>>(&self, key: &str) -> PyResult<T> {
         self.note(key);
         let v = self.dict.get_item(key)?.ok_or_else(|| InvalidSceneError::new_err(format!("{} has no '{key}'", self.what)))?;
-        v.extract::<T>().map_err(|e| { let e: PyErr = e.into(); InvalidSceneError::new_err(format!("{}['{key}']: {e}", self.what)) })
+        v.extract::<T>().map_err(|e| {
+            let e: PyErr = e.into();
+            InvalidSceneError::new_err(format!("{}['{key}']: {e}", self.what))
+        })
     }
 
     pub fn get_or<T: FromPyObjectOwned<'py>>(&self, key: &str, default: T) -> PyResult<T> {
         self.note(key);
         match self.dict.get_item(key)? {
-            Some(v) if !v.is_none() => v.extract::<T>().map_err(|e| { let e: PyErr = e.into(); InvalidSceneError::new_err(format!("{}['{key}']: {e}", self.what)) }),
+            Some(v) if !v.is_none() => v.extract::<T>().map_err(|e| {
+                let e: PyErr = e.into();
+                InvalidSceneError::new_err(format!("{}['{key}']: {e}", self.what))
+            }),
             _ => Ok(default),
         }
     }

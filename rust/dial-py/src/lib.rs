@@ -27,7 +27,11 @@ pub(crate) fn to_py_err(e: dial::DialError) -> PyErr {
 pub(crate) fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> dial::error::Result<T> + Send) -> PyResult<T> {
     py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)))
         .map_err(|p| {
-            let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_else(|| "panic".into());
+            let msg = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "panic".into());
             InternalError::new_err(format!("Dial panicked: {msg}"))
         })?
         .map_err(to_py_err)

@@ -34,9 +34,11 @@ impl Scene {
         let desc = SceneDesc {
             positions: f32_rows::<3>(positions, "positions", &[3])?,
             triangles: u32_rows::<3>(triangles, "triangles", &[3])?,
-            normals: normals.filter(|n| !n.is_none()).map(|n| f32_rows::<9>(n, "normals", &[3, 3])).transpose()?.map(|rows| {
-                rows.into_iter().map(|r| [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]]).collect()
-            }),
+            normals: normals
+                .filter(|n| !n.is_none())
+                .map(|n| f32_rows::<9>(n, "normals", &[3, 3]))
+                .transpose()?
+                .map(|rows| rows.into_iter().map(|r| [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]]).collect()),
             material_ids: u32_rows::<1>(material_ids, "material_ids", &[])?.into_iter().map(|m| m[0]).collect(),
             materials: list(materials, "materials")?.iter().enumerate().map(|(i, m)| material(&m, i)).collect::<PyResult<_>>()?,
             lights: match lights {
@@ -101,7 +103,11 @@ fn material(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<Material> {
         for (ci, c) in list(&cs, &format!("{}['components']", f.what()))?.iter().enumerate() {
             let cf = Fields::new(&c, format!("{} component {ci}", f.what()))?;
             let mut layers = Vec::new();
-            for (li, l) in list(&cf.item("layers")?.ok_or_else(|| InvalidSceneError::new_err(format!("{} has no 'layers'", cf.what())))?, "layers")?.iter().enumerate() {
+            for (li, l) in
+                list(&cf.item("layers")?.ok_or_else(|| InvalidSceneError::new_err(format!("{} has no 'layers'", cf.what())))?, "layers")?
+                    .iter()
+                    .enumerate()
+            {
                 layers.push(layer(&l, &format!("{} layer {li}", cf.what()))?);
             }
             components.push(Component { weight: cf.finite("weight", Some(1.0))?, layers });
@@ -159,7 +165,13 @@ fn light(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<LightDesc> {
         }
         other => return Err(InvalidSceneError::new_err(format!("lights[{index}]: unknown light type '{other}'"))),
     };
-    let axis = |k: &str, d: Vec3| -> PyResult<Vec3> { if f.item(k)?.is_some() { f.vec3(k) } else { Ok(d) } };
+    let axis = |k: &str, d: Vec3| -> PyResult<Vec3> {
+        if f.item(k)?.is_some() {
+            f.vec3(k)
+        } else {
+            Ok(d)
+        }
+    };
     let light = LightDesc {
         shape,
         power: f.vec3("power")?,

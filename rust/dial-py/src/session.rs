@@ -43,7 +43,17 @@ impl Session {
         shadow_roulette: f32,
         _panic_at_pass: Option<u32>,
     ) -> PyResult<Session> {
-        let dial = DialSettings { vpl_paths, photons, clamp_distance, bias_compensation, culling, projection_maps, indirect_caustic_depth, shadow_roulette, ..DialSettings::default() };
+        let dial = DialSettings {
+            vpl_paths,
+            photons,
+            clamp_distance,
+            bias_compensation,
+            culling,
+            projection_maps,
+            indirect_caustic_depth,
+            shadow_roulette,
+            ..DialSettings::default()
+        };
         let settings = RenderSettings {
             seed,
             max_passes,
@@ -140,7 +150,8 @@ impl Session {
 #[pyfunction]
 #[pyo3(signature = (width, height, integrator="dial", technique_passes=false))]
 pub fn memory_estimate(width: u32, height: u32, integrator: &str, technique_passes: bool) -> PyResult<u64> {
-    let settings = RenderSettings { technique_passes, ..RenderSettings::new(width, height, IntegratorKind::parse(integrator).map_err(to_py_err)?) };
+    let settings =
+        RenderSettings { technique_passes, ..RenderSettings::new(width, height, IntegratorKind::parse(integrator).map_err(to_py_err)?) };
     Ok(settings.memory_estimate())
 }
 
@@ -150,7 +161,8 @@ pub fn memory_estimate(width: u32, height: u32, integrator: &str, technique_pass
 #[pyfunction]
 #[pyo3(signature = (width, height, integrator="dial", technique_passes=false, host_bytes=0))]
 pub fn check_memory(width: u32, height: u32, integrator: &str, technique_passes: bool, host_bytes: u64) -> PyResult<()> {
-    let settings = RenderSettings { technique_passes, ..RenderSettings::new(width, height, IntegratorKind::parse(integrator).map_err(to_py_err)?) };
+    let settings =
+        RenderSettings { technique_passes, ..RenderSettings::new(width, height, IntegratorKind::parse(integrator).map_err(to_py_err)?) };
     settings.validate().map_err(to_py_err)?;
     dial::session::check_memory(&settings, host_bytes, dial::session::available_memory().map_err(to_py_err)?).map_err(to_py_err)
 }

@@ -128,6 +128,7 @@ impl Camera {
         if !sizes.iter().all(|s| *s > 0.0 && s.is_finite()) {
             return bad("lens, sensor size and ortho scale must be positive");
         }
+        #[allow(clippy::nonminimal_bool)] // written so that NaN clip values are refused too
         if !(desc.clip_start >= 0.0 && desc.clip_end > desc.clip_start) || !desc.shift.is_finite() {
             return bad("clip start must be ≥ 0 and below clip end");
         }
@@ -175,7 +176,8 @@ impl Camera {
         for raster in [Vec2::ZERO, Vec2::new(w, 0.0), Vec2::new(0.0, h), Vec2::new(w, h), Vec2::new(0.5 * w, 0.5 * h)] {
             for lens_u in [Vec2::ZERO, Vec2::splat(0.5), Vec2::ONE, Vec2::new(0.0, 1.0), Vec2::new(1.0, 0.0)] {
                 let r = self.generate_ray(&vp, width, height, raster, lens_u);
-                let finite = [r.ray.origin, r.ray.dir, r.dpdx, r.dpdy, r.dddx, r.dddy].iter().all(|v| v.is_finite()) && !r.ray.tmin.is_nan();
+                let finite =
+                    [r.ray.origin, r.ray.dir, r.dpdx, r.dpdy, r.dddx, r.dddy].iter().all(|v| v.is_finite()) && !r.ray.tmin.is_nan();
                 if !finite || r.ray.dir == Vec3::ZERO {
                     return Err(DialError::InvalidScene(format!(
                         "camera: its rays at {width}x{height} are not finite (sensor size, lens, shift, pixel aspect or depth of field out of range)"
@@ -233,12 +235,7 @@ impl Camera {
         };
         let dx = 2.0 * aspect * d.shift.x;
         let dy = 2.0 * aspect * d.shift.y;
-        ViewPlane {
-            left: (-xa + dx) * scale,
-            right: (xa + dx) * scale,
-            bottom: (-ya + dy) * scale,
-            top: (ya + dy) * scale,
-        }
+        ViewPlane { left: (-xa + dx) * scale, right: (xa + dx) * scale, bottom: (-ya + dy) * scale, top: (ya + dy) * scale }
     }
 
     /// A camera ray through raster position `raster` (pixels, y down) using `lens_u` for the
@@ -317,7 +314,10 @@ mod tests {
             for (x, y) in [(0.0, 0.0), (39.5, 19.5), (12.25, 7.75)] {
                 let a = frame.generate_ray(&vp_frame, 200, 100, Vec2::new(30.0 + x, 55.0 + y), Vec2::ZERO);
                 let b = window.generate_ray(&vp_window, 40, 20, Vec2::new(x, y), Vec2::ZERO);
-                assert!((a.ray.dir - b.ray.dir).length() < 1e-5 && (a.ray.origin - b.ray.origin).length() < 1e-5, "{projection:?} at ({x}, {y})");
+                assert!(
+                    (a.ray.dir - b.ray.dir).length() < 1e-5 && (a.ray.origin - b.ray.origin).length() < 1e-5,
+                    "{projection:?} at ({x}, {y})"
+                );
                 assert!((a.dddx - b.dddx).length() < 1e-5 && (a.dpdx - b.dpdx).length() < 1e-5, "the same pixel footprint");
             }
             assert!(window.check_resolution(171, 20).is_err(), "a window past the frame's right edge is refused");

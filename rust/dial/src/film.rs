@@ -22,7 +22,15 @@ pub struct Film {
 impl Film {
     pub fn new(width: u32, height: u32) -> Film {
         let n = width as usize * height as usize;
-        Film { width, height, sums: [vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]], passes: [0, 0], techniques: None, alpha: None, rejected_samples: 0 }
+        Film {
+            width,
+            height,
+            sums: [vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]],
+            passes: [0, 0],
+            techniques: None,
+            alpha: None,
+            rejected_samples: 0,
+        }
     }
 
     /// The same film, averaging each pixel's alpha too when `with_alpha` (a transparent background).

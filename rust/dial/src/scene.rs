@@ -138,16 +138,10 @@ impl SceneShared {
     fn build(desc: SceneDesc) -> Result<(SceneShared, Camera)> {
         validate(&desc)?;
         let pos = |i: u32| Vec3::from(desc.positions[i as usize]);
-        let tris: Vec<TriangleVerts> = desc
-            .triangles
-            .iter()
-            .map(|t| TriangleVerts { p0: pos(t[0]), p1: pos(t[1]), p2: pos(t[2]) })
-            .collect();
-        let shading_normals = desc.normals.as_ref().map(|ns| {
-            ns.iter()
-                .map(|c| c.map(|n| Vec3::from(n).try_normalize().unwrap_or(Vec3::ZERO)))
-                .collect()
-        });
+        let tris: Vec<TriangleVerts> =
+            desc.triangles.iter().map(|t| TriangleVerts { p0: pos(t[0]), p1: pos(t[1]), p2: pos(t[2]) }).collect();
+        let shading_normals =
+            desc.normals.as_ref().map(|ns| ns.iter().map(|c| c.map(|n| Vec3::from(n).try_normalize().unwrap_or(Vec3::ZERO))).collect());
         let (bounds_center, bounds_radius) = bounding_sphere(&tris);
         let camera = Camera::new(&desc.camera)?;
         let emitters = Emitters::build(&tris, &desc.material_ids, &desc.materials, &desc.lights, desc.world, bounds_center, bounds_radius)?;
@@ -156,7 +150,8 @@ impl SceneShared {
             m.specular_threshold = desc.specular_threshold;
         }
         let is_specular: Vec<bool> = materials.iter().map(|m| m.layers().any(|l| m.is_specular_layer(l))).collect();
-        let specular_prims = desc.material_ids.iter().enumerate().filter(|(_, &m)| is_specular[m as usize]).map(|(i, _)| i as u32).collect();
+        let specular_prims =
+            desc.material_ids.iter().enumerate().filter(|(_, &m)| is_specular[m as usize]).map(|(i, _)| i as u32).collect();
         let has_dispersion = desc.material_ids.iter().any(|&m| materials[m as usize].dispersion > 0.0);
         let used = |f: &dyn Fn(&Material) -> bool| desc.material_ids.iter().any(|&m| f(&materials[m as usize]));
         let has_holdout = used(&|m| m.camera.holdout > 0.0);
@@ -227,14 +222,7 @@ impl SceneShared {
             }
         }
         let err = tri.p0.abs().max(tri.p1.abs()).max(tri.p2.abs());
-        SurfacePoint {
-            p,
-            ng,
-            ns,
-            prim: hit.prim,
-            material: self.material_ids[hit.prim as usize],
-            offset: spawn_offset(err.max(p.abs())),
-        }
+        SurfacePoint { p, ng, ns, prim: hit.prim, material: self.material_ids[hit.prim as usize], offset: spawn_offset(err.max(p.abs())) }
     }
 
     /// The triangle's per-corner shading normals, if the scene has them.
@@ -248,6 +236,7 @@ impl SceneShared {
 
     /// `Material::constant_diffuse` of `material`, the point's material or (dispersive) that
     /// material at a wavelength.
+    #[allow(clippy::ptr_arg)] // the Cow's variant is the point: a borrowed material has the cached value
     pub fn constant_diffuse(&self, sp: &SurfacePoint, material: &Cow<Material>) -> Option<[Vec3; 2]> {
         match material {
             Cow::Borrowed(_) => self.constant_diffuse[sp.material as usize],

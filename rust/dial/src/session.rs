@@ -143,8 +143,12 @@ impl Session {
         check_memory(&settings, 0, available_memory()?)?;
         let shared = Arc::new(Shared {
             film: Mutex::new(
-                if settings.technique_passes { Film::with_techniques(settings.width, settings.height) } else { Film::new(settings.width, settings.height) }
-                    .with_alpha(scene.has_alpha),
+                if settings.technique_passes {
+                    Film::with_techniques(settings.width, settings.height)
+                } else {
+                    Film::new(settings.width, settings.height)
+                }
+                .with_alpha(scene.has_alpha),
             ),
             stats: Mutex::new(SessionStats::default()),
             stop: AtomicBool::new(false),
@@ -248,7 +252,12 @@ pub fn check_memory(settings: &RenderSettings, host_bytes: u64, available: Optio
 /// MiB is an error, not ignored.
 pub fn available_memory() -> Result<Option<u64>> {
     let limit = match std::env::var("DIAL_MEMORY_LIMIT_MB") {
-        Ok(v) => Some(v.trim().parse::<u64>().map_err(|_| DialError::InvalidSettings(format!("DIAL_MEMORY_LIMIT_MB='{v}' is not a whole number of MiB")))? << 20),
+        Ok(v) => Some(
+            v.trim()
+                .parse::<u64>()
+                .map_err(|_| DialError::InvalidSettings(format!("DIAL_MEMORY_LIMIT_MB='{v}' is not a whole number of MiB")))?
+                << 20,
+        ),
         Err(_) => None,
     };
     let system = || -> Option<u64> {
@@ -274,7 +283,8 @@ impl Drop for Session {
 
 fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
     let start = Instant::now();
-    let mut output = PassOutput::new(settings.width as usize * settings.height as usize, settings.technique_passes).with_alpha(scene.has_alpha);
+    let mut output =
+        PassOutput::new(settings.width as usize * settings.height as usize, settings.technique_passes).with_alpha(scene.has_alpha);
     let mut totals = PassStats::default();
     let mut pass = 0u32;
     loop {

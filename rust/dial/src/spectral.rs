@@ -144,11 +144,8 @@ pub fn sample_wavelength(c: Vec3, u: f32) -> Option<(f32, Vec3)> {
     if !(mixture > 0.0 && mixture.is_finite()) {
         return None;
     }
-    let recoloured = Vec3::new(
-        (sum * w.x * phi[0] / mixture) as f32,
-        (sum * w.y * phi[1] / mixture) as f32,
-        (sum * w.z * phi[2] / mixture) as f32,
-    );
+    let recoloured =
+        Vec3::new((sum * w.x * phi[0] / mixture) as f32, (sum * w.y * phi[1] / mixture) as f32, (sum * w.z * phi[2] / mixture) as f32);
     let bound = (sum as f32).min(f32::MAX);
     recoloured.is_finite().then(|| (lambda as f32, recoloured.clamp(Vec3::ZERO, Vec3::splat(bound))))
 }

@@ -6,7 +6,10 @@ use glam::{Mat4, Vec3};
 pub fn lambert(name: &str, albedo: f32, emission: f32) -> Material {
     Material {
         name: name.into(),
-        components: vec![Component { weight: 1.0, layers: vec![Layer { kind: LayerKind::Reflect, kappa: 0.0, color: Vec3::splat(albedo), ior: 1.5, weight: 1.0, fresnel: false }] }],
+        components: vec![Component {
+            weight: 1.0,
+            layers: vec![Layer { kind: LayerKind::Reflect, kappa: 0.0, color: Vec3::splat(albedo), ior: 1.5, weight: 1.0, fresnel: false }],
+        }],
         emission: Vec3::splat(emission),
         dispersion: 0.0,
         specular_threshold: dial::material::SPECULAR_THRESHOLD,
@@ -18,15 +21,43 @@ pub fn lambert(name: &str, albedo: f32, emission: f32) -> Material {
 pub fn icosphere(subdiv: u32, r: f32) -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
     let t = (1.0 + 5f32.sqrt()) / 2.0;
     let mut v: Vec<Vec3> = [
-        [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0], [0.0, -1.0, t], [0.0, 1.0, t],
-        [0.0, -1.0, -t], [0.0, 1.0, -t], [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
     ]
     .iter()
     .map(|p| Vec3::from(*p).normalize())
     .collect();
     let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..subdiv {
         let mut next = Vec::new();
@@ -53,15 +84,42 @@ pub fn look_at(eye: Vec3, target: Vec3) -> CameraDesc {
     let fwd = (target - eye).normalize();
     let right = fwd.cross(Vec3::Z).try_normalize().unwrap_or(Vec3::X);
     let up = right.cross(fwd);
-    CameraDesc { camera_to_world: Mat4::from_cols(right.extend(0.0), up.extend(0.0), (-fwd).extend(0.0), eye.extend(1.0)), ..CameraDesc::default() }
+    CameraDesc {
+        camera_to_world: Mat4::from_cols(right.extend(0.0), up.extend(0.0), (-fwd).extend(0.0), eye.extend(1.0)),
+        ..CameraDesc::default()
+    }
 }
 
-pub fn scene(positions: Vec<[f32; 3]>, triangles: Vec<[u32; 3]>, material_ids: Vec<u32>, materials: Vec<Material>, camera: CameraDesc) -> SceneDesc {
-    SceneDesc { positions, triangles, normals: None, material_ids, materials, lights: Vec::new(), world: None, camera, specular_threshold: dial::material::SPECULAR_THRESHOLD, transparent_background: false }
+pub fn scene(
+    positions: Vec<[f32; 3]>,
+    triangles: Vec<[u32; 3]>,
+    material_ids: Vec<u32>,
+    materials: Vec<Material>,
+    camera: CameraDesc,
+) -> SceneDesc {
+    SceneDesc {
+        positions,
+        triangles,
+        normals: None,
+        material_ids,
+        materials,
+        lights: Vec::new(),
+        world: None,
+        camera,
+        specular_threshold: dial::material::SPECULAR_THRESHOLD,
+        transparent_background: false,
+    }
 }
 
 pub fn layered(name: &str, layers: Vec<Layer>, emission: Vec3) -> Material {
-    Material { name: name.into(), components: vec![Component { weight: 1.0, layers }], emission, dispersion: 0.0, specular_threshold: dial::material::SPECULAR_THRESHOLD, camera: Default::default() }
+    Material {
+        name: name.into(),
+        components: vec![Component { weight: 1.0, layers }],
+        emission,
+        dispersion: 0.0,
+        specular_threshold: dial::material::SPECULAR_THRESHOLD,
+        camera: Default::default(),
+    }
 }
 
 pub fn reflect(kappa: f32, color: Vec3) -> Layer {
@@ -109,7 +167,7 @@ impl Builder {
         let b = self.positions.len() as u32;
         self.positions.extend(p.iter().map(|q| (Vec3::from(*q) + center).to_array()));
         self.triangles.extend(t.iter().map(|t| [t[0] + b, t[1] + b, t[2] + b]));
-        self.material_ids.extend(std::iter::repeat(material).take(t.len()));
+        self.material_ids.extend(std::iter::repeat_n(material, t.len()));
     }
 
     pub fn build(self, camera: CameraDesc) -> SceneDesc {

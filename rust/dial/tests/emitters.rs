@@ -87,7 +87,10 @@ fn sun_disc_pdf_and_radiance_give_its_irradiance() {
 
 #[test]
 fn lights_are_chosen_in_proportion_to_power() {
-    let e = emitters(&[light(LightShape::Point { radius: 0.0, soft_falloff: true }, 10.0, Vec3::Z), light(LightShape::Point { radius: 0.0, soft_falloff: true }, 30.0, -Vec3::Z)]);
+    let e = emitters(&[
+        light(LightShape::Point { radius: 0.0, soft_falloff: true }, 10.0, Vec3::Z),
+        light(LightShape::Point { radius: 0.0, soft_falloff: true }, 30.0, -Vec3::Z),
+    ]);
     assert!((e.selection_pmf(0) - 0.25).abs() < 1e-6 && (e.selection_pmf(1) - 0.75).abs() < 1e-6);
     // Zero-power lights are left out, so a scene of them has no emitters at all.
     assert!(emitters(&[light(LightShape::Point { radius: 0.0, soft_falloff: true }, 0.0, Vec3::Z)]).is_empty());
@@ -124,11 +127,21 @@ fn area_light_near_field_irradiance_matches_lamberts_formula() {
         axis_u: Vec3::X,
         axis_v: Vec3::new(0.0, s2, -s2),
     };
-    let e = emitters(&[d.clone()]);
+    let e = emitters(std::slice::from_ref(&d));
     let radiance = 50.0 / (PI * 1.2 * 0.4);
-    let corners: Vec<Vec3> = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].iter().map(|(u, v)| d.position + d.axis_u * 0.6 * *u + d.axis_v * 0.2 * *v).collect();
+    let corners: Vec<Vec3> = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+        .iter()
+        .map(|(u, v)| d.position + d.axis_u * 0.6 * *u + d.axis_v * 0.2 * *v)
+        .collect();
     let n = Vec3::NEG_Y; // the back wall at y = 3 faces the room
-    for p in [Vec3::new(0.1, 3.0, 2.19), Vec3::new(0.1, 3.0, 2.15), Vec3::new(0.1, 3.0, 2.1), Vec3::new(-0.3, 3.0, 1.9), Vec3::new(0.5, 3.0, 1.5), Vec3::new(0.0, 3.0, 1.0)] {
+    for p in [
+        Vec3::new(0.1, 3.0, 2.19),
+        Vec3::new(0.1, 3.0, 2.15),
+        Vec3::new(0.1, 3.0, 2.1),
+        Vec3::new(-0.3, 3.0, 1.9),
+        Vec3::new(0.5, 3.0, 1.5),
+        Vec3::new(0.0, 3.0, 1.0),
+    ] {
         let exact = polygon_irradiance(&corners, p, n, radiance);
         let frame = dial::math::Frame::from_normal(n);
         let count = 400_000;

@@ -52,7 +52,15 @@ fn ctx(width: u32, height: u32, pass: u32, max_bounces: u32, dial: DialSettings,
 }
 
 /// Renders `passes` passes, asserting that every estimate is finite and non-negative.
-fn raw(scene: &Scene, kind: IntegratorKind, (width, height): (u32, u32), passes: u32, max_bounces: u32, dial: DialSettings, seed: u64) -> Raw {
+fn raw(
+    scene: &Scene,
+    kind: IntegratorKind,
+    (width, height): (u32, u32),
+    passes: u32,
+    max_bounces: u32,
+    dial: DialSettings,
+    seed: u64,
+) -> Raw {
     let n = (width * height) as usize;
     let mut film = Film::with_techniques(width, height);
     let mut out = PassOutput::new(n, true);
@@ -63,7 +71,11 @@ fn raw(scene: &Scene, kind: IntegratorKind, (width, height): (u32, u32), passes:
         let parts = out.techniques.as_ref().unwrap();
         for (i, c) in out.combined.iter().enumerate() {
             let ok = |v: Vec3| v.is_finite() && v.min_element() >= 0.0;
-            assert!(ok(*c) && parts.iter().all(|p| ok(p[i])), "{kind:?} pass {pass} pixel {i}: {c} (techniques {:?})", parts.iter().map(|p| p[i]).collect::<Vec<_>>());
+            assert!(
+                ok(*c) && parts.iter().all(|p| ok(p[i])),
+                "{kind:?} pass {pass} pixel {i}: {c} (techniques {:?})",
+                parts.iter().map(|p| p[i]).collect::<Vec<_>>()
+            );
         }
         pass_means.push(out.combined.iter().map(|c| c.element_sum() as f64).sum::<f64>() / (3 * n) as f64);
         film.add_pass_output(&out);
@@ -216,7 +228,15 @@ fn the_cornell_box_renders_the_same_from_a_tenth_of_a_millimetre_to_a_hundred_ki
     for kind in BOTH {
         let base = raw(&build(cornell_box().build(cornell_camera())), kind, (16, 16), 256, 8, DialSettings::default(), 1);
         for (k, s) in [1e-4f32, 1e5].into_iter().enumerate() {
-            let r = raw(&build(scaled(cornell_box().build(cornell_camera()), s)), kind, (16, 16), 256, 8, DialSettings::default(), 2 + k as u64);
+            let r = raw(
+                &build(scaled(cornell_box().build(cornell_camera()), s)),
+                kind,
+                (16, 16),
+                256,
+                8,
+                DialSettings::default(),
+                2 + k as u64,
+            );
             // 5 σ of the difference of two independent means: a false alarm of 6e-7 per
             // comparison; a leak, self-shadowing or a clamp that did not scale is far more.
             assert_means_agree(&format!("{kind:?} scale {s}"), &r, &base, 5.0, 0.0);
@@ -243,7 +263,9 @@ fn the_bvh_finds_surfaces_right_next_to_the_ray_origin() {
             let o = Vec3::new(rng.next_f32() * 1.8 - 0.9, rng.next_f32() * 1.8 - 0.9, 0.0) * s + Vec3::Z * gap;
             let d = dial::math::sampling::uniform_sphere(rng.next_2d());
             let ray = dial::accel::Ray::new(o, d);
-            let brute = (0..prims).filter_map(|p| dial::accel::intersect_triangle(&ray, scene.accel.triangle(p)).map(|h| h.0)).fold(f32::INFINITY, f32::min);
+            let brute = (0..prims)
+                .filter_map(|p| dial::accel::intersect_triangle(&ray, scene.accel.triangle(p)).map(|h| h.0))
+                .fold(f32::INFINITY, f32::min);
             let bvh = scene.accel.intersect(&ray).map_or(f32::INFINITY, |h| h.t);
             assert_eq!(bvh, brute, "scale {s}, {gap} m above the floor, direction {d}");
             if brute.is_finite() {
@@ -291,7 +313,10 @@ fn emitter_strength_from_1e_minus_6_to_1e9_scales_the_image_linearly() {
             let r = raw(&build(busy_box_lit(k)), kind, (16, 16), 4, 8, few_photons(), 11);
             for (i, (x, y)) in r.image().iter().zip(one.image()).enumerate() {
                 let expected = y * k;
-                assert!((*x - expected).abs().max_element() <= 1e-5 * expected.max_element() + f32::MIN_POSITIVE, "{kind:?} ×{k} pixel {i}: {x} vs {expected}");
+                assert!(
+                    (*x - expected).abs().max_element() <= 1e-5 * expected.max_element() + f32::MIN_POSITIVE,
+                    "{kind:?} ×{k} pixel {i}: {x} vs {expected}"
+                );
             }
         }
     }
@@ -372,7 +397,12 @@ fn huge_tiny_coincident_and_paper_thin_geometry_renders_finite() {
     let thin_glass = b.material(glass(1.0, 1.5));
     // Legs of √2·1e6 m and √2·1e-6 m: areas 1e12 and 1e-12 m².
     let big = 2f32.sqrt() * 1e6;
-    b.tri(Vec3::new(-big / 2.0, -big / 2.0, -1e-3), Vec3::new(big / 2.0, -big / 2.0, -1e-3), Vec3::new(-big / 2.0, big / 2.0, -1e-3), white);
+    b.tri(
+        Vec3::new(-big / 2.0, -big / 2.0, -1e-3),
+        Vec3::new(big / 2.0, -big / 2.0, -1e-3),
+        Vec3::new(-big / 2.0, big / 2.0, -1e-3),
+        white,
+    );
     let small = 2f32.sqrt() * 1e-6;
     for (c, m) in [(Vec3::new(0.1, -0.2, 1.2), speck), (Vec3::new(-0.2, 0.1, 0.9), mirror)] {
         b.tri(c, c + Vec3::X * small, c + Vec3::Z * small, m);
@@ -434,7 +464,12 @@ fn wedge() -> SceneDesc {
 #[test]
 fn vpls_a_micrometre_from_their_receivers_stay_finite() {
     let default = DialSettings::default();
-    let settings = [default, DialSettings { bias_compensation: true, ..default }, DialSettings { clamp_distance: 0.0, ..default }, DialSettings { clamp_distance: 0.0, bias_compensation: true, ..default }];
+    let settings = [
+        default,
+        DialSettings { bias_compensation: true, ..default },
+        DialSettings { clamp_distance: 0.0, ..default },
+        DialSettings { clamp_distance: 0.0, bias_compensation: true, ..default },
+    ];
     for (name, desc) in [("lamp on the wall", lamp_on_the_wall()), ("wedge", wedge())] {
         let scene = build(desc);
         let path = raw(&scene, IntegratorKind::Path, (16, 16), 8, 8, default, 19);
@@ -512,14 +547,21 @@ fn glass_stack() -> SceneDesc {
 /// share behind the glass) received light.
 #[test]
 fn caustic_bins_stay_finite_at_grazing_view_and_after_many_specular_bounces() {
-    for (name, desc, max_bounces) in [("grazing floor", grazing_floor(), 12), ("facing mirrors", facing_mirrors(), 64), ("glass stack", glass_stack(), 48)] {
+    for (name, desc, max_bounces) in
+        [("grazing floor", grazing_floor(), 12), ("facing mirrors", facing_mirrors(), 64), ("glass stack", glass_stack(), 48)]
+    {
         let scene = build(desc);
         let size = scene.bounds_radius;
         let (mut vertices, mut specular, mut at_floor, mut at_ceiling) = (0, 0, 0, 0);
         for pass in 0..4 {
             let eye = eye_paths::trace(&scene, &ctx(32, 32, pass, max_bounces, DialSettings::default(), 23));
             for v in &eye.vertices {
-                assert!(v.radius.is_finite() && v.radius >= 1e-6 * size * 0.999 && v.radius <= 1e-2 * size * 1.001, "{name}: radius {} at {}", v.radius, v.sp.p);
+                assert!(
+                    v.radius.is_finite() && v.radius >= 1e-6 * size * 0.999 && v.radius <= 1e-2 * size * 1.001,
+                    "{name}: radius {} at {}",
+                    v.radius,
+                    v.sp.p
+                );
                 assert!(v.throughput.is_finite() && v.throughput.min_element() >= 0.0, "{name}: throughput {}", v.throughput);
                 vertices += 1;
                 specular += v.specular as u32;
@@ -556,7 +598,10 @@ fn one_pixel_and_odd_resolutions_render_with_both_integrators() {
     for (w, h) in [(1, 1), (3, 7), (7, 3)] {
         for kind in BOTH {
             for passes in [1, 3] {
-                let s = session(desc.clone(), RenderSettings { max_passes: passes, seed: 29, dial: few_photons(), ..RenderSettings::new(w, h, kind) });
+                let s = session(
+                    desc.clone(),
+                    RenderSettings { max_passes: passes, seed: 29, dial: few_photons(), ..RenderSettings::new(w, h, kind) },
+                );
                 let stats = s.stats();
                 assert_eq!((stats.passes, stats.rejected_samples, stats.noise.is_some()), (passes, 0, passes > 1), "{kind:?} {w}×{h}");
                 let image = s.image_rgba();

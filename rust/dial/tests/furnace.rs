@@ -9,7 +9,8 @@ use std::sync::Arc;
 
 fn render(desc: dial::SceneDesc, passes: u32, size: u32, threads: usize, max_bounces: u32) -> Session {
     let scene = Arc::new(Scene::build(desc).unwrap());
-    let settings = RenderSettings { seed: 7, max_passes: passes, threads, max_bounces, ..RenderSettings::new(size, size, IntegratorKind::Path) };
+    let settings =
+        RenderSettings { seed: 7, max_passes: passes, threads, max_bounces, ..RenderSettings::new(size, size, IntegratorKind::Path) };
     let mut s = Session::new(scene, settings).unwrap();
     s.start().unwrap();
     assert!(s.wait(None).unwrap());
@@ -34,7 +35,10 @@ fn furnace_sphere_converges_to_its_closed_form() {
         let per_pixel_var: f32 = halves[0].iter().zip(&halves[1]).map(|(a, b)| (a.x - b.x).powi(2)).sum::<f32>() / pixels.len() as f32;
         let sigma = (per_pixel_var / 4.0 / pixels.len() as f32).sqrt().max(1e-4);
         let truth = 1.0 / (1.0 - albedo);
-        assert!((mean - truth).abs() < 5.0 * sigma + 1e-3 * truth, "albedo {albedo}: {mean} vs {truth} (σ {sigma}, half difference {diff})");
+        assert!(
+            (mean - truth).abs() < 5.0 * sigma + 1e-3 * truth,
+            "albedo {albedo}: {mean} vs {truth} (σ {sigma}, half difference {diff})"
+        );
         assert!(pixels.iter().all(|c| c.is_finite()));
     }
 }
@@ -115,7 +119,11 @@ fn the_noise_estimate_tracks_the_measured_error() {
     for integrator in [IntegratorKind::Path, IntegratorKind::Dial] {
         let scene = Arc::new(Scene::build(desc.clone()).unwrap());
         let run = |passes: u32, seed: u64| {
-            let mut s = Session::new(scene.clone(), RenderSettings { seed, max_passes: passes, max_bounces: 8, ..RenderSettings::new(24, 24, integrator) }).unwrap();
+            let mut s = Session::new(
+                scene.clone(),
+                RenderSettings { seed, max_passes: passes, max_bounces: 8, ..RenderSettings::new(24, 24, integrator) },
+            )
+            .unwrap();
             s.start().unwrap();
             s.wait(None).unwrap();
             (s.with_film(|f| f.mean()), s.stats().noise.unwrap())
@@ -137,10 +145,11 @@ fn the_noise_estimate_tracks_the_measured_error() {
 #[test]
 fn a_noise_target_ends_the_render_when_reached() {
     let scene = Arc::new(Scene::build(cornell_box().build(cornell_camera())).unwrap());
-    let mut s = Session::new(scene, RenderSettings { max_passes: 0, noise_target: 0.05, ..RenderSettings::new(16, 16, IntegratorKind::Path) }).unwrap();
+    let mut s =
+        Session::new(scene, RenderSettings { max_passes: 0, noise_target: 0.05, ..RenderSettings::new(16, 16, IntegratorKind::Path) })
+            .unwrap();
     s.start().unwrap();
     assert!(s.wait(Some(std::time::Duration::from_secs(60))).unwrap());
     let stats = s.stats();
     assert!(stats.noise.unwrap() <= 0.05 && stats.passes >= 8, "{stats:?}");
 }
-

@@ -4,9 +4,9 @@
 //! some vertices and VPLs down the general path.
 mod common;
 use common::*;
+use dial::emitter::{LightDesc, LightShape};
 use dial::integrator::dial::DialSettings;
 use dial::integrator::gathering::{connect_run, GATHER_RUN};
-use dial::emitter::{LightDesc, LightShape};
 use dial::integrator::vpl::{PrimaryVpl, ShadowTarget};
 use dial::integrator::{eye_paths, vpl, PassContext};
 use dial::material::Layer;
@@ -19,7 +19,11 @@ use glam::Vec3;
 /// cos θh to its exponent n, which multiplies that by n: n ≤ 206 for a diffuse-class lobe
 /// (κ ≤ 0.2), 1.4e-5 seen at n = 103.
 fn tolerance(scene: &Scene, v: &eye_paths::EyeVertex) -> f32 {
-    if v.shading(scene).glossy_form().is_some() { 1e-4 } else { 1e-5 }
+    if v.shading(scene).glossy_form().is_some() {
+        1e-4
+    } else {
+        1e-5
+    }
 }
 
 /// Absolute slack for values far below anything a pixel shows: the arrays' cos^n is 0 below
@@ -46,14 +50,21 @@ fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32, u32, u32) {
             for (i, v) in run.iter().enumerate() {
                 let connection = connections.primaries[j * run.len() + i];
                 let got = connection.map_or(Vec3::ZERO, |c| c.value);
-                let expected = vpl::connect_primary(&v.shading(scene), p, glam::Vec2::ZERO).map_or(Vec3::ZERO, |c| c.value / vpls.paths as f32);
-                assert!((got - expected).abs().max_element() <= tolerance(scene, v) * expected.abs().max_element() + TINY, "vertex {i}, primary {j}: {got} vs {expected}");
+                let expected =
+                    vpl::connect_primary(&v.shading(scene), p, glam::Vec2::ZERO).map_or(Vec3::ZERO, |c| c.value / vpls.paths as f32);
+                assert!(
+                    (got - expected).abs().max_element() <= tolerance(scene, v) * expected.abs().max_element() + TINY,
+                    "vertex {i}, primary {j}: {got} vs {expected}"
+                );
                 lit += (expected != Vec3::ZERO) as u32;
                 directional += (expected != Vec3::ZERO && matches!(p, PrimaryVpl::Directional { .. })) as u32;
                 if let (Some(c), PrimaryVpl::Point { p: centre, radius, .. }) = (connection, p) {
                     let ShadowTarget::Point { p: target, .. } = c.target else { panic!("{:?}", c.target) };
                     let (offset, wi) = (target - *centre, (*centre - v.sp.p).normalize());
-                    assert!(offset.length() <= radius * 1.0001 && offset.dot(wi).abs() <= 1e-4 * radius.max(1e-3), "{offset} on a disc of {radius} facing {wi}");
+                    assert!(
+                        offset.length() <= radius * 1.0001 && offset.dot(wi).abs() <= 1e-4 * radius.max(1e-3),
+                        "{offset} on a disc of {radius} facing {wi}"
+                    );
                     points += (*radius > 0.0) as u32;
                 }
             }
@@ -115,7 +126,10 @@ fn direction_dependent_diffuse_bsdfs_take_the_glossy_arrays_or_the_general_path_
             _ => {}
         }
     }
-    assert!(glossy > 20 && lambertian_part > 10 && general > 10, "{glossy} glossy-form vertices ({lambertian_part} with a Lambertian part), {general} general");
+    assert!(
+        glossy > 20 && lambertian_part > 10 && general > 10,
+        "{glossy} glossy-form vertices ({lambertian_part} with a Lambertian part), {general} general"
+    );
 }
 
 fn sphere_light(shape: LightShape, watts: f32, position: Vec3) -> LightDesc {
@@ -132,9 +146,17 @@ fn point_and_spot_lights_take_the_arrays_too_and_agree() {
     let mut desc = b.build(cornell_camera());
     desc.lights.push(sphere_light(LightShape::Point { radius: 0.1, soft_falloff: true }, 30.0, Vec3::new(-0.5, 0.0, 1.5)));
     desc.lights.push(sphere_light(LightShape::Point { radius: 0.0, soft_falloff: false }, 10.0, Vec3::new(0.5, 0.3, 1.2)));
-    desc.lights.push(sphere_light(LightShape::Spot { radius: 0.05, spot_size: 1.0, blend: 0.3, soft_falloff: true }, 60.0, Vec3::new(0.0, 0.0, 1.8)));
+    desc.lights.push(sphere_light(
+        LightShape::Spot { radius: 0.05, spot_size: 1.0, blend: 0.3, soft_falloff: true },
+        60.0,
+        Vec3::new(0.0, 0.0, 1.8),
+    ));
     // A hard-edged spot (blend 0: the mask is 1 inside the cone) of a true point.
-    desc.lights.push(sphere_light(LightShape::Spot { radius: 0.0, spot_size: 0.8, blend: 0.0, soft_falloff: false }, 40.0, Vec3::new(0.4, -0.2, 1.7)));
+    desc.lights.push(sphere_light(
+        LightShape::Spot { radius: 0.0, spot_size: 0.8, blend: 0.0, soft_falloff: false },
+        40.0,
+        Vec3::new(0.4, -0.2, 1.7),
+    ));
     let scene = Scene::build(desc).unwrap();
     let (lit, _, points, _) = assert_arrays_match_connect_surface(&scene);
     assert!(lit > 10_000 && points > 1_000, "{lit} lit pairs, {points} to sphere lights");
@@ -144,7 +166,14 @@ fn point_and_spot_lights_take_the_arrays_too_and_agree() {
 fn suns_and_the_world_take_the_arrays_too_and_agree() {
     // A sun and the world (sampled as directions) on Lambertian walls and the glossy spheres.
     let mut desc = glossy_spheres_box().build(cornell_camera());
-    desc.lights.push(LightDesc { shape: LightShape::Sun { angle: 0.05 }, power: Vec3::splat(3.0), position: Vec3::ZERO, direction: Vec3::new(0.3, 0.8, -1.0).normalize(), axis_u: Vec3::X, axis_v: Vec3::Y });
+    desc.lights.push(LightDesc {
+        shape: LightShape::Sun { angle: 0.05 },
+        power: Vec3::splat(3.0),
+        position: Vec3::ZERO,
+        direction: Vec3::new(0.3, 0.8, -1.0).normalize(),
+        axis_u: Vec3::X,
+        axis_v: Vec3::Y,
+    });
     desc.world = Some(Vec3::new(0.1, 0.2, 0.3));
     let (lit, _, _, directional) = assert_arrays_match_connect_surface(&Scene::build(desc).unwrap());
     assert!(lit > 10_000 && directional > 1_000, "{lit} lit pairs, {directional} to sun and world samples");
@@ -157,17 +186,26 @@ fn a_vertex_at_a_point_lights_centre_gets_no_connection_on_either_path() {
     // the check connect_primary gave it a NaN value (0/0), which drops the pixel's pass.
     let mut b = cornell_box();
     let rough = b.material(layered("rough", vec![reflect(0.1, Vec3::new(0.6, 0.6, 0.5))], Vec3::ZERO));
-    let translucent = dial::Layer { kind: dial::LayerKind::Transmit, kappa: 0.0, color: Vec3::splat(0.5), ior: 1.5, weight: 1.0, fresnel: false };
+    let translucent =
+        dial::Layer { kind: dial::LayerKind::Transmit, kappa: 0.0, color: Vec3::splat(0.5), ior: 1.5, weight: 1.0, fresnel: false };
     let translucent = b.material(layered("translucent", vec![translucent], Vec3::ZERO));
     let scene = Scene::build(b.build(cornell_camera())).unwrap();
     let centre = Vec3::new(0.0, 0.0, 1.0);
     let light = PrimaryVpl::Point { p: centre, radius: 0.1, soft: true, intensity: Vec3::splat(5.0), spot: None, light: 0 };
     for material in [0, rough, translucent] {
         let sp = dial::scene::SurfacePoint { p: centre, ng: Vec3::Z, ns: Vec3::Z, prim: 0, material, offset: 1e-4 };
-        let v = eye_paths::EyeVertex { pixel: 0, sp, wo: Vec3::Z, throughput: Vec3::ONE, radius: 0.01, specular: false, spectrum: Default::default() };
+        let v = eye_paths::EyeVertex {
+            pixel: 0,
+            sp,
+            wo: Vec3::Z,
+            throughput: Vec3::ONE,
+            radius: 0.01,
+            specular: false,
+            spectrum: Default::default(),
+        };
         assert!(vpl::connect_primary(&v.shading(&scene), &light, glam::Vec2::new(0.3, 0.7)).is_none(), "material {material}");
         let ctx = PassContext { width: 1, height: 1, seed: 1, pass: 0, max_bounces: 8, dial: DialSettings::default() };
-        let vpls = vpl::Vpls { primaries: vec![light.clone()], paths: 1, ..Default::default() };
+        let vpls = vpl::Vpls { primaries: vec![light], paths: 1, ..Default::default() };
         let connections = connect_run(&scene, std::slice::from_ref(&v), &vpls, &[], 1.0, &ctx);
         assert!(connections.primaries[0].is_none(), "material {material}: {:?}", connections.primaries[0]);
     }

@@ -23,13 +23,19 @@ struct Render {
 
 fn render(desc: &SceneDesc, integrator: IntegratorKind, passes: u32, size: u32, dial: DialSettings, seed: u64) -> Render {
     let scene = Arc::new(Scene::build(desc.clone()).unwrap());
-    let settings = RenderSettings { seed, max_passes: passes, max_bounces: 8, dial, technique_passes: true, ..RenderSettings::new(size, size, integrator) };
+    let settings = RenderSettings {
+        seed,
+        max_passes: passes,
+        max_bounces: 8,
+        dial,
+        technique_passes: true,
+        ..RenderSettings::new(size, size, integrator)
+    };
     let mut s = Session::new(scene, settings).unwrap();
     s.start().unwrap();
     assert!(s.wait(None).unwrap());
-    let techniques = (integrator == IntegratorKind::Dial).then(|| {
-        Technique::ALL.map(|t| s.technique_rgba(t).unwrap().chunks(4).map(|c| Vec3::new(c[0], c[1], c[2])).collect())
-    });
+    let techniques = (integrator == IntegratorKind::Dial)
+        .then(|| Technique::ALL.map(|t| s.technique_rgba(t).unwrap().chunks(4).map(|c| Vec3::new(c[0], c[1], c[2])).collect()));
     Render { mean: s.with_film(|f| f.mean()), halves: s.with_film(|f| f.halves()).unwrap(), techniques, size }
 }
 
@@ -98,7 +104,6 @@ fn dial_converges_to_path_on_the_diffuse_box() {
     // deep only; a 2 % allowance per block covers that, and a missing technique (tens of %) fails.
     assert_blocks_agree("diffuse box", &dial, &reference, 4, Z_MAX, 0.02);
 }
-
 
 fn sum_technique(r: &Render, t: Technique) -> f32 {
     r.techniques.as_ref().unwrap()[t as usize].iter().map(|c| c.x + c.y + c.z).sum()
@@ -264,7 +269,6 @@ fn photons_per_pass_and_projection_maps_do_not_change_the_converged_image() {
     assert_blocks_agree("projection maps off vs on", &unmapped, &many, 8, 5.0, 0.0);
 }
 
-
 /// The paper's Figure 9 sweep: spheres of κ 0.3 to 0.9 (specular gathering) and 0 to 0.1
 /// (VPLs) in the box converge to path.
 #[test]
@@ -402,4 +406,3 @@ fn translucent_layers_make_two_sided_vpls() {
     assert!(sum_technique(&dial, Technique::Vpl) > 0.5 * reference.mean.iter().map(|c| c.element_sum()).sum::<f32>());
     assert_blocks_agree("translucent sheet", &dial, &reference, 4, Z_MAX, 0.04);
 }
-

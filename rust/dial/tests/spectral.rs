@@ -51,7 +51,14 @@ fn responses_are_normalised_and_positive_over_the_range() {
 #[test]
 fn recolouring_is_unbiased() {
     let n = 200_000;
-    for color in [Vec3::ONE, Vec3::new(0.9, 0.1, 0.05), Vec3::new(0.02, 0.5, 0.9), Vec3::new(0.0, 0.0, 3.0), Vec3::new(1e-3, 1e-5, 0.0), Vec3::new(5.0, 0.0, 1.0)] {
+    for color in [
+        Vec3::ONE,
+        Vec3::new(0.9, 0.1, 0.05),
+        Vec3::new(0.02, 0.5, 0.9),
+        Vec3::new(0.0, 0.0, 3.0),
+        Vec3::new(1e-3, 1e-5, 0.0),
+        Vec3::new(5.0, 0.0, 1.0),
+    ] {
         let mut s = Sampler::new(3, 0, Purpose::Pixel, 17);
         let (mut sum, mut sum2) = (glam::DVec3::ZERO, glam::DVec3::ZERO);
         let bound = color.x + color.y + color.z;
@@ -89,7 +96,13 @@ fn nothing_to_recolour_takes_no_wavelength() {
         assert!(t == c || (t.x.is_nan() && c.x.is_nan()));
     }
     // Extreme but finite throughputs and u stay finite and bounded.
-    for (c, u) in [(Vec3::splat(f32::MAX), 0.5), (Vec3::new(1e-38, 0.0, 1e-30), 0.999_999_9), (Vec3::ONE, f32::NAN), (Vec3::ONE, 1.0), (Vec3::ONE, -3.0)] {
+    for (c, u) in [
+        (Vec3::splat(f32::MAX), 0.5),
+        (Vec3::new(1e-38, 0.0, 1e-30), 0.999_999_9),
+        (Vec3::ONE, f32::NAN),
+        (Vec3::ONE, 1.0),
+        (Vec3::ONE, -3.0),
+    ] {
         if let Some((lambda, t)) = spectral::sample_wavelength(c, u) {
             assert!(lambda.is_finite() && t.is_finite() && t.min_element() >= 0.0, "{c} {u}: {lambda} {t}");
         }

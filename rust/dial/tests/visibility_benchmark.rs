@@ -10,7 +10,14 @@ use dial::integrator::{visibility_benchmark, PassContext};
 use dial::Scene;
 
 fn context(shadow_roulette: f32) -> PassContext {
-    PassContext { width: 24, height: 24, seed: 3, pass: 1, max_bounces: 8, dial: DialSettings { shadow_roulette, ..DialSettings::default() } }
+    PassContext {
+        width: 24,
+        height: 24,
+        seed: 3,
+        pass: 1,
+        max_bounces: 8,
+        dial: DialSettings { shadow_roulette, ..DialSettings::default() },
+    }
 }
 
 #[test]

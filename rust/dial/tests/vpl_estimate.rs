@@ -54,14 +54,26 @@ fn one_bounce_vpl_light_matches_the_closed_form_integral() {
     let x = Vec3::new(-0.3, 1.3, 0.0);
     let exact = quadrature(x);
     let sp = dial::scene::SurfacePoint { p: x, ng: Vec3::Z, ns: Vec3::Z, prim: 0, material: 0, offset: dial::scene::spawn_offset(x) };
-    let v = EyeVertex { pixel: 0, sp, wo: Vec3::new(0.0, -0.7, 0.7).normalize(), throughput: Vec3::ONE, radius: 0.01, specular: false, spectrum: PathSpectrum::default() };
+    let v = EyeVertex {
+        pixel: 0,
+        sp,
+        wo: Vec3::new(0.0, -0.7, 0.7).normalize(),
+        throughput: Vec3::ONE,
+        radius: 0.01,
+        specular: false,
+        spectrum: PathSpectrum::default(),
+    };
     let shading = v.shading(&scene);
     // Each pass's 16 light paths give one independent estimate; their spread gives the error.
     let passes = 4000;
     let (mut sum, mut sum2, mut rays) = (0.0f64, 0.0f64, 0);
     for pass in 0..passes {
         let vpls = vpl::generate(&scene, 1, pass, 16, 1);
-        let e: f64 = vpls.surface.iter().map(|s| vpl::illuminate_surface(&scene, &shading, &vpl::PreparedVpl::new(&scene, s), f32::INFINITY, &mut rays).x as f64).sum();
+        let e: f64 = vpls
+            .surface
+            .iter()
+            .map(|s| vpl::illuminate_surface(&scene, &shading, &vpl::PreparedVpl::new(&scene, s), f32::INFINITY, &mut rays).x as f64)
+            .sum();
         sum += e;
         sum2 += e * e;
     }

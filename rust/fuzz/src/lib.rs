@@ -17,7 +17,10 @@ use arbitrary::{Result, Unstructured};
 use dial::camera::SensorFit;
 use dial::integrator::dial::DialSettings;
 use dial::integrator::{render_pass, IntegratorKind, PassContext, PassOutput, Technique};
-use dial::{ApertureDesc, CameraDesc, Component, Layer, LayerKind, LightDesc, LightShape, Material, Projection, RenderSettings, Scene, SceneDesc, Session};
+use dial::{
+    ApertureDesc, CameraDesc, Component, Layer, LayerKind, LightDesc, LightShape, Material, Projection, RenderSettings, Scene, SceneDesc,
+    Session,
+};
 use glam::{Mat4, Vec2, Vec3};
 use std::cell::Cell;
 use std::sync::{Arc, Once, OnceLock};
@@ -130,11 +133,7 @@ fn direction(u: &mut Unstructured) -> Result<Vec3> {
     }
     Ok(match u.int_in_range(0u8..=3)? {
         0 | 1 => *u.choose(&[Vec3::X, Vec3::Y, Vec3::Z, Vec3::NEG_X, Vec3::NEG_Y, Vec3::NEG_Z])?,
-        _ => Vec3::new(
-            u.int_in_range(-8i8..=8)? as f32,
-            u.int_in_range(-8i8..=8)? as f32,
-            u.int_in_range(-8i8..=8)? as f32,
-        ) / 8.0,
+        _ => Vec3::new(u.int_in_range(-8i8..=8)? as f32, u.int_in_range(-8i8..=8)? as f32, u.int_in_range(-8i8..=8)? as f32) / 8.0,
     })
 }
 
@@ -301,7 +300,18 @@ pub fn decode(data: &[u8]) -> Result<Case> {
         _ => dial::material::SPECULAR_THRESHOLD,
     };
     let camera = camera(u)?;
-    let mut scene = SceneDesc { positions, triangles, normals, material_ids, materials, lights, world, camera, specular_threshold, transparent_background: false };
+    let mut scene = SceneDesc {
+        positions,
+        triangles,
+        normals,
+        material_ids,
+        materials,
+        lights,
+        world,
+        camera,
+        specular_threshold,
+        transparent_background: false,
+    };
 
     let defaults = DialSettings::default();
     let dial = DialSettings {
@@ -395,7 +405,9 @@ thread_local! {
 fn is_obvhs_self_check(location: Option<&std::panic::Location<'_>>) -> bool {
     let Some(l) = location else { return false };
     let file = l.file().replace('\\', "/");
-    IN_BUILD.with(|b| b.get()) && (file.contains("/obvhs-") || file.contains("vendor/obvhs/")) && (file.ends_with("cwbvh/mod.rs") || file.ends_with("bvh2/mod.rs"))
+    IN_BUILD.with(|b| b.get())
+        && (file.contains("/obvhs-") || file.contains("vendor/obvhs/"))
+        && (file.ends_with("cwbvh/mod.rs") || file.ends_with("bvh2/mod.rs"))
 }
 
 /// Installs (once) a panic hook in front of the current one (libFuzzer's, which aborts):

@@ -6,8 +6,8 @@
 //!
 //!   cargo test --release --no-default-features --manifest-path rust/fuzz/Cargo.toml
 use dial::integrator::dial::DialSettings;
-use dial::{CameraDesc, Component, Layer, LayerKind, LightDesc, LightShape, Material, RenderSettings, Scene, SceneDesc, Session};
 use dial::IntegratorKind;
+use dial::{CameraDesc, Component, Layer, LayerKind, LightDesc, LightShape, Material, RenderSettings, Scene, SceneDesc, Session};
 use dial_fuzz::{check, Case};
 use glam::{Mat4, Vec2, Vec3};
 use std::sync::Arc;
@@ -36,11 +36,27 @@ fn camera_matrix(position: Vec3) -> Mat4 {
 }
 
 fn light(shape: LightShape) -> LightDesc {
-    LightDesc { shape, power: Vec3::splat(50.0), position: Vec3::new(0.0, -1.0, 1.0), direction: Vec3::NEG_Z, axis_u: Vec3::X, axis_v: Vec3::Y }
+    LightDesc {
+        shape,
+        power: Vec3::splat(50.0),
+        position: Vec3::new(0.0, -1.0, 1.0),
+        direction: Vec3::NEG_Z,
+        axis_u: Vec3::X,
+        axis_v: Vec3::Y,
+    }
 }
 
 fn case(scene: SceneDesc) -> Case {
-    Case { scene, width: 4, height: 3, seed: 1, pass: 0, max_bounces: 4, dial: DialSettings { photons: 500, vpl_paths: 4, ..DialSettings::default() }, technique_passes: true }
+    Case {
+        scene,
+        width: 4,
+        height: 3,
+        seed: 1,
+        pass: 0,
+        max_bounces: 4,
+        dial: DialSettings { photons: 500, vpl_paths: 4, ..DialSettings::default() },
+        technique_passes: true,
+    }
 }
 
 /// Refused by `Scene::build` with a message containing `message`; and the fuzz target is clean.
@@ -69,7 +85,8 @@ fn an_area_light_with_a_zero_axis() {
 fn a_light_far_beyond_the_geometry_limit() {
     // Sampled points on an area light at -3.4e38 m overflowed to infinity.
     let mut s = quad();
-    s.lights = vec![LightDesc { position: Vec3::new(0.0, 2.4, -f32::MAX), ..light(LightShape::Area { ellipse: true, size_u: 2.7, size_v: 9.9 }) }];
+    s.lights =
+        vec![LightDesc { position: Vec3::new(0.0, 2.4, -f32::MAX), ..light(LightShape::Area { ellipse: true, size_u: 2.7, size_v: 9.9 }) }];
     refused(s, "lies beyond");
     let mut s = quad();
     s.lights = vec![light(LightShape::Point { radius: 3e38, soft_falloff: false })];
@@ -80,7 +97,8 @@ fn a_light_far_beyond_the_geometry_limit() {
 fn a_light_of_f32_max_watts() {
     // Passed the finite selection-weight check; its estimates overflowed (an infinite pixel).
     let mut s = quad();
-    s.lights = vec![LightDesc { power: Vec3::new(8.6, 0.0, f32::MAX), ..light(LightShape::Area { ellipse: true, size_u: 7.0, size_v: 3.2 }) }];
+    s.lights =
+        vec![LightDesc { power: Vec3::new(8.6, 0.0, f32::MAX), ..light(LightShape::Area { ellipse: true, size_u: 7.0, size_v: 3.2 }) }];
     refused(s, "beyond the 1e30 W");
 }
 
@@ -91,7 +109,14 @@ fn a_layer_colour_above_one() {
     s.materials = vec![Material {
         components: vec![Component {
             weight: 1.0,
-            layers: vec![Layer { kind: LayerKind::Reflect, kappa: 0.375, color: Vec3::new(2.1e23, 0.8, 0.9), ior: 1.25, weight: 0.9, fresnel: false }],
+            layers: vec![Layer {
+                kind: LayerKind::Reflect,
+                kappa: 0.375,
+                color: Vec3::new(2.1e23, 0.8, 0.9),
+                ior: 1.25,
+                weight: 0.9,
+                fresnel: false,
+            }],
         }],
         ..Material::diffuse("bright", Vec3::ONE)
     }];

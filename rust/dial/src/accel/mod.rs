@@ -196,9 +196,10 @@ impl Accel {
 
     /// Bytes held by the BVH (nodes and primitive indices) and by the triangles.
     pub fn bytes(&self) -> (usize, usize) {
-        let bvh = self.bvh.as_ref().map_or(0, |b| {
-            b.nodes.len() * std::mem::size_of_val(&b.nodes[0]) + b.primitive_indices.len() * std::mem::size_of::<u32>()
-        });
+        let bvh = self
+            .bvh
+            .as_ref()
+            .map_or(0, |b| b.nodes.len() * std::mem::size_of_val(&b.nodes[0]) + b.primitive_indices.len() * std::mem::size_of::<u32>());
         (bvh, self.tris.len() * std::mem::size_of::<TriangleVerts>() + self.slot_of_prim.len() * std::mem::size_of::<u32>())
     }
 
@@ -233,15 +234,13 @@ impl Accel {
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
         let mut hit = obvhs::ray::RayHit::none();
-        bvh.ray_traverse(Self::bvh_ray(ray), &mut hit, |_r, slot| {
-            match sheared.intersect(&self.tris[slot], tmax) {
-                Some((t, b1, b2)) => {
-                    tmax = t;
-                    best = Some(Hit { t, prim: bvh.primitive_indices[slot], b1, b2 });
-                    t
-                }
-                None => f32::INFINITY,
+        bvh.ray_traverse(Self::bvh_ray(ray), &mut hit, |_r, slot| match sheared.intersect(&self.tris[slot], tmax) {
+            Some((t, b1, b2)) => {
+                tmax = t;
+                best = Some(Hit { t, prim: bvh.primitive_indices[slot], b1, b2 });
+                t
             }
+            None => f32::INFINITY,
         });
         best
     }

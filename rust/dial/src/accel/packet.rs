@@ -285,7 +285,10 @@ mod tests {
             // The two smallest soups block few rays (19 and 113 of 9310); the larger ones must
             // test both answers in earnest.
             if count >= 600 {
-                assert!(blocked > total / 10 && blocked < total * 9 / 10, "soup {seed}: {blocked} of {total} blocked, not a test of both answers");
+                assert!(
+                    blocked > total / 10 && blocked < total * 9 / 10,
+                    "soup {seed}: {blocked} of {total} blocked, not a test of both answers"
+                );
             }
         }
     }
@@ -328,9 +331,9 @@ mod tests {
             // Inactive rays' bytes are zero in use; the groups without an active ray are skipped.
             (0..PACKET).filter(|k| active >> k & 1 == 0).for_each(|k| hits[k] = 0);
             let got = rays_by_child(&hits, active);
-            for c in 0..8 {
+            for (c, &rays) in got.iter().enumerate() {
                 let expected = (0..PACKET).filter(|&k| hits[k] >> c & 1 == 1).fold(0u64, |m, k| m | 1 << k);
-                assert_eq!(got[c], expected, "child {c}");
+                assert_eq!(rays, expected, "child {c}");
             }
         }
     }

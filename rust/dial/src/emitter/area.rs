@@ -22,6 +22,7 @@ pub struct AreaLight {
 impl AreaLight {
     pub fn new(d: &LightDesc, ellipse: bool, size_u: f32, size_v: f32) -> Option<AreaLight> {
         let area = if ellipse { PI * 0.25 * size_u * size_v } else { size_u * size_v };
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN area is refused too
         if !(area > 0.0) {
             return None;
         }
@@ -58,14 +59,26 @@ impl AreaLight {
         if cos_light <= 0.0 {
             return None;
         }
-        Some(LightSample { wi, p: q, n: self.normal, distant: false, li: self.radiance(), pdf: dist2 / (cos_light * self.area), delta: false })
+        Some(LightSample {
+            wi,
+            p: q,
+            n: self.normal,
+            distant: false,
+            li: self.radiance(),
+            pdf: dist2 / (cos_light * self.area),
+            delta: false,
+        })
     }
 
     pub fn pdf_li(&self, p: Vec3, q: Vec3) -> f32 {
         let d = q - p;
         let dist2 = d.length_squared();
         let cos_light = -self.normal.dot(d) / dist2.sqrt();
-        if cos_light <= 0.0 { 0.0 } else { dist2 / (cos_light * self.area) }
+        if cos_light <= 0.0 {
+            0.0
+        } else {
+            dist2 / (cos_light * self.area)
+        }
     }
 
     /// Hit on the emitting side only (the back of an area light is black and, as in Cycles, not an occluder).

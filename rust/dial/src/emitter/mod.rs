@@ -54,7 +54,11 @@ pub struct LightDesc {
 
 impl LightDesc {
     pub fn validate(&self) -> std::result::Result<(), String> {
-        let finite = self.power.is_finite() && self.position.is_finite() && self.direction.is_finite() && self.axis_u.is_finite() && self.axis_v.is_finite();
+        let finite = self.power.is_finite()
+            && self.position.is_finite()
+            && self.direction.is_finite()
+            && self.axis_u.is_finite()
+            && self.axis_v.is_finite();
         if !finite {
             return Err("has a non-finite value".into());
         }
@@ -81,11 +85,17 @@ impl LightDesc {
         }
         let ok = match self.shape {
             LightShape::Point { radius, .. } => (0.0..=max).contains(&radius),
-            LightShape::Spot { radius, spot_size, blend, .. } => (0.0..=max).contains(&radius) && spot_size.is_finite() && spot_size >= 0.0 && blend.is_finite(),
+            LightShape::Spot { radius, spot_size, blend, .. } => {
+                (0.0..=max).contains(&radius) && spot_size.is_finite() && spot_size >= 0.0 && blend.is_finite()
+            }
             LightShape::Sun { angle } => angle.is_finite() && angle >= 0.0,
             LightShape::Area { size_u, size_v, .. } => (0.0..=max).contains(&size_u) && (0.0..=max).contains(&size_v),
         };
-        if ok { Ok(()) } else { Err(format!("{:?} has an out-of-range size or angle", self.shape)) }
+        if ok {
+            Ok(())
+        } else {
+            Err(format!("{:?} has an out-of-range size or angle", self.shape))
+        }
     }
 }
 
@@ -96,7 +106,9 @@ pub enum Light {
     Sun(SunLight),
     Area(AreaLight),
     /// Constant background radiance from every direction.
-    World { radiance: Vec3 },
+    World {
+        radiance: Vec3,
+    },
 }
 
 /// A sampled connection from a shading point to a light.
@@ -190,8 +202,12 @@ impl Emitters {
             return Err(DialError::InvalidScene("an emitter's power is not finite (absurdly large strength?)".into()));
         }
         let distant = lights.iter().enumerate().filter(|(_, l)| matches!(l, Light::Sun(_) | Light::World { .. })).map(|(i, _)| i).collect();
-        let analytic_surfaces =
-            lights.iter().enumerate().filter(|(_, l)| matches!(l, Light::Point(p) if p.radius > 0.0) || matches!(l, Light::Area(_))).map(|(i, _)| i).collect();
+        let analytic_surfaces = lights
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| matches!(l, Light::Point(p) if p.radius > 0.0) || matches!(l, Light::Area(_)))
+            .map(|(i, _)| i)
+            .collect();
         let _ = scene_center;
         Ok(Emitters { lights, triangle_light, selection: Distribution1D::new(&weights), world: world_index, distant, analytic_surfaces })
     }
@@ -213,7 +229,11 @@ impl Emitters {
 
     /// Probability that next-event estimation picks light `i`.
     pub fn selection_pmf(&self, i: usize) -> f32 {
-        if self.selection.is_empty() { 0.0 } else { self.selection.pmf(i) }
+        if self.selection.is_empty() {
+            0.0
+        } else {
+            self.selection.pmf(i)
+        }
     }
 
     /// Picks a light by power: its index and probability.

@@ -85,9 +85,17 @@ impl PointLight {
         }
         if self.radius == 0.0 {
             let wi = to_center / d;
-            return Some(LightSample { wi, p: self.center, n: Vec3::ZERO, distant: false, li: self.intensity() * mask / d2, pdf: 1.0, delta: true });
+            return Some(LightSample {
+                wi,
+                p: self.center,
+                n: Vec3::ZERO,
+                distant: false,
+                li: self.intensity() * mask / d2,
+                pdf: 1.0,
+                delta: true,
+            });
         }
-        let Some(cos_max) = self.cone_cos(d) else { return None };
+        let cos_max = self.cone_cos(d)?;
         let axis = to_center / d;
         let wi = Frame::from_normal(axis).to_world(uniform_cone(u, cos_max));
         let (t, n) = self.surface_along(p, wi, axis, d);

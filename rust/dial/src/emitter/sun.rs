@@ -31,10 +31,26 @@ impl SunLight {
 
     pub fn sample_li(&self, u: Vec2) -> Option<LightSample> {
         if self.is_delta() {
-            return Some(LightSample { wi: self.to_sun, p: Vec3::ZERO, n: Vec3::ZERO, distant: true, li: self.irradiance, pdf: 1.0, delta: true });
+            return Some(LightSample {
+                wi: self.to_sun,
+                p: Vec3::ZERO,
+                n: Vec3::ZERO,
+                distant: true,
+                li: self.irradiance,
+                pdf: 1.0,
+                delta: true,
+            });
         }
         let wi = Frame::from_normal(self.to_sun).to_world(uniform_cone(u, self.cos_half_angle));
-        Some(LightSample { wi, p: Vec3::ZERO, n: Vec3::ZERO, distant: true, li: self.radiance(), pdf: uniform_cone_pdf(self.cos_half_angle), delta: false })
+        Some(LightSample {
+            wi,
+            p: Vec3::ZERO,
+            n: Vec3::ZERO,
+            distant: true,
+            li: self.radiance(),
+            pdf: uniform_cone_pdf(self.cos_half_angle),
+            delta: false,
+        })
     }
 
     /// Radiance and sampling pdf seen by a ray escaping in unit direction `dir`.

@@ -89,12 +89,27 @@ pub struct CausticStats {
 }
 
 /// Returns, per eye vertex (same order as `vertices`), the caustic radiance to add to its pixel.
-pub fn gather(scene: &Scene, vertices: &[EyeVertex], primaries: &[PrimaryVpl], settings: &CausticSettings, seed: u64, pass: u64) -> (Vec<Vec3>, CausticStats) {
+pub fn gather(
+    scene: &Scene,
+    vertices: &[EyeVertex],
+    primaries: &[PrimaryVpl],
+    settings: &CausticSettings,
+    seed: u64,
+    pass: u64,
+) -> (Vec<Vec3>, CausticStats) {
     gather_with(BinSearch::DEFAULT, scene, vertices, primaries, settings, seed, pass)
 }
 
 /// [`gather`] with a chosen bin search structure (the results are identical).
-pub fn gather_with(search: BinSearch, scene: &Scene, vertices: &[EyeVertex], primaries: &[PrimaryVpl], settings: &CausticSettings, seed: u64, pass: u64) -> (Vec<Vec3>, CausticStats) {
+pub fn gather_with(
+    search: BinSearch,
+    scene: &Scene,
+    vertices: &[EyeVertex],
+    primaries: &[PrimaryVpl],
+    settings: &CausticSettings,
+    seed: u64,
+    pass: u64,
+) -> (Vec<Vec3>, CausticStats) {
     let mut out = vec![Vec3::ZERO; vertices.len()];
     let mut stats = CausticStats::default();
     // Without specular geometry no photon can survive its first hit; with fewer than two
@@ -206,7 +221,9 @@ impl PhotonTracer<'_> {
             if depth == max_bounces {
                 break;
             }
-            let Some((dir, weight, _)) = scatter_particle(&material, &sp, w_in, LayerFilter::Specular, s.next_f32(), s.next_2d()) else { break };
+            let Some((dir, weight, _)) = scatter_particle(&material, &sp, w_in, LayerFilter::Specular, s.next_f32(), s.next_2d()) else {
+                break;
+            };
             flux *= weight;
             if depth >= 2 {
                 // Relative to the start, as vpl::generate: a clear glass path keeps 0.95.
@@ -327,7 +344,8 @@ fn grid_hash(level: u32, x: i32, y: i32, z: i32) -> u64 {
 
 impl HashGrid {
     pub fn build(input: &[Vec4]) -> HashGrid {
-        let bins: Vec<Vec4> = input.iter().map(|b| if usable(b) { b.xyz().extend(b.w * b.w) } else { Vec4::new(0.0, 0.0, 0.0, 0.0) }).collect();
+        let bins: Vec<Vec4> =
+            input.iter().map(|b| if usable(b) { b.xyz().extend(b.w * b.w) } else { Vec4::new(0.0, 0.0, 0.0, 0.0) }).collect();
         // Level 0's cells fit the 10th-percentile bin: smaller bins share it (still at most
         // 2 cells per axis), which spares queries the levels of a few tiny grazing bins.
         let mut radii: Vec<f32> = input.iter().filter(|b| usable(b)).map(|b| b.w).collect();
@@ -337,7 +355,15 @@ impl HashGrid {
             let k = radii.len() / 10;
             *radii.select_nth_unstable_by(k, f32::total_cmp).1
         };
-        let mut grid = HashGrid { bins, origin: Vec3::ZERO, inv_cell: Vec::new(), levels: Vec::new(), mask: 0, starts: vec![0, 0], entries: Vec::new() };
+        let mut grid = HashGrid {
+            bins,
+            origin: Vec3::ZERO,
+            inv_cell: Vec::new(),
+            levels: Vec::new(),
+            mask: 0,
+            starts: vec![0, 0],
+            entries: Vec::new(),
+        };
         if !r_min.is_finite() {
             return grid;
         }
@@ -538,14 +564,20 @@ fn build_subtree(nodes: &mut [KdNode]) -> f32 {
     if nodes.is_empty() {
         return 0.0;
     }
-    let (lo, hi) = nodes.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), n| (lo.min(n.bin.xyz()), hi.max(n.bin.xyz())));
+    let (lo, hi) = nodes
+        .iter()
+        .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), n| (lo.min(n.bin.xyz()), hi.max(n.bin.xyz())));
     let axis = (hi - lo).max_position();
     let mid = nodes.len() / 2;
     nodes.select_nth_unstable_by(mid, |a, b| a.bin[axis].total_cmp(&b.bin[axis]));
     let (left, rest) = nodes.split_at_mut(mid);
     let (node, right) = rest.split_first_mut().expect("mid < len");
     // Big subtrees in parallel: the tree's shape does not depend on the thread count.
-    let (l, r) = if left.len() > 8192 { rayon::join(|| build_subtree(left), || build_subtree(right)) } else { (build_subtree(left), build_subtree(right)) };
+    let (l, r) = if left.len() > 8192 {
+        rayon::join(|| build_subtree(left), || build_subtree(right))
+    } else {
+        (build_subtree(left), build_subtree(right))
+    };
     let r2 = l.max(r).max(node.bin.w);
     node.axis = axis as u32;
     node.subtree_r2 = r2;
@@ -569,7 +601,14 @@ mod tests {
 
     fn material(name: &str, layers: Vec<Layer>, emission: f32) -> Material {
         let components = if layers.is_empty() { Vec::new() } else { vec![Component { weight: 1.0, layers }] };
-        Material { name: name.into(), components, emission: Vec3::splat(emission), dispersion: 0.0, specular_threshold: crate::material::SPECULAR_THRESHOLD, camera: Default::default() }
+        Material {
+            name: name.into(),
+            components,
+            emission: Vec3::splat(emission),
+            dispersion: 0.0,
+            specular_threshold: crate::material::SPECULAR_THRESHOLD,
+            camera: Default::default(),
+        }
     }
 
     fn lambert(albedo: f32) -> Material {
@@ -630,15 +669,43 @@ mod tests {
         fn icosphere(&mut self, center: Vec3, r: f32, subdiv: u32, m: u32) {
             let t = (1.0 + 5f32.sqrt()) / 2.0;
             let mut v: Vec<Vec3> = [
-                [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0], [0.0, -1.0, t], [0.0, 1.0, t],
-                [0.0, -1.0, -t], [0.0, 1.0, -t], [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+                [-1.0, t, 0.0],
+                [1.0, t, 0.0],
+                [-1.0, -t, 0.0],
+                [1.0, -t, 0.0],
+                [0.0, -1.0, t],
+                [0.0, 1.0, t],
+                [0.0, -1.0, -t],
+                [0.0, 1.0, -t],
+                [t, 0.0, -1.0],
+                [t, 0.0, 1.0],
+                [-t, 0.0, -1.0],
+                [-t, 0.0, 1.0],
             ]
             .iter()
             .map(|p| Vec3::from(*p).normalize())
             .collect();
             let mut f: Vec<[usize; 3]> = vec![
-                [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-                [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+                [0, 11, 5],
+                [0, 5, 1],
+                [0, 1, 7],
+                [0, 7, 10],
+                [0, 10, 11],
+                [1, 5, 9],
+                [5, 11, 4],
+                [11, 10, 2],
+                [10, 7, 6],
+                [7, 1, 8],
+                [3, 9, 4],
+                [3, 4, 2],
+                [3, 2, 6],
+                [3, 6, 8],
+                [3, 8, 9],
+                [4, 9, 5],
+                [2, 4, 11],
+                [6, 2, 10],
+                [8, 6, 7],
+                [9, 8, 1],
             ];
             for _ in 0..subdiv {
                 let mut mid = std::collections::HashMap::new();
@@ -665,8 +732,23 @@ mod tests {
             let fwd = (target - eye).normalize();
             let right = fwd.cross(Vec3::Z).try_normalize().unwrap_or(Vec3::X);
             let up = right.cross(fwd);
-            let camera = CameraDesc { camera_to_world: Mat4::from_cols(right.extend(0.0), up.extend(0.0), (-fwd).extend(0.0), eye.extend(1.0)), clip_start: 0.05, ..CameraDesc::default() };
-            let desc = SceneDesc { positions: self.positions, triangles: self.triangles, normals: Some(self.normals), material_ids: self.material_ids, materials: self.materials, lights: self.lights, world: None, camera, specular_threshold: crate::material::SPECULAR_THRESHOLD, transparent_background: false };
+            let camera = CameraDesc {
+                camera_to_world: Mat4::from_cols(right.extend(0.0), up.extend(0.0), (-fwd).extend(0.0), eye.extend(1.0)),
+                clip_start: 0.05,
+                ..CameraDesc::default()
+            };
+            let desc = SceneDesc {
+                positions: self.positions,
+                triangles: self.triangles,
+                normals: Some(self.normals),
+                material_ids: self.material_ids,
+                materials: self.materials,
+                lights: self.lights,
+                world: None,
+                camera,
+                specular_threshold: crate::material::SPECULAR_THRESHOLD,
+                transparent_background: false,
+            };
             Scene::build(desc).expect("valid test scene")
         }
     }
@@ -693,7 +775,15 @@ mod tests {
         let material = scene.material_ids[prim as usize];
         let diffuse_mass = scene.materials[material as usize].layer_mass(Vec3::Z, LayerFilter::Diffuse);
         let sp = SurfacePoint { p, ng: Vec3::Z, ns: Vec3::Z, prim, material, offset: spawn_offset(p) };
-        EyeVertex { pixel, sp, wo: Vec3::Z, throughput: Vec3::ONE / diffuse_mass, radius, specular: false, spectrum: PathSpectrum::default() }
+        EyeVertex {
+            pixel,
+            sp,
+            wo: Vec3::Z,
+            throughput: Vec3::ONE / diffuse_mass,
+            radius,
+            specular: false,
+            spectrum: PathSpectrum::default(),
+        }
     }
 
     /// Bins on a grid over the floor around the glass sphere's caustic.
@@ -789,7 +879,13 @@ mod tests {
             let d = uniform_sphere(s.next_2d());
             let ray = match *vpl {
                 PrimaryVpl::Surface { p, n, two_sided, .. } => {
-                    let side = if d.dot(n) >= 0.0 { n } else if two_sided { -n } else { continue };
+                    let side = if d.dot(n) >= 0.0 {
+                        n
+                    } else if two_sided {
+                        -n
+                    } else {
+                        continue;
+                    };
                     crate::accel::Ray::new(crate::scene::offset_origin(p, side, spawn_offset(p), d), d)
                 }
                 PrimaryVpl::Point { p, .. } => crate::accel::Ray::new(p, d),
@@ -912,7 +1008,8 @@ mod tests {
             intensity as f64 * (d.z / d.length()) as f64 / d.length_squared() as f64
         };
         // One deposit is worth ρ/π · (4π I / photons) / (π r²), so the counts give the noise.
-        let per_deposit = (rho / PI) as f64 * (4.0 * PI * intensity) as f64 / settings.photons as f64 / (PI * radius * radius) as f64 / passes as f64;
+        let per_deposit =
+            (rho / PI) as f64 * (4.0 * PI * intensity) as f64 / settings.photons as f64 / (PI * radius * radius) as f64 / passes as f64;
         let (mut all_estimate, mut all_disc, mut all_var) = (0.0, 0.0, 0.0);
         for (v, &estimate) in vertices.iter().zip(&sum) {
             let centre = rho as f64 / std::f64::consts::PI * irradiance(v.sp.p);
@@ -931,7 +1028,11 @@ mod tests {
             let sigma = estimate / count.sqrt();
             let bias = (disc - centre).abs();
             assert!(count > 1000.0, "enough deposits: {count}");
-            assert!((estimate - centre).abs() < 4.0 * sigma + bias, "at {:?}: {estimate} vs closed form {centre} (disc mean {disc}, σ {sigma})", v.sp.p);
+            assert!(
+                (estimate - centre).abs() < 4.0 * sigma + bias,
+                "at {:?}: {estimate} vs closed form {centre} (disc mean {disc}, σ {sigma})",
+                v.sp.p
+            );
             assert!((estimate - disc).abs() < 4.0 * sigma, "at {:?}: {estimate} vs disc mean {disc} (σ {sigma})", v.sp.p);
             (all_estimate, all_disc, all_var) = (all_estimate + estimate, all_disc + disc, all_var + sigma * sigma);
         }
@@ -979,7 +1080,8 @@ mod tests {
         }
         // Both structures agree with brute force on random bins of very different radii.
         let mut s = Sampler::new(1, 2, Purpose::Photon, 3);
-        let input: Vec<Vec4> = (0..3000).map(|_| (s.next_2d().extend(s.next_f32()) * 4.0).extend(0.01 + 0.3 * s.next_f32().powi(4))).collect();
+        let input: Vec<Vec4> =
+            (0..3000).map(|_| (s.next_2d().extend(s.next_f32()) * 4.0).extend(0.01 + 0.3 * s.next_f32().powi(4))).collect();
         let grid = Bins::build(BinSearch::HashGrid, &input);
         let tree = Bins::build(BinSearch::KdTree, &input);
         let mut found = 0;
@@ -1002,7 +1104,13 @@ mod tests {
         let vertices = floor_grid(&scene);
         let vpls = primaries(&scene, 4, 2, 16);
         let settings = CausticSettings { photons: 3 * CHUNK + 17, ..CausticSettings::default() };
-        let run = |threads: usize| rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| gather(&scene, &vertices, &vpls, &settings, 4, 2));
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| gather(&scene, &vertices, &vpls, &settings, 4, 2))
+        };
         let (a, sa) = run(1);
         let (b, sb) = run(3);
         assert_eq!(a, b);
@@ -1086,7 +1194,13 @@ mod tests {
             assert!(answers[0] == answers[1], "both structures find the same bins");
         }
         for (k, name) in ["HashGrid", "KdTree"].iter().enumerate() {
-            println!("mean {name}: build {:.2} ms, deposit queries {:.3} ms, build + deposit queries {:.2} ms, all-hits queries {:.1} ms", sums[k][0] * 1e3, sums[k][1] * 1e3, (sums[k][0] + sums[k][1]) * 1e3, sums[k][2] * 1e3);
+            println!(
+                "mean {name}: build {:.2} ms, deposit queries {:.3} ms, build + deposit queries {:.2} ms, all-hits queries {:.1} ms",
+                sums[k][0] * 1e3,
+                sums[k][1] * 1e3,
+                (sums[k][0] + sums[k][1]) * 1e3,
+                sums[k][2] * 1e3
+            );
         }
     }
 
@@ -1125,7 +1239,13 @@ mod tests {
             assert_eq!(images[0], images[1], "maps leave the image unchanged");
         }
         for (k, name) in ["on", "off"].iter().enumerate() {
-            println!("mean maps {name}: traced/emitted {:.4}, rays {:.0}, map {:.3} ms, gather {:.1} ms", sums[k][0] / 8.0, sums[k][1] / 8.0, sums[k][2] * 125.0, sums[k][3] * 125.0);
+            println!(
+                "mean maps {name}: traced/emitted {:.4}, rays {:.0}, map {:.3} ms, gather {:.1} ms",
+                sums[k][0] / 8.0,
+                sums[k][1] / 8.0,
+                sums[k][2] * 125.0,
+                sums[k][3] * 125.0
+            );
         }
     }
 
@@ -1160,7 +1280,12 @@ mod tests {
                 }
                 acc
             });
-            println!("photon loop (1 thread, maps {}): {:.2} ms, deposits/rays {n:?}; sampling alone {:.2} ms", coverage.is_some(), t * 1e3, t_sample * 1e3);
+            println!(
+                "photon loop (1 thread, maps {}): {:.2} ms, deposits/rays {n:?}; sampling alone {:.2} ms",
+                coverage.is_some(),
+                t * 1e3,
+                t_sample * 1e3
+            );
         }
     }
 

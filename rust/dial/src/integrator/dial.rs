@@ -74,7 +74,10 @@ impl DialSettings {
     pub fn validate(&self) -> crate::error::Result<()> {
         let bad = |m: String| Err(crate::error::DialError::InvalidSettings(m));
         if self.vpl_paths > 1 << 20 || self.photons > 1 << 28 || self.culling_probes > 1 << 16 {
-            return bad(format!("VPL paths {}, photons {} or culling probes {} is absurdly large", self.vpl_paths, self.photons, self.culling_probes));
+            return bad(format!(
+                "VPL paths {}, photons {} or culling probes {} is absurdly large",
+                self.vpl_paths, self.photons, self.culling_probes
+            ));
         }
         if !(self.clamp_distance.is_finite() && self.clamp_distance >= 0.0) {
             return bad(format!("clamp distance {} must be ≥ 0", self.clamp_distance));
@@ -147,10 +150,20 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut PassOutput) -> Pa
 
 /// Light gathered at the end of a specular eye path belongs to specular gathering.
 fn gathering_technique(v: &EyeVertex, technique: Technique) -> Technique {
-    if v.specular { Technique::SpecularGathering } else { technique }
+    if v.specular {
+        Technique::SpecularGathering
+    } else {
+        technique
+    }
 }
 
-fn caustics(scene: &Scene, vertices: &[EyeVertex], primaries: &[PrimaryVpl], ctx: &PassContext, stats: &mut PassStats) -> Option<Vec<Vec3>> {
+fn caustics(
+    scene: &Scene,
+    vertices: &[EyeVertex],
+    primaries: &[PrimaryVpl],
+    ctx: &PassContext,
+    stats: &mut PassStats,
+) -> Option<Vec<Vec3>> {
     // Model only what the scene requires: no specular layer, no caustic photon.
     if scene.specular_prims.is_empty() || ctx.dial.photons == 0 {
         return None;
@@ -203,7 +216,12 @@ pub(super) fn culling_probes(vertices: &[EyeVertex], ctx: &PassContext, count: u
 
 /// Runs `f` for every vertex in parallel with a random stream keyed by (`stream`, pixel), so
 /// the result does not depend on threads; returns the values in vertex order and the rays.
-fn per_vertex(vertices: &[EyeVertex], ctx: &PassContext, stream: u64, f: impl Fn(&EyeVertex, &mut Sampler, &mut u64) -> Vec3 + Sync) -> (Vec<Vec3>, u64) {
+fn per_vertex(
+    vertices: &[EyeVertex],
+    ctx: &PassContext,
+    stream: u64,
+    f: impl Fn(&EyeVertex, &mut Sampler, &mut u64) -> Vec3 + Sync,
+) -> (Vec<Vec3>, u64) {
     let results: Vec<(Vec3, u64)> = vertices
         .par_iter()
         .map(|v| {
@@ -242,7 +260,17 @@ fn compensate_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f
 /// How many times the compensation recurses (each level corrects the clamp one bounce further).
 const COMPENSATION_DEPTH: u32 = 3;
 
-fn compensate(scene: &Scene, v: &EyeVertex, vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, depth: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+#[allow(clippy::too_many_arguments)]
+fn compensate(
+    scene: &Scene,
+    v: &EyeVertex,
+    vpls: &Vpls,
+    prepared: &[PreparedVpl],
+    g_bound: f32,
+    depth: u32,
+    s: &mut Sampler,
+    rays: &mut u64,
+) -> Vec3 {
     if depth == 0 || !g_bound.is_finite() {
         return Vec3::ZERO;
     }
@@ -278,6 +306,9 @@ fn compensate(scene: &Scene, v: &EyeVertex, vpls: &Vpls, prepared: &[PreparedVpl
 /// The part of a connection the clamp removed: 1 - bound/G where G exceeds the bound.
 fn residual(g_bound: f32, cos_x: f32, cos_y: f32, distance: f32) -> f32 {
     let g = cos_x * cos_y / (distance * distance);
-    if g > g_bound { 1.0 - g_bound / g } else { 0.0 }
+    if g > g_bound {
+        1.0 - g_bound / g
+    } else {
+        0.0
+    }
 }
-

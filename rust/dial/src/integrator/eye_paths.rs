@@ -65,7 +65,8 @@ impl EyeVertex {
         let frame = Frame::from_normal(self.sp.ns);
         let material = spectral::at_wavelength(scene.material(&self.sp), &self.spectrum);
         let wo = frame.to_local(self.wo);
-        let constant = scene.constant_diffuse(&self.sp, &material).map(|c| Material::constant_diffuse_by_side(c.map(|f| self.throughput * f), wo.z));
+        let constant =
+            scene.constant_diffuse(&self.sp, &material).map(|c| Material::constant_diffuse_by_side(c.map(|f| self.throughput * f), wo.z));
         let at_wo = if constant.is_none() && many_directions { material.at_wo(wo, LayerFilter::Diffuse) } else { None };
         VertexShading { vertex: self, material, wo, frame, constant, at_wo }
     }
@@ -110,7 +111,8 @@ impl VertexShading<'_> {
         let sp = &self.vertex.sp;
         diffuse_response_cos(wi, sp.ns, sp.ng, self.constant, || {
             let wi = self.frame.to_local(wi);
-            self.vertex.throughput * self.at_wo.as_ref().map_or_else(|| self.material.eval_filtered(self.wo, wi, LayerFilter::Diffuse), |b| b.eval(wi))
+            self.vertex.throughput
+                * self.at_wo.as_ref().map_or_else(|| self.material.eval_filtered(self.wo, wi, LayerFilter::Diffuse), |b| b.eval(wi))
         })
     }
 }
@@ -121,13 +123,25 @@ impl VertexShading<'_> {
 /// surface than of the shading one. `by_side` is the direction-free response
 /// (`Material::constant_diffuse_by_side`); without it, `general` evaluates the BSDF.
 #[inline]
-pub fn diffuse_response_cos(d: Vec3, ns: Vec3, ng: Vec3, by_side: Option<[Vec3; 2]>, general: impl FnOnce() -> Vec3) -> Option<(Vec3, f32)> {
+pub fn diffuse_response_cos(
+    d: Vec3,
+    ns: Vec3,
+    ng: Vec3,
+    by_side: Option<[Vec3; 2]>,
+    general: impl FnOnce() -> Vec3,
+) -> Option<(Vec3, f32)> {
     let cos = d.dot(ns);
     if (cos > 0.0) != (d.dot(ng) > 0.0) {
         return None;
     }
     let f = match by_side {
-        Some([above, below]) if cos != 0.0 => if cos > 0.0 { above } else { below },
+        Some([above, below]) if cos != 0.0 => {
+            if cos > 0.0 {
+                above
+            } else {
+                below
+            }
+        }
         Some(_) => return None,
         None => general(),
     };
@@ -148,7 +162,9 @@ pub fn trace(scene: &Scene, ctx: &PassContext) -> EyePaths {
     let vp = scene.camera.view_plane(ctx.width, ctx.height);
     let width = ctx.width as usize;
     let transparent = scene.has_alpha;
-    let rows: Vec<(Vec<Vec3>, Vec<EyeVertex>, Vec<f32>, u64)> = (0..ctx.height as usize)
+    // Per row: ES*L radiance, eye vertices, alpha (with alpha only), rays cast.
+    type Row = (Vec<Vec3>, Vec<EyeVertex>, Vec<f32>, u64);
+    let rows: Vec<Row> = (0..ctx.height as usize)
         .into_par_iter()
         .map(|y| {
             let mut direct = Vec::with_capacity(width);
@@ -169,7 +185,12 @@ pub fn trace(scene: &Scene, ctx: &PassContext) -> EyePaths {
         })
         .collect();
     let pixels = width * ctx.height as usize;
-    let mut out = EyePaths { vertices: Vec::new(), direct: Vec::with_capacity(pixels), alpha: transparent.then(|| Vec::with_capacity(pixels)), rays: 0 };
+    let mut out = EyePaths {
+        vertices: Vec::new(),
+        direct: Vec::with_capacity(pixels),
+        alpha: transparent.then(|| Vec::with_capacity(pixels)),
+        rays: 0,
+    };
     for (direct, vertices, alpha, rays) in rows {
         out.direct.extend(direct);
         out.vertices.extend(vertices);
@@ -193,7 +214,16 @@ struct Previous {
 #[allow(clippy::too_many_arguments)]
 /// The pixel's ES*L radiance, its eye vertex (if the path reached a diffuse layer) and its
 /// alpha from this path (`CameraPath`).
-fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32, pixel: u32, s: &mut Sampler, rays: &mut u64) -> (Vec3, Option<EyeVertex>, f32) {
+fn trace_pixel(
+    scene: &Scene,
+    ctx: &PassContext,
+    vp: &ViewPlane,
+    x: u32,
+    y: u32,
+    pixel: u32,
+    s: &mut Sampler,
+    rays: &mut u64,
+) -> (Vec3, Option<EyeVertex>, f32) {
     let raster = Vec2::new(x as f32, y as f32) + s.next_2d();
     let cam = scene.camera.generate_ray(vp, ctx.width, ctx.height, raster, s.next_2d());
     // Started at half a pixel, as the paper sizes its bins.
@@ -283,11 +313,23 @@ fn trace_pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32,
 /// must not swallow the scene, and a zero one must still catch photons.
 fn clamp_radius(scene: &Scene, r: f32) -> f32 {
     let size = scene.bounds_radius;
-    if r.is_finite() { r.clamp(1e-6 * size, 1e-2 * size) } else { 1e-2 * size }
+    if r.is_finite() {
+        r.clamp(1e-6 * size, 1e-2 * size)
+    } else {
+        1e-2 * size
+    }
 }
 
 /// Carries the differentials through a specular bounce as if it were perfect (Igehy).
-fn scatter_differentials(scene: &Scene, diff: &mut RayDifferential, sp: &SurfacePoint, d: Vec3, wi: Vec3, material: &Material, transmits: bool) {
+fn scatter_differentials(
+    scene: &Scene,
+    diff: &mut RayDifferential,
+    sp: &SurfacePoint,
+    d: Vec3,
+    wi: Vec3,
+    material: &Material,
+    transmits: bool,
+) {
     let n = if d.dot(sp.ns) < 0.0 { sp.ns } else { -sp.ns };
     let tri = scene.accel.triangle(sp.prim);
     let (dndx, dndy) = normal_differentials(tri, scene.corner_normals(sp.prim), n, diff.dpdx, diff.dpdy);
@@ -305,7 +347,16 @@ fn scatter_differentials(scene: &Scene, diff: &mut RayDifferential, sp: &Surface
 /// probability `specular_mass` (whenever the diffuse layers were not chosen), MIS-weighted
 /// against the specular BSDF sample.
 #[allow(clippy::too_many_arguments)]
-fn glossy_next_event(scene: &Scene, sp: &SurfacePoint, material: &Material, frame: &Frame, wo: Vec3, specular_mass: f32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+fn glossy_next_event(
+    scene: &Scene,
+    sp: &SurfacePoint,
+    material: &Material,
+    frame: &Frame,
+    wo: Vec3,
+    specular_mass: f32,
+    s: &mut Sampler,
+    rays: &mut u64,
+) -> Vec3 {
     let (u_select, u) = (s.next_f32(), s.next_2d());
     if specular_mass <= 0.0 || !material.layers().any(|l| material.is_specular_layer(l) && !l.is_delta()) {
         return Vec3::ZERO;

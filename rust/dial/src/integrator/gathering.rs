@@ -18,14 +18,17 @@
 //! loop the compiler vectorises, and otherwise one by one with `vpl::connect_surface`.
 //! Connections to emitter samples, point and spot lights take the same arrays at vertices
 //! with such BSDFs (`vpl::connect_primary` elsewhere, and for suns and the world).
+// A run is a struct of arrays indexed by lane: loops over the lane index that read and write
+// several arrays at once are the form that vectorises, so they stay indexed.
+#![allow(clippy::needless_range_loop)]
 use super::eye_paths::{EyeVertex, VertexShading};
 use super::vpl::{self, Connection, PreparedVpl, PrimaryVpl, ShadowTarget, Vpls};
 use super::PassContext;
 use crate::accel::{PacketScratch, Ray, PACKET};
 use crate::emitter::point::{smoothstep, Spot};
-use crate::math::rng::Purpose;
 use crate::material::GlossyForm;
 use crate::math::pow::pow_unit;
+use crate::math::rng::Purpose;
 use crate::math::Sampler;
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
@@ -69,7 +72,15 @@ impl RunConnections {
     /// and hands each to `cast`, with what each ray brings its vertex if nothing is in the
     /// way: every connection's with `shadow_roulette` 0 (the visibility benchmark's segments),
     /// otherwise the survivors of the roulette, weighted.
-    pub fn cast_packets(self, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], shadow_roulette: f32, packet: &mut Packet, mut cast: impl FnMut(&Packet)) {
+    pub fn cast_packets(
+        self,
+        run: &[EyeVertex],
+        vpls: &Vpls,
+        prepared: &[PreparedVpl],
+        shadow_roulette: f32,
+        packet: &mut Packet,
+        mut cast: impl FnMut(&Packet),
+    ) {
         let n = run.len();
         let RunConnections { primaries, surface, mut samplers } = self;
         let mut threshold = vec![0.0f32; n];
@@ -166,7 +177,14 @@ impl Packet {
     }
 }
 
-pub fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext) -> RunConnections {
+pub fn connect_run(
+    scene: &Scene,
+    run: &[EyeVertex],
+    vpls: &Vpls,
+    prepared: &[PreparedVpl],
+    g_bound: f32,
+    ctx: &PassContext,
+) -> RunConnections {
     let shadings: Vec<_> = run.iter().map(|v| v.shading(scene)).collect();
     let mut samplers: Vec<_> = run.iter().map(|v| gather_sampler(ctx, v)).collect();
     let per_primary = 1.0 / vpls.paths.max(1) as f32;
@@ -176,7 +194,8 @@ pub fn connect_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[Pr
     for primary in &vpls.primaries {
         let start = primaries.len();
         // A connection one by one, for the vertices the arrays do not cover.
-        let connect_one = |i: usize, u: Vec2| vpl::connect_primary(&shadings[i], primary, u).map(|c| Connection { value: c.value * per_primary, ..c });
+        let connect_one =
+            |i: usize, u: Vec2| vpl::connect_primary(&shadings[i], primary, u).map(|c| Connection { value: c.value * per_primary, ..c });
         match *primary {
             PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
                 let light = radiance * (area_over_pdf * per_primary);
@@ -241,17 +260,32 @@ fn surface_ray(start: &RayStart, vpl: &PreparedVpl) -> Ray {
 }
 
 /// Adds the light of every VPL to each vertex of the run (`total`); returns the rays cast.
-fn gather_run(scene: &Scene, run: &[EyeVertex], vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, ctx: &PassContext, total: &mut [Vec3]) -> u64 {
+fn gather_run(
+    scene: &Scene,
+    run: &[EyeVertex],
+    vpls: &Vpls,
+    prepared: &[PreparedVpl],
+    g_bound: f32,
+    ctx: &PassContext,
+    total: &mut [Vec3],
+) -> u64 {
     let (mut packet, mut scratch, mut rays) = (Packet::default(), PacketScratch::default(), 0);
-    connect_run(scene, run, vpls, prepared, g_bound, ctx).cast_packets(run, vpls, prepared, ctx.dial.shadow_roulette, &mut packet, |packet| {
-        let blocked = scene.accel.occluded_packet(packet.rays(), &mut scratch);
-        for (k, (value, i)) in packet.values().enumerate() {
-            if blocked >> k & 1 == 0 {
-                total[i] += value;
+    connect_run(scene, run, vpls, prepared, g_bound, ctx).cast_packets(
+        run,
+        vpls,
+        prepared,
+        ctx.dial.shadow_roulette,
+        &mut packet,
+        |packet| {
+            let blocked = scene.accel.occluded_packet(packet.rays(), &mut scratch);
+            for (k, (value, i)) in packet.values().enumerate() {
+                if blocked >> k & 1 == 0 {
+                    total[i] += value;
+                }
             }
-        }
-        rays += packet.len as u64;
-    });
+            rays += packet.len as u64;
+        },
+    );
     rays
 }
 
@@ -312,7 +346,15 @@ struct GlossyReceivers {
 impl GlossyReceivers {
     fn new() -> Box<GlossyReceivers> {
         let (zero, zero3) = ([0.0; GATHER_RUN], [[0.0; GATHER_RUN]; 3]);
-        Box::new(GlossyReceivers { is: [false; GATHER_RUN], wo: zero3, cos_o: zero, side: zero, exponent: zero, glossy: zero3, lambertian: zero3 })
+        Box::new(GlossyReceivers {
+            is: [false; GATHER_RUN],
+            wo: zero3,
+            cos_o: zero,
+            side: zero,
+            exponent: zero,
+            glossy: zero3,
+            lambertian: zero3,
+        })
     }
 
     fn set(&mut self, i: usize, shading: &VertexShading, form: GlossyForm) {
@@ -338,7 +380,11 @@ impl GlossyReceivers {
         let n = self.exponent[i];
         let pdf = (n + 1.0) * 0.5 * std::f32::consts::FRAC_1_PI * pow_unit(cos_h, n) / (4.0 * cos_oh);
         let lobe = pdf / cos_i.max(self.cos_o[i]);
-        if (cos_i > 0.0) & (h2 > 0.0) & (cos_oh > 0.0) & (cos_h > 0.0) & lobe.is_finite() { lobe } else { 0.0 }
+        if (cos_i > 0.0) & (h2 > 0.0) & (cos_oh > 0.0) & (cos_h > 0.0) & lobe.is_finite() {
+            lobe
+        } else {
+            0.0
+        }
     }
 
     /// Replaces the glossy-form vertices' values in `out` by their BSDF × `lanes`' light.
@@ -427,10 +473,16 @@ impl ConstantReceivers {
             let cos_y = -(dx * qns.x + dy * qns.y + dz * qns.z) * inv;
             let side_y = -(dx * qng.x + dy * qng.y + dz * qng.z);
             // `&`, not `&&`: no branches, so the loop vectorises.
-            let ok = (dist2 > 0.0) & ((cos_x > 0.0) == (side_x > 0.0)) & (cos_x != 0.0) & ((cos_y > 0.0) == (side_y > 0.0)) & (cos_y != 0.0);
+            let ok =
+                (dist2 > 0.0) & ((cos_x > 0.0) == (side_x > 0.0)) & (cos_x != 0.0) & ((cos_y > 0.0) == (side_y > 0.0)) & (cos_y != 0.0);
             let g = ((cos_x * cos_y).abs() / dist2).min(g_bound);
             let side = if cos_y > 0.0 { 0 } else { 1 };
-            Lane { w: [dx * inv, dy * inv, dz * inv], cos_x, light: [light[0][side], light[1][side], light[2][side]], scales: [if ok { g } else { 0.0 }, 1.0] }
+            Lane {
+                w: [dx * inv, dy * inv, dz * inv],
+                cos_x,
+                light: [light[0][side], light[1][side], light[2][side]],
+                scales: [if ok { g } else { 0.0 }, 1.0],
+            }
         });
     }
 

@@ -1,6 +1,6 @@
 //! Integrators: each computes one pass, i.e. one estimate per pixel.
-pub mod dial;
 pub mod caustic_histogram;
+pub mod dial;
 pub mod eye_paths;
 pub mod gathering;
 pub mod path;
@@ -9,8 +9,8 @@ pub mod ray_differential;
 pub mod visibility_benchmark;
 pub mod vpl;
 
-use crate::error::{DialError, Result};
 use crate::accel::{Hit, Ray};
+use crate::error::{DialError, Result};
 use crate::scene::{offset_origin, Scene, SurfacePoint};
 use glam::Vec3;
 
@@ -80,7 +80,11 @@ pub struct PassOutput {
 
 impl PassOutput {
     pub fn new(pixels: usize, with_techniques: bool) -> PassOutput {
-        PassOutput { combined: vec![Vec3::ZERO; pixels], techniques: with_techniques.then(|| std::array::from_fn(|_| vec![Vec3::ZERO; pixels])), alpha: None }
+        PassOutput {
+            combined: vec![Vec3::ZERO; pixels],
+            techniques: with_techniques.then(|| std::array::from_fn(|_| vec![Vec3::ZERO; pixels])),
+            alpha: None,
+        }
     }
 
     /// The same with an alpha per pixel (for a scene whose background is transparent).
@@ -216,7 +220,14 @@ const MAX_PASSED_SURFACES: u32 = 1024;
 
 impl CameraPath {
     pub fn new(scene: &Scene) -> CameraPath {
-        CameraPath { camera: true, transparent_background: scene.transparent_background, check_hits: scene.has_camera_response, holdout: 0.0, passed: 0, passed_distance: 0.0 }
+        CameraPath {
+            camera: true,
+            transparent_background: scene.transparent_background,
+            check_hits: scene.has_camera_response,
+            holdout: 0.0,
+            passed: 0,
+            passed_distance: 0.0,
+        }
     }
 
     /// The first hit along `ray` that this path sees: while it is the camera's ray, surfaces
@@ -226,7 +237,9 @@ impl CameraPath {
         loop {
             let hit = scene.intersect(ray);
             match hit {
-                Some((h, sp)) if self.camera && self.check_hits && !scene.material(&sp).camera.visible && self.passed < MAX_PASSED_SURFACES => {
+                Some((h, sp))
+                    if self.camera && self.check_hits && !scene.material(&sp).camera.visible && self.passed < MAX_PASSED_SURFACES =>
+                {
                     self.passed += 1;
                     self.passed_distance += h.t * ray.dir.length();
                     *rays += 1;

@@ -39,7 +39,9 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut [Vec3], alpha: Op
         rays
     };
     match alpha {
-        Some(alpha) => out.par_chunks_mut(width).zip(alpha.par_chunks_mut(width)).enumerate().map(|(y, (row, a))| render_row(y, row, Some(a))).sum(),
+        Some(alpha) => {
+            out.par_chunks_mut(width).zip(alpha.par_chunks_mut(width)).enumerate().map(|(y, (row, a))| render_row(y, row, Some(a))).sum()
+        }
         None => out.par_chunks_mut(width).enumerate().map(|(y, row)| render_row(y, row, None)).sum(),
     }
 }
@@ -141,7 +143,15 @@ fn same_side(w: Vec3, ng: Vec3, ns: Vec3) -> bool {
 }
 
 /// One light sample from the surface point, MIS-weighted against BSDF sampling.
-fn next_event(scene: &Scene, material: &Material, sp: &crate::scene::SurfacePoint, frame: &Frame, wo: Vec3, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+fn next_event(
+    scene: &Scene,
+    material: &Material,
+    sp: &crate::scene::SurfacePoint,
+    frame: &Frame,
+    wo: Vec3,
+    s: &mut Sampler,
+    rays: &mut u64,
+) -> Vec3 {
     let u_select = s.next_f32();
     let u = s.next_2d();
     let Some(ls) = scene.emitters.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };

@@ -73,7 +73,11 @@ pub fn cell_of(dir: Vec3) -> (usize, usize) {
 fn fast_acos(x: f32) -> f32 {
     let a = x.abs().min(1.0);
     let r = (1.0 - a).sqrt() * (1.570_728_8 + a * (-0.212_114_4 + a * (0.074_261 - 0.018_729_3 * a)));
-    if x < 0.0 { PI - r } else { r }
+    if x < 0.0 {
+        PI - r
+    } else {
+        r
+    }
 }
 
 /// atan2 to within 2e-6 rad (a degree-11 odd minimax polynomial for atan on [0, 1]), in [-π, π].
@@ -93,7 +97,11 @@ fn fast_atan2(y: f32, x: f32) -> f32 {
     if x < 0.0 {
         r = PI - r;
     }
-    if y < 0.0 { -r } else { r }
+    if y < 0.0 {
+        -r
+    } else {
+        r
+    }
 }
 
 impl ProjectionMap {
@@ -200,7 +208,10 @@ impl SpecularClusters {
             let t = accel.triangle(prim);
             (t.p0 + t.p1 + t.p2) / 3.0
         };
-        let (lo, hi) = scene.specular_prims.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), &p| (lo.min(centroid(p)), hi.max(centroid(p))));
+        let (lo, hi) = scene
+            .specular_prims
+            .iter()
+            .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), &p| (lo.min(centroid(p)), hi.max(centroid(p))));
         let extent = (hi - lo).max(Vec3::splat(1e-30));
         let mut keyed: Vec<(u64, u32)> = scene
             .specular_prims
@@ -223,10 +234,12 @@ impl SpecularClusters {
         let index = self.nodes.len();
         self.nodes.push(SphereNode { center: Vec3::ZERO, radius: 0.0, start: start as u32, end: end as u32, skip: 0 });
         let (center, radius) = if end - start <= LEAF {
-            let verts = || self.prims[start..end].iter().flat_map(|&p| {
-                let t = accel.triangle(p);
-                [t.p0, t.p1, t.p2]
-            });
+            let verts = || {
+                self.prims[start..end].iter().flat_map(|&p| {
+                    let t = accel.triangle(p);
+                    [t.p0, t.p1, t.p2]
+                })
+            };
             let (lo, hi) = verts().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| (lo.min(v), hi.max(v)));
             let center = (lo + hi) * 0.5;
             (center, verts().map(|v| (v - center).length()).fold(0.0, f32::max))
@@ -409,7 +422,11 @@ fn footprint(t: &TriangleVerts, p: Vec3, origin_radius: f32, one_sided: Option<V
     let phi = u.map(|w| w.y.atan2(w.x));
     let wrap = |d: f32| {
         let d = d.rem_euclid(2.0 * PI);
-        if d > PI { d - 2.0 * PI } else { d }
+        if d > PI {
+            d - 2.0 * PI
+        } else {
+            d
+        }
     };
     let p0 = phi[0];
     let p1 = p0 + wrap(phi[1] - phi[0]);
@@ -460,7 +477,11 @@ fn closest_point_on_triangle(q: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
     let (v, w) = (vb * denom, vc * denom);
     let closest = a + ab * v + ac * w;
     // A degenerate triangle (zero area) gives NaN here; its vertices still bound the distance.
-    if closest.is_finite() { closest } else { [a, b, c].into_iter().min_by(|x, y| x.length_squared().total_cmp(&y.length_squared())).unwrap_or(a) }
+    if closest.is_finite() {
+        closest
+    } else {
+        [a, b, c].into_iter().min_by(|x, y| x.length_squared().total_cmp(&y.length_squared())).unwrap_or(a)
+    }
 }
 
 #[cfg(test)]

@@ -36,7 +36,7 @@ impl RayDifferential {
         let dn = d.dot(n);
         for (dd, dnorm) in [(&mut self.dddx, dndx), (&mut self.dddy, dndy)] {
             let d_dn = dd.dot(n) + d.dot(dnorm);
-            *dd = *dd - 2.0 * (dn * dnorm + d_dn * n);
+            *dd -= 2.0 * (dn * dnorm + d_dn * n);
         }
     }
 

@@ -77,13 +77,16 @@ pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityB
     let raw = scene.accel.raw_obvhs()?;
     let (eye, vpls) = setup(scene, ctx);
     let g_bound = vpl::geometry_bound(scene, ctx.dial.clamp_distance);
-    let mut out = VisibilityBenchmark { eye_vertices: eye.vertices.len(), vpls: vpls.surface.len() + vpls.primaries.len(), ..Default::default() };
+    let mut out =
+        VisibilityBenchmark { eye_vertices: eye.vertices.len(), vpls: vpls.surface.len() + vpls.primaries.len(), ..Default::default() };
 
     let packets = packets(scene, ctx, &eye.vertices, &vpls);
     let segments: Vec<Ray> = packets.concat();
     out.segments = segments.len();
     let prepared = vpl::prepare(scene, &vpls);
-    let connect_all = || eye.vertices.par_chunks(GATHER_RUN).map(|run| connect_run(scene, run, &vpls, &prepared, g_bound, ctx).primaries.len() as u64).sum();
+    let connect_all = || {
+        eye.vertices.par_chunks(GATHER_RUN).map(|run| connect_run(scene, run, &vpls, &prepared, g_bound, ctx).primaries.len() as u64).sum()
+    };
     // The five timings take turns, repeat by repeat, so a change of the machine's speed
     // (seen here: phases of seconds ~1.5× slower) hits them alike; each keeps its best.
     let mut best = [f64::INFINITY; 5];
@@ -96,7 +99,10 @@ pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityB
         let (seconds, _) = timed(|| segments.par_iter().map(|r| raw.occluded(r) as u64).sum());
         best[2] = best[2].min(seconds);
         let (seconds, hits) = timed(|| {
-            packets.par_iter().map_init(PacketScratch::default, |scratch, p| scene.accel.occluded_packet(p, scratch).count_ones() as u64).sum()
+            packets
+                .par_iter()
+                .map_init(PacketScratch::default, |scratch, p| scene.accel.occluded_packet(p, scratch).count_ones() as u64)
+                .sum()
         });
         (best[3], packet_hits) = (best[3].min(seconds), hits);
         best[4] = best[4].min(timed(connect_all).0);
@@ -134,7 +140,8 @@ fn packets(scene: &Scene, ctx: &PassContext, vertices: &[eye_paths::EyeVertex], 
         .par_chunks(GATHER_RUN)
         .flat_map_iter(|run| {
             let mut packets = Vec::new();
-            connect_run(scene, run, vpls, &prepared, g_bound, ctx).cast_packets(run, vpls, &prepared, 0.0, &mut Packet::default(), |p| packets.push(p.rays().to_vec()));
+            connect_run(scene, run, vpls, &prepared, g_bound, ctx)
+                .cast_packets(run, vpls, &prepared, 0.0, &mut Packet::default(), |p| packets.push(p.rays().to_vec()));
             packets
         })
         .collect()

@@ -68,8 +68,12 @@ impl PrimaryVpl {
     /// The same VPL with its emission multiplied by `k`.
     pub fn scaled(self, k: f32) -> PrimaryVpl {
         match self {
-            PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => PrimaryVpl::Surface { p, n, radiance, area_over_pdf: area_over_pdf * k, two_sided },
-            PrimaryVpl::Point { p, radius, soft, intensity, spot, light } => PrimaryVpl::Point { p, radius, soft, intensity: intensity * k, spot, light },
+            PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
+                PrimaryVpl::Surface { p, n, radiance, area_over_pdf: area_over_pdf * k, two_sided }
+            }
+            PrimaryVpl::Point { p, radius, soft, intensity, spot, light } => {
+                PrimaryVpl::Point { p, radius, soft, intensity: intensity * k, spot, light }
+            }
             PrimaryVpl::Directional { to_light, irradiance } => PrimaryVpl::Directional { to_light, irradiance: irradiance * k },
             PrimaryVpl::Reflected { vpl, scale } => PrimaryVpl::Reflected { vpl, scale: scale * k },
         }
@@ -82,12 +86,31 @@ impl PrimaryVpl {
         let (i, pmf) = emitters.sample_light(s.next_f32())?;
         let u = s.next_2d();
         Some(match &emitters.lights[i] {
-            Light::Triangle(t) => PrimaryVpl::Surface { p: t.sample_point(u), n: t.normal, radiance: t.radiance, area_over_pdf: t.area / pmf, two_sided: true },
-            Light::Area(a) => PrimaryVpl::Surface { p: a.sample_point(u), n: a.normal, radiance: a.radiance(), area_over_pdf: a.area / pmf, two_sided: false },
-            Light::Point(l) => PrimaryVpl::Point { p: l.center, radius: l.radius, soft: l.soft_falloff, intensity: l.intensity() / pmf, spot: l.spot, light: i },
+            Light::Triangle(t) => PrimaryVpl::Surface {
+                p: t.sample_point(u),
+                n: t.normal,
+                radiance: t.radiance,
+                area_over_pdf: t.area / pmf,
+                two_sided: true,
+            },
+            Light::Area(a) => PrimaryVpl::Surface {
+                p: a.sample_point(u),
+                n: a.normal,
+                radiance: a.radiance(),
+                area_over_pdf: a.area / pmf,
+                two_sided: false,
+            },
+            Light::Point(l) => PrimaryVpl::Point {
+                p: l.center,
+                radius: l.radius,
+                soft: l.soft_falloff,
+                intensity: l.intensity() / pmf,
+                spot: l.spot,
+                light: i,
+            },
             Light::Sun(sun) => {
                 let ls = sun.sample_li(u)?;
-                PrimaryVpl::Directional { to_light: ls.wi, irradiance: ls.li * ls.wi.dot(ls.wi) / (ls.pdf * pmf) * if ls.delta { 1.0 } else { 1.0 } }
+                PrimaryVpl::Directional { to_light: ls.wi, irradiance: ls.li * ls.wi.dot(ls.wi) / (ls.pdf * pmf) }
             }
             Light::World { radiance } => PrimaryVpl::Directional { to_light: uniform_sphere(u), irradiance: *radiance * (4.0 * PI) / pmf },
         })
@@ -98,7 +121,15 @@ impl PrimaryVpl {
         let (u1, u2) = (s.next_2d(), s.next_2d());
         match *self {
             PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
-                let (side, flip) = if two_sided { if u1.x < 0.5 { (n, 2.0) } else { (-n, 2.0) } } else { (n, 1.0) };
+                let (side, flip) = if two_sided {
+                    if u1.x < 0.5 {
+                        (n, 2.0)
+                    } else {
+                        (-n, 2.0)
+                    }
+                } else {
+                    (n, 1.0)
+                };
                 let d = Frame::from_normal(side).to_world(cosine_hemisphere(u2));
                 let origin = crate::scene::offset_origin(p, side, crate::scene::spawn_offset(p), d);
                 // Cosine sampling: L cos / pdf = π L.
@@ -106,7 +137,9 @@ impl PrimaryVpl {
             }
             PrimaryVpl::Point { p, radius, intensity, spot, .. } => {
                 let (d, inv_pdf) = match spot {
-                    Some(m) => (Frame::from_normal(m.axis).to_world(uniform_cone(u2, m.cos_half_angle)), 2.0 * PI * (1.0 - m.cos_half_angle)),
+                    Some(m) => {
+                        (Frame::from_normal(m.axis).to_world(uniform_cone(u2, m.cos_half_angle)), 2.0 * PI * (1.0 - m.cos_half_angle))
+                    }
                     None => (uniform_sphere(u2), 4.0 * PI),
                 };
                 let mask = spot.map_or(1.0, |m| m.mask(d));
@@ -134,13 +167,24 @@ impl PrimaryVpl {
 /// The largest geometry term allowed: 1 / (clamp_distance · scene radius)².
 pub fn geometry_bound(scene: &Scene, clamp_distance: f32) -> f32 {
     let d = clamp_distance * scene.bounds_radius;
-    if d > 0.0 { 1.0 / (d * d) } else { f32::INFINITY }
+    if d > 0.0 {
+        1.0 / (d * d)
+    } else {
+        f32::INFINITY
+    }
 }
 
 /// One step of a particle (light path or photon) at a surface: samples the outgoing
 /// direction adjointly among the layers of `filter`; returns the world direction, the flux
 /// weight and whether the layer was specular. `w_in` points where the light came from.
-pub fn scatter_particle(material: &Material, sp: &SurfacePoint, w_in: Vec3, filter: LayerFilter, u_layer: f32, u: Vec2) -> Option<(Vec3, Vec3, bool)> {
+pub fn scatter_particle(
+    material: &Material,
+    sp: &SurfacePoint,
+    w_in: Vec3,
+    filter: LayerFilter,
+    u_layer: f32,
+    u: Vec2,
+) -> Option<(Vec3, Vec3, bool)> {
     let frame = Frame::from_normal(sp.ns);
     let wi_local = frame.to_local(w_in);
     let bs = material.sample_filtered(wi_local, u_layer, u, filter)?;
@@ -243,7 +287,10 @@ pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance
 /// not zero) or towards a light at infinity.
 #[derive(Clone, Copy, Debug)]
 pub enum ShadowTarget {
-    Point { p: Vec3, n: Vec3 },
+    Point {
+        p: Vec3,
+        n: Vec3,
+    },
     /// A point already pushed off its surface (`PreparedVpl::shadow_end`).
     End(Vec3),
     Direction(Vec3),
@@ -276,7 +323,11 @@ impl Connection {
 pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2, rays: &mut u64) -> Vec3 {
     let Some(c) = connect_primary(shading, vpl, u) else { return Vec3::ZERO };
     *rays += 1;
-    if c.visible(scene, shading.vertex) { c.value } else { Vec3::ZERO }
+    if c.visible(scene, shading.vertex) {
+        c.value
+    } else {
+        Vec3::ZERO
+    }
 }
 
 /// [`illuminate_primary`] before its visibility ray.
@@ -381,7 +432,9 @@ impl<'a> PreparedVpl<'a> {
     #[inline]
     pub fn response_cos(&self, wo: Vec3) -> Option<(Vec3, f32)> {
         let sp = &self.vpl.sp;
-        diffuse_response_cos(wo, sp.ns, sp.ng, self.constant, || self.material.eval_filtered(self.frame.to_local(wo), self.li, LayerFilter::Diffuse))
+        diffuse_response_cos(wo, sp.ns, sp.ng, self.constant, || {
+            self.material.eval_filtered(self.frame.to_local(wo), self.li, LayerFilter::Diffuse)
+        })
     }
 
     /// For a direction-free BSDF, its response towards the shading normal's side and below
@@ -402,7 +455,11 @@ impl<'a> PreparedVpl<'a> {
 pub fn illuminate_surface(scene: &Scene, shading: &VertexShading, prepared: &PreparedVpl, g_bound: f32, rays: &mut u64) -> Vec3 {
     let Some(c) = connect_surface(shading, prepared, g_bound) else { return Vec3::ZERO };
     *rays += 1;
-    if c.visible(scene, shading.vertex) { c.value } else { Vec3::ZERO }
+    if c.visible(scene, shading.vertex) {
+        c.value
+    } else {
+        Vec3::ZERO
+    }
 }
 
 /// [`illuminate_surface`] before its visibility ray.

@@ -123,12 +123,7 @@ impl Rect {
     fn quadrants(self) -> [Rect; 4] {
         let (am, pm) = (0.5 * (self.a0 + self.a1), 0.5 * (self.p0 + self.p1));
         let Rect { a0, a1, p0, p1 } = self;
-        [
-            Rect { a0, a1: am, p0, p1: pm },
-            Rect { a0: am, a1, p0, p1: pm },
-            Rect { a0, a1: am, p0: pm, p1 },
-            Rect { a0: am, a1, p0: pm, p1 },
-        ]
+        [Rect { a0, a1: am, p0, p1: pm }, Rect { a0: am, a1, p0, p1: pm }, Rect { a0, a1: am, p0: pm, p1 }, Rect { a0: am, a1, p0: pm, p1 }]
     }
 }
 

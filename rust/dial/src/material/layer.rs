@@ -49,7 +49,9 @@ impl Lobe {
             Lobe::Diffuse => lambert::eval_pdf(wi.z),
             Lobe::Translucent => lambert::eval_pdf(-wi.z),
             Lobe::Glossy { exponent } => from_pdf(blinn_phong::reflection_pdf(wo, wi, exponent), wi.z.abs().max(wo.z.abs())),
-            Lobe::GlossyTransmission { exponent, eta } => from_pdf(glossy_transmission::pdf(wo, wi, exponent, eta), wi.z.abs().max(wo.z.abs())),
+            Lobe::GlossyTransmission { exponent, eta } => {
+                from_pdf(glossy_transmission::pdf(wo, wi, exponent, eta), wi.z.abs().max(wo.z.abs()))
+            }
             Lobe::Mirror | Lobe::Refraction { .. } => (0.0, 0.0),
         }
     }

@@ -49,10 +49,7 @@ fn material(name: &str, components: Vec<(f32, Vec<Layer>)>) -> Material {
 }
 
 fn glass(reflect_kappa: f32, transmit_kappa: f32, ior: f32) -> Material {
-    material(
-        "glass",
-        vec![(1.0, vec![coat(reflect_kappa, ior, 1.0), base(LayerKind::Transmit, transmit_kappa, Vec3::ONE, ior, 1.0)])],
-    )
+    material("glass", vec![(1.0, vec![coat(reflect_kappa, ior, 1.0), base(LayerKind::Transmit, transmit_kappa, Vec3::ONE, ior, 1.0)])])
 }
 
 fn plastic_layers() -> Vec<Layer> {
@@ -101,10 +98,7 @@ fn materials() -> Vec<Material> {
         // Weights summing to 2 are normalised.
         material(
             "overweight mix",
-            vec![
-                (1.0, vec![base(LayerKind::Reflect, 0.2, Vec3::ONE, 1.5, 1.0)]),
-                (1.0, vec![layer(LayerKind::Transmit, 0.6, 1.5)]),
-            ],
+            vec![(1.0, vec![base(LayerKind::Reflect, 0.2, Vec3::ONE, 1.5, 1.0)]), (1.0, vec![layer(LayerKind::Transmit, 0.6, 1.5)])],
         ),
     ]
 }
@@ -177,12 +171,7 @@ fn material_chi2_cases() -> Vec<Chi2Case> {
             }
             for (axis_name, axis) in axes {
                 let name = format!("{} θo={theta} {axis_name}", m.name);
-                cases.push(Chi2Case {
-                    name,
-                    target: Target::Material(m.clone(), LayerFilter::All),
-                    wo,
-                    binning: Binning::sharp(axis),
-                });
+                cases.push(Chi2Case { name, target: Target::Material(m.clone(), LayerFilter::All), wo, binning: Binning::sharp(axis) });
             }
         }
     }
@@ -192,12 +181,7 @@ fn material_chi2_cases() -> Vec<Chi2Case> {
         for theta in [30.0, 140.0] {
             let wo = direction(theta, 10.0);
             let name = format!("principled {filter:?} θo={theta}");
-            cases.push(Chi2Case {
-                name,
-                target: Target::Material(principled.clone(), filter),
-                wo,
-                binning: Binning::sharp(mirror(wo)),
-            });
+            cases.push(Chi2Case { name, target: Target::Material(principled.clone(), filter), wo, binning: Binning::sharp(mirror(wo)) });
         }
     }
     cases
@@ -298,11 +282,7 @@ fn samples_agree_with_eval_and_pdf() {
                 let (f, pdf) = l.eval_pdf(wo, s.wi);
                 assert!(close(s.pdf, pdf, 1e-3), "{l:?} wo={wo}: sample pdf {} vs pdf {pdf}", s.pdf);
                 let w = f * s.wi.z.abs() / pdf;
-                assert!(
-                    (w - s.weight).abs().max_element() <= 1e-3 * s.weight.max_element(),
-                    "{l:?} wo={wo}: {w} vs {}",
-                    s.weight
-                );
+                assert!((w - s.weight).abs().max_element() <= 1e-3 * s.weight.max_element(), "{l:?} wo={wo}: {w} vs {}", s.weight);
             }
         }
         for m in materials() {
@@ -498,10 +478,7 @@ fn layer_probabilities_follow_the_sequential_mass_rule() {
     // weight-0.25 one takes the remaining 0.75 of its component.
     let m = material(
         "absorbing",
-        vec![
-            (0.3, vec![base(LayerKind::Reflect, 0.0, Vec3::ONE, 1.5, 0.25), layer(LayerKind::Transmit, 0.0, 1.5)]),
-            (0.2, vec![]),
-        ],
+        vec![(0.3, vec![base(LayerKind::Reflect, 0.0, Vec3::ONE, 1.5, 0.25), layer(LayerKind::Transmit, 0.0, 1.5)]), (0.2, vec![])],
     );
     let p = m.layer_probabilities(wo);
     assert!(close(p[0], 0.075, 1e-6) && close(p[1], 0.225, 1e-6));
@@ -612,7 +589,13 @@ fn constant_diffuse_is_the_filtered_bsdf_wherever_it_claims_to_be() {
     // every pair of directions (same side: first value, opposite sides: second); it must
     // answer for pure Lambertian and translucent mixtures and decline for Fresnel or glossy.
     let mut answered = 0;
-    let lambert_translucent = material("lt", vec![(1.0, vec![base(LayerKind::Reflect, 0.0, Vec3::splat(0.6), 1.5, 0.5), base(LayerKind::Transmit, 0.0, Vec3::splat(0.3), 1.5, 1.0)])]);
+    let lambert_translucent = material(
+        "lt",
+        vec![(
+            1.0,
+            vec![base(LayerKind::Reflect, 0.0, Vec3::splat(0.6), 1.5, 0.5), base(LayerKind::Transmit, 0.0, Vec3::splat(0.3), 1.5, 1.0)],
+        )],
+    );
     let lambert = material("lambert", vec![(0.7, vec![base(LayerKind::Reflect, 0.0, Vec3::new(0.2, 0.5, 0.8), 1.5, 1.0)])]);
     let mut all = materials();
     all.extend([lambert_translucent.clone(), lambert]);
@@ -623,7 +606,11 @@ fn constant_diffuse_is_the_filtered_bsdf_wherever_it_claims_to_be() {
             for wi in test_directions() {
                 let expected = m.eval_filtered(wo, wi, LayerFilter::Diffuse);
                 let got = if (wo.z > 0.0) == (wi.z > 0.0) { same } else { other };
-                assert!((expected - got).abs().max_element() <= 1e-6 * (1.0 + expected.max_element()), "{}: {expected} vs {got} at {wo} {wi}", m.name);
+                assert!(
+                    (expected - got).abs().max_element() <= 1e-6 * (1.0 + expected.max_element()),
+                    "{}: {expected} vs {got} at {wo} {wi}",
+                    m.name
+                );
             }
         }
     }
@@ -651,12 +638,21 @@ fn the_bsdf_at_a_fixed_wo_is_eval_filtered_to_the_bit() {
         for filter in [LayerFilter::All, LayerFilter::Diffuse, LayerFilter::Specular] {
             for &wo in &directions {
                 let Some(at) = m.at_wo(wo, filter) else {
-                    assert!(m.layers().filter(|l| filter.accepts(l, m.specular_threshold) && !l.is_delta()).count() > BsdfAtWo::CAPACITY, "{}: at_wo declined", m.name);
+                    assert!(
+                        m.layers().filter(|l| filter.accepts(l, m.specular_threshold) && !l.is_delta()).count() > BsdfAtWo::CAPACITY,
+                        "{}: at_wo declined",
+                        m.name
+                    );
                     continue;
                 };
                 for &wi in &directions {
                     let (expected, got) = (m.eval_pdf_filtered(wo, wi, filter), at.eval_pdf(wi));
-                    assert!(expected.0.to_array().map(f32::to_bits) == got.0.to_array().map(f32::to_bits) && expected.1.to_bits() == got.1.to_bits(), "{} {filter:?}: {expected:?} vs {got:?} at {wo} {wi}", m.name);
+                    assert!(
+                        expected.0.to_array().map(f32::to_bits) == got.0.to_array().map(f32::to_bits)
+                            && expected.1.to_bits() == got.1.to_bits(),
+                        "{} {filter:?}: {expected:?} vs {got:?} at {wo} {wi}",
+                        m.name
+                    );
                     compared += 1;
                     nonzero += (expected.1 > 0.0) as u32;
                 }
@@ -721,7 +717,12 @@ fn edge_kappas_iors_and_grazing_directions_give_finite_consistent_layer_samples(
                 }
                 non_delta += 1;
                 let (f, pdf) = l.eval_pdf(wo, s.wi);
-                assert!(s.pdf.is_finite() && s.pdf > 0.0 && f.is_finite() && f.min_element() >= 0.0, "{l:?} cos {cos} wi {}: f {f} pdf {pdf} sample pdf {}", s.wi, s.pdf);
+                assert!(
+                    s.pdf.is_finite() && s.pdf > 0.0 && f.is_finite() && f.min_element() >= 0.0,
+                    "{l:?} cos {cos} wi {}: f {f} pdf {pdf} sample pdf {}",
+                    s.wi,
+                    s.pdf
+                );
                 // `Layer::sample` re-derives its pdf from (wo, wi) through the same code.
                 assert_eq!(pdf, s.pdf, "{l:?} cos {cos} wi {}", s.wi);
                 let w = f * s.wi.z.abs() / pdf;
@@ -764,15 +765,24 @@ fn edge_materials_sample_finite_weights_and_albedo_at_most_one() {
                     for filter in [LayerFilter::Diffuse, LayerFilter::Specular] {
                         if let Some(t) = m.sample_filtered(wo, u_layer, u_filter, filter) {
                             assert!(t.wi.is_finite() && t.pdf.is_finite() && t.pdf > 0.0, "{m:?} {filter:?} cos {cos}: {t:?}");
-                            assert!(t.weight.is_finite() && t.weight.min_element() >= 0.0 && t.weight.max_element() <= 1.0 + 1e-4, "{m:?} {filter:?} cos {cos}: {t:?}");
+                            assert!(
+                                t.weight.is_finite() && t.weight.min_element() >= 0.0 && t.weight.max_element() <= 1.0 + 1e-4,
+                                "{m:?} {filter:?} cos {cos}: {t:?}"
+                            );
                         }
                     }
                     let s = m.sample(wo, u_layer, rng.next_2d())?;
                     assert!(s.wi.is_finite() && s.pdf.is_finite() && s.pdf > 0.0, "{m:?} cos {cos}: {s:?}");
-                    assert!(s.weight.is_finite() && s.weight.min_element() >= 0.0 && s.weight.max_element() <= 1.0 + 1e-4, "{m:?} cos {cos}: {s:?}");
+                    assert!(
+                        s.weight.is_finite() && s.weight.min_element() >= 0.0 && s.weight.max_element() <= 1.0 + 1e-4,
+                        "{m:?} cos {cos}: {s:?}"
+                    );
                     if !s.delta {
                         let (f, pdf) = m.eval_pdf_filtered(wo, s.wi, LayerFilter::All);
-                        assert!(f.is_finite() && f.min_element() >= 0.0 && close(pdf, s.pdf, 1e-5), "{m:?} cos {cos}: {s:?} vs f {f} pdf {pdf}");
+                        assert!(
+                            f.is_finite() && f.min_element() >= 0.0 && close(pdf, s.pdf, 1e-5),
+                            "{m:?} cos {cos}: {s:?} vs f {f} pdf {pdf}"
+                        );
                         // The light paths' weight (vpl::scatter_particle): f the other way round.
                         let adjoint = m.eval(s.wi, wo) * s.wi.z.abs() / s.pdf;
                         assert!(adjoint.is_finite() && adjoint.min_element() >= 0.0, "{m:?} cos {cos}: adjoint weight {adjoint}");
@@ -858,7 +868,10 @@ fn glossy_lobes_reflect_at_most_the_light_they_receive() {
                     7,
                 );
                 let bound = if kind == LayerKind::Transmit { 1.5f32 * 1.5 } else { 1.0 };
-                assert!((mean - 5.0 * error).max_element() <= bound + 1e-5, "{kind:?} κ {kappa} cos θi {cos}: reflects {mean} ± {error} of the light");
+                assert!(
+                    (mean - 5.0 * error).max_element() <= bound + 1e-5,
+                    "{kind:?} κ {kappa} cos θi {cos}: reflects {mean} ± {error} of the light"
+                );
             }
         }
     }

@@ -48,7 +48,9 @@ fn exp2_non_positive(y: f32) -> f32 {
     let k = (y + 0.5).floor();
     let u = (y - k) * LN_2;
     let series = 1.0
-        + u * (1.0 + u * (1.0 / 2.0 + u * (1.0 / 6.0 + u * (1.0 / 24.0 + u * (1.0 / 120.0 + u * (1.0 / 720.0 + u * (1.0 / 5040.0 + u * (1.0 / 40320.0))))))));
+        + u * (1.0
+            + u * (1.0 / 2.0
+                + u * (1.0 / 6.0 + u * (1.0 / 24.0 + u * (1.0 / 120.0 + u * (1.0 / 720.0 + u * (1.0 / 5040.0 + u * (1.0 / 40320.0))))))));
     // 2^k from its exponent bits, k + 127 read off the mantissa of k + 127 + 2²³ (exact for
     // integers k in [−126, 0]) rather than by a float-to-int cast, whose saturating form
     // kept the loop scalar.

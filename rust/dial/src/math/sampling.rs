@@ -15,7 +15,11 @@ pub fn concentric_disk(u: Vec2) -> Vec2 {
     let (sin_t, cos_t) = sin_cos_quarter(t);
     // About the y axis the angle is π/2 − t: cos and sin swap.
     let (c, s) = if x_major { (cos_t, sin_t) } else { (sin_t, cos_t) };
-    if r == 0.0 { Vec2::ZERO } else { Vec2::new(r * c, r * s) }
+    if r == 0.0 {
+        Vec2::ZERO
+    } else {
+        Vec2::new(r * c, r * s)
+    }
 }
 
 /// (sin t, cos t) for |t| ≤ π/4 by their Taylor series to t⁹ and t⁸ (the next terms are below

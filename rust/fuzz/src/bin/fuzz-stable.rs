@@ -26,7 +26,11 @@ impl Rng {
     }
 
     fn below(&mut self, n: usize) -> usize {
-        if n == 0 { 0 } else { (self.next() % n as u64) as usize }
+        if n == 0 {
+            0
+        } else {
+            (self.next() % n as u64) as usize
+        }
     }
 }
 
@@ -91,7 +95,8 @@ fn save(dir: &Path, kind: &str, data: &[u8]) -> PathBuf {
 
 fn read_inputs(path: &Path, out: &mut Vec<(PathBuf, Vec<u8>)>) {
     if path.is_dir() {
-        let mut entries: Vec<PathBuf> = std::fs::read_dir(path).expect("cannot read the corpus directory").filter_map(|e| e.ok().map(|e| e.path())).collect();
+        let mut entries: Vec<PathBuf> =
+            std::fs::read_dir(path).expect("cannot read the corpus directory").filter_map(|e| e.ok().map(|e| e.path())).collect();
         entries.sort();
         for e in entries.into_iter().filter(|e| e.is_file()) {
             out.push((e.clone(), std::fs::read(&e).expect("cannot read a corpus file")));
