@@ -429,6 +429,20 @@ def test_area_light_without_normalize_scales_power_by_its_area(clean_scene):
     assert lights[(0.0, 0.0, 2.0)]["power"] == pytest.approx((20.0, 20.0, 20.0))
 
 
+@pytest.mark.parametrize("kind", ["POINT", "SPOT"])
+def test_point_and_spot_lights_without_normalize_scale_power_by_their_disc(clean_scene, kind):
+    # With Normalize off, Blender's power is per unit emitting area: the disc of the light's
+    # radius, pi r^2 (0.25 m: 0.196 m^2), as Cycles does. The sphere's surface (4 pi r^2) would
+    # be 4x, no scaling at all 1/0.196x: both fail here.
+    lamp = helpers.add_light("Lamp", kind, (0.0, 0.0, 2.0), energy=10.0, shadow_soft_size=0.25)
+    lamp.data.normalize = False
+    lights, _ = _light_dicts()
+    assert lights[(0.0, 0.0, 2.0)]["power"] == pytest.approx((10.0 * math.pi * 0.0625,) * 3)
+    lamp.data.normalize = True
+    lights, _ = _light_dicts()
+    assert lights[(0.0, 0.0, 2.0)]["power"] == pytest.approx((10.0, 10.0, 10.0))
+
+
 def test_light_direction_follows_rotation(clean_scene):
     lamp = helpers.add_light("Spot", "SPOT", (0.0, 0.0, 0.0), energy=10.0)
     lamp.rotation_mode = "QUATERNION"

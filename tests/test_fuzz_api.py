@@ -451,7 +451,11 @@ def test_scene_raises_only_invalid_scene_errors_and_renders_finite(scene, sessio
     if built is None:
         event("refused")
         return
-    assert built.triangle_count >= 0 and built.emitter_count >= 0
+    # Every triangle is kept (degenerate ones too: they are never hit); each light, emissive
+    # triangle and the world is at most one emitter.
+    triangles = np.asarray(args[1]).shape[0]
+    assert built.triangle_count == triangles
+    assert built.emitter_count <= len(kwargs.get("lights") or []) + triangles + 1
     assert len(built.material_names) == len(args[3])
     for integrator in ("path", "dial"):
         image = render_checked(built, session_kwargs, integrator)

@@ -233,3 +233,34 @@ def test_texture_driven_input_falls_back_to_the_socket_value_with_a_warning():
     assert diffuse["color"] == pytest.approx((0.3, 0.6, 0.9))
     assert len(warnings) == 1
     assert "'Base Color'" in warnings[0] and "Noise Texture" in warnings[0] and "Textured" in warnings[0]
+
+
+@pytest.mark.parametrize(
+    "node_type, inputs",
+    [
+        ("ShaderNodeBsdfAnisotropic", {}),  # Blender 4.0+ Glossy BSDF
+        ("ShaderNodeBsdfMetallic", {}),
+        ("ShaderNodeBsdfGlass", {}),
+        ("ShaderNodeBsdfRefraction", {}),
+        ("ShaderNodeBsdfPrincipled", {"Metallic": 1.0}),
+        ("ShaderNodeBsdfPrincipled", {"Transmission Weight": 1.0}),
+    ],
+)
+@pytest.mark.parametrize("roughness, kappa", [(0.3, (2 / 0.3**4 - 3) / 1024), (0.45, (2 / 0.45**4 - 3) / 1024)])
+def test_every_rough_converter_maps_roughness_by_the_documented_convention(
+    dial_addon, node_type, inputs, roughness, kappa
+):
+    # The docstring's convention, worked out here rather than by the function under test:
+    # Blinn-Phong exponent n = 2 / roughness^4 - 2, kappa = (n - 1) / 1024 (0.30 -> 0.2402,
+    # 0.45 -> 0.0464). At roughness 0 every convention gives kappa 1, so the node-table tests
+    # could not tell roughness from roughness^2 or from alpha; here each converter's rough layers must.
+    material = material_with("Rough", node_type, Roughness=roughness, **inputs)
+    converted, _ = convert(material)
+    rough = [
+        layer["kappa"]
+        for component in converted["components"]
+        for layer in component["layers"]
+        if layer["kappa"] not in (0.0,)  # the Principled dielectric's diffuse base
+    ]
+    assert rough, converted
+    assert rough == pytest.approx([kappa] * len(rough), rel=1e-4), (node_type, rough)

@@ -421,8 +421,12 @@ def test_an_object_without_material_renders_as_the_default_grey(clean_scene):
     helpers.add_camera()
     helpers.quad("Bare", (0.0, 0.0, -4.0), 4.0, 4.0)  # no material slot at all
     helpers.add_light("Lamp", "POINT", location=(0.0, 0.0, 1.0), energy=500.0)
-    outcome = helpers.render_outcome(bpy.context.scene, 16, 16, passes=4)
-    assert np.isfinite(outcome.image).all() and outcome.image.mean() > 0.0
+    bare = helpers.render_outcome(bpy.context.scene, 16, 16, passes=4, seed=2, integrator="path").image
+    assert np.isfinite(bare).all() and bare.mean() > 0.01
+    # The default is Blender's grey: the same image, sample for sample, as a Diffuse BSDF of 0.8.
+    bpy.data.objects["Bare"].data.materials.append(helpers.diffuse_material("Grey", (0.8, 0.8, 0.8)))
+    grey = helpers.render_outcome(bpy.context.scene, 16, 16, passes=4, seed=2, integrator="path").image
+    np.testing.assert_array_equal(bare, grey)
 
 
 def test_a_resolution_dial_cannot_allocate_is_a_report_before_anything_is_allocated(clean_scene, monkeypatch):

@@ -368,6 +368,32 @@ mod tests {
     }
 
     #[test]
+    fn the_lens_is_as_wide_as_the_f_number_says() {
+        // 50 mm at f/2: an aperture 25 mm across, radius 12.5 mm (not 25: radius against
+        // diameter would double the blur). The samples reach the rim (a hexagon's corners), and
+        // their mean squared distance from the centre is the shape's: r²/2 for the disc and
+        // r²(1 + 2cos²(π/n))/6 for a regular n-gon of circumradius r, so the lens is uniformly
+        // covered, neither a ring nor a point.
+        let r = 0.0125f32;
+        for (blades, mean_sq_want) in [(0u32, r * r / 2.0), (6, r * r * (1.0 + 2.0 * (std::f32::consts::PI / 6.0).cos().powi(2)) / 6.0)] {
+            let a = ApertureDesc { focus_distance: 3.0, fstop: 2.0, blades, rotation: 0.0, ratio: 1.0 };
+            let c = Camera::new(&CameraDesc { aperture: Some(a), ..CameraDesc::default() }).unwrap();
+            let vp = c.view_plane(64, 64);
+            let mut radii = Vec::new();
+            for i in 0..64 {
+                for j in 0..64 {
+                    let u = Vec2::new((i as f32 + 0.5) / 64.0, (j as f32 + 0.5) / 64.0);
+                    radii.push(c.generate_ray(&vp, 64, 64, Vec2::splat(32.0), u).ray.origin.length());
+                }
+            }
+            let widest = radii.iter().cloned().fold(0.0f32, f32::max);
+            assert!((widest - r).abs() < r * 0.03, "blades {blades}: widest lens point {widest} m, want {r}");
+            let mean_sq = radii.iter().map(|x| x * x).sum::<f32>() / radii.len() as f32;
+            assert!((mean_sq / mean_sq_want - 1.0).abs() < 0.03, "blades {blades}: mean squared radius {mean_sq}, want {mean_sq_want}");
+        }
+    }
+
+    #[test]
     fn thin_lens_rays_converge_on_the_focus_plane() {
         let a = ApertureDesc { focus_distance: 3.0, fstop: 1.0, blades: 6, rotation: 0.2, ratio: 1.0 };
         let c = Camera::new(&CameraDesc { aperture: Some(a), ..CameraDesc::default() }).unwrap();

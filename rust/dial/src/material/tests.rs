@@ -412,6 +412,33 @@ fn delta_lobes_are_exact() {
 }
 
 #[test]
+fn refraction_obeys_snells_law_worked_out_by_hand() {
+    // Independent of `refract`: in the plane of incidence, sin θt = sin θi · n_i / n_t, the
+    // refracted direction leaves on the far side, opposite in azimuth to wo (which points
+    // away from the surface), and beyond the critical angle nothing is refracted.
+    for (theta, phi) in [(10.0f32, 0.0f32), (45.0, 30.0), (60.0, 200.0), (85.0, 90.0)] {
+        for outside in [true, false] {
+            let mut wo = direction(theta, phi);
+            if !outside {
+                wo.z = -wo.z;
+            }
+            let (n_i, n_t) = if outside { (1.0, 1.5) } else { (1.5, 1.0) };
+            let sin_t = theta.to_radians().sin() * n_i / n_t;
+            let got = refract(wo, side_normal(wo), relative_eta(1.5, wo.z));
+            if sin_t >= 1.0 {
+                assert!(got.is_none(), "θ {theta}° from inside: total internal reflection");
+                continue;
+            }
+            let cos_t = (1.0 - sin_t * sin_t).sqrt();
+            let (s, c) = phi.to_radians().sin_cos();
+            let want = Vec3::new(-sin_t * c, -sin_t * s, -wo.z.signum() * cos_t);
+            let got = got.unwrap_or_else(|| panic!("θ {theta}°, outside {outside}: no refraction"));
+            assert!((got - want).length() < 1e-5, "θ {theta}° φ {phi}° outside {outside}: {got} vs {want}");
+        }
+    }
+}
+
+#[test]
 fn fresnel_matches_closed_forms() {
     for ior in [1.33f32, 1.5, 2.4, 0.75] {
         let normal = ((ior - 1.0) / (ior + 1.0)).powi(2);
