@@ -331,10 +331,7 @@ def render(args):
     if outcome is None:
         print("dial: error: the render did not run (is a view layer enabled for rendering?)", file=sys.stderr)
         return 1
-    failed = [
-        o for o in list(engine.outcomes_by_view_layer.values()) + list(engine.outcomes_by_view.values()) if o.error
-    ]
-    failed = list({id(o): o for o in failed}.values())
+    failed = [o for o in engine.outcomes_by_view.values() if o.error]  # every view of every layer
     if failed:
         for failure in failed:
             print(f"dial: error: {failure.error}", file=sys.stderr)

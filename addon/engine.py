@@ -574,7 +574,7 @@ def render_final(engine, depsgraph):
         check_render_memory(frame, settings, len(views))
     except Exception as error:  # refused before Blender or Dial allocate the image
         outcome = RenderOutcome(image=np.zeros((0, 0, 3), dtype=np.float32), error=failed(error), view_layer=layer_name)
-        last_outcome = outcomes_by_view_layer[layer_name] = outcome
+        last_outcome = outcomes_by_view_layer[layer_name] = outcomes_by_view[(layer_name, "")] = outcome
         return
 
     prepared, error_message = None, ""

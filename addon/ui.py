@@ -27,7 +27,11 @@ EXTRA_PANELS = (
 
 
 class DialPanel:
+    """Dial's Properties-editor panels: shown when Dial is the engine."""
+
     COMPAT_ENGINES = {ENGINE}
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
 
     @classmethod
     def poll(cls, context):
@@ -36,8 +40,6 @@ class DialPanel:
 
 class RENDER_PT_dial_sampling(DialPanel, Panel):
     bl_label = "Sampling"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "render"
 
     def draw(self, context):
@@ -56,8 +58,6 @@ class RENDER_PT_dial_sampling(DialPanel, Panel):
 
 class RENDER_PT_dial_light_paths(DialPanel, Panel):
     bl_label = "Light Paths"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "render"
     bl_parent_id = "RENDER_PT_dial_sampling"
     bl_options = {"DEFAULT_CLOSED"}
@@ -73,8 +73,6 @@ class RENDER_PT_dial_light_transport(DialPanel, Panel):
     """Settings of the dial integrator (the paper's progressive renderer)."""
 
     bl_label = "Light Transport"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "render"
 
     @classmethod
@@ -108,8 +106,6 @@ class RENDER_PT_dial_film(DialPanel, Panel):
     """Film > Transparent, as Cycles shows it: alpha from the camera rays' coverage."""
 
     bl_label = "Film"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "render"
     bl_options = {"DEFAULT_CLOSED"}
 
@@ -125,8 +121,6 @@ class DIAL_OBJECT_PT_ray_visibility(DialPanel, Panel):
     panel draws ray visibility only for EEVEE and Cycles)."""
 
     bl_label = "Ray Visibility"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "object"
     bl_parent_id = "OBJECT_PT_visibility"
 
@@ -144,8 +138,6 @@ class DIAL_OBJECT_PT_ray_visibility(DialPanel, Panel):
 
 class VIEWLAYER_PT_dial_passes(DialPanel, Panel):
     bl_label = "Passes"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "view_layer"
 
     def draw(self, context):
@@ -165,8 +157,6 @@ class VIEWLAYER_PT_dial_passes(DialPanel, Panel):
 
 class DIAL_LIGHT_PT_light(DialPanel, Panel):
     bl_label = "Light"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "data"
 
     @classmethod
@@ -218,8 +208,6 @@ class DIAL_LIGHT_PT_light(DialPanel, Panel):
 
 class DIAL_LIGHT_PT_beam_shape(DialPanel, Panel):
     bl_label = "Beam Shape"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "data"
     bl_parent_id = "DIAL_LIGHT_PT_light"
 
@@ -259,8 +247,6 @@ def draw_node_surface(layout, id_data, input_name="Surface"):
 
 class DIAL_MATERIAL_PT_surface(DialPanel, Panel):
     bl_label = "Surface"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "material"
 
     @classmethod
@@ -278,8 +264,6 @@ class DIAL_MATERIAL_PT_surface(DialPanel, Panel):
 
 class DIAL_MATERIAL_PT_settings(DialPanel, Panel):
     bl_label = "Dial"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "material"
     bl_options = {"DEFAULT_CLOSED"}
 
@@ -295,8 +279,6 @@ class DIAL_MATERIAL_PT_settings(DialPanel, Panel):
 
 class DIAL_WORLD_PT_surface(DialPanel, Panel):
     bl_label = "Surface"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "world"
 
     @classmethod

@@ -55,32 +55,35 @@ def configure_cycles(scene, samples, seed, bounces, threads=2):
     scene.view_settings.gamma = 1.0
 
 
-def render_cycles(scene, samples, seed, bounces, threads=2):
-    """Renders with Cycles and returns linear RGB, float32 (H, W, 3), top row first."""
-    return render_cycles_timed(scene, samples, seed, bounces, threads)[0]
+def render_cycles(scene, samples, seed, bounces, threads=2, rgba=False, view_suffix=""):
+    """Renders with Cycles and returns linear RGB, float32 (H, W, 3), top row first (RGBA with
+    ``rgba``; one view of a multiview render with ``view_suffix``)."""
+    return render_cycles_timed(scene, samples, seed, bounces, threads, rgba, view_suffix)[0]
 
 
-def render_cycles_timed(scene, samples, seed, bounces, threads=2):
-    """`render_cycles` and the wall time of the render itself (not of reading it back)."""
+def render_cycles_timed(scene, samples, seed, bounces, threads=2, rgba=False, view_suffix=""):
+    """`render_cycles` and the wall time of the render itself (not of reading it back).
+
+    ``rgba``: keep the alpha channel (H, W, 4). ``view_suffix``: with multiview, the view whose
+    file to read ("_L", "_R": Blender writes one file per view)."""
     configure_cycles(scene, samples, seed, bounces, threads)
     settings = scene.render.image_settings
     settings.file_format = "OPEN_EXR"
     settings.color_depth = "32"
-    settings.color_mode = "RGB"
+    settings.color_mode = "RGBA" if rgba else "RGB"
     with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "cycles.exr")
-        scene.render.filepath = path
+        scene.render.filepath = os.path.join(tmp, "cycles.exr")
         start = time.perf_counter()
         bpy.ops.render.render(write_still=True)
         seconds = time.perf_counter() - start
-        image = bpy.data.images.load(path)
+        image = bpy.data.images.load(os.path.join(tmp, f"cycles{view_suffix}.exr"))
         try:
             w, h = image.size
             pixels = np.empty(w * h * 4, np.float32)
             image.pixels.foreach_get(pixels)
         finally:
             bpy.data.images.remove(image)
-    return pixels.reshape(h, w, 4)[::-1, :, :3].copy(), seconds
+    return pixels.reshape(h, w, 4)[::-1, :, : 4 if rgba else 3].copy(), seconds
 
 
 def block_means(image, block):

@@ -330,13 +330,7 @@ def test_holdout_alpha_matches_cycles(dial_addon, tmp_path):
 def assert_alpha_matches_cycles(scene, dial_alpha, tmp_path):
     import cycles_reference
 
-    cycles_reference.configure_cycles(scene, 64, 1, 4)
-    scene.render.image_settings.file_format = "OPEN_EXR"
-    scene.render.image_settings.color_depth = "32"
-    scene.render.image_settings.color_mode = "RGBA"
-    scene.render.filepath = str(tmp_path / "cycles.exr")
-    bpy.ops.render.render(write_still=True)
-    cycles_alpha = helpers.load_image_top_first(str(tmp_path / "cycles.exr"))[0][..., 3]
+    cycles_alpha = cycles_reference.render_cycles(scene, 64, 1, 4, rgba=True)[..., 3]
     # 64 samples of a pixel on the silhouette: binomial noise, sd <= 0.5 / 8 per renderer.
     assert np.abs(dial_alpha - cycles_alpha).max() < 6 * 0.5 / 8 * math.sqrt(2)
     assert abs(dial_alpha.mean() - cycles_alpha.mean()) < 0.01

@@ -81,7 +81,7 @@ def diffuse_startup_scene(size):
     return scene
 
 
-def test_the_right_eye_of_a_stereo_render_agrees_with_cycles(tmp_path):
+def test_the_right_eye_of_a_stereo_render_agrees_with_cycles():
     """Each eye has its own camera (Blender's per-view matrix and shift): the right eye of the
     default cube, 0.3 m from the left, against Cycles' right eye."""
     import helpers
@@ -94,14 +94,8 @@ def test_the_right_eye_of_a_stereo_render_agrees_with_cycles(tmp_path):
     for seed in (11, 12):
         helpers.render_outcome(scene, passes=256, seed=seed, integrator="path", max_bounces=BOUNCES)
         dial_runs.append(engine.outcomes_by_view[("ViewLayer", "right")].image)
-    cycles_runs = []
-    for seed in (11, 12):
-        cycles_reference.configure_cycles(scene, 256, seed, BOUNCES)
-        settings = scene.render.image_settings
-        settings.file_format, settings.color_depth, settings.color_mode = "OPEN_EXR", "32", "RGB"
-        scene.render.filepath = str(tmp_path / f"cycles{seed}.exr")
-        bpy.ops.render.render(write_still=True)
-        cycles_runs.append(helpers.load_image_top_first(str(tmp_path / f"cycles{seed}_R.exr"))[0][..., :3])
+    right = scene.render.views["right"].file_suffix  # Blender writes one file per view
+    cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES, view_suffix=right) for seed in (11, 12)]
     assert_runs_agree("startup cube, right eye", dial_runs, cycles_runs, size)
     # The eyes differ by more than the noise: the test sees which eye it compares.
     left = engine.outcomes_by_view[("ViewLayer", "left")].image

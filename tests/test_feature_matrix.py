@@ -178,6 +178,20 @@ def plug(tree, node, target_socket):
     return False
 
 
+def plug_new_node(tree, idname, where, targets):
+    """A new node ``idname`` in ``tree``, linked into the first of ``targets`` it fits; skips the
+    case (recorded as not applicable) when Blender does not allow the node there or it fits none."""
+    try:
+        node = tree.nodes.new(idname)
+    except RuntimeError:
+        record(f"{where} node {idname}", f"not available in {where}s")
+        pytest.skip(f"{idname} cannot be added to a {where}")
+    if not any(plug(tree, node, target) for target in targets):
+        record(f"{where} node {idname}", "no output to plug (not rendered)")
+        pytest.skip(f"{idname} has no output that fits")
+    return node
+
+
 def test_the_matrix_covers_this_blenders_shader_nodes():
     assert len(NODE_TYPES) > 90, NODE_TYPES  # 98 in Blender 5.0.1
     assert {"ShaderNodeBsdfPrincipled", "ShaderNodeTexImage", "ShaderNodeVolumePrincipled"} <= set(NODE_TYPES)
@@ -187,20 +201,9 @@ def test_the_matrix_covers_this_blenders_shader_nodes():
 def test_every_shader_node_in_a_material_renders_and_is_converted_or_named(dial_addon, idname):
     scene = startup()
     tree = bpy.data.materials["Material"].node_tree
-    try:
-        node = tree.nodes.new(idname)
-    except RuntimeError:
-        record(f"material node {idname}", "not available in materials")
-        pytest.skip(f"{idname} cannot be added to a material")
-    output = tree.nodes["Material Output"]
-    principled = tree.nodes["Principled BSDF"]
-    if not (
-        plug(tree, node, output.inputs["Surface"])
-        or plug(tree, node, principled.inputs["Base Color"])
-        or plug(tree, node, output.inputs["Volume"])
-    ):
-        record(f"material node {idname}", "no output to plug (not rendered)")
-        pytest.skip(f"{idname} has no output that fits")
+    output, principled = tree.nodes["Material Output"], tree.nodes["Principled BSDF"]
+    targets = (output.inputs["Surface"], principled.inputs["Base Color"], output.inputs["Volume"])
+    node = plug_new_node(tree, idname, "material", targets)
     outcome = render(scene)
     note = warned(outcome, f"'{node.name}'") or warned(outcome, "Material 'Material'")
     modelled = idname in SHADER_CONVERTERS or idname in FOLLOWED
@@ -214,16 +217,8 @@ def test_every_shader_node_in_a_material_renders_and_is_converted_or_named(dial_
 def test_every_shader_node_in_the_world_renders_and_is_modelled_or_named(dial_addon, idname):
     scene = startup()
     tree = scene.world.node_tree
-    try:
-        node = tree.nodes.new(idname)
-    except RuntimeError:
-        record(f"world node {idname}", "not available in worlds")
-        pytest.skip(f"{idname} cannot be added to a world")
-    background = tree.nodes["Background"]
     output = next(n for n in tree.nodes if n.bl_idname == "ShaderNodeOutputWorld")
-    if not (plug(tree, node, background.inputs["Color"]) or plug(tree, node, output.inputs["Surface"])):
-        record(f"world node {idname}", "no output to plug (not rendered)")
-        pytest.skip(f"{idname} has no output that fits")
+    plug_new_node(tree, idname, "world", (tree.nodes["Background"].inputs["Color"], output.inputs["Surface"]))
     outcome = render(scene)
     note = warned(outcome, "World")
     modelled = idname in {

@@ -220,8 +220,10 @@ const MAX_PASSED_SURFACES: u32 = 1024;
 
 impl CameraPath {
     pub fn new(scene: &Scene) -> CameraPath {
+        // A scene with neither a transparent background nor a camera response has nothing to
+        // track: the path is not "the camera's" from the start, and every check below is one branch.
         CameraPath {
-            camera: true,
+            camera: scene.transparent_background || scene.has_camera_response,
             transparent_background: scene.transparent_background,
             check_hits: scene.has_camera_response,
             holdout: 0.0,
@@ -269,7 +271,7 @@ impl CameraPath {
 
     /// After a scattering event from direction `dir` to `wi` sampled as `bs`.
     pub fn scattered(&mut self, bs: &crate::material::BsdfSample, dir: Vec3, wi: Vec3) {
-        self.camera &= bs.delta && bs.kind == crate::material::LayerKind::Transmit && wi.dot(dir.normalize()) > 1.0 - 1e-6;
+        self.camera = self.camera && bs.delta && bs.kind == crate::material::LayerKind::Transmit && wi.dot(dir.normalize()) > 1.0 - 1e-6;
     }
 
     /// Whether leaving the scene now hides the world: the camera's ray with a transparent background.
