@@ -241,3 +241,74 @@ def test_huge_coordinates_give_a_clear_error_not_a_panic(clean_scene):
     outcome = render(scene, allow_error=True)
     assert "beyond" in outcome.error and "InternalError" not in outcome.error, outcome.error
     assert np.isfinite(outcome.image).all() and not outcome.image.any()
+
+
+# ---------------------------------------------------------------------------
+# Issue 13's inputs: borders, camera responses, another camera
+
+
+def test_an_empty_border_is_blenders_error_and_the_next_render_works(clean_scene):
+    scene = lit_test_scene()
+    scene.render.use_border = True
+    scene.render.border_min_x = scene.render.border_max_x = 0.5  # the properties allow it
+    scene.render.border_min_y, scene.render.border_max_y = 0.25, 0.75
+    with pytest.raises(helpers.RenderFailed, match="Image too small"):  # Blender refuses before Dial runs
+        render_outcome(scene, 16, 16, passes=1)
+    scene.render.border_max_x = 0.75
+    outcome = render_outcome(scene, 16, 16, passes=1)
+    assert outcome.image.shape == (8, 4, 3) and np.isfinite(outcome.image).all()
+
+
+@pytest.mark.parametrize(
+    "camera_extra, message",
+    [
+        ({"border": {"full_width": 8, "full_height": 8, "x": 1}}, "camera\\['border'\\] has no 'y'"),
+        ({"border": {"full_width": 8, "full_height": 8, "x": 0, "y": 0, "w": 2}}, "unknown key 'w'"),
+        ({"border": {"full_width": 0, "full_height": 8, "x": 0, "y": 0}}, "at least one pixel"),
+        ({"border": {"full_width": 8, "full_height": 8, "x": -1, "y": 0}}, "camera\\['border'\\]\\['x'\\]"),
+    ],
+)
+def test_bad_borders_are_refused_by_name(camera_extra, message):
+    import dial_core
+    from test_binding import CAMERA, quad_scene
+
+    with pytest.raises(dial_core.InvalidSceneError, match=message):
+        dial_core.Scene(*quad_scene(), camera=dict(CAMERA, **camera_extra))
+
+
+def test_a_border_larger_than_its_frame_is_refused_by_the_session():
+    import dial_core
+    from test_binding import CAMERA, quad_scene
+
+    scene = dial_core.Scene(
+        *quad_scene(), camera=dict(CAMERA, border={"full_width": 8, "full_height": 8, "x": 4, "y": 0})
+    )
+    with pytest.raises(dial_core.InvalidSceneError, match="do not fit in its 8x8 frame"):
+        dial_core.Session(scene, 6, 4)
+    dial_core.Session(scene, 4, 8)  # exactly the rest of the frame: accepted
+
+
+@pytest.mark.parametrize("holdout", [-0.1, 1.5, float("nan"), float("inf")])
+def test_a_holdout_outside_zero_to_one_is_refused(holdout):
+    import dial_core
+    from test_binding import CAMERA, quad_scene
+
+    positions, triangles, ids, materials = quad_scene()
+    materials = [dict(m, holdout=holdout) for m in materials]
+    with pytest.raises(dial_core.InvalidSceneError, match="holdout|not finite"):
+        dial_core.Scene(positions, triangles, ids, materials, camera=CAMERA)
+
+
+def test_another_camera_that_is_bad_is_refused_and_the_scene_still_renders():
+    import dial_core
+    from test_binding import CAMERA, quad_scene
+
+    scene = dial_core.Scene(*quad_scene(), camera=CAMERA)
+    with pytest.raises(dial_core.InvalidSceneError, match="matrix"):
+        scene.with_camera(dict(CAMERA, matrix=[float("nan")] * 16))
+    with pytest.raises(dial_core.InvalidSceneError):
+        scene.with_camera("not a dict")
+    session = dial_core.Session(scene.with_camera(dict(CAMERA, shift_x=0.1)), 8, 8, max_passes=1)
+    session.start()
+    session.wait()
+    assert np.isfinite(session.image()).all()
