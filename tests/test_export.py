@@ -14,7 +14,8 @@ from mathutils import Matrix, Vector
 
 from dial import engine
 from dial.sync import SyncWarnings
-from dial.sync.camera import SyncError, sync_camera
+from dial.sync.camera import sync_camera
+from dial.sync.errors import SyncError
 from dial.sync.light import sync_lights
 
 import helpers

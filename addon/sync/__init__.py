@@ -6,7 +6,8 @@
 
 import numpy as np
 
-from .camera import SyncCancelled, SyncError, camera_for_view, sync_camera
+from .camera import camera_for_view, sync_camera
+from .errors import SyncCancelled, SyncError
 from .features import sync_feature_warnings
 from .light import sync_lights
 from .material import MaterialTable, default_material_dict
@@ -40,9 +41,6 @@ class SyncWarnings:
 
     def __bool__(self):
         return bool(self._messages)
-
-    def as_list(self):
-        return list(self._messages)
 
 
 class SceneData:

@@ -2,13 +2,7 @@
 
 import numpy as np
 
-
-class SyncError(Exception):
-    """The scene cannot be rendered as it is (no camera, ...); the message is for the user."""
-
-
-class SyncCancelled(Exception):
-    """The user stopped the render (Esc) while the scene was being read."""
+from .errors import SyncError
 
 
 def _orthonormal_camera_matrix(matrix_world):

@@ -12,7 +12,8 @@ This module follows the Surface input of the active Material Output (target All 
 Cycles) and converts the node found there with the converter table ``SHADER_CONVERTERS``
 (``bl_idname`` -> function). Inputs linked to nodes Dial cannot evaluate (textures, maths)
 fall back to the socket's own value, with a warning naming the material and the input;
-Value and RGB nodes, reroutes, muted nodes and node groups are followed.
+Value and RGB nodes, reroutes, muted nodes and node groups are followed (``nodes.py`` reads
+the graph; this module maps what it finds onto layers).
 
 Roughness to glossiness (``kappa_from_roughness``): the Blinn-Phong lobe is given the width of
 the lobe Blender draws for that roughness. Blender's microfacet alpha is roughness squared, and
@@ -72,14 +73,24 @@ Materials without a node tree use their viewport ``diffuse_color`` as a Lamberti
 """
 
 import math
-import warnings as _py_warnings
+
+from .nodes import (
+    MAX_SHADER_DEPTH,
+    active_output,
+    active_surface_socket,
+    find_source,
+    input_color,
+    input_float,
+    input_is_linked,
+    output_input_is_linked,
+    uses_nodes,
+)
 
 # ---------------------------------------------------------------------------
 # The material model handed to dial_core
 
 DEFAULT_GREY = (0.8, 0.8, 0.8)
 DEFAULT_MATERIAL_NAME = "Dial Default"
-LUMA = (0.2126, 0.7152, 0.0722)
 
 
 SHARPEST_GLOSSY_KAPPA = 0.999
@@ -233,7 +244,7 @@ def default_material_dict():
 
 
 # ---------------------------------------------------------------------------
-# Reading the node graph
+# Converting the node graph (read with nodes.py)
 
 
 class NodeContext:
@@ -248,135 +259,12 @@ class NodeContext:
         self.warnings.add(f"Material '{self.material_name}': {message}")
 
 
-MAX_DEPTH = 64  # nested Mix/Add shaders and groups; deeper graphs are cut off with a warning
-
-
-def _enabled_links(socket):
-    return [link for link in socket.links if link.is_valid and not getattr(link, "is_muted", False)]
-
-
-def _group_output_node(tree):
-    outputs = [node for node in tree.nodes if node.bl_idname == "NodeGroupOutput"]
-    for node in outputs:
-        if getattr(node, "is_active_output", False):
-            return node
-    return outputs[0] if outputs else None
-
-
-def _socket_by_identifier(sockets, identifier):
-    for socket in sockets:
-        if socket.identifier == identifier:
-            return socket
-    return None
-
-
-def find_source(input_socket, groups=()):
-    """Follow a node input upstream to the node that produces its value.
-
-    Returns ``(node, output_socket, groups, socket_with_value)``: ``node`` is None when the
-    input is effectively unlinked, and ``socket_with_value`` is then the socket whose
-    ``default_value`` applies (the input itself, or a group node's input). ``groups`` is the
-    stack of group nodes entered, so that Group Input nodes lead back out again.
-    """
-    socket = input_socket
-    for _ in range(256):  # guards against cycles through groups
-        links = _enabled_links(socket)
-        if not links:
-            return None, None, groups, socket
-        link = links[0]
-        node, out_socket = link.from_node, link.from_socket
-
-        if node.bl_idname == "NodeReroute":
-            socket = node.inputs[0]
-            continue
-        if node.mute:
-            passed = [link for link in node.internal_links if link.to_socket == out_socket]
-            if not passed:
-                return None, None, groups, None
-            socket = passed[0].from_socket
-            continue
-        if node.bl_idname == "ShaderNodeGroup":
-            tree = node.node_tree
-            group_output = _group_output_node(tree) if tree else None
-            inner = _socket_by_identifier(group_output.inputs, out_socket.identifier) if group_output else None
-            if inner is None:
-                return None, None, groups, None
-            groups = groups + (node,)
-            socket = inner
-            continue
-        if node.bl_idname == "NodeGroupInput":
-            if not groups:
-                return None, None, groups, None
-            group_node, groups = groups[-1], groups[:-1]
-            outer = _socket_by_identifier(group_node.inputs, out_socket.identifier)
-            if outer is None:
-                return None, None, groups, None
-            socket = outer
-            continue
-        return node, out_socket, groups, None
-    return None, None, groups, None
-
-
-def _as_tuple(value):
-    try:
-        return tuple(float(v) for v in value)
-    except TypeError:
-        return (float(value),)
-
-
-def _to_color(values):
-    if len(values) >= 3:
-        return values[:3]
-    return (values[0],) * 3
-
-
-def _to_float(values):
-    if len(values) >= 3:
-        return sum(w * c for w, c in zip(LUMA, values[:3]))
-    return values[0]
-
-
-def _input_values(node, name, groups, ctx):
-    """The value of ``node.inputs[name]`` as a tuple of floats, warning when it cannot be read."""
-    socket = node.inputs.get(name)
-    if socket is None:
-        return None
-    source, out_socket, _groups, value_socket = find_source(socket, groups)
-    if source is None:
-        holder = value_socket if value_socket is not None else socket
-        if not hasattr(holder, "default_value"):
-            holder = socket
-        return _as_tuple(holder.default_value) if hasattr(holder, "default_value") else None
-    if source.bl_idname in ("ShaderNodeRGB", "ShaderNodeValue") and hasattr(out_socket, "default_value"):
-        return _as_tuple(out_socket.default_value)
-    ctx.warn(
-        f"input '{name}' of '{node.name}' is driven by the {source.bl_label} node '{source.name}', which Dial "
-        f"cannot evaluate; using the input's own value"
-    )
-    return _as_tuple(socket.default_value) if hasattr(socket, "default_value") else None
-
-
-def input_color(node, name, groups, ctx, default=(0.8, 0.8, 0.8)):
-    values = _input_values(node, name, groups, ctx)
-    return default if values is None else _to_color(values)
-
-
-def input_float(node, name, groups, ctx, default=0.0):
-    values = _input_values(node, name, groups, ctx)
-    return default if values is None else _to_float(values)
-
-
-def input_is_linked(node, name, groups):
-    socket = node.inputs.get(name)
-    return socket is not None and find_source(socket, groups)[0] is not None
-
-
 def shader_from_socket(socket, groups, ctx):
     """Convert what is plugged into a shader socket; an empty Shader when nothing is."""
     node, _out, node_groups, _value = find_source(socket, groups)
     if node is None:
         return Shader()
-    if ctx.depth > MAX_DEPTH:
+    if ctx.depth > MAX_SHADER_DEPTH:
         ctx.warn("the shader graph is nested too deeply; the rest is ignored")
         return Shader()
     converter = SHADER_CONVERTERS.get(node.bl_idname)
@@ -535,7 +423,7 @@ SHADER_CONVERTERS = {
     "ShaderNodeBsdfPrincipled": convert_principled,
     "ShaderNodeBsdfDiffuse": convert_diffuse,
     "ShaderNodeBsdfAnisotropic": convert_glossy,  # Blender 4.0+ "Glossy BSDF"
-    "ShaderNodeBsdfGlossy": convert_glossy,  # before 4.0
+    "ShaderNodeBsdfGlossy": convert_glossy,  # Blender 3.x "Glossy BSDF"
     "ShaderNodeBsdfMetallic": convert_metallic,
     "ShaderNodeBsdfGlass": convert_glass,
     "ShaderNodeBsdfRefraction": convert_refraction,
@@ -553,25 +441,6 @@ SHADER_CONVERTERS = {
 # Whole materials
 
 
-def active_output(node_tree):
-    """The material (or world) output node Cycles would use, or None."""
-    return node_tree.get_output_node("CYCLES")
-
-
-def active_surface_socket(node_tree):
-    """The Surface input of the material output Cycles would use, or None."""
-    output = active_output(node_tree)
-    if output is None:
-        return None
-    return output.inputs.get("Surface")
-
-
-def output_input_is_linked(output, name):
-    """Whether the output node's input ``name`` (Volume, Displacement) leads to a node."""
-    socket = output.inputs.get(name) if output is not None else None
-    return socket is not None and find_source(socket)[0] is not None
-
-
 def _surface_shader(tree, surface, ctx):
     """The shader of the Surface input, with the Volume and Displacement inputs Dial does not model warned about."""
     output = active_output(tree)
@@ -583,17 +452,11 @@ def _surface_shader(tree, surface, ctx):
     return shader_from_socket(surface, (), ctx)
 
 
-def _uses_nodes(material):
-    with _py_warnings.catch_warnings():
-        _py_warnings.simplefilter("ignore", DeprecationWarning)
-        return bool(getattr(material, "use_nodes", True))
-
-
 def is_volume_only(material):
     """A material with a Volume shader and nothing on Surface: Cycles renders its surface as a
     transparent boundary that light crosses unchanged."""
     tree = material.node_tree
-    if tree is None or not _uses_nodes(material):
+    if tree is None or not uses_nodes(material):
         return False
     output = active_output(tree)
     surface = output.inputs.get("Surface") if output is not None else None
@@ -606,7 +469,7 @@ def convert_material(material, warnings):
     name = material.name
     ctx = NodeContext(name, warnings)
     tree = material.node_tree
-    if tree is None or not _uses_nodes(material):
+    if tree is None or not uses_nodes(material):
         return diffuse_material_dict(name, tuple(material.diffuse_color)[:3])
     surface = active_surface_socket(tree)
     if surface is None:

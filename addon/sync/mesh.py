@@ -8,7 +8,7 @@ geometric normal (from the winding) still agrees with the shading normals.
 
 import numpy as np
 
-from .camera import SyncCancelled
+from .errors import SyncCancelled
 from .material import PASS_THROUGH
 
 # Object types whose evaluated form can be turned into a mesh with to_mesh().

@@ -7,11 +7,17 @@ be worked out (an environment image's mean pixel) or the world's viewport colour
 warning.
 """
 
-import warnings as _py_warnings
-
 import numpy as np
 
-from .material import find_source, output_input_is_linked
+from .nodes import (
+    MAX_SHADER_DEPTH,
+    active_output,
+    active_surface_socket,
+    find_source,
+    input_value,
+    output_input_is_linked,
+    uses_nodes,
+)
 
 
 class _WorldContext:
@@ -52,13 +58,9 @@ def _image_average(image):
 
 def _color_input(node, name, groups, ctx):
     """A colour input of a world shader: the value itself, or the average of the texture behind it."""
-    socket = node.inputs[name]
-    source, out_socket, _g, value_socket = find_source(socket, groups)
+    value, source = input_value(node.inputs[name], groups, ("ShaderNodeRGB",))
     if source is None:
-        holder = value_socket if value_socket is not None and hasattr(value_socket, "default_value") else socket
-        return np.array(holder.default_value[:3], dtype=np.float64)
-    if source.bl_idname == "ShaderNodeRGB":
-        return np.array(out_socket.default_value[:3], dtype=np.float64)
+        return np.array(value[:3], dtype=np.float64)
     if source.bl_idname == "ShaderNodeTexEnvironment":
         average = _image_average(source.image)
         if average is not None:
@@ -73,12 +75,9 @@ def _color_input(node, name, groups, ctx):
 
 def _float_input(node, name, groups, ctx):
     socket = node.inputs[name]
-    source, out_socket, _g, value_socket = find_source(socket, groups)
+    value, source = input_value(socket, groups, ("ShaderNodeValue",))
     if source is None:
-        holder = value_socket if value_socket is not None and hasattr(value_socket, "default_value") else socket
-        return float(holder.default_value)
-    if source.bl_idname == "ShaderNodeValue":
-        return float(out_socket.default_value)
+        return float(value)
     ctx.warn(f"the {source.bl_label} node '{source.name}' driving '{name}' is not supported; using the unlinked value")
     return float(socket.default_value)
 
@@ -90,23 +89,17 @@ def _radiance(socket, groups, ctx, depth=0):
     kind = node.bl_idname
     if kind in ("ShaderNodeBackground", "ShaderNodeEmission"):
         return _color_input(node, "Color", node_groups, ctx) * _float_input(node, "Strength", node_groups, ctx)
-    if depth < 32 and kind == "ShaderNodeMixShader":
+    if depth < MAX_SHADER_DEPTH and kind == "ShaderNodeMixShader":
         fac = min(max(_float_input(node, "Fac", node_groups, ctx), 0.0), 1.0)
         first = _radiance(node.inputs[1], node_groups, ctx, depth + 1)
         second = _radiance(node.inputs[2], node_groups, ctx, depth + 1)
         return (1.0 - fac) * first + fac * second
-    if depth < 32 and kind == "ShaderNodeAddShader":
+    if depth < MAX_SHADER_DEPTH and kind == "ShaderNodeAddShader":
         return _radiance(node.inputs[0], node_groups, ctx, depth + 1) + _radiance(
             node.inputs[1], node_groups, ctx, depth + 1
         )
     ctx.warn(f"the {node.bl_label} node '{node.name}' is not supported; using the world's viewport colour")
     return ctx.fallback()
-
-
-def _uses_nodes(world):
-    with _py_warnings.catch_warnings():
-        _py_warnings.simplefilter("ignore", DeprecationWarning)
-        return bool(getattr(world, "use_nodes", True))
 
 
 def sync_world(depsgraph, warnings):
@@ -116,11 +109,11 @@ def sync_world(depsgraph, warnings):
         return None
     ctx = _WorldContext(world, warnings)
     tree = world.node_tree
-    if tree is None or not _uses_nodes(world):
+    if tree is None or not uses_nodes(world):
         radiance = ctx.fallback()
     else:
-        output = tree.get_output_node("CYCLES")
-        surface = output.inputs.get("Surface") if output is not None else None
+        output = active_output(tree)
+        surface = active_surface_socket(tree)
         if output_input_is_linked(output, "Volume"):
             ctx.warn("volumes are not modelled; the world's Volume input is ignored")
         if surface is None:
