@@ -7,7 +7,8 @@ Only relative imports inside this package.
 
 import bpy
 
-from . import engine, properties, ui
+from . import properties, ui
+from .engine import final, outcome, result
 
 # Legacy add-on metadata (Blender 4.2+ reads blender_manifest.toml instead).
 bl_info = {
@@ -32,10 +33,11 @@ class DialRenderEngine(bpy.types.RenderEngine):
         super().__init__(*args, **kwargs)
 
     def render(self, depsgraph):
-        engine.render_final(self, depsgraph)
+        # The outcomes go to the record_outcomes() block that called bpy.ops.render.render, if any.
+        outcome.record(final.render_final(self, depsgraph))
 
     def update_render_passes(self, scene=None, renderlayer=None):
-        engine.register_render_passes(self, scene, renderlayer)
+        result.register_render_passes(self, scene, renderlayer)
 
 
 def is_registered():

@@ -284,17 +284,18 @@ def render(args):
     import bpy
     import numpy as np
 
-    from . import engine
+    from .engine.outcome import record_outcomes
+    from .engine.settings import RenderFrame, RenderSettings, check_render_memory, render_views, uses_technique_passes
     from .properties import TECHNIQUE_PASSES
 
-    technique_passes = engine.uses_technique_passes(scene)
+    technique_passes = uses_technique_passes(scene)
     if technique_passes and extension == ".png":
         print("Dial: the file asks for technique passes; a .png holds only the combined image", flush=True)
 
-    frame = engine.RenderFrame.from_scene(scene)
+    frame = RenderFrame.from_scene(scene)
     width, height = frame.width, frame.height
     try:
-        engine.check_render_memory(frame, engine.RenderSettings.from_scene(scene), len(engine.render_views(scene)))
+        check_render_memory(frame, RenderSettings.from_scene(scene), len(render_views(scene)))
     except Exception as error:  # dial_core.InvalidSettingsError: too large for this machine
         raise UsageError(str(error)) from error
     passes = scene.dial.passes
@@ -314,24 +315,21 @@ def render(args):
 
     os.makedirs(os.path.dirname(output), exist_ok=True)
     existed_before = os.path.exists(output)
-    engine.last_outcome = None
-    engine.outcomes_by_view_layer.clear()
-    engine.outcomes_by_view.clear()
     write_still = extension != ".npy"
     if write_still:
         configure_image_output(scene, output, extension, multilayer=technique_passes and extension == ".exr")
-    try:
-        bpy.ops.render.render(write_still=write_still, scene=scene.name)
-    except RuntimeError as error:  # Blender raises when the engine reported an error
-        if engine.last_outcome is None or not engine.last_outcome.error:
-            print(f"dial: error: Blender could not render: {str(error).strip()}", file=sys.stderr)
-            return 1
+    with record_outcomes() as outcomes:  # every view of every view layer the render makes
+        try:
+            bpy.ops.render.render(write_still=write_still, scene=scene.name)
+        except RuntimeError as error:  # Blender raises when the engine reported an error
+            if outcomes.last is None or not outcomes.last.error:
+                print(f"dial: error: Blender could not render: {str(error).strip()}", file=sys.stderr)
+                return 1
 
-    outcome = engine.last_outcome
-    if outcome is None:
+    if outcomes.last is None:
         print("dial: error: the render did not run (is a view layer enabled for rendering?)", file=sys.stderr)
         return 1
-    failed = [o for o in engine.outcomes_by_view.values() if o.error]  # every view of every layer
+    failed = outcomes.failed()
     if failed:
         for failure in failed:
             print(f"dial: error: {failure.error}", file=sys.stderr)
@@ -341,12 +339,11 @@ def render(args):
 
     also_written = []
     if extension == ".npy":
-        chosen = _npy_outcome(bpy, scene, engine)
-        if len(engine.outcomes_by_view_layer) > 1:
-            print(
-                f"Dial: {len(engine.outcomes_by_view_layer)} view layers rendered; the .npy holds '{chosen.view_layer}'"
-            )
-        eyes = [o for (layer, view), o in engine.outcomes_by_view.items() if layer == chosen.view_layer and view]
+        chosen = _npy_outcome(bpy, scene, outcomes)
+        layers = len(outcomes.by_view_layer())
+        if layers > 1:
+            print(f"Dial: {layers} view layers rendered; the .npy holds '{chosen.view_layer}'")
+        eyes = [o for (layer, view), o in outcomes.items() if layer == chosen.view_layer and view]
         if eyes:  # multiview: one file per view, named as Blender names them (OUT_L.npy, OUT_R.npy)
             for eye in eyes:
                 path = view_path(output, scene, eye.view)
@@ -365,7 +362,7 @@ def render(args):
                 np.save(path, np.ascontiguousarray(chosen.techniques[name], dtype=np.float32))
                 also_written.append(path)
     elif not os.path.exists(output):
-        views = [view for (_layer, view) in engine.outcomes_by_view if view]
+        views = [view for (_layer, view) in outcomes if view]
         written = [view_path(output, scene, view) for view in views]
         if not written or not all(os.path.exists(path) for path in written):
             print(f"dial: error: Blender did not write {output}", file=sys.stderr)
@@ -398,16 +395,16 @@ def technique_path(output, name):
     return f"{root}.{name}{extension}"
 
 
-def _npy_outcome(bpy, scene, engine):
+def _npy_outcome(bpy, scene, outcomes):
     """With several view layers rendered: the active one when it was rendered, else the first."""
-    outcomes = engine.outcomes_by_view_layer
+    by_layer = outcomes.by_view_layer()
     context_layer = bpy.context.view_layer
-    if bpy.context.scene == scene and context_layer is not None and context_layer.name in outcomes:
-        return outcomes[context_layer.name]
+    if bpy.context.scene == scene and context_layer is not None and context_layer.name in by_layer:
+        return by_layer[context_layer.name]
     for view_layer in scene.view_layers:
-        if view_layer.name in outcomes:
-            return outcomes[view_layer.name]
-    return engine.last_outcome
+        if view_layer.name in by_layer:
+            return by_layer[view_layer.name]
+    return outcomes.last
 
 
 def main(argv=None):

@@ -35,7 +35,8 @@ def main():
 
     if not dial.is_registered():
         dial.register()
-    from dial import engine
+    from dial.engine import session
+    from dial.engine.settings import RenderSettings
 
     print(
         f"| scene | {args.size}² px | passes | s/pass | Mrays/s | peak RSS after {args.passes} / {4 * args.passes} passes (MiB) | time shares (the paper's Figure 11) | VPLs kept / stored per pass | photons traced / emitted |"
@@ -46,9 +47,9 @@ def main():
         depsgraph = bpy.context.evaluated_depsgraph_get()
         rows = []
         for passes in (args.passes, 4 * args.passes):
-            settings = engine.RenderSettings(integrator=args.integrator, passes=passes, seed=1)
+            settings = RenderSettings(integrator=args.integrator, passes=passes, seed=1)
             start = time.perf_counter()
-            outcome = engine.render_scene(depsgraph, settings, args.size, args.size)
+            outcome = session.render_scene(depsgraph, settings, args.size, args.size)
             rows.append((outcome, time.perf_counter() - start, peak_rss_mib()))
         outcome, _, rss_short = rows[0]
         _, _, rss_long = rows[1]

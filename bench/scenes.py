@@ -45,20 +45,18 @@ def ensure_dial():
 
     if not dial.is_registered():
         dial.register()
-    from dial import engine
-
-    return engine
 
 
 def render_dial(integrator, passes, seed, size, **dial_settings):
     """A fresh Dial render of the open scene with `passes` passes (defaults unless given)."""
-    engine = ensure_dial()
+    ensure_dial()
+    from dial.engine import session
+    from dial.engine.settings import RenderSettings
+
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    settings = engine.RenderSettings(
-        integrator=integrator, passes=passes, seed=seed, max_bounces=BOUNCES, **dial_settings
-    )
+    settings = RenderSettings(integrator=integrator, passes=passes, seed=seed, max_bounces=BOUNCES, **dial_settings)
     start = time.perf_counter()
-    outcome = engine.render_scene(depsgraph, settings, size, size)
+    outcome = session.render_scene(depsgraph, settings, size, size)
     seconds = time.perf_counter() - start
     return Render(integrator, passes, seconds, outcome.image, dict(outcome.stats))
 

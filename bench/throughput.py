@@ -21,11 +21,12 @@ def resident_mib():
 
 
 def core_scene_of_open_file():
-    engine = scenes.ensure_dial()
+    scenes.ensure_dial()
     from dial import sync
+    from dial.engine import session
 
     data = sync.sync_depsgraph(bpy.context.evaluated_depsgraph_get())
-    return engine.build_core_scene(data)
+    return session.build_core_scene(data)
 
 
 def rays_by_kind(stats):

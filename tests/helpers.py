@@ -4,12 +4,13 @@
     render_dial(scene, w, h, passes, seed, integrator="path", max_bounces=12)
                                      -> float32 (H, W, 3) linear RGB, top row first
     render_outcome(...)              -> the engine's RenderOutcome (image, passes, warnings, error)
+    render_outcomes(...)             -> every view's RenderOutcome, keyed by (view layer, view)
     export_through_render(scene)     -> the SceneData the add-on built during a real render
 
 Every render goes through the add-on's real path: ``bpy.ops.render.render()`` with the
-render engine DIAL, which calls ``DialRenderEngine.render`` -> ``engine.render_final``; in
-background mode Blender's Render Result has no readable pixels, so the image is taken
-from ``dial.engine.last_outcome`` (as the CLI does).
+render engine DIAL, which calls ``DialRenderEngine.render`` -> ``engine.final.render_final``;
+in background mode Blender's Render Result has no readable pixels, so the image is taken
+from the outcomes recorded by ``dial.engine.outcome.record_outcomes`` (as the CLI does).
 """
 
 import os
@@ -22,7 +23,8 @@ import bpy  # first: mathutils comes with it
 import numpy as np
 
 import dial
-from dial import engine, sync
+from dial import sync
+from dial.engine.outcome import record_outcomes
 
 TESTS = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(TESTS)
@@ -98,7 +100,13 @@ def configure_dial(scene, width, height, passes, seed=0, integrator="path", max_
     dial_settings.max_bounces = int(max_bounces)
 
 
-def render_outcome(
+def render_outcome(scene, *args, **kwargs):
+    """Render ``scene`` with bpy.ops.render.render (engine DIAL); returns the engine's RenderOutcome
+    (of the view layer rendered last, its first view). Arguments as render_outcomes."""
+    return render_outcomes(scene, *args, **kwargs).last
+
+
+def render_outcomes(
     scene,
     width=None,
     height=None,
@@ -109,7 +117,8 @@ def render_outcome(
     write_still=False,
     allow_error=False,
 ):
-    """Render ``scene`` with bpy.ops.render.render (engine DIAL); returns the engine's RenderOutcome.
+    """Render ``scene`` with bpy.ops.render.render (engine DIAL); returns the engine's outcomes
+    (RenderOutcomes: every view of every view layer, keyed by (view layer, view)).
 
     Arguments left at None keep the scene's own settings. Raises RenderFailed when the
     engine did not run or reported an error (unless ``allow_error``).
@@ -132,22 +141,20 @@ def render_outcome(
         scene.dial.max_bounces = int(max_bounces)
     if bpy.context.window is not None and bpy.context.window.scene != scene:
         bpy.context.window.scene = scene
-    engine.last_outcome = None
-    engine.outcomes_by_view_layer.clear()
-    engine.outcomes_by_view.clear()
     blender_error = None
-    try:
-        bpy.ops.render.render(write_still=write_still, scene=scene.name)
-    except RuntimeError as error:  # raised when the engine reported an ERROR
-        blender_error = str(error).strip()
-    outcome = engine.last_outcome
+    with record_outcomes() as outcomes:
+        try:
+            bpy.ops.render.render(write_still=write_still, scene=scene.name)
+        except RuntimeError as error:  # raised when the engine reported an ERROR
+            blender_error = str(error).strip()
+    outcome = outcomes.last
     if outcome is None:
         raise RenderFailed(f"the DIAL engine did not run (Blender said: {blender_error})")
     if outcome.error and not allow_error:
         raise RenderFailed(f"the render failed: {outcome.error}")
     if blender_error and not allow_error:
         raise RenderFailed(f"Blender raised: {blender_error}")
-    return outcome
+    return outcomes
 
 
 def render_dial(scene, width, height, passes, seed, integrator="path", max_bounces=12):
@@ -159,7 +166,7 @@ def render_dial(scene, width, height, passes, seed, integrator="path", max_bounc
     return image
 
 
-# A stand-in for bpy.types.RenderEngine, to drive engine.render_final directly.
+# A stand-in for bpy.types.RenderEngine, to drive engine.final.render_final directly.
 
 
 class _FakePass:

@@ -7,7 +7,7 @@ import bpy
 import numpy as np
 import pytest
 
-from dial import engine
+from dial.engine.outcome import record_outcomes
 from dial.sync import SyncWarnings
 from dial.sync.material import convert_material
 
@@ -43,8 +43,9 @@ def test_nan_vertices_skip_their_triangles_with_a_warning(clean_scene):
     co[3] = np.nan  # vertex 1: x = NaN
     bad.data.vertices.foreach_set("co", co)
     bad.data.update()
-    data = export_through_render(scene)
-    outcome = engine.last_outcome
+    with record_outcomes() as outcomes:
+        data = export_through_render(scene)
+    outcome = outcomes.last
     assert not outcome.error and np.isfinite(outcome.image).all()
     assert outcome.warnings == [
         "Object 'Broken': 1 triangles with non-finite (NaN/Inf) vertex coordinates were skipped"

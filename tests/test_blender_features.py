@@ -200,15 +200,14 @@ def test_a_render_border_renders_only_its_pixels_as_the_full_frame_would(dial_ad
 
 
 def test_stereo_renders_both_eyes_each_from_its_own_camera(dial_addon):
-    from dial import engine
-
     scene = startup(passes=4)
     scene.render.use_multiview = True
     scene.render.views_format = "STEREO_3D"
     bpy.data.cameras["Camera"].stereo.interocular_distance = 0.3  # a visible parallax at 48 pixels
-    render(scene, passes=4, seed=1, integrator="path")
-    left, right = (engine.outcomes_by_view[("ViewLayer", eye)] for eye in ("left", "right"))
+    outcomes = helpers.render_outcomes(scene, passes=4, seed=1, integrator="path")
+    left, right = (outcomes[("ViewLayer", eye)] for eye in ("left", "right"))
     for eye in (left, right):
+        assert np.isfinite(eye.image).all()
         assert not eye.error and eye.passes == 4 and eye.image.mean() > 0.02
     # The eyes see the cube from 0.3 m apart: not the same image.
     assert np.abs(left.image - right.image).mean() > 0.1 * left.image.mean()
@@ -361,14 +360,13 @@ def test_the_cli_writes_each_stereo_view_as_blender_names_it(dial_addon, tmp_pat
 
 
 def test_esc_during_the_left_eye_leaves_the_right_one_black_and_says_cancelled(dial_addon):
-    from dial import engine
+    from dial.engine import final
 
     scene = startup(passes=100_000)  # far more than 0.5 s: Esc ends it
     scene.render.use_multiview, scene.render.views_format = True, "STEREO_3D"
     fake = helpers.FakeRenderEngine(stop_after=0.5)
-    engine.outcomes_by_view.clear()
-    engine.render_final(fake, bpy.context.evaluated_depsgraph_get())
-    left, right = (engine.outcomes_by_view[("ViewLayer", eye)] for eye in ("left", "right"))
+    outcomes = final.render_final(fake, bpy.context.evaluated_depsgraph_get())
+    left, right = (outcomes[("ViewLayer", eye)] for eye in ("left", "right"))
     assert left.cancelled and left.passes >= 1 and not left.error
     assert right.cancelled and right.passes == 0 and not right.image.any()
     assert fake.views == ["left"], "the right eye was not started"

@@ -29,7 +29,8 @@ import dial
 
 if not dial.is_registered():
     dial.register()
-from dial import engine  # noqa: E402
+from dial.engine import session  # noqa: E402
+from dial.engine.settings import RenderSettings  # noqa: E402
 
 FAMILY_FALSE_ALARM = 1e-3
 BLOCK = 8
@@ -51,8 +52,9 @@ def dial_repo():
 
 
 def render_dial(passes, seed, size):
-    settings = engine.RenderSettings(integrator="path", passes=passes, seed=seed, max_bounces=BOUNCES)
-    return engine.render_scene_to_array(bpy.context.evaluated_depsgraph_get(), settings, size, size)
+    """float32 (H, W, 3) linear RGB, top row first: render_scene's image (no RenderEngine)."""
+    settings = RenderSettings(integrator="path", passes=passes, seed=seed, max_bounces=BOUNCES)
+    return session.render_scene(bpy.context.evaluated_depsgraph_get(), settings, size, size).image
 
 
 @pytest.mark.parametrize(
@@ -92,13 +94,13 @@ def test_the_right_eye_of_a_stereo_render_agrees_with_cycles():
     bpy.data.cameras["Camera"].stereo.interocular_distance = 0.3
     dial_runs = []
     for seed in (11, 12):
-        helpers.render_outcome(scene, passes=256, seed=seed, integrator="path", max_bounces=BOUNCES)
-        dial_runs.append(engine.outcomes_by_view[("ViewLayer", "right")].image)
+        outcomes = helpers.render_outcomes(scene, passes=256, seed=seed, integrator="path", max_bounces=BOUNCES)
+        dial_runs.append(outcomes[("ViewLayer", "right")].image)
     right = scene.render.views["right"].file_suffix  # Blender writes one file per view
     cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES, view_suffix=right) for seed in (11, 12)]
     assert_runs_agree("startup cube, right eye", dial_runs, cycles_runs, size)
     # The eyes differ by more than the noise: the test sees which eye it compares.
-    left = engine.outcomes_by_view[("ViewLayer", "left")].image
+    left = outcomes[("ViewLayer", "left")].image
     assert (
         np.abs(cycles_reference.block_means(left, BLOCK) - cycles_reference.block_means(dial_runs[1], BLOCK)).max()
         > 0.05

@@ -18,7 +18,10 @@ import numpy as np
 import pytest
 
 import dial
-from dial import cli, engine, properties
+from dial import cli, properties
+from dial.engine import result, session
+from dial.engine.settings import RenderSettings
+from dial.engine.stats import console_progress_line, stats_line
 
 import helpers
 from helpers import render_outcome
@@ -64,7 +67,7 @@ def test_a_new_scene_uses_the_dial_integrator_with_the_papers_defaults(clean_sce
     for key, value in PAPER_DEFAULTS.items():
         assert getattr(settings, key) == pytest.approx(value), key
     assert settings.technique_passes is False
-    assert engine.RenderSettings().integrator == "dial"
+    assert RenderSettings().integrator == "dial"
     tooltip = settings.bl_rna.properties["clamp_distance"].description
     assert "fraction of the scene size" in tooltip
     assert "sum is the Combined pass" in settings.bl_rna.properties["technique_passes"].description
@@ -142,7 +145,7 @@ def test_changed_settings_reach_the_session(clean_scene, recorded_sessions):
     render_outcome(scene, 8, 8, passes=1, integrator="path")
     assert recorded_sessions[-1]["integrator"] == "path"
     assert recorded_sessions[-1]["technique_passes"] is False
-    assert engine.RenderSettings.from_scene(scene).technique_passes is False
+    assert RenderSettings.from_scene(scene).technique_passes is False
 
 
 def test_cli_options_set_the_scene_settings(clean_scene):
@@ -175,7 +178,7 @@ def test_cli_options_set_the_scene_settings(clean_scene):
     args = cli.build_parser().parse_args(["render", SPHERES, "-o", "x.npy", "--specular-threshold", "0.5"])
     cli.apply_overrides(clean_scene, args, None)
     assert settings.specular_threshold == pytest.approx(0.5)
-    assert engine.RenderSettings.from_scene(clean_scene).specular_threshold == pytest.approx(0.5)
+    assert RenderSettings.from_scene(clean_scene).specular_threshold == pytest.approx(0.5)
     cli.apply_overrides(
         clean_scene,
         cli.build_parser().parse_args(["render", SPHERES, "-o", "x.npy", "--culling", "--no-technique-passes"]),
@@ -309,13 +312,13 @@ def test_the_toggle_updates_the_compositor_sockets(clean_scene):
 
 def test_technique_passes_are_written_into_blenders_render_result(clean_scene, monkeypatch):
     written = []
-    original = engine.write_render_result
+    original = result.write_render_result
 
-    def spy(result, rgb, offset=(0, 0), techniques=None):
-        written.append(([(p.name, p.channels) for p in result.layers[0].passes], dict(techniques or {})))
-        return original(result, rgb, offset, techniques)
+    def spy(render_result, rgb, alpha=None, techniques=None):
+        written.append(([(p.name, p.channels) for p in render_result.layers[0].passes], dict(techniques or {})))
+        return original(render_result, rgb, alpha, techniques)
 
-    monkeypatch.setattr(engine, "write_render_result", spy)
+    monkeypatch.setattr(result, "write_render_result", spy)
     scene = helpers.lit_test_scene()
     scene.dial.technique_passes = True
     outcome = render_outcome(scene, 12, 8, passes=2)
@@ -341,10 +344,12 @@ def test_write_render_result_flips_technique_passes_like_combined():
             recorded[self.name] = np.array(values).reshape(height, width, self.channels)
 
     passes = {"Combined": Pass("Combined", 4), "Dial VPL": Pass("Dial VPL", 3)}
-    result = types.SimpleNamespace(
+    render_result = types.SimpleNamespace(
         resolution_x=width, resolution_y=height, layers=[types.SimpleNamespace(passes=passes)]
     )
-    engine.write_render_result(result, rgb, techniques={"vpl": 2 * rgb, "direct": rgb})  # no Dial Direct pass: skipped
+    result.write_render_result(
+        render_result, rgb, techniques={"vpl": 2 * rgb, "direct": rgb}
+    )  # no Dial Direct pass: skipped
     np.testing.assert_array_equal(recorded["Combined"][::-1, :, :3], rgb)
     np.testing.assert_array_equal(recorded["Dial VPL"][::-1], 2 * rgb)
     assert set(recorded) == {"Combined", "Dial VPL"}
@@ -525,19 +530,19 @@ def test_stats_line_lists_the_share_of_each_technique_that_ran():
     stats = _stats(
         eye_paths=0.12, vpl=0.61, caustic=0.22, bias_compensation=0.05, caustics_ran=True, bias_compensation_ran=True
     )
-    assert engine.stats_line(stats, 64) == (
+    assert stats_line(stats, 64) == (
         "Dial | Pass 3/64 | 0.12 s/pass | 4.1 M rays/s | VPL 61% caustic 22% eye 12% bias comp. 5% | 9 VPLs"
     )
     # Caustics and bias compensation that did not run are not listed (their clocks still tick).
     stats = _stats(eye_paths=0.2, vpl=0.6, caustic=1e-7, bias_compensation=0.2)
-    assert engine.stats_line(stats, 0).endswith("| VPL 75% eye 25% | 9 VPLs")
-    assert engine.console_progress_line(stats, 8).endswith("Mrays/s | VPL 75% eye 25% | 9 VPLs")
+    assert stats_line(stats, 0).endswith("| VPL 75% eye 25% | 9 VPLs")
+    assert console_progress_line(stats, 8).endswith("Mrays/s | VPL 75% eye 25% | 9 VPLs")
 
 
 def test_stats_line_of_the_path_integrator_has_no_techniques(clean_scene):
     scene = helpers.lit_test_scene()
     outcome = render_outcome(scene, 8, 8, passes=2, integrator="path")
-    line = engine.stats_line(outcome.stats, 2)
+    line = stats_line(outcome.stats, 2)
     # Two passes give each half-image one: the noise estimate is shown from then on.
     assert re.fullmatch(r"Dial \| Pass 2/2 \| [\d.]+ s/pass \| [\d.]+ M rays/s \| noise [\d.]+e[-+]\d+", line), line
 
@@ -545,7 +550,7 @@ def test_stats_line_of_the_path_integrator_has_no_techniques(clean_scene):
 def test_stats_line_of_a_dial_render_has_the_technique_shares(clean_scene):
     scene = helpers.lit_test_scene()
     outcome = render_outcome(scene, 8, 8, passes=2)
-    line = engine.stats_line(outcome.stats, 2)
+    line = stats_line(outcome.stats, 2)
     assert re.fullmatch(
         r"Dial \| Pass 2/2 \| [\d.]+ s/pass \| [\d.]+ M rays/s \| noise [\d.]+e[-+]\d+ \| (VPL|eye) \d+% (VPL|eye) \d+% \| \d+ VPLs",
         line,
@@ -556,9 +561,9 @@ def test_a_noise_target_stops_the_render_there(clean_scene):
     scene = helpers.lit_test_scene()
     args = cli.build_parser().parse_args(["render", SPHERES, "-o", "x.npy", "--noise-target", "0.02", "--passes", "0"])
     cli.apply_overrides(scene, args, None)
-    settings = engine.RenderSettings.from_scene(scene)
+    settings = RenderSettings.from_scene(scene)
     assert settings.noise_target == pytest.approx(0.02) and settings.passes == 0 and settings.has_halt_condition()
-    outcome = engine.render_scene(bpy.context.evaluated_depsgraph_get(), settings, 16, 16)
+    outcome = session.render_scene(bpy.context.evaluated_depsgraph_get(), settings, 16, 16)
     # The core stops after the first pass (from the eighth) whose estimate is at or below it.
     assert outcome.stats["noise"] <= 0.02 and outcome.passes >= 8, outcome.stats
-    assert "noise" in engine.console_progress_line(outcome.stats, 0)
+    assert "noise" in console_progress_line(outcome.stats, 0)

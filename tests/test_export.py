@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from mathutils import Matrix, Vector
 
-from dial import engine
+from dial.engine import final
 from dial.sync import SyncWarnings
 from dial.sync.camera import sync_camera
 from dial.sync.errors import SyncError
@@ -326,8 +326,7 @@ def test_missing_camera_is_a_clear_error(clean_scene):
     clean_scene.render.resolution_x, clean_scene.render.resolution_y = 8, 6
     clean_scene.render.resolution_percentage = 100
     fake = helpers.FakeRenderEngine(stop_after=60.0)
-    engine.render_final(fake, bpy.context.evaluated_depsgraph_get())
-    outcome = engine.last_outcome
+    outcome = final.render_final(fake, bpy.context.evaluated_depsgraph_get()).last
     assert "has no active camera" in outcome.error
     assert [kind for kind, message in fake.reports] == [{"ERROR"}]
     assert outcome.image.shape == (6, 8, 3) and not outcome.image.any()

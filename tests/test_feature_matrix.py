@@ -30,7 +30,6 @@ import numpy as np
 import pytest
 
 import helpers
-from dial import engine
 from dial.sync.material import SHADER_CONVERTERS
 
 WIDTH, HEIGHT = 8, 6
@@ -46,11 +45,17 @@ def startup():
 
 
 def render(scene):
-    outcome = helpers.render_outcome(scene)
-    assert np.isfinite(outcome.image).all(), "non-finite pixels"
-    if outcome.alpha is not None:
-        assert np.isfinite(outcome.alpha).all()
-    return outcome
+    return render_views(scene).last
+
+
+def render_views(scene):
+    """Every view's outcome (RenderOutcomes), each checked for finite pixels."""
+    outcomes = helpers.render_outcomes(scene)
+    for outcome in outcomes.values():
+        assert np.isfinite(outcome.image).all(), "non-finite pixels"
+        if outcome.alpha is not None:
+            assert np.isfinite(outcome.alpha).all()
+    return outcomes
 
 
 def record(case, result):
@@ -269,8 +274,7 @@ def test_resolution_percentage_scales_the_render(dial_addon):
 def test_stereo_renders_both_views(dial_addon):
     scene = startup()
     scene.render.use_multiview, scene.render.views_format = True, "STEREO_3D"
-    render(scene)
-    views = sorted(view for layer, view in engine.outcomes_by_view)
+    views = sorted(view for layer, view in render_views(scene))
     record("stereo 3D", f"modelled: views {', '.join(views)}")
     assert views == ["left", "right"]
 

@@ -12,7 +12,9 @@ import bpy
 import numpy as np
 import pytest
 
-from dial import engine
+from dial.engine import final, session
+from dial.engine.outcome import rgba_to_rgb
+from dial.engine.settings import RenderSettings
 from dial.sync import sync_depsgraph
 
 import helpers
@@ -227,11 +229,11 @@ def test_factory_startup_cube_renders_lit_in_process(startup_scene):
 def test_run_session_stops_on_request_and_returns_the_partial_image(open_blend):
     open_blend("cornell_box")
     data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
-    core_scene = engine.build_core_scene(data)
-    settings = engine.RenderSettings(passes=0, time_limit=60.0, seed=0)  # no pass limit, 60 s
+    core_scene = session.build_core_scene(data)
+    settings = RenderSettings(passes=0, time_limit=60.0, seed=0)  # no pass limit, 60 s
     seen = []
     start = time.monotonic()
-    rgba, stats, cancelled = engine.run_session(
+    rgba, stats, cancelled = session.run_session(
         core_scene,
         48,
         36,
@@ -246,24 +248,22 @@ def test_run_session_stops_on_request_and_returns_the_partial_image(open_blend):
     assert cancelled
     assert stats["passes"] >= 1 and not stats["running"]
     assert rgba.shape == (36, 48, 4)
-    image = engine.rgba_to_rgb(rgba)
+    image = rgba_to_rgb(rgba)
     assert np.isfinite(image).all() and image.max() > 0.0
 
 
 def test_render_final_esc_with_a_fake_engine_keeps_the_partial_image(open_blend, monkeypatch):
     # An interactive F12 render: not background mode (so Esc can stop it and the result is
     # refreshed while rendering), neither a pass count nor a time limit.
-    monkeypatch.setattr(engine, "bpy", types.SimpleNamespace(app=types.SimpleNamespace(background=False)))
+    monkeypatch.setattr(final, "bpy", types.SimpleNamespace(app=types.SimpleNamespace(background=False)))
     scene = open_blend("cornell_box")
     scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 64, 48, 100
     scene.dial.passes = 0
     scene.dial.time_limit = 0.0
     fake = helpers.FakeRenderEngine(stop_after=1.2)
     start = time.monotonic()
-    engine.last_outcome = None
-    engine.render_final(fake, bpy.context.evaluated_depsgraph_get())
+    outcome = final.render_final(fake, bpy.context.evaluated_depsgraph_get()).last
     elapsed = time.monotonic() - start
-    outcome = engine.last_outcome
     assert outcome is not None and not outcome.error, outcome and outcome.error
     # Esc at 1.2 s: render_final returns within the pass in flight (ms) plus polling.
     assert elapsed < 6.0, f"took {elapsed:.1f} s"
@@ -274,14 +274,14 @@ def test_render_final_esc_with_a_fake_engine_keeps_the_partial_image(open_blend,
     assert fake.updates >= 2, f"the render result was updated {fake.updates} times"
     combined = fake.results[0].combined
     assert len(combined.writes) == fake.updates + 1  # the progressive images, then the final one
-    final = combined.writes[-1]
-    assert final.shape == (48, 64, 4)
-    assert np.isfinite(final).all() and final[..., :3].max() > 0.0
-    np.testing.assert_array_equal(final[..., 3], 1.0)
+    last_write = combined.writes[-1]
+    assert last_write.shape == (48, 64, 4)
+    assert np.isfinite(last_write).all() and last_write[..., :3].max() > 0.0
+    np.testing.assert_array_equal(last_write[..., 3], 1.0)
     # Blender's row 0 is the bottom: the written rect is the outcome image upside down.
-    np.testing.assert_array_equal(final[::-1, :, :3], outcome.image)
+    np.testing.assert_array_equal(last_write[::-1, :, :3], outcome.image)
     # ... so the ceiling light (top of the picture) is in the rect's last rows.
-    assert final[-3:, :, :3].max() > 10.0 and final[:3, :, :3].max() < 5.0
+    assert last_write[-3:, :, :3].max() > 10.0 and last_write[:3, :, :3].max() < 5.0
     assert any("Pass" in line for line in fake.stats)  # the header shows the pass count
     # No pass limit: the header must not promise one ("Pass N", not "Pass N/0").
     assert not any("/0 " in line for line in fake.stats)

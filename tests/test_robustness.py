@@ -14,7 +14,8 @@ import pytest
 
 import dial_core
 import helpers
-from dial import engine
+from dial import sync
+from dial.engine import final, session
 from test_binding import CAMERA, lambert, quad_scene
 
 # ---------------------------------------------------------------------------
@@ -341,11 +342,10 @@ class EscAt(helpers.FakeRenderEngine):
 
 def render_with(fake, monkeypatch):
     # An interactive render (Esc is only honoured when it can be pressed).
-    monkeypatch.setattr(engine, "bpy", types.SimpleNamespace(app=types.SimpleNamespace(background=False)))
-    engine.last_outcome = None
+    monkeypatch.setattr(final, "bpy", types.SimpleNamespace(app=types.SimpleNamespace(background=False)))
     start = time.monotonic()
-    engine.render_final(fake, bpy.context.evaluated_depsgraph_get())
-    return engine.last_outcome, time.monotonic() - start
+    outcomes = final.render_final(fake, bpy.context.evaluated_depsgraph_get())
+    return outcomes.last, time.monotonic() - start
 
 
 def many_objects_scene(count=40, subdivisions=0):
@@ -374,8 +374,8 @@ def assert_cancelled_cleanly(outcome, fake):
 def test_esc_during_the_export_stops_before_the_other_objects_are_read(clean_scene, monkeypatch):
     many_objects_scene()
     read = []
-    original = engine.sync.mesh._read_local_mesh
-    monkeypatch.setattr(engine.sync.mesh, "_read_local_mesh", lambda obj: read.append(obj.name) or original(obj))
+    original = sync.mesh._read_local_mesh
+    monkeypatch.setattr(sync.mesh, "_read_local_mesh", lambda obj: read.append(obj.name) or original(obj))
     fake = EscAt(lambda f: len(read) >= 5)
     outcome, _ = render_with(fake, monkeypatch)
     assert_cancelled_cleanly(outcome, fake)
@@ -386,7 +386,7 @@ def test_esc_during_the_export_stops_before_the_other_objects_are_read(clean_sce
 def test_esc_during_the_bvh_build_returns_without_waiting_for_it(clean_scene, monkeypatch):
     many_objects_scene(count=8, subdivisions=6)  # 8 x 6 x 4^6 x 2 = 393 216 triangles
     built = []
-    original = engine.build_core_scene
+    original = session.build_core_scene
 
     def slow_build(data, specular_threshold=0.2):
         built.append("started")
@@ -395,15 +395,15 @@ def test_esc_during_the_bvh_build_returns_without_waiting_for_it(clean_scene, mo
         built.append("done")
         return scene
 
-    monkeypatch.setattr(engine, "build_core_scene", slow_build)
+    monkeypatch.setattr(session, "build_core_scene", slow_build)
     fake = EscAt(lambda f: bool(built))
     outcome, elapsed = render_with(fake, monkeypatch)
     assert_cancelled_cleanly(outcome, fake)
     assert built == ["started"], "render_final waited for the build"
     assert elapsed < 2.5, f"Esc during the build took {elapsed:.1f} s to return"
     # Blender is usable: the next render of the same scene works and is lit.
-    monkeypatch.setattr(engine, "build_core_scene", original)
-    monkeypatch.setattr(engine, "bpy", bpy)
+    monkeypatch.setattr(session, "build_core_scene", original)
+    monkeypatch.setattr(final, "bpy", bpy)
     again = helpers.render_outcome(bpy.context.scene, 32, 24, passes=1)
     assert again.passes == 1 and again.image.max() > 0.0
 
