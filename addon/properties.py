@@ -5,8 +5,8 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, Po
 
 # (identifier passed to dial_core.Session, UI name, tooltip, number).
 # To add an integrator, add a row here; the CLI's --integrator choices follow this table.
-# The number is what a .blend file stores for the choice: never change or reuse one ("path"
-# keeps 0, the number it had before "dial" existed, so files that chose it still do).
+# The number is what a .blend file stores for the choice: never change or reuse one (files
+# that store 0 chose "path", files that store 1 chose "dial").
 INTEGRATORS = (
     (
         "dial",
