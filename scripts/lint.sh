@@ -25,6 +25,8 @@ fi
 cargo fmt --all --check
 (cd rust/fuzz && cargo fmt --check)
 cargo clippy --quiet --workspace --all-targets --release -- -D warnings
+# The binding as the development build has it (test hooks, benchmarks), whose code is cfg-gated.
+cargo clippy --quiet --workspace --all-targets --release --features dial-py/testing,dial-py/bench -- -D warnings
 "$RUFF" format --check "${PY_DIRS[@]}"
 "$RUFF" check "${PY_DIRS[@]}"
 echo "lint: rustfmt, clippy and ruff are clean"

@@ -25,7 +25,9 @@ if ! .venv/bin/python -c 'import bpy, numpy, pytest, maturin, flip_evaluator, ma
 fi
 
 # The binding, built in release mode (the renderer is far too slow unoptimised).
-VIRTUAL_ENV="$PWD/.venv" .venv/bin/maturin develop --release --quiet -m rust/dial-py/Cargo.toml
+# The development build carries the test hooks and the benchmarks (features testing, bench);
+# the extension users install (scripts/build-extension.sh) carries neither.
+VIRTUAL_ENV="$PWD/.venv" .venv/bin/maturin develop --release --quiet --features testing,bench -m rust/dial-py/Cargo.toml
 
 # The add-on as the package `dial`, editable so the working tree is what runs.
 $PIP install --quiet --no-deps --no-build-isolation -e . 2>/dev/null || $PIP install --quiet --no-deps -e .

@@ -1,11 +1,15 @@
-//! Benchmark entry points: the BVH's cost and the visibility benchmark of the core
-//! (`dial::integrator::visibility_benchmark`); conversion only.
+//! Benchmark entry points: the BVH's cost, and with the `bench` feature the visibility
+//! benchmark of the benchmark crate (`dial_bench::visibility`); conversion only.
 use crate::scene::Scene;
-use crate::{detached, to_py_err};
-use dial::integrator::dial::DialSettings;
-use dial::integrator::{visibility_benchmark as core_benchmark, PassContext};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+#[cfg(feature = "bench")]
+use {
+    crate::{detached, to_py_err},
+    dial::integrator::PassContext,
+    dial::DialSettings,
+    dial_bench::visibility as core_benchmark,
+};
 
 /// The BVH of `scene`: build seconds, bytes of BVH and of triangles, triangle count.
 #[pyfunction]
@@ -22,6 +26,7 @@ pub fn bvh_stats<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, PyD
 
 /// Times one pass's VPL gathering against Dial's and obvhs' bare occlusion queries on the
 /// same visibility segments; None for an empty scene.
+#[cfg(feature = "bench")]
 #[pyfunction]
 #[pyo3(signature = (scene, width, height, seed=0, pass_index=0, threads=0, repeats=3, max_bounces=12, vpl_paths=16, clamp_distance=0.1, culling=true, shadow_roulette=0.2))]
 #[allow(clippy::too_many_arguments)]
@@ -45,9 +50,9 @@ pub fn visibility_benchmark<'py>(
     if width == 0 || height == 0 || width > 1 << 14 || height > 1 << 14 {
         return Err(crate::InvalidSettingsError::new_err(format!("benchmark size {width}×{height} must be 1..16384 on each side")));
     }
-    let ctx = PassContext { width, height, seed, pass: pass_index, max_bounces, dial };
+    let ctx = PassContext { width, height, seed, pass: pass_index, max_bounces };
     let inner = scene.inner.clone();
-    let result = detached(py, move || core_benchmark::run_on_threads(&inner, &ctx, repeats, threads))?;
+    let result = detached(py, move || core_benchmark::run_on_threads(&inner, &ctx, &dial, repeats, threads))?;
     let Some(b) = result else { return Ok(None) };
     let d = PyDict::new(py);
     d.set_item("eye_vertices", b.eye_vertices)?;

@@ -47,10 +47,12 @@ fn dial_core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<scene::Scene>()?;
     m.add_class::<session::Session>()?;
+    #[cfg(feature = "testing")]
     m.add_function(wrap_pyfunction!(session::_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(session::memory_estimate, m)?)?;
     m.add_function(wrap_pyfunction!(session::check_memory, m)?)?;
     m.add_function(wrap_pyfunction!(benchmark::bvh_stats, m)?)?;
+    #[cfg(feature = "bench")]
     m.add_function(wrap_pyfunction!(benchmark::visibility_benchmark, m)?)?;
     Ok(())
 }

@@ -1,9 +1,8 @@
 //! `dial_core.Session`: starts the core's render thread, polls its image and stats, stops it.
 use crate::scene::Scene;
-use crate::{detached, to_py_err, InternalError};
-use dial::integrator::dial::DialSettings;
-use dial::integrator::Technique;
-use dial::{IntegratorKind, RenderSettings};
+use crate::{detached, to_py_err};
+use dial::integrator::ppgi::Technique;
+use dial::{DialSettings, IntegratorKind, RenderSettings};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -54,6 +53,10 @@ impl Session {
             shadow_roulette,
             ..DialSettings::default()
         };
+        #[cfg(not(feature = "testing"))]
+        if _panic_at_pass.is_some() {
+            return Err(crate::InvalidSettingsError::new_err("_panic_at_pass needs a build with the 'testing' feature"));
+        }
         let settings = RenderSettings {
             seed,
             max_passes,
@@ -63,6 +66,7 @@ impl Session {
             dial,
             technique_passes,
             noise_target,
+            #[cfg(feature = "testing")]
             panic_at_pass: _panic_at_pass,
             ..RenderSettings::new(width, height, IntegratorKind::parse(integrator).map_err(to_py_err)?)
         };
@@ -110,7 +114,7 @@ impl Session {
 
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = self.inner.stats();
-        let t = s.totals;
+        let t = s.totals.ppgi;
         let passes = s.passes.max(1) as f64;
         let techniques = PyDict::new(py);
         techniques.set_item("eye_paths", t.eye_seconds)?;
@@ -127,11 +131,11 @@ impl Session {
         d.set_item("photons_stored", t.photons_stored)?;
         d.set_item("gather_seconds", t.gather_seconds)?;
         let rays = PyDict::new(py);
-        rays.set_item("eye", t.rays.eye)?;
-        rays.set_item("light_paths", t.rays.light_paths)?;
-        rays.set_item("visibility", t.rays.visibility)?;
-        rays.set_item("photon", t.rays.photon)?;
-        rays.set_item("compensation", t.rays.compensation)?;
+        rays.set_item("eye", s.totals.rays.eye)?;
+        rays.set_item("light_paths", s.totals.rays.light_paths)?;
+        rays.set_item("visibility", s.totals.rays.visibility)?;
+        rays.set_item("photon", s.totals.rays.photon)?;
+        rays.set_item("compensation", s.totals.rays.compensation)?;
         d.set_item("rays", rays)?;
         d.set_item("passes", s.passes)?;
         d.set_item("seconds_per_pass", s.seconds_per_pass)?;
@@ -168,7 +172,7 @@ pub fn check_memory(width: u32, height: u32, integrator: &str, technique_passes:
 }
 
 /// Which optional techniques ran at all ("model only what the scene requires").
-fn set_technique_flags(d: &Bound<'_, PyDict>, t: &dial::integrator::PassStats) -> PyResult<()> {
+fn set_technique_flags(d: &Bound<'_, PyDict>, t: &dial::integrator::ppgi::TechniqueStats) -> PyResult<()> {
     d.set_item("caustics_ran", t.caustics_ran)?;
     d.set_item("spectral_ran", t.spectral_ran)?;
     d.set_item("bias_compensation_ran", t.compensation_ran)?;
@@ -176,8 +180,9 @@ fn set_technique_flags(d: &Bound<'_, PyDict>, t: &dial::integrator::PassStats) -
 }
 
 /// Panics inside Rust (with the GIL released) so tests can check it surfaces as InternalError.
+#[cfg(feature = "testing")]
 #[pyfunction]
 pub fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
     detached(py, || -> dial::error::Result<()> { panic!("deliberate test panic") })?;
-    Err(InternalError::new_err("unreachable"))
+    Err(crate::InternalError::new_err("unreachable"))
 }

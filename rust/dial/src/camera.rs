@@ -4,9 +4,9 @@
 //!
 //! Raster convention: pixel (x, y) with y = 0 the top row; camera space looks along −Z
 //! with +Y up, as Blender's camera object does.
-use crate::accel::Ray;
 use crate::error::{DialError, Result};
 use crate::math::sampling::{concentric_disk, regular_polygon};
+use crate::ray::{DifferentialRay, Ray, RayDifferential};
 use glam::{Mat4, Vec2, Vec3};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -117,11 +117,11 @@ impl Camera {
         }
         // As for the geometry and the lights: beyond it, offsets of points along the camera's
         // rays (and ray origins pushed back for the BVH) overflow f32.
-        if m.w_axis.truncate().abs().max_element() > crate::scene::MAX_COORDINATE {
+        if m.w_axis.truncate().abs().max_element() > crate::limits::MAX_COORDINATE {
             return Err(DialError::InvalidScene(format!(
                 "camera: its position {} lies beyond ±{:e} m, which Dial does not support",
                 m.w_axis.truncate(),
-                crate::scene::MAX_COORDINATE
+                crate::limits::MAX_COORDINATE
             )));
         }
         let sizes = [desc.lens, desc.sensor_width, desc.sensor_height, desc.ortho_scale];
@@ -176,8 +176,10 @@ impl Camera {
         for raster in [Vec2::ZERO, Vec2::new(w, 0.0), Vec2::new(0.0, h), Vec2::new(w, h), Vec2::new(0.5 * w, 0.5 * h)] {
             for lens_u in [Vec2::ZERO, Vec2::splat(0.5), Vec2::ONE, Vec2::new(0.0, 1.0), Vec2::new(1.0, 0.0)] {
                 let r = self.generate_ray(&vp, width, height, raster, lens_u);
-                let finite =
-                    [r.ray.origin, r.ray.dir, r.dpdx, r.dpdy, r.dddx, r.dddy].iter().all(|v| v.is_finite()) && !r.ray.tmin.is_nan();
+                let finite = [r.ray.origin, r.ray.dir, r.differential.dpdx, r.differential.dpdy, r.differential.dddx, r.differential.dddy]
+                    .iter()
+                    .all(|v| v.is_finite())
+                    && !r.ray.tmin.is_nan();
                 if !finite || r.ray.dir == Vec3::ZERO {
                     return Err(DialError::InvalidScene(format!(
                         "camera: its rays at {width}x{height} are not finite (sensor size, lens, shift, pixel aspect or depth of field out of range)"
@@ -241,7 +243,7 @@ impl Camera {
     /// A camera ray through raster position `raster` (pixels, y down) using `lens_u` for the
     /// aperture. Also returns the direction's derivatives per pixel in x and y (pinhole
     /// differentials, for the caustic bins' footprints). `ray.dir` is unit length.
-    pub fn generate_ray(&self, vp: &ViewPlane, width: u32, height: u32, raster: Vec2, lens_u: Vec2) -> CameraRay {
+    pub fn generate_ray(&self, vp: &ViewPlane, width: u32, height: u32, raster: Vec2, lens_u: Vec2) -> DifferentialRay {
         let sx = vp.left + (vp.right - vp.left) * raster.x / width as f32;
         let sy = vp.top - (vp.top - vp.bottom) * raster.y / height as f32;
         let px = (vp.right - vp.left) / width as f32;
@@ -250,7 +252,10 @@ impl Camera {
             Projection::Orthographic => {
                 let origin = self.origin + self.right * sx + self.up * sy;
                 let ray = Ray { origin, dir: self.forward, tmin: self.desc.clip_start, tmax: self.desc.clip_end };
-                CameraRay { ray, dpdx: self.right * px, dpdy: -self.up * py, dddx: Vec3::ZERO, dddy: Vec3::ZERO }
+                DifferentialRay {
+                    ray,
+                    differential: RayDifferential { dpdx: self.right * px, dpdy: -self.up * py, dddx: Vec3::ZERO, dddy: Vec3::ZERO },
+                }
             }
             Projection::Perspective => {
                 let local = Vec3::new(sx, sy, -1.0);
@@ -276,23 +281,29 @@ impl Camera {
                     dir = to_world(d_lens);
                     let cos_lens = -d_lens.z;
                     let ray = Ray { origin, dir, tmin: self.desc.clip_start / cos_lens, tmax: self.desc.clip_end / cos_lens };
-                    return CameraRay { ray, dpdx: Vec3::ZERO, dpdy: Vec3::ZERO, dddx: to_world(dddx_cam), dddy: to_world(dddy_cam) };
+                    return DifferentialRay {
+                        ray,
+                        differential: RayDifferential {
+                            dpdx: Vec3::ZERO,
+                            dpdy: Vec3::ZERO,
+                            dddx: to_world(dddx_cam),
+                            dddy: to_world(dddy_cam),
+                        },
+                    };
                 }
                 let ray = Ray { origin, dir, tmin: self.desc.clip_start / cos, tmax: self.desc.clip_end / cos };
-                CameraRay { ray, dpdx: Vec3::ZERO, dpdy: Vec3::ZERO, dddx: to_world(dddx_cam), dddy: to_world(dddy_cam) }
+                DifferentialRay {
+                    ray,
+                    differential: RayDifferential {
+                        dpdx: Vec3::ZERO,
+                        dpdy: Vec3::ZERO,
+                        dddx: to_world(dddx_cam),
+                        dddy: to_world(dddy_cam),
+                    },
+                }
             }
         }
     }
-}
-
-/// A primary ray and its differentials (Igehy 1999) per pixel step in x and y.
-#[derive(Clone, Copy, Debug)]
-pub struct CameraRay {
-    pub ray: Ray,
-    pub dpdx: Vec3,
-    pub dpdy: Vec3,
-    pub dddx: Vec3,
-    pub dddy: Vec3,
 }
 
 #[cfg(test)]
@@ -318,7 +329,11 @@ mod tests {
                     (a.ray.dir - b.ray.dir).length() < 1e-5 && (a.ray.origin - b.ray.origin).length() < 1e-5,
                     "{projection:?} at ({x}, {y})"
                 );
-                assert!((a.dddx - b.dddx).length() < 1e-5 && (a.dpdx - b.dpdx).length() < 1e-5, "the same pixel footprint");
+                assert!(
+                    (a.differential.dddx - b.differential.dddx).length() < 1e-5
+                        && (a.differential.dpdx - b.differential.dpdx).length() < 1e-5,
+                    "the same pixel footprint"
+                );
             }
             assert!(window.check_resolution(171, 20).is_err(), "a window past the frame's right edge is refused");
             assert!(window.check_resolution(40, 46).is_err(), "and past its bottom");

@@ -1,7 +1,47 @@
 //! The film: the image is the running average of the passes. Memory is constant whatever the
 //! pass count: two sums (even and odd passes) per pixel, so that two independent half-images
-//! are always at hand for a noise estimate.
+//! are always at hand for a noise estimate. Besides the combined image a film may average
+//! named parts (an integrator's techniques, whose sum is the image) and each pixel's alpha.
 use glam::Vec3;
+
+/// One pass's estimates: the combined image and, when asked for, each part's share and each
+/// pixel's alpha (coverage, with a transparent background). Top row first.
+pub struct PassImage {
+    pub combined: Vec<Vec3>,
+    pub parts: Option<Vec<Vec<Vec3>>>,
+    pub alpha: Option<Vec<f32>>,
+}
+
+impl PassImage {
+    /// An image of `pixels` pixels with `parts` parts (0: the combined image only).
+    pub fn new(pixels: usize, parts: usize) -> PassImage {
+        PassImage { combined: vec![Vec3::ZERO; pixels], parts: (parts > 0).then(|| vec![vec![Vec3::ZERO; pixels]; parts]), alpha: None }
+    }
+
+    /// The same with an alpha per pixel (for a scene whose background is transparent).
+    pub fn with_alpha(mut self, with_alpha: bool) -> PassImage {
+        self.alpha = with_alpha.then(|| vec![1.0; self.combined.len()]);
+        self
+    }
+
+    pub fn clear(&mut self) {
+        self.combined.fill(Vec3::ZERO);
+        if let Some(a) = &mut self.alpha {
+            a.fill(1.0);
+        }
+        if let Some(parts) = &mut self.parts {
+            parts.iter_mut().for_each(|b| b.fill(Vec3::ZERO));
+        }
+    }
+
+    /// Adds `value` to the pixel, in the combined image and in part `part`.
+    pub fn add(&mut self, pixel: usize, part: usize, value: Vec3) {
+        self.combined[pixel] += value;
+        if let Some(parts) = &mut self.parts {
+            parts[part][pixel] += value;
+        }
+    }
+}
 
 pub struct Film {
     width: u32,
@@ -9,9 +49,8 @@ pub struct Film {
     /// Sums of even (index 0) and odd (index 1) passes, RGB per pixel, top row first.
     sums: [Vec<Vec3>; 2],
     passes: [u32; 2],
-    /// Sums of each technique's part (`Technique::ALL` order), only when render passes per
-    /// technique were asked for.
-    techniques: Option<[Vec<Vec3>; 4]>,
+    /// Sums of each named part, only when they were asked for.
+    parts: Option<Vec<Vec<Vec3>>>,
     /// Sum of each pixel's alpha (coverage) over the passes, only for a transparent background;
     /// without it every pixel is opaque.
     alpha: Option<Vec<f32>>,
@@ -27,7 +66,7 @@ impl Film {
             height,
             sums: [vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]],
             passes: [0, 0],
-            techniques: None,
+            parts: None,
             alpha: None,
             rejected_samples: 0,
         }
@@ -39,19 +78,16 @@ impl Film {
         self
     }
 
-    /// A film that also averages each technique's part.
-    pub fn with_techniques(width: u32, height: u32) -> Film {
-        let n = width as usize * height as usize;
-        Film { techniques: Some(std::array::from_fn(|_| vec![Vec3::ZERO; n])), ..Film::new(width, height) }
+    /// The same film, averaging `parts` parts of each pass besides the combined image.
+    pub fn with_parts(mut self, parts: usize) -> Film {
+        let n = self.sums[0].len();
+        self.parts = (parts > 0).then(|| vec![vec![Vec3::ZERO; n]; parts]);
+        self
     }
 
-    pub fn has_techniques(&self) -> bool {
-        self.techniques.is_some()
-    }
-
-    /// Adds a pass and its technique parts (when this film keeps them).
-    pub fn add_pass_output(&mut self, out: &crate::integrator::PassOutput) {
-        if let (Some(sums), Some(parts)) = (&mut self.techniques, &out.techniques) {
+    /// Adds a pass, its parts and its alpha (those this film keeps).
+    pub fn add_pass_image(&mut self, out: &PassImage) {
+        if let (Some(sums), Some(parts)) = (&mut self.parts, &out.parts) {
             for (sum, part) in sums.iter_mut().zip(parts) {
                 for (s, &e) in sum.iter_mut().zip(part) {
                     if e.is_finite() {
@@ -75,11 +111,11 @@ impl Film {
         self.alpha.as_ref().map_or(1.0, |a| (a[i] / passes).clamp(0.0, 1.0))
     }
 
-    /// The average of one technique's part, RGBA like `rgba` (None without technique passes).
-    pub fn technique_rgba(&self, technique: crate::integrator::Technique) -> Option<Vec<f32>> {
-        let sums = self.techniques.as_ref()?;
+    /// The average of part `part`, RGBA like `rgba` (None when the film keeps no such part).
+    pub fn part_rgba(&self, part: usize) -> Option<Vec<f32>> {
+        let sums = self.parts.as_ref()?.get(part)?;
         let n = self.pass_count().max(1) as f32;
-        Some(sums[technique as usize].iter().enumerate().flat_map(|(i, c)| [c.x / n, c.y / n, c.z / n, self.alpha_at(i, n)]).collect())
+        Some(sums.iter().enumerate().flat_map(|(i, c)| [c.x / n, c.y / n, c.z / n, self.alpha_at(i, n)]).collect())
     }
 
     pub fn width(&self) -> u32 {

@@ -12,16 +12,21 @@ pub mod emitter;
 pub mod error;
 pub mod film;
 pub mod integrator;
+pub mod limits;
 pub mod material;
 pub mod math;
+pub mod ray;
 pub mod scene;
 pub mod session;
 pub mod spectral;
+#[cfg(any(test, feature = "testing"))]
+pub mod testing;
 
 pub use camera::{ApertureDesc, Border, Camera, CameraDesc, Projection};
 pub use emitter::{LightDesc, LightShape};
 pub use error::DialError;
 pub use film::Film;
+pub use integrator::ppgi::DialSettings;
 pub use integrator::IntegratorKind;
 pub use material::{Component, Layer, LayerKind, Material};
 pub use scene::{Scene, SceneDesc, SceneShared};

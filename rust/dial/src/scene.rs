@@ -1,10 +1,12 @@
 //! The scene: [`SceneDesc`] holds plain owned arrays as the binding receives them;
 //! [`Scene::build`] validates them and builds the BVH, the shading data and the emitters.
-use crate::accel::{Accel, Hit, Ray, TriangleVerts};
+use crate::accel::{Accel, Hit, TriangleVerts};
 use crate::camera::{Camera, CameraDesc};
 use crate::emitter::{Emitters, LightDesc};
 use crate::error::{DialError, Result};
+use crate::limits::MAX_COORDINATE;
 use crate::material::Material;
+use crate::ray::Ray;
 use glam::Vec3;
 use std::borrow::Cow;
 use std::sync::Arc;
@@ -107,14 +109,6 @@ fn finite3(v: &[f32; 3]) -> bool {
 const OFFSET_RELATIVE: f32 = 4e-6;
 /// Floor for points at the origin, far below any scale a Blender scene uses (1e-3 m is 1e6 times larger).
 const OFFSET_FLOOR: f32 = 1e-9;
-
-/// Largest coordinate magnitude accepted, metres.
-pub const MAX_COORDINATE: f32 = 1e17;
-
-/// Largest light power accepted (W per channel; W/m² for a sun): absurd already
-/// (tests/test_bad_input.py renders a 1e30 W lamp), but far enough below f32::MAX for an
-/// estimate's divisions by pdfs and squared distances; a light of 3.4e38 W made infinite pixels.
-pub const MAX_LIGHT_POWER: f32 = 1e30;
 
 #[inline]
 pub fn spawn_offset(p: Vec3) -> f32 {

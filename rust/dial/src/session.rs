@@ -4,8 +4,9 @@
 //! unwinding into the host.
 use crate::error::{DialError, Result};
 use crate::film::Film;
-use crate::integrator::dial::DialSettings;
-use crate::integrator::{render_pass, IntegratorKind, PassContext, PassOutput, PassStats, Technique};
+use crate::film::PassImage;
+use crate::integrator::ppgi::{DialSettings, Technique};
+use crate::integrator::{render_pass, IntegratorKind, PassContext, PassStats};
 use crate::scene::Scene;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -33,6 +34,7 @@ pub struct RenderSettings {
     /// Keep a render pass per technique (direct, VPL, specular gathering, caustic).
     pub technique_passes: bool,
     /// Test hook: a worker thread panics at the start of this pass (tests of fault handling).
+    #[cfg(feature = "testing")]
     pub panic_at_pass: Option<u32>,
 }
 
@@ -51,7 +53,17 @@ impl RenderSettings {
             dial: DialSettings::default(),
             noise_target: 0.0,
             technique_passes: false,
+            #[cfg(feature = "testing")]
             panic_at_pass: None,
+        }
+    }
+
+    /// The film's parts: the paper's techniques when technique passes were asked for.
+    fn technique_parts(&self) -> usize {
+        if self.technique_passes {
+            Technique::ALL.len()
+        } else {
+            0
         }
     }
 
@@ -75,7 +87,7 @@ impl RenderSettings {
             IntegratorKind::Path => 0,
             // Vertices, direct light, gathered light and one more per-vertex result (caustics
             // or compensation), each twice.
-            IntegratorKind::Dial => 2 * (std::mem::size_of::<crate::integrator::eye_paths::EyeVertex>() as u64 + 3 * v3),
+            IntegratorKind::Dial => 2 * (std::mem::size_of::<crate::integrator::ppgi::eye_paths::EyeVertex>() as u64 + 3 * v3),
         };
         pixels * (film + output + image + pass)
     }
@@ -142,14 +154,7 @@ impl Session {
         scene.camera.check_resolution(settings.width, settings.height)?;
         check_memory(&settings, 0, available_memory()?)?;
         let shared = Arc::new(Shared {
-            film: Mutex::new(
-                if settings.technique_passes {
-                    Film::with_techniques(settings.width, settings.height)
-                } else {
-                    Film::new(settings.width, settings.height)
-                }
-                .with_alpha(scene.has_alpha),
-            ),
+            film: Mutex::new(Film::new(settings.width, settings.height).with_parts(settings.technique_parts()).with_alpha(scene.has_alpha)),
             stats: Mutex::new(SessionStats::default()),
             stop: AtomicBool::new(false),
         });
@@ -213,7 +218,7 @@ impl Session {
     }
 
     pub fn technique_rgba(&self, technique: Technique) -> Option<Vec<f32>> {
-        self.shared.film.lock().unwrap_or_else(|e| e.into_inner()).technique_rgba(technique)
+        self.shared.film.lock().unwrap_or_else(|e| e.into_inner()).part_rgba(technique.part())
     }
 
     pub fn with_film<R>(&self, f: impl FnOnce(&Film) -> R) -> R {
@@ -284,7 +289,7 @@ impl Drop for Session {
 fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
     let start = Instant::now();
     let mut output =
-        PassOutput::new(settings.width as usize * settings.height as usize, settings.technique_passes).with_alpha(scene.has_alpha);
+        PassImage::new(settings.width as usize * settings.height as usize, settings.technique_parts()).with_alpha(scene.has_alpha);
     let mut totals = PassStats::default();
     let mut pass = 0u32;
     loop {
@@ -300,16 +305,16 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
             seed: settings.seed,
             pass: pass as u64,
             max_bounces: settings.max_bounces,
-            dial: settings.dial,
         };
+        #[cfg(feature = "testing")]
         if settings.panic_at_pass == Some(pass) {
-            inject_worker_panic(pass);
+            crate::testing::inject_worker_panic(pass);
         }
-        let stats = render_pass(settings.integrator, scene, &ctx, &mut output);
+        let stats = render_pass(settings.integrator, scene, &ctx, &settings.dial, &mut output);
         totals.accumulate(&stats);
         let (rejected, noise) = {
             let mut film = shared.film.lock().unwrap_or_else(|e| e.into_inner());
-            film.add_pass_output(&output);
+            film.add_pass_image(&output);
             (film.rejected_samples, film.noise_estimate())
         };
         pass += 1;
@@ -332,17 +337,6 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
 
 /// Passes before a noise target may end a render.
 const MIN_PASSES_FOR_NOISE: u32 = 8;
-
-/// The `panic_at_pass` hook: a panic inside a rayon job, as a bug in a pass would raise it.
-fn inject_worker_panic(pass: u32) {
-    use rayon::prelude::*;
-    (0..1024u32).into_par_iter().for_each(|i| {
-        if i == 1000 {
-            let thread = std::thread::current().name().unwrap_or("unnamed").to_string();
-            panic!("injected fault at pass {pass} in thread {thread}");
-        }
-    });
-}
 
 fn panic_message(payload: &Box<dyn std::any::Any + Send>) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {

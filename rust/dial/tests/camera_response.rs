@@ -2,7 +2,8 @@
 //! transparent background, and the alpha they give, against the same scenes without them.
 mod common;
 use common::*;
-use dial::integrator::{render_pass, IntegratorKind, PassContext, PassOutput};
+use dial::film::PassImage;
+use dial::integrator::{render_pass, IntegratorKind, PassContext};
 use dial::material::CameraResponse;
 use dial::{Film, Scene, SceneDesc};
 use glam::Vec3;
@@ -25,11 +26,11 @@ fn render(desc: SceneDesc, kind: IntegratorKind, passes: u32) -> Vec<f32> {
     let scene = Scene::build(desc).unwrap();
     let pixels = (SIZE * SIZE) as usize;
     let mut film = Film::new(SIZE, SIZE).with_alpha(scene.has_alpha);
-    let mut out = PassOutput::new(pixels, false).with_alpha(scene.has_alpha);
+    let mut out = PassImage::new(pixels, 0).with_alpha(scene.has_alpha);
     for pass in 0..passes {
-        let ctx = PassContext { width: SIZE, height: SIZE, seed: 7, pass: pass as u64, max_bounces: 8, dial: Default::default() };
-        render_pass(kind, &scene, &ctx, &mut out);
-        film.add_pass_output(&out);
+        let ctx = PassContext { width: SIZE, height: SIZE, seed: 7, pass: pass as u64, max_bounces: 8 };
+        render_pass(kind, &scene, &ctx, &Default::default(), &mut out);
+        film.add_pass_image(&out);
     }
     film.rgba()
 }

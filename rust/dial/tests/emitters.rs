@@ -153,7 +153,7 @@ fn area_light_near_field_irradiance_matches_lamberts_formula() {
             nee2 += x * x;
             // Cosine-sampled directions: E = π · mean(L of the hit).
             let w = frame.to_world(dial::math::sampling::cosine_hemisphere(s.next_2d()));
-            let ray = dial::accel::Ray::new(p, w);
+            let ray = dial::ray::Ray::new(p, w);
             let y = e.intersect_analytic(&ray, f32::INFINITY).map_or(0.0, |h| h.radiance.x as f64 * std::f64::consts::PI);
             bsdf += y;
             bsdf2 += y * y;
@@ -183,7 +183,7 @@ fn soft_falloff_point_light_gives_the_facing_disc_irradiance() {
             let ls = e.sample_li(p, 0.5, s.next_2d()).expect("soft lights light every point");
             e_sum += (ls.li.x * ls.wi.z / ls.pdf) as f64;
             // A ray along the sampled direction finds the light with the same radiance.
-            if e.intersect_analytic(&dial::accel::Ray::new(p, ls.wi), f32::INFINITY).is_some() {
+            if e.intersect_analytic(&dial::ray::Ray::new(p, ls.wi), f32::INFINITY).is_some() {
                 hits += 1;
             }
         }

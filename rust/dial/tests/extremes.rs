@@ -11,8 +11,10 @@
 //! and angle) is in src/material/tests.rs, next to the material model's other tests.
 mod common;
 use common::*;
-use dial::integrator::dial::DialSettings;
-use dial::integrator::{eye_paths, render_pass, PassContext, PassOutput, PassStats, Technique};
+use dial::film::PassImage;
+use dial::integrator::ppgi::{eye_paths, Technique};
+use dial::integrator::{render_pass, PassContext, PassStats};
+use dial::DialSettings;
 use dial::{Film, IntegratorKind, LightDesc, LightShape, RenderSettings, Scene, SceneDesc, Session};
 use glam::{Mat4, Vec3};
 use std::sync::Arc;
@@ -43,12 +45,12 @@ impl Raw {
     }
 
     fn technique_sum(&self, t: Technique) -> f64 {
-        self.film.technique_rgba(t).unwrap().chunks(4).map(|c| (c[0] + c[1] + c[2]) as f64).sum()
+        self.film.part_rgba(t.part()).unwrap().chunks(4).map(|c| (c[0] + c[1] + c[2]) as f64).sum()
     }
 }
 
-fn ctx(width: u32, height: u32, pass: u32, max_bounces: u32, dial: DialSettings, seed: u64) -> PassContext {
-    PassContext { width, height, seed, pass: pass as u64, max_bounces, dial }
+fn ctx(width: u32, height: u32, pass: u32, max_bounces: u32, seed: u64) -> PassContext {
+    PassContext { width, height, seed, pass: pass as u64, max_bounces }
 }
 
 /// Renders `passes` passes, asserting that every estimate is finite and non-negative.
@@ -62,13 +64,13 @@ fn raw(
     seed: u64,
 ) -> Raw {
     let n = (width * height) as usize;
-    let mut film = Film::with_techniques(width, height);
-    let mut out = PassOutput::new(n, true);
+    let mut film = Film::new(width, height).with_parts(Technique::ALL.len());
+    let mut out = PassImage::new(n, Technique::ALL.len());
     let mut pass_means = Vec::with_capacity(passes as usize);
     let mut stats = PassStats::default();
     for pass in 0..passes {
-        stats.accumulate(&render_pass(kind, scene, &ctx(width, height, pass, max_bounces, dial, seed), &mut out));
-        let parts = out.techniques.as_ref().unwrap();
+        stats.accumulate(&render_pass(kind, scene, &ctx(width, height, pass, max_bounces, seed), &dial, &mut out));
+        let parts = out.parts.as_ref().unwrap();
         for (i, c) in out.combined.iter().enumerate() {
             let ok = |v: Vec3| v.is_finite() && v.min_element() >= 0.0;
             assert!(
@@ -78,7 +80,7 @@ fn raw(
             );
         }
         pass_means.push(out.combined.iter().map(|c| c.element_sum() as f64).sum::<f64>() / (3 * n) as f64);
-        film.add_pass_output(&out);
+        film.add_pass_image(&out);
     }
     assert_eq!(film.rejected_samples, 0);
     Raw { film, pass_means, stats }
@@ -262,7 +264,7 @@ fn the_bvh_finds_surfaces_right_next_to_the_ray_origin() {
             let gap = s * 10f32.powf(-6.0 + 4.0 * rng.next_f32());
             let o = Vec3::new(rng.next_f32() * 1.8 - 0.9, rng.next_f32() * 1.8 - 0.9, 0.0) * s + Vec3::Z * gap;
             let d = dial::math::sampling::uniform_sphere(rng.next_2d());
-            let ray = dial::accel::Ray::new(o, d);
+            let ray = dial::ray::Ray::new(o, d);
             let brute = (0..prims)
                 .filter_map(|p| dial::accel::intersect_triangle(&ray, scene.accel.triangle(p)).map(|h| h.0))
                 .fold(f32::INFINITY, f32::min);
@@ -273,7 +275,7 @@ fn the_bvh_finds_surfaces_right_next_to_the_ray_origin() {
                 // The segment to twice the hit's distance is blocked, the one to half of it
                 // open (factors of 2: t itself is only as precise as the coordinates' ulp over
                 // a distance that may be a few hundred ulps).
-                let seg = |f: f32| dial::accel::Ray { origin: o, dir: d * (brute * f), tmin: 0.0, tmax: 1.0 };
+                let seg = |f: f32| dial::ray::Ray { origin: o, dir: d * (brute * f), tmin: 0.0, tmax: 1.0 };
                 assert!(scene.accel.occluded(&seg(2.0)), "scale {s}, {gap} m: the segment through the hit at {brute} is open");
                 assert!(!scene.accel.occluded(&seg(0.5)), "scale {s}, {gap} m: the segment short of the hit at {brute} is blocked");
                 let mut scratch = dial::accel::PacketScratch::default();
@@ -554,7 +556,7 @@ fn caustic_bins_stay_finite_at_grazing_view_and_after_many_specular_bounces() {
         let size = scene.bounds_radius;
         let (mut vertices, mut specular, mut at_floor, mut at_ceiling) = (0, 0, 0, 0);
         for pass in 0..4 {
-            let eye = eye_paths::trace(&scene, &ctx(32, 32, pass, max_bounces, DialSettings::default(), 23));
+            let eye = eye_paths::trace(&scene, &ctx(32, 32, pass, max_bounces, 23));
             for v in &eye.vertices {
                 assert!(
                     v.radius.is_finite() && v.radius >= 1e-6 * size * 0.999 && v.radius <= 1e-2 * size * 1.001,
@@ -652,8 +654,8 @@ fn zero_vpl_paths_leave_the_direct_light_only() {
     for t in [Technique::Vpl, Technique::SpecularGathering, Technique::Caustic] {
         assert_eq!(without.technique_sum(t), 0.0, "{t:?}");
     }
-    assert_eq!(without.stats.photons_emitted, 0);
-    let direct = |r: &Raw| r.film.technique_rgba(Technique::Direct).unwrap();
+    assert_eq!(without.stats.ppgi.photons_emitted, 0);
+    let direct = |r: &Raw| r.film.part_rgba(Technique::Direct.part()).unwrap();
     assert_eq!(direct(&without), direct(&normal));
     assert_eq!(without.film.rgba(), direct(&normal));
 
@@ -668,7 +670,7 @@ fn zero_vpl_paths_leave_the_direct_light_only() {
     let dark = build(b.build(cornell_camera()));
     let normal = raw(&dark, IntegratorKind::Dial, (16, 16), 4, 8, few_photons(), 37);
     let without = raw(&dark, IntegratorKind::Dial, (16, 16), 4, 8, none, 37);
-    assert!(normal.mean() > 0.01 && normal.stats.photons_traced > 0);
+    assert!(normal.mean() > 0.01 && normal.stats.ppgi.photons_traced > 0);
     assert_eq!(without.film.rgba(), normal.film.rgba());
 }
 
@@ -682,7 +684,7 @@ fn zero_photons_turn_the_caustics_off() {
     assert!(none.validate().is_ok());
     let busy = build(busy_box().build(cornell_camera()));
     let without = raw(&busy, IntegratorKind::Dial, (16, 16), 4, 8, none, 41);
-    assert!(!without.stats.caustics_ran && without.technique_sum(Technique::Caustic) == 0.0 && without.mean() > 0.05);
+    assert!(!without.stats.ppgi.caustics_ran && without.technique_sum(Technique::Caustic) == 0.0 && without.mean() > 0.05);
 
     let mut b = cornell_box();
     let mirror = b.material(mirror_material(0.9));
@@ -696,8 +698,8 @@ fn zero_photons_turn_the_caustics_off() {
     let shaded = build(desc);
     let normal = raw(&shaded, IntegratorKind::Dial, (16, 16), 4, 8, DialSettings::default(), 41);
     let without = raw(&shaded, IntegratorKind::Dial, (16, 16), 4, 8, none, 41);
-    assert!(normal.stats.caustics_ran && normal.stats.photons_emitted > 0 && normal.mean() > 0.01);
-    assert_eq!(normal.stats.photons_stored, 0);
+    assert!(normal.stats.ppgi.caustics_ran && normal.stats.ppgi.photons_emitted > 0 && normal.mean() > 0.01);
+    assert_eq!(normal.stats.ppgi.photons_stored, 0);
     assert_eq!(without.film.rgba(), normal.film.rgba());
 }
 

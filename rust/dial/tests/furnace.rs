@@ -2,7 +2,7 @@
 mod common;
 use common::*;
 #[allow(unused_imports)]
-use dial::integrator::dial::DialSettings;
+use dial::DialSettings;
 use dial::{IntegratorKind, RenderSettings, Scene, Session};
 use glam::Vec3;
 use std::sync::Arc;

@@ -5,10 +5,10 @@
 mod common;
 use common::*;
 use dial::emitter::{LightDesc, LightShape};
-use dial::integrator::dial::DialSettings;
-use dial::integrator::gathering::{connect_run, GATHER_RUN};
-use dial::integrator::vpl::{PrimaryVpl, ShadowTarget};
-use dial::integrator::{eye_paths, vpl, PassContext};
+use dial::integrator::ppgi::gathering::{connect_run, GATHER_RUN};
+use dial::integrator::ppgi::vpl::{PrimaryVpl, ShadowTarget};
+use dial::integrator::ppgi::{eye_paths, vpl};
+use dial::integrator::PassContext;
 use dial::material::Layer;
 use dial::Scene;
 use glam::Vec3;
@@ -33,7 +33,7 @@ const TINY: f32 = 1e-30;
 /// Returns the lit pairs, those the clamp bounds, the connections to sphere lights and those
 /// to sun and world samples.
 fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32, u32, u32) {
-    let ctx = PassContext { width: 32, height: 32, seed: 5, pass: 2, max_bounces: 8, dial: DialSettings::default() };
+    let ctx = PassContext { width: 32, height: 32, seed: 5, pass: 2, max_bounces: 8 };
     let eye = eye_paths::trace(scene, &ctx);
     let vpls = vpl::generate(scene, ctx.seed, ctx.pass, 32, ctx.max_bounces);
     let prepared = vpl::prepare(scene, &vpls);
@@ -116,7 +116,7 @@ fn direction_dependent_diffuse_bsdfs_take_the_glossy_arrays_or_the_general_path_
     let (lit, _, _, _) = assert_arrays_match_connect_surface(&scene);
     assert!(lit > 10_000, "{lit} lit pairs");
     // Each kind of receiver was among the compared vertices.
-    let ctx = PassContext { width: 32, height: 32, seed: 5, pass: 2, max_bounces: 8, dial: DialSettings::default() };
+    let ctx = PassContext { width: 32, height: 32, seed: 5, pass: 2, max_bounces: 8 };
     let (mut glossy, mut lambertian_part, mut general) = (0, 0, 0);
     for v in eye_paths::trace(&scene, &ctx).vertices {
         let shading = v.shading(&scene);
@@ -204,7 +204,7 @@ fn a_vertex_at_a_point_lights_centre_gets_no_connection_on_either_path() {
             spectrum: Default::default(),
         };
         assert!(vpl::connect_primary(&v.shading(&scene), &light, glam::Vec2::new(0.3, 0.7)).is_none(), "material {material}");
-        let ctx = PassContext { width: 1, height: 1, seed: 1, pass: 0, max_bounces: 8, dial: DialSettings::default() };
+        let ctx = PassContext { width: 1, height: 1, seed: 1, pass: 0, max_bounces: 8 };
         let vpls = vpl::Vpls { primaries: vec![light], paths: 1, ..Default::default() };
         let connections = connect_run(&scene, std::slice::from_ref(&v), &vpls, &[], 1.0, &ctx);
         assert!(connections.primaries[0].is_none(), "material {material}: {:?}", connections.primaries[0]);

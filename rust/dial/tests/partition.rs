@@ -8,8 +8,8 @@
 //! halves (even and odd passes): a block of n pixels has variance Σ (h₀ - h₁)² / (4 n²).
 mod common;
 use common::*;
-use dial::integrator::dial::DialSettings;
-use dial::integrator::Technique;
+use dial::integrator::ppgi::Technique;
+use dial::DialSettings;
 use dial::{IntegratorKind, RenderSettings, Scene, SceneDesc, Session};
 use glam::Vec3;
 use std::sync::Arc;

@@ -2,8 +2,8 @@
 //! point beside a wall lit by a point light, ∫_wall f_x f_y E_y G dA, by midpoint quadrature.
 mod common;
 use common::*;
-use dial::integrator::eye_paths::EyeVertex;
-use dial::integrator::vpl;
+use dial::integrator::ppgi::eye_paths::EyeVertex;
+use dial::integrator::ppgi::vpl;
 use dial::spectral::PathSpectrum;
 use dial::Scene;
 use glam::Vec3;
@@ -89,7 +89,7 @@ fn one_bounce_path_traced_light_matches_the_closed_form_integral() {
     let x = Vec3::new(-0.3, 1.3, 0.0);
     let exact = quadrature(x);
     let camera = Vec3::new(0.0, 0.2, 1.0);
-    let ray = dial::accel::Ray::new(camera, (x - camera).normalize());
+    let ray = dial::ray::Ray::new(camera, (x - camera).normalize());
     // Bounces 1 minus bounces 0 at the same samples: the one-bounce part alone.
     let n = 200_000;
     let (mut sum, mut sum2) = (0.0f64, 0.0f64);

@@ -15,8 +15,10 @@
 //! - a hang: libFuzzer's `-timeout`, and the stable driver's watchdog.
 use arbitrary::{Result, Unstructured};
 use dial::camera::SensorFit;
-use dial::integrator::dial::DialSettings;
-use dial::integrator::{render_pass, IntegratorKind, PassContext, PassOutput, Technique};
+use dial::film::PassImage;
+use dial::integrator::ppgi::Technique;
+use dial::integrator::{render_pass, IntegratorKind, PassContext};
+use dial::DialSettings;
 use dial::{
     ApertureDesc, CameraDesc, Component, Layer, LayerKind, LightDesc, LightShape, Material, Projection, RenderSettings, Scene, SceneDesc,
     Session,
@@ -467,17 +469,11 @@ pub fn check(case: Case) -> Outcome {
         if Session::new(scene.clone(), settings.clone()).is_err() {
             continue;
         }
-        let ctx = PassContext {
-            width: case.width,
-            height: case.height,
-            seed: case.seed,
-            pass: case.pass,
-            max_bounces: case.max_bounces,
-            dial: case.dial,
-        };
+        let ctx = PassContext { width: case.width, height: case.height, seed: case.seed, pass: case.pass, max_bounces: case.max_bounces };
         let pixels = (case.width * case.height) as usize;
-        let mut out = PassOutput::new(pixels, case.technique_passes).with_alpha(scene.has_alpha);
-        pool().install(|| render_pass(kind, &scene, &ctx, &mut out));
+        let parts = if case.technique_passes { Technique::ALL.len() } else { 0 };
+        let mut out = PassImage::new(pixels, parts).with_alpha(scene.has_alpha);
+        pool().install(|| render_pass(kind, &scene, &ctx, &case.dial, &mut out));
         outcome.passes += 1;
         if let Some(alpha) = &out.alpha {
             // A pass's alpha may leave [0, 1] (the film clamps the average) but never be NaN.
@@ -488,7 +484,7 @@ pub fn check(case: Case) -> Outcome {
             assert!(v.is_finite() && v.min_element() >= 0.0, "{kind:?}: pixel {i} = {v} (not finite or negative)");
             outcome.lit_pixels += (v.max_element() > 0.0) as u32;
         }
-        if let Some(parts) = &out.techniques {
+        if let Some(parts) = &out.parts {
             for (t, part) in Technique::ALL.iter().zip(parts) {
                 for (i, v) in part.iter().enumerate() {
                     assert!(v.is_finite() && v.min_element() >= 0.0, "{kind:?}: technique {} pixel {i} = {v}", t.name());

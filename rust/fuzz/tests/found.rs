@@ -5,7 +5,7 @@
 //! with a message, and `dial_fuzz::check` runs every one without a panic.
 //!
 //!   cargo test --release --no-default-features --manifest-path rust/fuzz/Cargo.toml
-use dial::integrator::dial::DialSettings;
+use dial::DialSettings;
 use dial::IntegratorKind;
 use dial::{CameraDesc, Component, Layer, LayerKind, LightDesc, LightShape, Material, RenderSettings, Scene, SceneDesc, Session};
 use dial_fuzz::{check, Case};

@@ -10,24 +10,7 @@ use obvhs::{cwbvh::builder::build_cwbvh, cwbvh::CwBvh, ray::Ray as BvhRay, BvhBu
 mod packet;
 pub use packet::{PacketScratch, PACKET};
 
-#[derive(Clone, Copy, Debug)]
-pub struct Ray {
-    pub origin: Vec3,
-    /// Need not be normalised; `t` is in units of its length.
-    pub dir: Vec3,
-    pub tmin: f32,
-    pub tmax: f32,
-}
-
-impl Ray {
-    pub fn new(origin: Vec3, dir: Vec3) -> Ray {
-        Ray { origin, dir, tmin: 0.0, tmax: f32::INFINITY }
-    }
-
-    pub fn at(&self, t: f32) -> Vec3 {
-        self.origin + self.dir * t
-    }
-}
+use crate::ray::Ray;
 
 /// A triangle's vertices in world space.
 #[derive(Clone, Copy, Debug)]
@@ -35,6 +18,28 @@ pub struct TriangleVerts {
     pub p0: Vec3,
     pub p1: Vec3,
     pub p2: Vec3,
+}
+
+/// Differentials of the interpolated shading normal for position differentials `dpdx`,
+/// `dpdy` in the triangle's plane; zero for flat triangles.
+pub fn normal_differentials(tri: &TriangleVerts, normals: Option<[Vec3; 3]>, n: Vec3, dpdx: Vec3, dpdy: Vec3) -> (Vec3, Vec3) {
+    let Some([n0, n1, n2]) = normals else { return (Vec3::ZERO, Vec3::ZERO) };
+    let (e1, e2) = (tri.p1 - tri.p0, tri.p2 - tri.p0);
+    let (a, b, c) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let det = a * c - b * b;
+    if det.abs() < 1e-30 {
+        return (Vec3::ZERO, Vec3::ZERO);
+    }
+    let along = |dp: Vec3| {
+        // Barycentric changes (db1, db2) with e1·db1 + e2·db2 = dp, by least squares.
+        let (r1, r2) = (e1.dot(dp), e2.dot(dp));
+        let db1 = (c * r1 - b * r2) / det;
+        let db2 = (a * r2 - b * r1) / det;
+        let dn_raw = (n1 - n0) * db1 + (n2 - n0) * db2;
+        // Derivative of the normalised normal: drop the part along n.
+        dn_raw - n * dn_raw.dot(n)
+    };
+    (along(dpdx), along(dpdy))
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -143,19 +148,6 @@ pub struct Accel {
     build_seconds: f64,
 }
 
-/// obvhs on its own, for the benchmark: its BVH with its own Möller–Trumbore triangle test
-/// over triangles stored in BVH order, the way obvhs' examples query it.
-pub struct RawObvhs<'a> {
-    bvh: &'a CwBvh,
-    tris: Vec<obvhs::triangle::Triangle>,
-}
-
-impl RawObvhs<'_> {
-    pub fn occluded(&self, ray: &Ray) -> bool {
-        !self.bvh.ray_traverse_miss(Accel::bvh_ray(ray), |r, id| self.tris[id].intersect(r))
-    }
-}
-
 impl Accel {
     pub fn build(tris: Vec<TriangleVerts>) -> Accel {
         if tris.is_empty() {
@@ -203,14 +195,14 @@ impl Accel {
         (bvh, self.tris.len() * std::mem::size_of::<TriangleVerts>() + self.slot_of_prim.len() * std::mem::size_of::<u32>())
     }
 
-    /// obvhs' own occlusion query over this BVH (None for an empty scene).
-    pub fn raw_obvhs(&self) -> Option<RawObvhs<'_>> {
-        let bvh = self.bvh.as_ref()?;
-        let tris = self.tris.iter().map(|t| obvhs::triangle::Triangle { v0: t.p0.into(), v1: t.p1.into(), v2: t.p2.into() }).collect();
-        Some(RawObvhs { bvh, tris })
+    /// The obvhs BVH and the triangles in its order (None for an empty scene), for measuring
+    /// obvhs' own queries against Dial's.
+    pub fn bvh_parts(&self) -> Option<(&CwBvh, &[TriangleVerts])> {
+        Some((self.bvh.as_ref()?, &self.tris))
     }
 
-    fn bvh_ray(ray: &Ray) -> BvhRay {
+    /// `ray` as obvhs takes it.
+    pub fn bvh_ray(ray: &Ray) -> BvhRay {
         // Adding +0 turns -0.0 components into +0.0: obvhs inverts a zero component by its
         // sign bit but orders its traversal by `< 0`, and the two disagree on -0.0, so an
         // axis-aligned ray with a negative zero (as -camera_z easily has) missed everything.

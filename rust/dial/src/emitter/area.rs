@@ -1,8 +1,8 @@
 //! Blender's area light: a one-sided rectangle (square) or ellipse (disk) emitting towards the
 //! light's −Z with uniform radiance P/(π·area). Blender's `spread` below 180° is not modelled.
 use super::{LightDesc, LightSample};
-use crate::accel::Ray;
 use crate::math::sampling::concentric_disk;
+use crate::ray::Ray;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 

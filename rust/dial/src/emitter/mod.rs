@@ -14,10 +14,11 @@ pub mod point;
 pub mod sun;
 pub mod triangle;
 
-use crate::accel::{Ray, TriangleVerts};
+use crate::accel::TriangleVerts;
 use crate::error::{DialError, Result};
 use crate::material::Material;
 use crate::math::{luminance, sampling::Distribution1D};
+use crate::ray::Ray;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
@@ -66,12 +67,12 @@ impl LightDesc {
             return Err(format!("power {:?} is negative", self.power));
         }
         // Estimates from a light of f32::MAX watts overflowed to infinity.
-        if self.power.max_element() > crate::scene::MAX_LIGHT_POWER {
-            return Err(format!("power {:?} is beyond the {:e} W Dial supports", self.power, crate::scene::MAX_LIGHT_POWER));
+        if self.power.max_element() > crate::limits::MAX_LIGHT_POWER {
+            return Err(format!("power {:?} is beyond the {:e} W Dial supports", self.power, crate::limits::MAX_LIGHT_POWER));
         }
-        // As for the geometry (scene::MAX_COORDINATE): beyond it, points sampled on the light
+        // As for the geometry (limits::MAX_COORDINATE): beyond it, points sampled on the light
         // and squared distances to it overflow f32.
-        let max = crate::scene::MAX_COORDINATE;
+        let max = crate::limits::MAX_COORDINATE;
         if self.position.abs().max_element() > max {
             return Err(format!("position {:?} lies beyond ±{max:e} m, which Dial does not support", self.position));
         }

@@ -10,9 +10,9 @@
 //! Measured against Cycles in the lights room: with soft falloff modelled as a sphere Dial was
 //! 0.3 % brighter (block-mean z 0.56); as the facing disc they agree.
 use super::{LightDesc, LightSample};
-use crate::accel::Ray;
 use crate::math::sampling::{uniform_cone, uniform_cone_pdf};
 use crate::math::Frame;
+use crate::ray::Ray;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 

@@ -5,13 +5,14 @@
 //! Settings: `max_bounces` (default 12, as Cycles' Total bounces: scattering events after the
 //! camera hit). Blender's point, spot and area lights are invisible to camera rays and seen
 //! by every later ray, as in Cycles.
+use super::emission::{self, PreviousVertex};
 use super::{CameraPath, PassContext};
-use crate::accel::Ray;
 use crate::camera::ViewPlane;
 use crate::material::{LayerKind, Material};
 use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
 use crate::math::{roulette, Frame, Sampler};
+use crate::ray::Ray;
 use crate::scene::Scene;
 use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
@@ -57,57 +58,33 @@ pub fn li(scene: &Scene, ray: Ray, max_bounces: u32, s: &mut Sampler, rays: &mut
     li_camera(scene, ray, max_bounces, s, rays).0
 }
 
-/// The previous scattering vertex, for weighting emission found by BSDF sampling.
-struct Previous {
-    p: Vec3,
-    pdf: f32,
-    delta: bool,
-}
-
 /// Radiance arriving along the camera ray `ray`, and the pixel's alpha from this path
 /// (`CameraPath`: holdouts, camera visibility, a transparent background).
 fn li_camera(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: &mut u64) -> (Vec3, f32) {
-    let emitters = &scene.emitters;
     let mut radiance = Vec3::ZERO;
     let mut beta = Vec3::ONE;
     let mut camera = CameraPath::new(scene);
     let mut spectrum = PathSpectrum::default();
-    let mut prev: Option<Previous> = None;
+    let mut prev: Option<PreviousVertex> = None;
     for depth in 0..=max_bounces + 1 {
         *rays += 1;
         let hit = camera.intersect(scene, &mut ray, rays);
         let t_surface = hit.map_or(ray.tmax, |h| h.0.t);
         // Emission reached by BSDF sampling, weighted against next-event estimation's pdf.
-        let mis = |pdf_light: f32| match &prev {
-            Some(p) if !p.delta => power_heuristic(p.pdf, pdf_light),
-            _ => 1.0,
-        };
-        if let Some(p) = &prev {
-            if let Some(lh) = emitters.intersect_analytic(&ray, t_surface) {
-                radiance += beta * lh.radiance * mis(emitters.pdf_li_analytic(&lh, p.p, ray.dir.normalize()));
-            }
-        }
+        emission::add_analytic(scene, prev.as_ref(), &ray, t_surface, beta, &mut radiance);
         let Some((_, sp)) = hit else {
             if camera.hides_world() {
                 return (radiance, camera.alpha(Some(beta)));
             }
             let dir = ray.dir.normalize();
-            for (le, pdf) in emitters.escaped(dir, prev.is_some()) {
-                radiance += beta * le * mis(pdf);
-            }
+            emission::add_escaped(scene, prev.as_ref(), dir, beta, &mut radiance);
             break;
         };
         if camera.holdout(scene.material(&sp), beta) {
             return (radiance, camera.alpha(None));
         }
         let material = spectral::resolve(scene.material(&sp), &mut spectrum, &mut beta, s.next_f32());
-        if material.is_emissive() {
-            let w = match (&prev, emitters.triangle_light(sp.prim)) {
-                (Some(p), Some(light)) => mis(emitters.pdf_li_triangle(light, p.p, sp.p)),
-                _ => 1.0,
-            };
-            radiance += beta * material.emission * w;
-        }
+        emission::add_surface(scene, prev.as_ref(), &sp, &material, beta, &mut radiance);
         if depth > max_bounces {
             break;
         }
@@ -128,7 +105,7 @@ fn li_camera(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, ray
         }
         camera.scattered(&bs, ray.dir, wi_world);
         beta *= bs.weight;
-        prev = Some(Previous { p: sp.p, pdf: bs.pdf, delta: bs.delta });
+        prev = Some(PreviousVertex { p: sp.p, pdf: bs.pdf, delta: bs.delta, light_share: 1.0 });
         if depth >= RR_START && !roulette(&mut beta, s.next_f32()) {
             break;
         }

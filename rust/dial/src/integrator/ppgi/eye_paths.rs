@@ -14,13 +14,15 @@
 //! point lights would never show in glossy reflections.
 //!
 //! Settings: `max_bounces` (Dial's bounce limit), `SPECULAR_THRESHOLD` (κ = 0.2, in material).
-use super::ray_differential::{normal_differentials, RayDifferential};
-use super::{CameraPath, PassContext};
+use crate::accel::normal_differentials;
 use crate::camera::ViewPlane;
+use crate::integrator::emission::{self, PreviousVertex};
+use crate::integrator::{CameraPath, PassContext};
 use crate::material::{BsdfAtWo, GlossyForm, LayerFilter, LayerKind, Material};
 use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
 use crate::math::{roulette, Frame, Sampler};
+use crate::ray::RayDifferential;
 use crate::scene::{Scene, SurfacePoint};
 use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
@@ -202,15 +204,6 @@ pub fn trace(scene: &Scene, ctx: &PassContext) -> EyePaths {
     out
 }
 
-/// The previous specular vertex, for weighting emission found by its BSDF sample against the
-/// next-event estimate made there.
-struct Previous {
-    p: Vec3,
-    pdf: f32,
-    delta: bool,
-    specular_mass: f32,
-}
-
 #[allow(clippy::too_many_arguments)]
 /// The pixel's ES*L radiance, its eye vertex (if the path reached a diffuse layer) and its
 /// alpha from this path (`CameraPath`).
@@ -227,34 +220,24 @@ fn trace_pixel(
     let raster = Vec2::new(x as f32, y as f32) + s.next_2d();
     let cam = scene.camera.generate_ray(vp, ctx.width, ctx.height, raster, s.next_2d());
     // Started at half a pixel, as the paper sizes its bins.
-    let mut diff = RayDifferential { dpdx: cam.dpdx * 0.5, dpdy: cam.dpdy * 0.5, dddx: cam.dddx * 0.5, dddy: cam.dddy * 0.5 };
-    let emitters = &scene.emitters;
+    let mut diff = cam.differential.scaled(0.5);
     let mut ray = cam.ray;
     let mut beta = Vec3::ONE;
     let mut direct = Vec3::ZERO;
     let mut spectrum = PathSpectrum::default();
-    let mut prev: Option<Previous> = None;
+    let mut prev: Option<PreviousVertex> = None;
     let mut camera = CameraPath::new(scene);
     for depth in 0..=ctx.max_bounces {
         *rays += 1;
         let hit = camera.intersect(scene, &mut ray, rays);
         let t_surface = hit.map_or(ray.tmax, |h| h.0.t);
-        let mis = |pdf_light: f32| match &prev {
-            Some(p) if !p.delta => power_heuristic(p.pdf, p.specular_mass * pdf_light),
-            _ => 1.0,
-        };
-        if let Some(p) = &prev {
-            if let Some(lh) = emitters.intersect_analytic(&ray, t_surface) {
-                direct += beta * lh.radiance * mis(emitters.pdf_li_analytic(&lh, p.p, ray.dir.normalize()));
-            }
-        }
+        // Emission reached by BSDF sampling, weighted against next-event estimation's pdf.
+        emission::add_analytic(scene, prev.as_ref(), &ray, t_surface, beta, &mut direct);
         let Some((_, sp)) = hit else {
             if camera.hides_world() {
                 return (direct, None, camera.alpha(Some(beta)));
             }
-            for (le, pdf) in emitters.escaped(ray.dir.normalize(), prev.is_some()) {
-                direct += beta * le * mis(pdf);
-            }
+            emission::add_escaped(scene, prev.as_ref(), ray.dir.normalize(), beta, &mut direct);
             break;
         };
         let dir = ray.dir.normalize();
@@ -264,13 +247,7 @@ fn trace_pixel(
             return (direct, None, camera.alpha(None));
         }
         let material = spectral::resolve(scene_material, &mut spectrum, &mut beta, s.next_f32());
-        if material.is_emissive() {
-            let w = match (&prev, emitters.triangle_light(sp.prim)) {
-                (Some(p), Some(light)) => mis(emitters.pdf_li_triangle(light, p.p, sp.p)),
-                _ => 1.0,
-            };
-            direct += beta * material.emission * w;
-        }
+        emission::add_surface(scene, prev.as_ref(), &sp, &material, beta, &mut direct);
         let wo_world = -dir;
         let sp = sp.facing(wo_world, &material);
         let frame = Frame::from_normal(sp.ns);
@@ -300,7 +277,7 @@ fn trace_pixel(
         scatter_differentials(scene, &mut diff, &sp, dir, wi_world, &material, transmits);
         camera.scattered(&bs, dir, wi_world);
         beta *= bs.weight;
-        prev = Some(Previous { p: sp.p, pdf: bs.pdf, delta: bs.delta, specular_mass });
+        prev = Some(PreviousVertex { p: sp.p, pdf: bs.pdf, delta: bs.delta, light_share: specular_mass });
         if depth >= RR_START && !roulette(&mut beta, s.next_f32()) {
             break;
         }

@@ -17,11 +17,13 @@
 //! one per connection of an eye vertex to a VPL (primary or surface) with a nonzero value,
 //! pushed off both surfaces.
 //! Each timing is the best of `repeats`, the five taking turns.
-use super::dial::culling_probes;
-use super::gathering::{connect_run, gather_all, Packet, GATHER_RUN};
-use super::{eye_paths, vpl, PassContext};
-use crate::accel::{PacketScratch, Ray};
-use crate::scene::Scene;
+use crate::raw_obvhs::RawObvhs;
+use dial::accel::PacketScratch;
+use dial::integrator::ppgi::gathering::{connect_run, gather_all, Packet, GATHER_RUN};
+use dial::integrator::ppgi::{culling_probes, eye_paths, vpl, DialSettings};
+use dial::integrator::PassContext;
+use dial::ray::Ray;
+use dial::Scene;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -64,23 +66,27 @@ impl VisibilityBenchmark {
 }
 
 /// [`run`] on a pool of `threads` threads (0: all cores), like a render session.
-pub fn run_on_threads(scene: &Scene, ctx: &PassContext, repeats: u32, threads: usize) -> crate::error::Result<Option<VisibilityBenchmark>> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| crate::DialError::Internal(format!("thread pool: {e}")))?;
-    Ok(pool.install(|| run(scene, ctx, repeats)))
+pub fn run_on_threads(
+    scene: &Scene,
+    ctx: &PassContext,
+    dial: &DialSettings,
+    repeats: u32,
+    threads: usize,
+) -> dial::error::Result<Option<VisibilityBenchmark>> {
+    let pool =
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| dial::DialError::Internal(format!("thread pool: {e}")))?;
+    Ok(pool.install(|| run(scene, ctx, dial, repeats)))
 }
 
 /// Runs the benchmark on the calling thread's rayon pool; `None` for an empty scene.
-pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityBenchmark> {
-    let raw = scene.accel.raw_obvhs()?;
-    let (eye, vpls) = setup(scene, ctx);
-    let g_bound = vpl::geometry_bound(scene, ctx.dial.clamp_distance);
+pub fn run(scene: &Scene, ctx: &PassContext, dial: &DialSettings, repeats: u32) -> Option<VisibilityBenchmark> {
+    let raw = RawObvhs::new(&scene.accel)?;
+    let (eye, vpls) = setup(scene, ctx, dial);
+    let g_bound = vpl::geometry_bound(scene, dial.clamp_distance);
     let mut out =
         VisibilityBenchmark { eye_vertices: eye.vertices.len(), vpls: vpls.surface.len() + vpls.primaries.len(), ..Default::default() };
 
-    let packets = packets(scene, ctx, &eye.vertices, &vpls);
+    let packets = packets(scene, ctx, dial, &eye.vertices, &vpls);
     let segments: Vec<Ray> = packets.concat();
     out.segments = segments.len();
     let prepared = vpl::prepare(scene, &vpls);
@@ -92,7 +98,7 @@ pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityB
     let mut best = [f64::INFINITY; 5];
     let (mut dial_hits, mut packet_hits) = (0, 0);
     for _ in 0..repeats.max(1) {
-        let (seconds, rays) = timed(|| gather_all(scene, &eye.vertices, &vpls, g_bound, ctx).1);
+        let (seconds, rays) = timed(|| gather_all(scene, &eye.vertices, &vpls, g_bound, ctx, dial.shadow_roulette).1);
         (best[0], out.gather_rays) = (best[0].min(seconds), rays);
         let (seconds, hits) = timed(|| segments.par_iter().map(|r| scene.accel.occluded(r) as u64).sum());
         (best[1], dial_hits) = (best[1].min(seconds), hits);
@@ -115,27 +121,27 @@ pub fn run(scene: &Scene, ctx: &PassContext, repeats: u32) -> Option<VisibilityB
 }
 
 /// The segments [`run`] times (for tests).
-pub fn segments_of_pass(scene: &Scene, ctx: &PassContext) -> Vec<Ray> {
-    let (eye, vpls) = setup(scene, ctx);
-    packets(scene, ctx, &eye.vertices, &vpls).concat()
+pub fn segments_of_pass(scene: &Scene, ctx: &PassContext, dial: &DialSettings) -> Vec<Ray> {
+    let (eye, vpls) = setup(scene, ctx, dial);
+    packets(scene, ctx, dial, &eye.vertices, &vpls).concat()
 }
 
 /// A pass's eye vertices and culled VPLs, as `dial` makes them.
-fn setup(scene: &Scene, ctx: &PassContext) -> (eye_paths::EyePaths, vpl::Vpls) {
+fn setup(scene: &Scene, ctx: &PassContext, dial: &DialSettings) -> (eye_paths::EyePaths, vpl::Vpls) {
     let eye = eye_paths::trace(scene, ctx);
-    let mut vpls = vpl::generate(scene, ctx.seed, ctx.pass, ctx.dial.vpl_paths, ctx.max_bounces);
-    if ctx.dial.culling {
-        let probes = culling_probes(&eye.vertices, ctx, ctx.dial.culling_probes);
-        vpl::cull(scene, &mut vpls, &probes, ctx.dial.min_acceptance, ctx.seed, ctx.pass);
+    let mut vpls = vpl::generate(scene, ctx.seed, ctx.pass, dial.vpl_paths, ctx.max_bounces);
+    if dial.culling {
+        let probes = culling_probes(&eye.vertices, ctx, dial.culling_probes);
+        vpl::cull(scene, &mut vpls, &probes, dial.min_acceptance, ctx.seed, ctx.pass);
     }
     (eye, vpls)
 }
 
 /// Every visibility ray of the pass's connections: the rays gathering casts with the shadow
 /// roulette off, in its order and in its packets.
-fn packets(scene: &Scene, ctx: &PassContext, vertices: &[eye_paths::EyeVertex], vpls: &vpl::Vpls) -> Vec<Vec<Ray>> {
+fn packets(scene: &Scene, ctx: &PassContext, dial: &DialSettings, vertices: &[eye_paths::EyeVertex], vpls: &vpl::Vpls) -> Vec<Vec<Ray>> {
     let prepared = vpl::prepare(scene, vpls);
-    let g_bound = vpl::geometry_bound(scene, ctx.dial.clamp_distance);
+    let g_bound = vpl::geometry_bound(scene, dial.clamp_distance);
     vertices
         .par_chunks(GATHER_RUN)
         .flat_map_iter(|run| {

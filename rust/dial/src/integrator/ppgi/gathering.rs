@@ -23,13 +23,14 @@
 #![allow(clippy::needless_range_loop)]
 use super::eye_paths::{EyeVertex, VertexShading};
 use super::vpl::{self, Connection, PreparedVpl, PrimaryVpl, ShadowTarget, Vpls};
-use super::PassContext;
-use crate::accel::{PacketScratch, Ray, PACKET};
+use crate::accel::{PacketScratch, PACKET};
 use crate::emitter::point::{smoothstep, Spot};
+use crate::integrator::PassContext;
 use crate::material::GlossyForm;
 use crate::math::pow::pow_unit;
 use crate::math::rng::Purpose;
 use crate::math::Sampler;
+use crate::ray::Ray;
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -38,13 +39,13 @@ use rayon::prelude::*;
 pub const GATHER_RUN: usize = 64;
 
 /// The light of every VPL at every eye vertex (in vertex order) and the visibility rays cast.
-pub fn gather_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
+pub fn gather_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext, roulette: f32) -> (Vec<Vec3>, u64) {
     let prepared = vpl::prepare(scene, vpls);
     let mut out = vec![Vec3::ZERO; vertices.len()];
     let rays = out
         .par_chunks_mut(GATHER_RUN)
         .zip(vertices.par_chunks(GATHER_RUN))
-        .map(|(total, run)| gather_run(scene, run, vpls, &prepared, g_bound, ctx, total))
+        .map(|(total, run)| gather_run(scene, run, vpls, &prepared, g_bound, ctx, roulette, total))
         .sum();
     (out, rays)
 }
@@ -260,6 +261,8 @@ fn surface_ray(start: &RayStart, vpl: &PreparedVpl) -> Ray {
 }
 
 /// Adds the light of every VPL to each vertex of the run (`total`); returns the rays cast.
+// gather_all's inputs passed through to one private call: bundling them would only rename them.
+#[allow(clippy::too_many_arguments)]
 fn gather_run(
     scene: &Scene,
     run: &[EyeVertex],
@@ -267,25 +270,19 @@ fn gather_run(
     prepared: &[PreparedVpl],
     g_bound: f32,
     ctx: &PassContext,
+    roulette: f32,
     total: &mut [Vec3],
 ) -> u64 {
     let (mut packet, mut scratch, mut rays) = (Packet::default(), PacketScratch::default(), 0);
-    connect_run(scene, run, vpls, prepared, g_bound, ctx).cast_packets(
-        run,
-        vpls,
-        prepared,
-        ctx.dial.shadow_roulette,
-        &mut packet,
-        |packet| {
-            let blocked = scene.accel.occluded_packet(packet.rays(), &mut scratch);
-            for (k, (value, i)) in packet.values().enumerate() {
-                if blocked >> k & 1 == 0 {
-                    total[i] += value;
-                }
+    connect_run(scene, run, vpls, prepared, g_bound, ctx).cast_packets(run, vpls, prepared, roulette, &mut packet, |packet| {
+        let blocked = scene.accel.occluded_packet(packet.rays(), &mut scratch);
+        for (k, (value, i)) in packet.values().enumerate() {
+            if blocked >> k & 1 == 0 {
+                total[i] += value;
             }
-            rays += packet.len as u64;
-        },
-    );
+        }
+        rays += packet.len as u64;
+    });
     rays
 }
 

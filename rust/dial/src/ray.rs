@@ -1,10 +1,37 @@
-//! Ray differentials (Igehy 1999): how a ray's origin and direction change per pixel step,
-//! carried through transfer, reflection and refraction. Eye paths use them to size the caustic
-//! histogram's bins: the footprint of half a pixel at the path's first diffuse vertex.
-use crate::accel::TriangleVerts;
+//! Rays, and ray differentials (Igehy 1999): how a ray's origin and direction change per pixel
+//! step, carried through transfer, reflection and refraction. The camera makes rays with
+//! differentials; eye paths carry them to size the caustic histogram's bins (the footprint of
+//! half a pixel at the path's first diffuse vertex).
 use glam::Vec3;
 
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
+pub struct Ray {
+    pub origin: Vec3,
+    /// Need not be normalised; `t` is in units of its length.
+    pub dir: Vec3,
+    pub tmin: f32,
+    pub tmax: f32,
+}
+
+impl Ray {
+    pub fn new(origin: Vec3, dir: Vec3) -> Ray {
+        Ray { origin, dir, tmin: 0.0, tmax: f32::INFINITY }
+    }
+
+    pub fn at(&self, t: f32) -> Vec3 {
+        self.origin + self.dir * t
+    }
+}
+
+/// A ray with its differentials per pixel step in x and y (what the camera generates).
+#[derive(Clone, Copy, Debug)]
+pub struct DifferentialRay {
+    pub ray: Ray,
+    pub differential: RayDifferential,
+}
+
+/// How a ray's origin (`dp`) and unit direction (`dd`) change per pixel step in x and y.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RayDifferential {
     pub dpdx: Vec3,
     pub dpdy: Vec3,
@@ -13,6 +40,11 @@ pub struct RayDifferential {
 }
 
 impl RayDifferential {
+    /// The differentials of a step `f` times as large (0.5: half a pixel).
+    pub fn scaled(&self, f: f32) -> RayDifferential {
+        RayDifferential { dpdx: self.dpdx * f, dpdy: self.dpdy * f, dddx: self.dddx * f, dddy: self.dddy * f }
+    }
+
     /// Moves the differentials along unit direction `d` by `t` onto the plane with normal `n`.
     pub fn transfer(&mut self, d: Vec3, t: f32, n: Vec3) {
         let dn = d.dot(n);
@@ -55,28 +87,6 @@ impl RayDifferential {
             *dd = eta * *dd - (dmu_ddn * d_dn * n + mu * dnorm);
         }
     }
-}
-
-/// Differentials of the interpolated shading normal for position differentials `dpdx`,
-/// `dpdy` in the triangle's plane; zero for flat triangles.
-pub fn normal_differentials(tri: &TriangleVerts, normals: Option<[Vec3; 3]>, n: Vec3, dpdx: Vec3, dpdy: Vec3) -> (Vec3, Vec3) {
-    let Some([n0, n1, n2]) = normals else { return (Vec3::ZERO, Vec3::ZERO) };
-    let (e1, e2) = (tri.p1 - tri.p0, tri.p2 - tri.p0);
-    let (a, b, c) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
-    let det = a * c - b * b;
-    if det.abs() < 1e-30 {
-        return (Vec3::ZERO, Vec3::ZERO);
-    }
-    let along = |dp: Vec3| {
-        // Barycentric changes (db1, db2) with e1·db1 + e2·db2 = dp, by least squares.
-        let (r1, r2) = (e1.dot(dp), e2.dot(dp));
-        let db1 = (c * r1 - b * r2) / det;
-        let db2 = (a * r2 - b * r1) / det;
-        let dn_raw = (n1 - n0) * db1 + (n2 - n0) * db2;
-        // Derivative of the normalised normal: drop the part along n.
-        dn_raw - n * dn_raw.dot(n)
-    };
-    (along(dpdx), along(dpdy))
 }
 
 #[cfg(test)]

@@ -8,23 +8,21 @@
 //! visibility ray; the geometry term of reflected (surface) VPLs is clamped (`clamp_distance`,
 //! a fraction of the scene's bounding radius: G ≤ 1/d_min²); primary VPLs are not.
 //!
-//! Light paths: flux is carried per path; a pass with N paths gives each VPL flux/N.
-//! Adjoint sampling: the material's sampler is asked with the incoming light direction in the
-//! `wo` slot, and the sample is weighted with the BSDF evaluated the right way round
-//! (f(wo = outgoing, wi = incoming)·|cos| / pdf), so non-reciprocal lobes stay unbiased.
-use crate::accel::Ray;
+//! Light paths (`particle_walk`): flux is carried per path; a pass with N paths gives each VPL flux/N.
 use crate::emitter::point::Spot;
 use crate::emitter::Light;
-use crate::material::{LayerFilter, LayerKind, Material};
+use crate::material::{LayerFilter, Material};
 use crate::math::rng::Purpose;
 use crate::math::sampling::{concentric_disk, cosine_hemisphere, uniform_cone, uniform_sphere};
-use crate::math::{max_component, Frame, Sampler};
+use crate::math::{Frame, Sampler};
+use crate::ray::Ray;
 use crate::scene::{Scene, SceneShared, SurfacePoint};
 use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
 use super::eye_paths::{diffuse_response_cos, EyeVertex, VertexShading};
+use super::particle_walk::{self, scatter_particle};
 
 /// A primary VPL: a sample on the emitters, its value already divided by its pdf.
 #[derive(Clone, Copy, Debug)]
@@ -174,36 +172,9 @@ pub fn geometry_bound(scene: &Scene, clamp_distance: f32) -> f32 {
     }
 }
 
-/// One step of a particle (light path or photon) at a surface: samples the outgoing
-/// direction adjointly among the layers of `filter`; returns the world direction, the flux
-/// weight and whether the layer was specular. `w_in` points where the light came from.
-pub fn scatter_particle(
-    material: &Material,
-    sp: &SurfacePoint,
-    w_in: Vec3,
-    filter: LayerFilter,
-    u_layer: f32,
-    u: Vec2,
-) -> Option<(Vec3, Vec3, bool)> {
-    let frame = Frame::from_normal(sp.ns);
-    let wi_local = frame.to_local(w_in);
-    let bs = material.sample_filtered(wi_local, u_layer, u, filter)?;
-    let out = frame.to_world(bs.wi);
-    let transmits = (out.dot(sp.ng) > 0.0) != (w_in.dot(sp.ng) > 0.0);
-    if transmits != (bs.kind == LayerKind::Transmit) || (bs.wi.z > 0.0) != (out.dot(sp.ng) > 0.0) {
-        return None;
-    }
-    let weight = if bs.delta {
-        bs.weight
-    } else {
-        // The BSDF the right way round: light leaves towards `out`, arrived from `w_in`.
-        material.eval_filtered(bs.wi, wi_local, filter) * bs.wi.z.abs() / bs.pdf
-    };
-    let specular = bs.kappa > material.specular_threshold;
-    (weight.is_finite() && weight.max_element() > 0.0).then_some((out, weight, specular))
-}
-
-/// Traces the pass's light paths: primary VPLs and the VPLs their walks store.
+/// Traces the pass's light paths: primary VPLs and the VPLs their walks store, one at every
+/// hit on a material with diffuse layers. A VPL at light depth k ends a path of k + 1
+/// scattering vertices, as many as `path` allows with max_bounces = k.
 pub fn generate(scene: &Scene, seed: u64, pass: u64, paths: u32, max_bounces: u32) -> Vpls {
     let mut out = Vpls { paths, ..Vpls::default() };
     let scale = 1.0 / paths.max(1) as f32;
@@ -211,37 +182,11 @@ pub fn generate(scene: &Scene, seed: u64, pass: u64, paths: u32, max_bounces: u3
         let mut s = Sampler::new(seed, pass, Purpose::LightPath, i as u64);
         let Some(primary) = PrimaryVpl::sample(scene, &mut s) else { continue };
         out.primaries.push(primary);
-        let Some((mut ray, mut flux)) = primary.sample_emission(scene, &mut s) else { continue };
-        flux *= scale;
-        let start = max_component(flux).max(1e-30);
-        let mut spectrum = PathSpectrum::default();
-        // A VPL at light depth k ends a path of k + 1 scattering vertices, as many as `path`
-        // allows with max_bounces = k.
-        for depth in 1..=max_bounces {
-            out.rays += 1;
-            let Some((_, sp)) = scene.intersect(&ray) else { break };
-            let w_in = -ray.dir.normalize();
-            let scene_material = scene.material(&sp);
-            let material = spectral::resolve(scene_material, &mut spectrum, &mut flux, s.next_f32());
-            let sp = sp.facing(w_in, &material);
-            if material.has_diffuse_layer() {
-                out.surface.push(SurfaceVpl { sp, w_in, flux, spectrum, depth });
-            }
-            if depth == max_bounces {
-                break;
-            }
-            let Some((dir, weight, _)) = scatter_particle(&material, &sp, w_in, LayerFilter::All, s.next_f32(), s.next_2d()) else { break };
-            flux *= weight;
-            // Roulette on the flux relative to the path's start, so dim walks end early.
-            let survive = (max_component(flux) / start).min(0.95);
-            if depth >= 2 {
-                if s.next_f32() >= survive {
-                    break;
-                }
-                flux /= survive;
-            }
-            ray = scene.spawn_ray(&sp, dir);
-        }
+        let Some((ray, flux)) = primary.sample_emission(scene, &mut s) else { continue };
+        let surface = &mut out.surface;
+        out.rays += particle_walk::walk(scene, ray, flux * scale, LayerFilter::All, max_bounces, &mut s, |hit| {
+            surface.push(SurfaceVpl { sp: hit.sp, w_in: hit.w_in, flux: hit.flux, spectrum: *hit.spectrum, depth: hit.depth });
+        });
     }
     out
 }

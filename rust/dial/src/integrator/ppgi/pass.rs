@@ -1,0 +1,139 @@
+//! One pass of the paper's renderer (its Figure 3): eye paths, VPLs and their culling,
+//! gathering with optional bias compensation, caustic histograms; each technique's light goes
+//! into its part of the pass image.
+use super::caustic_histogram::{self, CausticSettings};
+use super::compensation::compensate_all;
+use super::eye_paths::{self, EyeVertex};
+use super::gathering::gather_all;
+use super::vpl::{self, PrimaryVpl, Vpls};
+use super::{DialSettings, Technique, TechniqueStats};
+use crate::film::PassImage;
+use crate::integrator::{PassContext, PassStats, RayCounts};
+use crate::scene::Scene;
+use glam::Vec3;
+use std::time::Instant;
+
+/// Renders one pass into `out`, whose parts (if any) are the techniques (`Technique::part`).
+pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, out: &mut PassImage) -> PassStats {
+    let mut rays = RayCounts::default();
+    let mut stats = TechniqueStats { spectral_ran: scene.has_dispersion, ..TechniqueStats::default() };
+
+    let start = Instant::now();
+    let eye = eye_paths::trace(scene, ctx);
+    rays.eye += eye.rays;
+    for (pixel, le) in eye.direct.iter().enumerate() {
+        out.add(pixel, Technique::Direct.part(), *le);
+    }
+    if let (Some(alpha), Some(out_alpha)) = (&eye.alpha, &mut out.alpha) {
+        out_alpha.copy_from_slice(alpha);
+    }
+    stats.eye_seconds = start.elapsed().as_secs_f64();
+
+    let start = Instant::now();
+    let mut vpls = vpl::generate(scene, ctx.seed, ctx.pass, settings.vpl_paths, ctx.max_bounces);
+    rays.light_paths += vpls.rays;
+    stats.vpls_stored = vpls.surface.len() as u64;
+    if settings.culling {
+        let probes = culling_probes(&eye.vertices, ctx, settings.culling_probes);
+        rays.light_paths += vpl::cull(scene, &mut vpls, &probes, settings.min_acceptance, ctx.seed, ctx.pass);
+    }
+    stats.vpls_kept = vpls.surface.len() as u64;
+    let g_bound = vpl::geometry_bound(scene, settings.clamp_distance);
+    let gather_start = Instant::now();
+    let (gathered, gather_rays) = gather_all(scene, &eye.vertices, &vpls, g_bound, ctx, settings.shadow_roulette);
+    rays.visibility += gather_rays;
+    stats.gather_seconds = gather_start.elapsed().as_secs_f64();
+    stats.vpl_seconds = start.elapsed().as_secs_f64();
+
+    if settings.bias_compensation {
+        let start = Instant::now();
+        let (compensated, compensation_rays) = compensate_all(scene, &eye.vertices, &vpls, g_bound, ctx);
+        for (v, c) in eye.vertices.iter().zip(&compensated) {
+            out.add(v.pixel as usize, gathering_technique(v, Technique::Vpl).part(), *c);
+        }
+        rays.compensation += compensation_rays;
+        stats.compensation_ran = true;
+        stats.compensation_seconds = start.elapsed().as_secs_f64();
+    }
+    for (v, g) in eye.vertices.iter().zip(&gathered) {
+        out.add(v.pixel as usize, gathering_technique(v, Technique::Vpl).part(), *g);
+    }
+
+    let start = Instant::now();
+    let sources = photon_sources(&vpls, settings.indirect_caustic_depth);
+    if let Some(caustic) = caustics(scene, &eye.vertices, &sources, ctx, settings, &mut stats, &mut rays) {
+        for (v, c) in eye.vertices.iter().zip(&caustic) {
+            out.add(v.pixel as usize, gathering_technique(v, Technique::Caustic).part(), *c);
+        }
+    }
+    stats.caustic_seconds = start.elapsed().as_secs_f64();
+    PassStats { rays, ppgi: stats }
+}
+
+/// Light gathered at the end of a specular eye path belongs to specular gathering.
+fn gathering_technique(v: &EyeVertex, technique: Technique) -> Technique {
+    if v.specular {
+        Technique::SpecularGathering
+    } else {
+        technique
+    }
+}
+
+fn caustics(
+    scene: &Scene,
+    vertices: &[EyeVertex],
+    primaries: &[PrimaryVpl],
+    ctx: &PassContext,
+    dial: &DialSettings,
+    stats: &mut TechniqueStats,
+    rays: &mut RayCounts,
+) -> Option<Vec<Vec3>> {
+    // Model only what the scene requires: no specular layer, no caustic photon.
+    if scene.specular_prims.is_empty() || dial.photons == 0 {
+        return None;
+    }
+    let settings = CausticSettings::of(dial, ctx.max_bounces);
+    let (radiance, caustic) = caustic_histogram::gather(scene, vertices, primaries, &settings, ctx.seed, ctx.pass);
+    stats.caustics_ran = true;
+    rays.photon += caustic.rays;
+    stats.photons_emitted += caustic.photons_emitted;
+    stats.photons_traced += caustic.photons_traced;
+    stats.photons_stored += caustic.photons_deposited;
+    Some(radiance)
+}
+
+/// The photons' emitters. The caustic histogram picks one of K sources uniformly and divides
+/// by the photon count, so each source must carry K × its share of the pass: a primary's share
+/// is 1/paths of its emission (each is a whole estimate of the emitters), a surface VPL's is
+/// its flux (already divided by the paths).
+fn photon_sources(vpls: &Vpls, indirect_depth: u32) -> Vec<PrimaryVpl> {
+    if indirect_depth == 0 {
+        return vpls.primaries.clone();
+    }
+    let reflected: Vec<_> = vpls.surface.iter().filter(|v| v.depth <= indirect_depth).collect();
+    let k = (vpls.primaries.len() + reflected.len()) as f32;
+    let per_primary = k / vpls.paths.max(1) as f32;
+    vpls.primaries
+        .iter()
+        .map(|p| p.scaled(per_primary))
+        .chain(reflected.into_iter().map(|v| PrimaryVpl::Reflected { vpl: *v, scale: k }))
+        .collect()
+}
+
+/// The culling probes: eye vertices at pixels of a Halton sequence (bases 2, 3) over the
+/// image plane, a new stretch of the sequence each pass.
+pub fn culling_probes(vertices: &[EyeVertex], ctx: &PassContext, count: u32) -> Vec<EyeVertex> {
+    let mut by_pixel = vec![u32::MAX; (ctx.width * ctx.height) as usize];
+    for (i, v) in vertices.iter().enumerate() {
+        by_pixel[v.pixel as usize] = i as u32;
+    }
+    let first = 1 + ctx.pass as usize * count as usize;
+    (first..first + count as usize)
+        .filter_map(|i| {
+            let x = (halton::number(2, i) * ctx.width as f64) as u32;
+            let y = (halton::number(3, i) * ctx.height as f64) as u32;
+            let v = by_pixel[(y.min(ctx.height - 1) * ctx.width + x.min(ctx.width - 1)) as usize];
+            (v != u32::MAX).then(|| vertices[v as usize])
+        })
+        .collect()
+}
