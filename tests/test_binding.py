@@ -89,8 +89,12 @@ def test_bad_settings_raise():
     with pytest.raises(dial_core.InvalidSettingsError, match="resolution"):
         dial_core.Session(scene, 0, 8)
     # The dial integrator's own settings.
-    with pytest.raises(dial_core.InvalidSettingsError, match="absurdly large"):
+    with pytest.raises(
+        dial_core.InvalidSettingsError, match=r"photons 1073741824 is outside its limits \[0, 268435456\]"
+    ):
         dial_core.Session(scene, 8, 8, photons=1 << 30)
+    with pytest.raises(dial_core.InvalidSettingsError, match="unknown setting 'vpl_path'"):
+        dial_core.Session(scene, 8, 8, vpl_path=3)
     with pytest.raises(dial_core.InvalidSettingsError, match="clamp distance"):
         dial_core.Session(scene, 8, 8, clamp_distance=float("nan"))
     with pytest.raises(dial_core.InvalidSettingsError, match="noise target"):

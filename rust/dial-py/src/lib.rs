@@ -47,6 +47,7 @@ fn dial_core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<scene::Scene>()?;
     m.add_class::<session::Session>()?;
+    m.add_function(wrap_pyfunction!(session::settings, m)?)?;
     #[cfg(feature = "testing")]
     m.add_function(wrap_pyfunction!(session::_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(session::memory_estimate, m)?)?;

@@ -2,7 +2,8 @@
 use crate::scene::Scene;
 use crate::{detached, to_py_err};
 use dial::integrator::ppgi::Technique;
-use dial::{DialSettings, IntegratorKind, RenderSettings};
+use dial::settings::{Kind, Value};
+use dial::{IntegratorKind, RenderSettings};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -15,62 +16,31 @@ pub struct Session {
 
 #[pymethods]
 impl Session {
+    /// A session rendering `scene` at `width` × `height` with `integrator` ("dial" or "path";
+    /// None: the core's default). Every other setting is a keyword argument named as in
+    /// `dial_core.settings()`, which also gives its default (the core's) and its limits.
     #[new]
-    #[pyo3(signature = (scene, width, height, integrator="dial", seed=0, max_passes=64, time_limit=0.0, threads=0, max_bounces=12,
-                        vpl_paths=16, photons=100_000, clamp_distance=0.1, bias_compensation=false, culling=true,
-                        projection_maps=true, indirect_caustic_depth=0, technique_passes=false, noise_target=0.0, shadow_roulette=0.2, _panic_at_pass=None))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        scene: &Scene,
-        width: u32,
-        height: u32,
-        integrator: &str,
-        seed: u64,
-        max_passes: u32,
-        time_limit: f64,
-        threads: usize,
-        max_bounces: u32,
-        vpl_paths: u32,
-        photons: u32,
-        clamp_distance: f32,
-        bias_compensation: bool,
-        culling: bool,
-        projection_maps: bool,
-        indirect_caustic_depth: u32,
-        technique_passes: bool,
-        noise_target: f64,
-        shadow_roulette: f32,
-        _panic_at_pass: Option<u32>,
-    ) -> PyResult<Session> {
-        let dial = DialSettings {
-            vpl_paths,
-            photons,
-            clamp_distance,
-            bias_compensation,
-            culling,
-            projection_maps,
-            indirect_caustic_depth,
-            shadow_roulette,
-            ..DialSettings::default()
-        };
-        #[cfg(not(feature = "testing"))]
-        if _panic_at_pass.is_some() {
-            return Err(crate::InvalidSettingsError::new_err("_panic_at_pass needs a build with the 'testing' feature"));
+    #[pyo3(signature = (scene, width, height, integrator=None, **settings))]
+    fn new(scene: &Scene, width: u32, height: u32, integrator: Option<&str>, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Session> {
+        let kind = integrator.map_or(Ok(IntegratorKind::default()), IntegratorKind::parse).map_err(to_py_err)?;
+        let mut render = RenderSettings::new(width, height, kind);
+        for (key, value) in settings.into_iter().flat_map(|d| d.iter()) {
+            let name: String = key.extract()?;
+            if name == "_panic_at_pass" {
+                set_panic_at_pass(&mut render, value.extract()?)?;
+                continue;
+            }
+            let kind = dial::settings::table().into_iter().find(|s| s.name == name).map(|s| s.kind);
+            let value = match kind {
+                Some(Kind::Bool) => Value::Bool(value.extract()?),
+                Some(Kind::Int) => Value::Int(value.extract()?),
+                Some(Kind::Float) => Value::Float(value.extract()?),
+                // An unknown name: `set` reports it, with the known ones.
+                None => Value::Bool(false),
+            };
+            render.set(&name, value).map_err(to_py_err)?;
         }
-        let settings = RenderSettings {
-            seed,
-            max_passes,
-            time_limit,
-            threads,
-            max_bounces,
-            dial,
-            technique_passes,
-            noise_target,
-            #[cfg(feature = "testing")]
-            panic_at_pass: _panic_at_pass,
-            ..RenderSettings::new(width, height, IntegratorKind::parse(integrator).map_err(to_py_err)?)
-        };
-        Ok(Session { inner: dial::Session::new(scene.inner.clone(), settings).map_err(to_py_err)? })
+        Ok(Session { inner: dial::Session::new(scene.inner.clone(), render).map_err(to_py_err)? })
     }
 
     fn start(&mut self) -> PyResult<()> {
@@ -185,4 +155,51 @@ fn set_technique_flags(d: &Bound<'_, PyDict>, t: &dial::integrator::ppgi::Techni
 pub fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
     detached(py, || -> dial::error::Result<()> { panic!("deliberate test panic") })?;
     Err(crate::InternalError::new_err("unreachable"))
+}
+
+/// The test hook `_panic_at_pass`: a worker panics at that pass (builds with the `testing` feature).
+fn set_panic_at_pass(render: &mut RenderSettings, pass: Option<u32>) -> PyResult<()> {
+    #[cfg(feature = "testing")]
+    {
+        render.panic_at_pass = pass;
+        Ok(())
+    }
+    #[cfg(not(feature = "testing"))]
+    {
+        let _ = (render, pass);
+        Err(crate::InvalidSettingsError::new_err("_panic_at_pass needs a build with the 'testing' feature"))
+    }
+}
+
+/// The settings a session takes by keyword: a list of dicts with "name", "kind" ("bool",
+/// "int", "float"), "default" (the core's), "min", "max" and "max_exclusive".
+#[pyfunction]
+pub fn settings<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    dial::settings::table()
+        .into_iter()
+        .map(|s| {
+            let d = PyDict::new(py);
+            d.set_item("name", s.name)?;
+            match s.default {
+                Value::Bool(b) => d.set_item("default", b)?,
+                Value::Int(i) => d.set_item("default", i)?,
+                Value::Float(f) => d.set_item("default", f)?,
+            }
+            let kind = match s.kind {
+                Kind::Bool => "bool",
+                Kind::Int => "int",
+                Kind::Float => "float",
+            };
+            d.set_item("kind", kind)?;
+            if s.kind == Kind::Int {
+                d.set_item("min", s.min as u64)?;
+                d.set_item("max", s.max as u64)?;
+            } else {
+                d.set_item("min", s.min)?;
+                d.set_item("max", s.max)?;
+            }
+            d.set_item("max_exclusive", s.max_exclusive)?;
+            Ok(d)
+        })
+        .collect()
 }

@@ -18,6 +18,7 @@ pub mod math;
 pub mod ray;
 pub mod scene;
 pub mod session;
+pub mod settings;
 pub mod spectral;
 #[cfg(any(test, feature = "testing"))]
 pub mod testing;

@@ -13,7 +13,11 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-#[derive(Clone, Debug)]
+/// Most worker threads (Blender's own limit) and scattering events per path accepted.
+pub const MAX_THREADS: usize = 1024;
+pub const MAX_BOUNCES: u32 = 1024;
+
+#[derive(Clone, Debug, PartialEq)]
 pub struct RenderSettings {
     pub width: u32,
     pub height: u32,
@@ -113,8 +117,11 @@ impl RenderSettings {
         if self.max_passes == 0 && self.time_limit == 0.0 && self.noise_target == 0.0 {
             return bad("a render needs a pass count, a time limit or a noise target".into());
         }
-        if self.max_bounces > 1024 {
-            return bad(format!("max bounces {} is absurd (at most 1024)", self.max_bounces));
+        if self.max_bounces > MAX_BOUNCES {
+            return bad(format!("max bounces {} is absurd (at most {MAX_BOUNCES})", self.max_bounces));
+        }
+        if self.threads > MAX_THREADS {
+            return bad(format!("{} threads is absurd (at most {MAX_THREADS})", self.threads));
         }
         self.dial.validate()
     }

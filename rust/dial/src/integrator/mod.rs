@@ -12,11 +12,12 @@ use crate::error::{DialError, Result};
 use crate::film::PassImage;
 use crate::scene::Scene;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum IntegratorKind {
     /// Unbiased path tracing with next-event estimation and MIS: the ground truth.
     Path,
     /// The paper's progressive renderer: VPLs, specular gathering, caustic histograms.
+    #[default]
     Dial,
 }
 

@@ -163,15 +163,19 @@ pub fn gather(
     (out, stats)
 }
 
+/// What a run of photons did (`PhotonTracer::trace` adds to `traced` and `rays`).
 #[derive(Default, Clone, Copy, Debug)]
-struct PhotonCounts {
-    traced: u64,
-    deposited: u64,
-    rays: u64,
+pub struct PhotonCounts {
+    /// Photons whose first ray was shot (after projection-map rejection).
+    pub traced: u64,
+    /// Photons that landed in at least one bin (counted by `gather`, not by `trace`).
+    pub deposited: u64,
+    /// Rays the photons' walks cast.
+    pub rays: u64,
 }
 
 /// What every photon of a pass shares.
-struct PhotonTracer<'a> {
+pub struct PhotonTracer<'a> {
     scene: &'a Scene,
     primaries: &'a [PrimaryVpl],
     coverage: Option<&'a [Coverage]>,
@@ -180,10 +184,22 @@ struct PhotonTracer<'a> {
     pass: u64,
 }
 
-impl PhotonTracer<'_> {
+impl<'a> PhotonTracer<'a> {
+    /// A pass's photons; `coverage`: a projection map per primary, or `None` to trace them all.
+    pub fn new(
+        scene: &'a Scene,
+        primaries: &'a [PrimaryVpl],
+        coverage: Option<&'a [Coverage]>,
+        settings: &'a CausticSettings,
+        seed: u64,
+        pass: u64,
+    ) -> PhotonTracer<'a> {
+        PhotonTracer { scene, primaries, coverage, settings, seed, pass }
+    }
+
     /// Traces photon `i`, calling `deposit(point, w_in, flux)` at each diffuse hit after a
     /// specular bounce. Generic rather than `dyn`: it runs once per deposit.
-    fn trace(&self, i: u32, counts: &mut PhotonCounts, mut deposit: impl FnMut(Vec3, Vec3, Vec3)) {
+    pub fn trace(&self, i: u32, counts: &mut PhotonCounts, mut deposit: impl FnMut(Vec3, Vec3, Vec3)) {
         let scene = self.scene;
         let mut s = Sampler::new(self.seed, self.pass, Purpose::Photon, i as u64);
         let n = self.primaries.len();

@@ -22,7 +22,7 @@ pub mod gathering;
 pub mod particle_walk;
 mod pass;
 pub mod projection_map;
-mod settings;
+pub mod settings;
 pub mod vpl;
 
 pub use pass::{culling_probes, render_pass};

@@ -1,4 +1,9 @@
 //! The paper's renderer's settings: their defaults (the paper's where it gives one) and limits.
+/// Most light paths per pass, photons per pass and culling probes accepted (absurd already).
+pub const MAX_VPL_PATHS: u32 = 1 << 20;
+pub const MAX_PHOTONS: u32 = 1 << 28;
+pub const MAX_CULLING_PROBES: u32 = 1 << 16;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DialSettings {
     pub vpl_paths: u32,
@@ -38,7 +43,7 @@ impl Default for DialSettings {
 impl DialSettings {
     pub fn validate(&self) -> crate::error::Result<()> {
         let bad = |m: String| Err(crate::error::DialError::InvalidSettings(m));
-        if self.vpl_paths > 1 << 20 || self.photons > 1 << 28 || self.culling_probes > 1 << 16 {
+        if self.vpl_paths > MAX_VPL_PATHS || self.photons > MAX_PHOTONS || self.culling_probes > MAX_CULLING_PROBES {
             return bad(format!(
                 "VPL paths {}, photons {} or culling probes {} is absurdly large",
                 self.vpl_paths, self.photons, self.culling_probes
