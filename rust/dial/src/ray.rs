@@ -23,6 +23,27 @@ impl Ray {
     }
 }
 
+/// Relative size of the spawn offset: about ten times the float error of a point
+/// interpolated from barycentrics (pbrt's γ7 bound is ≈ 4e-7 of the coordinates' magnitude).
+const OFFSET_RELATIVE: f32 = 4e-6;
+/// Floor for points at the origin, far below any scale a Blender scene uses (1e-3 m is 1e6 times larger).
+const OFFSET_FLOOR: f32 = 1e-9;
+
+#[inline]
+pub fn spawn_offset(p: Vec3) -> f32 {
+    (p.abs().max_element() * OFFSET_RELATIVE).max(OFFSET_FLOOR)
+}
+
+/// Moves `p` off its surface along ±n, to the side of `dir`.
+#[inline(always)]
+pub fn offset_origin(p: Vec3, n: Vec3, offset: f32, dir: Vec3) -> Vec3 {
+    if dir.dot(n) >= 0.0 {
+        p + n * offset
+    } else {
+        p - n * offset
+    }
+}
+
 /// A ray with its differentials per pixel step in x and y (what the camera generates).
 #[derive(Clone, Copy, Debug)]
 pub struct DifferentialRay {

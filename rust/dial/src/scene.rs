@@ -6,7 +6,7 @@ use crate::emitter::{Emitters, LightDesc};
 use crate::error::{DialError, Result};
 use crate::limits::MAX_COORDINATE;
 use crate::material::Material;
-use crate::ray::Ray;
+use crate::ray::{offset_origin, spawn_offset, Ray};
 use glam::Vec3;
 use std::borrow::Cow;
 use std::sync::Arc;
@@ -102,17 +102,6 @@ pub struct SceneShared {
 
 fn finite3(v: &[f32; 3]) -> bool {
     v.iter().all(|x| x.is_finite())
-}
-
-/// Relative size of the spawn offset: about ten times the float error of a point
-/// interpolated from barycentrics (pbrt's γ7 bound is ≈ 4e-7 of the coordinates' magnitude).
-const OFFSET_RELATIVE: f32 = 4e-6;
-/// Floor for points at the origin, far below any scale a Blender scene uses (1e-3 m is 1e6 times larger).
-const OFFSET_FLOOR: f32 = 1e-9;
-
-#[inline]
-pub fn spawn_offset(p: Vec3) -> f32 {
-    (p.abs().max_element() * OFFSET_RELATIVE).max(OFFSET_FLOOR)
 }
 
 impl Scene {
@@ -245,16 +234,6 @@ impl SceneShared {
     /// A ray leaving the surface point in `dir`, offset to the side `dir` points to.
     pub fn spawn_ray(&self, sp: &SurfacePoint, dir: Vec3) -> Ray {
         Ray::new(offset_origin(sp.p, sp.ng, sp.offset, dir), dir)
-    }
-}
-
-/// Moves `p` off its surface along ±n, to the side of `dir`.
-#[inline(always)]
-pub fn offset_origin(p: Vec3, n: Vec3, offset: f32, dir: Vec3) -> Vec3 {
-    if dir.dot(n) >= 0.0 {
-        p + n * offset
-    } else {
-        p - n * offset
     }
 }
 

@@ -5,7 +5,8 @@ use crate::camera::CameraDesc;
 use crate::emitter::LightDesc;
 use crate::integrator::ppgi::eye_paths::EyeVertex;
 use crate::material::{Component, Layer, LayerFilter, LayerKind, Material};
-use crate::scene::{spawn_offset, Scene, SceneDesc, SurfacePoint};
+use crate::ray::spawn_offset;
+use crate::scene::{Scene, SceneDesc, SurfacePoint};
 use crate::spectral::PathSpectrum;
 use glam::{Mat4, Vec3};
 

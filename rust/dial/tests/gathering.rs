@@ -4,6 +4,7 @@
 //! some vertices and VPLs down the general path.
 mod common;
 use common::*;
+use dial::emitter::EmissionPoint;
 use dial::emitter::{LightDesc, LightShape};
 use dial::integrator::ppgi::gathering::{connect_run, GATHER_RUN};
 use dial::integrator::ppgi::vpl::{PrimaryVpl, ShadowTarget};
@@ -57,8 +58,8 @@ fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32, u32, u32) {
                     "vertex {i}, primary {j}: {got} vs {expected}"
                 );
                 lit += (expected != Vec3::ZERO) as u32;
-                directional += (expected != Vec3::ZERO && matches!(p, PrimaryVpl::Directional { .. })) as u32;
-                if let (Some(c), PrimaryVpl::Point { p: centre, radius, .. }) = (connection, p) {
+                directional += (expected != Vec3::ZERO && matches!(p, PrimaryVpl::Emitter(EmissionPoint::Directional { .. }))) as u32;
+                if let (Some(c), PrimaryVpl::Emitter(EmissionPoint::Point { p: centre, radius, .. })) = (connection, p) {
                     let ShadowTarget::Point { p: target, .. } = c.target else { panic!("{:?}", c.target) };
                     let (offset, wi) = (target - *centre, (*centre - v.sp.p).normalize());
                     assert!(
@@ -191,7 +192,8 @@ fn a_vertex_at_a_point_lights_centre_gets_no_connection_on_either_path() {
     let translucent = b.material(layered("translucent", vec![translucent], Vec3::ZERO));
     let scene = Scene::build(b.build(cornell_camera())).unwrap();
     let centre = Vec3::new(0.0, 0.0, 1.0);
-    let light = PrimaryVpl::Point { p: centre, radius: 0.1, soft: true, intensity: Vec3::splat(5.0), spot: None, light: 0 };
+    let light =
+        PrimaryVpl::Emitter(EmissionPoint::Point { p: centre, radius: 0.1, soft: true, intensity: Vec3::splat(5.0), spot: None, light: 0 });
     for material in [0, rough, translucent] {
         let sp = dial::scene::SurfacePoint { p: centre, ng: Vec3::Z, ns: Vec3::Z, prim: 0, material, offset: 1e-4 };
         let v = eye_paths::EyeVertex {

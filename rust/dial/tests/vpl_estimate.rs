@@ -53,7 +53,7 @@ fn one_bounce_vpl_light_matches_the_closed_form_integral() {
     let scene = floor_and_wall();
     let x = Vec3::new(-0.3, 1.3, 0.0);
     let exact = quadrature(x);
-    let sp = dial::scene::SurfacePoint { p: x, ng: Vec3::Z, ns: Vec3::Z, prim: 0, material: 0, offset: dial::scene::spawn_offset(x) };
+    let sp = dial::scene::SurfacePoint { p: x, ng: Vec3::Z, ns: Vec3::Z, prim: 0, material: 0, offset: dial::ray::spawn_offset(x) };
     let v = EyeVertex {
         pixel: 0,
         sp,

@@ -10,6 +10,7 @@
 //! Next-event estimation picks one light with probability proportional to its power
 //! (built once per scene: the paper's area × intensity PDF for triangles, extended to lights).
 pub mod area;
+pub mod emission;
 pub mod point;
 pub mod sun;
 pub mod triangle;
@@ -23,6 +24,7 @@ use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
 pub use area::AreaLight;
+pub use emission::EmissionPoint;
 pub use point::PointLight;
 pub use sun::SunLight;
 pub use triangle::TriangleLight;

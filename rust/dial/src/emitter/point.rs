@@ -40,15 +40,24 @@ impl Spot {
         let c = w.dot(self.axis);
         if c <= self.cos_half_angle {
             0.0
-        } else if self.smooth > 0.0 {
-            smoothstep((c - self.cos_half_angle) / self.smooth)
+        } else {
+            self.edge(c)
+        }
+    }
+
+    /// The softened edge inside the cone, for light leaving at cosine `cos_axis` to the axis
+    /// (the caller tests the cone itself): 1 in the core, falling smoothly to 0 at the edge.
+    #[inline(always)]
+    pub fn edge(&self, cos_axis: f32) -> f32 {
+        if self.smooth > 0.0 {
+            smoothstep((cos_axis - self.cos_half_angle) / self.smooth)
         } else {
             1.0
         }
     }
 }
 
-pub fn smoothstep(x: f32) -> f32 {
+fn smoothstep(x: f32) -> f32 {
     let t = x.clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
 }

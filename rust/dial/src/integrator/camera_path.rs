@@ -1,8 +1,9 @@
 //! The camera's own ray through a scene: what it sees for the pixel's alpha, holdouts and
 //! surfaces invisible to the camera (Cycles' camera ray visibility). Shared by both integrators.
 use crate::accel::Hit;
+use crate::ray::offset_origin;
 use crate::ray::Ray;
-use crate::scene::{offset_origin, Scene, SurfacePoint};
+use crate::scene::{Scene, SurfacePoint};
 use glam::Vec3;
 
 /// What the camera ray sees along one eye path, for the pixel's alpha. The path is the camera's

@@ -16,6 +16,7 @@
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
 
+use crate::math::pow::pow_unit;
 use crate::math::reflect;
 
 /// Blinn-Phong exponent of a (clamped) κ.
@@ -69,4 +70,55 @@ pub(super) fn reflection_pdf(wo: Vec3, wi: Vec3, n: f32) -> f32 {
         return 0.0;
     }
     half_pdf(h.z, n) / (4.0 * cos_oh)
+}
+
+/// The glossy BSDF per unit colour, f = D(h) / (4 |wo·h| max(cos θi, cos θo)), in world-space
+/// dot products for gathering's lane loops (`ppgi::gathering`), which evaluate it across a run
+/// of eye vertices at once: unit `wo` towards the eye and its cosine `cos_o` to the shading
+/// normal `ns` on its `side` (±1), light from unit `w` at cosine `cos_x` to `ns`, exponent
+/// `n`. With `pow_unit` for cos^n θh, it equals the local-frame form ([`reflection_pdf`] over
+/// the larger cosine) up to rounding; 0 where the lobe has no value.
+#[inline(always)]
+pub fn lobe_world(wo: [f32; 3], w: [f32; 3], ns: [f32; 3], side: f32, cos_o: f32, cos_x: f32, n: f32) -> f32 {
+    let cos_i = cos_x * side;
+    let h = [wo[0] + w[0], wo[1] + w[1], wo[2] + w[2]];
+    let h2 = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
+    let inv_h = 1.0 / h2.sqrt();
+    let cos_oh = (wo[0] * h[0] + wo[1] * h[1] + wo[2] * h[2]) * inv_h;
+    let cos_h = (ns[0] * h[0] + ns[1] * h[1] + ns[2] * h[2]) * inv_h * side;
+    let pdf = (n + 1.0) * 0.5 * FRAC_1_PI * pow_unit(cos_h, n) / (4.0 * cos_oh);
+    let lobe = pdf / cos_i.max(cos_o);
+    if (cos_i > 0.0) & (h2 > 0.0) & (cos_oh > 0.0) & (cos_h > 0.0) & lobe.is_finite() {
+        lobe
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::rng::Purpose;
+    use crate::math::sampling::uniform_sphere;
+    use crate::math::{Frame, Sampler};
+
+    #[test]
+    fn the_world_space_lobe_is_the_local_one() {
+        let mut s = Sampler::new(5, 0, Purpose::Pixel, 0);
+        let mut compared = 0;
+        for k in 0..4000 {
+            let ns = uniform_sphere(s.next_2d());
+            let frame = Frame::from_normal(ns);
+            let (wo, wi) = (uniform_sphere(s.next_2d()), uniform_sphere(s.next_2d()));
+            let n = exponent([0.0, 0.05, 0.2, 0.6][k % 4]);
+            let side = if wo.dot(ns) >= 0.0 { 1.0 } else { -1.0 };
+            let (lo, li) = (frame.to_local(wo) * side, frame.to_local(wi) * side);
+            let local = if lo.z > 0.0 && li.z > 0.0 { reflection_pdf(lo, li, n) / li.z.max(lo.z) } else { 0.0 };
+            let world = lobe_world(wo.to_array(), wi.to_array(), ns.to_array(), side, wo.dot(ns) * side, wi.dot(ns), n);
+            // pow_unit's stated relative error (math/pow.rs) and rounding of the two frames.
+            assert!((world - local).abs() <= 2e-3 * local.max(1e-3), "n {n}: world {world} vs local {local}");
+            compared += (local > 0.0) as u32;
+        }
+        assert!(compared > 500, "{compared} directions with a value");
+    }
 }

@@ -32,7 +32,7 @@
 //! weights) are clamped or make a layer inert; no query returns NaN or infinity.
 use glam::{Vec2, Vec3};
 
-mod blinn_phong;
+pub mod blinn_phong;
 mod fresnel;
 mod glossy_transmission;
 mod lambert;

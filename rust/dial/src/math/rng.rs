@@ -7,15 +7,41 @@
 use rand_core::{RngCore, SeedableRng};
 use rand_pcg::Pcg32;
 
-/// What a stream is used for; keeps e.g. pixel 5's eye path apart from light path 5.
-#[derive(Clone, Copy, Debug)]
-#[repr(u64)]
+/// What a stream is used for; keeps e.g. pixel 5's eye path apart from light path 5. One
+/// purpose per stream; the index within it (pixel, path, photon) must be below 2^40.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Purpose {
-    Pixel = 1,
-    LightPath = 2,
-    Photon = 3,
-    Culling = 4,
+    /// A pixel's eye path (both integrators).
+    Pixel,
+    /// A VPL light path (index: the path).
+    LightPath,
+    /// A caustic photon (index: the photon).
+    Photon,
+    /// Stochastic VPL culling's acceptance draws (one stream per pass).
+    Culling,
+    /// Gathering's Russian roulette on visibility rays (index: the eye vertex's pixel).
+    ShadowRoulette,
+    /// Bias compensation's BSDF samples (index: the eye vertex's pixel).
+    Compensation,
 }
+
+impl Purpose {
+    /// The stream key's purpose bits. The last two sit beside Culling's (bit 40 up), where
+    /// they were first packed by hand, so that every stream, and every image, stays the same.
+    fn key(self) -> u64 {
+        match self {
+            Purpose::Pixel => 1 << 56,
+            Purpose::LightPath => 2 << 56,
+            Purpose::Photon => 3 << 56,
+            Purpose::Culling => 4 << 56,
+            Purpose::ShadowRoulette => 4 << 56 | 1 << 40,
+            Purpose::Compensation => 4 << 56 | 2 << 40,
+        }
+    }
+}
+
+/// Indices of one purpose's streams are below this (see `Purpose`).
+pub const MAX_STREAM_INDEX: u64 = 1 << 40;
 
 pub struct Sampler {
     rng: Pcg32,
@@ -32,7 +58,8 @@ fn mix64(mut z: u64) -> u64 {
 impl Sampler {
     pub fn new(seed: u64, pass: u64, purpose: Purpose, index: u64) -> Sampler {
         let state = mix64(seed ^ mix64(pass.wrapping_add(0x9e3779b97f4a7c15)));
-        let stream = mix64((purpose as u64) << 56 ^ index);
+        debug_assert!(index < MAX_STREAM_INDEX, "stream index {index} overlaps another purpose's streams");
+        let stream = mix64(purpose.key() ^ index);
         let mut bytes = [0u8; 16];
         bytes[..8].copy_from_slice(&state.to_le_bytes());
         bytes[8..].copy_from_slice(&stream.to_le_bytes());

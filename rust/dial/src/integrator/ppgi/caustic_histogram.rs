@@ -231,8 +231,9 @@ impl<'a> PhotonTracer<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::emitter::EmissionPoint;
     use crate::math::sampling::uniform_sphere;
-    use crate::scene::spawn_offset;
+    use crate::ray::spawn_offset;
     use crate::testing::*;
     use crate::{LightDesc, LightShape};
 
@@ -320,7 +321,7 @@ mod tests {
         for _ in 0..directions {
             let d = uniform_sphere(s.next_2d());
             let ray = match *vpl {
-                PrimaryVpl::Surface { p, n, two_sided, .. } => {
+                PrimaryVpl::Emitter(EmissionPoint::Surface { p, n, two_sided, .. }) => {
                     let side = if d.dot(n) >= 0.0 {
                         n
                     } else if two_sided {
@@ -328,11 +329,11 @@ mod tests {
                     } else {
                         continue;
                     };
-                    crate::ray::Ray::new(crate::scene::offset_origin(p, side, spawn_offset(p), d), d)
+                    crate::ray::Ray::new(crate::ray::offset_origin(p, side, spawn_offset(p), d), d)
                 }
-                PrimaryVpl::Point { p, .. } => crate::ray::Ray::new(p, d),
+                PrimaryVpl::Emitter(EmissionPoint::Point { p, .. }) => crate::ray::Ray::new(p, d),
                 PrimaryVpl::Reflected { vpl, .. } => scene.spawn_ray(&vpl.sp, d),
-                PrimaryVpl::Directional { .. } => unreachable!("directional VPLs have no map"),
+                PrimaryVpl::Emitter(EmissionPoint::Directional { .. }) => unreachable!("directional VPLs have no map"),
             };
             if hits_specular(&ray) {
                 hits += 1;
@@ -350,7 +351,7 @@ mod tests {
     }
 
     fn point(p: Vec3, radius: f32) -> PrimaryVpl {
-        PrimaryVpl::Point { p, radius, soft: false, intensity: Vec3::ONE, spot: None, light: 0 }
+        PrimaryVpl::Emitter(EmissionPoint::Point { p, radius, soft: false, intensity: Vec3::ONE, spot: None, light: 0 })
     }
 
     #[test]
@@ -395,7 +396,13 @@ mod tests {
         let m = b.material(mirror());
         b.tri(Vec3::new(1.0, 0.0, -1.0), Vec3::new(-1.0, 1.0, -1.0), Vec3::new(0.0, -1.0, 0.05), m);
         let scene = b.build(Vec3::new(0.0, -5.0, 1.0), Vec3::ZERO);
-        let area = PrimaryVpl::Surface { p: Vec3::ZERO, n: Vec3::Z, radiance: Vec3::ONE, area_over_pdf: 1.0, two_sided: false };
+        let area = PrimaryVpl::Emitter(EmissionPoint::Surface {
+            p: Vec3::ZERO,
+            n: Vec3::Z,
+            radiance: Vec3::ONE,
+            area_over_pdf: 1.0,
+            two_sided: false,
+        });
         assert_conservative(&scene, &area, 400_000);
         let mut b = Builder::default();
         let m = b.material(mirror());
@@ -438,7 +445,7 @@ mod tests {
         let mut sum = vec![0.0f64; vertices.len()];
         for pass in 0..passes {
             let vpls = primaries(&scene, 11, pass, 4);
-            assert!(matches!(vpls[0], PrimaryVpl::Point { .. }));
+            assert!(matches!(vpls[0], PrimaryVpl::Emitter(EmissionPoint::Point { .. })));
             let (out, _) = gather(&scene, &vertices, &vpls, &settings, 11, pass);
             for (s, v) in sum.iter_mut().zip(&out) {
                 *s += v.x as f64 / passes as f64;

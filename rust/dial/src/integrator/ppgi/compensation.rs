@@ -12,19 +12,18 @@ use crate::spectral;
 use glam::Vec3;
 use rayon::prelude::*;
 
-/// Runs `f` for every vertex in parallel with a random stream keyed by (`stream`, pixel), so
-/// the result does not depend on threads; returns the values in vertex order and the rays.
+/// Runs `f` for every vertex in parallel with a random stream keyed by its pixel, so the
+/// result does not depend on threads; returns the values in vertex order and the rays.
 fn per_vertex(
     vertices: &[EyeVertex],
     ctx: &PassContext,
-    stream: u64,
     f: impl Fn(&EyeVertex, &mut Sampler, &mut u64) -> Vec3 + Sync,
 ) -> (Vec<Vec3>, u64) {
     let results: Vec<(Vec3, u64)> = vertices
         .par_iter()
         .map(|v| {
             let mut rays = 0;
-            let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::Culling, stream << 40 | v.pixel as u64);
+            let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::Compensation, v.pixel as u64);
             (f(v, &mut s, &mut rays), rays)
         })
         .collect();
@@ -52,7 +51,7 @@ fn gather(scene: &Scene, v: &EyeVertex, vpls: &Vpls, prepared: &[PreparedVpl], g
 /// emission is not: primary VPLs are never clamped.
 pub(super) fn compensate_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
     let prepared = vpl::prepare(scene, vpls);
-    per_vertex(vertices, ctx, 2, |v, s, rays| compensate(scene, v, vpls, &prepared, g_bound, COMPENSATION_DEPTH, s, rays))
+    per_vertex(vertices, ctx, |v, s, rays| compensate(scene, v, vpls, &prepared, g_bound, COMPENSATION_DEPTH, s, rays))
 }
 
 /// How many times the compensation recurses (each level corrects the clamp one bounce further).

@@ -24,10 +24,10 @@
 use super::eye_paths::{EyeVertex, VertexShading};
 use super::vpl::{self, Connection, PreparedVpl, PrimaryVpl, ShadowTarget, Vpls};
 use crate::accel::{PacketScratch, PACKET};
-use crate::emitter::point::{smoothstep, Spot};
+use crate::emitter::point::Spot;
+use crate::emitter::EmissionPoint;
 use crate::integrator::PassContext;
-use crate::material::GlossyForm;
-use crate::math::pow::pow_unit;
+use crate::material::{blinn_phong, GlossyForm};
 use crate::math::rng::Purpose;
 use crate::math::Sampler;
 use crate::ray::Ray;
@@ -104,7 +104,7 @@ impl RunConnections {
             // Point, spot, sun and world samples keep their rays: their connections are exact
             // (a sun's sixteen are equal), so roulette would only trade clean shadows for noise.
             // A sample of an emitter's area is one of many estimates of the same area integral.
-            let exact = !matches!(primary, PrimaryVpl::Surface { .. });
+            let exact = !matches!(primary, PrimaryVpl::Emitter(EmissionPoint::Surface { .. }));
             packet.len = 0;
             for (i, c) in row.iter().enumerate() {
                 let Some(c) = c else { continue };
@@ -198,7 +198,7 @@ pub fn connect_run(
         let connect_one =
             |i: usize, u: Vec2| vpl::connect_primary(&shadings[i], primary, u).map(|c| Connection { value: c.value * per_primary, ..c });
         match *primary {
-            PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
+            PrimaryVpl::Emitter(EmissionPoint::Surface { p, n, radiance, area_over_pdf, two_sided }) => {
                 let light = radiance * (area_over_pdf * per_primary);
                 receivers.constant_values(p, n, n, [light, if two_sided { light } else { Vec3::ZERO }], f32::INFINITY, &mut values);
                 primaries.extend((0..run.len()).map(|i| connection_at(&values, i, || ShadowTarget::Point { p, n })));
@@ -206,7 +206,7 @@ pub fn connect_run(
                     primaries[start + i] = connect_one(i, Vec2::ZERO);
                 }
             }
-            PrimaryVpl::Point { p, radius, soft, intensity, spot, .. } => {
+            PrimaryVpl::Emitter(EmissionPoint::Point { p, radius, soft, intensity, spot, .. }) => {
                 // Only a sphere light's disc needs the random point.
                 let mut u = [Vec2::ZERO; GATHER_RUN];
                 if radius > 0.0 {
@@ -222,7 +222,7 @@ pub fn connect_run(
                     primaries[start + i] = connect_one(i, u[i]);
                 }
             }
-            PrimaryVpl::Directional { to_light, irradiance } => {
+            PrimaryVpl::Emitter(EmissionPoint::Directional { to_light, irradiance }) => {
                 receivers.directional_values(to_light, irradiance, per_primary, &mut values);
                 primaries.extend((0..run.len()).map(|i| connection_at(&values, i, || ShadowTarget::Direction(to_light))));
                 for &i in &receivers.general {
@@ -301,7 +301,7 @@ fn roulette(value: f32, threshold: f32, s: &mut Sampler) -> Option<f32> {
 
 /// The random stream of a vertex's gathering (stream 1 of the per-vertex streams in dial.rs).
 fn gather_sampler(ctx: &PassContext, v: &EyeVertex) -> Sampler {
-    Sampler::new(ctx.seed, ctx.pass, Purpose::Culling, 1 << 40 | v.pixel as u64)
+    Sampler::new(ctx.seed, ctx.pass, Purpose::ShadowRoulette, v.pixel as u64)
 }
 
 /// A run's eye vertices as arrays (x, y, z apart), for connections to surface VPLs and light
@@ -325,8 +325,7 @@ struct ConstantReceivers {
 }
 
 /// The glossy-form vertices of a run ([`GlossyForm`]), zero elsewhere: f(wi) = glossy ×
-/// (n+1)/(2π) cos^n θh / (4 |wo·h| max(cos θi, cos θo)) + lambertian for wi on wo's side,
-/// `blinn_phong`'s lobe written with world-space dot products (the same up to rounding).
+/// `blinn_phong::lobe_world` + lambertian for wi on wo's side.
 struct GlossyReceivers {
     is: [bool; GATHER_RUN],
     /// Unit direction to the eye (world) and its cosine to the shading normal on its side.
@@ -368,20 +367,8 @@ impl GlossyReceivers {
     /// direction `w` at cosine `cos_x` to the shading normal `ns`; 0 where it has none.
     #[inline(always)]
     fn lobe(&self, i: usize, w: [f32; 3], ns: [f32; 3], cos_x: f32) -> f32 {
-        let cos_i = cos_x * self.side[i];
-        let h = [self.wo[0][i] + w[0], self.wo[1][i] + w[1], self.wo[2][i] + w[2]];
-        let h2 = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
-        let inv_h = 1.0 / h2.sqrt();
-        let cos_oh = (self.wo[0][i] * h[0] + self.wo[1][i] * h[1] + self.wo[2][i] * h[2]) * inv_h;
-        let cos_h = (ns[0] * h[0] + ns[1] * h[1] + ns[2] * h[2]) * inv_h * self.side[i];
-        let n = self.exponent[i];
-        let pdf = (n + 1.0) * 0.5 * std::f32::consts::FRAC_1_PI * pow_unit(cos_h, n) / (4.0 * cos_oh);
-        let lobe = pdf / cos_i.max(self.cos_o[i]);
-        if (cos_i > 0.0) & (h2 > 0.0) & (cos_oh > 0.0) & (cos_h > 0.0) & lobe.is_finite() {
-            lobe
-        } else {
-            0.0
-        }
+        let wo = [self.wo[0][i], self.wo[1][i], self.wo[2][i]];
+        blinn_phong::lobe_world(wo, w, ns, self.side[i], self.cos_o[i], cos_x, self.exponent[i])
     }
 
     /// Replaces the glossy-form vertices' values in `out` by their BSDF × `lanes`' light.
@@ -489,7 +476,8 @@ impl ConstantReceivers {
     /// the vertices in `general` (the caller's to fill).
     fn point_light_values(&self, q: Vec3, soft_radius2: f32, spot: Option<Spot>, intensity: Vec3, per_primary: f32, out: &mut Values) {
         // Without a spot the cone test always passes and the mask is 1.
-        let Spot { axis, cos_half_angle, smooth } = spot.unwrap_or(Spot { axis: Vec3::Z, cos_half_angle: -2.0, smooth: 0.0 });
+        let spot = spot.unwrap_or(Spot { axis: Vec3::Z, cos_half_angle: -2.0, smooth: 0.0 });
+        let (axis, cos_half_angle) = (spot.axis, spot.cos_half_angle);
         self.fill(out, |i| {
             let (dx, dy, dz) = (q.x - self.p[0][i], q.y - self.p[1][i], q.z - self.p[2][i]);
             let dist2 = dx * dx + dy * dy + dz * dz;
@@ -501,7 +489,7 @@ impl ConstantReceivers {
             let side_x = wx * self.ng[0][i] + wy * self.ng[1][i] + wz * self.ng[2][i];
             // `Spot::mask` of the direction from the light to the vertex.
             let cos_axis = -wx * axis.x + -wy * axis.y + -wz * axis.z;
-            let mask = if smooth > 0.0 { smoothstep((cos_axis - cos_half_angle) / smooth) } else { 1.0 };
+            let mask = spot.edge(cos_axis);
             let ok = (dist2 > 0.0) & ((cos_x > 0.0) == (side_x > 0.0)) & (cos_x != 0.0) & (cos_axis > cos_half_angle);
             let g = mask * (cos_x.abs() / (dist2 + soft_radius2));
             Lane { w: [wx, wy, wz], cos_x, light: intensity.to_array(), scales: [if ok { g } else { 0.0 }, per_primary] }

@@ -28,7 +28,9 @@
 //! Directional primaries (sun, world) have no position: they get no map and trace every photon.
 use super::vpl::PrimaryVpl;
 use crate::accel::TriangleVerts;
-use crate::scene::{spawn_offset, Scene};
+use crate::emitter::EmissionPoint;
+use crate::ray::spawn_offset;
+use crate::scene::Scene;
 use glam::Vec3;
 use std::f32::consts::PI;
 
@@ -284,14 +286,14 @@ fn morton3(x: u32) -> u64 {
 pub fn build(scene: &Scene, clusters: &SpecularClusters, vpl: &PrimaryVpl) -> Coverage {
     let (p, origin_radius, one_sided) = match *vpl {
         // Emission starts at p moved off the emitter by the spawn offset (vpl.rs).
-        PrimaryVpl::Surface { p, n, two_sided, .. } => (p, 2.0 * spawn_offset(p), (!two_sided).then_some(n)),
+        PrimaryVpl::Emitter(EmissionPoint::Surface { p, n, two_sided, .. }) => (p, 2.0 * spawn_offset(p), (!two_sided).then_some(n)),
         // Emission starts anywhere on the light's sphere.
-        PrimaryVpl::Point { p, radius, .. } => (p, radius * 1.001 + spawn_offset(p), None),
+        PrimaryVpl::Emitter(EmissionPoint::Point { p, radius, .. }) => (p, radius * 1.001 + spawn_offset(p), None),
         // A surface VPL re-emitting diffusely: rays leave from its point offset by sp.offset
         // along ±ng (Scene::spawn_ray). Both hemispheres are kept (its diffuse layers may
         // transmit), which is conservative for opaque ones.
         PrimaryVpl::Reflected { vpl, .. } => (vpl.sp.p, 2.0 * vpl.sp.offset, None),
-        PrimaryVpl::Directional { .. } => return Coverage::Everything,
+        PrimaryVpl::Emitter(EmissionPoint::Directional { .. }) => return Coverage::Everything,
     };
     let accel = &scene.accel;
     let mut map: Option<ProjectionMap> = None;

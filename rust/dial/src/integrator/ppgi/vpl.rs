@@ -9,34 +9,31 @@
 //! a fraction of the scene's bounding radius: G ≤ 1/d_min²); primary VPLs are not.
 //!
 //! Light paths (`particle_walk`): flux is carried per path; a pass with N paths gives each VPL flux/N.
-use crate::emitter::point::Spot;
-use crate::emitter::Light;
+use crate::emitter::EmissionPoint;
 use crate::material::{LayerFilter, Material};
 use crate::math::rng::Purpose;
-use crate::math::sampling::{concentric_disk, cosine_hemisphere, uniform_cone, uniform_sphere};
+use crate::math::sampling::concentric_disk;
 use crate::math::{Frame, Sampler};
 use crate::ray::Ray;
 use crate::scene::{Scene, SceneShared, SurfacePoint};
 use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
-use std::f32::consts::PI;
 
 use super::eye_paths::{diffuse_response_cos, EyeVertex, VertexShading};
 use super::particle_walk::{self, scatter_particle};
 
-/// A primary VPL: a sample on the emitters, its value already divided by its pdf.
+/// A primary VPL: a sample on the emitters (its value already divided by its pdf), or a
+/// surface VPL acting as one for indirect caustics.
 #[derive(Clone, Copy, Debug)]
 pub enum PrimaryVpl {
-    /// A point on an emitting surface (emissive triangle: both faces; area light: front).
-    Surface { p: Vec3, n: Vec3, radiance: Vec3, area_over_pdf: f32, two_sided: bool },
-    /// A point or spot light (a sphere of `radius`, soft falloff or not), intensity over pmf.
-    Point { p: Vec3, radius: f32, soft: bool, intensity: Vec3, spot: Option<Spot>, light: usize },
-    /// Light from a direction at infinity (sun, world): irradiance on a surface facing it, over pdf.
-    Directional { to_light: Vec3, irradiance: Vec3 },
+    Emitter(EmissionPoint),
     /// A surface VPL re-emitting through its diffuse layers: a source of indirect-caustic
     /// photons only (its light at eye vertices is gathered as a SurfaceVpl). `scale`
-    /// multiplies its flux into the same units as the primaries' (see dial.rs).
-    Reflected { vpl: SurfaceVpl, scale: f32 },
+    /// multiplies its flux into the same units as the primaries' (see `pass::photon_sources`).
+    Reflected {
+        vpl: SurfaceVpl,
+        scale: f32,
+    },
 }
 
 /// A VPL stored on a surface by a light path.
@@ -66,13 +63,7 @@ impl PrimaryVpl {
     /// The same VPL with its emission multiplied by `k`.
     pub fn scaled(self, k: f32) -> PrimaryVpl {
         match self {
-            PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
-                PrimaryVpl::Surface { p, n, radiance, area_over_pdf: area_over_pdf * k, two_sided }
-            }
-            PrimaryVpl::Point { p, radius, soft, intensity, spot, light } => {
-                PrimaryVpl::Point { p, radius, soft, intensity: intensity * k, spot, light }
-            }
-            PrimaryVpl::Directional { to_light, irradiance } => PrimaryVpl::Directional { to_light, irradiance: irradiance * k },
+            PrimaryVpl::Emitter(e) => PrimaryVpl::Emitter(e.scaled(k)),
             PrimaryVpl::Reflected { vpl, scale } => PrimaryVpl::Reflected { vpl, scale: scale * k },
         }
     }
@@ -80,83 +71,19 @@ impl PrimaryVpl {
     /// Samples a point on the emitters by the area × power PDF (lights by power, then
     /// uniformly on the chosen one).
     pub fn sample(scene: &Scene, s: &mut Sampler) -> Option<PrimaryVpl> {
-        let emitters = &scene.emitters;
-        let (i, pmf) = emitters.sample_light(s.next_f32())?;
-        let u = s.next_2d();
-        Some(match &emitters.lights[i] {
-            Light::Triangle(t) => PrimaryVpl::Surface {
-                p: t.sample_point(u),
-                n: t.normal,
-                radiance: t.radiance,
-                area_over_pdf: t.area / pmf,
-                two_sided: true,
-            },
-            Light::Area(a) => PrimaryVpl::Surface {
-                p: a.sample_point(u),
-                n: a.normal,
-                radiance: a.radiance(),
-                area_over_pdf: a.area / pmf,
-                two_sided: false,
-            },
-            Light::Point(l) => PrimaryVpl::Point {
-                p: l.center,
-                radius: l.radius,
-                soft: l.soft_falloff,
-                intensity: l.intensity() / pmf,
-                spot: l.spot,
-                light: i,
-            },
-            Light::Sun(sun) => {
-                let ls = sun.sample_li(u)?;
-                PrimaryVpl::Directional { to_light: ls.wi, irradiance: ls.li * ls.wi.dot(ls.wi) / (ls.pdf * pmf) }
-            }
-            Light::World { radiance } => PrimaryVpl::Directional { to_light: uniform_sphere(u), irradiance: *radiance * (4.0 * PI) / pmf },
-        })
+        let u_light = s.next_f32();
+        scene.emitters.sample_emission_point(u_light, s.next_2d()).map(PrimaryVpl::Emitter)
     }
 
     /// Samples a particle leaving this primary VPL: its ray and its flux (watts).
     pub fn sample_emission(&self, scene: &Scene, s: &mut Sampler) -> Option<(Ray, Vec3)> {
         let (u1, u2) = (s.next_2d(), s.next_2d());
         match *self {
-            PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
-                let (side, flip) = if two_sided {
-                    if u1.x < 0.5 {
-                        (n, 2.0)
-                    } else {
-                        (-n, 2.0)
-                    }
-                } else {
-                    (n, 1.0)
-                };
-                let d = Frame::from_normal(side).to_world(cosine_hemisphere(u2));
-                let origin = crate::scene::offset_origin(p, side, crate::scene::spawn_offset(p), d);
-                // Cosine sampling: L cos / pdf = π L.
-                Some((Ray::new(origin, d), radiance * area_over_pdf * PI * flip))
-            }
-            PrimaryVpl::Point { p, radius, intensity, spot, .. } => {
-                let (d, inv_pdf) = match spot {
-                    Some(m) => {
-                        (Frame::from_normal(m.axis).to_world(uniform_cone(u2, m.cos_half_angle)), 2.0 * PI * (1.0 - m.cos_half_angle))
-                    }
-                    None => (uniform_sphere(u2), 4.0 * PI),
-                };
-                let mask = spot.map_or(1.0, |m| m.mask(d));
-                // Particles leave from the sphere's surface, on the side they head to.
-                let origin = if radius > 0.0 { p + Frame::from_normal(d).to_world(cosine_hemisphere(u1)) * radius } else { p };
-                (mask > 0.0).then(|| (Ray::new(origin, d), intensity * mask * inv_pdf))
-            }
+            PrimaryVpl::Emitter(e) => e.sample_le(scene.bounds_center, scene.bounds_radius, u1, u2),
             PrimaryVpl::Reflected { vpl, scale } => {
                 let material = spectral::at_wavelength(scene.material(&vpl.sp), &vpl.spectrum);
                 let (dir, weight, _) = scatter_particle(&material, &vpl.sp, vpl.w_in, LayerFilter::Diffuse, u1.x, u2)?;
                 Some((scene.spawn_ray(&vpl.sp, dir), vpl.flux * weight * scale))
-            }
-            PrimaryVpl::Directional { to_light, irradiance } => {
-                // A disc covering the scene, facing the light, outside the scene.
-                let r = scene.bounds_radius;
-                let disc = concentric_disk(u1) * r;
-                let frame = Frame::from_normal(to_light);
-                let origin = scene.bounds_center + to_light * (2.0 * r) + frame.s * disc.x + frame.t * disc.y;
-                Some((Ray::new(origin, -to_light), irradiance * PI * r * r))
             }
         }
     }
@@ -283,7 +210,7 @@ pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryV
 pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Option<Connection> {
     let v = shading.vertex;
     match *vpl {
-        PrimaryVpl::Surface { p, n, radiance, area_over_pdf, two_sided } => {
+        PrimaryVpl::Emitter(EmissionPoint::Surface { p, n, radiance, area_over_pdf, two_sided }) => {
             let d = p - v.sp.p;
             let dist2 = d.length_squared();
             let wi = d / dist2.sqrt();
@@ -295,7 +222,7 @@ pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Op
             let g = cos.abs() * cos_light / dist2;
             Some(Connection { value: f * radiance * (area_over_pdf * g), target: ShadowTarget::Point { p, n } })
         }
-        PrimaryVpl::Point { p, radius, soft, intensity, spot, .. } => {
+        PrimaryVpl::Emitter(EmissionPoint::Point { p, radius, soft, intensity, spot, .. }) => {
             let d = p - v.sp.p;
             let dist2 = d.length_squared();
             // At the light's centre there is no direction to it (0/0).
@@ -314,7 +241,7 @@ pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Op
         }
         // Only a photon source: its light reaches eye vertices as a surface VPL.
         PrimaryVpl::Reflected { .. } => None,
-        PrimaryVpl::Directional { to_light, irradiance } => {
+        PrimaryVpl::Emitter(EmissionPoint::Directional { to_light, irradiance }) => {
             let (f, cos) = shading.response_cos(to_light)?;
             Some(Connection { value: f * irradiance * cos.abs(), target: ShadowTarget::Direction(to_light) })
         }
@@ -363,7 +290,7 @@ impl<'a> PreparedVpl<'a> {
         let frame = Frame::from_normal(vpl.sp.ns);
         let li = frame.to_local(vpl.w_in);
         let constant = material.constant_diffuse().map(|c| Material::constant_diffuse_by_side(c, li.z));
-        let (p, offset) = (vpl.sp.p, vpl.sp.ng * crate::scene::spawn_offset(vpl.sp.p));
+        let (p, offset) = (vpl.sp.p, vpl.sp.ng * crate::ray::spawn_offset(vpl.sp.p));
         PreparedVpl { vpl, li, material, frame, constant, ends: [p + offset, p - offset] }
     }
 
