@@ -6,9 +6,8 @@
 //! Blender's "soft falloff" (on by default) makes the light act, for each shading point, as
 //! a disc of the same radius and radiance facing that point (the pre-4.0 behaviour): seen
 //! from distance d it fills a cone of half-angle atan(r/d) instead of the sphere's asin(r/d),
-//! so the irradiance falls as P/(4π(d² + r²)) and stays finite at and inside the light.
-//! Measured against Cycles in the lights room: with soft falloff modelled as a sphere Dial was
-//! 0.3 % brighter (block-mean z 0.56); as the facing disc they agree.
+//! so the irradiance falls as P/(4π(d² + r²)) and stays finite at and inside the light; so
+//! Dial agrees with Cycles (docs/benchmarks.md, "Design decisions").
 use super::{LightDesc, LightSample};
 use crate::math::sampling::{uniform_cone, uniform_cone_pdf};
 use crate::math::Frame;

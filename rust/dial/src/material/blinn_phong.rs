@@ -10,9 +10,8 @@
 //! Glossy transmission (glossy_transmission.rs) is defined the same way; its pdf is not
 //! symmetric (the refraction Jacobian), so from the denser side it passes up to η² of the
 //! light, the solid-angle compression of radiance that Dial, like Cycles, does not undo.
-//! (With 1/|cos θi| alone, as before issue 5, the eye side's weight was exactly the colour
-//! but light arriving at cos θ = 0.1 on a κ = 1e-6 lobe was reflected 2.5 times over:
-//! `material::tests::glossy_lobes_reflect_at_most_the_light_they_receive`.)
+//! Dividing by |cos θi| alone would make the eye side's weight exactly the colour but reflect
+//! grazing light several times over (`material::tests::glossy_lobes_reflect_at_most_the_light_they_receive`).
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
 

@@ -869,12 +869,10 @@ fn the_sharpest_glossy_lobe_is_finite_at_normal_and_grazing_incidence() {
 }
 
 /// Energy conservation for light arriving from a given direction: a lobe lit from ωi reflects
-/// the fraction ∫ f(ωo, ωi) |cos θo| dωo of it, which must not exceed 1. With the glossy lobes
-/// defined as f = colour · pdf / |cos θi| (before issue 5), this fraction was E[|cos θo|] /
-/// |cos θi| over the lobe: measured for reflection at cos θi = 0.1, 2.5 for κ = 1e-6, 1.3 for
-/// κ = 0.1, 1.05 for κ = 0.5, and 2.5e6 to 2.5e5 at cos θi = 1e-7; light paths (VPLs,
-/// photons) carry exactly that weight. Both lobes now divide by the larger cosine
-/// (blinn_phong.rs). Through a refracting surface the bound is η² (from the denser side),
+/// the fraction ∫ f(ωo, ωi) |cos θo| dωo of it, which must not exceed 1. A lobe defined as
+/// f = colour · pdf / |cos θi| would reflect E[|cos θo|] / |cos θi| over the lobe (2.5 for
+/// κ = 1e-6 at cos θi = 0.1), and light paths (VPLs, photons) carry exactly that weight; both
+/// lobes divide by the larger cosine instead (blinn_phong.rs). Through a refracting surface the bound is η² (from the denser side),
 /// not 1: radiance is compressed by the solid-angle change, and Dial does not apply the 1/η²
 /// that would undo it (README, "Known differences"); Cycles does not either.
 #[test]

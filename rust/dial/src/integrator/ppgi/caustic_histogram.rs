@@ -18,17 +18,16 @@
 //! with f_v = `EyeVertex::diffuse_response` (eye throughput × diffuse-layer BSDF): the mean
 //! irradiance over the bin's disc, biased only by the bin's size (half a pixel's footprint).
 //! The paper deposits into the single closest containing bin instead, so that bins never
-//! overlap; but each bin still divides by its whole disc, and measured on the caustic sample
-//! scene at 256² (grazing floor, jittered pixels) that kept 0.494 of the caustic
-//! (`bench/caustic_bench.sh bench_caustic_bin_overlap_share`, bench/RESULTS.md), so Dial
-//! gives every containing bin the photon. `Bins::closest` remains for that measurement.
+//! overlap; but each bin still divides by its whole disc, so where bins overlap that loses the
+//! part of the disc a closer bin takes (about half the caustic on the caustic sample scene:
+//! docs/benchmarks.md). Dial gives every containing bin the photon (`caustic_bins`).
 //! L S+ D E from the sources in `primaries`: the primary VPLs; a caller may add
 //! `PrimaryVpl::Reflected` surface VPLs for indirect caustics (the paper's Section 8), which
 //! this module treats like any other source.
 //!
-//! Settings (`CausticSettings`): `photons` per pass (100 000, the paper's), `projection_maps`
-//! (on), `max_bounces` (12): photon hits per path as in `vpl::generate`, so a deposit after k
-//! specular bounces is a path of k + 1 scattering events, Dial's total bounce count.
+//! Settings (`CausticSettings`, the renderer's `photons` and `projection_maps` and the pass's
+//! `max_bounces`): photon hits per path as in `vpl::generate`, so a deposit after k specular
+//! bounces is a path of k + 1 scattering events, Dial's total bounce count.
 //!
 //! Projection maps (`projection_map`): per primary VPL with a position, the directions in
 //! which specular triangles can be met first; a photon sampled outside them is rejected
@@ -41,10 +40,7 @@
 //! pass is bit-identical whatever the thread count. Rejection draws no random number, so maps
 //! on and off give bit-identical results too.
 //!
-//! Bins are searched with a hash grid of power-of-two radius classes (`BinSearch::HashGrid`);
-//! a kd-tree (`BinSearch::KdTree`) is kept for comparison. Measured on the caustic scene at
-//! 256² (bench/RESULTS.md): level with the kd-tree on two threads (≈ 3.3 ms build + queries
-//! per pass), 35 % faster on one, and half the cost per query (≈ 140 vs 300 ns).
+//! Bins are searched with a hash grid of power-of-two radius classes (`caustic_bins`).
 use super::caustic_bins::Bins;
 use super::eye_paths::EyeVertex;
 use super::particle_walk;

@@ -3,7 +3,7 @@
 //! deterministic.
 //!
 //! Vertices are taken in runs of `GATHER_RUN` consecutive ones (neighbouring pixels of a
-//! scanline; 8×8 tiles measured no faster and cost a serial sort) and each VPL is gathered by
+//! scanline, which need no sort) and each VPL is gathered by
 //! the whole run before the next: a VPL's visibility rays from the run share an end and
 //! nearly share a start, so they go through the BVH together as one packet
 //! (`Accel::occluded_packet`), which fetches and decodes each node once for all of them and
@@ -136,9 +136,8 @@ impl RunConnections {
 
 /// One VPL's visibility rays from a run (at most one per vertex), cast together, and what
 /// each brings its vertex if nothing is in the way. Fixed arrays, written in place and reused
-/// from VPL to VPL: pushed into a vector, each ray was assembled on the stack by narrow
-/// stores and copied out by wider loads across them, a stalled store-to-load forwarding that
-/// `perf annotate` put at ~40 % of making the rays (lights_room).
+/// from VPL to VPL, so that no ray is assembled on the stack and copied (the copy stalls on
+/// store-to-load forwarding; docs/benchmarks.md).
 pub struct Packet {
     rays: [Ray; PACKET],
     values: [Vec3; PACKET],
@@ -159,9 +158,7 @@ impl Packet {
     #[inline]
     fn push(&mut self, ray: Ray, value: Vec3, vertex: usize) {
         let k = self.len;
-        // Field by field: copied whole, the ray was first put together on the stack by narrow
-        // stores, then moved by 16-byte loads across them, a stalled store-to-load forwarding
-        // (~20 % of making the rays in `perf annotate`, lights_room).
+        // Field by field, so the ray is not assembled on the stack first (see `Packet`).
         let slot = &mut self.rays[k];
         (slot.origin, slot.dir, slot.tmin, slot.tmax) = (ray.origin, ray.dir, ray.tmin, ray.tmax);
         (self.values[k], self.vertices[k]) = (value, vertex as u8);

@@ -4,22 +4,34 @@ pub const MAX_VPL_PATHS: u32 = 1 << 20;
 pub const MAX_PHOTONS: u32 = 1 << 28;
 pub const MAX_CULLING_PROBES: u32 = 1 << 16;
 
+/// The paper's renderer's settings. Their defaults are set in `Default` only, the paper's where
+/// it gives one; `crate::settings` names the user-facing ones and reports them with their limits.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DialSettings {
+    /// Light paths per pass that place VPLs (the paper's 16).
     pub vpl_paths: u32,
+    /// Caustic photons per pass (the paper's 100 000); only scenes with specular layers shoot any.
     pub photons: u32,
-    /// Geometry-term clamp: G ≤ 1/(clamp_distance · scene radius)².
+    /// Geometry-term clamp of reflected VPLs: G ≤ 1/(clamp_distance · scene radius)². The paper
+    /// names no value; the default is the fastest to a given error on the Cornell box
+    /// (docs/benchmarks.md).
     pub clamp_distance: f32,
+    /// Kollig and Keller's compensation of the clamp (`compensation`): off, as it costs a pass's
+    /// time again.
     pub bias_compensation: bool,
+    /// Stochastic VPL culling (`vpl::cull`) against `culling_probes` Halton-chosen eye
+    /// vertices, keeping unseen VPLs with probability `min_acceptance`.
     pub culling: bool,
     pub culling_probes: u32,
     pub min_acceptance: f32,
+    /// Aim caustic photons at the specular surfaces (`projection_map`).
     pub projection_maps: bool,
     /// Indirect caustics (EDS+D+L): photons also from the surface VPLs of light depth up to
     /// this; 0 turns them off (the paper's default: they add much variance for little light).
     pub indirect_caustic_depth: u32,
-    /// Russian roulette on gathering's visibility rays below this share of a vertex's
-    /// unoccluded light (see `shadow_roulette`); 0 casts every ray.
+    /// Russian roulette on gathering's visibility rays of connections worth less than this share
+    /// of a vertex's unoccluded light, except those to point, spot, sun and world light; 0 casts
+    /// every ray. Dial's, not the paper's: it trades a little noise for much time (docs/benchmarks.md).
     pub shadow_roulette: f32,
 }
 

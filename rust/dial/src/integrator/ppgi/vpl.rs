@@ -123,10 +123,8 @@ pub fn generate(scene: &Scene, seed: u64, pass: u64, paths: u32, max_bounces: u3
 /// sequence over the image plane); a VPL that some probe sees is kept, one that no probe sees
 /// is kept with probability a = `min_acceptance` and its flux divided by a. E[kept flux] =
 /// a · flux / a = flux: unbiased. VPLs no probe sees survive often enough that light through
-/// a keyhole the probes missed still arrives, with more noise. (Keeping VPLs in proportion to
-/// the share of probes that see them was tried first: on the roughness spheres, floor VPLs are
-/// seen only by the probes on the spheres, so most were dropped and the VPL-lit glossy spheres
-/// stayed dark and spiky after 128 passes; 2.2 VPLs per pass kept of about 20.)
+/// a keyhole the probes missed still arrives, with more noise; and VPLs that only a few
+/// probes see (a floor seen by the probes on glossy spheres) keep their whole weight.
 /// Returns the rays traced.
 pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance: f32, seed: u64, pass: u64) -> u64 {
     if probes.is_empty() {
@@ -205,8 +203,7 @@ pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryV
 /// [`illuminate_primary`] before its visibility ray.
 /// Not clamped: a primary VPL is a sample of the emitters' area, whose 1/d² is an integrable
 /// singularity that the next passes' samples average out, not the splotch of one reflected
-/// VPL. Clamping it darkened the surfaces next to a lamp (the Cornell box's ceiling beside
-/// its light) and raised the error floor (docs/benchmarks.md).
+/// VPL; clamping it would darken the surfaces next to a lamp for good (docs/benchmarks.md).
 pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Option<Connection> {
     let v = shading.vertex;
     match *vpl {
