@@ -266,41 +266,25 @@ impl Camera {
                 let dddx_cam = dnorm(Vec3::new(px, 0.0, 0.0));
                 let dddy_cam = dnorm(Vec3::new(0.0, -py, 0.0));
                 let to_world = |v: Vec3| self.right * v.x + self.up * v.y - self.forward * v.z;
-                let cos = -d_cam.z;
-                let (mut origin, mut dir) = (self.origin, to_world(d_cam));
-                if self.lens_radius > 0.0 {
+                // Pinhole differentials also for the thin lens: a pixel's footprint on the plane in focus.
+                let differential =
+                    RayDifferential { dpdx: Vec3::ZERO, dpdy: Vec3::ZERO, dddx: to_world(dddx_cam), dddy: to_world(dddy_cam) };
+                let (origin, d_local) = if self.lens_radius > 0.0 {
                     let a = self.desc.aperture.unwrap();
                     let mut lens = if a.blades >= 3 { regular_polygon(lens_u, a.blades, a.rotation) } else { concentric_disk(lens_u) };
                     lens.x /= a.ratio;
                     lens *= self.lens_radius;
                     // The point in focus lies on the plane at depth focus_distance.
-                    let focus = d_cam * (a.focus_distance / cos);
+                    let focus = d_cam * (a.focus_distance / -d_cam.z);
                     let lens_p = Vec3::new(lens.x, lens.y, 0.0);
-                    let d_lens = (focus - lens_p).normalize();
-                    origin = self.origin + to_world(lens_p);
-                    dir = to_world(d_lens);
-                    let cos_lens = -d_lens.z;
-                    let ray = Ray { origin, dir, tmin: self.desc.clip_start / cos_lens, tmax: self.desc.clip_end / cos_lens };
-                    return DifferentialRay {
-                        ray,
-                        differential: RayDifferential {
-                            dpdx: Vec3::ZERO,
-                            dpdy: Vec3::ZERO,
-                            dddx: to_world(dddx_cam),
-                            dddy: to_world(dddy_cam),
-                        },
-                    };
-                }
-                let ray = Ray { origin, dir, tmin: self.desc.clip_start / cos, tmax: self.desc.clip_end / cos };
-                DifferentialRay {
-                    ray,
-                    differential: RayDifferential {
-                        dpdx: Vec3::ZERO,
-                        dpdy: Vec3::ZERO,
-                        dddx: to_world(dddx_cam),
-                        dddy: to_world(dddy_cam),
-                    },
-                }
+                    (self.origin + to_world(lens_p), (focus - lens_p).normalize())
+                } else {
+                    (self.origin, d_cam)
+                };
+                // Clipping distances are along the camera's axis.
+                let cos = -d_local.z;
+                let ray = Ray { origin, dir: to_world(d_local), tmin: self.desc.clip_start / cos, tmax: self.desc.clip_end / cos };
+                DifferentialRay { ray, differential }
             }
         }
     }
