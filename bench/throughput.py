@@ -44,7 +44,7 @@ def rays_by_kind(stats):
 
 
 def visibility(size, seed=1):
-    """The core's visibility benchmark on the open scene (see visibility_benchmark.rs), with
+    """The core's visibility benchmark on the open scene (see rust/dial-bench/src/visibility.rs), with
     every visibility ray cast (shadow roulette off: the like-for-like throughput against
     obvhs), and with the default roulette under "with_roulette" (fewer rays, same work per
     connection, so a lower rate per ray but less time per pass)."""

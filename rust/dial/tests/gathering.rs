@@ -1,5 +1,5 @@
 //! Gathering computes its connections to Lambertian surface VPLs in arrays across a run of
-//! eye vertices (integrator/gathering.rs); those must be the connections `vpl::connect_surface`
+//! eye vertices (integrator/ppgi/gathering.rs); those must be the connections `vpl::connect_surface`
 //! (and `vpl::connect_primary` for emitter samples) compute one by one, on Lambertian scenes and where direction-dependent diffuse BSDFs send
 //! some vertices and VPLs down the general path.
 mod common;
