@@ -48,6 +48,8 @@ fn dial_core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::Scene>()?;
     m.add_class::<session::Session>()?;
     m.add_function(wrap_pyfunction!(session::settings, m)?)?;
+    // The scene's default κ above which a layer is specular (Scene(specular_threshold=None)).
+    m.add("SPECULAR_THRESHOLD", dial::material::SPECULAR_THRESHOLD)?;
     #[cfg(feature = "testing")]
     m.add_function(wrap_pyfunction!(session::_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(session::memory_estimate, m)?)?;

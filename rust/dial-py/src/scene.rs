@@ -16,7 +16,7 @@ pub struct Scene {
 #[pymethods]
 impl Scene {
     #[new]
-    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None, specular_threshold=0.2, transparent_background=false))]
+    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None, specular_threshold=None, transparent_background=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -28,7 +28,7 @@ impl Scene {
         normals: Option<&Bound<'_, PyAny>>,
         lights: Option<&Bound<'_, PyAny>>,
         world: Option<(f32, f32, f32)>,
-        specular_threshold: f32,
+        specular_threshold: Option<f32>,
         transparent_background: bool,
     ) -> PyResult<Scene> {
         let desc = SceneDesc {
@@ -47,7 +47,7 @@ impl Scene {
             },
             world: world.map(|w| Vec3::new(w.0, w.1, w.2)),
             camera: camera_desc(camera)?,
-            specular_threshold,
+            specular_threshold: specular_threshold.unwrap_or(dial::material::SPECULAR_THRESHOLD),
             transparent_background,
         };
         let inner = detached(py, move || dial::Scene::build(desc))?;

@@ -7,7 +7,7 @@
 use glam::{Vec2, Vec3};
 
 use super::fresnel::{fresnel_dielectric, relative_eta, MAX_IOR};
-use super::{blinn_phong, glossy_transmission, lambert, specular, Layer, LayerKind, SPECULAR_THRESHOLD};
+use super::{blinn_phong, glossy_transmission, lambert, specular, Layer, LayerKind};
 
 /// Closer to 1 than this, rough refraction has no usable half vector (every microfacet
 /// passes light straight through, so the lobe is a delta), and a transmitting layer is
@@ -151,12 +151,8 @@ impl Layer {
         Vec3::new(clean(self.color.x), clean(self.color.y), clean(self.color.z))
     }
 
-    /// κ > [`SPECULAR_THRESHOLD`]: the paper's "specular" part of path space.
-    pub fn is_specular(&self) -> bool {
-        self.is_specular_at(SPECULAR_THRESHOLD)
-    }
-
-    /// κ above `threshold`: specular for a partition with that threshold.
+    /// κ above `threshold` (the scene's, `Material::specular_threshold`): the paper's
+    /// "specular" part of path space for that threshold.
     pub fn is_specular_at(&self, threshold: f32) -> bool {
         self.clamped_kappa() > threshold
     }
