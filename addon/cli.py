@@ -1,13 +1,12 @@
 """``dial render``: render a .blend headlessly through the same RenderEngine as F12.
 
-    dial render FILE.blend --output OUT.{exr,png,npy} [--passes N] [--time-limit S]
-                [--integrator dial|path] [--resolution WxH] [--seed K] [--frame F]
-                [--scene NAME] [--threads N]
-                [--vpl-paths N] [--photons N] [--clamp-distance F]
-                [--[no-]bias-compensation] [--[no-]culling] [--[no-]projection-maps] [--indirect-caustics DEPTH]
-                [--[no-]technique-passes]
+    dial render FILE.blend --output OUT.{exr,png,npy} [--integrator dial|path] [--resolution WxH]
+                [--frame F] [--scene NAME] [--specular-threshold K] [SETTING OPTIONS]
     dial render --factory-startup --output OUT.png      # Blender's default cube scene
 
+The setting options (--passes N, --time-limit S, --seed K, --threads N, --vpl-paths N,
+--[no-]culling, ...) are made from settings_table, one per render setting, with the core's
+limits and the core's default in their help: ``dial render --help`` lists them.
 Options left out keep the file's settings (for a file that never changed them: the dial
 integrator with the paper's defaults).
 .npy is the engine's own linear float32 H x W x 3 scene-referred RGB, top row first.
@@ -24,23 +23,17 @@ import os
 import re
 import sys
 
+from . import settings_table
+
 OUTPUT_FORMATS = {".exr": "OPEN_EXR", ".png": "PNG", ".npy": None}
 RESOLUTION_PATTERN = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
 MAX_RESOLUTION = 65536
-MAX_VPL_PATHS = 1 << 20  # the core's limits (DialSettings::validate), also the properties' max
-MAX_PHOTONS = 1 << 28
-# Attributes of scene.dial set from the light transport options (argparse dest = attribute).
-TRANSPORT_OPTIONS = (
-    "vpl_paths",
-    "photons",
-    "clamp_distance",
-    "bias_compensation",
-    "culling",
-    "projection_maps",
-    "indirect_caustic_depth",
-    "specular_threshold",
-    "technique_passes",
-)
+
+
+def scene_options():
+    """The attributes of scene.dial that options set when given (argparse dest = attribute):
+    the settings table's and the specular threshold."""
+    return tuple(row.attr for row in settings_table.option_rows() if row.prop is not None) + ("specular_threshold",)
 
 
 class UsageError(Exception):
@@ -51,6 +44,12 @@ def _integrator_ids():
     from .properties import INTEGRATOR_IDS
 
     return INTEGRATOR_IDS
+
+
+def _core_specular_threshold():
+    from .engine.core import import_core
+
+    return float(import_core().SPECULAR_THRESHOLD)
 
 
 def parse_resolution(text):
@@ -86,64 +85,38 @@ def build_parser():
         metavar="OUT",
         help="output image: .exr (linear float), .png (view transform), .npy (linear float32 HxWx3)",
     )
-    render.add_argument("--passes", type=int, metavar="N", help="number of passes (0 = no pass limit)")
-    render.add_argument("--time-limit", type=float, metavar="S", help="time limit in seconds (0 = none)")
-    render.add_argument(
-        "--noise-target",
-        type=float,
-        metavar="E",
-        help="stop once the estimated noise (squared error relative to the image's mean square) is below E",
-    )
     render.add_argument(
         "--integrator",
         metavar="NAME",
         help="integrator: " + ", ".join(_integrator_ids()) + " (default: the file's, dial unless it chose another)",
     )
+    core = settings_table.core_settings()
+    add_setting_options(render, settings_table.option_rows("render"), core)
     render.add_argument("--resolution", metavar="WxH", help="render size in pixels (percentage set to 100)")
-    render.add_argument("--seed", type=int, metavar="K", help="random seed")
     render.add_argument("--frame", type=int, metavar="F", help="frame to render")
     render.add_argument("--scene", metavar="NAME", help="scene to render (default: the file's active scene)")
-    render.add_argument("--threads", type=int, metavar="N", help="render threads (default: all cores)")
     transport = render.add_argument_group("light transport of the dial integrator (default: the file's settings)")
-    transport.add_argument("--vpl-paths", type=int, metavar="N", help="VPL light paths per pass (paper: 16)")
-    transport.add_argument("--photons", type=int, metavar="N", help="caustic photons per pass (paper: 100000)")
-    transport.add_argument(
-        "--clamp-distance",
-        type=float,
-        metavar="F",
-        help="geometry-term clamp distance as a fraction of the scene's bounding radius (default 0.1; 0 = none)",
-    )
-    transport.add_argument(
-        "--bias-compensation", action=argparse.BooleanOptionalAction, help="compensate the clamp (paper: off)"
-    )
-    transport.add_argument(
-        "--culling", action=argparse.BooleanOptionalAction, help="stochastic VPL culling (paper: on)"
-    )
-    transport.add_argument(
-        "--projection-maps",
-        action=argparse.BooleanOptionalAction,
-        help="aim caustic photons at specular surfaces (paper: on)",
-    )
-    transport.add_argument(
-        "--indirect-caustics",
-        dest="indirect_caustic_depth",
-        type=int,
-        metavar="DEPTH",
-        help="caustic photons also from VPLs of light depth up to DEPTH (paper: 0 = off)",
-    )
+    add_setting_options(transport, settings_table.option_rows("dial"), core)
     transport.add_argument(
         "--specular-threshold",
         type=float,
         metavar="K",
-        help="glossiness κ above which a layer is specular (paper: 0.2)",
-    )
-    transport.add_argument(
-        "--technique-passes",
-        action=argparse.BooleanOptionalAction,
-        help="also write a pass per technique (direct, vpl, specular, caustic; they sum to the image): "
-        "OUT.TECHNIQUE.npy files beside OUT.npy, or layers of a multilayer OUT.exr",
+        help=f"glossiness κ above which a layer is specular (paper: {_core_specular_threshold():g})",
     )
     return parser
+
+
+def add_setting_options(group, rows, core):
+    """An option per settings-table row: --flag VALUE of the core's type, or --[no-]flag for a
+    bool; its help states the core's default where the row's help names it. Left out: None."""
+    for row in rows:
+        info = settings_table.core_info(row, core)
+        text = settings_table.describe(row.help, info)
+        if info["kind"] == "bool":
+            group.add_argument(row.option, dest=row.attr, action=argparse.BooleanOptionalAction, help=text)
+        else:
+            kind = int if info["kind"] == "int" else float
+            group.add_argument(row.option, dest=row.attr, type=kind, metavar=row.metavar, help=text)
 
 
 def validate(args):
@@ -161,28 +134,19 @@ def validate(args):
     if "#" in os.path.basename(output):
         raise UsageError("the output file name may not contain '#'")
     resolution = parse_resolution(args.resolution) if args.resolution is not None else None
-    if args.passes is not None and args.passes < 0:
-        raise UsageError("--passes must be 0 or more")
-    if args.noise_target is not None and not (args.noise_target >= 0.0):
-        raise UsageError("--noise-target must be >= 0")
-    if args.time_limit is not None and not (args.time_limit >= 0.0):
-        raise UsageError("--time-limit must be 0 or more")
-    if args.seed is not None and args.seed < 0:
-        raise UsageError("--seed must be 0 or more")
-    if args.threads is not None and args.threads < 0:
-        raise UsageError("--threads must be 0 or more")
+    core = settings_table.core_settings()
+    for row in settings_table.option_rows():
+        value = getattr(args, row.attr)
+        info = settings_table.core_info(row, core)
+        if value is None or info["kind"] == "bool":
+            continue
+        problem = settings_table.limits(info).problem(value)
+        if problem:
+            raise UsageError(f"{row.option} {problem}")
     if args.integrator is not None and args.integrator not in _integrator_ids():
         raise UsageError(f"unknown integrator {args.integrator!r}: choose from {', '.join(_integrator_ids())}")
-    if args.vpl_paths is not None and not (1 <= args.vpl_paths <= MAX_VPL_PATHS):
-        raise UsageError(f"--vpl-paths must be between 1 and {MAX_VPL_PATHS}")
-    if args.photons is not None and not (0 <= args.photons <= MAX_PHOTONS):
-        raise UsageError(f"--photons must be between 0 and {MAX_PHOTONS}")
     if args.specular_threshold is not None and not (0.0 <= args.specular_threshold < 1.0):
         raise UsageError("--specular-threshold must be in [0, 1)")
-    if args.indirect_caustic_depth is not None and not (0 <= args.indirect_caustic_depth <= 16):
-        raise UsageError("--indirect-caustics must be between 0 and 16")
-    if args.clamp_distance is not None and not (0.0 <= args.clamp_distance <= 1.0):
-        raise UsageError("--clamp-distance must be between 0 and 1 (a fraction of the scene's bounding radius)")
     if args.technique_passes and extension == ".png":
         raise UsageError("--technique-passes needs .npy or .exr output (a .png holds one image)")
     if args.technique_passes and args.integrator not in (None, "dial"):
@@ -220,17 +184,9 @@ def load_scene(args):
 def apply_overrides(scene, args, resolution):
     scene.render.engine = "DIAL"
     dial = scene.dial
-    if args.passes is not None:
-        dial.passes = args.passes
-    if args.time_limit is not None:
-        dial.time_limit = args.time_limit
-    if args.noise_target is not None:
-        dial.noise_target = args.noise_target
     if args.integrator is not None:
         dial.integrator = args.integrator
-    if args.seed is not None:
-        dial.seed = args.seed
-    for name in TRANSPORT_OPTIONS:
+    for name in scene_options():  # the options given override the file's settings
         value = getattr(args, name)
         if value is not None:
             setattr(dial, name, value)

@@ -1,7 +1,14 @@
-"""Dial's settings stored in .blend files: ``scene.dial`` and ``material.dial``."""
+"""Dial's settings stored in .blend files: ``scene.dial`` and ``material.dial``.
+
+The render settings of the core's Session are made from settings_table (their defaults and
+limits read from dial_core when the add-on registers); the integrator, the specular threshold
+and the material settings are written here."""
 
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty
+
+from . import settings_table
+from .engine.core import import_core
 
 # (identifier passed to dial_core.Session, UI name, tooltip, number).
 # To add an integrator, add a row here; the CLI's --integrator choices follow this table.
@@ -20,9 +27,6 @@ INTEGRATORS = (
 
 INTEGRATOR_IDS = tuple(row[0] for row in INTEGRATORS)
 DEFAULT_INTEGRATOR = "dial"
-
-# Layers with a specularity κ above this are specular (the paper's default 0.2).
-KAPPA_THRESHOLD = 0.2
 
 # Render passes per technique of the dial integrator, in dial_core's order:
 # (dial_core technique name, Blender pass name, path space it holds). Their sum is Combined.
@@ -43,145 +47,54 @@ def _update_render_passes(self, _context):
         view_layer.update_render_passes()
 
 
-class DialSceneSettings(bpy.types.PropertyGroup):
-    integrator: EnumProperty(
-        name="Integrator",
-        description="Light transport algorithm",
-        items=INTEGRATORS,
-        default=DEFAULT_INTEGRATOR,
-        update=_update_render_passes,
-    )
-    passes: IntProperty(
-        name="Passes",
-        description="Number of progressive passes to render; 0 renders until stopped or the time limit",
-        default=64,
-        min=0,
-        soft_max=4096,
-    )
-    noise_target: FloatProperty(
-        name="Noise Target",
-        description=(
-            "Stop once the estimated noise, the image's squared error relative to its mean square "
-            "(from the difference of even and odd passes), is below this; 0 = no target. The "
-            "estimate measures noise, not the small bias of the Dial integrator's approximations"
-        ),
-        default=0.0,
-        min=0.0,
-        soft_max=0.1,
-        precision=4,
-    )
-    time_limit: FloatProperty(
-        name="Time Limit",
-        description="Stop after this many seconds; 0 means no time limit",
-        default=0.0,
-        min=0.0,
-        subtype="TIME_ABSOLUTE",
-        unit="TIME_ABSOLUTE",
-    )
-    seed: IntProperty(
-        name="Seed",
-        description="Seed of the random number generator",
-        default=0,
-        min=0,
-    )
-    max_bounces: IntProperty(
-        name="Max Bounces",
-        description="Maximum number of scattering events along a light path",
-        default=12,
-        min=0,
-        soft_max=128,
-        max=1024,
-    )
+def _setting_property(row, info):
+    """The scene property of a settings-table row: the core's default and limits (settings_table.limits)."""
+    options = dict(name=row.label, description=settings_table.describe(row.tooltip, info))
+    if row.updates_render_passes:
+        options["update"] = _update_render_passes
+    default = settings_table.default_value(info)
+    if info["kind"] == "bool":
+        return BoolProperty(default=default, **options)
+    limits = settings_table.limits(info)
+    from_core = sorted({"default", "min", "max"} & set(row.ui))
+    if from_core:
+        raise ValueError(f"settings_table's row {row.name!r}: {', '.join(from_core)} come from the core, not the row")
+    options.update(default=default, min=limits.min, max=limits.max, **row.ui)
+    return IntProperty(**options) if info["kind"] == "int" else FloatProperty(**options)
 
-    # --- Light transport of the dial integrator (the paper's defaults) ---------------------
-    vpl_paths: IntProperty(
-        name="VPL Paths",
-        description="Light paths traced per pass to place virtual point lights (VPLs) in the scene",
-        default=16,
-        min=1,
-        soft_max=256,
-        max=1 << 20,
-    )
-    photons: IntProperty(
-        name="Caustic Photons",
-        description=(
-            "Photons shot per pass from the primary VPLs towards specular surfaces for the caustic "
-            "histograms; used only when the scene has specular surfaces. 0 disables caustics"
-        ),
-        default=100_000,
-        min=0,
-        soft_max=1_000_000,
-        max=1 << 28,
-        step=1000,
-    )
-    clamp_distance: FloatProperty(
-        name="Clamp Distance",
-        description=(
-            "Geometry-term clamp between a surface and a VPL, as a fraction of the scene size (the radius "
-            "of the scene's bounding sphere): closer than this, the geometry term is held at "
-            "1/distance^2 to avoid bright splotches. 0 disables clamping"
-        ),
-        default=0.1,
-        min=0.0,
-        max=1.0,
-        soft_max=0.1,
-        precision=3,
-        step=0.1,
-    )
-    bias_compensation: BoolProperty(
-        name="Bias Compensation",
-        description=(
-            "Add back the light removed by the geometry-term clamp (Kollig and Keller's compensation): "
-            "removes the darkening in corners at the cost of extra rays and noise"
-        ),
-        default=False,
-    )
-    culling: BoolProperty(
-        name="Stochastic VPL Culling",
-        description=(
-            "Drop most of the VPLs that none of 256 sample points of the image can see (the kept "
-            "ones are reweighted, so no bias): fewer shadow rays where light cannot reach the camera"
-        ),
-        default=True,
-    )
-    specular_threshold: FloatProperty(
+
+def scene_settings_class():
+    """DialSceneSettings (scene.dial), made when the add-on registers: the integrator, a property
+    per row of settings_table with the core's default and limits, the specular threshold."""
+    annotations = {
+        "integrator": EnumProperty(
+            name="Integrator",
+            description="Light transport algorithm",
+            items=INTEGRATORS,
+            default=DEFAULT_INTEGRATOR,
+            update=_update_render_passes,
+        )
+    }
+    core = settings_table.core_settings()
+    for row in settings_table.property_rows():
+        annotations[row.attr] = _setting_property(row, settings_table.core_info(row, core))
+    # A setting of the core's Scene, not of its Session: its default is dial_core.SPECULAR_THRESHOLD.
+    threshold = float(import_core().SPECULAR_THRESHOLD)
+    annotations["specular_threshold"] = FloatProperty(
         name="Specular Threshold",
         description=(
             "Layers with a glossiness κ above this are specular: seen through eye paths (specular "
             "gathering) and caustic photons; at or below it, lit by VPLs. Changes the time to a "
-            "clean image, not the converged one (the paper's 0.2)"
+            f"clean image, not the converged one (default {threshold:g}, the paper's)"
         ),
-        default=KAPPA_THRESHOLD,
+        default=threshold,
         min=0.0,
         max=0.99,
     )
-    indirect_caustic_depth: IntProperty(
-        name="Indirect Caustics",
-        description=(
-            "Also send caustic photons from the VPLs of light paths up to this depth (caustics of "
-            "indirect light, EDS+D+L). 0 (the paper's default) leaves them out: they add much noise "
-            "for light most scenes barely show"
-        ),
-        default=0,
-        min=0,
-        max=16,
-    )
-    projection_maps: BoolProperty(
-        name="Projection Maps",
-        description="Aim caustic photons only at the directions of specular surfaces instead of the whole sphere",
-        default=True,
-    )
-
-    # --- Render passes ------------------------------------------------------------------
-    technique_passes: BoolProperty(
-        name="Technique Passes",
-        description=(
-            "With the Dial integrator, add a render pass per light transport technique: "
-            + ", ".join(f"{name} ({what.split(':')[0]})" for _id, name, what in TECHNIQUE_PASSES)
-            + ". Their sum is the Combined pass"
-        ),
-        default=False,
-        update=_update_render_passes,
+    return type(
+        "DialSceneSettings",
+        (bpy.types.PropertyGroup,),
+        {"__annotations__": annotations, "__module__": __name__},
     )
 
 
@@ -201,21 +114,21 @@ class DialMaterialSettings(bpy.types.PropertyGroup):
     )
 
 
-classes = (
-    DialSceneSettings,
-    DialMaterialSettings,
-)
+_registered = []  # the classes register() registered, for unregister()
 
 
 def register():
+    classes = (scene_settings_class(), DialMaterialSettings)
     for cls in classes:
         bpy.utils.register_class(cls)
-    bpy.types.Scene.dial = PointerProperty(type=DialSceneSettings)
+    _registered[:] = classes
+    bpy.types.Scene.dial = PointerProperty(type=classes[0])
     bpy.types.Material.dial = PointerProperty(type=DialMaterialSettings)
 
 
 def unregister():
     del bpy.types.Material.dial
     del bpy.types.Scene.dial
-    for cls in reversed(classes):
+    for cls in reversed(_registered):
         bpy.utils.unregister_class(cls)
+    _registered.clear()

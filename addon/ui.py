@@ -3,6 +3,7 @@
 import bpy
 from bpy.types import Panel
 
+from . import settings_table
 from .properties import TECHNIQUE_PASSES
 
 ENGINE = "DIAL"
@@ -32,15 +33,28 @@ class DialPanel:
     COMPAT_ENGINES = {ENGINE}
     bl_space_type = "PROPERTIES"
     bl_region_type = "WINDOW"
+    # The settings_table panel this panel is (its rows' ``panel``), and the rows' properties its
+    # draw() lays out itself; it draws the panel's other rows (a new setting) after them.
+    SETTINGS_PANEL = None
+    LAID_OUT = ()
 
     @classmethod
     def poll(cls, context):
         return context.engine in cls.COMPAT_ENGINES
 
 
+def draw_other_settings(layout, dial, panel):
+    """The settings-table rows of ``panel`` (a DialPanel class) that its draw() does not lay out."""
+    for row in settings_table.property_rows():
+        if row.panel == panel.SETTINGS_PANEL and row.attr not in panel.LAID_OUT:
+            layout.prop(dial, row.attr)
+
+
 class RENDER_PT_dial_sampling(DialPanel, Panel):
     bl_label = "Sampling"
     bl_context = "render"
+    SETTINGS_PANEL = "sampling"
+    LAID_OUT = ("passes", "time_limit", "noise_target", "seed")
 
     def draw(self, context):
         layout = self.layout
@@ -54,6 +68,7 @@ class RENDER_PT_dial_sampling(DialPanel, Panel):
         col.prop(dial, "time_limit")
         col.prop(dial, "noise_target")
         layout.prop(dial, "seed")
+        draw_other_settings(layout, dial, RENDER_PT_dial_sampling)
 
 
 class RENDER_PT_dial_light_paths(DialPanel, Panel):
@@ -61,12 +76,15 @@ class RENDER_PT_dial_light_paths(DialPanel, Panel):
     bl_context = "render"
     bl_parent_id = "RENDER_PT_dial_sampling"
     bl_options = {"DEFAULT_CLOSED"}
+    SETTINGS_PANEL = "light_paths"
+    LAID_OUT = ("max_bounces",)
 
     def draw(self, context):
         layout = self.layout
         layout.use_property_split = True
         layout.use_property_decorate = False
         layout.prop(context.scene.dial, "max_bounces")
+        draw_other_settings(layout, context.scene.dial, RENDER_PT_dial_light_paths)
 
 
 class RENDER_PT_dial_light_transport(DialPanel, Panel):
@@ -74,6 +92,16 @@ class RENDER_PT_dial_light_transport(DialPanel, Panel):
 
     bl_label = "Light Transport"
     bl_context = "render"
+    SETTINGS_PANEL = "light_transport"
+    LAID_OUT = (
+        "vpl_paths",
+        "culling",
+        "clamp_distance",
+        "bias_compensation",
+        "photons",
+        "projection_maps",
+        "indirect_caustic_depth",
+    )
 
     @classmethod
     def poll(cls, context):
@@ -100,6 +128,7 @@ class RENDER_PT_dial_light_transport(DialPanel, Panel):
         sub.prop(dial, "projection_maps")
         sub.prop(dial, "indirect_caustic_depth")
         layout.prop(dial, "specular_threshold")
+        draw_other_settings(layout, dial, RENDER_PT_dial_light_transport)
 
 
 class RENDER_PT_dial_film(DialPanel, Panel):
@@ -139,6 +168,8 @@ class DIAL_OBJECT_PT_ray_visibility(DialPanel, Panel):
 class VIEWLAYER_PT_dial_passes(DialPanel, Panel):
     bl_label = "Passes"
     bl_context = "view_layer"
+    SETTINGS_PANEL = "passes"
+    LAID_OUT = ("technique_passes",)
 
     def draw(self, context):
         layout = self.layout
@@ -153,6 +184,7 @@ class VIEWLAYER_PT_dial_passes(DialPanel, Panel):
         elif dial.technique_passes:
             for _name, pass_name, _what in TECHNIQUE_PASSES:
                 col.label(text=pass_name)
+        draw_other_settings(layout, dial, VIEWLAYER_PT_dial_passes)
 
 
 class DIAL_LIGHT_PT_light(DialPanel, Panel):

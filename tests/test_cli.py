@@ -128,7 +128,7 @@ def test_cli_bad_arguments_exit_non_zero_with_a_message(tmp_path, args, message)
     + [
         (["render", CORNELL, "--output", "{tmp}/y.png", "--resolution", "0x30"], "bad --resolution '0x30'"),
         (["render", CORNELL, "--output", "{tmp}/y.tiff"], "unsupported output"),
-        (["render", CORNELL, "--output", "{tmp}/y.png", "--threads", "-2"], "--threads must be 0 or more"),
+        (["render", CORNELL, "--output", "{tmp}/y.png", "--threads", "-2"], "--threads must be between 0 and 1024"),
     ],
 )
 def test_cli_main_in_process_exits_2_with_a_message(tmp_path, capsys, args, message):

@@ -85,7 +85,7 @@ def test_files_that_chose_path_keep_it(clean_scene):
 def test_cli_integrator_defaults_to_the_files_which_is_dial():
     args = cli.build_parser().parse_args(["render", SPHERES, "-o", "x.npy"])
     assert args.integrator is None  # keep the file's, like every other option
-    for name in cli.TRANSPORT_OPTIONS:
+    for name in cli.scene_options():
         assert getattr(args, name) is None
 
 
@@ -190,9 +190,10 @@ def test_cli_options_set_the_scene_settings(clean_scene):
 @pytest.mark.parametrize(
     "extra, message",
     [
-        (["--vpl-paths", "0"], "--vpl-paths must be between 1 and"),
+        (["--vpl-paths", "-1"], "--vpl-paths must be between 0 and 1048576"),
         (["--photons", "-1"], "--photons must be between 0 and"),
-        (["--clamp-distance", "1.5"], "--clamp-distance must be between 0 and 1"),
+        (["--clamp-distance", "-0.5"], "--clamp-distance must be 0 or more"),
+        (["--clamp-distance", "nan"], "--clamp-distance must be a finite number"),
         (["--technique-passes", "--integrator", "path"], "--technique-passes needs the dial integrator"),
     ],
 )

@@ -8,7 +8,6 @@ black image. Returns the outcomes (outcome.RenderOutcomes).
 
 import sys
 import traceback
-from dataclasses import replace
 
 import bpy
 import numpy as np
@@ -110,7 +109,7 @@ def _render_final_view(engine, depsgraph, prepared, frame, settings, view, resul
 
     def on_progress(stats):
         engine.update_stats("", stats_line(stats, shown_max).replace("Dial", label, 1))
-        engine.update_progress(progress_fraction(stats, replace(settings, passes=shown_max)))
+        engine.update_progress(progress_fraction(stats, settings.replace(passes=shown_max)))
         if background:
             print(console_progress_line(stats, shown_max), flush=True)
 

@@ -4,7 +4,6 @@ until a halt condition or Esc, and turn the session's image into a RenderOutcome
 
 import threading
 import time
-from dataclasses import replace
 
 import bpy
 import numpy as np
@@ -24,8 +23,8 @@ POLL_SECONDS = 0.02  # how often the session's stats are read
 IMAGE_UPDATE_SECONDS = 0.25  # the interactive render result is refreshed at most this often
 
 
-def build_core_scene(data, specular_threshold=0.2):
-    """SceneData -> dial_core.Scene."""
+def build_core_scene(data, specular_threshold=None):
+    """SceneData -> dial_core.Scene (``specular_threshold`` None: the core's)."""
     dial_core = import_core()
     geometry = data.geometry
     return dial_core.Scene(
@@ -42,7 +41,7 @@ def build_core_scene(data, specular_threshold=0.2):
     )
 
 
-def build_core_scene_stoppable(data, specular_threshold=0.2, should_stop=None):
+def build_core_scene_stoppable(data, specular_threshold=None, should_stop=None):
     """build_core_scene on a helper thread (the core releases the GIL while it builds the BVH),
     asking ``should_stop()`` every POLL_SECONDS: on True it returns None at once and leaves
     the build to finish and be dropped in the background, so Esc during the BVH build of a
@@ -126,7 +125,7 @@ def resolve_halt_condition(settings, can_be_stopped, warn):
         f"Neither a pass count nor a time limit is set and this render cannot be stopped: "
         f"rendering {BACKGROUND_FALLBACK_PASSES} passes"
     )
-    return replace(settings, passes=BACKGROUND_FALLBACK_PASSES)
+    return settings.replace(passes=BACKGROUND_FALLBACK_PASSES)
 
 
 def prepare_scene(depsgraph, settings, frame, should_stop=None, warn=None):

@@ -3,71 +3,74 @@ covers (frame and render border), the views it makes, and whether it fits in mem
 
 from dataclasses import dataclass
 
+from .. import settings_table
 from ..properties import DEFAULT_INTEGRATOR
 from .core import import_core
 
 
-@dataclass
 class RenderSettings:
-    integrator: str = DEFAULT_INTEGRATOR
-    passes: int = 64
-    time_limit: float = 0.0
-    seed: int = 0
-    max_bounces: int = 12
-    threads: int = 0  # 0: all cores
-    # Light transport of the dial integrator (ignored by path); the paper's defaults.
-    vpl_paths: int = 16
-    photons: int = 100_000
-    clamp_distance: float = 0.1  # fraction of the scene's bounding radius
-    bias_compensation: bool = False
-    culling: bool = True
-    projection_maps: bool = True
-    indirect_caustic_depth: int = 0  # 0: off
-    noise_target: float = 0.0  # stop when the noise estimate (relative MSE) is below; 0: none
-    specular_threshold: float = 0.2  # κ above it is specular (a scene setting in the core)
-    technique_passes: bool = False  # a render pass per technique (dial only)
+    """What a render asks for: the integrator, the scene's specular threshold (None: the core's,
+    dial_core.SPECULAR_THRESHOLD), and every core setting of settings_table by its attribute (the scene property's name: ``passes`` holds
+    the core's ``max_passes``; ``threads``, 0 for all cores, is Blender's). A setting not given
+    is the core's default. ``technique_passes`` reaches the core only with the dial integrator.
+
+        RenderSettings(integrator="path", passes=16, seed=3)
+        RenderSettings.from_scene(scene)
+    """
+
+    def __init__(self, integrator=DEFAULT_INTEGRATOR, specular_threshold=None, **values):
+        known = {row.attr for row in settings_table.rows()}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise TypeError(f"RenderSettings has no setting {', '.join(unknown)} (known: {', '.join(sorted(known))})")
+        self.integrator = integrator
+        self.specular_threshold = specular_threshold
+        self.values = dict(values)
+
+    def __getattr__(self, name):  # only for names that are not instance attributes: the settings
+        values = self.__dict__.get("values", {})
+        if name in values:
+            return values[name]
+        for row in settings_table.rows():
+            if row.attr == name:
+                return settings_table.default_value(settings_table.core_info(row))
+        raise AttributeError(f"RenderSettings has no attribute {name!r}")
+
+    def replace(self, **changes):
+        """A copy with ``changes`` (the integrator, the specular threshold or settings)."""
+        fields = dict(self.values, integrator=self.integrator, specular_threshold=self.specular_threshold)
+        return RenderSettings(**{**fields, **changes})
+
+    def __eq__(self, other):
+        return isinstance(other, RenderSettings) and self._fields() == other._fields()
+
+    def __repr__(self):
+        return f"RenderSettings({', '.join(f'{key}={value!r}' for key, value in self._fields().items())})"
+
+    def _fields(self):
+        fields = dict(integrator=self.integrator, specular_threshold=self.specular_threshold)
+        fields.update((row.attr, getattr(self, row.attr)) for row in settings_table.rows())
+        return fields
 
     @classmethod
     def from_scene(cls, scene):
         dial = scene.dial
-        threads = scene.render.threads if scene.render.threads_mode == "FIXED" else 0
-        return cls(
-            integrator=dial.integrator,
-            passes=int(dial.passes),
-            time_limit=float(dial.time_limit),
-            seed=int(dial.seed),
-            max_bounces=int(dial.max_bounces),
-            threads=int(threads),
-            vpl_paths=int(dial.vpl_paths),
-            photons=int(dial.photons),
-            clamp_distance=float(dial.clamp_distance),
-            bias_compensation=bool(dial.bias_compensation),
-            culling=bool(dial.culling),
-            projection_maps=bool(dial.projection_maps),
-            indirect_caustic_depth=int(dial.indirect_caustic_depth),
-            noise_target=float(dial.noise_target),
-            specular_threshold=float(dial.specular_threshold),
-            technique_passes=uses_technique_passes(scene),
-        )
+        cast = {"bool": bool, "int": int, "float": float}
+        core = settings_table.core_settings()
+        values = {
+            row.attr: cast[settings_table.core_info(row, core)["kind"]](getattr(dial, row.attr))
+            for row in settings_table.property_rows()
+        }
+        values["threads"] = int(scene.render.threads) if scene.render.threads_mode == "FIXED" else 0
+        values["technique_passes"] = uses_technique_passes(scene)
+        return cls(integrator=dial.integrator, specular_threshold=float(dial.specular_threshold), **values)
 
     def session_arguments(self):
-        """Keyword arguments of dial_core.Session after (scene, width, height), max_passes aside."""
-        return dict(
-            integrator=self.integrator,
-            seed=self.seed,
-            time_limit=self.time_limit,
-            threads=self.threads,
-            max_bounces=self.max_bounces,
-            vpl_paths=self.vpl_paths,
-            photons=self.photons,
-            clamp_distance=self.clamp_distance,
-            bias_compensation=self.bias_compensation,
-            culling=self.culling,
-            projection_maps=self.projection_maps,
-            indirect_caustic_depth=self.indirect_caustic_depth,
-            noise_target=self.noise_target,
-            technique_passes=self.technique_passes and self.integrator == "dial",
-        )
+        """Keyword arguments of dial_core.Session after (scene, width, height): the integrator and
+        every setting of the table by the core's name, max_passes aside (run_session decides it)."""
+        arguments = {row.name: getattr(self, row.attr) for row in settings_table.rows() if row.name != "max_passes"}
+        arguments["technique_passes"] = bool(arguments["technique_passes"]) and self.integrator == "dial"
+        return dict(integrator=self.integrator, **arguments)
 
     def has_halt_condition(self):
         return self.passes > 0 or self.time_limit > 0.0 or self.noise_target > 0.0
