@@ -122,21 +122,26 @@ impl Session {
 /// Peak bytes of a render of this size besides the scene (`RenderSettings::memory_estimate`);
 /// a Session refuses one that exceeds the memory available.
 #[pyfunction]
-#[pyo3(signature = (width, height, integrator="dial", technique_passes=false))]
-pub fn memory_estimate(width: u32, height: u32, integrator: &str, technique_passes: bool) -> PyResult<u64> {
-    let settings =
-        RenderSettings { technique_passes, ..RenderSettings::new(width, height, IntegratorKind::parse(integrator).map_err(to_py_err)?) };
-    Ok(settings.memory_estimate())
+#[pyo3(signature = (width, height, integrator=None, technique_passes=None))]
+pub fn memory_estimate(width: u32, height: u32, integrator: Option<&str>, technique_passes: Option<bool>) -> PyResult<u64> {
+    Ok(sized_settings(width, height, integrator, technique_passes)?.memory_estimate())
+}
+
+/// The core's settings for a render of this size (None: the core's defaults).
+fn sized_settings(width: u32, height: u32, integrator: Option<&str>, technique_passes: Option<bool>) -> PyResult<RenderSettings> {
+    let kind = integrator.map_or(Ok(IntegratorKind::default()), IntegratorKind::parse).map_err(to_py_err)?;
+    let mut settings = RenderSettings::new(width, height, kind);
+    settings.technique_passes = technique_passes.unwrap_or(settings.technique_passes);
+    Ok(settings)
 }
 
 /// Refuses, before anything is allocated, a render of this size that would not fit in the memory
 /// available: the core's buffers (`memory_estimate`) plus `host_bytes` the caller will allocate
 /// for it (Blender's render result and its copies). Raises InvalidSettingsError with the size needed.
 #[pyfunction]
-#[pyo3(signature = (width, height, integrator="dial", technique_passes=false, host_bytes=0))]
-pub fn check_memory(width: u32, height: u32, integrator: &str, technique_passes: bool, host_bytes: u64) -> PyResult<()> {
-    let settings =
-        RenderSettings { technique_passes, ..RenderSettings::new(width, height, IntegratorKind::parse(integrator).map_err(to_py_err)?) };
+#[pyo3(signature = (width, height, integrator=None, technique_passes=None, host_bytes=0))]
+pub fn check_memory(width: u32, height: u32, integrator: Option<&str>, technique_passes: Option<bool>, host_bytes: u64) -> PyResult<()> {
+    let settings = sized_settings(width, height, integrator, technique_passes)?;
     settings.validate().map_err(to_py_err)?;
     dial::session::check_memory(&settings, host_bytes, dial::session::available_memory().map_err(to_py_err)?).map_err(to_py_err)
 }
