@@ -7,7 +7,6 @@ use pyo3::types::PyDict;
 use {
     crate::{detached, to_py_err},
     dial::integrator::PassContext,
-    dial::DialSettings,
     dial_bench::visibility as core_benchmark,
 };
 
@@ -28,25 +27,20 @@ pub fn bvh_stats<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, PyD
 /// same visibility segments; None for an empty scene.
 #[cfg(feature = "bench")]
 #[pyfunction]
-#[pyo3(signature = (scene, width, height, seed=0, pass_index=0, threads=0, repeats=3, max_bounces=12, vpl_paths=16, clamp_distance=0.1, culling=true, shadow_roulette=0.2))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (scene, width, height, pass_index=0, repeats=3, **settings))]
 pub fn visibility_benchmark<'py>(
     py: Python<'py>,
     scene: &Scene,
     width: u32,
     height: u32,
-    seed: u64,
     pass_index: u64,
-    threads: usize,
     repeats: u32,
-    max_bounces: u32,
-    vpl_paths: u32,
-    clamp_distance: f32,
-    culling: bool,
-    shadow_roulette: f32,
+    settings: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Option<Bound<'py, PyDict>>> {
-    let dial = DialSettings { vpl_paths, clamp_distance, culling, shadow_roulette, ..DialSettings::default() };
-    dial.validate().map_err(to_py_err)?;
+    // Any session setting by name (seed, threads, max_bounces, the dial integrator's), from the core's defaults.
+    let render = crate::session::render_settings(width.max(1), height.max(1), Some("dial"), settings)?;
+    render.dial.validate().map_err(to_py_err)?;
+    let (dial, seed, max_bounces, threads) = (render.dial, render.seed, render.max_bounces, render.threads);
     if width == 0 || height == 0 || width > 1 << 14 || height > 1 << 14 {
         return Err(crate::InvalidSettingsError::new_err(format!("benchmark size {width}×{height} must be 1..16384 on each side")));
     }

@@ -22,24 +22,7 @@ impl Session {
     #[new]
     #[pyo3(signature = (scene, width, height, integrator=None, **settings))]
     fn new(scene: &Scene, width: u32, height: u32, integrator: Option<&str>, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Session> {
-        let kind = integrator.map_or(Ok(IntegratorKind::default()), IntegratorKind::parse).map_err(to_py_err)?;
-        let mut render = RenderSettings::new(width, height, kind);
-        for (key, value) in settings.into_iter().flat_map(|d| d.iter()) {
-            let name: String = key.extract()?;
-            if name == "_panic_at_pass" {
-                set_panic_at_pass(&mut render, value.extract()?)?;
-                continue;
-            }
-            let kind = dial::settings::table().into_iter().find(|s| s.name == name).map(|s| s.kind);
-            let value = match kind {
-                Some(Kind::Bool) => Value::Bool(value.extract()?),
-                Some(Kind::Int) => Value::Int(value.extract()?),
-                Some(Kind::Float) => Value::Float(value.extract()?),
-                // An unknown name: `set` reports it, with the known ones.
-                None => Value::Bool(false),
-            };
-            render.set(&name, value).map_err(to_py_err)?;
-        }
+        let render = render_settings(width, height, integrator, settings)?;
         Ok(Session { inner: dial::Session::new(scene.inner.clone(), render).map_err(to_py_err)? })
     }
 
@@ -160,6 +143,35 @@ fn set_technique_flags(d: &Bound<'_, PyDict>, t: &dial::integrator::ppgi::Techni
 pub fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
     detached(py, || -> dial::error::Result<()> { panic!("deliberate test panic") })?;
     Err(crate::InternalError::new_err("unreachable"))
+}
+
+/// The core's settings of a `width` × `height` render with `integrator` (None: the core's
+/// default) and the keyword `settings` applied by name (`dial_core.settings()`).
+pub(crate) fn render_settings(
+    width: u32,
+    height: u32,
+    integrator: Option<&str>,
+    settings: Option<&Bound<'_, PyDict>>,
+) -> PyResult<RenderSettings> {
+    let kind = integrator.map_or(Ok(IntegratorKind::default()), IntegratorKind::parse).map_err(to_py_err)?;
+    let mut render = RenderSettings::new(width, height, kind);
+    for (key, value) in settings.into_iter().flat_map(|d| d.iter()) {
+        let name: String = key.extract()?;
+        if name == "_panic_at_pass" {
+            set_panic_at_pass(&mut render, value.extract()?)?;
+            continue;
+        }
+        let kind = dial::settings::table().into_iter().find(|s| s.name == name).map(|s| s.kind);
+        let value = match kind {
+            Some(Kind::Bool) => Value::Bool(value.extract()?),
+            Some(Kind::Int) => Value::Int(value.extract()?),
+            Some(Kind::Float) => Value::Float(value.extract()?),
+            // An unknown name: `set` reports it, with the known ones.
+            None => Value::Bool(false),
+        };
+        render.set(&name, value).map_err(to_py_err)?;
+    }
+    Ok(render)
 }
 
 /// The test hook `_panic_at_pass`: a worker panics at that pass (builds with the `testing` feature).
