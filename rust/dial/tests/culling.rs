@@ -1,6 +1,6 @@
 //! Stochastic culling (`ppgi::vpl::cull`) adds no bias: a surface VPL that no culling probe sees
 //! is kept with probability a = `min_acceptance` and its flux divided by a, so its expected
-//! light is unchanged. Both tests put VPLs where the probes cannot see them but where they
+//! light is unchanged. The first two tests put VPLs where the probes cannot see them but where they
 //! still light what the camera sees: on an L of floor and wall lit by a point light, a probe on
 //! the floor cannot see the floor's VPLs (they lie in its plane), which light the wall, and a
 //! probe on the wall cannot see the wall's, which light the floor. (In the Cornell box of
@@ -143,11 +143,12 @@ fn culled_renders_average_to_the_unculled_image_where_unseen_vpls_light_the_view
         100.0 * mean / reference,
         mean / se
     );
-    // The tolerance is from the spread of the 96 per-seed means, not from a per-pixel variance:
+    // The tolerance is from the spread of the 384 per-seed means, not from a per-pixel variance:
     // one kept unseen VPL carries 1/a = 16 times its flux into a whole plane at once, so the
-    // error is heavy-tailed and correlated across the image. Each seed's mean over 16 passes
-    // tames the tail, the seeds are independent, and 96 of them make the t statistic nearly
-    // normal: |t| < 4.5. The planted bug (flux not divided by a) moves the mean 13 %, 14 σ of this noise.
+    // error is heavy-tailed (right-skewed: most seed sets tried gave a t below 0, none below
+    // -2.6) and correlated across the image. Each seed's mean over 16 passes tames the
+    // tail, the seeds are independent, and 384 of them make the t statistic nearly normal:
+    // |t| < 4.5. The planted bug (flux not divided by a) moves the mean 13 %, 14 σ of this noise.
     assert!(mean.abs() < 4.5 * se, "culling biased the image by {mean} ± {se} (unculled mean {reference})");
     // The check has power: its noise is a small fraction of the light the unseen VPLs carry.
     assert!(se < 0.015 * reference, "noise {se} too large against {reference} to see a bias");

@@ -1,7 +1,7 @@
 //! A sun of angle 0 is a delta directional light (Blender allows it): a surface facing it
 //! receives its strength E in W/m² and reflects albedo/π · E. `emitters.rs` checks a sun with a
 //! disc; cargo-mutants found nothing that renders one without (`SunLight::is_delta` returning
-//! false, which makes its radiance and pdf infinite and the image NaN, went unnoticed).
+//! false, which makes its radiance and pdf infinite and the image black, went unnoticed).
 mod common;
 use common::*;
 use dial::film::PassImage;
