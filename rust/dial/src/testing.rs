@@ -82,76 +82,16 @@ impl Builder {
 
     /// An icosphere with smooth shading normals.
     pub fn icosphere(&mut self, center: Vec3, r: f32, subdiv: u32, m: u32) {
-        let t = (1.0 + 5f32.sqrt()) / 2.0;
-        let mut v: Vec<Vec3> = [
-            [-1.0, t, 0.0],
-            [1.0, t, 0.0],
-            [-1.0, -t, 0.0],
-            [1.0, -t, 0.0],
-            [0.0, -1.0, t],
-            [0.0, 1.0, t],
-            [0.0, -1.0, -t],
-            [0.0, 1.0, -t],
-            [t, 0.0, -1.0],
-            [t, 0.0, 1.0],
-            [-t, 0.0, -1.0],
-            [-t, 0.0, 1.0],
-        ]
-        .iter()
-        .map(|p| Vec3::from(*p).normalize())
-        .collect();
-        let mut f: Vec<[usize; 3]> = vec![
-            [0, 11, 5],
-            [0, 5, 1],
-            [0, 1, 7],
-            [0, 7, 10],
-            [0, 10, 11],
-            [1, 5, 9],
-            [5, 11, 4],
-            [11, 10, 2],
-            [10, 7, 6],
-            [7, 1, 8],
-            [3, 9, 4],
-            [3, 4, 2],
-            [3, 2, 6],
-            [3, 6, 8],
-            [3, 8, 9],
-            [4, 9, 5],
-            [2, 4, 11],
-            [6, 2, 10],
-            [8, 6, 7],
-            [9, 8, 1],
-        ];
-        for _ in 0..subdiv {
-            let mut mid = std::collections::HashMap::new();
-            let mut next = Vec::new();
-            for [a, b, c] in f {
-                let mut m = |x: usize, y: usize| {
-                    *mid.entry((x.min(y), x.max(y))).or_insert_with(|| {
-                        v.push(((v[x] + v[y]) * 0.5).normalize());
-                        v.len() - 1
-                    })
-                };
-                let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
-                next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-            }
-            f = next;
-        }
+        let (v, f) = unit_icosphere(subdiv);
         for [a, b, c] in f {
+            let [a, b, c] = [a as usize, b as usize, c as usize];
             self.tri(center + v[a] * r, center + v[b] * r, center + v[c] * r, m);
             *self.normals.last_mut().unwrap() = [v[a].to_array(), v[b].to_array(), v[c].to_array()];
         }
     }
 
     pub fn build(self, eye: Vec3, target: Vec3) -> Scene {
-        let fwd = (target - eye).normalize();
-        let right = fwd.cross(Vec3::Z).try_normalize().unwrap_or(Vec3::X);
-        let up = right.cross(fwd);
-        let camera = CameraDesc {
-            camera_to_world: Mat4::from_cols(right.extend(0.0), up.extend(0.0), (-fwd).extend(0.0), eye.extend(1.0)),
-            clip_start: 0.05,
-            ..CameraDesc::default()
-        };
+        let camera = CameraDesc { clip_start: 0.05, ..look_at(eye, target) };
         let desc = SceneDesc {
             positions: self.positions,
             triangles: self.triangles,
@@ -165,6 +105,78 @@ impl Builder {
             transparent_background: false,
         };
         Scene::build(desc).expect("valid test scene")
+    }
+}
+
+/// The corners and triangles of an icosphere of radius 1 at the origin after `subdiv`
+/// subdivisions (20·4^subdiv triangles); a corner's position is also its normal.
+pub fn unit_icosphere(subdiv: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let mut v: Vec<Vec3> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .iter()
+    .map(|p| Vec3::from(*p).normalize())
+    .collect();
+    let mut f: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..subdiv {
+        let mut mid = std::collections::HashMap::new();
+        let mut next = Vec::new();
+        for [a, b, c] in f {
+            let mut m = |x: u32, y: u32| {
+                *mid.entry((x.min(y), x.max(y))).or_insert_with(|| {
+                    v.push(((v[x as usize] + v[y as usize]) * 0.5).normalize());
+                    v.len() as u32 - 1
+                })
+            };
+            let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        f = next;
+    }
+    (v, f)
+}
+
+/// A camera at `eye` looking at `target` with +Z up.
+pub fn look_at(eye: Vec3, target: Vec3) -> CameraDesc {
+    let fwd = (target - eye).normalize();
+    let right = fwd.cross(Vec3::Z).try_normalize().unwrap_or(Vec3::X);
+    let up = right.cross(fwd);
+    CameraDesc {
+        camera_to_world: Mat4::from_cols(right.extend(0.0), up.extend(0.0), (-fwd).extend(0.0), eye.extend(1.0)),
+        ..CameraDesc::default()
     }
 }
 
