@@ -8,7 +8,7 @@ use dial::emitter::EmissionPoint;
 use dial::emitter::{LightDesc, LightShape};
 use dial::integrator::ppgi::gathering::{connect_run, GATHER_RUN};
 use dial::integrator::ppgi::vpl::{PrimaryVpl, ShadowTarget};
-use dial::integrator::ppgi::{eye_paths, vpl};
+use dial::integrator::ppgi::{direct_mis, eye_paths, vpl};
 use dial::integrator::PassContext;
 use dial::material::Layer;
 use dial::Scene;
@@ -51,8 +51,11 @@ fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32, u32, u32) {
             for (i, v) in run.iter().enumerate() {
                 let connection = connections.primaries[j * run.len() + i];
                 let got = connection.map_or(Vec3::ZERO, |c| c.value);
-                let expected =
-                    vpl::connect_primary(&v.shading(scene), p, glam::Vec2::ZERO).map_or(Vec3::ZERO, |c| c.value / vpls.paths as f32);
+                // With extended emitters the arrays' values carry the MIS weight against the
+                // vertex's BSDF sample (`direct_mis`), worked out one by one here.
+                let weight = if direct_mis::applies(scene) { direct_mis::primary_weight(&v.shading(scene), p, vpls.paths) } else { 1.0 };
+                let expected = vpl::connect_primary(&v.shading(scene), p, glam::Vec2::ZERO)
+                    .map_or(Vec3::ZERO, |c| c.value * weight / vpls.paths as f32);
                 assert!(
                     (got - expected).abs().max_element() <= tolerance(scene, v) * expected.abs().max_element() + TINY,
                     "vertex {i}, primary {j}: {got} vs {expected}"

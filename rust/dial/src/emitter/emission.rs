@@ -18,8 +18,10 @@ pub enum EmissionPoint {
     /// A point or spot light (a sphere of `radius`, soft falloff or not), intensity over pmf;
     /// `light` is its index in `Emitters::lights`.
     Point { p: Vec3, radius: f32, soft: bool, intensity: Vec3, spot: Option<Spot>, light: usize },
-    /// Light from a direction at infinity (sun, world): irradiance on a surface facing it, over pdf.
-    Directional { to_light: Vec3, irradiance: Vec3 },
+    /// Light from a direction at infinity (sun, world): irradiance on a surface facing it, over
+    /// pdf; `pdf`: the solid-angle pdf of `to_light` with the light's selection, 0 for a sun of
+    /// angle 0 (a delta, which no ray can find).
+    Directional { to_light: Vec3, irradiance: Vec3, pdf: f32 },
 }
 
 impl Emitters {
@@ -52,10 +54,11 @@ impl Emitters {
             },
             Light::Sun(sun) => {
                 let ls = sun.sample_li(u)?;
-                EmissionPoint::Directional { to_light: ls.wi, irradiance: ls.li * ls.wi.dot(ls.wi) / (ls.pdf * pmf) }
+                let pdf = if ls.delta { 0.0 } else { ls.pdf * pmf };
+                EmissionPoint::Directional { to_light: ls.wi, irradiance: ls.li / (ls.pdf * pmf), pdf }
             }
             Light::World { radiance } => {
-                EmissionPoint::Directional { to_light: uniform_sphere(u), irradiance: *radiance * (4.0 * PI) / pmf }
+                EmissionPoint::Directional { to_light: uniform_sphere(u), irradiance: *radiance * (4.0 * PI) / pmf, pdf: pmf / (4.0 * PI) }
             }
         })
     }
@@ -71,7 +74,9 @@ impl EmissionPoint {
             EmissionPoint::Point { p, radius, soft, intensity, spot, light } => {
                 EmissionPoint::Point { p, radius, soft, intensity: intensity * k, spot, light }
             }
-            EmissionPoint::Directional { to_light, irradiance } => EmissionPoint::Directional { to_light, irradiance: irradiance * k },
+            EmissionPoint::Directional { to_light, irradiance, pdf } => {
+                EmissionPoint::Directional { to_light, irradiance: irradiance * k, pdf }
+            }
         }
     }
 
@@ -107,7 +112,7 @@ impl EmissionPoint {
                 let origin = if radius > 0.0 { p + Frame::from_normal(d).to_world(cosine_hemisphere(u1)) * radius } else { p };
                 (mask > 0.0).then(|| (Ray::new(origin, d), intensity * mask * inv_pdf))
             }
-            EmissionPoint::Directional { to_light, irradiance } => {
+            EmissionPoint::Directional { to_light, irradiance, .. } => {
                 let r = bounds_radius;
                 let disc = concentric_disk(u1) * r;
                 let frame = Frame::from_normal(to_light);

@@ -150,6 +150,9 @@ pub struct Emitters {
     world: Option<usize>,
     distant: Vec<usize>,
     analytic_surfaces: Vec<usize>,
+    /// Some light has an area or a solid angle that a ray can find: an emissive triangle, an
+    /// area light, the world or a sun of non-zero angle.
+    extended: bool,
 }
 
 const NO_LIGHT: u32 = u32::MAX;
@@ -212,11 +215,24 @@ impl Emitters {
             .map(|(i, _)| i)
             .collect();
         let _ = scene_center;
-        Ok(Emitters { lights, triangle_light, selection: Distribution1D::new(&weights), world: world_index, distant, analytic_surfaces })
+        let extended = lights.iter().any(|l| match l {
+            Light::Triangle(_) | Light::Area(_) | Light::World { .. } => true,
+            Light::Sun(s) => !s.is_delta(),
+            Light::Point(_) => false,
+        });
+        let selection = Distribution1D::new(&weights);
+        Ok(Emitters { lights, triangle_light, selection, world: world_index, distant, analytic_surfaces, extended })
     }
 
     pub fn is_empty(&self) -> bool {
         self.selection.is_empty()
+    }
+
+    /// Whether some light has an area or a solid angle that a ray can find (an emissive
+    /// triangle, an area light, the world, a sun of non-zero angle): not only points and
+    /// delta suns.
+    pub fn has_extended(&self) -> bool {
+        self.extended
     }
 
     pub fn len(&self) -> usize {

@@ -20,7 +20,7 @@ impl SunLight {
         SunLight { to_sun: -d.direction.normalize(), cos_half_angle: (0.5 * angle.min(PI)).cos(), irradiance: d.power }
     }
 
-    fn is_delta(&self) -> bool {
+    pub fn is_delta(&self) -> bool {
         self.cos_half_angle >= 1.0
     }
 

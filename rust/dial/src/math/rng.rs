@@ -23,6 +23,8 @@ pub enum Purpose {
     ShadowRoulette,
     /// Bias compensation's BSDF samples (index: the eye vertex's pixel).
     Compensation,
+    /// The BSDF sample of direct light at an eye vertex (`ppgi::direct_mis`; index: its pixel).
+    DirectBsdf,
 }
 
 impl Purpose {
@@ -36,6 +38,7 @@ impl Purpose {
             Purpose::Culling => 4 << 56,
             Purpose::ShadowRoulette => 4 << 56 | 1 << 40,
             Purpose::Compensation => 4 << 56 | 2 << 40,
+            Purpose::DirectBsdf => 5 << 56,
         }
     }
 }

@@ -70,7 +70,8 @@ impl EyeVertex {
         let constant =
             scene.constant_diffuse(&self.sp, &material).map(|c| Material::constant_diffuse_by_side(c.map(|f| self.throughput * f), wo.z));
         let at_wo = if constant.is_none() && many_directions { material.at_wo(wo, LayerFilter::Diffuse) } else { None };
-        VertexShading { vertex: self, material, wo, frame, constant, at_wo }
+        let diffuse_mass = material.layer_mass(wo, LayerFilter::Diffuse);
+        VertexShading { vertex: self, material, wo, frame, constant, at_wo, diffuse_mass }
     }
 }
 
@@ -85,12 +86,25 @@ pub struct VertexShading<'a> {
     constant: Option<[Vec3; 2]>,
     /// Otherwise the diffuse layers at this `wo`, decided once for every connection.
     at_wo: Option<BsdfAtWo>,
+    /// The diffuse layers' share of the BSDF's mass at `wo` (`Material::layer_mass`).
+    diffuse_mass: f32,
 }
 
 impl VertexShading<'_> {
     /// `EyeVertex::diffuse_response`.
     pub fn response(&self, wi: Vec3) -> Vec3 {
         self.response_cos(wi).map_or(Vec3::ZERO, |(f, _)| f)
+    }
+
+    /// The solid-angle density with which sampling the diffuse layers (`Material::sample_filtered`
+    /// within their mass) picks unit world direction `wi`.
+    pub fn diffuse_pdf(&self, wi: Vec3) -> f32 {
+        if self.diffuse_mass <= 0.0 {
+            return 0.0;
+        }
+        let wi = self.frame.to_local(wi);
+        let pdf = self.at_wo.as_ref().map_or_else(|| self.material.pdf_filtered(self.wo, wi, LayerFilter::Diffuse), |b| b.eval_pdf(wi).1);
+        pdf / self.diffuse_mass
     }
 
     /// The diffuse layers as one Blinn-Phong lobe and a Lambertian part (without the

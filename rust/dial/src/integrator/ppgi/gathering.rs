@@ -21,6 +21,7 @@
 // A run is a struct of arrays indexed by lane: loops over the lane index that read and write
 // several arrays at once are the form that vectorises, so they stay indexed.
 #![allow(clippy::needless_range_loop)]
+use super::direct_mis;
 use super::eye_paths::{EyeVertex, VertexShading};
 use super::vpl::{self, Connection, PreparedVpl, PrimaryVpl, ShadowTarget, Vpls};
 use crate::accel::{PacketScratch, PACKET};
@@ -187,6 +188,7 @@ pub fn connect_run(
     let mut samplers: Vec<_> = run.iter().map(|v| gather_sampler(ctx, v)).collect();
     let per_primary = 1.0 / vpls.paths.max(1) as f32;
     let receivers = ConstantReceivers::new(&shadings);
+    let mis = direct_mis::applies(scene);
     let mut values: Values = [[0.0; GATHER_RUN]; 3];
     let mut primaries = Vec::with_capacity(run.len() * vpls.primaries.len());
     for primary in &vpls.primaries {
@@ -219,7 +221,7 @@ pub fn connect_run(
                     primaries[start + i] = connect_one(i, u[i]);
                 }
             }
-            PrimaryVpl::Emitter(EmissionPoint::Directional { to_light, irradiance }) => {
+            PrimaryVpl::Emitter(EmissionPoint::Directional { to_light, irradiance, .. }) => {
                 receivers.directional_values(to_light, irradiance, per_primary, &mut values);
                 primaries.extend((0..run.len()).map(|i| connection_at(&values, i, || ShadowTarget::Direction(to_light))));
                 for &i in &receivers.general {
@@ -227,6 +229,13 @@ pub fn connect_run(
                 }
             }
             PrimaryVpl::Reflected { .. } => primaries.extend((0..run.len()).map(|i| connect_one(i, Vec2::ZERO))),
+        }
+        if mis {
+            for (c, shading) in primaries[start..].iter_mut().zip(&shadings) {
+                if let Some(c) = c {
+                    c.value *= direct_mis::primary_weight(shading, primary, vpls.paths);
+                }
+            }
         }
     }
     let surface = prepared.iter().map(|vpl| receivers.connect(&shadings, vpl, g_bound)).collect();

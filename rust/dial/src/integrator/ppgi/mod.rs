@@ -17,6 +17,7 @@
 pub mod caustic_bins;
 pub mod caustic_histogram;
 mod compensation;
+pub mod direct_mis;
 pub mod eye_paths;
 pub mod gathering;
 pub mod particle_walk;

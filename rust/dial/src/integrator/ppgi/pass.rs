@@ -3,6 +3,7 @@
 //! into its part of the pass image.
 use super::caustic_histogram::{self, CausticSettings};
 use super::compensation::compensate_all;
+use super::direct_mis;
 use super::eye_paths::{self, EyeVertex};
 use super::gathering::gather_all;
 use super::vpl::{self, PrimaryVpl, Vpls};
@@ -57,6 +58,16 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, ou
     }
     for (v, g) in eye.vertices.iter().zip(&gathered) {
         out.add(v.pixel as usize, gathering_technique(v, Technique::Vpl).part(), *g);
+    }
+    // With no light path (vpl_paths 0) the VPL technique, and its direct light, is off.
+    if direct_mis::applies(scene) && vpls.paths > 0 {
+        let start = Instant::now();
+        let (found, bsdf_rays) = direct_mis::bsdf_direct_all(scene, &eye.vertices, vpls.paths, ctx);
+        for (v, d) in eye.vertices.iter().zip(&found) {
+            out.add(v.pixel as usize, gathering_technique(v, Technique::Vpl).part(), *d);
+        }
+        rays.visibility += bsdf_rays;
+        stats.vpl_seconds += start.elapsed().as_secs_f64();
     }
 
     let start = Instant::now();

@@ -238,7 +238,7 @@ pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Op
         }
         // Only a photon source: its light reaches eye vertices as a surface VPL.
         PrimaryVpl::Reflected { .. } => None,
-        PrimaryVpl::Emitter(EmissionPoint::Directional { to_light, irradiance }) => {
+        PrimaryVpl::Emitter(EmissionPoint::Directional { to_light, irradiance, .. }) => {
             let (f, cos) = shading.response_cos(to_light)?;
             Some(Connection { value: f * irradiance * cos.abs(), target: ShadowTarget::Direction(to_light) })
         }

@@ -1,0 +1,104 @@
+//! Direct light at eye vertices from both ends, combined by multiple importance sampling: the
+//! pass's primary VPLs (the paper's samples of the emitters by area × power) and one direction
+//! sampled from the vertex's diffuse layers, whose ray finds the emitters the BSDF favours.
+//! Dial's, not the paper's: with VPLs alone, a glossy lobe (κ ≤ the specular threshold) or a
+//! light that fills much of the sky (the world, a large area light) is lit by a few samples
+//! that rarely fall where the BSDF peaks, so the image's error is a heavy tail: one world
+//! direction in 16 landing in a glossy face's lobe lights that whole face (docs/benchmarks.md,
+//! "Direct light by MIS").
+//!
+//! Weights: the power heuristic with counts, N primary VPLs a pass (its light paths) against
+//! one BSDF sample: w_vpl = (N p_L)² / ((N p_L)² + p_B²) and w_bsdf = p_B² / ((N p_L)² + p_B²),
+//! with p_L the solid-angle density at the vertex of a primary VPL's point or direction and p_B
+//! the density of the diffuse layers' sample. Point and spot lights (primary VPLs stand for a
+//! sphere light by its centre) and a sun of angle 0 keep weight 1, and the BSDF ray ignores
+//! them. Only scenes with such extended lights (`Emitters::has_extended`) cast the BSDF rays.
+use super::eye_paths::{EyeVertex, VertexShading};
+use super::vpl::PrimaryVpl;
+use crate::emitter::{EmissionPoint, Light};
+use crate::integrator::emission::{self, PreviousVertex};
+use crate::integrator::PassContext;
+use crate::material::LayerFilter;
+use crate::math::rng::Purpose;
+use crate::math::sampling::power_heuristic;
+use crate::math::{Frame, Sampler};
+use crate::scene::Scene;
+use crate::spectral;
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Whether the pass combines its primary VPLs with BSDF samples.
+pub fn applies(scene: &Scene) -> bool {
+    scene.emitters.has_extended()
+}
+
+/// The MIS weight of a primary VPL's light at a vertex, for a pass of `paths` light paths.
+pub fn primary_weight(shading: &VertexShading, primary: &PrimaryVpl, paths: u32) -> f32 {
+    let x = shading.vertex.sp.p;
+    let (wi, pdf_light) = match *primary {
+        PrimaryVpl::Emitter(EmissionPoint::Surface { p, n, area_over_pdf, two_sided, .. }) => {
+            let d = p - x;
+            let dist2 = d.length_squared();
+            let wi = d / dist2.sqrt();
+            let cos_light = if two_sided { n.dot(wi).abs() } else { -n.dot(wi) };
+            if !(cos_light > 0.0 && dist2 > 0.0 && area_over_pdf > 0.0) {
+                return 1.0;
+            }
+            (wi, dist2 / (cos_light * area_over_pdf))
+        }
+        PrimaryVpl::Emitter(EmissionPoint::Directional { to_light, pdf, .. }) if pdf > 0.0 => (to_light, pdf),
+        _ => return 1.0,
+    };
+    power_heuristic(paths as f32 * pdf_light, shading.diffuse_pdf(wi))
+}
+
+/// Each vertex's light found by its BSDF sample (in vertex order), MIS-weighted, and the rays cast.
+pub fn bsdf_direct_all(scene: &Scene, vertices: &[EyeVertex], paths: u32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
+    let results: Vec<(Vec3, u64)> = vertices
+        .par_iter()
+        .map(|v| {
+            let mut rays = 0;
+            let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::DirectBsdf, v.pixel as u64);
+            (bsdf_direct(scene, v, paths, &mut s, &mut rays), rays)
+        })
+        .collect();
+    let rays = results.iter().map(|r| r.1).sum();
+    (results.into_iter().map(|r| r.0).collect(), rays)
+}
+
+/// One direction from the vertex's diffuse layers, and the extended emitters its ray meets.
+fn bsdf_direct(scene: &Scene, v: &EyeVertex, paths: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+    let material = spectral::at_wavelength(scene.material(&v.sp), &v.spectrum);
+    let frame = Frame::from_normal(v.sp.ns);
+    let wo = frame.to_local(v.wo);
+    let mass = material.layer_mass(wo, LayerFilter::Diffuse);
+    let (u_layer, u) = (s.next_f32(), s.next_2d());
+    if mass <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let Some(bs) = material.sample_filtered(wo, u_layer * mass, u, LayerFilter::Diffuse) else { return Vec3::ZERO };
+    let wi = frame.to_world(bs.wi);
+    // The directions gathering gives no light (`eye_paths::diffuse_response_cos`).
+    if bs.delta || (bs.wi.z > 0.0) != (wi.dot(v.sp.ng) > 0.0) {
+        return Vec3::ZERO;
+    }
+    // Restricted to the diffuse layers, the weight carries their mass and the pdf loses it.
+    let beta = v.throughput * bs.weight * mass;
+    let prev = PreviousVertex { p: v.sp.p, pdf: bs.pdf / mass, delta: false, light_share: paths as f32 };
+    let ray = scene.spawn_ray(&v.sp, wi);
+    *rays += 1;
+    let hit = scene.intersect(&ray);
+    let mut light = Vec3::ZERO;
+    let t_surface = hit.as_ref().map_or(ray.tmax, |h| h.0.t);
+    if let Some(lh) = scene.emitters.intersect_analytic(&ray, t_surface) {
+        if matches!(scene.emitters.lights[lh.light], Light::Area(_)) {
+            let pdf_light = scene.emitters.pdf_li_analytic(&lh, v.sp.p, wi);
+            light += beta * lh.radiance * power_heuristic(prev.pdf, prev.light_share * pdf_light);
+        }
+    }
+    match hit {
+        Some((_, sp)) => emission::add_surface(scene, Some(&prev), &sp, scene.material(&sp), beta, &mut light),
+        None => emission::add_escaped(scene, Some(&prev), wi, beta, &mut light),
+    }
+    light
+}
