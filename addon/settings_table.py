@@ -92,7 +92,7 @@ SETTINGS = (
         label="Noise Target",
         tooltip=(
             "Stop once the estimated noise, the image's squared error relative to its mean square "
-            "(from the difference of even and odd passes), is below this; 0 = no target. The "
+            "(from the spread of all the passes), is below this; 0 = no target. The "
             "estimate measures noise, not the small bias of the Dial integrator's approximations"
         ),
         help="stop once the estimated noise (squared error relative to the image's mean square) is below E",

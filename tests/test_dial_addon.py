@@ -416,7 +416,11 @@ def test_cli_npy_technique_passes_exist_and_sum_to_the_combined_image(cli_passes
     np.testing.assert_allclose(total, combined, rtol=SUM_RTOL, atol=SUM_ATOL)
     # Each part holds its own light: the ceiling light (~15) seen directly is in Direct, the
     # walls are lit through the VPLs, the mirror and glass spheres show specular gathering.
-    assert parts["direct"][:3, 16:24].max() > 10.0 and parts["vpl"][:3, 16:24].max() < 10.0
+    # Around the lamp's edge the top rows also show the ceiling 2 cm above its emitting back
+    # (~11 where the lamp fills its view), which is VPL light: 1 to 2 there when
+    # converged (256 passes), but a single pass may give one such pixel 11, so the mean is compared.
+    lamp = (slice(0, 3), slice(16, 24))
+    assert parts["direct"][lamp].max() > 10.0 and parts["vpl"][lamp].mean() < 0.5 * parts["direct"][lamp].mean()
     assert parts["vpl"].mean() > 0.05 and parts["specular"].max() > 0.1
 
 

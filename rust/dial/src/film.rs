@@ -1,7 +1,8 @@
 //! The film: the image is the running average of the passes. Memory is constant whatever the
 //! pass count: two sums (even and odd passes) per pixel, so that two independent half-images
-//! are always at hand for a noise estimate. Besides the combined image a film may average
-//! named parts (an integrator's techniques, whose sum is the image) and each pixel's alpha.
+//! are at hand, and one number, the sum of every pass's squared pixel values, from which the
+//! noise estimate takes the spread of all the passes. Besides the combined image a film may
+//! average named parts (an integrator's techniques, whose sum is the image) and each pixel's alpha.
 use glam::Vec3;
 
 /// One pass's estimates: the combined image and, when asked for, each part's share and each
@@ -49,6 +50,8 @@ pub struct Film {
     /// Sums of even (index 0) and odd (index 1) passes, RGB per pixel, top row first.
     sums: [Vec<Vec3>; 2],
     passes: [u32; 2],
+    /// Σ over passes and pixels of |x|² (RGB), of the values as the sums took them.
+    pass_squares: f64,
     /// Sums of each named part, only when they were asked for.
     parts: Option<Vec<Vec<Vec3>>>,
     /// Sum of each pixel's alpha (coverage) over the passes, only for a transparent background;
@@ -66,6 +69,7 @@ impl Film {
             height,
             sums: [vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]],
             passes: [0, 0],
+            pass_squares: 0.0,
             parts: None,
             alpha: None,
             rejected_samples: 0,
@@ -135,15 +139,18 @@ impl Film {
     pub fn add_pass(&mut self, estimates: &[Vec3]) {
         assert_eq!(estimates.len(), self.sums[0].len(), "pass has the wrong pixel count");
         let half = (self.pass_count() % 2) as usize;
-        let mut rejected = 0;
+        let (mut rejected, mut squares) = (0, 0.0f64);
         for (sum, &e) in self.sums[half].iter_mut().zip(estimates) {
             if e.is_finite() {
-                *sum += e.max(Vec3::ZERO);
+                let e = e.max(Vec3::ZERO);
+                *sum += e;
+                squares += e.as_dvec3().length_squared();
             } else {
                 rejected += 1;
             }
         }
         self.rejected_samples += rejected;
+        self.pass_squares += squares;
         self.passes[half] += 1;
     }
 
@@ -168,28 +175,28 @@ impl Film {
     }
 
     /// An estimate of the image's remaining noise: its mean squared error relative to its mean
-    /// square, Σ (x - truth)² / Σ x² over pixels and channels, from the two half-images: for
-    /// independent passes E[(h₀ - h₁)²] = var(h₀) + var(h₁), which gives each pixel's
-    /// variance of the mean. A global ratio rather than a per-pixel relMSE on purpose: per pixel,
-    /// the truth in the denominator is unknown, and the pixel's own noisy value (or a filtered
-    /// one) skewed the estimate by factors of 2 to 8 on the Cornell box. It measures noise
-    /// only: a biased method's bias does not show. None before each half has a pass.
+    /// square, Σ (x - truth)² / Σ x² over pixels and channels, from the spread of all the
+    /// passes: for n independent passes, Σ_p var(mean_p) = Σ_p Σ_k (x_pk - mean_p)² / (n (n - 1)),
+    /// and Σ_p Σ_k (x_pk - mean_p)² = Σ_k Σ_p x_pk² - n Σ_p mean_p², the first term a single
+    /// running number (`pass_squares`). A global ratio rather than a per-pixel relMSE on
+    /// purpose: per pixel, the truth in the denominator is unknown, and the pixel's own noisy
+    /// value (or a filtered one) skewed the estimate by factors of 2 to 8 on the Cornell box.
+    /// All n passes rather than two half-images: VPL error is correlated across the whole
+    /// image, so two halves give it about one degree of freedom (below a third of the truth
+    /// 43 % of the time for a Gaussian error), n passes give n - 1. It measures noise only: a
+    /// biased method's bias does not show, nor a tail no pass has sampled yet. None before two
+    /// passes.
     pub fn noise_estimate(&self) -> Option<f64> {
-        let (n0, n1) = (self.passes[0] as f64, self.passes[1] as f64);
-        if n0 == 0.0 || n1 == 0.0 {
+        let n = self.pass_count() as f64;
+        if n < 2.0 {
             return None;
         }
-        let n = n0 + n1;
-        // var(h₀ - h₁) = σ²(1/n₀ + 1/n₁) and var(mean) = σ²/n.
-        let scale = 1.0 / (n * (1.0 / n0 + 1.0 / n1));
-        let (mut error, mut signal) = (0.0f64, 0.0f64);
-        for (a, b) in self.sums[0].iter().zip(&self.sums[1]) {
-            let d = *a / n0 as f32 - *b / n1 as f32;
-            let m = (*a + *b) / n as f32;
-            error += d.length_squared() as f64 * scale;
-            signal += m.length_squared() as f64;
+        let signal: f64 = self.sums[0].iter().zip(&self.sums[1]).map(|(a, b)| ((*a + *b).as_dvec3() / n).length_squared()).sum();
+        if signal <= 0.0 {
+            return Some(0.0);
         }
-        Some(if signal > 0.0 { error / signal } else { 0.0 })
+        let spread = (self.pass_squares - n * signal).max(0.0);
+        Some(spread / (n * (n - 1.0)) / signal)
     }
 
     pub fn mean(&self) -> Vec<Vec3> {
@@ -217,6 +224,33 @@ mod tests {
         assert_eq!(even[0], Vec3::splat(3.0));
         assert_eq!(odd[0], Vec3::splat(3.0));
         assert_eq!(odd[1], Vec3::splat(4.0));
+    }
+
+    /// The estimate is the passes' sample variance summed over pixels, over n, relative to the
+    /// image's mean square: worked out here in f64 from the kept passes.
+    #[test]
+    fn the_noise_estimate_is_the_spread_of_all_the_passes() {
+        let mut s = crate::math::Sampler::new(1, 0, crate::math::rng::Purpose::Pixel, 0);
+        let mut f = Film::new(3, 2);
+        let mut passes = Vec::new();
+        for _ in 0..7 {
+            // A shared offset (noise correlated over the whole image, as VPL error is) and some of each pixel's own.
+            let shared = s.next_f32();
+            let pass: Vec<Vec3> =
+                (0..6).map(|i| Vec3::new(1.0 + i as f32, 2.0, 0.5) * (0.5 + shared) + Vec3::splat(s.next_f32())).collect();
+            f.add_pass(&pass);
+            passes.push(pass);
+        }
+        let n = passes.len() as f64;
+        let (mut spread, mut signal) = (0.0, 0.0);
+        for p in 0..6 {
+            let mean = passes.iter().map(|x| x[p].as_dvec3()).sum::<glam::DVec3>() / n;
+            spread += passes.iter().map(|x| (x[p].as_dvec3() - mean).length_squared()).sum::<f64>() / (n - 1.0) / n;
+            signal += mean.length_squared();
+        }
+        let estimate = f.noise_estimate().unwrap();
+        assert!((estimate - spread / signal).abs() < 1e-5 * estimate, "{estimate} vs {}", spread / signal);
+        assert_eq!(Film::new(1, 1).noise_estimate(), None);
     }
 
     #[test]

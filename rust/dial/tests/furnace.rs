@@ -102,7 +102,7 @@ fn furnace_holds_at_extreme_scales_and_offsets() {
     }
 }
 
-/// The noise estimate from the two half-images tracks the measured error: averaged over six
+/// The noise estimate from the spread of the passes tracks the measured error: averaged over six
 /// renders of 16 passes, it is within a factor of 1.5 of the image's squared error against a
 /// 1024-pass reference relative to the reference's mean square (the reference's own noise is 64
 /// times smaller), for `path` and for `dial` (against its own reference: the estimate measures
