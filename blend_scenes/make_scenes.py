@@ -20,6 +20,12 @@ view transform Standard with look None, world black unless stated below.
                         (IOR 1.7, Abbe number 20: material.dial.dispersion_abbe, and Blender's
                         Dispersion input 1/20 where it exists) set in a slot of a black wall; the
                         spectrum falls on a white screen; world dim grey 0.04
+    floor_contact       five diffuse spheres and a cube standing on a diffuse floor under an emissive
+                        quad, world dim grey 0.05: contact shadows and the light between the
+                        objects and the floor, where the clamp of reflected VPLs bites
+    closed_room         a closed diffuse room (the camera inside) with a mirror sphere and a glass
+                        sphere, lit by a small emissive quad on the ceiling: every wall is lit
+                        indirectly, and much light reaches the ceiling through the spheres
 """
 
 import argparse
@@ -522,6 +528,47 @@ def make_prism(ior=1.7, abbe=20.0, slit_width=0.14, slit_length=1.4, slot=0.1, s
     return scene
 
 
+def make_floor_contact():
+    scene = new_scene("Floor Contact", resolution=(256, 192), world_color=(0.05, 0.05, 0.05))
+    plane("Floor", 6.0, diffuse("Floor", (0.7, 0.7, 0.7)))
+    paints = [(0.8, 0.25, 0.2), (0.85, 0.75, 0.3), (0.3, 0.7, 0.35), (0.25, 0.4, 0.8), (0.75, 0.75, 0.75)]
+    radii = (0.35, 0.25, 0.45, 0.2, 0.3)
+    for i, (color, radius) in enumerate(zip(paints, radii)):
+        x = -1.6 + 0.8 * i
+        sphere(f"Sphere {i}", radius, (x, 0.3 * (i % 2), radius), diffuse(f"Paint {i}", color))
+    box("Cube", (0.5, 0.5, 0.5), (0.4, 1.1, 0.25), diffuse("Cube", (0.6, 0.6, 0.6)), rotation_z=math.radians(25.0))
+    aimed_quad("Lamp", 0.4, 0.4, (1.0, -1.5, 3.0), (0.0, 0.3, 0.0), emission("Lamp", 25.0))
+    camera((0.0, -4.2, 1.6), target=(0.0, 0.4, 0.25), lens=35.0)
+    return scene
+
+
+def make_closed_room():
+    scene = new_scene("Closed Room")
+    white, red, green = diffuse("White", CORNELL_WHITE), diffuse("Red", CORNELL_RED), diffuse("Green", CORNELL_GREEN)
+    faces_spec = [
+        ((0, 0, 0), (1, 0, 0), (0, 2, 0), 0),  # floor, normal +Z
+        ((0, 0, 2), (0, 2, 0), (1, 0, 0), 0),  # ceiling, normal -Z
+        ((0, 2, 1), (1, 0, 0), (0, 0, 1), 0),  # back wall, normal -Y
+        ((0, -2, 1), (0, 0, 1), (1, 0, 0), 0),  # front wall behind the camera, normal +Y
+        ((-1, 0, 1), (0, 2, 0), (0, 0, 1), 1),  # left wall (red), normal +X
+        ((1, 0, 1), (0, 0, 1), (0, 2, 0), 2),  # right wall (green), normal -X
+    ]
+    vertices, faces, indices = [], [], []
+    for center, u, v, slot in faces_spec:
+        start = len(vertices)
+        vertices += quad_vertices(center, u, v)
+        faces.append((start, start + 1, start + 2, start + 3))
+        indices.append(slot)
+    mesh_object("Room", vertices, faces, [white, red, green], material_indices=indices)
+    lamp = emission("Ceiling Light", 30.0)
+    mesh_object("Ceiling Light", quad_vertices((0, 0.8, 1.98), (0, 0.15, 0), (0.15, 0, 0)), [(0, 1, 2, 3)], [lamp])
+    mirror = glossy("Mirror", (0.9, 0.9, 0.9), roughness=0.0)
+    sphere("Mirror Sphere", 0.4, (-0.45, 0.9, 0.4), mirror)
+    sphere("Glass Sphere", 0.4, (0.45, 0.5, 0.4), glass("Glass", ior=1.5, roughness=0.0))
+    camera((0.0, -1.9, 1.0), target=(0.0, 0.6, 0.8), lens=24.0)
+    return scene
+
+
 SCENES = {
     "cornell_box": make_cornell_box,
     "cornell_spheres": make_cornell_spheres,
@@ -531,6 +578,8 @@ SCENES = {
     "lights_room": make_lights_room,
     "prism": make_prism,
     "lamp_in_glass": make_lamp_in_glass,
+    "floor_contact": make_floor_contact,
+    "closed_room": make_closed_room,
 }
 
 
