@@ -164,9 +164,9 @@ SETTINGS = (
         label="Bias Compensation",
         tooltip=(
             "Add back the light removed by the geometry-term clamp (Kollig and Keller's compensation): "
-            "removes the darkening in corners at the cost of extra rays and noise"
+            "without it corners and contact shadows stay darker than they are, for somewhat faster passes"
         ),
-        help="compensate the clamp (paper: {default})",
+        help="compensate the clamp (default {default}; the paper's: off)",
         panel="light_transport",
         cli_group="dial",
     ),
@@ -195,10 +195,10 @@ SETTINGS = (
         label="Indirect Caustics",
         tooltip=(
             "Also send caustic photons from the VPLs of light paths up to this depth (caustics of "
-            "indirect light, EDS+D+L). 0 leaves them out, as the paper does (default {default}): they "
-            "add much noise for light most scenes barely show"
+            "indirect light, EDS+D+L: a room lit through glass or mirrors). 0 leaves them out, as the "
+            "paper does, for faster passes and a darker image where such light matters"
         ),
-        help="caustic photons also from VPLs of light depth up to DEPTH (0 = off; paper: {default})",
+        help="caustic photons also from VPLs of light depth up to DEPTH (default {default}; 0 = off, the paper's)",
         metavar="DEPTH",
         panel="light_transport",
         cli_group="dial",

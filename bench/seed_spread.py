@@ -2,6 +2,9 @@
 estimate compares with the error it estimates:
 
     .venv/bin/python bench/seed_spread.py [SCENE] [--passes 4,16,64] [--seeds 24] [--size 64] [--reference-passes 1024]
+        [--set NAME=VALUE ...]
+
+--set: a dial setting by its core name (dial_core.settings()), e.g. --set bias_compensation=true.
 
 SCENE: a .blend of blend_scenes/ (name or path), or "startup" (Blender's startup file, the
 default cube; the default). For each pass count: the range over seeds of the image mean /
@@ -30,32 +33,51 @@ def main():
     parser.add_argument("--seeds", type=int, default=24)
     parser.add_argument("--size", type=int, default=64)
     parser.add_argument("--reference-passes", type=int, default=1024)
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     args = parser.parse_args()
+    settings = dict(parse_setting(text) for text in args.set)
     scene = helpers.factory_startup_scene() if args.scene == "startup" else helpers.open_blend(args.scene)
     core_scene = build_core_scene(helpers.export_through_render(scene))
     core = import_core()
 
-    def render(integrator, passes, seed):
-        session = core.Session(core_scene, args.size, args.size, integrator=integrator, max_passes=passes, seed=seed)
+    def render(integrator, passes, seed, **extra):
+        session = core.Session(
+            core_scene, args.size, args.size, integrator=integrator, max_passes=passes, seed=seed, **extra
+        )
         session.start()
         session.wait()
-        return session.image()[..., :3].astype(np.float64), session.stats()["noise"]
+        stats = session.stats()
+        return session.image()[..., :3].astype(np.float64), stats["noise"], stats["seconds_per_pass"]
 
     reference = np.mean([render("path", args.reference_passes, 1000 + k)[0] for k in range(4)], axis=0)
     signal = np.sum(reference**2)
-    print(f"{args.scene} at {args.size}², {args.seeds} seeds, reference 4 × {args.reference_passes} path passes")
+    print(
+        f"{args.scene} at {args.size}², {args.seeds} seeds, reference 4 × {args.reference_passes} path passes, dial {settings}"
+    )
     for passes in [int(p) for p in args.passes.split(",")]:
-        means, ratios, errors = [], [], []
+        means, ratios, errors, seconds = [], [], [], []
         for seed in range(args.seeds):
-            image, noise = render("dial", passes, seed)
+            image, noise, per_pass = render("dial", passes, seed, **settings)
             error = np.sum((image - reference) ** 2) / signal
             means.append(image.mean() / reference.mean())
             errors.append(error)
             ratios.append(noise / error)
+            seconds.append(per_pass)
         print(
-            f"{passes:5d} passes: mean / reference {min(means):.3f}..{max(means):.3f}, "
-            f"relMSE {min(errors):.1e}..{max(errors):.1e}, noise estimate / relMSE {min(ratios):.2f}..{max(ratios):.2f}"
+            f"{passes:5d} passes: mean / reference {min(means):.3f}..{max(means):.3f} (mean {np.mean(means):.4f}), "
+            f"relMSE {min(errors):.1e}..{max(errors):.1e} (median {np.median(errors):.1e}), "
+            f"noise estimate / relMSE {min(ratios):.2f}..{max(ratios):.2f}, {np.median(seconds) * 1e3:.1f} ms/pass"
         )
+
+
+def parse_setting(text):
+    name, _, value = text.partition("=")
+    if value.lower() in ("true", "false"):
+        return name, value.lower() == "true"
+    try:
+        return name, int(value)
+    except ValueError:
+        return name, float(value)
 
 
 if __name__ == "__main__":

@@ -38,6 +38,8 @@ SCENE_NAMES = (
     "lights_room",
     "prism",
     "lamp_in_glass",
+    "floor_contact",
+    "closed_room",
 )
 VENV_BIN = os.path.dirname(sys.executable)
 

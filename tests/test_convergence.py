@@ -8,6 +8,8 @@ and 64-pass image means ranged 0.93-1.23 of the reference over 12 seeds (the noi
 said 1e-3 for a 16-pass image 2.15x too bright).
 """
 
+import os
+
 import numpy as np
 import pytest
 
@@ -16,6 +18,7 @@ from dial.engine.core import import_core
 from dial.engine.session import build_core_scene
 
 SIZE = 48
+OLD_DEFAULTS = dict(bias_compensation=False, indirect_caustic_depth=0)
 SEEDS = 24
 
 
@@ -63,3 +66,49 @@ def test_every_seed_of_the_default_cube_is_near_the_reference_and_its_noise_esti
     # (nothing lights the convex cube but the emitters), so it should not be far above either.
     assert ratios.min() > 1.0 / 3.0, ratios
     assert ratios.max() < 3.0, ratios
+
+
+def sample_scene(name):
+    return build_core_scene(helpers.export_through_render(helpers.open_blend(name)))
+
+
+@pytest.mark.parametrize("name", ["floor_contact", "closed_room", "cornell_spheres"])
+def test_the_defaults_converge_to_path_on_contact_shadows_and_light_through_glass(name):
+    """dial's defaults against path on block means of 8x8 pixels, with each block's standard
+    error from the spread of independent seeds (one seed's VPLs light the whole image together,
+    so its pixels are not independent samples).
+
+    With DIAL_OLD_DEFAULTS=1 in the environment dial runs with the defaults before issue 15
+    (clamp uncompensated, no indirect caustics), and the test fails: image means 0.984, 0.950
+    and 0.960 of path's, block |z| up to 6.6, 6.7 and 12.7; with today's defaults 0.996, 0.994
+    and 1.000, |z| at most 2.0 (32x32, 12 seeds of 64 passes against 4 of 512 path passes)."""
+    size, seeds, passes = 32, 12, 64
+    core_scene = sample_scene(name)
+    block = 8
+
+    def blocks(image):
+        h, w = image.shape[0] // block, image.shape[1] // block
+        return image.reshape(h, block, w, block, 3).mean(axis=(1, 3, 4))
+
+    def render_at(integrator, passes, seed):
+        core = import_core()
+        extra = OLD_DEFAULTS if integrator == "dial" and os.environ.get("DIAL_OLD_DEFAULTS") else {}
+        session = core.Session(core_scene, size, size, integrator=integrator, max_passes=passes, seed=seed, **extra)
+        session.start()
+        session.wait()
+        return blocks(session.image()[..., :3].astype(np.float64))
+
+    dial_runs = np.array([render_at("dial", passes, seed) for seed in range(seeds)])
+    path_runs = np.array([render_at("path", 512, 100 + seed) for seed in range(4)])
+    error = np.sqrt(dial_runs.var(axis=0, ddof=1) / seeds + path_runs.var(axis=0, ddof=1) / len(path_runs))
+    # Blocks of sky alone are exact in both (the world seen directly): float rounding only.
+    error = np.maximum(error, 1e-5 * np.abs(path_runs.mean(axis=0)) + 1e-12)
+    difference = dial_runs.mean(axis=0) - path_runs.mean(axis=0)
+    z = difference / error
+    ratio = dial_runs.mean() / path_runs.mean()
+    print(f"{name}: image mean dial / path {ratio:.4f}, block |z| max {np.abs(z).max():.2f}")
+    # 16 blocks and a t statistic of 11 and 3 degrees of freedom: |z| < 6 is a false alarm
+    # well under once in a thousand runs; 2 % on the image mean leaves three times the largest
+    # difference seen with today's defaults.
+    assert np.abs(z).max() < 6.0, z
+    assert abs(ratio - 1.0) < 0.02, ratio

@@ -63,6 +63,8 @@ def render_dial(passes, seed, size):
         ("cornell_box", 64, 256, 256),
         ("cornell_spheres", 64, 512, 512),
         ("lights_room", 64, 512, 512),
+        ("floor_contact", 64, 256, 256),
+        ("closed_room", 64, 512, 512),
     ],
 )
 def test_path_agrees_with_cycles_on_block_means(name, size, dial_passes, cycles_samples):

@@ -31,14 +31,16 @@ DIAL = os.path.join(helpers.VENV_BIN, "dial")
 TIMEOUT = 120
 TECHNIQUES = ("direct", "vpl", "specular", "caustic")
 PASS_NAMES = ("Dial Direct", "Dial VPL", "Dial Specular Gathering", "Dial Caustic")
-PAPER_DEFAULTS = dict(
+# The paper's settings where it gives them; bias compensation and indirect caustics are on by
+# Dial's choice (the default image converges to path's: docs/benchmarks.md).
+DEFAULTS = dict(
     vpl_paths=16,
     photons=100_000,
     clamp_distance=0.1,
-    bias_compensation=False,
+    bias_compensation=True,
     culling=True,
     projection_maps=True,
-    indirect_caustic_depth=0,
+    indirect_caustic_depth=12,
 )
 
 # The technique images sum to the combined one up to float32 rounding only: the core adds
@@ -64,7 +66,7 @@ def test_a_new_scene_uses_the_dial_integrator_with_the_papers_defaults(clean_sce
     assert properties.INTEGRATOR_IDS[0] == "dial" and "path" in properties.INTEGRATOR_IDS
     names = {item.identifier: item.name for item in settings.bl_rna.properties["integrator"].enum_items}
     assert names == {"dial": "Dial (progressive point-light GI)", "path": "Path Tracing (reference)"}
-    for key, value in PAPER_DEFAULTS.items():
+    for key, value in DEFAULTS.items():
         assert getattr(settings, key) == pytest.approx(value), key
     assert settings.technique_passes is False
     assert RenderSettings().integrator == "dial"
@@ -114,7 +116,7 @@ def test_the_papers_defaults_reach_the_session(clean_scene, recorded_sessions):
     render_outcome(scene, 8, 8, passes=1)
     (kwargs,) = recorded_sessions
     assert kwargs["integrator"] == "dial"
-    for key, value in PAPER_DEFAULTS.items():
+    for key, value in DEFAULTS.items():
         assert kwargs[key] == pytest.approx(value), key
     assert kwargs["technique_passes"] is False
 
@@ -125,7 +127,7 @@ def test_changed_settings_reach_the_session(clean_scene, recorded_sessions):
         vpl_paths=7,
         photons=1234,
         clamp_distance=0.05,
-        bias_compensation=True,
+        bias_compensation=False,
         culling=False,
         projection_maps=False,
         indirect_caustic_depth=2,
@@ -139,7 +141,7 @@ def test_changed_settings_reach_the_session(clean_scene, recorded_sessions):
         assert kwargs[key] == pytest.approx(value), key
     assert kwargs["technique_passes"] is True
     assert set(outcome.techniques) == set(TECHNIQUES)
-    assert outcome.stats["techniques"]["bias_compensation_ran"]  # the core did what it was told
+    assert not outcome.stats["techniques"]["bias_compensation_ran"]  # the core did what it was told
 
     # The path integrator has no techniques: no technique passes asked for, whatever the toggle.
     render_outcome(scene, 8, 8, passes=1, integrator="path")
@@ -161,7 +163,7 @@ def test_cli_options_set_the_scene_settings(clean_scene):
             "0",
             "--clamp-distance",
             "0.1",
-            "--bias-compensation",
+            "--no-bias-compensation",
             "--no-culling",
             "--no-projection-maps",
             "--technique-passes",
@@ -173,7 +175,7 @@ def test_cli_options_set_the_scene_settings(clean_scene):
     settings = clean_scene.dial
     assert (settings.vpl_paths, settings.photons) == (5, 0)
     assert settings.clamp_distance == pytest.approx(0.1)
-    assert settings.bias_compensation and not settings.culling and not settings.projection_maps
+    assert not settings.bias_compensation and not settings.culling and not settings.projection_maps
     assert settings.technique_passes and settings.indirect_caustic_depth == 3
     args = cli.build_parser().parse_args(["render", SPHERES, "-o", "x.npy", "--specular-threshold", "0.5"])
     cli.apply_overrides(clean_scene, args, None)
@@ -256,7 +258,7 @@ def test_light_transport_panel_is_registered_and_shows_the_settings(clean_scene)
 
     log = _draw(panel, clean_scene)
     shown = {name for kind, name, _active in log if kind == "prop"}
-    assert shown == set(PAPER_DEFAULTS) | {"specular_threshold"}
+    assert shown == set(DEFAULTS) | {"specular_threshold"}
 
 
 def test_view_layer_panel_toggles_the_technique_passes(clean_scene):
@@ -395,12 +397,12 @@ def _npy_passes(cli_passes):
 def test_cli_default_integrator_is_dial_and_progress_shows_technique_shares(cli_passes):
     _path, proc, _combined, _parts = _npy_passes(cli_passes)
     assert "integrator dial" in proc.stdout and "technique passes" in proc.stdout
-    # "Dial: pass 3/3 ... | caustic 82% VPL 16% eye 1% | 23 VPLs": eye paths and VPLs always
-    # run, caustics because the scene has glass; bias compensation (off) is not listed.
+    # "Dial: pass 3/3 ... | caustic 62% VPL 20% bias comp. 9% eye 1% | 23 VPLs": eye paths, VPLs
+    # and bias compensation (on by default) always run, caustics because the scene has glass.
     last = re.findall(r"^Dial: pass 3/3 .*$", proc.stdout, flags=re.M)[-1]
-    shares = re.search(r"\| ((?:(?:VPL|eye|caustic) \d+% ?)+)\| \d+ VPLs$", last)
-    assert shares and {"VPL", "eye", "caustic"} == set(re.findall(r"(VPL|eye|caustic) \d+%", shares.group(1))), last
-    assert "bias" not in last
+    shares = re.search(r"\| ((?:(?:VPL|eye|caustic|bias comp\.) \d+% ?)+)\| \d+ VPLs$", last)
+    named = set(re.findall(r"(VPL|eye|caustic|bias comp\.) \d+%", shares.group(1))) if shares else set()
+    assert {"VPL", "eye", "caustic", "bias comp."} == named, last
 
 
 def test_cli_npy_technique_passes_exist_and_sum_to_the_combined_image(cli_passes):
@@ -557,7 +559,8 @@ def test_stats_line_of_a_dial_render_has_the_technique_shares(clean_scene):
     outcome = render_outcome(scene, 8, 8, passes=2)
     line = stats_line(outcome.stats, 2)
     assert re.fullmatch(
-        r"Dial \| Pass 2/2 \| [\d.]+ s/pass \| [\d.]+ M rays/s \| noise [\d.]+e[-+]\d+ \| (VPL|eye) \d+% (VPL|eye) \d+% \| \d+ VPLs",
+        r"Dial \| Pass 2/2 \| [\d.]+ s/pass \| [\d.]+ M rays/s \| noise [\d.]+e[-+]\d+ \| "
+        r"(VPL|eye|bias comp\.) \d+% (VPL|eye|bias comp\.) \d+% (VPL|eye|bias comp\.) \d+% \| \d+ VPLs",
         line,
     ), line
 

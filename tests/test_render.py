@@ -135,6 +135,25 @@ def check_lamp_in_glass(image):
     assert luminance(back) > 0.3, f"back wall, lit only through the glass: {back}"
 
 
+def check_floor_contact(image):
+    sky = region(image, 0.0, 0.2, 0.0, 1.0)  # the world (grey 0.05) above the horizon
+    floor = region(image, 0.85, 1.0, 0.1, 0.9)  # floor in front of the objects: ~0.29
+    np.testing.assert_allclose(sky, 0.05, rtol=0.02, err_msg="world seen directly")
+    # The lamp lights the floor ~6x brighter than the world alone (0.05 x albedo 0.7 could give
+    # 0.035); 3x fails if the lamp's light were lost.
+    assert luminance(floor) > 3.0 * 0.05, f"floor {floor}"
+
+
+def check_closed_room(image):
+    # The lamp (strength 30) seen directly on the ceiling: its brightest pixel is its radiance.
+    assert image[: int(0.15 * image.shape[0])].max() > 20.0, "ceiling lamp not seen"
+    # Every wall is lit only by light that bounced; red and green still dominate their walls
+    # (~10x and ~2.6x at 64x48, 32 passes); _cornell_walls asks 2x.
+    _cornell_walls(image)
+    ceiling = region(image, 0.0, 0.06, 0.2, 0.35)  # beside the lamp, lit only by bounces: ~0.07
+    assert luminance(ceiling) > 0.02, f"ceiling {ceiling}"
+
+
 SCENE_CHECKS = {
     "cornell_box": check_cornell_box,
     "cornell_spheres": check_cornell_spheres,
@@ -144,6 +163,8 @@ SCENE_CHECKS = {
     "lights_room": check_lights_room,
     "lamp_in_glass": check_lamp_in_glass,
     "prism": check_prism,
+    "floor_contact": check_floor_contact,
+    "closed_room": check_closed_room,
 }
 
 

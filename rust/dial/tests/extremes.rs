@@ -460,12 +460,12 @@ fn wedge() -> SceneDesc {
     b.build(cornell_camera())
 }
 
-/// Finite and non-negative with the default clamp, with bias compensation (which adds back
+/// Finite and non-negative with the default clamp without and with bias compensation (which adds back
 /// 1 - bound/G of every clamped connection, recursively), and with clamp_distance 0 (no
 /// clamp), for both singular scenes; `path` too.
 #[test]
 fn vpls_a_micrometre_from_their_receivers_stay_finite() {
-    let default = DialSettings::default();
+    let default = DialSettings { bias_compensation: false, ..DialSettings::default() };
     let settings = [
         default,
         DialSettings { bias_compensation: true, ..default },
@@ -696,8 +696,10 @@ fn zero_photons_turn_the_caustics_off() {
     }
     desc.lights.push(point_light(Vec3::new(0.0, 0.0, 1.9), 60.0));
     let shaded = build(desc);
-    let normal = raw(&shaded, IntegratorKind::Dial, (16, 16), 4, 8, DialSettings::default(), 41);
-    let without = raw(&shaded, IntegratorKind::Dial, (16, 16), 4, 8, none, 41);
+    // Direct caustics only: the surface VPLs' photons (indirect caustics) do find the mirror.
+    let direct_only = DialSettings { indirect_caustic_depth: 0, ..DialSettings::default() };
+    let normal = raw(&shaded, IntegratorKind::Dial, (16, 16), 4, 8, direct_only, 41);
+    let without = raw(&shaded, IntegratorKind::Dial, (16, 16), 4, 8, DialSettings { photons: 0, ..direct_only }, 41);
     assert!(normal.stats.ppgi.caustics_ran && normal.stats.ppgi.photons_emitted > 0 && normal.mean() > 0.01);
     assert_eq!(normal.stats.ppgi.photons_stored, 0);
     assert_eq!(without.film.rgba(), normal.film.rgba());

@@ -330,7 +330,7 @@ fn without_compensation_the_clamp_only_darkens_where_it_acts() {
         axis_u: Vec3::X,
         axis_v: Vec3::Y,
     });
-    let settings = DialSettings { clamp_distance: 0.1, culling: false, ..DialSettings::default() };
+    let settings = DialSettings { clamp_distance: 0.1, culling: false, bias_compensation: false, ..DialSettings::default() };
     let size = 24;
     let clamped = render(&desc, IntegratorKind::Dial, 256, size, settings, 2);
     let compensated = render(&desc, IntegratorKind::Dial, 256, size, DialSettings { bias_compensation: true, ..settings }, 2);

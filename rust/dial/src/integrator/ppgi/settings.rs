@@ -16,8 +16,9 @@ pub struct DialSettings {
     /// names no value; the default is the fastest to a given error on the Cornell box
     /// (docs/benchmarks.md).
     pub clamp_distance: f32,
-    /// Kollig and Keller's compensation of the clamp (`compensation`): off, as it costs a pass's
-    /// time again.
+    /// Kollig and Keller's compensation of the clamp (`compensation`): on, so that the default
+    /// image converges to the unclamped one (Dial's default; the paper has it as an option). It
+    /// costs 15-30 % of a pass's time on the sample scenes (docs/benchmarks.md).
     pub bias_compensation: bool,
     /// Stochastic VPL culling (`vpl::cull`) against `culling_probes` Halton-chosen eye
     /// vertices, keeping unseen VPLs with probability `min_acceptance`.
@@ -27,7 +28,9 @@ pub struct DialSettings {
     /// Aim caustic photons at the specular surfaces (`projection_map`).
     pub projection_maps: bool,
     /// Indirect caustics (EDS+D+L): photons also from the surface VPLs of light depth up to
-    /// this; 0 turns them off (the paper's default: they add much variance for little light).
+    /// this; 0 turns them off (the paper's default). On to the default bounce limit (12), so that
+    /// a room lit through glass or mirrors converges to its light (Dial's default); only scenes
+    /// with specular layers shoot photons, and projection maps keep them to VPLs that see those.
     pub indirect_caustic_depth: u32,
     /// Russian roulette on gathering's visibility rays of connections worth less than this share
     /// of a vertex's unoccluded light, except those to point, spot, sun and world light; 0 casts
@@ -41,13 +44,13 @@ impl Default for DialSettings {
             vpl_paths: 16,
             photons: 100_000,
             clamp_distance: 0.1,
-            bias_compensation: false,
+            bias_compensation: true,
             culling: true,
             culling_probes: 256,
             min_acceptance: 1.0 / 16.0,
             projection_maps: true,
             shadow_roulette: 0.2,
-            indirect_caustic_depth: 0,
+            indirect_caustic_depth: 12,
         }
     }
 }
