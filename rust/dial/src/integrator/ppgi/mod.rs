@@ -6,10 +6,13 @@
 //!    Halton-chosen eye vertices;
 //! 3. gathering (`gathering`) at every stored eye vertex from every VPL, one visibility ray each
 //!    (EDL, EDD(S|D)*L: `Technique::Vpl`; at the end of specular eye paths, the specular
-//!    gathering of Section 5.2: `Technique::SpecularGathering`), optionally with Kollig and
-//!    Keller's compensation of the clamped geometry term (`compensation`);
+//!    gathering of Section 5.2: `Technique::SpecularGathering`), with Kollig and Keller's
+//!    compensation of the clamped geometry term (`compensation`, on by default) and, where the
+//!    scene has emitters of some area or solid angle, one BSDF sample of direct light per
+//!    vertex combined with the primary VPLs by MIS (`direct_mis`, Dial's, not the paper's);
 //! 4. caustic histograms (Section 5.3, `caustic_histogram`, its bins in `caustic_bins` and its
-//!    photons aimed by `projection_map`): photons from the primary VPLs into bins at the eye
+//!    photons aimed by `projection_map`): photons from the primary VPLs (and, for indirect
+//!    caustics, on by default, from the surface VPLs) into bins at the eye
 //!    vertices (EDS(S|D)*L: `Technique::Caustic`, or SpecularGathering behind specular eye
 //!    paths). Skipped when the scene has no specular layer.
 //!
