@@ -13,19 +13,16 @@
 //! the density of the diffuse layers' sample. Point and spot lights (primary VPLs stand for a
 //! sphere light by its centre) and a sun of angle 0 keep weight 1, and the BSDF ray ignores
 //! them. Only scenes with such extended lights (`Emitters::has_extended`) cast the BSDF rays.
-use super::eye_paths::{EyeVertex, VertexShading};
+use super::eye_paths::{self, EyeVertex, VertexShading};
 use super::vpl::PrimaryVpl;
 use crate::emitter::{EmissionPoint, Light};
 use crate::integrator::emission::{self, PreviousVertex};
 use crate::integrator::PassContext;
-use crate::material::LayerFilter;
 use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
-use crate::math::{Frame, Sampler};
+use crate::math::Sampler;
 use crate::scene::Scene;
-use crate::spectral;
 use glam::Vec3;
-use rayon::prelude::*;
 
 /// Whether the pass combines its primary VPLs with BSDF samples.
 pub fn applies(scene: &Scene) -> bool {
@@ -54,37 +51,17 @@ pub fn primary_weight(shading: &VertexShading, primary: &PrimaryVpl, paths: u32)
 
 /// Each vertex's light found by its BSDF sample (in vertex order), MIS-weighted, and the rays cast.
 pub fn bsdf_direct_all(scene: &Scene, vertices: &[EyeVertex], paths: u32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
-    let results: Vec<(Vec3, u64)> = vertices
-        .par_iter()
-        .map(|v| {
-            let mut rays = 0;
-            let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::DirectBsdf, v.pixel as u64);
-            (bsdf_direct(scene, v, paths, &mut s, &mut rays), rays)
-        })
-        .collect();
-    let rays = results.iter().map(|r| r.1).sum();
-    (results.into_iter().map(|r| r.0).collect(), rays)
+    eye_paths::per_vertex(vertices, ctx, Purpose::DirectBsdf, |v, s, rays| bsdf_direct(scene, v, paths, s, rays))
 }
 
 /// One direction from the vertex's diffuse layers, and the extended emitters its ray meets.
 fn bsdf_direct(scene: &Scene, v: &EyeVertex, paths: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
-    let material = spectral::at_wavelength(scene.material(&v.sp), &v.spectrum);
-    let frame = Frame::from_normal(v.sp.ns);
-    let wo = frame.to_local(v.wo);
-    let mass = material.layer_mass(wo, LayerFilter::Diffuse);
-    let (u_layer, u) = (s.next_f32(), s.next_2d());
-    if mass <= 0.0 {
+    let Some(sample) = v.sample_diffuse(scene, s) else { return Vec3::ZERO };
+    if sample.delta {
         return Vec3::ZERO;
     }
-    let Some(bs) = material.sample_filtered(wo, u_layer * mass, u, LayerFilter::Diffuse) else { return Vec3::ZERO };
-    let wi = frame.to_world(bs.wi);
-    // The directions gathering gives no light (`eye_paths::diffuse_response_cos`).
-    if bs.delta || (bs.wi.z > 0.0) != (wi.dot(v.sp.ng) > 0.0) {
-        return Vec3::ZERO;
-    }
-    // Restricted to the diffuse layers, the weight carries their mass and the pdf loses it.
-    let beta = v.throughput * bs.weight * mass;
-    let prev = PreviousVertex { p: v.sp.p, pdf: bs.pdf / mass, delta: false, light_share: paths as f32 };
+    let (wi, beta) = (sample.wi, sample.beta);
+    let prev = PreviousVertex { p: v.sp.p, pdf: sample.pdf, delta: false, light_share: paths as f32 };
     let ray = scene.spawn_ray(&v.sp, wi);
     *rays += 1;
     let hit = scene.intersect(&ray);

@@ -46,7 +46,40 @@ pub struct EyeVertex {
     pub spectrum: PathSpectrum,
 }
 
+/// A direction sampled from an eye vertex's diffuse layers (`EyeVertex::sample_diffuse`).
+pub struct DiffuseSample {
+    /// Unit direction, world space.
+    pub wi: Vec3,
+    /// Throughput × f · |cos θi| / pdf over the diffuse layers.
+    pub beta: Vec3,
+    /// Solid-angle density of `wi` within the diffuse layers (`VertexShading::diffuse_pdf`).
+    pub pdf: f32,
+    pub delta: bool,
+}
+
 impl EyeVertex {
+    /// Samples a direction from the diffuse layers at `wo` (their material at the vertex's
+    /// wavelength), always drawing the same three numbers from `s`; None where they have no
+    /// mass, no sample, or the sample lies across the geometric surface from its shading side
+    /// (directions gathering gives no light: `diffuse_response_cos`).
+    pub fn sample_diffuse(&self, scene: &Scene, s: &mut Sampler) -> Option<DiffuseSample> {
+        let material = spectral::at_wavelength(scene.material(&self.sp), &self.spectrum);
+        let frame = Frame::from_normal(self.sp.ns);
+        let wo = frame.to_local(self.wo);
+        let mass = material.layer_mass(wo, LayerFilter::Diffuse);
+        let (u_layer, u) = (s.next_f32(), s.next_2d());
+        if mass <= 0.0 {
+            return None;
+        }
+        let bs = material.sample_filtered(wo, u_layer * mass, u, LayerFilter::Diffuse)?;
+        let wi = frame.to_world(bs.wi);
+        if (bs.wi.z > 0.0) != (wi.dot(self.sp.ng) > 0.0) {
+            return None;
+        }
+        // Restricted to the diffuse layers, the weight carries their mass and the pdf loses it.
+        Some(DiffuseSample { wi, beta: self.throughput * bs.weight * mass, pdf: bs.pdf / mass, delta: bs.delta })
+    }
+
     /// Throughput × diffuse-layer BSDF for light arriving from unit world direction `wi`
     /// (not multiplied by any cosine). Zero for directions through the geometric surface.
     /// One direction (a photon's, in the caustic histogram): without `shading`'s layers
@@ -369,4 +402,25 @@ fn glossy_next_event(
     }
     let w = if ls.delta { 1.0 } else { power_heuristic(specular_mass * ls.pdf, pdf) };
     f * ls.li * (w / (specular_mass * ls.pdf))
+}
+
+/// Runs `f` for every vertex in parallel with a random stream of `purpose` keyed by its pixel,
+/// so that the result does not depend on threads; returns the values in vertex order and the
+/// rays `f` counted.
+pub fn per_vertex(
+    vertices: &[EyeVertex],
+    ctx: &PassContext,
+    purpose: Purpose,
+    f: impl Fn(&EyeVertex, &mut Sampler, &mut u64) -> Vec3 + Sync,
+) -> (Vec<Vec3>, u64) {
+    let results: Vec<(Vec3, u64)> = vertices
+        .par_iter()
+        .map(|v| {
+            let mut rays = 0;
+            let mut s = Sampler::new(ctx.seed, ctx.pass, purpose, v.pixel as u64);
+            (f(v, &mut s, &mut rays), rays)
+        })
+        .collect();
+    let rays = results.iter().map(|r| r.1).sum();
+    (results.into_iter().map(|r| r.0).collect(), rays)
 }
