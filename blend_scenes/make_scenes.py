@@ -285,6 +285,17 @@ CORNELL_RED = (0.63, 0.065, 0.05)
 CORNELL_GREEN = (0.14, 0.45, 0.091)
 
 
+def quads_object(name, quads, materials):
+    """One object of quads given as (center, u, v, material slot), each counter-clockwise about u x v."""
+    vertices, faces, indices = [], [], []
+    for center, u, v, slot in quads:
+        start = len(vertices)
+        vertices += quad_vertices(center, u, v)
+        faces.append((start, start + 1, start + 2, start + 3))
+        indices.append(slot)
+    return mesh_object(name, vertices, faces, materials, material_indices=indices)
+
+
 def cornell_shell(light_strength=15.0, ceiling_light=True):
     """The 2 m box (open front, one object with three material slots), ceiling light and camera."""
     white, red, green = diffuse("White", CORNELL_WHITE), diffuse("Red", CORNELL_RED), diffuse("Green", CORNELL_GREEN)
@@ -295,13 +306,7 @@ def cornell_shell(light_strength=15.0, ceiling_light=True):
         ((-1, 0, 1), (0, 1, 0), (0, 0, 1), 1),  # left wall (red), normal +X
         ((1, 0, 1), (0, 0, 1), (0, 1, 0), 2),  # right wall (green), normal -X
     ]
-    vertices, faces, indices = [], [], []
-    for center, u, v, slot in faces_spec:
-        start = len(vertices)
-        vertices += quad_vertices(center, u, v)
-        faces.append((start, start + 1, start + 2, start + 3))
-        indices.append(slot)
-    mesh_object("Cornell Box", vertices, faces, [white, red, green], material_indices=indices)
+    quads_object("Cornell Box", faces_spec, [white, red, green])
 
     if ceiling_light:
         lamp = emission("Ceiling Light", light_strength)
@@ -553,13 +558,7 @@ def make_closed_room():
         ((-1, 0, 1), (0, 2, 0), (0, 0, 1), 1),  # left wall (red), normal +X
         ((1, 0, 1), (0, 0, 1), (0, 2, 0), 2),  # right wall (green), normal -X
     ]
-    vertices, faces, indices = [], [], []
-    for center, u, v, slot in faces_spec:
-        start = len(vertices)
-        vertices += quad_vertices(center, u, v)
-        faces.append((start, start + 1, start + 2, start + 3))
-        indices.append(slot)
-    mesh_object("Room", vertices, faces, [white, red, green], material_indices=indices)
+    quads_object("Room", faces_spec, [white, red, green])
     lamp = emission("Ceiling Light", 30.0)
     mesh_object("Ceiling Light", quad_vertices((0, 0.8, 1.98), (0, 0.15, 0), (0.15, 0, 0)), [(0, 1, 2, 3)], [lamp])
     mirror = glossy("Mirror", (0.9, 0.9, 0.9), roughness=0.0)
