@@ -1,12 +1,13 @@
-"""Dial's `path` against Cycles on rough reflections: a sphere of Glossy BSDF (metal) or of
-Principled BSDF (plastic: base colour, specular 0.5) at each roughness, filling the view, under
-a uniform world and beside an area light; prints the image means' ratio per roughness.
+"""Dial's `path` against Cycles on rough reflections: a sphere of Principled BSDF (metal: white
+0.9, metallic; plastic: blue base colour, specular 0.5; glass: white, Transmission Weight 1) at
+each roughness, filling the view, under a uniform world and beside an area light; prints the
+image means' ratio per roughness.
 
-    .venv/bin/python bench/roughness_sweep.py [--roughness 0.1,0.2,0.3,0.5,0.8] [--size 64] [--passes 256]
+    .venv/bin/python bench/roughness_sweep.py [--roughness 0.1,0.2,0.3,0.5,0.8] [--size 64] [--passes 256] [--kinds metal,plastic,glass]
 
-Dial maps a Blender roughness to a Blinn-Phong lobe of κ (add-on: sync/material.py
-kappa_from_roughness); Cycles uses GGX. The two agree on the lobe's width only roughly, so a
-ratio away from 1 is the lobe, not noise (the seeds' spread is printed beside it).
+Dial maps a Blender roughness to a GGX lobe of the same width, alpha = roughness^2 (add-on:
+sync/material.py kappa_from_roughness), with Cycles' albedo-scaling energy compensation; a ratio
+away from 1 by more than the seeds' spread (printed beside it) is the model, not noise.
 """
 
 import argparse
@@ -40,6 +41,9 @@ def build(kind, roughness, size):
     if kind == "metal":
         bsdf.inputs["Metallic"].default_value = 1.0
         bsdf.inputs["Base Color"].default_value = (0.9, 0.9, 0.9, 1.0)
+    elif kind == "glass":
+        bsdf.inputs["Transmission Weight"].default_value = 1.0
+        bsdf.inputs["Base Color"].default_value = (1.0, 1.0, 1.0, 1.0)
     else:
         bsdf.inputs["Base Color"].default_value = (0.2, 0.3, 0.6, 1.0)
     bsdf.inputs["Roughness"].default_value = roughness
@@ -65,10 +69,11 @@ def main():
     parser.add_argument("--roughness", default="0.1,0.2,0.3,0.5,0.8")
     parser.add_argument("--size", type=int, default=64)
     parser.add_argument("--passes", type=int, default=256)
+    parser.add_argument("--kinds", default="metal,plastic,glass")
     args = parser.parse_args()
     core = import_core()
     print(f"{args.size}², {args.passes} passes / samples, two seeds each; image mean path / Cycles")
-    for kind in ("metal", "plastic"):
+    for kind in args.kinds.split(","):
         for roughness in (float(r) for r in args.roughness.split(",")):
             scene = build(kind, roughness, args.size)
             core_scene = build_core_scene(helpers.export_through_render(scene))

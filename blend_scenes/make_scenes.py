@@ -26,6 +26,9 @@ view transform Standard with look None, world black unless stated below.
     closed_room         a closed diffuse room (the camera inside) with a mirror sphere and a glass
                         sphere, lit by a small emissive quad on the ceiling: every wall is lit
                         indirectly, and much light reaches the ceiling through the spheres
+    roughness_sweep     two rows of Principled spheres at roughness 0.1, 0.2, 0.3, 0.5, 0.8 on a
+                        diffuse floor: grey metal (0.9) at the back, blue plastic in front; an area
+                        light and a grey world 0.3 (the Cycles cross-check's rough reflections)
 """
 
 import argparse
@@ -568,6 +571,26 @@ def make_closed_room():
     return scene
 
 
+SWEEP_ROUGHNESS = (0.1, 0.2, 0.3, 0.5, 0.8)
+
+
+def make_roughness_sweep():
+    scene = new_scene("Roughness Sweep", resolution=(256, 128), world_color=(0.3, 0.3, 0.3))
+    plane("Floor", 6.0, diffuse("Floor", (0.5, 0.5, 0.5)))
+    for i, roughness in enumerate(SWEEP_ROUGHNESS):
+        x = -2.0 + i
+        metal = principled(f"Metal {roughness:g}", (0.9, 0.9, 0.9), roughness=roughness, metallic=1.0)
+        sphere(f"Metal {roughness:g}", 0.4, (x, 0.8, 0.4), metal)
+        plastic = principled(f"Plastic {roughness:g}", (0.2, 0.3, 0.6), roughness=roughness)
+        sphere(f"Plastic {roughness:g}", 0.4, (x, -0.4, 0.4), plastic)
+    light(
+        "Area Light", 'AREA', (1.5, -2.5, 3.5), 400.0, target=(0.0, 0.2, 0.4),
+        shape='RECTANGLE', size=2.0, size_y=1.0,
+    )
+    camera((0.0, -4.8, 4.6), target=(0.0, 0.2, 0.3), lens=40.0)
+    return scene
+
+
 SCENES = {
     "cornell_box": make_cornell_box,
     "cornell_spheres": make_cornell_spheres,
@@ -579,6 +602,7 @@ SCENES = {
     "lamp_in_glass": make_lamp_in_glass,
     "floor_contact": make_floor_contact,
     "closed_room": make_closed_room,
+    "roughness_sweep": make_roughness_sweep,
 }
 
 

@@ -40,6 +40,7 @@ SCENE_NAMES = (
     "lamp_in_glass",
     "floor_contact",
     "closed_room",
+    "roughness_sweep",
 )
 VENV_BIN = os.path.dirname(sys.executable)
 

@@ -183,7 +183,8 @@ def test_out_of_range_roughness_is_clamped(clean_scene):
     # Clamped to 0 (as Cycles does): the same layers as roughness 0, a perfect specular lobe.
     assert converted == mirror and converted["components"][0]["layers"][0]["kappa"] == 1.0
     principled.inputs["Roughness"].default_value = 7.0
-    assert convert_material(material, SyncWarnings())["components"][0]["layers"][0]["kappa"] == 0.0
+    # Clamped to 1: the widest glossy lobe (kappa 1e-6, the add-on's floor for rough layers).
+    assert convert_material(material, SyncWarnings())["components"][0]["layers"][0]["kappa"] == 1e-6
     principled.inputs["Roughness"].default_value = -5.0
     wall_material(material)
     outcome = render(scene)

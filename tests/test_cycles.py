@@ -58,17 +58,21 @@ def render_dial(passes, seed, size):
 
 
 @pytest.mark.parametrize(
-    "name, size, dial_passes, cycles_samples",
+    "name, size, dial_passes, cycles_samples, model_tolerance",
     [
-        ("cornell_box", 64, 256, 256),
-        ("cornell_spheres", 64, 512, 512),
-        ("lights_room", 64, 512, 512),
-        ("floor_contact", 64, 256, 256),
-        ("closed_room", 64, 512, 512),
+        ("cornell_box", 64, 256, 256, 0.0),
+        ("cornell_spheres", 64, 512, 512, 0.0),
+        ("lights_room", 64, 512, 512, 0.0),
+        ("floor_contact", 64, 256, 256, 0.0),
+        ("closed_room", 64, 512, 512, 0.0),
+        # Rough metals share Cycles' physics (GGX with its albedo scaling); rough plastics do not
+        # quite: Dial weights the diffuse base by 1 - F(wo), Cycles by one minus the specular
+        # layer's albedo, +2.0 % at roughness 0.8 (bench/roughness_sweep.py, docs/benchmarks.md).
+        ("roughness_sweep", 64, 256, 256, 0.03),
     ],
 )
-def test_path_agrees_with_cycles_on_block_means(name, size, dial_passes, cycles_samples):
-    assert_agrees_with_cycles(name, open_scene(name, size), size, dial_passes, cycles_samples)
+def test_path_agrees_with_cycles_on_block_means(name, size, dial_passes, cycles_samples, model_tolerance):
+    assert_agrees_with_cycles(name, open_scene(name, size), size, dial_passes, cycles_samples, model_tolerance)
 
 
 def diffuse_startup_scene(size):
@@ -126,16 +130,23 @@ def test_a_stretched_square_or_disk_area_light_agrees_with_cycles(shape):
     assert_agrees_with_cycles(f"startup cube, stretched {shape.lower()} light", scene, 64, 256, 256)
 
 
-def assert_agrees_with_cycles(name, scene, size, dial_passes, cycles_samples):
+def assert_agrees_with_cycles(name, scene, size, dial_passes, cycles_samples, model_tolerance=0.0):
     dial_runs = [render_dial(dial_passes, seed, size) for seed in (11, 12)]
     cycles_runs = [cycles_reference.render_cycles(scene, cycles_samples, seed, BOUNCES) for seed in (11, 12)]
-    assert_runs_agree(name, dial_runs, cycles_runs, size)
+    assert_runs_agree(name, dial_runs, cycles_runs, size, model_tolerance)
 
 
-def assert_runs_agree(name, dial_runs, cycles_runs, size):
+def assert_runs_agree(name, dial_runs, cycles_runs, size, model_tolerance=0.0):
+    """Block z-tests of Dial against Cycles; a block's difference within ``model_tolerance`` of
+    Cycles' mean (a documented difference of the models) counts as none."""
     for image in dial_runs + cycles_runs:
         assert image.shape == (size, size, 3) and np.isfinite(image).all()
     z, dial_means, cycles_means = cycles_reference.block_z_scores(dial_runs, cycles_runs, BLOCK)
+    if model_tolerance > 0.0:
+        difference = dial_means - cycles_means
+        sigma = np.where(z != 0.0, np.abs(difference / np.where(z != 0.0, z, 1.0)), np.inf)
+        excess = np.maximum(np.abs(difference) - model_tolerance * np.abs(cycles_means), 0.0)
+        z = np.sign(difference) * excess / sigma
     comparisons = z.size
     z_max = statistics.NormalDist().inv_cdf(1.0 - FAMILY_FALSE_ALARM / (2 * comparisons))
     worst = np.unravel_index(np.abs(z).argmax(), z.shape)

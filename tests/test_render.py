@@ -154,6 +154,21 @@ def check_closed_room(image):
     assert luminance(ceiling) > 0.02, f"ceiling {ceiling}"
 
 
+def check_roughness_sweep(image):
+    # Centre columns of the five spheres in each row (the render at 256x128 puts them there).
+    columns = (0.13, 0.32, 0.5, 0.68, 0.87)
+    metals = [region(image, 0.25, 0.39, x - 0.035, x + 0.035) for x in columns]
+    plastics = [region(image, 0.61, 0.75, x - 0.035, x + 0.035) for x in columns]
+    for roughness, metal, plastic in zip((0.1, 0.2, 0.3, 0.5, 0.8), metals, plastics):
+        # The grey metal reflects a grey world, floor and light: its channels within 5 %; a
+        # metal darkened by lost energy (the Blinn-Phong lobe gave 0.47 of Cycles at 0.8) would
+        # fall below the world's 0.3 it mostly reflects.
+        assert metal.max() - metal.min() < 0.05 * metal.mean(), f"metal {roughness}: {metal}"
+        assert luminance(metal) > 0.25, f"metal {roughness}: {metal}"
+        # The blue plastic (0.2, 0.3, 0.6) stays blue under its white highlights.
+        assert plastic[2] > 1.3 * plastic[0], f"plastic {roughness}: {plastic}"
+
+
 SCENE_CHECKS = {
     "cornell_box": check_cornell_box,
     "cornell_spheres": check_cornell_spheres,
@@ -165,6 +180,7 @@ SCENE_CHECKS = {
     "prism": check_prism,
     "floor_contact": check_floor_contact,
     "closed_room": check_closed_room,
+    "roughness_sweep": check_roughness_sweep,
 }
 
 

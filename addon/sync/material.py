@@ -3,7 +3,7 @@
 Dial's core knows a material as an emission colour plus *components* (picked at random
 with their constant weight, as a Mix Shader does) made of *layers*, listed top to bottom.
 Each layer reflects or transmits with a glossiness kappa (0 = Lambertian, 1 = perfect
-specular; Blinn-Phong exponent 1024 kappa + 1 in between) and takes, of the mass the
+specular; a GGX microfacet lobe in between) and takes, of the mass the
 layers above left, the fraction ``weight`` (times the dielectric Fresnel term at its
 ``ior`` when ``fresnel`` is set). Component weights add up to at most 1; what is missing
 is absorbed.
@@ -15,12 +15,15 @@ fall back to the socket's own value, with a warning naming the material and the 
 Value and RGB nodes, reroutes, muted nodes and node groups are followed (``nodes.py`` reads
 the graph; this module maps what it finds onto layers).
 
-Roughness to glossiness (``kappa_from_roughness``): the Blinn-Phong lobe is given the width of
-the lobe Blender draws for that roughness. Blender's microfacet alpha is roughness squared, and
-a Blinn-Phong exponent n has the width of a Beckmann lobe of alpha^2 = 2 / (n + 2) (Walter et
-al. 2007), so n = 2 / roughness^4 - 2 and kappa = (n - 1) / 1024, clamped to [0, 0.999]:
-roughness 0 is a perfect mirror (kappa 1), roughness 0.2 or less the sharpest glossy lobe
-(n = 1024), roughness 0.3 kappa 0.24, 0.5 kappa 0.03, 0.9 and above Lambertian.
+Roughness to glossiness (``kappa_from_roughness``): Dial's core gives a layer of glossiness
+kappa a GGX lobe of width alpha^2 = (1 - kappa) / (512 kappa + 1) (rust/dial/src/material/ggx.rs),
+and Blender's GGX width is alpha = roughness^2, so kappa = (1 - r^4) / (1 + 512 r^4): the lobe
+Blender draws for that roughness, with the energy of multiple scattering given back as Cycles'
+Multiscatter GGX does. Roughness 0 is a perfect mirror (kappa 1), 0.1 gives kappa 0.95, 0.2 0.55,
+0.3 0.19 (just inside the paper's diffuse class, kappa <= 0.2), 0.5 0.028, and 1 the widest
+lobe, alpha = 1 (kappa is kept at 1e-6 or more: kappa 0 is a Lambertian layer, which a rough
+metal or rough glass is not). Below roughness 0.03 the core keeps alpha at 1e-3. The node's distribution (GGX or Multiscatter GGX, Beckmann,
+Ashikhmin-Shirley) is not read: every rough layer is Multiscatter GGX.
 
 | Blender node            | Dial layers (top to bottom)                                                     |
 |-------------------------|---------------------------------------------------------------------------------|
@@ -93,22 +96,19 @@ DEFAULT_GREY = (0.8, 0.8, 0.8)
 DEFAULT_MATERIAL_NAME = "Dial Default"
 
 
-SHARPEST_GLOSSY_KAPPA = 0.999
+WIDEST_GLOSSY_KAPPA = 1e-6
 
 
 def kappa_from_roughness(roughness):
     """Dial's glossiness kappa for a Blender roughness (see the module docstring)."""
-    r = min(max(float(roughness), 0.0), 1.0)
-    if r == 0.0:
-        return 1.0
-    exponent = 2.0 / r**4 - 2.0
-    return min(max((exponent - 1.0) / 1024.0, 0.0), SHARPEST_GLOSSY_KAPPA)
+    r4 = min(max(float(roughness), 0.0), 1.0) ** 4
+    return max((1.0 - r4) / (1.0 + 512.0 * r4), WIDEST_GLOSSY_KAPPA)
 
 
 def roughness_from_kappa(kappa):
-    """The Blender roughness that ``kappa_from_roughness`` maps to ``kappa`` (0 <= kappa < 1)."""
-    exponent = 1024.0 * float(kappa) + 1.0
-    return (2.0 / (exponent + 2.0)) ** 0.25
+    """The Blender roughness that ``kappa_from_roughness`` maps to ``kappa`` (0 <= kappa <= 1)."""
+    k = min(max(float(kappa), 0.0), 1.0)
+    return ((1.0 - k) / (512.0 * k + 1.0)) ** 0.25
 
 
 def reflect_layer(kappa, color, weight=1.0, ior=1.5, fresnel=False):

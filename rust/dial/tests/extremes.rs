@@ -657,7 +657,10 @@ fn zero_vpl_paths_leave_the_direct_light_only() {
     assert_eq!(without.stats.ppgi.photons_emitted, 0);
     let direct = |r: &Raw| r.film.part_rgba(Technique::Direct.part()).unwrap();
     assert_eq!(direct(&without), direct(&normal));
-    assert_eq!(without.film.rgba(), direct(&normal));
+    // The total and the part are summed separately, so they may differ in the last bit.
+    for (total, part) in without.film.rgba().iter().zip(direct(&normal)) {
+        assert!((total - part).abs() <= 1e-6 * part.abs(), "{total} vs {part}");
+    }
 
     let mut b = Builder::default();
     let black = b.material(lambert("black", 0.0, 0.0));

@@ -16,9 +16,9 @@ use glam::Vec3;
 
 /// Relative tolerance between a connection in the arrays and one by one. They differ in the
 /// order of operations only (d·n/|d| against (d/|d|)·n; the glossy form's dot products in
-/// world space against the local frame's): ~1e-7 of each cosine. A Blinn-Phong lobe raises
-/// cos θh to its exponent n, which multiplies that by n: n ≤ 206 for a diffuse-class lobe
-/// (κ ≤ 0.2), 1.4e-5 seen at n = 103.
+/// world space against the local frame's): ~1e-7 of each cosine. The GGX form takes sin²θh
+/// as a difference of squares, which loses digits next to the peak of a lobe: by up to
+/// 1/α² ≈ 130 for a diffuse-class lobe (κ ≤ 0.2, α ≥ 0.088).
 fn tolerance(scene: &Scene, v: &eye_paths::EyeVertex) -> f32 {
     if v.shading(scene).glossy_form().is_some() {
         1e-4
@@ -27,8 +27,7 @@ fn tolerance(scene: &Scene, v: &eye_paths::EyeVertex) -> f32 {
     }
 }
 
-/// Absolute slack for values far below anything a pixel shows: the arrays' cos^n is 0 below
-/// the normal floats (2⁻¹²⁶, `math::pow`), where powf still gives a denormal (1e-44 seen).
+/// Absolute slack for values far below anything a pixel shows (denormals in either form).
 const TINY: f32 = 1e-30;
 
 /// Returns the lit pairs, those the clamp bounds, the connections to sphere lights and those

@@ -41,3 +41,56 @@ pub fn relative_eta(ior: f32, wo_z: f32) -> f32 {
         1.0 / ior
     }
 }
+
+/// The hemispherical average 2 ∫ F(μ) μ dμ of [`fresnel_dielectric`] for relative index
+/// `eta`: the reflectance of light bouncing between microfacets (`ggx_energy`). Read
+/// linearly from two tables made once per process (1 ms), over 1/η for η ≥ 1 and over η below,
+/// 257 nodes each; within 5e-4 of the integral (`fresnel_average_is_the_integral`; the kink at the critical angle costs most of it).
+pub fn fresnel_average(eta: f32) -> f32 {
+    if eta.is_nan() || eta <= 0.0 || eta == 1.0 {
+        return 0.0;
+    }
+    let eta = eta.clamp(1.0 / MAX_IOR, MAX_IOR);
+    let tables = average_tables();
+    let (table, x) = if eta > 1.0 { (&tables[0], 1.0 / eta) } else { (&tables[1], eta) };
+    let t = x * (AVERAGE_NODES - 1) as f32;
+    let i = (t as usize).min(AVERAGE_NODES - 2);
+    let f = t - i as f32;
+    table[i] * (1.0 - f) + table[i + 1] * f
+}
+
+const AVERAGE_NODES: usize = 257;
+
+/// [`fresnel_average`] at x = k / 256: [from outside, η = 1/x; from inside, η = x].
+fn average_tables() -> &'static [[f32; AVERAGE_NODES]; 2] {
+    static TABLES: std::sync::OnceLock<[[f32; AVERAGE_NODES]; 2]> = std::sync::OnceLock::new();
+    TABLES.get_or_init(|| {
+        let node = |k: usize| (k as f32 / (AVERAGE_NODES - 1) as f32).max(1.0 / MAX_IOR);
+        let outside = std::array::from_fn(|k| hemispherical_average(1.0 / node(k), 512) as f32);
+        let inside = std::array::from_fn(|k| hemispherical_average(node(k), 512) as f32);
+        [outside, inside]
+    })
+}
+
+/// 2 ∫ F(μ) μ dμ by the midpoint rule on `n` intervals.
+fn hemispherical_average(eta: f32, n: usize) -> f64 {
+    let sum: f64 = (0..n).map(|k| (k as f64 + 0.5) / n as f64).map(|mu| fresnel_dielectric(mu as f32, eta) as f64 * mu).sum();
+    2.0 * sum / n as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fresnel_average_is_the_integral() {
+        for eta in [1.01f32, 1.1, 1.33, 1.5, 2.4, 10.0, 1.0 / 1.01, 1.0 / 1.1, 1.0 / 1.5, 1.0 / 2.4] {
+            let integral = hemispherical_average(eta, 100_000);
+            let table = fresnel_average(eta) as f64;
+            assert!((table - integral).abs() < 5e-4, "η {eta}: table {table} vs {integral}");
+        }
+        // Glass from outside reflects about 9 % of uniform light, from inside about 60 %
+        // (total internal reflection beyond 42°).
+        assert!((0.08..0.1).contains(&fresnel_average(1.5)) && (0.55..0.65).contains(&fresnel_average(1.0 / 1.5)));
+    }
+}

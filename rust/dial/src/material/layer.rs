@@ -6,8 +6,8 @@
 //! puts the back side's relative index 1/ior into the transmitting lobes.
 use glam::{Vec2, Vec3};
 
-use super::fresnel::{fresnel_dielectric, relative_eta, MAX_IOR};
-use super::{blinn_phong, glossy_transmission, lambert, specular, Layer, LayerKind};
+use super::fresnel::{fresnel_average, fresnel_dielectric, relative_eta, MAX_IOR};
+use super::{ggx, ggx_energy, glossy_transmission, lambert, specular, Layer, LayerKind};
 
 /// Closer to 1 than this, rough refraction has no usable half vector (every microfacet
 /// passes light straight through, so the lobe is a delta), and a transmitting layer is
@@ -18,7 +18,9 @@ const INDEX_MATCHED: f32 = 1e-3;
 #[derive(Clone, Copy, Debug)]
 pub struct LayerSample {
     pub wi: Vec3,
-    /// f · |cos θi| / pdf: the layer colour for every lobe.
+    /// f · |cos θi| / pdf: the layer colour for the Lambertian and delta lobes; for a GGX
+    /// lobe the colour × G2 / G1 (≤ 1, less where single scattering loses light), reflection
+    /// also × its energy compensation at `wo` (`ggx_energy`), so its mean is the colour.
     pub weight: Vec3,
     /// Solid-angle pdf of the layer's sampler; 1 (a discrete choice) for a delta lobe.
     pub pdf: f32,
@@ -30,8 +32,8 @@ pub struct LayerSample {
 enum Lobe {
     Diffuse,
     Translucent,
-    Glossy { exponent: f32 },
-    GlossyTransmission { exponent: f32, eta: f32 },
+    Glossy { alpha: f32 },
+    GlossyTransmission { alpha: f32, eta: f32 },
     Mirror,
     Refraction { eta: f32 },
 }
@@ -43,15 +45,11 @@ impl Lobe {
 
     /// BSDF per unit colour and pdf; both directions on the lobe's side convention.
     fn eval_pdf(self, wo: Vec3, wi: Vec3) -> (f32, f32) {
-        // The glossy lobes define f from their pdf per unit colour (see `blinn_phong`).
-        let from_pdf = |pdf: f32, cos: f32| if pdf > 0.0 { (pdf / cos, pdf) } else { (0.0, 0.0) };
         match self {
             Lobe::Diffuse => lambert::eval_pdf(wi.z),
             Lobe::Translucent => lambert::eval_pdf(-wi.z),
-            Lobe::Glossy { exponent } => from_pdf(blinn_phong::reflection_pdf(wo, wi, exponent), wi.z.abs().max(wo.z.abs())),
-            Lobe::GlossyTransmission { exponent, eta } => {
-                from_pdf(glossy_transmission::pdf(wo, wi, exponent, eta), wi.z.abs().max(wo.z.abs()))
-            }
+            Lobe::Glossy { alpha } => ggx::reflection_eval_pdf(wo, wi, alpha),
+            Lobe::GlossyTransmission { alpha, eta } => glossy_transmission::eval_pdf(wo, wi, alpha, eta),
             Lobe::Mirror | Lobe::Refraction { .. } => (0.0, 0.0),
         }
     }
@@ -60,8 +58,8 @@ impl Lobe {
         match self {
             Lobe::Diffuse => lambert::sample(u),
             Lobe::Translucent => lambert::sample(u).map(|w| Vec3::new(w.x, w.y, -w.z)),
-            Lobe::Glossy { exponent } => blinn_phong::sample_reflection(wo, u, exponent),
-            Lobe::GlossyTransmission { exponent, eta } => glossy_transmission::sample(wo, u, exponent, eta),
+            Lobe::Glossy { alpha } => ggx::sample_reflection(wo, u, alpha),
+            Lobe::GlossyTransmission { alpha, eta } => glossy_transmission::sample(wo, u, alpha, eta),
             Lobe::Mirror => Some(specular::mirror(wo)),
             // Total internal reflection keeps the energy in the mirror direction; with a
             // Fresnel-weighted reflect layer above, this layer rarely gets mass there.
@@ -74,6 +72,7 @@ impl Lobe {
 #[derive(Clone, Copy, Debug)]
 pub(super) struct LayerAtWo {
     lobe: Lobe,
+    /// The layer's colour, for a GGX reflection with its energy compensation at `wo`.
     albedo: Vec3,
     side: f32,
     /// `wo` on the lobe's side convention.
@@ -85,8 +84,8 @@ pub(super) struct LayerAtWo {
 pub(super) enum ReflectLobe {
     /// f = colour / π on `wo`'s side.
     Lambertian,
-    /// Blinn-Phong with this exponent (`blinn_phong`).
-    Glossy { exponent: f32 },
+    /// GGX of this width (`ggx`).
+    Glossy { alpha: f32 },
 }
 
 impl LayerAtWo {
@@ -95,7 +94,7 @@ impl LayerAtWo {
     pub(super) fn reflect_lobe(&self) -> Option<(ReflectLobe, Vec3, f32)> {
         let lobe = match self.lobe {
             Lobe::Diffuse => ReflectLobe::Lambertian,
-            Lobe::Glossy { exponent } => ReflectLobe::Glossy { exponent },
+            Lobe::Glossy { alpha } => ReflectLobe::Glossy { alpha },
             _ => return None,
         };
         Some((lobe, self.albedo, self.side))
@@ -170,11 +169,11 @@ impl Layer {
     /// `None` marks an inert layer: one whose lobe needs an unusable index of refraction.
     fn lobe(&self, back: bool) -> Option<Lobe> {
         let kappa = self.clamped_kappa();
-        let exponent = blinn_phong::exponent(kappa);
+        let alpha = ggx::alpha(kappa);
         match self.kind {
             LayerKind::Reflect if kappa <= 0.0 => Some(Lobe::Diffuse),
             LayerKind::Reflect if kappa >= 1.0 => Some(Lobe::Mirror),
-            LayerKind::Reflect => Some(Lobe::Glossy { exponent }),
+            LayerKind::Reflect => Some(Lobe::Glossy { alpha }),
             LayerKind::Transmit if kappa <= 0.0 => Some(Lobe::Translucent),
             LayerKind::Transmit => {
                 let ior = self.usable_ior()?;
@@ -182,7 +181,7 @@ impl Layer {
                 if kappa >= 1.0 || (ior - 1.0).abs() < INDEX_MATCHED {
                     Some(Lobe::Refraction { eta })
                 } else {
-                    Some(Lobe::GlossyTransmission { exponent, eta })
+                    Some(Lobe::GlossyTransmission { alpha, eta })
                 }
             }
         }
@@ -225,27 +224,40 @@ impl Layer {
     pub(super) fn at(&self, wo: Vec3) -> Option<LayerAtWo> {
         let s = side(wo)?;
         let lobe = self.lobe(s < 0.0)?;
-        Some(LayerAtWo { lobe, albedo: self.albedo(), side: s, wo: orient(wo, s) })
+        let wo = orient(wo, s);
+        let albedo = match lobe {
+            Lobe::Glossy { alpha } => self.albedo() * ggx_energy::compensation(self.microfacet_reflectance(s), wo.z, alpha),
+            Lobe::GlossyTransmission { alpha, eta } => self.albedo() * ggx_energy::transmission_compensation(wo.z, alpha, eta),
+            _ => self.albedo(),
+        };
+        Some(LayerAtWo { lobe, albedo, side: s, wo })
+    }
+
+    /// What light bouncing between this layer's microfacets keeps per bounce, seen from
+    /// `side`: the colour, or for a Fresnel-weighted layer the Fresnel average of its index.
+    fn microfacet_reflectance(&self, side: f32) -> Vec3 {
+        if !self.fresnel {
+            return self.albedo();
+        }
+        Vec3::splat(self.usable_ior().map_or(0.0, |ior| fresnel_average(relative_eta(ior, side))))
     }
 
     /// A direction from this layer's lobe; `None` when the sample is lost (below the
     /// horizon, total internal reflection of a rough refraction) or the input degenerate.
     pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<LayerSample> {
-        let s = side(wo)?;
-        let lobe = self.lobe(s < 0.0)?;
-        let local_wo = orient(wo, s);
-        let local_wi = lobe.sample(local_wo, u)?;
+        let at = self.at(wo)?;
+        let local_wi = at.lobe.sample(at.wo, u)?;
         if !local_wi.is_finite() {
             return None;
         }
-        let wi = orient(local_wi, s);
-        if lobe.is_delta() {
-            return Some(LayerSample { wi, weight: self.albedo(), pdf: 1.0, delta: true });
+        let wi = orient(local_wi, at.side);
+        if at.lobe.is_delta() {
+            return Some(LayerSample { wi, weight: at.albedo, pdf: 1.0, delta: true });
         }
         // Re-derived from (wo, wi) rather than from the sampled half vector, so it is
         // bit-for-bit what `pdf` returns for this direction, and the weight is f·|cos|/pdf.
-        let (f, pdf) = lobe.eval_pdf(local_wo, local_wi);
-        let weight = self.albedo() * (f * local_wi.z.abs() / pdf).min(1.0);
-        (pdf > 0.0 && pdf.is_finite()).then_some(LayerSample { wi, weight, pdf, delta: false })
+        let (f, pdf) = at.eval_pdf(wi);
+        let weight = f * local_wi.z.abs() / pdf;
+        (pdf > 0.0 && pdf.is_finite() && weight.is_finite()).then_some(LayerSample { wi, weight, pdf, delta: false })
     }
 }

@@ -1,7 +1,8 @@
 //! Materials, the paper's Section 4: a material is a stack of κ layers.
 //!
 //! Each layer has κ ∈ [0,1]: 0 is Lambertian, 1 a perfect mirror (or perfect refraction for
-//! a transmitting layer), and a Blinn-Phong lobe with exponent 1024κ+1 lies between. A
+//! a transmitting layer), and a GGX microfacet lobe of width α(κ) lies between (`ggx`; the
+//! paper uses Blinn-Phong of exponent 1024κ + 1 and allows any lobe with such a κ). A
 //! sample evaluates one layer, chosen with Fresnel-weighted probabilities (see
 //! [`Material::layer_probabilities`]). Layers with κ > [`SPECULAR_THRESHOLD`] are "specular"
 //! in the paper's partition of path space.
@@ -17,12 +18,12 @@
 //! if `fresnel`) of the probability mass that the layers above it left; mass left after the
 //! last layer is absorbed.
 //!
-//! Lobes (`layer` picks one from kind and κ; n = 1024κ + 1):
+//! Lobes (`layer` picks one from kind and κ):
 //! - reflect κ = 0: Lambertian, f = colour/π, in the hemisphere of `wo` on either side
 //!   (`lambert`); transmit κ = 0: the same lobe on the far side (translucency);
-//! - 0 < κ < 1: Blinn-Phong half vectors, reflected (`blinn_phong`) or refracted with the
-//!   Walter et al. Jacobian (`glossy_transmission`), with f = colour · pdf / |cos θi| so
-//!   that every sample's weight is the colour (energy conserving, not reciprocal);
+//! - 0 < κ < 1: GGX visible normals, reflected (`ggx`, with the light of multiple
+//!   scattering given back by albedo scaling at `wo` as in Cycles' Multiscatter GGX,
+//!   `ggx_energy`) or refracted with the Walter et al. Jacobian (`glossy_transmission`);
 //! - κ = 1: the delta mirror and Snell refraction (`specular`).
 //!
 //! Transmission uses η = ior entering from the front and 1/ior leaving from the back, and
@@ -32,8 +33,9 @@
 //! weights) are clamped or make a layer inert; no query returns NaN or infinity.
 use glam::{Vec2, Vec3};
 
-pub mod blinn_phong;
 mod fresnel;
+pub mod ggx;
+pub mod ggx_energy;
 mod glossy_transmission;
 mod lambert;
 mod layer;
@@ -44,7 +46,6 @@ mod chi2;
 #[cfg(test)]
 mod tests;
 
-pub use blinn_phong::exponent as blinn_phong_exponent;
 pub use fresnel::{fresnel_dielectric, relative_eta, MAX_IOR};
 pub use layer::LayerSample;
 use layer::ReflectLobe;
@@ -181,21 +182,21 @@ impl BsdfAtWo {
         self.eval_pdf(wi).0
     }
 
-    /// The BSDF as one Blinn-Phong lobe and a Lambertian part, when that is what it is (a
+    /// The BSDF as one GGX reflection lobe and a Lambertian part, when that is what it is (a
     /// glossy paint, a rough metal): the form gathering evaluates across a run's vertices
     /// in arrays. None for any other mix (transmission, two glossy lobes, none).
     pub fn glossy_form(&self) -> Option<GlossyForm> {
-        let mut form = GlossyForm { exponent: 0.0, glossy: Vec3::ZERO, lambertian: Vec3::ZERO, side: 0.0 };
+        let mut form = GlossyForm { alpha: 0.0, glossy: Vec3::ZERO, lambertian: Vec3::ZERO, side: 0.0 };
         for &(at, p) in self.layers.iter().flatten() {
             let (lobe, albedo, side) = at.reflect_lobe()?;
             form.side = side;
             match lobe {
                 ReflectLobe::Lambertian => form.lambertian += p * albedo * std::f32::consts::FRAC_1_PI,
-                ReflectLobe::Glossy { exponent } if form.exponent == 0.0 => (form.exponent, form.glossy) = (exponent, p * albedo),
+                ReflectLobe::Glossy { alpha } if form.alpha == 0.0 => (form.alpha, form.glossy) = (alpha, p * albedo),
                 ReflectLobe::Glossy { .. } => return None,
             }
         }
-        (form.exponent > 0.0).then_some(form)
+        (form.alpha > 0.0).then_some(form)
     }
 }
 
@@ -214,12 +215,12 @@ fn mix(layers: impl Iterator<Item = (f32, (Vec3, f32))>) -> (Vec3, f32) {
     }
 }
 
-/// [`BsdfAtWo::glossy_form`]: f(wi) = `glossy` × the Blinn-Phong lobe of `exponent` at
+/// [`BsdfAtWo::glossy_form`]: f(wi) = `glossy` × the GGX lobe f_ss of width `alpha` at
 /// (wo, wi) + `lambertian`, for `wi` on `wo`'s side (`side`: the sign of wo's z), else 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GlossyForm {
-    pub exponent: f32,
-    /// Share × colour of the glossy layer.
+    pub alpha: f32,
+    /// Share × colour of the glossy layer, with its energy compensation at `wo`.
     pub glossy: Vec3,
     /// Σ share × colour / π of the Lambertian layers.
     pub lambertian: Vec3,

@@ -254,13 +254,35 @@ fn all_layers() -> Vec<Layer> {
     lobe_layers(&[0.0, 0.1, 0.5, 0.9, 1.0])
 }
 
-/// A layer sample's weight is its colour, except a glossy lobe's towards a direction nearer
-/// the horizon than `wo` (f = pdf / max of the two cosines, see `blinn_phong`): then
-/// colour × |cos θi| / |cos θo|.
+/// The largest sample weight of a white layer at `wo`: 1, but for a GGX lobe its energy
+/// compensation (`ggx_energy`), which single-scattering's G2 / G1 ≤ 1 scales.
+fn weight_bound(l: &Layer, wo: Vec3) -> f32 {
+    let glossy = l.clamped_kappa() > 0.0 && !l.is_delta();
+    match l.kind {
+        LayerKind::Reflect if glossy => super::ggx_energy::compensated_color(Vec3::ONE, wo.z.abs(), super::ggx::alpha(l.clamped_kappa())).x,
+        // `ggx_energy::transmission_compensation`'s cap.
+        LayerKind::Transmit if glossy => 2.0,
+        _ => 1.0,
+    }
+}
+
+/// The largest [`weight_bound`] over a material's layers: the balance heuristic's weight is
+/// at most the largest of its layers' weights.
+fn material_weight_bound(m: &Material, wo: Vec3) -> f32 {
+    m.layers().map(|l| weight_bound(l, wo)).fold(1.0, f32::max)
+}
+
+/// A layer sample's weight is its colour for the Lambertian and delta lobes; a GGX lobe's is
+/// the colour × G2 / G1 (× its compensation for reflection), between 0 and the colour ×
+/// [`weight_bound`].
 fn carries_its_colour(l: &Layer, wo: Vec3, s: &LayerSample) -> bool {
     let glossy = !s.delta && l.clamped_kappa() > 0.0;
-    let expected = if glossy { l.albedo() * (s.wi.z.abs() / wo.z.abs()).min(1.0) } else { l.albedo() };
-    (s.weight - expected).abs().max_element() <= 1e-5 * l.albedo().max_element()
+    let slack = 1e-5 * l.albedo().max_element();
+    if glossy {
+        s.weight.min_element() >= 0.0 && (s.weight - l.albedo() * weight_bound(l, wo)).max_element() <= slack
+    } else {
+        (s.weight - l.albedo()).abs().max_element() <= slack
+    }
 }
 
 fn close(a: f32, b: f32, rel: f32) -> bool {
@@ -324,8 +346,9 @@ fn albedo(mut sample: impl FnMut(&mut Sampler) -> Option<Vec3>, n: usize, seed: 
 fn albedo_never_exceeds_one() {
     const N: usize = 10_000;
     // Margin: 4 standard errors of the mean (estimated from the sample variance), a
-    // one-sided false alarm rate of 3e-5 per estimate; plus float slack.
-    let within = |mean: Vec3, error: Vec3| (mean - 4.0 * error).max_element() <= 1.0 + 1e-5;
+    // one-sided false alarm rate of 3e-5 per estimate; plus 2e-3 for the GGX energy
+    // compensation's bilinear reading of its table (`ggx_energy`).
+    let within = |mean: Vec3, error: Vec3| (mean - 4.0 * error).max_element() <= 1.0 + 2e-3;
     for (k, wo) in test_directions().into_iter().enumerate() {
         for (i, l) in all_layers().into_iter().enumerate() {
             let (mean, error) = albedo(|rng| l.sample(wo, rng.next_2d()).map(|s| s.weight), N, (k * 100 + i) as u64);
@@ -769,8 +792,8 @@ fn edge_kappas_iors_and_grazing_directions_give_finite_consistent_layer_samples(
 
 /// The same edge values in materials: alone, as glass (a Fresnel reflect layer over a
 /// transmit layer of the same κ and ior) and as a coat over a diffuse base. Each sample's
-/// weight f·|cos θi|/pdf is finite and at most the colour (the balance heuristic over layers
-/// whose own f·|cos|/pdf is their colour); the directional albedo is at most 1.
+/// weight f·|cos θi|/pdf is finite and at most [`material_weight_bound`]; the directional
+/// albedo is at most 1.
 #[test]
 fn edge_materials_sample_finite_weights_and_albedo_at_most_one() {
     let mut materials: Vec<Material> = edge_layers().into_iter().map(|l| material("edge layer", vec![(1.0, vec![l])])).collect();
@@ -793,7 +816,9 @@ fn edge_materials_sample_finite_weights_and_albedo_at_most_one() {
                         if let Some(t) = m.sample_filtered(wo, u_layer, u_filter, filter) {
                             assert!(t.wi.is_finite() && t.pdf.is_finite() && t.pdf > 0.0, "{m:?} {filter:?} cos {cos}: {t:?}");
                             assert!(
-                                t.weight.is_finite() && t.weight.min_element() >= 0.0 && t.weight.max_element() <= 1.0 + 1e-4,
+                                t.weight.is_finite()
+                                    && t.weight.min_element() >= 0.0
+                                    && t.weight.max_element() <= material_weight_bound(m, wo) + 1e-4,
                                 "{m:?} {filter:?} cos {cos}: {t:?}"
                             );
                         }
@@ -801,7 +826,9 @@ fn edge_materials_sample_finite_weights_and_albedo_at_most_one() {
                     let s = m.sample(wo, u_layer, rng.next_2d())?;
                     assert!(s.wi.is_finite() && s.pdf.is_finite() && s.pdf > 0.0, "{m:?} cos {cos}: {s:?}");
                     assert!(
-                        s.weight.is_finite() && s.weight.min_element() >= 0.0 && s.weight.max_element() <= 1.0 + 1e-4,
+                        s.weight.is_finite()
+                            && s.weight.min_element() >= 0.0
+                            && s.weight.max_element() <= material_weight_bound(m, wo) + 1e-4,
                         "{m:?} cos {cos}: {s:?}"
                     );
                     if !s.delta {
@@ -821,37 +848,41 @@ fn edge_materials_sample_finite_weights_and_albedo_at_most_one() {
             );
             estimates += 1;
             // 5 standard errors: a one-sided false alarm of 3e-7 per estimate, 1e-3 over the
-            // ~2000 of them; weights are at most 1, so only a bug can push the mean above.
-            assert!((mean - 5.0 * error).max_element() <= 1.0 + 1e-5, "{m:?} cos {cos}: albedo {mean} ± {error}");
+            // ~2000 of them; plus 2e-3 for the GGX compensation's table (`ggx_energy`).
+            assert!((mean - 5.0 * error).max_element() <= 1.0 + 2e-3, "{m:?} cos {cos}: albedo {mean} ± {error}");
         }
     }
     assert!(estimates > 1500);
 }
 
-/// κ = 1 is the delta mirror, so the largest Blinn-Phong exponent of a glossy lobe is that of
-/// the largest f32 below 1: 1024.99994, which rounds to 1025 in f32. At it the lobe's peak
-/// density (n+1)/2π ≈ 163 stays far from overflow, cos^n underflows to 0 (not NaN) away from
-/// the peak, and at cos θo = 1e-7 the BSDF pdf/|cos θi| ≈ 4e15 is still finite and exactly
-/// the closed form.
+/// κ = 1 is the delta mirror; the largest f32 below 1 is a GGX lobe of the narrowest width,
+/// `ggx::MIN_ALPHA` (1e-3). At it the lobe's peak density D = 1/(π α²) ≈ 3.2e5 stays far from
+/// overflow, D falls to ~1e-5 of its peak 0.2 rad off the pole (and stays > 0: GGX has long
+/// tails), and at cos θo = 1e-7 the BSDF D / (2 (a_o cos θi + a_i cos θo)) ≈ 8e14 is still
+/// finite and exactly the closed form.
 #[test]
 fn the_sharpest_glossy_lobe_is_finite_at_normal_and_grazing_incidence() {
-    let n = blinn_phong_exponent(KAPPA_BELOW_ONE);
-    assert!(n == 1025.0 && blinn_phong_exponent(0.999_999) < n, "{n}");
+    let alpha = super::ggx::alpha(KAPPA_BELOW_ONE);
+    assert!(alpha == super::ggx::MIN_ALPHA && super::ggx::alpha(0.99) > alpha, "{alpha}");
     let l = layer(LayerKind::Reflect, KAPPA_BELOW_ONE, 1.5);
     assert!(!l.is_delta() && layer(LayerKind::Reflect, 1.0, 1.5).is_delta());
-    let peak = (n + 1.0) / (2.0 * std::f32::consts::PI);
-    // Normal incidence into the mirror direction: h = z, pdf = D(z) / (4 wo·h).
-    assert!(close(l.pdf(Vec3::Z, Vec3::Z), peak / 4.0, 1e-5));
-    // Grazing: wo + mirror(wo) is along z exactly, so h = z and wo·h = cos θo.
+    let peak = 1.0 / (std::f32::consts::PI * alpha * alpha);
+    // Normal incidence into the mirror direction: h = z, pdf = D / (2 (a_o + 1)) = D / 4, and
+    // f the same (a = 1 at normal incidence); the energy compensation is 1 for so sharp a lobe.
+    assert!(close(l.pdf(Vec3::Z, Vec3::Z), peak / 4.0, 1e-4));
+    assert!(close(l.eval(Vec3::Z, Vec3::Z).x, peak / 4.0, 1e-3));
+    // Grazing: wo + mirror(wo) is along z exactly, so h = z.
     let wo = at_cosine(1e-7, 0.0);
     let (f, pdf) = l.eval_pdf(wo, mirror(wo));
-    assert!(close(pdf, peak / (4.0 * wo.z), 1e-4), "{pdf}");
-    assert!(f.is_finite() && close(f.x, pdf / wo.z, 1e-4), "{f}");
-    // Half vectors 0.2 and 1.2 rad off the pole: cos^n ≈ 1e-9, and 0 by underflow.
-    for (theta, positive) in [(0.2f32, true), (1.2, false)] {
+    let a_o = super::ggx::masking_root(wo.z, alpha);
+    assert!(close(pdf, peak / (2.0 * (a_o + wo.z)), 1e-4), "{pdf}");
+    let compensation = super::ggx_energy::compensated_color(l.albedo(), wo.z, alpha).x;
+    assert!(f.is_finite() && close(f.x, compensation * peak / (4.0 * a_o * wo.z), 1e-3), "{f}");
+    // Half vectors 0.2 and 0.7 rad off the pole: small but positive.
+    for theta in [0.2f32, 0.7] {
         let wi = crate::math::reflect(Vec3::Z, Vec3::new(theta.sin(), 0.0, theta.cos()));
         let (f, pdf) = l.eval_pdf(Vec3::Z, wi);
-        assert!(f.is_finite() && pdf.is_finite() && f.min_element() >= 0.0 && (pdf > 0.0) == positive, "θh {theta}: {f} {pdf}");
+        assert!(f.is_finite() && pdf.is_finite() && f.min_element() >= 0.0 && pdf > 0.0 && pdf < 1e-4 * peak, "θh {theta}: {f} {pdf}");
     }
     // The same exponent refracted, into and out of glass of index 1.5 and 3.
     for ior in [1.5f32, 3.0] {
@@ -861,28 +892,31 @@ fn the_sharpest_glossy_lobe_is_finite_at_normal_and_grazing_incidence() {
             let (f, pdf) = t.eval_pdf(wo, axis);
             assert!(f.is_finite() && pdf.is_finite() && f.min_element() >= 0.0 && pdf >= 0.0, "ior {ior} wo {wo}: {f} {pdf}");
         }
-        // Straight through at normal incidence: h = z, so the density is the lobe's peak
-        // times the Walter Jacobian η²|wi·h| / (wo·h + η wi·h)² = η² / (1 - η)².
+        // Straight through at normal incidence: h = z, so the density is the visible normals'
+        // peak G1 D = D times the Walter Jacobian η²|wi·h| / (wo·h + η wi·h)² = η² / (1 - η)².
         let (_, pdf) = t.eval_pdf(Vec3::Z, -Vec3::Z);
-        assert!(close(pdf, peak * ior * ior / (1.0 - ior).powi(2), 1e-4), "ior {ior}: {pdf}");
+        assert!(close(pdf, peak * ior * ior / (1.0 - ior).powi(2), 1e-3), "ior {ior}: {pdf}");
     }
 }
 
-/// Energy conservation for light arriving from a given direction: a lobe lit from ωi reflects
-/// the fraction ∫ f(ωo, ωi) |cos θo| dωo of it, which must not exceed 1. A lobe defined as
-/// f = colour · pdf / |cos θi| would reflect E[|cos θo|] / |cos θi| over the lobe (2.5 for
-/// κ = 1e-6 at cos θi = 0.1), and light paths (VPLs, photons) carry exactly that weight; both
-/// lobes divide by the larger cosine instead (blinn_phong.rs). Through a refracting surface the bound is η² (from the denser side),
-/// not 1: radiance is compressed by the solid-angle change, and Dial does not apply the 1/η²
-/// that would undo it (README, "Known differences"); Cycles does not either.
+/// Light arriving from a given direction ωi: a lobe reflects the fraction
+/// A(ωi) = ∫ f(ωo, ωi) |cos θo| dωo of it, which light paths (VPLs, photons) carry by
+/// sampling adjointly (`ppgi::particle_walk::scatter_particle`). That estimate must be
+/// unbiased (checked against uniform directions where a lobe is broad enough for them), and
+/// bounded: through a refracting surface by η² (from the denser side: radiance is compressed
+/// by the solid-angle change, and Dial, like Cycles, does not apply the 1/η² that would undo
+/// it; README, "Known differences"). A GGX reflection's energy compensation scales the lobe
+/// by 1/E(μo) on the eye side alone (Cycles' Multiscatter GGX, `ggx_energy`), so light
+/// arriving grazing on a rough lobe leaves with more than it brought, up to
+/// E(μi) / min E(μo): 2.2 at α ≈ 1 (measured here), 1.08 at κ = 0.1; the image is still
+/// the one Cycles' BSDF defines, since eye and light paths evaluate the same f.
 #[test]
-fn glossy_lobes_reflect_at_most_the_light_they_receive() {
+fn light_paths_carry_what_the_lobes_reflect() {
     for kappa in [1e-6f32, 0.1, 0.199, 0.5, 0.999_999] {
         for kind in [LayerKind::Reflect, LayerKind::Transmit] {
             let m = material("glossy", vec![(1.0, vec![layer(kind, kappa, 1.5)])]);
             for cos in [0.5f32, 0.1, 1e-3, 1e-7] {
                 let w_in = at_cosine(cos, 0.0);
-                // Sampled adjointly as the light paths do (vpl::scatter_particle).
                 let (mean, error) = albedo(
                     |rng| {
                         let u_layer = rng.next_f32();
@@ -892,11 +926,34 @@ fn glossy_lobes_reflect_at_most_the_light_they_receive() {
                     20_000,
                     7,
                 );
-                let bound = if kind == LayerKind::Transmit { 1.5f32 * 1.5 } else { 1.0 };
+                let alpha = super::ggx::alpha(kappa);
+                let bound = match kind {
+                    LayerKind::Transmit => 1.5f32 * 1.5,
+                    LayerKind::Reflect => {
+                        (0..=100).map(|k| super::ggx_energy::albedo(k as f32 / 100.0, alpha)).fold(1.0f32, f32::min).recip()
+                    }
+                };
                 assert!(
-                    (mean - 5.0 * error).max_element() <= bound + 1e-5,
-                    "{kind:?} κ {kappa} cos θi {cos}: reflects {mean} ± {error} of the light"
+                    (mean - 5.0 * error).max_element() <= bound + 2e-3,
+                    "{kind:?} κ {kappa} cos θi {cos}: reflects {mean} ± {error} of the light, bound {bound}"
                 );
+                if kappa < 0.2 {
+                    let (uniform, uniform_error) = albedo(
+                        |rng| {
+                            let wo = crate::math::sampling::uniform_sphere(rng.next_2d());
+                            Some(m.eval(wo, w_in) * wo.z.abs() * 4.0 * std::f32::consts::PI)
+                        },
+                        200_000,
+                        8,
+                    );
+                    let z = (mean - uniform) / (error * error + uniform_error * uniform_error).sqrt();
+                    // 5 standard errors of the difference; the grazing cases' spikes make the
+                    // uniform estimate's error itself uncertain, hence the 1 % beside it.
+                    assert!(
+                        z.abs().max_element() < 5.0 || ((mean - uniform) / uniform).abs().max_element() < 0.01,
+                        "{kind:?} κ {kappa} cos θi {cos}: adjoint {mean} ± {error}, uniform {uniform} ± {uniform_error}"
+                    );
+                }
             }
         }
     }

@@ -1,6 +1,5 @@
 //! Frames, sampling warps and the per-sample random number streams.
 pub mod frame;
-pub mod pow;
 pub mod rng;
 pub mod sampling;
 

@@ -28,7 +28,7 @@ use crate::accel::{PacketScratch, PACKET};
 use crate::emitter::point::Spot;
 use crate::emitter::EmissionPoint;
 use crate::integrator::PassContext;
-use crate::material::{blinn_phong, GlossyForm};
+use crate::material::{ggx, GlossyForm};
 use crate::math::rng::Purpose;
 use crate::math::Sampler;
 use crate::ray::Ray;
@@ -314,7 +314,7 @@ fn gather_sampler(ctx: &PassContext, v: &EyeVertex) -> Sampler {
 /// samples with direction-free BSDFs, computed across the run at once. For a direction-free
 /// BSDF at the vertex only the signs of the two shading cosines pick the responses, and a
 /// connection is a few multiply-adds, a square root and selects; a vertex whose BSDF is one
-/// Blinn-Phong lobe over a Lambertian part (`GlossyForm`: paint, rough metal) is evaluated in
+/// GGX lobe over a Lambertian part (`GlossyForm`: paint, rough metal) is evaluated in
 /// the same loop (`GlossyReceivers`).
 struct ConstantReceivers {
     p: [[f32; GATHER_RUN]; 3],
@@ -331,7 +331,7 @@ struct ConstantReceivers {
 }
 
 /// The glossy-form vertices of a run ([`GlossyForm`]), zero elsewhere: f(wi) = glossy ×
-/// `blinn_phong::lobe_world` + lambertian for wi on wo's side.
+/// `ggx::lobe_world` + lambertian for wi on wo's side.
 struct GlossyReceivers {
     is: [bool; GATHER_RUN],
     /// Unit direction to the eye (world) and its cosine to the shading normal on its side.
@@ -339,7 +339,9 @@ struct GlossyReceivers {
     cos_o: [f32; GATHER_RUN],
     /// ±1: which side of the shading normal wo is on.
     side: [f32; GATHER_RUN],
-    exponent: [f32; GATHER_RUN],
+    /// The lobe's α² and wo's masking root (`ggx::masking_root`).
+    alpha2: [f32; GATHER_RUN],
+    a_o: [f32; GATHER_RUN],
     /// Throughput × the form's glossy and Lambertian weights.
     glossy: [[f32; GATHER_RUN]; 3],
     lambertian: [[f32; GATHER_RUN]; 3],
@@ -353,7 +355,8 @@ impl GlossyReceivers {
             wo: zero3,
             cos_o: zero,
             side: zero,
-            exponent: zero,
+            alpha2: zero,
+            a_o: zero,
             glossy: zero3,
             lambertian: zero3,
         })
@@ -363,7 +366,9 @@ impl GlossyReceivers {
         let v = shading.vertex;
         let t = v.throughput;
         self.is[i] = true;
-        (self.cos_o[i], self.side[i], self.exponent[i]) = (v.wo.dot(v.sp.ns) * form.side, form.side, form.exponent);
+        let cos_o = v.wo.dot(v.sp.ns) * form.side;
+        (self.cos_o[i], self.side[i], self.alpha2[i]) = (cos_o, form.side, form.alpha * form.alpha);
+        self.a_o[i] = ggx::masking_root(cos_o.max(0.0), form.alpha);
         for a in 0..3 {
             (self.wo[a][i], self.glossy[a][i], self.lambertian[a][i]) = (v.wo[a], t[a] * form.glossy[a], t[a] * form.lambertian[a]);
         }
@@ -374,7 +379,8 @@ impl GlossyReceivers {
     #[inline(always)]
     fn lobe(&self, i: usize, w: [f32; 3], ns: [f32; 3], cos_x: f32) -> f32 {
         let wo = [self.wo[0][i], self.wo[1][i], self.wo[2][i]];
-        blinn_phong::lobe_world(wo, w, ns, self.side[i], self.cos_o[i], cos_x, self.exponent[i])
+        let at = ggx::WorldLobe { side: self.side[i], cos_o: self.cos_o[i], a_o: self.a_o[i], a2: self.alpha2[i] };
+        ggx::lobe_world(wo, w, ns, at, cos_x)
     }
 
     /// Replaces the glossy-form vertices' values in `out` by their BSDF × `lanes`' light.

@@ -1,0 +1,312 @@
+//! Energy compensation of the GGX reflection lobe by albedo scaling, as Cycles' Multiscatter
+//! GGX does it (Kulla and Conty 2017, "Revisiting Physically Based Shading at Imageworks";
+//! Cycles' `microfacet_ggx_preserve_energy`).
+//!
+//! Single scattering (`ggx`) reflects E(μo) = ∫ f_ss cos θi dωi of white light arriving at
+//! cosine μo: 1 for sharp lobes, about 0.7 at α = 1 and grazing. The light that would have
+//! scattered more than once between microfacets is given back by scaling the lobe at μo:
+//! colour c becomes c (1 + F_ms (1 − E(μo)) / E(μo)), with F_ms = F E_avg / (1 − F (1 − E_avg))
+//! and E_avg = 2 ∫ E(μ) μ dμ: the colour of the light that bounced more than once between
+//! microfacets of reflectance F. For a metal F is its colour (a white lobe's albedo is then
+//! exactly 1 at every μo); for a Fresnel-weighted dielectric layer (a plastic's specular, a
+//! coat, glass) it is the dielectric's hemispherical Fresnel average, so little comes back. The scale depends on the eye side
+//! `wo` alone, so the lobe is not reciprocal; Dial evaluates every BSDF eye side first (light
+//! paths weight their samples with f(out, in), `ppgi::particle_walk::scatter_particle`).
+//!
+//! Transmission (glossy_transmission.rs) loses light the same way; its albedo E_T(μo, α, η) is
+//! the light the layer passes with no Fresnel (the Fresnel-weighted layer above takes that
+//! share). Entering a denser medium (η > 1) E_T is smooth, 0.75 to 1, and the lobe is scaled by
+//! 1 / E_T at `wo`. Leaving it, E_T also loses the microfacets that reflect totally, and rises
+//! from 0 at the critical angle over a band as narrow as α, which no table reads well (1 / E_T
+//! from a 16-node one gave 1.6× the light just past the critical angle; scaling by
+//! 1 / (F + (1 − F) E_T) gave 1.12× for a lone transmitting layer, docs/benchmarks.md). So the
+//! light lost leaving a rough dielectric is not given back: rough glass is darker than Cycles'.
+//!
+//! E is tabulated on 32 × 32 nodes of (√α, μ) (`ggx_energy/table.rs`, each node the mean of
+//! 256 × 256 stratified visible-normal samples; `regenerate_the_table` below writes it) and
+//! read bilinearly; E_avg by the trapezoid rule over each row.
+#[cfg(test)]
+use glam::Vec2;
+use glam::Vec3;
+
+#[cfg(test)]
+use super::ggx::MIN_ALPHA;
+#[cfg(test)]
+use super::ggx::{masking_root, sample_visible_half};
+#[cfg(test)]
+use crate::math::reflect;
+
+#[rustfmt::skip]
+mod table;
+#[rustfmt::skip]
+mod transmission_table;
+
+const NODES: usize = 32;
+#[cfg(test)]
+const STRATA: usize = 256;
+
+/// E(μ) at the nodes, rows by √α (node r = r / 31), columns by μ (node m = m / 31).
+fn albedo_table() -> &'static [[f32; NODES]; NODES] {
+    &table::GGX_ALBEDO
+}
+
+/// E_avg = 2 ∫ E(μ) μ dμ of row r, by the trapezoid rule over the μ nodes (worked out once).
+fn row_average(r: usize) -> f32 {
+    static AVERAGES: std::sync::OnceLock<[f32; NODES]> = std::sync::OnceLock::new();
+    AVERAGES.get_or_init(|| {
+        std::array::from_fn(|r| {
+            let row = &albedo_table()[r];
+            let h = 1.0 / (NODES - 1) as f64;
+            let ends = 0.5 * (row[0] as f64 * node_cos(0) as f64 + row[NODES - 1] as f64);
+            let inner: f64 = (1..NODES - 1).map(|m| row[m] as f64 * node_cos(m) as f64).sum();
+            (2.0 * h * (ends + inner)) as f32
+        })
+    })[r]
+}
+
+#[cfg(test)]
+fn node_alpha(r: usize) -> f32 {
+    let root = r as f32 / (NODES - 1) as f32;
+    (root * root).max(MIN_ALPHA)
+}
+
+/// The μ of column m; the grazing column is evaluated just above the horizon, where the
+/// lobe is still defined.
+fn node_cos(m: usize) -> f32 {
+    (m as f32 / (NODES - 1) as f32).max(1e-6)
+}
+
+/// E(μ) for width α: the mean of the sample weight G2 / G1 over stratified visible normals.
+#[cfg(test)]
+fn single_scattering_albedo(cos_o: f32, alpha: f32) -> f64 {
+    let wo = Vec3::new((1.0 - cos_o * cos_o).max(0.0).sqrt(), 0.0, cos_o);
+    let a_o = masking_root(cos_o, alpha);
+    let mut sum = 0.0f64;
+    for i in 0..STRATA {
+        for j in 0..STRATA {
+            let u = Vec2::new((i as f32 + 0.5) / STRATA as f32, (j as f32 + 0.5) / STRATA as f32);
+            let wi = reflect(wo, sample_visible_half(wo, u, alpha));
+            if wi.z > 0.0 {
+                let a_i = masking_root(wi.z, alpha);
+                sum += (wi.z * (a_o + cos_o) / (a_o * wi.z + a_i * cos_o)) as f64;
+            }
+        }
+    }
+    sum / (STRATA * STRATA) as f64
+}
+
+/// Bilinear weights of `x` in [0, 1] over the nodes: (lower node, fraction towards the next).
+fn locate(x: f32) -> (usize, f32) {
+    let t = x.clamp(0.0, 1.0) * (NODES - 1) as f32;
+    let i = (t as usize).min(NODES - 2);
+    (i, t - i as f32)
+}
+
+/// E(μo) of single scattering for width α, read from the table.
+pub fn albedo(cos_o: f32, alpha: f32) -> f32 {
+    let t = albedo_table();
+    let (r, fr) = locate(alpha.max(0.0).sqrt());
+    let (m, fm) = locate(cos_o);
+    let row = |r: usize| t[r][m] * (1.0 - fm) + t[r][m + 1] * fm;
+    row(r) * (1.0 - fr) + row(r + 1) * fr
+}
+
+/// E_avg for width α.
+pub fn average_albedo(alpha: f32) -> f32 {
+    let (r, fr) = locate(alpha.max(0.0).sqrt());
+    row_average(r) * (1.0 - fr) + row_average(r + 1) * fr
+}
+
+/// The factor 1 + F_ms (1 − E(μo)) / E(μo) that gives a GGX reflection at `cos_o` (> 0) the
+/// light of multiple scattering, for microfacets of reflectance `reflectance` (a metal's
+/// colour; a dielectric's hemispherical Fresnel average): see the module documentation.
+pub fn compensation(reflectance: Vec3, cos_o: f32, alpha: f32) -> Vec3 {
+    let e = albedo(cos_o, alpha).max(1e-3);
+    let e_avg = average_albedo(alpha);
+    let missing = (1.0 - e) / e;
+    let multiple = reflectance * e_avg / (Vec3::ONE - reflectance * (1.0 - e_avg)).max(Vec3::splat(1e-6));
+    Vec3::ONE + multiple * missing
+}
+
+/// A metal-like layer of colour `color` (its microfacets reflect that colour) once
+/// compensated: `color` × [`compensation`]`(color)`.
+pub fn compensated_color(color: Vec3, cos_o: f32, alpha: f32) -> Vec3 {
+    color * compensation(color, cos_o, alpha)
+}
+
+/// Nodes per axis of the transmission table: η from 1 to [`T_MAX_ETA`], √α, μ.
+const T_NODES: usize = 16;
+/// The largest index the transmission table covers; beyond it, its edge.
+const T_MAX_ETA: f32 = 3.0;
+
+/// The index of η node k.
+#[cfg(test)]
+fn node_eta(k: usize) -> f32 {
+    1.0 + (T_MAX_ETA - 1.0) * k as f32 / (T_NODES - 1) as f32
+}
+
+/// Trilinear weights of `x` in [0, 1] over the transmission table's nodes.
+fn locate_t(x: f32) -> (usize, f32) {
+    let t = x.clamp(0.0, 1.0) * (T_NODES - 1) as f32;
+    let i = (t as usize).min(T_NODES - 2);
+    (i, t - i as f32)
+}
+
+/// E_T(μo) of single-scattering GGX transmission into a denser medium (η ≥ 1) for width α,
+/// read from the table.
+pub fn transmission_albedo(cos_o: f32, alpha: f32, eta: f32) -> f32 {
+    let t = &transmission_table::GGX_TRANSMISSION_ALBEDO;
+    let (e, fe) = locate_t((eta - 1.0) / (T_MAX_ETA - 1.0));
+    let (r, fr) = locate_t(alpha.max(0.0).sqrt());
+    let (m, fm) = locate_t(cos_o);
+    let at = |e: usize, r: usize| t[e][r][m] * (1.0 - fm) + t[e][r][m + 1] * fm;
+    let plane = |e: usize| at(e, r) * (1.0 - fr) + at(e, r + 1) * fr;
+    plane(e) * (1.0 - fe) + plane(e + 1) * fe
+}
+
+/// The factor 1 / E_T that gives a GGX transmission at `cos_o` the light single scattering
+/// loses, entering a denser medium (η > 1); 1 leaving it (see the module documentation).
+pub fn transmission_compensation(cos_o: f32, alpha: f32, eta: f32) -> f32 {
+    if eta > 1.0 {
+        1.0 / transmission_albedo(cos_o, alpha, eta).max(0.5)
+    } else {
+        1.0
+    }
+}
+
+/// E_T(μ) by 64 × 64 stratified visible normals: the mean of the sample weight G2 / G1.
+#[cfg(test)]
+fn single_scattering_transmission(cos_o: f32, alpha: f32, eta: f32) -> f64 {
+    use super::glossy_transmission;
+    let wo = Vec3::new((1.0 - cos_o * cos_o).max(0.0).sqrt(), 0.0, cos_o);
+    let n = 64;
+    let mut sum = 0.0f64;
+    for i in 0..n {
+        for j in 0..n {
+            let u = Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+            if let Some(wi) = glossy_transmission::sample(wo, u, alpha, eta) {
+                let (f, pdf) = glossy_transmission::eval_pdf(wo, wi, alpha, eta);
+                if pdf > 0.0 {
+                    sum += (f * -wi.z / pdf) as f64;
+                }
+            }
+        }
+    }
+    sum / (n * n) as f64
+}
+
+#[cfg(test)]
+fn transmission_cell(e: usize, r: usize, m: usize) -> f32 {
+    let root = r as f32 / (T_NODES - 1) as f32;
+    let alpha = (root * root).max(MIN_ALPHA);
+    let cos = (m as f32 / (T_NODES - 1) as f32).max(1e-6);
+    single_scattering_transmission(cos, alpha, node_eta(e)) as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Between the nodes the table agrees with the integral it interpolates; at α = 1 the lobe
+    /// loses about a third at grazing (Kulla and Conty's figure 2 shows E ≈ 0.6–0.8 at α = 1).
+    use crate::math::rng::Purpose;
+    use crate::math::sampling::uniform_sphere;
+    use crate::math::Sampler;
+
+    /// The committed table is what `single_scattering_albedo` computes at its nodes.
+    #[test]
+    fn the_table_is_the_quadrature_at_its_nodes() {
+        for (r, m) in [(0, 5), (3, 1), (4, 0), (9, 31), (17, 2), (24, 12), (31, 0), (31, 31)] {
+            let fresh = single_scattering_albedo(node_cos(m), node_alpha(r)) as f32;
+            assert_eq!(albedo_table()[r][m], fresh, "node ({r}, {m})");
+        }
+    }
+
+    /// An independent estimate of E: f_ss cos θi integrated by uniform directions (not the
+    /// visible normals the table uses), against the table between its nodes.
+    #[test]
+    fn the_table_is_the_albedo_of_the_lobe() {
+        let mut s = Sampler::new(3, 0, Purpose::Pixel, 0);
+        for (cos, alpha) in [(0.37f32, 0.21f32), (0.9, 0.55), (0.05, 0.8), (0.6, 0.3), (0.2, 1.0), (1.0, 1.0)] {
+            let wo = Vec3::new((1.0 - cos * cos).sqrt(), 0.0, cos);
+            let n = 400_000;
+            let (mut sum, mut sum2) = (0.0f64, 0.0f64);
+            for _ in 0..n {
+                let wi = uniform_sphere(s.next_2d());
+                let wi = Vec3::new(wi.x, wi.y, wi.z.abs());
+                let x = (super::super::ggx::reflection_eval_pdf(wo, wi, alpha).0 * wi.z * 2.0 * std::f32::consts::PI) as f64;
+                (sum, sum2) = (sum + x, sum2 + x * x);
+            }
+            let mean = sum / n as f64;
+            let error = ((sum2 / n as f64 - mean * mean) / n as f64).sqrt();
+            // 4 standard errors of the uniform estimate, plus 2e-3 for the bilinear reading
+            // between nodes 1/31 apart.
+            let table = albedo(cos, alpha) as f64;
+            assert!((table - mean).abs() < 4.0 * error + 2e-3, "μ {cos} α {alpha}: table {table} vs {mean} ± {error}");
+        }
+        // Sharp lobes keep all the light; at α = 1 single scattering keeps 0.3 at normal
+        // incidence (half the visible normals reflect below the horizon there).
+        assert!(albedo(1.0, MIN_ALPHA) > 0.999 && albedo(0.5, 0.01) > 0.999);
+        assert!((0.25..0.35).contains(&albedo(1.0, 1.0)), "{}", albedo(1.0, 1.0));
+    }
+
+    #[test]
+    fn the_transmission_table_is_the_quadrature_at_its_nodes() {
+        let t = &transmission_table::GGX_TRANSMISSION_ALBEDO;
+        for (e, r, m) in [(3, 5, 15), (15, 15, 0), (3, 9, 14), (0, 2, 15), (7, 12, 6)] {
+            assert_eq!(t[e][r][m], transmission_cell(e, r, m), "node ({e}, {r}, {m})");
+        }
+        // Sharp lobes pass all the light; rough ones entering glass lose up to a quarter at
+        // grazing (0.75 at α = 1, μ = 0.4, η = 1.5, measured by the quadrature).
+        assert!(transmission_albedo(1.0, 0.01, 1.5) > 0.999);
+        let rough = transmission_albedo(0.4, 1.0, 1.5);
+        assert!((0.7..0.8).contains(&rough), "{rough}");
+        assert!(transmission_compensation(0.8, 0.5, 1.0 / 1.5) == 1.0);
+    }
+
+    /// Writes `ggx_energy/transmission_table.rs` (run with `--ignored`).
+    #[test]
+    #[ignore]
+    fn regenerate_the_transmission_table() {
+        let mut out = String::from("//! E_T(μ) of single-scattering GGX transmission into a denser medium: [η = 1 + 2k/15]\n//! [√α = r / 15][μ = m / 15, 1e-6 in column 0]. Written by\n//! `ggx_energy::tests::regenerate_the_transmission_table`.\npub(super) const GGX_TRANSMISSION_ALBEDO: [[[f32; 16]; 16]; 16] = [\n");
+        for e in 0..T_NODES {
+            out += "  [\n";
+            for r in 0..T_NODES {
+                let row: Vec<String> = (0..T_NODES).map(|m| format!("{:?}", transmission_cell(e, r, m))).collect();
+                out += &format!("    [{}],\n", row.join(", "));
+            }
+            out += "  ],\n";
+        }
+        out += "];\n";
+        std::fs::write(concat!(env!("CARGO_MANIFEST_DIR"), "/src/material/ggx_energy/transmission_table.rs"), out).unwrap();
+    }
+
+    /// Writes `ggx_energy/table.rs` (run with `--ignored` after changing the quadrature).
+    #[test]
+    #[ignore]
+    fn regenerate_the_table() {
+        let mut out = String::from("//! E(μ) of single-scattering GGX reflection: rows √α = r / 31, columns μ = m / 31\n//! (μ = 1e-6 in column 0). Written by `ggx_energy::tests::regenerate_the_table`.\npub(super) const GGX_ALBEDO: [[f32; 32]; 32] = [\n");
+        for r in 0..NODES {
+            let row: Vec<String> =
+                (0..NODES).map(|m| format!("{:?}", single_scattering_albedo(node_cos(m), node_alpha(r)) as f32)).collect();
+            out += &format!("    [{}],\n", row.join(", "));
+        }
+        out += "];\n";
+        std::fs::write(concat!(env!("CARGO_MANIFEST_DIR"), "/src/material/ggx_energy/table.rs"), out).unwrap();
+    }
+
+    /// A white lobe keeps all the light at every μo: c (1 + (1 − E) / E) = 1 / E exactly.
+    #[test]
+    fn a_white_lobe_is_given_back_all_of_its_light() {
+        for (cos, alpha) in [(0.8f32, 0.4f32), (0.1, 0.9), (1.0, 1.0)] {
+            let c = compensated_color(Vec3::ONE, cos, alpha);
+            assert!((c.x * albedo(cos, alpha) - 1.0).abs() < 1e-5, "{c}");
+            let dark = compensated_color(Vec3::splat(0.0), cos, alpha);
+            assert_eq!(dark, Vec3::ZERO);
+            // A coloured lobe gets back less than a white one (light that bounced twice was
+            // tinted twice): between c and c / E.
+            let gold = compensated_color(Vec3::new(1.0, 0.7, 0.3), cos, alpha);
+            assert!(gold.y > 0.7 && gold.y < 0.7 / albedo(cos, alpha) + 1e-6 && gold.z < gold.y);
+        }
+    }
+}
