@@ -16,6 +16,20 @@ def rel_mse(image, reference):
     return float(np.mean((image - reference) ** 2 / (reference * reference + 0.01)))
 
 
+def box_average(image, box=4):
+    """The image averaged over box × box pixels (the edge rows and columns that do not fill a
+    box are dropped): low-frequency error, such as VPL splotches, which per-pixel relMSE hides
+    under the pixel noise."""
+    h, w = image.shape[0] // box * box, image.shape[1] // box * box
+    x = image[:h, :w]
+    return x.reshape(h // box, box, w // box, box, -1).mean(axis=(1, 3))
+
+
+def rel_mse_boxes(image, reference, box=4):
+    """relMSE of the box-averaged images (`box_average`)."""
+    return rel_mse(box_average(image, box), box_average(reference, box))
+
+
 def rmse(image, reference):
     return float(np.sqrt(np.mean((image - reference) ** 2)))
 

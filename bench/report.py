@@ -31,9 +31,9 @@ def convergence_plot(result, path):
         if series:
             t, e = zip(*series)
             ax.loglog(t, e, "o-", color=COLORS[renderer], label=LABELS[renderer], markersize=3)
-    for target in (1e-2, 3e-3):
+    for target in (3e-3, 1e-3):
         ax.axhline(target, color="grey", lw=0.6, ls="--")
-    floor = result.get("floor", {}).get("off", {}).get("floor")
+    floor = result.get("floor", {}).get("on", {}).get("floor")
     if floor and floor > 0:
         ax.axhline(floor, color=COLORS["dial"], lw=0.6, ls=":", label="dial error floor")
     ax.set_xlabel("wall time of the render (s)")
@@ -95,11 +95,11 @@ def equal_time_crops(result, images, reference, path):
 
 
 def equal_time(result):
-    """The time of Cycles' run nearest to where it reaches relMSE 1e-2 (or its longest run)."""
+    """The time of Cycles' run nearest to where it reaches relMSE 3e-3 (or its longest run)."""
     runs = [p for p in result["points"] if p["renderer"] == "cycles"] or result["points"]
     if not runs:
         return None
-    reached = result["times"].get("cycles", {}).get("0.01", {}).get("seconds")
+    reached = result["times"].get("cycles", {}).get("0.003", {}).get("seconds")
     longest = max(p["seconds"] for p in runs)
     return min(reached, longest) if reached else longest
 
@@ -150,20 +150,26 @@ def _ratio(times, renderer, target):
 
 
 def with_floor(result):
-    """dial's times made floor-aware: a target at or below its error floor is never reached,
-    and above it the extrapolation is (error − floor) ∝ 1/time from the last point."""
+    """dial's times made floor-aware: a target at or below its error floor (with the defaults:
+    bias compensation on) is never reached, and above it the extrapolation is
+    (error − floor) ∝ 1/time from the last point. Keys are "0.003" (per pixel) or
+    "boxes 0.003" (on box means), each against its own floor."""
     times = result["times"]
-    floor = max(result.get("floor", {}).get("off", {}).get("floor", 0.0), 0.0)
+    floors = result.get("floor", {}).get("on", {})
     dial = times.get("dial", {})
-    points = [(p["seconds"], p["rel_mse"]) for p in result["points"] if p["renderer"] == "dial"]
-    for target, entry in dial.items():
+    for key, entry in dial.items():
+        boxes = key.startswith("boxes ")
+        field = "rel_mse_boxes" if boxes else "rel_mse"
+        points = [(p["seconds"], p[field]) for p in result["points"] if p["renderer"] == "dial" and field in p]
         if entry["seconds"] is not None or not points:
             continue
-        if floor >= float(target):
+        floor = max(floors.get("floor_boxes" if boxes else "floor", 0.0), 0.0)
+        target = float(key.split()[-1])
+        if floor >= target:
             entry["floor_blocks"] = floor
         else:
             t, e = points[-1]
-            entry["extrapolated"] = t * max(e - floor, 1e-12) / (float(target) - floor)
+            entry["extrapolated"] = t * max(e - floor, 1e-12) / (target - floor)
     return result
 
 
@@ -201,25 +207,30 @@ def scene_section(result):
         lines.append(
             "Cycles' physics differs from Dial's here (glossy lobes or dispersion), so its error against Dial's reference has a floor of its own."
         )
+    keys = ("0.003", "0.001", "boxes 0.003", "boxes 0.001")
     lines += [
         "",
-        "| renderer | time to relMSE 1e-2 (s) | time to 3e-3 (s) | ratio to Cycles at 1e-2 | at 3e-3 |",
-        "|---|---|---|---|---|",
+        "| renderer | time to relMSE 3e-3 (s) | to 1e-3 | on 4×4 boxes to 3e-3 | to 1e-3 | ratio to Cycles: 3e-3 | 1e-3 | boxes 3e-3 | boxes 1e-3 |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     times = result["times"]
     for renderer in ("dial", "path", "cycles"):
         if renderer not in times:
             continue
         t = times[renderer]
-        lines.append(
-            f"| {renderer} | {_seconds(t.get('0.01'))} | {_seconds(t.get('0.003'))} | {_ratio(times, renderer, '0.01')} | {_ratio(times, renderer, '0.003')} |"
-        )
+        cells = [_seconds(t.get(k)) for k in keys] + [_ratio(times, renderer, k) for k in keys]
+        lines.append(f"| {renderer} | " + " | ".join(cells) + " |")
     floor = result["floor"]
     lines += [
         "",
         f"dial's error floor (relMSE of {floor['off']['passes']} passes beyond its own and the reference's noise): "
-        f"{_floor(floor['off'])} with bias compensation off, {_floor(floor['on'])} with it on "
-        f"({floor['off']['seconds'] / floor['off']['passes']:.3f} vs {floor['on']['seconds'] / floor['on']['passes']:.3f} s per pass).",
+        f"{_floor(floor['on'])} with bias compensation on (the default), {_floor(floor['off'])} with it off "
+        f"({floor['on']['seconds'] / floor['on']['passes']:.3f} vs {floor['off']['seconds'] / floor['off']['passes']:.3f} s per pass)"
+        + (
+            f"; on 4×4 boxes {floor['on']['floor_boxes']:.1e} on, {floor['off']['floor_boxes']:.1e} off."
+            if "floor_boxes" in floor["on"]
+            else "."
+        ),
     ]
     stats = [p["stats"] for p in result["points"] if p["renderer"] == "dial" and "stats" in p]
     if stats:
@@ -277,18 +288,21 @@ def scene_section(result):
     return lines + [""]
 
 
-def summary_table(results):
+def summary_table(results, prefix=""):
+    """Times of dial, path and Cycles to relMSE 3e-3 and 1e-3; per pixel, or with ``prefix``
+    "boxes " on 4×4-pixel box means."""
     lines = [
-        "| scene | Cycles' physics | dial to 1e-2 (s) | Cycles to 1e-2 (s) | dial / Cycles | dial to 3e-3 (s) | Cycles to 3e-3 (s) | dial / Cycles |",
-        "|---|---|---|---|---|---|---|---|",
+        "| scene | Cycles' physics | dial to 3e-3 (s) | path | Cycles | dial / Cycles | dial to 1e-3 (s) | path | Cycles | dial / Cycles |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results["scenes"]:
         t = r["times"]
         shared = "shared" if "cycles_reference" in r else "not shared or not checked"
-        lines.append(
-            f"| {r['scene']} | {shared} | {_seconds(t.get('dial', {}).get('0.01'))} | {_seconds(t.get('cycles', {}).get('0.01'))} | {_ratio(t, 'dial', '0.01')} | "
-            f"{_seconds(t.get('dial', {}).get('0.003'))} | {_seconds(t.get('cycles', {}).get('0.003'))} | {_ratio(t, 'dial', '0.003')} |"
-        )
+        cells = []
+        for target in ("0.003", "0.001"):
+            key = prefix + target
+            cells += [_seconds(t.get(x, {}).get(key)) for x in ("dial", "path", "cycles")] + [_ratio(t, "dial", key)]
+        lines.append(f"| {r['scene']} | {shared} | " + " | ".join(cells) + " |")
     return lines
 
 
@@ -303,10 +317,18 @@ def generated_section(results):
             "",
             "## Summary",
             "",
-            'Times to reach each relMSE; "≈ extrapolated" as in the method; for `dial`, a target at or below its error floor (compensation off) is never reached, and above it the extrapolation is (error − floor) ∝ 1/time.',
+            'Times to reach each relMSE; "≈ extrapolated" as in the method; for `dial`, a target at or below its error floor (with its defaults, bias compensation on) is never reached, and above it the extrapolation is (error − floor) ∝ 1/time.',
+            "",
+            "Per pixel:",
             "",
         ]
         + summary_table({"scenes": [with_floor(r) for r in results["scenes"]]})
+        + [
+            "",
+            "On 4×4-pixel box means (low-frequency error: VPL splotches, which per-pixel relMSE hides under the pixel noise):",
+            "",
+        ]
+        + summary_table({"scenes": [with_floor(r) for r in results["scenes"]]}, prefix="boxes ")
         + ["", "## Per scene", ""]
     )
     for r in results["scenes"]:

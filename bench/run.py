@@ -39,12 +39,26 @@ SCENES = [
     "depth_of_field",
     "lights_room",
     "prism",
+    "floor_contact",
+    "closed_room",
+    "roughness_sweep",
 ]
 # Scenes whose physics Cycles shares with Dial (Lambertian, perfect mirror, smooth glass,
 # Blender lights): Cycles' converged image is a second reference for them.
-CYCLES_SHARES = {"cornell_box", "cornell_spheres", "caustic", "lamp_in_glass", "lights_room"}
+CYCLES_SHARES = {
+    "cornell_box",
+    "cornell_spheres",
+    "caustic",
+    "lamp_in_glass",
+    "lights_room",
+    "floor_contact",
+    "closed_room",
+}
 RENDERERS = ["dial", "path", "cycles"]
-TARGETS = (1e-2, 3e-3)
+TARGETS = (3e-3, 1e-3)
+# Errors measured per pixel and on 4×4-pixel box means (metrics.rel_mse_boxes), the issue's two.
+MEASURES = {"pixels": "rel_mse", "boxes": "rel_mse_boxes"}
+BOX = 4
 
 
 class Config:
@@ -78,8 +92,12 @@ def measure(render, reference, ref_noise):
         "renderer": render.renderer,
         "budget": render.budget,
         "seconds": render.seconds,
-        # Less the reference's own error, which adds to every measurement against it.
+        # Less the reference's own error, which adds to every measurement against it. On box
+        # means that error is taken as 1/16 of the per-pixel one: exact for path's reference,
+        # whose pixels are independent; an underestimate for a dial reference (VPL error is
+        # correlated across pixels), which then makes dial's box errors look larger.
         "rel_mse": metrics.rel_mse(render.image, reference) - ref_noise,
+        "rel_mse_boxes": metrics.rel_mse_boxes(render.image, reference, BOX) - ref_noise / BOX**2,
         "rmse": metrics.rmse(render.image, reference),
         "flip": metrics.flip(render.image, reference),
     }
@@ -104,9 +122,11 @@ def convergence(config, blend, name, reference, ref_noise):
             points.append(point)
             images[(renderer, budget)] = render.image
             log(
-                f"  {renderer:6} {budget:6} {render.seconds:8.3f} s  relMSE {point['rel_mse']:.3e}  FLIP {point['flip']:.4f}"
+                f"  {renderer:6} {budget:6} {render.seconds:8.3f} s  relMSE {point['rel_mse']:.3e}  "
+                f"on {BOX}×{BOX} boxes {point['rel_mse_boxes']:.3e}  FLIP {point['flip']:.4f}"
             )
-            if render.seconds > config.max_seconds or point["rel_mse"] < config.stop_error:
+            converged = max(point["rel_mse"], point["rel_mse_boxes"]) < config.stop_error
+            if render.seconds > config.max_seconds or converged:
                 active.discard(renderer)
         budget *= 2
     return points, images
@@ -142,12 +162,16 @@ def error_floor(config, reference, ref_noise):
         mean = 0.5 * (halves[0].image + halves[1].image)
         own = metrics.reference_noise(halves[0].image, halves[1].image)
         total = metrics.rel_mse(mean, reference)
+        boxes = [metrics.box_average(h.image, BOX) for h in halves]
+        own_boxes = metrics.reference_noise(*boxes)
+        total_boxes = metrics.rel_mse_boxes(mean, reference, BOX)
         out["on" if compensation else "off"] = {
             "passes": 2 * config.floor_passes,
             "seconds": sum(h.seconds for h in halves),
             "rel_mse": total,
             "own_noise": own,
             "floor": total - own - ref_noise,
+            "floor_boxes": total_boxes - own_boxes - ref_noise / BOX**2,
         }
         log(
             f"  floor, compensation {'on ' if compensation else 'off'}: {out['on' if compensation else 'off']['floor']:.2e} (own noise {own:.1e})"
@@ -155,19 +179,25 @@ def error_floor(config, reference, ref_noise):
     return out
 
 
+def target_key(measure, target):
+    """The key of a time to `target` in results.json: "0.003" per pixel, "boxes 0.003"."""
+    return f"{target:g}" if measure == "pixels" else f"{measure} {target:g}"
+
+
 def times_to_targets(points):
     out = {}
     for renderer in RENDERERS:
-        series = [(p["seconds"], p["rel_mse"]) for p in points if p["renderer"] == renderer]
-        if not series:
+        if not any(p["renderer"] == renderer for p in points):
             continue
         out[renderer] = {}
-        for target in TARGETS:
-            reached = metrics.time_to_reach(series, target)
-            out[renderer][f"{target:g}"] = {
-                "seconds": reached,
-                "extrapolated": None if reached is not None else metrics.extrapolated_time(series, target),
-            }
+        for measure, field in MEASURES.items():
+            series = [(p["seconds"], p[field]) for p in points if p["renderer"] == renderer]
+            for target in TARGETS:
+                reached = metrics.time_to_reach(series, target)
+                out[renderer][target_key(measure, target)] = {
+                    "seconds": reached,
+                    "extrapolated": None if reached is not None else metrics.extrapolated_time(series, target),
+                }
     return out
 
 
