@@ -19,14 +19,14 @@ def layer_summary(component):
 
 
 def test_kappa_from_roughness_matches_the_documented_points():
-    # Docstring: roughness 0 mirror (1), 0.1 -> 0.95, 0.2 -> 0.55, 0.3 -> 0.19 (diffuse class),
-    # 0.5 -> 0.028, 1 the widest lobe (kappa 1e-6: 0 would be Lambertian); in between the GGX
+    # Docstring: roughness 0 mirror (1), 0.1 -> 0.96, 0.2 -> 0.60, 0.3 -> 0.23, 0.314 the
+    # diffuse class's edge (0.2), 0.5 -> 0.035, 1 the widest lobe (kappa 1e-6: 0 would be Lambertian); in between the GGX
     # width of the core is roughness^2.
     assert kappa_from_roughness(0.0) == 1.0
-    assert kappa_from_roughness(0.1) == pytest.approx(0.95, abs=0.005)
-    assert kappa_from_roughness(0.2) == pytest.approx(0.55, abs=0.005)
-    assert 0.185 < kappa_from_roughness(0.3) < 0.2
-    assert kappa_from_roughness(0.5) == pytest.approx(0.028, abs=0.001)
+    assert kappa_from_roughness(0.1) == pytest.approx(0.96, abs=0.005)
+    assert kappa_from_roughness(0.2) == pytest.approx(0.60, abs=0.005)
+    assert 0.225 < kappa_from_roughness(0.3) < 0.235 and kappa_from_roughness(0.314) < 0.2 < kappa_from_roughness(0.313)
+    assert kappa_from_roughness(0.5) == pytest.approx(0.035, abs=0.001)
     assert kappa_from_roughness(0.9) > 1e-6 and kappa_from_roughness(1.0) == 1e-6
     for kappa in (1e-6, 0.1, 0.3, 0.6, 1.0):
         assert kappa_from_roughness(roughness_from_kappa(kappa)) == pytest.approx(kappa, abs=1e-9)
@@ -248,14 +248,14 @@ def test_texture_driven_input_falls_back_to_the_socket_value_with_a_warning():
     ],
 )
 @pytest.mark.parametrize(
-    "roughness, kappa", [(0.3, (1 - 0.3**4) / (1 + 512 * 0.3**4)), (0.45, (1 - 0.45**4) / (1 + 512 * 0.45**4))]
+    "roughness, kappa", [(0.3, (1 - 0.3**4) / (1 + 410 * 0.3**4)), (0.45, (1 - 0.45**4) / (1 + 410 * 0.45**4))]
 )
 def test_every_rough_converter_maps_roughness_by_the_documented_convention(
     dial_addon, node_type, inputs, roughness, kappa
 ):
     # The docstring's convention, worked out here rather than by the function under test:
-    # GGX alpha = roughness^2 = sqrt((1 - kappa) / (512 kappa + 1)), so kappa = (1 - r^4) /
-    # (1 + 512 r^4) (0.30 -> 0.1930, 0.45 -> 0.0449). At roughness 0 every convention gives kappa 1, so the node-table tests
+    # GGX alpha = roughness^2 = sqrt((1 - kappa) / (410 kappa + 1)), so kappa = (1 - r^4) /
+    # (1 + 410 r^4) (0.30 -> 0.2296, 0.45 -> 0.0556). At roughness 0 every convention gives kappa 1, so the node-table tests
     # could not tell roughness from roughness^2 or from alpha; here each converter's rough layers must.
     material = material_with("Rough", node_type, Roughness=roughness, **inputs)
     converted, _ = convert(material)

@@ -16,11 +16,11 @@ Value and RGB nodes, reroutes, muted nodes and node groups are followed (``nodes
 the graph; this module maps what it finds onto layers).
 
 Roughness to glossiness (``kappa_from_roughness``): Dial's core gives a layer of glossiness
-kappa a GGX lobe of width alpha^2 = (1 - kappa) / (512 kappa + 1) (rust/dial/src/material/ggx.rs),
-and Blender's GGX width is alpha = roughness^2, so kappa = (1 - r^4) / (1 + 512 r^4): the lobe
+kappa a GGX lobe of width alpha^2 = (1 - kappa) / (410 kappa + 1) (rust/dial/src/material/ggx.rs),
+and Blender's GGX width is alpha = roughness^2, so kappa = (1 - r^4) / (1 + 410 r^4): the lobe
 Blender draws for that roughness, with the energy of multiple scattering given back as Cycles'
-Multiscatter GGX does. Roughness 0 is a perfect mirror (kappa 1), 0.1 gives kappa 0.95, 0.2 0.55,
-0.3 0.19 (just inside the paper's diffuse class, kappa <= 0.2), 0.5 0.028, and 1 the widest
+Multiscatter GGX does. Roughness 0 is a perfect mirror (kappa 1), 0.1 gives kappa 0.96, 0.2 0.60,
+0.3 0.23; from 0.314 up kappa <= 0.2, the paper's diffuse class (0.5 gives 0.035); 1 the widest
 lobe, alpha = 1 (kappa is kept at 1e-6 or more: kappa 0 is a Lambertian layer, which a rough
 metal or rough glass is not). Below roughness 0.03 the core keeps alpha at 1e-3. The node's distribution (GGX or Multiscatter GGX, Beckmann,
 Ashikhmin-Shirley) is not read: every rough layer is Multiscatter GGX.
@@ -97,18 +97,19 @@ DEFAULT_MATERIAL_NAME = "Dial Default"
 
 
 WIDEST_GLOSSY_KAPPA = 1e-6
+GGX_WIDTH_SCALE = 410.0  # the core's ggx::WIDTH_SCALE
 
 
 def kappa_from_roughness(roughness):
     """Dial's glossiness kappa for a Blender roughness (see the module docstring)."""
     r4 = min(max(float(roughness), 0.0), 1.0) ** 4
-    return max((1.0 - r4) / (1.0 + 512.0 * r4), WIDEST_GLOSSY_KAPPA)
+    return max((1.0 - r4) / (1.0 + GGX_WIDTH_SCALE * r4), WIDEST_GLOSSY_KAPPA)
 
 
 def roughness_from_kappa(kappa):
     """The Blender roughness that ``kappa_from_roughness`` maps to ``kappa`` (0 <= kappa <= 1)."""
     k = min(max(float(kappa), 0.0), 1.0)
-    return ((1.0 - k) / (512.0 * k + 1.0)) ** 0.25
+    return ((1.0 - k) / (GGX_WIDTH_SCALE * k + 1.0)) ** 0.25
 
 
 def reflect_layer(kappa, color, weight=1.0, ior=1.5, fresnel=False):

@@ -4,11 +4,12 @@
 //! Spherical Caps"), and reflection about them. Glossy transmission (glossy_transmission.rs)
 //! refracts about the same half vectors.
 //!
-//! Width: α = √((1 − κ) / (512κ + 1)), clamped below at [`MIN_ALPHA`]. It is 1 as κ → 0, 0 at
-//! κ = 1 (the mirror), and at κ = 0.05 and 0.2 it is within 3 % and 11 % of the Beckmann width
-//! α² = 2 / (n + 2) of the paper's Blinn-Phong exponent n = 1024κ + 1, so the paper's
-//! diffuse/specular partition at κ = 0.2 falls where it did (a Blender roughness of 0.30; the
-//! add-on's `kappa_from_roughness` inverts this with α = roughness², Blender's convention).
+//! Width: α = √((1 − κ) / (410κ + 1)), clamped below at [`MIN_ALPHA`]. It is 1 as κ → 0, 0 at
+//! κ = 1 (the mirror), and at κ = 0.2 it is the Beckmann width α² = 2 / (n + 2) of the paper's
+//! Blinn-Phong exponent n = 1024κ + 1 (within 0.1 %; at κ = 0.05, within 10 %), so the paper's
+//! diffuse/specular partition at κ = 0.2 falls at the same lobe width as the paper's (a
+//! Blender roughness of 0.313; the add-on's `kappa_from_roughness` inverts this with
+//! α = roughness², Blender's convention).
 //!
 //! Reflection per unit colour, `wo` and `wi` on the +z side:
 //! f_ss = D(h) G2(wo, wi) / (4 cos θo cos θi) = D(h) / (2 (a_o cos θi + a_i cos θo)), with
@@ -25,17 +26,20 @@ use crate::math::reflect;
 /// directions finite in f32 (κ above 0.9995 has this width; a Blender roughness of 0.03).
 pub const MIN_ALPHA: f32 = 1e-3;
 
+/// The constant of [`alpha`]: puts α(0.2) at the Beckmann width of Blinn-Phong n = 205.8.
+const WIDTH_SCALE: f32 = 410.0;
+
 /// The GGX width α of a (clamped) κ in (0, 1); see the module documentation.
 #[inline]
 pub fn alpha(kappa: f32) -> f32 {
-    ((1.0 - kappa) / (512.0 * kappa + 1.0)).sqrt().clamp(MIN_ALPHA, 1.0)
+    ((1.0 - kappa) / (WIDTH_SCALE * kappa + 1.0)).sqrt().clamp(MIN_ALPHA, 1.0)
 }
 
 /// The κ of width α: [`alpha`]'s inverse on [MIN_ALPHA, 1].
 #[inline]
 pub fn kappa(alpha: f32) -> f32 {
     let a2 = alpha * alpha;
-    ((1.0 - a2) / (1.0 + 512.0 * a2)).clamp(0.0, 1.0)
+    ((1.0 - a2) / (1.0 + WIDTH_SCALE * a2)).clamp(0.0, 1.0)
 }
 
 /// D(h) of a unit half vector about +z (1/sr); written with the tangential part x² + y² so a
@@ -175,8 +179,8 @@ mod tests {
     fn the_width_follows_the_papers_partition_and_inverts() {
         // The Beckmann width of the paper's Blinn-Phong exponent at κ, α² = 2 / (1024κ + 3).
         let beckmann = |k: f32| (2.0 / (1024.0 * k + 3.0)).sqrt();
-        assert!((alpha(0.05) / beckmann(0.05) - 1.0).abs() < 0.03);
-        assert!((alpha(0.2) / beckmann(0.2) - 1.0).abs() < 0.11);
+        assert!((alpha(0.05) / beckmann(0.05) - 1.0).abs() < 0.10);
+        assert!((alpha(0.2) / beckmann(0.2) - 1.0).abs() < 1e-3);
         assert!(alpha(1e-7) > 0.999 && alpha(0.999_999) == MIN_ALPHA);
         for k in [1e-4f32, 0.01, 0.1, 0.2, 0.5, 0.9, 0.999] {
             assert!((kappa(alpha(k)) - k).abs() < 1e-4 * k.max(0.01), "κ {k}: {}", kappa(alpha(k)));
