@@ -3,15 +3,17 @@
 //! Cycles' `microfacet_ggx_preserve_energy`).
 //!
 //! Single scattering (`ggx`) reflects E(μo) = ∫ f_ss cos θi dωi of white light arriving at
-//! cosine μo: 1 for sharp lobes, about 0.7 at α = 1 and grazing. The light that would have
+//! cosine μo: 1 for sharp lobes, 0.31 at α = 1 and normal incidence (half the visible normals
+//! send the light below the horizon there), 0.45 at μo = 0.5. The light that would have
 //! scattered more than once between microfacets is given back by scaling the lobe at μo:
 //! colour c becomes c (1 + F_ms (1 − E(μo)) / E(μo)), with F_ms = F E_avg / (1 − F (1 − E_avg))
 //! and E_avg = 2 ∫ E(μ) μ dμ: the colour of the light that bounced more than once between
 //! microfacets of reflectance F. For a metal F is its colour (a white lobe's albedo is then
 //! exactly 1 at every μo); for a Fresnel-weighted dielectric layer (a plastic's specular, a
-//! coat, glass) it is the dielectric's hemispherical Fresnel average, so little comes back. The scale depends on the eye side
-//! `wo` alone, so the lobe is not reciprocal; Dial evaluates every BSDF eye side first (light
-//! paths weight their samples with f(out, in), `ppgi::particle_walk::scatter_particle`).
+//! coat, glass) it is the dielectric's hemispherical Fresnel average, so little comes back.
+//! The scale depends on the eye side `wo` alone, so the lobe is not reciprocal; Dial evaluates
+//! every BSDF eye side first (light paths weight their samples with f(out, in),
+//! `ppgi::particle_walk::scatter_particle`).
 //!
 //! Transmission (glossy_transmission.rs) loses light the same way; its albedo E_T(μo, α, η) is
 //! the light the layer passes with no Fresnel (the Fresnel-weighted layer above takes that
@@ -24,7 +26,9 @@
 //!
 //! E is tabulated on 32 × 32 nodes of (√α, μ) (`ggx_energy/table.rs`, each node the mean of
 //! 256 × 256 stratified visible-normal samples; `regenerate_the_table` below writes it) and
-//! read bilinearly; E_avg by the trapezoid rule over each row.
+//! read bilinearly; E_avg by the trapezoid rule over each row. E_T is tabulated on 16³ nodes of
+//! (η from 1 to 3, √α, μ) (`ggx_energy/transmission_table.rs`, 64 × 64 samples each;
+//! `regenerate_the_transmission_table`) and read trilinearly.
 #[cfg(test)]
 use glam::Vec2;
 use glam::Vec3;
