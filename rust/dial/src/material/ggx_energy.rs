@@ -61,63 +61,79 @@ fn row_average(r: usize) -> f32 {
         std::array::from_fn(|r| {
             let row = &albedo_table()[r];
             let h = 1.0 / (NODES - 1) as f64;
-            let ends = 0.5 * (row[0] as f64 * node_cos(0) as f64 + row[NODES - 1] as f64);
-            let inner: f64 = (1..NODES - 1).map(|m| row[m] as f64 * node_cos(m) as f64).sum();
+            let ends = 0.5 * (row[0] as f64 * node_cos(0, NODES) as f64 + row[NODES - 1] as f64);
+            let inner: f64 = (1..NODES - 1).map(|m| row[m] as f64 * node_cos(m, NODES) as f64).sum();
             (2.0 * h * (ends + inner)) as f32
         })
     })[r]
 }
 
+/// The α of row r of a table of `nodes` rows by √α.
 #[cfg(test)]
-fn node_alpha(r: usize) -> f32 {
-    let root = r as f32 / (NODES - 1) as f32;
+fn node_alpha(r: usize, nodes: usize) -> f32 {
+    let root = r as f32 / (nodes - 1) as f32;
     (root * root).max(MIN_ALPHA)
 }
 
-/// The μ of column m; the grazing column is evaluated just above the horizon, where the
-/// lobe is still defined.
-fn node_cos(m: usize) -> f32 {
-    (m as f32 / (NODES - 1) as f32).max(1e-6)
+/// The μ of column m of a table of `nodes` columns; the grazing column is evaluated just
+/// above the horizon, where the lobe is still defined.
+fn node_cos(m: usize, nodes: usize) -> f32 {
+    (m as f32 / (nodes - 1) as f32).max(1e-6)
+}
+
+/// The mean of `weight` over the midpoints of an n × n grid of the unit square.
+#[cfg(test)]
+fn stratified_mean(n: usize, weight: impl Fn(Vec2) -> f64) -> f64 {
+    let mut sum = 0.0f64;
+    for i in 0..n {
+        for j in 0..n {
+            sum += weight(Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32));
+        }
+    }
+    sum / (n * n) as f64
+}
+
+/// The unit `wo` at cosine `cos_o` to +z, in the x-z plane.
+#[cfg(test)]
+fn direction_at(cos_o: f32) -> Vec3 {
+    Vec3::new((1.0 - cos_o * cos_o).max(0.0).sqrt(), 0.0, cos_o)
 }
 
 /// E(μ) for width α: the mean of the sample weight G2 / G1 over stratified visible normals.
 #[cfg(test)]
 fn single_scattering_albedo(cos_o: f32, alpha: f32) -> f64 {
-    let wo = Vec3::new((1.0 - cos_o * cos_o).max(0.0).sqrt(), 0.0, cos_o);
+    let wo = direction_at(cos_o);
     let a_o = masking_root(cos_o, alpha);
-    let mut sum = 0.0f64;
-    for i in 0..STRATA {
-        for j in 0..STRATA {
-            let u = Vec2::new((i as f32 + 0.5) / STRATA as f32, (j as f32 + 0.5) / STRATA as f32);
-            let wi = reflect(wo, sample_visible_half(wo, u, alpha));
-            if wi.z > 0.0 {
-                let a_i = masking_root(wi.z, alpha);
-                sum += (wi.z * (a_o + cos_o) / (a_o * wi.z + a_i * cos_o)) as f64;
-            }
+    stratified_mean(STRATA, |u| {
+        let wi = reflect(wo, sample_visible_half(wo, u, alpha));
+        if wi.z > 0.0 {
+            let a_i = masking_root(wi.z, alpha);
+            (wi.z * (a_o + cos_o) / (a_o * wi.z + a_i * cos_o)) as f64
+        } else {
+            0.0
         }
-    }
-    sum / (STRATA * STRATA) as f64
+    })
 }
 
-/// Bilinear weights of `x` in [0, 1] over the nodes: (lower node, fraction towards the next).
-fn locate(x: f32) -> (usize, f32) {
-    let t = x.clamp(0.0, 1.0) * (NODES - 1) as f32;
-    let i = (t as usize).min(NODES - 2);
+/// Linear weights of `x` in [0, 1] over `nodes` nodes: (lower node, fraction towards the next).
+fn locate(x: f32, nodes: usize) -> (usize, f32) {
+    let t = x.clamp(0.0, 1.0) * (nodes - 1) as f32;
+    let i = (t as usize).min(nodes - 2);
     (i, t - i as f32)
 }
 
 /// E(μo) of single scattering for width α, read from the table.
 pub fn albedo(cos_o: f32, alpha: f32) -> f32 {
     let t = albedo_table();
-    let (r, fr) = locate(alpha.max(0.0).sqrt());
-    let (m, fm) = locate(cos_o);
+    let (r, fr) = locate(alpha.max(0.0).sqrt(), NODES);
+    let (m, fm) = locate(cos_o, NODES);
     let row = |r: usize| t[r][m] * (1.0 - fm) + t[r][m + 1] * fm;
     row(r) * (1.0 - fr) + row(r + 1) * fr
 }
 
 /// E_avg for width α.
 pub fn average_albedo(alpha: f32) -> f32 {
-    let (r, fr) = locate(alpha.max(0.0).sqrt());
+    let (r, fr) = locate(alpha.max(0.0).sqrt(), NODES);
     row_average(r) * (1.0 - fr) + row_average(r + 1) * fr
 }
 
@@ -149,20 +165,13 @@ fn node_eta(k: usize) -> f32 {
     1.0 + (T_MAX_ETA - 1.0) * k as f32 / (T_NODES - 1) as f32
 }
 
-/// Trilinear weights of `x` in [0, 1] over the transmission table's nodes.
-fn locate_t(x: f32) -> (usize, f32) {
-    let t = x.clamp(0.0, 1.0) * (T_NODES - 1) as f32;
-    let i = (t as usize).min(T_NODES - 2);
-    (i, t - i as f32)
-}
-
 /// E_T(μo) of single-scattering GGX transmission into a denser medium (η ≥ 1) for width α,
 /// read from the table.
 pub fn transmission_albedo(cos_o: f32, alpha: f32, eta: f32) -> f32 {
     let t = &transmission_table::GGX_TRANSMISSION_ALBEDO;
-    let (e, fe) = locate_t((eta - 1.0) / (T_MAX_ETA - 1.0));
-    let (r, fr) = locate_t(alpha.max(0.0).sqrt());
-    let (m, fm) = locate_t(cos_o);
+    let (e, fe) = locate((eta - 1.0) / (T_MAX_ETA - 1.0), T_NODES);
+    let (r, fr) = locate(alpha.max(0.0).sqrt(), T_NODES);
+    let (m, fm) = locate(cos_o, T_NODES);
     let at = |e: usize, r: usize| t[e][r][m] * (1.0 - fm) + t[e][r][m + 1] * fm;
     let plane = |e: usize| at(e, r) * (1.0 - fr) + at(e, r + 1) * fr;
     plane(e) * (1.0 - fe) + plane(e + 1) * fe
@@ -182,37 +191,27 @@ pub fn transmission_compensation(cos_o: f32, alpha: f32, eta: f32) -> f32 {
 #[cfg(test)]
 fn single_scattering_transmission(cos_o: f32, alpha: f32, eta: f32) -> f64 {
     use super::glossy_transmission;
-    let wo = Vec3::new((1.0 - cos_o * cos_o).max(0.0).sqrt(), 0.0, cos_o);
-    let n = 64;
-    let mut sum = 0.0f64;
-    for i in 0..n {
-        for j in 0..n {
-            let u = Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
-            if let Some(wi) = glossy_transmission::sample(wo, u, alpha, eta) {
-                let (f, pdf) = glossy_transmission::eval_pdf(wo, wi, alpha, eta);
-                if pdf > 0.0 {
-                    sum += (f * -wi.z / pdf) as f64;
-                }
-            }
+    let wo = direction_at(cos_o);
+    stratified_mean(64, |u| {
+        let Some(wi) = glossy_transmission::sample(wo, u, alpha, eta) else { return 0.0 };
+        let (f, pdf) = glossy_transmission::eval_pdf(wo, wi, alpha, eta);
+        if pdf > 0.0 {
+            (f * -wi.z / pdf) as f64
+        } else {
+            0.0
         }
-    }
-    sum / (n * n) as f64
+    })
 }
 
 #[cfg(test)]
 fn transmission_cell(e: usize, r: usize, m: usize) -> f32 {
-    let root = r as f32 / (T_NODES - 1) as f32;
-    let alpha = (root * root).max(MIN_ALPHA);
-    let cos = (m as f32 / (T_NODES - 1) as f32).max(1e-6);
-    single_scattering_transmission(cos, alpha, node_eta(e)) as f32
+    single_scattering_transmission(node_cos(m, T_NODES), node_alpha(r, T_NODES), node_eta(e)) as f32
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Between the nodes the table agrees with the integral it interpolates; at α = 1 the lobe
-    /// loses about a third at grazing (Kulla and Conty's figure 2 shows E ≈ 0.6–0.8 at α = 1).
     use crate::math::rng::Purpose;
     use crate::math::sampling::uniform_sphere;
     use crate::math::Sampler;
@@ -221,7 +220,7 @@ mod tests {
     #[test]
     fn the_table_is_the_quadrature_at_its_nodes() {
         for (r, m) in [(0, 5), (3, 1), (4, 0), (9, 31), (17, 2), (24, 12), (31, 0), (31, 31)] {
-            let fresh = single_scattering_albedo(node_cos(m), node_alpha(r)) as f32;
+            let fresh = single_scattering_albedo(node_cos(m, NODES), node_alpha(r, NODES)) as f32;
             assert_eq!(albedo_table()[r][m], fresh, "node ({r}, {m})");
         }
     }
@@ -292,7 +291,7 @@ mod tests {
         let mut out = String::from("//! E(μ) of single-scattering GGX reflection: rows √α = r / 31, columns μ = m / 31\n//! (μ = 1e-6 in column 0). Written by `ggx_energy::tests::regenerate_the_table`.\npub(super) const GGX_ALBEDO: [[f32; 32]; 32] = [\n");
         for r in 0..NODES {
             let row: Vec<String> =
-                (0..NODES).map(|m| format!("{:?}", single_scattering_albedo(node_cos(m), node_alpha(r)) as f32)).collect();
+                (0..NODES).map(|m| format!("{:?}", single_scattering_albedo(node_cos(m, NODES), node_alpha(r, NODES)) as f32)).collect();
             out += &format!("    [{}],\n", row.join(", "));
         }
         out += "];\n";
