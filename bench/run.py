@@ -3,13 +3,18 @@ doubling budgets against a converged reference, per scene, plus the throughput a
 figures. Writes results.json and PNG plots into --out, and with --doc the tables of
 docs/benchmarks.md (between its generated-section markers).
 
-    bench/bench [--quick] [--size N] [--seconds T] [--out DIR] [--doc] [--scenes NAME ...] [FILE.blend ...]
+    bench/bench [--quick] [--size N] [--seconds T] [--out DIR] [--doc] [--resume] [--scenes NAME ...] [FILE.blend ...]
 
 --quick: 32² images, short budgets, small references, every stage run once; for CI, to keep
 the benchmark working (it asserts nothing about speed). The full run is for people.
 
 Every render is a fresh render of the scene (export and BVH included), and the renderers take
 turns at each budget so that drift of the machine hits all of them alike.
+
+A full run takes hours on a 2-core machine. After each scene the results so far are kept in
+partial.json beside results.json; --resume continues a run that was stopped, skipping the
+scenes it finished, if the core's and the add-on's sources are still those it measured (the
+same key the references' cache uses) and its command line is the same.
 """
 
 import argparse
@@ -339,6 +344,21 @@ def merged(old, new):
     return out
 
 
+def resumed(partial, fresh):
+    """The stopped run's results and seconds, if it measured these sources with this command."""
+    if not partial.exists():
+        log(f"--resume: no {partial}; starting afresh")
+        return fresh, 0.0
+    old = json.loads(partial.read_text())
+    if old.get("sources") != fresh["sources"] or old.get("command") != fresh["command"]:
+        sys.exit(
+            f"--resume: {partial} measured sources {old.get('sources')} with `{old.get('command')}`; "
+            f"these are {fresh['sources']} with `{fresh['command']}`. Run without --resume."
+        )
+    log(f"--resume: {len(old['scenes'])} scenes measured before ({', '.join(r['scene'] for r in old['scenes'])})")
+    return old, old.get("seconds", 0.0)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("files", nargs="*", help="more .blend files to benchmark")
@@ -361,6 +381,9 @@ def main(argv=None):
     parser.add_argument(
         "--merge", action="store_true", help="with --doc: replace only this run's scenes in the existing results.json"
     )
+    parser.add_argument(
+        "--resume", action="store_true", help="continue the run partial.json in the output directory holds"
+    )
     args = parser.parse_args(argv)
     config = Config(args.quick, args.size, args.seconds)
     out_dir = pathlib.Path(args.out)
@@ -375,14 +398,25 @@ def main(argv=None):
         parser.error("no such .blend: " + ", ".join(missing))
 
     started = time.perf_counter()
+    arguments = [a for a in (argv if argv is not None else sys.argv[1:]) if a != "--resume"]
     results = {
         "machine": machine(),
-        "command": " ".join(["bench/bench"] + (argv if argv is not None else sys.argv[1:])),
+        "command": " ".join(["bench/bench"] + arguments),
         "config": vars(config),
+        "sources": references.dial_sources_digest(),
         "scenes": [],
     }
+    partial = out_dir / "partial.json"
+    earlier = 0.0
+    if args.resume:
+        results, earlier = resumed(partial, results)
+    done = {r["scene"] for r in results["scenes"]}
     for blend in blends:
+        if blend.stem in done:
+            log(f"{blend.stem}: measured before this resume")
+            continue
         results["scenes"].append(bench_scene(config, blend, out_dir))
+        partial.write_text(json.dumps(dict(results, seconds=earlier + time.perf_counter() - started), indent=1))
     scenes.ensure_dial()
     scenes.open_scene(scenes.REPO / "blend_scenes" / "cornell_box.blend", config.memory_size)
     checkpoints = sorted({1, 10, 20, 50, 100, 200, 500, config.memory_passes} & set(range(1, config.memory_passes + 1)))
@@ -394,7 +428,7 @@ def main(argv=None):
     log(f"memory (resident MiB at passes): {results['memory']['samples']}")
     results["bvh"] = throughput.million_triangle_bvh(config.bvh_triangles)
     log(f"BVH: {results['bvh']}")
-    results["seconds"] = time.perf_counter() - started
+    results["seconds"] = earlier + time.perf_counter() - started
     import report
 
     report.memory_plot(results["memory"], out_dir / "memory.png")
@@ -404,6 +438,7 @@ def main(argv=None):
     (out_dir / "results.json").write_text(json.dumps(results, indent=1))
     if args.doc:
         report.write_doc(results, HERE.parent / "docs" / "benchmarks.md")
+    partial.unlink(missing_ok=True)
     log(f"benchmark done in {results['seconds']:.0f} s: {out_dir / 'results.json'}")
     return 0
 
