@@ -1,5 +1,6 @@
 """The dial_core binding on its own: validation messages, panics, stop, stats."""
 
+import re
 import time
 
 import numpy as np
@@ -154,3 +155,75 @@ def test_the_visibility_benchmark_refuses_bad_sizes_and_skips_empty_scenes():
     assert stats["triangles"] == 0 and stats["bvh_bytes"] == 0
     lit = dial_core.visibility_benchmark(scene, 8, 8, repeats=1)
     assert lit["gather_rays_per_second"] >= 0 and lit["disagreements"] == 0
+
+
+def textured_quad(textures, images):
+    positions, triangles, material_ids, materials = quad_scene(emission=(0.0, 0.0, 0.0))
+    materials[0]["textures"] = textures
+    uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float32)
+    uv_maps = [uv[np.array([[0, 1, 2], [0, 2, 3]])]]
+    return dict(
+        positions=positions,
+        triangles=triangles,
+        material_ids=material_ids,
+        materials=materials,
+        camera=CAMERA,
+        world=(1.0, 1.0, 1.0),
+        uv_maps=uv_maps,
+        images=images,
+    )
+
+
+IMAGE_TEXTURE = {
+    "ops": [
+        {"op": "uv", "map": 0},
+        {"op": "image", "vector": 0, "image": 0, "interpolation": "closest", "extension": "repeat"},
+    ],
+    "bindings": [{"input": "layer_color", "component": 0, "layer": 0, "value": 1}],
+}
+
+
+def test_an_image_texture_colours_the_quad_texel_by_texel():
+    # Left texel orange, right texel blue (sRGB bytes), on a quad lit by a uniform white world.
+    pixels = np.array([[[255, 128, 0, 255], [0, 64, 255, 255]]], np.uint8)
+    scene = dial_core.Scene(**textured_quad(IMAGE_TEXTURE, [{"name": "two", "pixels": pixels, "colorspace": "srgb"}]))
+    session = dial_core.Session(scene, 32, 24, integrator="path", max_passes=4)
+    session.start()
+    assert session.wait(30)
+    image = session.image()[..., :3]
+    linear = np.where(
+        pixels[0, :, :3] / 255 <= 0.04045,
+        pixels[0, :, :3] / 255 / 12.92,
+        ((pixels[0, :, :3] / 255 + 0.055) / 1.055) ** 2.4,
+    )
+    # Each pixel is its texel's albedo times one grey estimate of the world's light, so its
+    # colour's proportions are the texel's (the quad spans the middle of the view).
+    for x, texel in ((10, 0), (21, 1)):
+        pixel = image[12, x]
+        assert pixel[2 if texel else 0] > 0.0
+        reference = linear[texel]
+        scale = pixel.max() / reference.max()
+        assert np.allclose(pixel, reference * scale, atol=1e-4 * scale), (x, pixel, reference)
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda t, i: t["ops"][1].update(interpolation="smart"), "interpolation 'smart' is not one of"),
+        (lambda t, i: t["ops"].append({"op": "blur"}), "unknown op 'blur'"),
+        (lambda t, i: t["ops"][1].update(vector=5), "not an earlier operation"),
+        (lambda t, i: t["bindings"][0].update(value=9), "bound to operation 9"),
+        (lambda t, i: t["ops"][1].update(image=3), "image 3"),
+        (lambda t, i: i[0].update(pixels=np.zeros((2, 2, 3), np.uint8)), "shape (H, W, 4)"),
+        (lambda t, i: i[0].update(colorspace="acescg"), "colorspace 'acescg'"),
+        (lambda t, i: i[0].update(pixels=np.zeros((2, 2, 4), np.float32), colorspace="srgb"), "must be linear"),
+    ],
+)
+def test_bad_textures_raise_an_error_naming_what_is_wrong(change, message):
+    import copy
+
+    textures = copy.deepcopy(IMAGE_TEXTURE)
+    images = [{"pixels": np.zeros((2, 2, 4), np.uint8), "colorspace": "srgb"}]
+    change(textures, images)
+    with pytest.raises(dial_core.InvalidSceneError, match=re.escape(message)):
+        dial_core.Scene(**textured_quad(textures, images))

@@ -9,6 +9,7 @@ mod benchmark;
 mod convert;
 mod scene;
 mod session;
+mod texture;
 
 create_exception!(dial_core, DialError, PyRuntimeError, "Base class of Dial's errors.");
 create_exception!(dial_core, InvalidSceneError, DialError, "The scene description is malformed (the message names the array or field).");

@@ -1,7 +1,10 @@
 //! `dial_core.Scene`: the scene arrays and dicts of docs/binding-api.md into a built core scene.
 use crate::convert::{f32_rows, u32_rows, Fields};
+use crate::texture;
 use crate::{detached, InvalidSceneError};
 use dial::camera::SensorFit;
+use dial::scene::SceneTextures;
+use dial::texture::Image;
 use dial::{ApertureDesc, Border, CameraDesc, Component, Layer, LayerKind, LightDesc, LightShape, Material, Projection, SceneDesc};
 use glam::{Mat4, Vec2, Vec3};
 use pyo3::prelude::*;
@@ -16,7 +19,7 @@ pub struct Scene {
 #[pymethods]
 impl Scene {
     #[new]
-    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None, specular_threshold=None, transparent_background=false))]
+    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None, specular_threshold=None, transparent_background=false, uv_maps=None, color_attributes=None, images=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -30,7 +33,13 @@ impl Scene {
         world: Option<(f32, f32, f32)>,
         specular_threshold: Option<f32>,
         transparent_background: bool,
+        uv_maps: Option<&Bound<'_, PyAny>>,
+        color_attributes: Option<&Bound<'_, PyAny>>,
+        images: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Scene> {
+        let uv_maps = texture::uv_maps(uv_maps)?;
+        let color_attributes = texture::color_attributes(color_attributes)?;
+        let images = texture::images(images)?;
         let desc = SceneDesc {
             positions: f32_rows::<3>(positions, "positions", &[3])?,
             triangles: u32_rows::<3>(triangles, "triangles", &[3])?,
@@ -49,8 +58,13 @@ impl Scene {
             camera: camera_desc(camera)?,
             specular_threshold: specular_threshold.unwrap_or(dial::material::SPECULAR_THRESHOLD),
             transparent_background,
+            textures: Default::default(),
         };
-        let inner = detached(py, move || dial::Scene::build(desc))?;
+        let inner = detached(py, move || {
+            let mut desc = desc;
+            desc.textures = build_textures(uv_maps, color_attributes, images)?;
+            dial::Scene::build(desc)
+        })?;
         Ok(Scene { inner: Arc::new(inner) })
     }
 
@@ -86,6 +100,20 @@ impl Scene {
     }
 }
 
+/// The mip-map pyramids are built here, with the GIL released.
+fn build_textures(
+    uv_maps: Vec<Vec<[[f32; 2]; 3]>>,
+    color_attributes: Vec<Vec<[[f32; 4]; 3]>>,
+    images: Vec<texture::ImageData>,
+) -> dial::error::Result<SceneTextures> {
+    let images = images
+        .into_iter()
+        .enumerate()
+        .map(|(i, d)| Image::new(d.width, d.height, d.texels).ok_or_else(|| dial::DialError::InvalidScene(format!("images[{i}] is empty"))))
+        .collect::<dial::error::Result<Vec<_>>>()?;
+    Ok(SceneTextures { uv_maps, color_attributes, images })
+}
+
 fn list<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py, PyList>> {
     obj.cast::<PyList>().cloned().map_err(|_| InvalidSceneError::new_err(format!("{what} must be a list")))
 }
@@ -115,10 +143,11 @@ fn material(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<Material> {
         }
     }
     let dispersion = f.finite("dispersion", Some(0.0))?;
+    let textures = f.item("textures")?.map(|t| texture::textures(&t, f.what())).transpose()?;
     let camera = dial::material::CameraResponse { holdout: f.finite("holdout", Some(0.0))?, visible: f.get_or("camera_visible", true)? };
     f.item("name")?;
     f.no_unknown_keys()?;
-    Ok(Material { name, components, emission, dispersion, specular_threshold: dial::material::SPECULAR_THRESHOLD, camera })
+    Ok(Material { name, components, emission, dispersion, specular_threshold: dial::material::SPECULAR_THRESHOLD, camera, textures })
 }
 
 fn layer(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Layer> {

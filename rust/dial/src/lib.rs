@@ -22,6 +22,7 @@ pub mod settings;
 pub mod spectral;
 #[cfg(any(test, feature = "testing"))]
 pub mod testing;
+pub mod texture;
 
 pub use camera::{ApertureDesc, Border, Camera, CameraDesc, Projection};
 pub use emitter::{LightDesc, LightShape};

@@ -5,9 +5,12 @@ use crate::camera::{Camera, CameraDesc};
 use crate::emitter::{Emitters, LightDesc};
 use crate::error::{DialError, Result};
 use crate::limits::MAX_COORDINATE;
+use crate::material::textured::Input;
 use crate::material::Material;
 use crate::ray::{offset_origin, spawn_offset, Ray};
-use glam::Vec3;
+use crate::texture::program::{uv_at, ShadingInputs, Value};
+use crate::texture::Image;
+use glam::{Vec2, Vec3, Vec4};
 use std::borrow::Cow;
 use std::sync::Arc;
 
@@ -28,6 +31,27 @@ pub struct SceneDesc {
     pub transparent_background: bool,
     /// κ above which a layer is specular (the paper's 0.2), for every material.
     pub specular_threshold: f32,
+    /// What the materials' texture programs read; empty for a scene without textures.
+    pub textures: SceneTextures,
+}
+
+/// Texture coordinates, colour attributes and images, which materials' texture programs name
+/// by index (`crate::texture::program`).
+#[derive(Clone, Debug, Default)]
+pub struct SceneTextures {
+    /// Per UV map, the (u, v) of each triangle's three corners.
+    pub uv_maps: Vec<Vec<[[f32; 2]; 3]>>,
+    /// Per colour attribute, the linear RGBA of each triangle's three corners.
+    pub color_attributes: Vec<Vec<[[f32; 4]; 3]>>,
+    pub images: Vec<Image>,
+}
+
+/// A shading point's extent on its surface per pixel step (from the eye ray's differentials),
+/// which texture lookups filter over; zero for points no camera ray found (light paths).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Footprint {
+    pub dpdx: Vec3,
+    pub dpdy: Vec3,
 }
 
 /// Geometry and shading data at a ray hit.
@@ -42,6 +66,9 @@ pub struct SurfacePoint {
     pub material: u32,
     /// Distance scale for spawning rays off this point without self-intersection.
     pub offset: f32,
+    /// Barycentric weights of the triangle's second and third corners (textures read them).
+    pub b1: f32,
+    pub b2: f32,
 }
 
 impl SurfacePoint {
@@ -81,6 +108,7 @@ pub struct SceneShared {
     /// for every eye vertex of every pass.
     constant_diffuse: Vec<Option<[Vec3; 2]>>,
     pub emitters: Emitters,
+    textures: SceneTextures,
     /// Film Transparent: camera rays that leave the scene, straight or through surfaces light
     /// crosses unchanged, see no world and make the pixel transparent (alpha); the world still
     /// lights the scene.
@@ -132,7 +160,9 @@ impl SceneShared {
         for m in &mut materials {
             m.specular_threshold = desc.specular_threshold;
         }
-        let is_specular: Vec<bool> = materials.iter().map(|m| m.layers().any(|l| m.is_specular_layer(l))).collect();
+        // A layer whose κ a texture drives may be specular somewhere.
+        let is_specular: Vec<bool> =
+            materials.iter().map(|m| m.layers().any(|l| m.is_specular_layer(l)) || has_textured_kappa(m)).collect();
         let specular_prims =
             desc.material_ids.iter().enumerate().filter(|(_, &m)| is_specular[m as usize]).map(|(i, _)| i as u32).collect();
         let has_dispersion = desc.material_ids.iter().any(|&m| materials[m as usize].dispersion > 0.0);
@@ -149,6 +179,7 @@ impl SceneShared {
             material_ids: desc.material_ids,
             materials,
             emitters,
+            textures: desc.textures,
             transparent_background: desc.transparent_background,
             has_camera_response,
             has_alpha: desc.transparent_background || has_holdout,
@@ -205,7 +236,8 @@ impl SceneShared {
             }
         }
         let err = tri.p0.abs().max(tri.p1.abs()).max(tri.p2.abs());
-        SurfacePoint { p, ng, ns, prim: hit.prim, material: self.material_ids[hit.prim as usize], offset: spawn_offset(err.max(p.abs())) }
+        let material = self.material_ids[hit.prim as usize];
+        SurfacePoint { p, ng, ns, prim: hit.prim, material, offset: spawn_offset(err.max(p.abs())), b1: hit.b1, b2: hit.b2 }
     }
 
     /// The triangle's per-corner shading normals, if the scene has them.
@@ -213,8 +245,38 @@ impl SceneShared {
         self.shading_normals.as_ref().map(|n| n[prim as usize])
     }
 
+    /// The point's material as the scene holds it: its constants, textures not evaluated (what
+    /// holdouts, camera visibility and the medium's side depend on).
     pub fn material(&self, sp: &SurfacePoint) -> &Material {
         &self.materials[sp.material as usize]
+    }
+
+    /// The material a path shades the point with: the scene's, or for a textured material
+    /// the one its textures make at the point, filtered over `footprint`.
+    pub fn shading_material(&self, sp: &SurfacePoint, footprint: Footprint) -> Cow<'_, Material> {
+        let material = &self.materials[sp.material as usize];
+        let Some(textures) = &material.textures else { return Cow::Borrowed(material) };
+        let uv = self.uv_values(sp, footprint);
+        let colors = self.attribute_values(sp);
+        let mut scratch = Vec::with_capacity(textures.program.ops().len());
+        let values = textures.program.eval(&ShadingInputs { uv: &uv, colors: &colors }, &self.textures.images, &mut scratch);
+        Cow::Owned(textures.resolve(material, values))
+    }
+
+    fn uv_values(&self, sp: &SurfacePoint, footprint: Footprint) -> Vec<Value> {
+        let tri = self.accel.triangle(sp.prim);
+        let edges = (tri.p1 - tri.p0, tri.p2 - tri.p0);
+        let corners = |map: &Vec<[[f32; 2]; 3]>| map[sp.prim as usize].map(Vec2::from);
+        self.textures.uv_maps.iter().map(|map| uv_at(corners(map), sp.b1, sp.b2, edges, footprint.dpdx, footprint.dpdy)).collect()
+    }
+
+    fn attribute_values(&self, sp: &SurfacePoint) -> Vec<Vec4> {
+        let b0 = 1.0 - sp.b1 - sp.b2;
+        let at = |map: &Vec<[[f32; 4]; 3]>| {
+            let [c0, c1, c2] = map[sp.prim as usize].map(Vec4::from);
+            c0 * b0 + c1 * sp.b1 + c2 * sp.b2
+        };
+        self.textures.color_attributes.iter().map(at).collect()
     }
 
     /// `Material::constant_diffuse` of `material`, the point's material or (dispersive) that
@@ -235,6 +297,10 @@ impl SceneShared {
     pub fn spawn_ray(&self, sp: &SurfacePoint, dir: Vec3) -> Ray {
         Ray::new(offset_origin(sp.p, sp.ng, sp.offset, dir), dir)
     }
+}
+
+fn has_textured_kappa(m: &Material) -> bool {
+    m.textures.as_ref().is_some_and(|t| t.bindings.iter().any(|(input, _)| matches!(input, Input::LayerKappa { .. })))
 }
 
 fn bounding_sphere(tris: &[TriangleVerts]) -> (Vec3, f32) {
@@ -279,8 +345,9 @@ fn validate(desc: &SceneDesc) -> Result<()> {
             return bad(format!("normals[{i}] is not finite"));
         }
     }
+    validate_textures(&desc.textures, desc.triangles.len())?;
     for m in &desc.materials {
-        validate_material(m).map_err(|e| DialError::InvalidScene(format!("material '{}': {e}", m.name)))?;
+        validate_material(m, &desc.textures).map_err(|e| DialError::InvalidScene(format!("material '{}': {e}", m.name)))?;
     }
     if !(desc.specular_threshold >= 0.0 && desc.specular_threshold < 1.0) {
         return bad(format!("specular threshold {} must be in [0, 1)", desc.specular_threshold));
@@ -296,8 +363,43 @@ fn validate(desc: &SceneDesc) -> Result<()> {
     Ok(())
 }
 
-/// Rejects material values no lobe can work with (non-finite, negative).
-fn validate_material(m: &Material) -> std::result::Result<(), String> {
+fn validate_textures(t: &SceneTextures, triangles: usize) -> Result<()> {
+    let bad = |m: String| Err(DialError::InvalidScene(m));
+    for (k, map) in t.uv_maps.iter().enumerate() {
+        if map.len() != triangles {
+            return bad(format!("UV map {k} has {} triangles' corners for {triangles} triangles", map.len()));
+        }
+        if let Some(i) = map.iter().position(|c| !c.iter().flatten().all(|x| x.is_finite())) {
+            return bad(format!("UV map {k}: triangle {i}'s coordinates are not finite"));
+        }
+    }
+    for (k, map) in t.color_attributes.iter().enumerate() {
+        if map.len() != triangles {
+            return bad(format!("colour attribute {k} has {} triangles' corners for {triangles} triangles", map.len()));
+        }
+        if let Some(i) = map.iter().position(|c| !c.iter().flatten().all(|x| x.is_finite())) {
+            return bad(format!("colour attribute {k}: triangle {i}'s colours are not finite"));
+        }
+    }
+    Ok(())
+}
+
+/// Rejects material values no lobe can work with (non-finite, negative), and texture
+/// programs that read UV maps, attributes or images the scene does not have.
+fn validate_material(m: &Material, scene_textures: &SceneTextures) -> std::result::Result<(), String> {
+    if let Some(t) = &m.textures {
+        t.validate(m)?;
+        let (uv, attribute, images) = t.program.uses();
+        if let Some(k) = uv.filter(|&k| k as usize >= scene_textures.uv_maps.len()) {
+            return Err(format!("its textures read UV map {k}, but the scene has {}", scene_textures.uv_maps.len()));
+        }
+        if let Some(k) = attribute.filter(|&k| k as usize >= scene_textures.color_attributes.len()) {
+            return Err(format!("its textures read colour attribute {k}, but the scene has {}", scene_textures.color_attributes.len()));
+        }
+        if let Some(k) = images.into_iter().find(|&k| k as usize >= scene_textures.images.len()) {
+            return Err(format!("its textures read image {k}, but the scene has {}", scene_textures.images.len()));
+        }
+    }
     if !(0.0..=1.0).contains(&m.camera.holdout) {
         return Err(format!("holdout {} must be in [0, 1]", m.camera.holdout));
     }

@@ -171,27 +171,27 @@ pub fn cauchy_ior(n_d: f32, dispersion: f32, lambda: f32) -> f32 {
 }
 
 /// The material with every layer's `ior` at wavelength `lambda`.
-fn with_wavelength(material: &Material, lambda: f32) -> Material {
-    let mut m = material.clone();
-    for c in &mut m.components {
+fn with_wavelength(mut material: Material, lambda: f32) -> Material {
+    let dispersion = material.dispersion;
+    for c in &mut material.components {
         for l in &mut c.layers {
-            l.ior = cauchy_ior(l.ior, material.dispersion, lambda);
+            l.ior = cauchy_ior(l.ior, dispersion, lambda);
         }
     }
-    m
+    material
 }
 
-/// The material a path sees at a hit: the scene's material, or for a path with a wavelength
-/// (or one that takes one here) the material with its IORs at that wavelength. A path
-/// meeting dispersion for the first time takes its wavelength from `u` and has its
-/// `throughput` recoloured.
-pub fn resolve<'a>(material: &'a Material, path: &mut PathSpectrum, throughput: &mut Vec3, u: f32) -> Cow<'a, Material> {
-    if !is_dispersive(material) {
-        return Cow::Borrowed(material);
+/// The material a path sees at a hit: the scene's material (or the one its textures make
+/// there), or for a path with a wavelength (or one that takes one here) the material with its
+/// IORs at that wavelength. A path meeting dispersion for the first time takes its wavelength
+/// from `u` and has its `throughput` recoloured.
+pub fn resolve<'a>(material: Cow<'a, Material>, path: &mut PathSpectrum, throughput: &mut Vec3, u: f32) -> Cow<'a, Material> {
+    if !is_dispersive(&material) {
+        return material;
     }
     if path.wavelength.is_none() {
         let Some((lambda, recoloured)) = sample_wavelength(*throughput, u) else {
-            return Cow::Borrowed(material); // nothing carried: no wavelength needed
+            return material; // nothing carried: no wavelength needed
         };
         path.wavelength = Some(lambda);
         *throughput = recoloured;
@@ -200,10 +200,10 @@ pub fn resolve<'a>(material: &'a Material, path: &mut PathSpectrum, throughput: 
 }
 
 /// The material as a path that already carries a wavelength sees it (gathering at a stored
-/// eye vertex or a VPL): IORs at that wavelength; the scene's material for RGB paths.
-pub fn at_wavelength<'a>(material: &'a Material, path: &PathSpectrum) -> Cow<'a, Material> {
+/// eye vertex or a VPL): IORs at that wavelength; the material as given for RGB paths.
+pub fn at_wavelength<'a>(material: Cow<'a, Material>, path: &PathSpectrum) -> Cow<'a, Material> {
     match path.wavelength {
-        Some(lambda) if is_dispersive(material) && lambda.is_finite() => Cow::Owned(with_wavelength(material, lambda)),
-        _ => Cow::Borrowed(material),
+        Some(lambda) if is_dispersive(&material) && lambda.is_finite() => Cow::Owned(with_wavelength(material.into_owned(), lambda)),
+        _ => material,
     }
 }

@@ -23,6 +23,7 @@ pub fn material(name: &str, layers: Vec<Layer>, emission: f32) -> Material {
         dispersion: 0.0,
         specular_threshold: crate::material::SPECULAR_THRESHOLD,
         camera: Default::default(),
+        textures: None,
     }
 }
 
@@ -103,6 +104,7 @@ impl Builder {
             camera,
             specular_threshold: crate::material::SPECULAR_THRESHOLD,
             transparent_background: false,
+            textures: Default::default(),
         };
         Scene::build(desc).expect("valid test scene")
     }
@@ -197,8 +199,17 @@ pub fn caustic_scene(subdiv: u32) -> Scene {
 pub fn floor_vertex(scene: &Scene, prim: u32, p: Vec3, radius: f32, pixel: u32) -> EyeVertex {
     let material = scene.material_ids[prim as usize];
     let diffuse_mass = scene.materials[material as usize].layer_mass(Vec3::Z, LayerFilter::Diffuse);
-    let sp = SurfacePoint { p, ng: Vec3::Z, ns: Vec3::Z, prim, material, offset: spawn_offset(p) };
-    EyeVertex { pixel, sp, wo: Vec3::Z, throughput: Vec3::ONE / diffuse_mass, radius, specular: false, spectrum: PathSpectrum::default() }
+    let sp = SurfacePoint { p, ng: Vec3::Z, ns: Vec3::Z, prim, material, offset: spawn_offset(p), b1: 0.0, b2: 0.0 };
+    EyeVertex {
+        pixel,
+        sp,
+        wo: Vec3::Z,
+        throughput: Vec3::ONE / diffuse_mass,
+        radius,
+        specular: false,
+        spectrum: PathSpectrum::default(),
+        footprint: Default::default(),
+    }
 }
 
 /// Bins on a grid over the floor around the glass sphere's caustic.

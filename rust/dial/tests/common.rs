@@ -14,6 +14,7 @@ pub fn lambert(name: &str, albedo: f32, emission: f32) -> Material {
         dispersion: 0.0,
         specular_threshold: dial::material::SPECULAR_THRESHOLD,
         camera: Default::default(),
+        textures: None,
     }
 }
 
@@ -43,6 +44,7 @@ pub fn scene(
         camera,
         specular_threshold: dial::material::SPECULAR_THRESHOLD,
         transparent_background: false,
+        textures: Default::default(),
     }
 }
 
@@ -54,6 +56,7 @@ pub fn layered(name: &str, layers: Vec<Layer>, emission: Vec3) -> Material {
         dispersion: 0.0,
         specular_threshold: dial::material::SPECULAR_THRESHOLD,
         camera: Default::default(),
+        textures: None,
     }
 }
 

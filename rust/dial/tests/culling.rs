@@ -41,12 +41,13 @@ fn floor_and_wall() -> Scene {
 fn floor_vertex(pixel: u32, x: Vec3) -> EyeVertex {
     EyeVertex {
         pixel,
-        sp: SurfacePoint { p: x, ng: Vec3::Z, ns: Vec3::Z, prim: 0, material: 0, offset: dial::ray::spawn_offset(x) },
+        sp: SurfacePoint { p: x, ng: Vec3::Z, ns: Vec3::Z, prim: 0, material: 0, offset: dial::ray::spawn_offset(x), b1: 0.0, b2: 0.0 },
         wo: Vec3::new(0.0, -0.8, 0.6),
         throughput: Vec3::ONE,
         radius: 0.01,
         specular: false,
         spectrum: PathSpectrum::default(),
+        footprint: Default::default(),
     }
 }
 

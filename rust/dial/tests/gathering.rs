@@ -197,7 +197,7 @@ fn a_vertex_at_a_point_lights_centre_gets_no_connection_on_either_path() {
     let light =
         PrimaryVpl::Emitter(EmissionPoint::Point { p: centre, radius: 0.1, soft: true, intensity: Vec3::splat(5.0), spot: None, light: 0 });
     for material in [0, rough, translucent] {
-        let sp = dial::scene::SurfacePoint { p: centre, ng: Vec3::Z, ns: Vec3::Z, prim: 0, material, offset: 1e-4 };
+        let sp = dial::scene::SurfacePoint { p: centre, ng: Vec3::Z, ns: Vec3::Z, prim: 0, material, offset: 1e-4, b1: 0.0, b2: 0.0 };
         let v = eye_paths::EyeVertex {
             pixel: 0,
             sp,
@@ -206,6 +206,7 @@ fn a_vertex_at_a_point_lights_centre_gets_no_connection_on_either_path() {
             radius: 0.01,
             specular: false,
             spectrum: Default::default(),
+            footprint: Default::default(),
         };
         assert!(vpl::connect_primary(&v.shading(&scene), &light, glam::Vec2::new(0.3, 0.7)).is_none(), "material {material}");
         let ctx = PassContext { width: 1, height: 1, seed: 1, pass: 0, max_bounces: 8 };

@@ -20,6 +20,7 @@ fn glass(ior: f32, dispersion: f32) -> Material {
         dispersion,
         specular_threshold: dial::material::SPECULAR_THRESHOLD,
         camera: Default::default(),
+        textures: None,
     }
 }
 
@@ -91,7 +92,7 @@ fn nothing_to_recolour_takes_no_wavelength() {
         let mut path = PathSpectrum::default();
         let mut t = c;
         let m = glass(1.5, 0.05);
-        let seen = spectral::resolve(&m, &mut path, &mut t, 0.3);
+        let seen = spectral::resolve(Cow::Borrowed(&m), &mut path, &mut t, 0.3);
         assert!(matches!(seen, Cow::Borrowed(_)) && path.wavelength.is_none());
         assert!(t == c || (t.x.is_nan() && c.x.is_nan()));
     }
@@ -135,18 +136,18 @@ fn non_dispersive_materials_are_borrowed() {
     let m = glass(1.5, 0.0);
     let mut path = PathSpectrum::default();
     let mut t = Vec3::new(0.3, 0.6, 0.9);
-    let seen = spectral::resolve(&m, &mut path, &mut t, 0.42);
+    let seen = spectral::resolve(Cow::Borrowed(&m), &mut path, &mut t, 0.42);
     assert!(matches!(seen, Cow::Borrowed(_)));
     assert_eq!((path.wavelength, t), (None, Vec3::new(0.3, 0.6, 0.9)));
-    assert!(matches!(spectral::at_wavelength(&m, &path), Cow::Borrowed(_)));
+    assert!(matches!(spectral::at_wavelength(Cow::Borrowed(&m), &path), Cow::Borrowed(_)));
 
     let mut path = PathSpectrum { wavelength: Some(450.0) };
-    let seen = spectral::resolve(&m, &mut path, &mut t, 0.42);
+    let seen = spectral::resolve(Cow::Borrowed(&m), &mut path, &mut t, 0.42);
     assert!(matches!(seen, Cow::Borrowed(_)));
     assert_eq!((path.wavelength, t), (Some(450.0), Vec3::new(0.3, 0.6, 0.9)));
-    assert!(matches!(spectral::at_wavelength(&m, &path), Cow::Borrowed(_)));
+    assert!(matches!(spectral::at_wavelength(Cow::Borrowed(&m), &path), Cow::Borrowed(_)));
     // An RGB path gathering at a dispersive material sees the scene's material.
-    assert!(matches!(spectral::at_wavelength(&glass(1.5, 0.05), &PathSpectrum::default()), Cow::Borrowed(_)));
+    assert!(matches!(spectral::at_wavelength(Cow::Borrowed(&glass(1.5, 0.05)), &PathSpectrum::default()), Cow::Borrowed(_)));
 }
 
 /// (d) The first dispersive hit samples λ and recolours; later dispersive materials use the
@@ -157,22 +158,22 @@ fn a_path_keeps_its_wavelength() {
     let second = glass(1.7, 1.0 / 30.0);
     let mut path = PathSpectrum::default();
     let mut t = Vec3::ONE;
-    let seen = spectral::resolve(&first, &mut path, &mut t, 0.8);
+    let seen = spectral::resolve(Cow::Borrowed(&first), &mut path, &mut t, 0.8);
     let lambda = path.wavelength.expect("a dispersive hit gives the path a wavelength");
     assert!(matches!(seen, Cow::Owned(_)));
     assert_ne!(t, Vec3::ONE);
     assert!(iors(&seen).iter().all(|&n| n == spectral::cauchy_ior(1.5, 0.05, lambda)));
     let recoloured = t;
     for u in [0.0, 0.3, 0.99] {
-        let seen = spectral::resolve(&second, &mut path, &mut t, u);
+        let seen = spectral::resolve(Cow::Borrowed(&second), &mut path, &mut t, u);
         assert_eq!((path.wavelength, t), (Some(lambda), recoloured));
         assert!(iors(&seen).iter().all(|&n| n == spectral::cauchy_ior(1.7, 1.0 / 30.0, lambda)));
-        assert_eq!(iors(&spectral::at_wavelength(&second, &path)), iors(&seen));
+        assert_eq!(iors(&spectral::at_wavelength(Cow::Borrowed(&second), &path)), iors(&seen));
     }
     // Everything but the IORs is the scene's material.
     let mut expected = second.clone();
     expected.components[0].layers.iter_mut().for_each(|l| l.ior = spectral::cauchy_ior(1.7, 1.0 / 30.0, lambda));
-    assert_eq!(*spectral::at_wavelength(&second, &path), expected);
+    assert_eq!(*spectral::at_wavelength(Cow::Borrowed(&second), &path), expected);
 }
 
 // ---------------------------------------------------------------------------------------

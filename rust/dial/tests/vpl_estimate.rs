@@ -53,7 +53,16 @@ fn one_bounce_vpl_light_matches_the_closed_form_integral() {
     let scene = floor_and_wall();
     let x = Vec3::new(-0.3, 1.3, 0.0);
     let exact = quadrature(x);
-    let sp = dial::scene::SurfacePoint { p: x, ng: Vec3::Z, ns: Vec3::Z, prim: 0, material: 0, offset: dial::ray::spawn_offset(x) };
+    let sp = dial::scene::SurfacePoint {
+        p: x,
+        ng: Vec3::Z,
+        ns: Vec3::Z,
+        prim: 0,
+        material: 0,
+        offset: dial::ray::spawn_offset(x),
+        b1: 0.0,
+        b2: 0.0,
+    };
     let v = EyeVertex {
         pixel: 0,
         sp,
@@ -62,6 +71,7 @@ fn one_bounce_vpl_light_matches_the_closed_form_integral() {
         radius: 0.01,
         specular: false,
         spectrum: PathSpectrum::default(),
+        footprint: Default::default(),
     };
     let shading = v.shading(&scene);
     // Each pass's 16 light paths give one independent estimate; their spread gives the error.

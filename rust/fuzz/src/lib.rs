@@ -185,6 +185,7 @@ fn material(u: &mut Unstructured, i: usize) -> Result<Material> {
         specular_threshold: any_f32(u)?,
         // Drawn last, from the bytes left (`camera_settings`), so that saved inputs decode as before.
         camera: dial::material::CameraResponse::default(),
+        textures: None,
     })
 }
 
@@ -313,6 +314,7 @@ pub fn decode(data: &[u8]) -> Result<Case> {
         camera,
         specular_threshold,
         transparent_background: false,
+        textures: Default::default(),
     };
 
     let defaults = DialSettings::default();

@@ -27,6 +27,7 @@ fn quad() -> SceneDesc {
         camera: CameraDesc { camera_to_world: camera_matrix(Vec3::new(0.0, -3.5, 1.0)), lens: 40.0, ..CameraDesc::default() },
         specular_threshold: 0.2,
         transparent_background: false,
+        textures: Default::default(),
     }
 }
 

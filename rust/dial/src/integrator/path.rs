@@ -13,7 +13,7 @@ use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
 use crate::math::{roulette, Frame, Sampler};
 use crate::ray::Ray;
-use crate::scene::Scene;
+use crate::scene::{Footprint, Scene};
 use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -83,7 +83,7 @@ fn li_camera(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, ray
         if camera.holdout(scene.material(&sp), beta) {
             return (radiance, camera.alpha(None));
         }
-        let material = spectral::resolve(scene.material(&sp), &mut spectrum, &mut beta, s.next_f32());
+        let material = spectral::resolve(scene.shading_material(&sp, Footprint::default()), &mut spectrum, &mut beta, s.next_f32());
         emission::add_surface(scene, prev.as_ref(), &sp, &material, beta, &mut radiance);
         if depth > max_bounces {
             break;

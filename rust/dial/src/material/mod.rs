@@ -40,6 +40,7 @@ mod glossy_transmission;
 mod lambert;
 mod layer;
 mod specular;
+pub mod textured;
 
 #[cfg(test)]
 mod chi2;
@@ -98,6 +99,30 @@ pub struct Material {
     pub specular_threshold: f32,
     /// How camera rays see the material (Blender's holdout and camera visibility).
     pub camera: CameraResponse,
+    /// Inputs driven by textures (`textured`); None for a material of constants. The values
+    /// above are the fallback and what a textured input starts from.
+    pub textures: Option<std::sync::Arc<textured::Textures>>,
+}
+
+/// The widest glossy lobe the add-on's roughness mapping gives (κ 0 would be Lambertian).
+pub const WIDEST_GLOSSY_KAPPA: f32 = 1e-6;
+
+/// Dial's κ for a Blender roughness r: the GGX lobe of Blender's width α = r²
+/// (`ggx::kappa`), kept at [`WIDEST_GLOSSY_KAPPA`] or more; the add-on's mapping of constant
+/// roughness (addon/sync/material.py `kappa_from_roughness`) for textured ones.
+pub fn kappa_from_roughness(roughness: f32) -> f32 {
+    let r = if roughness.is_finite() { roughness.clamp(0.0, 1.0) } else { 0.5 };
+    ggx::kappa(r * r).max(WIDEST_GLOSSY_KAPPA)
+}
+
+/// The index whose normal-incidence Fresnel reflectance is Blender's F0 for `ior` scaled by
+/// 2 × `level` (Principled's Specular IOR Level; add-on `specular_ior`).
+pub fn specular_ior(level: f32, ior: f32) -> f32 {
+    let n = if ior.is_finite() { ior.max(1e-3) } else { 1.5 };
+    let f0 = ((n - 1.0) / (n + 1.0)).powi(2);
+    let level = if level.is_finite() { level } else { 0.5 };
+    let root = (2.0 * level * f0).clamp(0.0, 0.99).sqrt();
+    (1.0 + root) / (1.0 - root)
 }
 
 /// What a camera ray (or a ray that has only crossed straight-through surfaces since the
@@ -240,6 +265,7 @@ impl Material {
             dispersion: 0.0,
             specular_threshold: SPECULAR_THRESHOLD,
             camera: CameraResponse::default(),
+            textures: None,
         }
     }
 

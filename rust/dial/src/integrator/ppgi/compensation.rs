@@ -6,7 +6,7 @@ use super::vpl::{self, PreparedVpl, Vpls};
 use crate::integrator::PassContext;
 use crate::math::rng::Purpose;
 use crate::math::Sampler;
-use crate::scene::Scene;
+use crate::scene::{Footprint, Scene};
 use glam::Vec3;
 
 fn gather(scene: &Scene, v: &EyeVertex, vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
@@ -62,7 +62,16 @@ fn compensate(
         return Vec3::ZERO;
     }
     // The light y's diffuse layers send back along -wi, gathered as at an eye vertex.
-    let y = EyeVertex { pixel: v.pixel, sp, wo: -wi, throughput: Vec3::ONE, radius: v.radius, specular: v.specular, spectrum: v.spectrum };
+    let y = EyeVertex {
+        pixel: v.pixel,
+        sp,
+        wo: -wi,
+        throughput: Vec3::ONE,
+        radius: v.radius,
+        specular: v.specular,
+        spectrum: v.spectrum,
+        footprint: Footprint::default(),
+    };
     let leaving = gather(scene, &y, vpls, prepared, g_bound, s, rays) + compensate(scene, &y, vpls, prepared, g_bound, depth - 1, s, rays);
     weight * leaving * fraction
 }

@@ -23,7 +23,7 @@ use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
 use crate::math::{roulette, Frame, Sampler};
 use crate::ray::RayDifferential;
-use crate::scene::{Scene, SurfacePoint};
+use crate::scene::{Footprint, Scene, SurfacePoint};
 use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -44,6 +44,8 @@ pub struct EyeVertex {
     /// The path passed through at least one specular layer (specular gathering).
     pub specular: bool,
     pub spectrum: PathSpectrum,
+    /// The half-pixel footprint the vertex's textures are filtered over.
+    pub footprint: Footprint,
 }
 
 /// A direction sampled from an eye vertex's diffuse layers (`EyeVertex::sample_diffuse`).
@@ -63,7 +65,7 @@ impl EyeVertex {
     /// mass, no sample, or the sample lies across the geometric surface from its shading side
     /// (directions gathering gives no light: `diffuse_response_cos`).
     pub fn sample_diffuse(&self, scene: &Scene, s: &mut Sampler) -> Option<DiffuseSample> {
-        let material = spectral::at_wavelength(scene.material(&self.sp), &self.spectrum);
+        let material = spectral::at_wavelength(scene.shading_material(&self.sp, self.footprint), &self.spectrum);
         let frame = Frame::from_normal(self.sp.ns);
         let wo = frame.to_local(self.wo);
         let mass = material.layer_mass(wo, LayerFilter::Diffuse);
@@ -98,7 +100,7 @@ impl EyeVertex {
     /// responses are the same to the bit either way.
     fn shading_for<'a>(&'a self, scene: &'a Scene, many_directions: bool) -> VertexShading<'a> {
         let frame = Frame::from_normal(self.sp.ns);
-        let material = spectral::at_wavelength(scene.material(&self.sp), &self.spectrum);
+        let material = spectral::at_wavelength(scene.shading_material(&self.sp, self.footprint), &self.spectrum);
         let wo = frame.to_local(self.wo);
         let constant =
             scene.constant_diffuse(&self.sp, &material).map(|c| Material::constant_diffuse_by_side(c.map(|f| self.throughput * f), wo.z));
@@ -289,11 +291,14 @@ fn trace_pixel(
         };
         let dir = ray.dir.normalize();
         diff.transfer(dir, t_surface * ray.dir.length() + camera.take_passed_distance(), sp.ng);
-        let scene_material = scene.material(&sp);
-        if camera.holdout(scene_material, beta) {
+        if camera.holdout(scene.material(&sp), beta) {
             return (direct, None, camera.alpha(None));
         }
-        let material = spectral::resolve(scene_material, &mut spectrum, &mut beta, s.next_f32());
+        // Textures are filtered over the half-pixel footprint the bins use: the passes' pixel
+        // jitter averages the rest of the pixel, so the image converges to Cycles' unfiltered
+        // lookups blurred by at most half a pixel.
+        let footprint = Footprint { dpdx: diff.dpdx, dpdy: diff.dpdy };
+        let material = spectral::resolve(scene.shading_material(&sp, footprint), &mut spectrum, &mut beta, s.next_f32());
         emission::add_surface(scene, prev.as_ref(), &sp, &material, beta, &mut direct);
         let wo_world = -dir;
         let sp = sp.facing(wo_world, &material);
@@ -306,7 +311,8 @@ fn trace_pixel(
         let u_layer = s.next_f32();
         if u_layer < diffuse_mass {
             let radius = clamp_radius(scene, diff.footprint());
-            let vertex = EyeVertex { pixel, sp, wo: wo_world, throughput: beta / diffuse_mass, radius, specular: depth > 0, spectrum };
+            let throughput = beta / diffuse_mass;
+            let vertex = EyeVertex { pixel, sp, wo: wo_world, throughput, radius, specular: depth > 0, spectrum, footprint };
             return (direct, Some(vertex), camera.alpha(None));
         }
         if depth == ctx.max_bounces {

@@ -9,7 +9,7 @@
 use crate::material::{LayerFilter, LayerKind, Material};
 use crate::math::{max_component, Frame, Sampler};
 use crate::ray::Ray;
-use crate::scene::{Scene, SurfacePoint};
+use crate::scene::{Footprint, Scene, SurfacePoint};
 use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
 
@@ -45,7 +45,7 @@ pub fn walk(
         rays += 1;
         let Some((_, sp)) = scene.intersect(&ray) else { break };
         let w_in = -ray.dir.normalize();
-        let material = spectral::resolve(scene.material(&sp), &mut spectrum, &mut flux, s.next_f32());
+        let material = spectral::resolve(scene.shading_material(&sp, Footprint::default()), &mut spectrum, &mut flux, s.next_f32());
         let sp = sp.facing(w_in, &material);
         if material.has_diffuse_layer() {
             visit(DiffuseHit { depth, sp, w_in, flux, spectrum: &spectrum });

@@ -15,7 +15,7 @@ use crate::math::rng::Purpose;
 use crate::math::sampling::concentric_disk;
 use crate::math::{Frame, Sampler};
 use crate::ray::Ray;
-use crate::scene::{Scene, SceneShared, SurfacePoint};
+use crate::scene::{Footprint, Scene, SceneShared, SurfacePoint};
 use crate::spectral::{self, PathSpectrum};
 use glam::{Vec2, Vec3};
 
@@ -81,7 +81,7 @@ impl PrimaryVpl {
         match *self {
             PrimaryVpl::Emitter(e) => e.sample_le(scene.bounds_center, scene.bounds_radius, u1, u2),
             PrimaryVpl::Reflected { vpl, scale } => {
-                let material = spectral::at_wavelength(scene.material(&vpl.sp), &vpl.spectrum);
+                let material = spectral::at_wavelength(scene.shading_material(&vpl.sp, Footprint::default()), &vpl.spectrum);
                 let (dir, weight, _) = scatter_particle(&material, &vpl.sp, vpl.w_in, LayerFilter::Diffuse, u1.x, u2)?;
                 Some((scene.spawn_ray(&vpl.sp, dir), vpl.flux * weight * scale))
             }
@@ -283,7 +283,7 @@ pub struct PreparedVpl<'a> {
 
 impl<'a> PreparedVpl<'a> {
     pub fn new(scene: &'a Scene, vpl: &'a SurfaceVpl) -> PreparedVpl<'a> {
-        let material = spectral::at_wavelength(scene.material(&vpl.sp), &vpl.spectrum);
+        let material = spectral::at_wavelength(scene.shading_material(&vpl.sp, Footprint::default()), &vpl.spectrum);
         let frame = Frame::from_normal(vpl.sp.ns);
         let li = frame.to_local(vpl.w_in);
         let constant = material.constant_diffuse().map(|c| Material::constant_diffuse_by_side(c, li.z));
