@@ -112,9 +112,10 @@ fn binding(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Input, u16)> {
     let input = match f.get::<String>("input")?.as_str() {
         "component_weight" => Input::ComponentWeight { component },
         "layer_color" => Input::LayerColor { component, layer },
-        "layer_kappa" => Input::LayerKappa { component, layer },
+        "layer_roughness" => Input::LayerRoughness { component, layer },
         "layer_weight" => Input::LayerWeight { component, layer },
         "layer_ior" => Input::LayerIor { component, layer },
+        "layer_specular_level" => Input::LayerSpecularLevel { component, layer, ior: f.finite("ior", None)? },
         other => return Err(err(format!("{what}: unknown input '{other}'"))),
     };
     let value: u16 = f.get("value")?;
@@ -182,8 +183,6 @@ fn op(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Op> {
         "invert" => Op::Invert { factor: reg("factor")?, color: reg("color")? },
         "luminance" => Op::Luminance(reg("input")?),
         "vector_math" => Op::VectorMath { op: named(&f, "operation", VECTOR_OPS)?, a: reg("a")?, b: reg("b")? },
-        "kappa" => Op::Kappa(reg("roughness")?),
-        "specular_ior" => Op::SpecularIor { level: reg("level")?, ior: reg("ior")? },
         other => return Err(err(format!("{what}: unknown op '{other}'"))),
     };
     f.no_unknown_keys()?;

@@ -300,7 +300,7 @@ impl SceneShared {
 }
 
 fn has_textured_kappa(m: &Material) -> bool {
-    m.textures.as_ref().is_some_and(|t| t.bindings.iter().any(|(input, _)| matches!(input, Input::LayerKappa { .. })))
+    m.textures.as_ref().is_some_and(|t| t.bindings.iter().any(|(input, _)| matches!(input, Input::LayerRoughness { .. })))
 }
 
 fn bounding_sphere(tris: &[TriangleVerts]) -> (Vec3, f32) {

@@ -5,14 +5,15 @@
 //! the scene's summaries, such as whether a layer can be specular, start from); at a shading
 //! point [`Textures::resolve`] evaluates the program once and writes each bound result into a
 //! copy of the material, held to the range the input takes (a colour is an albedo in [0, 1],
-//! κ in [0, 1], weights non-negative, an index of refraction positive). Emission is not among
+//! weights non-negative, an index of refraction positive). Roughness and Specular IOR Level
+//! are mapped to κ and an index as the add-on maps constant ones. Emission is not among
 //! the inputs: the emitters' light distribution is built from constant emission.
-use super::{Material, MAX_IOR};
+use super::{kappa_from_roughness, specular_ior, Material, MAX_IOR};
 use crate::texture::program::{Program, Reg, Value};
 use glam::Vec3;
 
 /// A value of the material a texture result can drive.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Input {
     /// A component's weight (x): Metallic's split into metal and dielectric, a Mix Shader's factor.
     ComponentWeight {
@@ -22,8 +23,8 @@ pub enum Input {
         component: u16,
         layer: u16,
     },
-    /// κ (x), already mapped from roughness by the program.
-    LayerKappa {
+    /// κ from a Blender roughness (x), by [`kappa_from_roughness`].
+    LayerRoughness {
         component: u16,
         layer: u16,
     },
@@ -34,6 +35,13 @@ pub enum Input {
     LayerIor {
         component: u16,
         layer: u16,
+    },
+    /// A Principled specular layer's index from its Specular IOR Level (x) and the node's IOR,
+    /// by [`specular_ior`].
+    LayerSpecularLevel {
+        component: u16,
+        layer: u16,
+        ior: f32,
     },
 }
 
@@ -55,9 +63,10 @@ impl Textures {
             let (component, layer) = match input {
                 Input::ComponentWeight { component } => (component, None),
                 Input::LayerColor { component, layer }
-                | Input::LayerKappa { component, layer }
+                | Input::LayerRoughness { component, layer }
                 | Input::LayerWeight { component, layer }
-                | Input::LayerIor { component, layer } => (component, Some(layer)),
+                | Input::LayerIor { component, layer }
+                | Input::LayerSpecularLevel { component, layer, .. } => (component, Some(layer)),
             };
             let Some(c) = material.components.get(component as usize) else {
                 return Err(format!("{input:?}: the material has {} components", material.components.len()));
@@ -82,16 +91,16 @@ impl Textures {
 }
 
 fn apply(m: &mut Material, input: Input, v: Vec3) {
-    let scalar = v.x;
+    let x = v.x;
+    fn layer(m: &mut Material, component: u16, layer: u16) -> &mut super::Layer {
+        &mut m.components[component as usize].layers[layer as usize]
+    }
     match input {
-        Input::ComponentWeight { component } => m.components[component as usize].weight = scalar.max(0.0),
-        Input::LayerColor { component, layer } => {
-            m.components[component as usize].layers[layer as usize].color = v.clamp(Vec3::ZERO, Vec3::ONE)
-        }
-        Input::LayerKappa { component, layer } => m.components[component as usize].layers[layer as usize].kappa = scalar.clamp(0.0, 1.0),
-        Input::LayerWeight { component, layer } => m.components[component as usize].layers[layer as usize].weight = scalar.max(0.0),
-        Input::LayerIor { component, layer } => {
-            m.components[component as usize].layers[layer as usize].ior = scalar.clamp(1.0 / MAX_IOR, MAX_IOR)
-        }
+        Input::ComponentWeight { component } => m.components[component as usize].weight = x.max(0.0),
+        Input::LayerColor { component, layer: l } => layer(m, component, l).color = v.clamp(Vec3::ZERO, Vec3::ONE),
+        Input::LayerRoughness { component, layer: l } => layer(m, component, l).kappa = kappa_from_roughness(x),
+        Input::LayerWeight { component, layer: l } => layer(m, component, l).weight = x.max(0.0),
+        Input::LayerIor { component, layer: l } => layer(m, component, l).ior = x.clamp(1.0 / MAX_IOR, MAX_IOR),
+        Input::LayerSpecularLevel { component, layer: l, ior } => layer(m, component, l).ior = specular_ior(x, ior),
     }
 }

@@ -188,20 +188,11 @@ pub enum Op {
     },
     /// The mean of RGB weighted by Rec. 709 luminance: a colour plugged into a scalar input.
     Luminance(Reg),
-    /// Per-component vector maths on xyz (Vector Math; also colour × strength for emission).
+    /// Per-component vector maths on xyz (Vector Math).
     VectorMath {
         op: VectorOp,
         a: Reg,
         b: Reg,
-    },
-    /// Dial's glossiness κ for a Blender roughness (x), as the add-on maps constant roughness
-    /// (`material::kappa_from_roughness`).
-    Kappa(Reg),
-    /// The index of refraction of a Principled BSDF's specular layer for its Specular IOR
-    /// Level (x of `level`) and IOR (x of `ior`): F0 scaled by 2 × level.
-    SpecularIor {
-        level: Reg,
-        ior: Reg,
     },
 }
 
@@ -282,8 +273,6 @@ impl Op {
             Op::Combine { x, y, z } => vec![*x, *y, *z],
             Op::Invert { factor, color } => vec![*factor, *color],
             Op::VectorMath { a, b, .. } => vec![*a, *b],
-            Op::Kappa(r) => vec![*r],
-            Op::SpecularIor { level, ior } => vec![*level, *ior],
         }
     }
 
@@ -340,10 +329,6 @@ impl Op {
             }
             Op::Luminance(input) => at(input).map(|c| Vec4::new(c.truncate().dot(LUMA), 0.0, 0.0, 1.0)),
             Op::VectorMath { op, a, b } => vector_math(*op, at(a), at(b)),
-            Op::Kappa(r) => at(r).map(|r| Vec4::new(crate::material::kappa_from_roughness(r.x), 0.0, 0.0, 1.0)),
-            Op::SpecularIor { level, ior } => {
-                Value::constant(Vec4::new(crate::material::specular_ior(at(level).v.x, at(ior).v.x), 0.0, 0.0, 1.0))
-            }
         }
     }
 }
