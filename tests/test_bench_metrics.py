@@ -43,16 +43,25 @@ def test_time_to_reach_interpolates_log_log():
 
 
 def test_the_report_takes_a_merge_of_runs_from_before_and_after_the_split_visibility_timings():
-    # docs/benchmarks/results.json merges 2ebcab8's run (visibility without the connections and
-    # packet timings) with fb9f752's (with them); writing the doc from it once crashed on the
-    # older scenes. Each scene's visibility line must say what its own run measured.
+    # A results.json that merges a run from before the benchmark split gathering's timings
+    # (2ebcab8's: no visibility stage, no packet timing) with a later one once crashed the doc
+    # writer on the older scenes. Each scene's visibility line must say what its own run
+    # measured: the committed results, with the first scene made an older run's.
     import json
     import report
 
     path = os.path.join(os.path.dirname(__file__), "..", "docs", "benchmarks", "results.json")
     results = json.load(open(path))
+    split_keys = (
+        "visibility_stage_rays_per_second",
+        "connect_seconds",
+        "packet_occlusion_seconds",
+        "packet_occlusion_rays_per_second",
+    )
+    older = results["scenes"][0]
+    older["visibility"] = {k: v for k, v in older["visibility"].items() if k not in split_keys}
     kinds = {"visibility_stage_rays_per_second" in r["visibility"] for r in results["scenes"] if "visibility" in r}
-    assert kinds == {True, False}, "the committed results no longer mix both kinds: not a test of the merge"
+    assert kinds == {True, False}, "the committed results have no scene with the split timings to merge with"
     text = "\n".join(report.generated_section(results))
     for r in results["scenes"]:
         section = text.split(f"### {r['scene']}\n", 1)[1].split("\n### ", 1)[0]
