@@ -22,7 +22,7 @@ for name, size, dial_passes, cycles_samples in SCENES:
     cycles_runs = [cycles_reference.render_cycles(scene, cycles_samples, seed, 12) for seed in (11, 12)]
     for bias in BIASES:
         z, _, _ = cycles_reference.block_z_scores([image * bias for image in dial_runs], cycles_runs, 8)
-        z_gate = statistics.NormalDist().inv_cdf(1 - test_cycles.FAMILY_FALSE_ALARM / (2 * z.size))
+        z_gate = statistics.NormalDist().inv_cdf(1 - cycles_reference.FAMILY_FALSE_ALARM / (2 * z.size))
         mean_gate = 4 / math.sqrt(z.shape[0] * z.shape[1])
         print(
             f"POWER {name} {bias} max|z| {np.abs(z).max():.2f} (gate {z_gate:.2f}) "

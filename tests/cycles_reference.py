@@ -5,14 +5,18 @@ settings of ../shared/design/blender-notes.md: CPU, fixed samples, no adaptive s
 denoising, a one-pixel box filter, no clamping, caustics on, no glossy filter, the same bounce
 limits as Dial, Standard view) and returns linear float32 H×W×3, top row first.
 
-`block_z_scores` compares two renders on block means. Each renderer is run twice with
-independent seeds; the per-pixel difference of the two runs estimates that pixel's noise
-variance (E[(x1-x2)²]/2 = σ²), and a block mean of n pixels averaged over both runs has
-variance Σσ²/(2n²). Block means are sensitive to bias (a constant offset adds up over the
+`block_z_scores` compares two renders on block means. Each renderer is run two or more (N)
+times with independent seeds; the per-pixel sample variance across the runs estimates that
+pixel's noise variance σ² (with two runs, E[(x1-x2)²]/2), and a block mean of n pixels
+averaged over the runs has variance Σσ²/(N n²). Where only a few pixels of a block are noisy
+(an edge against a flat background), that estimate has few degrees of freedom and z is
+heavy-tailed: such scenes take more runs. Block means are sensitive to bias (a constant offset adds up over the
 block) while the noise shrinks by √n, so a z-score per block is the test.
 """
 
+import math
 import os
+import statistics
 import tempfile
 import time
 
@@ -92,16 +96,107 @@ def block_means(image, block):
     return image[: hb * block, : wb * block].reshape(hb, block, wb, block, c).mean(axis=(1, 3))
 
 
-def block_noise_variance(run_a, run_b, block):
-    """Variance of a block mean of the average of the two runs, from their per-pixel difference."""
-    sigma2 = 0.5 * (run_a - run_b) ** 2  # per-pixel noise variance of one run
+def block_noise_variance(runs, block):
+    """Variance of a block mean of the average of ``runs`` (independent seeds), from the
+    per-pixel sample variance across them (with two runs: half their squared difference)."""
+    sigma2 = np.var(np.stack(runs), axis=0, ddof=1)  # per-pixel noise variance of one run
     n = block * block
-    return block_means(sigma2, block) / n / 2.0
+    return block_means(sigma2, block) / n / len(runs)
 
 
 def block_z_scores(dial_runs, cycles_runs, block):
-    """z-scores of the block-mean differences, per block and channel."""
-    dial_mean = block_means(0.5 * (dial_runs[0] + dial_runs[1]), block)
-    cycles_mean = block_means(0.5 * (cycles_runs[0] + cycles_runs[1]), block)
-    var = block_noise_variance(*dial_runs, block) + block_noise_variance(*cycles_runs, block)
+    """z-scores of the block-mean differences, per block and channel (two or more runs each)."""
+    dial_mean = block_means(np.mean(dial_runs, axis=0), block)
+    cycles_mean = block_means(np.mean(cycles_runs, axis=0), block)
+    var = block_noise_variance(dial_runs, block) + block_noise_variance(cycles_runs, block)
     return (dial_mean - cycles_mean) / np.sqrt(np.maximum(var, 1e-12)), dial_mean, cycles_mean
+
+
+FAMILY_FALSE_ALARM = 1e-3
+
+
+def assert_runs_agree(name, dial_runs, cycles_runs, size, model_tolerance=0.0, block=8):
+    """Block z-tests of Dial against Cycles; a block's difference within ``model_tolerance`` of
+    Cycles' mean (a documented difference of the models) counts as none. The gates (see
+    tests/test_cycles.py): max |z| below the Bonferroni bound for a family-wise false-alarm
+    rate of FAMILY_FALSE_ALARM, and the mean z within 4 standard errors of 0."""
+    for image in dial_runs + cycles_runs:
+        assert image.shape == (size, size, 3) and np.isfinite(image).all()
+    z, dial_means, cycles_means = block_z_scores(dial_runs, cycles_runs, block)
+    if model_tolerance > 0.0:
+        difference = dial_means - cycles_means
+        sigma = np.where(z != 0.0, np.abs(difference / np.where(z != 0.0, z, 1.0)), np.inf)
+        excess = np.maximum(np.abs(difference) - model_tolerance * np.abs(cycles_means), 0.0)
+        z = np.sign(difference) * excess / sigma
+    comparisons = z.size
+    z_max = statistics.NormalDist().inv_cdf(1.0 - FAMILY_FALSE_ALARM / (2 * comparisons))
+    worst = np.unravel_index(np.abs(z).argmax(), z.shape)
+    ratio = dial_means.sum() / cycles_means.sum()
+    detail = (
+        f"{name}: max |z| {np.abs(z).max():.2f} at block {worst[:2]} channel {worst[2]} "
+        f"(Dial {dial_means[worst]:.4f}, Cycles {cycles_means[worst]:.4f}); "
+        f"mean z {z.mean():.3f}; image mean ratio Dial/Cycles {ratio:.4f}"
+    )
+    print(detail)
+    assert np.abs(z).max() < z_max, detail
+    blocks = z.shape[0] * z.shape[1]
+    assert abs(z.mean()) < 4.0 / math.sqrt(blocks), detail
+
+
+def student_t_quantile(q, dof):
+    """The q-quantile (q > 0.5) of Student's t with ``dof`` degrees of freedom: bisection on
+    its CDF, integrated numerically (Simpson's rule on the density)."""
+
+    def density(t):
+        c = math.lgamma((dof + 1) / 2) - math.lgamma(dof / 2) - 0.5 * math.log(dof * math.pi)
+        return math.exp(c - (dof + 1) / 2 * math.log1p(t * t / dof))
+
+    def tail(x, steps=2000):  # P(T > x) = 1/2 - integral of the density over [0, x]
+        h = x / steps
+        total = density(0.0) + density(x) + sum((4 if i % 2 else 2) * density(i * h) for i in range(1, steps))
+        return 0.5 - total * h / 3.0
+
+    lo, hi = 0.0, 1.0
+    while tail(hi) > 1.0 - q:
+        lo, hi = hi, hi * 2.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if tail(mid) > 1.0 - q else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def assert_seed_spread_agrees(name, dial_runs, cycles_runs, block=8):
+    """Dial's VPL estimator against Cycles on block means, with Dial's standard error from the
+    spread of its block means over independent seeds (one seed's VPLs light the whole image
+    together, so its pixels are not independent samples) and Cycles' from its per-pixel
+    noise (a path tracer's pixels are). z is then near a Student t with (seeds - 1) degrees of
+    freedom; the gate is that distribution's Bonferroni bound for a family-wise false-alarm
+    rate of FAMILY_FALSE_ALARM over all blocks and channels."""
+    for image in list(dial_runs) + list(cycles_runs):
+        assert np.isfinite(image).all()
+    dial_blocks = np.stack([block_means(image, block) for image in dial_runs])
+    dial_var = dial_blocks.var(axis=0, ddof=1) / len(dial_runs)
+    cycles_var = block_noise_variance(cycles_runs, block)
+    cycles_mean = block_means(np.mean(cycles_runs, axis=0), block)
+    # Blocks of sky alone are exact in both (the world seen directly): float rounding only.
+    error = np.sqrt(np.maximum(dial_var + cycles_var, (1e-5 * np.abs(cycles_mean)) ** 2 + 1e-24))
+    z = (dial_blocks.mean(axis=0) - cycles_mean) / error
+    bound = student_t_quantile(1.0 - FAMILY_FALSE_ALARM / (2 * z.size), len(dial_runs) - 1)
+    worst = np.unravel_index(np.abs(z).argmax(), z.shape)
+    ratio = dial_blocks.mean(axis=0).sum() / cycles_mean.sum()
+    detail = (
+        f"{name}: max |z| {np.abs(z).max():.2f} (bound {bound:.2f}) at block {worst[:2]} channel {worst[2]}; "
+        f"image mean ratio Dial/Cycles {ratio:.4f}"
+    )
+    print(detail)
+    assert np.abs(z).max() < bound, detail
+    # The image mean, the same way: per-seed means against Cycles' (its noise from its pixels).
+    dial_means = np.array([image.mean() for image in dial_runs])
+    pixels = cycles_runs[0].shape[0] * cycles_runs[0].shape[1]
+    # A pixel's channels are correlated: dividing by the pixels, not pixels x 3, is conservative.
+    cycles_image_var = block_noise_variance(cycles_runs, 1).mean() / pixels
+    mean_error = math.sqrt(dial_means.var(ddof=1) / len(dial_means) + cycles_image_var)
+    mean_z = (dial_means.mean() - np.mean(cycles_runs)) / max(mean_error, 1e-12)
+    mean_bound = student_t_quantile(1.0 - FAMILY_FALSE_ALARM / 2, len(dial_runs) - 1)
+    assert abs(mean_z) < mean_bound, f"{detail}; image mean z {mean_z:.2f} (bound {mean_bound:.2f})"
+    return ratio

@@ -227,3 +227,45 @@ def test_bad_textures_raise_an_error_naming_what_is_wrong(change, message):
     change(textures, images)
     with pytest.raises(dial_core.InvalidSceneError, match=re.escape(message)):
         dial_core.Scene(**textured_quad(textures, images))
+
+
+def environment_dict(**change):
+    # Left half of the sky bright (u < 0.5), right half black; 4 x 2 texels, float linear.
+    pixels = np.zeros((2, 4, 4), np.float32)
+    pixels[:, :2] = (2.0, 2.0, 2.0, 1.0)
+    environment = {"image": {"name": "sky", "pixels": pixels}, "strength": (1.0, 1.0, 1.0)}
+    environment.update(change)
+    return environment
+
+
+def test_an_environment_is_seen_by_camera_rays_where_its_image_is_bright():
+    positions, triangles, material_ids, materials = quad_scene(emission=(0.0, 0.0, 0.0))
+    # The camera looks along +y from y = -4: directions there have u near 0.25 (bright); a
+    # camera turned to -y sees u near 0.75 (black).
+    scene = dial_core.Scene(
+        positions, triangles, material_ids, materials, camera=CAMERA, environment=environment_dict()
+    )
+    assert scene.emitter_count == 1
+    session = dial_core.Session(scene, 16, 12, integrator="path", max_passes=1)
+    session.start()
+    assert session.wait(30)
+    corner = session.image()[0, 0, :3]  # the sky beside the quad
+    assert corner == pytest.approx((2.0, 2.0, 2.0), rel=1e-5)
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (dict(strength=(1.0, float("nan"), 1.0)), "strength"),
+        (dict(rotation=[1.0] * 8), "rotation must be 9 finite numbers"),
+        (dict(interpolation="smart"), "interpolation 'smart'"),
+        (dict(image={"pixels": np.zeros((2, 4, 3), np.float32)}), "shape (H, W, 4)"),
+        (dict(blur=1), "blur"),
+    ],
+)
+def test_a_bad_environment_raises_an_error_naming_what_is_wrong(change, message):
+    positions, triangles, material_ids, materials = quad_scene()
+    with pytest.raises(dial_core.InvalidSceneError, match=re.escape(message)):
+        dial_core.Scene(
+            positions, triangles, material_ids, materials, camera=CAMERA, environment=environment_dict(**change)
+        )

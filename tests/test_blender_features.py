@@ -119,11 +119,11 @@ def test_a_volume_beside_a_surface_shader_and_displacement_are_named_in_warnings
 def test_a_texture_warning_names_the_node_and_reads_well(dial_addon):
     scene = startup()
     tree = bpy.data.materials["Material"].node_tree
-    texture = tree.nodes.new("ShaderNodeTexImage")
+    texture = tree.nodes.new("ShaderNodeTexBrick")
     tree.links.new(texture.outputs["Color"], tree.nodes["Principled BSDF"].inputs["Base Color"])
     outcome = render(scene)
     message = next(w for w in outcome.warnings if "Base Color" in w)
-    assert f"driven by the Image Texture node '{texture.name}'" in message
+    assert f"driven by the Brick Texture node '{texture.name}'" in message
     assert " a Image" not in message and " a Attribute" not in message
 
 

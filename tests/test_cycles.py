@@ -16,9 +16,6 @@ three scenes (max |z| 5.1–8.4, mean z 0.9–1.6); 0.5 % fails the mean-z gate 
 box and the lights room (0.69, 0.82 against 0.5); unbiased, max |z| is 2.9–3.0.
 """
 
-import math
-import statistics
-
 import bpy
 import numpy as np
 import pytest
@@ -32,7 +29,6 @@ if not dial.is_registered():
 from dial.engine import session  # noqa: E402
 from dial.engine.settings import RenderSettings  # noqa: E402
 
-FAMILY_FALSE_ALARM = 1e-3
 BLOCK = 8
 BOUNCES = 12
 
@@ -104,7 +100,7 @@ def test_the_right_eye_of_a_stereo_render_agrees_with_cycles():
         dial_runs.append(outcomes[("ViewLayer", "right")].image)
     right = scene.render.views["right"].file_suffix  # Blender writes one file per view
     cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES, view_suffix=right) for seed in (11, 12)]
-    assert_runs_agree("startup cube, right eye", dial_runs, cycles_runs, size)
+    cycles_reference.assert_runs_agree("startup cube, right eye", dial_runs, cycles_runs, size)
     # The eyes differ by more than the noise: the test sees which eye it compares.
     left = outcomes[("ViewLayer", "left")].image
     assert (
@@ -133,30 +129,4 @@ def test_a_stretched_square_or_disk_area_light_agrees_with_cycles(shape):
 def assert_agrees_with_cycles(name, scene, size, dial_passes, cycles_samples, model_tolerance=0.0):
     dial_runs = [render_dial(dial_passes, seed, size) for seed in (11, 12)]
     cycles_runs = [cycles_reference.render_cycles(scene, cycles_samples, seed, BOUNCES) for seed in (11, 12)]
-    assert_runs_agree(name, dial_runs, cycles_runs, size, model_tolerance)
-
-
-def assert_runs_agree(name, dial_runs, cycles_runs, size, model_tolerance=0.0):
-    """Block z-tests of Dial against Cycles; a block's difference within ``model_tolerance`` of
-    Cycles' mean (a documented difference of the models) counts as none."""
-    for image in dial_runs + cycles_runs:
-        assert image.shape == (size, size, 3) and np.isfinite(image).all()
-    z, dial_means, cycles_means = cycles_reference.block_z_scores(dial_runs, cycles_runs, BLOCK)
-    if model_tolerance > 0.0:
-        difference = dial_means - cycles_means
-        sigma = np.where(z != 0.0, np.abs(difference / np.where(z != 0.0, z, 1.0)), np.inf)
-        excess = np.maximum(np.abs(difference) - model_tolerance * np.abs(cycles_means), 0.0)
-        z = np.sign(difference) * excess / sigma
-    comparisons = z.size
-    z_max = statistics.NormalDist().inv_cdf(1.0 - FAMILY_FALSE_ALARM / (2 * comparisons))
-    worst = np.unravel_index(np.abs(z).argmax(), z.shape)
-    ratio = dial_means.sum() / cycles_means.sum()
-    detail = (
-        f"{name}: max |z| {np.abs(z).max():.2f} at block {worst[:2]} channel {worst[2]} "
-        f"(Dial {dial_means[worst]:.4f}, Cycles {cycles_means[worst]:.4f}); "
-        f"mean z {z.mean():.3f}; image mean ratio Dial/Cycles {ratio:.4f}"
-    )
-    print(detail)
-    assert np.abs(z).max() < z_max, detail
-    blocks = z.shape[0] * z.shape[1]
-    assert abs(z.mean()) < 4.0 / math.sqrt(blocks), detail
+    cycles_reference.assert_runs_agree(name, dial_runs, cycles_runs, size, model_tolerance)

@@ -31,6 +31,7 @@ import pytest
 
 import helpers
 from dial.sync.material import SHADER_CONVERTERS
+from dial.sync.texture import NODE_COMPILERS
 
 WIDTH, HEIGHT = 8, 6
 
@@ -211,7 +212,8 @@ def test_every_shader_node_in_a_material_renders_and_is_converted_or_named(dial_
     node = plug_new_node(tree, idname, "material", targets)
     outcome = render(scene)
     note = warned(outcome, f"'{node.name}'") or warned(outcome, "Material 'Material'")
-    modelled = idname in SHADER_CONVERTERS or idname in FOLLOWED
+    # Shader nodes are converted; the nodes between textures and a BSDF input compiled.
+    modelled = idname in SHADER_CONVERTERS or idname in FOLLOWED or idname in NODE_COMPILERS
     record(
         f"material node {idname}", "converted" + (f"; warns: {note}" if note else "") if modelled else f"warns: {note}"
     )

@@ -375,7 +375,7 @@ def test_esc_during_the_export_stops_before_the_other_objects_are_read(clean_sce
     many_objects_scene()
     read = []
     original = sync.mesh._read_local_mesh
-    monkeypatch.setattr(sync.mesh, "_read_local_mesh", lambda obj: read.append(obj.name) or original(obj))
+    monkeypatch.setattr(sync.mesh, "_read_local_mesh", lambda obj, *rest: read.append(obj.name) or original(obj, *rest))
     fake = EscAt(lambda f: len(read) >= 5)
     outcome, _ = render_with(fake, monkeypatch)
     assert_cancelled_cleanly(outcome, fake)

@@ -38,6 +38,10 @@ def build_core_scene(data, specular_threshold=None):
         camera=data.camera,
         specular_threshold=specular_threshold,
         transparent_background=bool(getattr(data, "transparent_background", False)),
+        uv_maps=geometry.uv_maps,
+        color_attributes=geometry.attributes,
+        images=data.images,
+        environment=data.environment,
     )
 
 

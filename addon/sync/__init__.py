@@ -9,9 +9,11 @@ import numpy as np
 from .camera import camera_for_view, sync_camera
 from .errors import SyncCancelled, SyncError
 from .features import sync_feature_warnings
+from .image import ImageTable
 from .light import sync_lights
 from .material import MaterialTable, default_material_dict
 from .mesh import sync_geometry
+from .texture import SurfaceInputs
 from .world import sync_world
 
 __all__ = ["SceneData", "camera_for_view", "SyncCancelled", "SyncError", "SyncWarnings", "sync_depsgraph"]
@@ -55,6 +57,8 @@ class SceneData:
         self.world = world
         self.camera = camera
         self.warnings = warnings
+        self.images = []  # image dicts the materials' textures look up (sync/image.py)
+        self.environment = None  # the world's Environment Texture for dial_core (sync/world.py)
 
     @property
     def positions(self):
@@ -69,20 +73,34 @@ class SceneData:
         return self.geometry.normals
 
     @property
+    def uv_maps(self):
+        return self.geometry.uv_maps
+
+    @property
+    def color_attributes(self):
+        return self.geometry.attributes
+
+    @property
     def material_ids(self):
         return self.geometry.material_ids
 
     def is_empty_of_light(self):
         used = set(int(i) for i in np.unique(self.geometry.material_ids))
-        emissive = any(any(c > 0.0 for c in self.materials[i]["emission"]) for i in used)
-        return not self.lights and self.world is None and not emissive
+        emissive = any(_emits(self.materials[i]) for i in used)
+        return not self.lights and self.world is None and self.environment is None and not emissive
 
     def summary(self):
         return (
             f"{self.geometry.triangle_count} triangles from {self.geometry.object_count} objects, "
             f"{len(self.materials)} materials, {len(self.lights)} lights, "
             f"world {'black' if self.world is None else tuple(round(c, 4) for c in self.world)}"
+            + (f", environment '{self.environment['image']['name']}'" if self.environment is not None else "")
         )
+
+
+def _emits(material):
+    bindings = material.get("textures", {}).get("bindings", ())
+    return any(c > 0.0 for c in material["emission"]) or any(b["input"] == "emission" for b in bindings)
 
 
 def sync_depsgraph(depsgraph, should_stop=None):
@@ -90,10 +108,10 @@ def sync_depsgraph(depsgraph, should_stop=None):
     SyncCancelled when ``should_stop()`` turns True during the export."""
     warnings = SyncWarnings()
     camera = sync_camera(depsgraph, warnings)
-    material_table = MaterialTable(warnings)
+    material_table = MaterialTable(warnings, SurfaceInputs(ImageTable(warnings)))
     geometry = sync_geometry(depsgraph, material_table, warnings, should_stop)
     lights = sync_lights(depsgraph, warnings)
-    world = sync_world(depsgraph, warnings)
+    world, environment = sync_world(depsgraph, warnings)
     sync_feature_warnings(depsgraph, warnings)
     materials = material_table.materials
     if not materials:
@@ -101,6 +119,8 @@ def sync_depsgraph(depsgraph, should_stop=None):
     scene = depsgraph.scene_eval if hasattr(depsgraph, "scene_eval") else depsgraph.scene
     transparent = bool(scene.render.film_transparent)
     data = SceneData(geometry, materials, lights, world, camera, warnings, transparent)
+    data.images = material_table.surface_inputs.images.images
+    data.environment = environment
     if data.is_empty_of_light():
         warnings.add("The scene has no lights, no emissive materials and a black world: the image will be black")
     return data

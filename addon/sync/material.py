@@ -10,10 +10,15 @@ is absorbed.
 
 This module follows the Surface input of the active Material Output (target All or
 Cycles) and converts the node found there with the converter table ``SHADER_CONVERTERS``
-(``bl_idname`` -> function). Inputs linked to nodes Dial cannot evaluate (textures, maths)
-fall back to the socket's own value, with a warning naming the material and the input;
-Value and RGB nodes, reroutes, muted nodes and node groups are followed (``nodes.py`` reads
-the graph; this module maps what it finds onto layers).
+(``bl_idname`` -> function). Reroutes, muted nodes and node groups are followed
+(``nodes.py`` reads the graph; this module maps what it finds onto layers). An input that
+image textures, attributes or maths drive is compiled into the material's texture program
+(``texture.py``): the layer keeps the input's own value as its constant, and a binding
+names the operation that sets it per shading point; Metallic and Mix Shader factors drive
+component weights. Inputs linked to nodes Dial cannot evaluate (procedural textures, ...)
+fall back to the socket's own value, with a warning naming the material and the input.
+A textured emission (Emission Color or Strength, or a Mix Shader factor over an emission)
+makes each triangle an emitter with the texture's mean power over it (the core's).
 
 Roughness to glossiness (``kappa_from_roughness``): Dial's core gives a layer of glossiness
 kappa a GGX lobe of width alpha^2 = (1 - kappa) / (410 kappa + 1) (rust/dial/src/material/ggx.rs),
@@ -77,17 +82,17 @@ Materials without a node tree use their viewport ``diffuse_color`` as a Lamberti
 
 import math
 
+from .image import ImageTable
 from .nodes import (
     MAX_SHADER_DEPTH,
     active_output,
     active_surface_socket,
     find_source,
-    input_color,
-    input_float,
     input_is_linked,
     output_input_is_linked,
     uses_nodes,
 )
+from .texture import GraphCompiler, Program, SurfaceInputs, Tex, add_colors, constant_of, material_input, scale_color
 
 # ---------------------------------------------------------------------------
 # The material model handed to dial_core
@@ -101,7 +106,10 @@ GGX_WIDTH_SCALE = 410.0  # the core's ggx::WIDTH_SCALE
 
 
 def kappa_from_roughness(roughness):
-    """Dial's glossiness kappa for a Blender roughness (see the module docstring)."""
+    """Dial's glossiness kappa for a Blender roughness (see the module docstring); for a
+    textured roughness a ``TexturedKappa`` that the layer binds."""
+    if isinstance(roughness, Tex):
+        return TexturedKappa(roughness)
     r4 = min(max(float(roughness), 0.0), 1.0) ** 4
     return max((1.0 - r4) / (1.0 + GGX_WIDTH_SCALE * r4), WIDEST_GLOSSY_KAPPA)
 
@@ -110,6 +118,23 @@ def roughness_from_kappa(kappa):
     """The Blender roughness that ``kappa_from_roughness`` maps to ``kappa`` (0 <= kappa <= 1)."""
     k = min(max(float(kappa), 0.0), 1.0)
     return ((1.0 - k) / (GGX_WIDTH_SCALE * k + 1.0)) ** 0.25
+
+
+class TexturedKappa:
+    """A layer's kappa from a textured roughness: the core maps it as ``kappa_from_roughness``."""
+
+    def __init__(self, roughness):
+        self.roughness = roughness
+        self.fallback = kappa_from_roughness(roughness.fallback)
+
+
+class TexturedSpecularIor:
+    """A specular layer's index from a textured Specular IOR Level and the node's IOR."""
+
+    def __init__(self, level, ior):
+        self.level = level
+        self.ior = float(ior)
+        self.fallback = specular_ior(ior, level.fallback)
 
 
 def reflect_layer(kappa, color, weight=1.0, ior=1.5, fresnel=False):
@@ -121,18 +146,37 @@ def transmit_layer(kappa, color, ior=1.5, weight=1.0, fresnel=False):
 
 
 def _layer(kind, kappa, color, weight, ior, fresnel):
-    return {
+    """A layer dict; textured values (Tex, TexturedKappa, TexturedSpecularIor) are kept under
+    "_bind" as (binding input, Tex, extra fields) and replaced by their constants."""
+    bind = []
+    if isinstance(kappa, TexturedKappa):
+        bind.append(("layer_roughness", kappa.roughness, {}))
+    if isinstance(color, Tex):
+        bind.append(("layer_color", color, {}))
+    if isinstance(weight, Tex):
+        bind.append(("layer_weight", weight, {}))
+    if isinstance(ior, TexturedSpecularIor):
+        bind.append(("layer_specular_level", ior.level, {"ior": ior.ior}))
+    elif isinstance(ior, Tex):
+        bind.append(("layer_ior", ior, {}))
+    layer = {
         "kind": kind,
-        "kappa": _clamp01(kappa),
-        "color": _reflectance(color),
-        "ior": max(float(ior), 0.01),
-        "weight": _clamp01(weight),
+        "kappa": _clamp01(constant_of(kappa)),
+        "color": _reflectance(constant_of(color)),
+        "ior": max(float(constant_of(ior)), 0.01),
+        "weight": _clamp01(constant_of(weight)),
         "fresnel": bool(fresnel),
     }
+    if bind:
+        layer["_bind"] = bind
+    return layer
 
 
 def specular_ior(ior, level):
-    """The index whose Fresnel reflectance at normal incidence is Blender's F0 scaled by 2*level."""
+    """The index whose Fresnel reflectance at normal incidence is Blender's F0 scaled by 2*level
+    (a ``TexturedSpecularIor`` for a textured level)."""
+    if isinstance(level, Tex):
+        return TexturedSpecularIor(level, ior)
     n = max(float(ior), 1e-3)
     f0 = ((n - 1.0) / (n + 1.0)) ** 2
     scaled = min(max(2.0 * float(level) * f0, 0.0), 0.99)
@@ -146,8 +190,8 @@ class Shader:
     __slots__ = ("components", "emission", "dispersion", "holdout")
 
     def __init__(self, components=None, emission=(0.0, 0.0, 0.0), dispersion=0.0, holdout=0.0):
-        self.components = components or []  # list of (weight, layers)
-        self.emission = tuple(float(c) for c in emission)
+        self.components = components or []  # list of (weight: float or Tex, layers)
+        self.emission = emission if isinstance(emission, Tex) else tuple(float(c) for c in emission)
         self.dispersion = _dispersion_value(dispersion)  # inverse Abbe number, 0 = none
         self.holdout = _clamp01(holdout)  # share of the surface that is a Holdout shader
 
@@ -156,43 +200,61 @@ class Shader:
         return cls([(1.0, list(layers))], emission, dispersion)
 
     def scaled(self, factor):
+        """Weights and emission times ``factor`` (a float or a Tex); holdout, which is not
+        textured, times its constant."""
+        constant = constant_of(factor)
         return Shader(
             [(weight * factor, layers) for weight, layers in self.components],
-            tuple(c * factor for c in self.emission),
-            self.dispersion if factor > 0.0 else 0.0,
-            self.holdout * factor,
+            scale_color(self.emission, factor),
+            self.dispersion if isinstance(factor, Tex) or constant > 0.0 else 0.0,
+            self.holdout * constant,
         )
 
     def plus(self, other):
         """Both shaders' components; the larger dispersion (a material has one)."""
         return Shader(
             self.components + other.components,
-            tuple(a + b for a, b in zip(self.emission, other.emission)),
+            add_colors(self.emission, other.emission),
             max(self.dispersion, other.dispersion),
             self.holdout + other.holdout,
         )
 
     def total_weight(self):
-        return sum(weight for weight, _layers in self.components)
+        return sum(constant_of(weight) for weight, _layers in self.components)
 
 
-def material_dict(name, shader, dispersion=None):
-    """The dict dial_core reads; ``dispersion`` (1/V_d) overrides the shader's when not None."""
-    components = [
-        {"weight": float(weight), "layers": layers} for weight, layers in shader.components if weight > 0.0 and layers
-    ]
+def material_dict(name, shader, dispersion=None, program=None):
+    """The dict dial_core reads; ``dispersion`` (1/V_d) overrides the shader's when not None.
+    Textured values become bindings into ``program`` (the material's), under "textures"."""
+    components, bindings = [], []
+    for weight, layers in shader.components:
+        if not layers or not (isinstance(weight, Tex) or weight > 0.0):
+            continue
+        index = len(components)
+        if isinstance(weight, Tex):
+            bindings.append({"input": "component_weight", "component": index, "value": weight.reg})
+        components.append({"weight": float(constant_of(weight)), "layers": []})
+        for layer_index, layer in enumerate(layers):
+            for input_name, tex, extra in layer.get("_bind", ()):
+                binding = {"input": input_name, "component": index, "layer": layer_index, "value": tex.reg}
+                bindings.append({**binding, **extra})
+            components[-1]["layers"].append({k: v for k, v in layer.items() if k != "_bind"})
     dispersion = _dispersion_value(shader.dispersion if dispersion is None else dispersion)
     refracts = any(
         layer["kind"] == "transmit" and layer["ior"] != 1.0 for component in components for layer in component["layers"]
     )
+    if isinstance(shader.emission, Tex):
+        bindings.append({"input": "emission", "value": shader.emission.reg})
     result = {
         "name": name,
-        "emission": tuple(max(c, 0.0) for c in shader.emission),
+        "emission": tuple(max(c, 0.0) for c in constant_of(shader.emission)),
         "components": components,
         "dispersion": dispersion if refracts else 0.0,
     }
     if shader.holdout > 0.0:
         result["holdout"] = shader.holdout
+    if bindings:
+        result["textures"] = program.as_dict(bindings)
     return result
 
 
@@ -227,7 +289,7 @@ def node_dispersion(node, groups, ctx):
     """The node's Dispersion input (1/V_d) where this Blender has one, else 0."""
     if node.inputs.get("Dispersion") is None:
         return 0.0
-    return _dispersion_value(input_float(node, "Dispersion", groups, ctx, 0.0))
+    return _dispersion_value(constant_input(node, "Dispersion", groups, ctx, 0.0))
 
 
 def material_setting_dispersion(material):
@@ -249,12 +311,15 @@ def default_material_dict():
 
 
 class NodeContext:
-    """Per-material state while converting: the material name, warnings and group nesting."""
+    """Per-material state while converting: the material name, warnings, group nesting and the
+    material's texture program (its compiler reads ``surface_inputs``, the scene's)."""
 
-    def __init__(self, material_name, warnings):
+    def __init__(self, material_name, warnings, surface_inputs=None):
         self.material_name = material_name
         self.warnings = warnings
         self.depth = 0
+        inputs = surface_inputs if surface_inputs is not None else SurfaceInputs(ImageTable(warnings))
+        self.compiler = GraphCompiler(Program(), inputs, self)
 
     def warn(self, message):
         self.warnings.add(f"Material '{self.material_name}': {message}")
@@ -279,47 +344,84 @@ def shader_from_socket(socket, groups, ctx):
         ctx.depth -= 1
 
 
+def color_input(node, name, groups, ctx, default=DEFAULT_GREY):
+    """A colour input: RGB, or a Tex when textures drive it; ``default`` when the node lacks it."""
+    value = material_input(node, name, groups, ctx, "color")
+    return default if value is None else value
+
+
+def float_input(node, name, groups, ctx, default=0.0):
+    """A scalar input: a float, or a Tex when textures drive it; ``default`` when the node lacks it."""
+    value = material_input(node, name, groups, ctx, "float")
+    return default if value is None else value
+
+
+def constant_input(node, name, groups, ctx, default=0.0):
+    """A scalar input Dial takes as one constant (a textured one gives its own value, warned)."""
+    value = float_input(node, name, groups, ctx, default)
+    if isinstance(value, Tex):
+        ctx.warn(f"'{node.name}': a texture on {name} is not supported; using the input's own value")
+        return value.fallback
+    return value
+
+
+def _weight(value):
+    """A weight held to [0, 1]: a float clamped, a Tex clamped per shading point."""
+    return value.clamped() if isinstance(value, Tex) else _clamp01(value)
+
+
+def _present(value):
+    """Whether a weight may be above 0 somewhere: a textured one may."""
+    return isinstance(value, Tex) or value > 0.0
+
+
 # ---------------------------------------------------------------------------
 # Converters, one per node type
 
 
 def convert_principled(node, groups, ctx):
-    base_color = input_color(node, "Base Color", groups, ctx)
-    metallic = _clamp01(input_float(node, "Metallic", groups, ctx))
-    roughness = input_float(node, "Roughness", groups, ctx, 0.5)
-    ior = input_float(node, "IOR", groups, ctx, 1.5)
-    specular_level = input_float(node, "Specular IOR Level", groups, ctx, 0.5)
-    specular_tint = input_color(node, "Specular Tint", groups, ctx, (1.0, 1.0, 1.0))
-    transmission = _clamp01(input_float(node, "Transmission Weight", groups, ctx))
-    coat_weight = _clamp01(input_float(node, "Coat Weight", groups, ctx))
+    base_color = color_input(node, "Base Color", groups, ctx)
+    metallic = _weight(float_input(node, "Metallic", groups, ctx))
+    roughness = float_input(node, "Roughness", groups, ctx, 0.5)
+    ior = float_input(node, "IOR", groups, ctx, 1.5)
+    specular_level = float_input(node, "Specular IOR Level", groups, ctx, 0.5)
+    specular_tint = color_input(node, "Specular Tint", groups, ctx, (1.0, 1.0, 1.0))
+    transmission = _weight(float_input(node, "Transmission Weight", groups, ctx))
+    coat_weight = _weight(float_input(node, "Coat Weight", groups, ctx))
     emission = _emission(node, "Emission Color", "Emission Strength", groups, ctx)
     _warn_unsupported_principled_inputs(node, groups, ctx)
 
     kappa = kappa_from_roughness(roughness)
     coat = []
-    if coat_weight > 0.0:
-        coat_kappa = kappa_from_roughness(input_float(node, "Coat Roughness", groups, ctx, 0.03))
-        coat_ior = input_float(node, "Coat IOR", groups, ctx, 1.5)
+    if _present(coat_weight):
+        coat_kappa = kappa_from_roughness(float_input(node, "Coat Roughness", groups, ctx, 0.03))
+        coat_ior = constant_input(node, "Coat IOR", groups, ctx, 1.5)
         coat = [reflect_layer(coat_kappa, (1.0, 1.0, 1.0), weight=coat_weight, ior=coat_ior, fresnel=True)]
 
     components = []
-    if metallic > 0.0:
+    if _present(metallic):
         components.append((metallic, coat + [reflect_layer(kappa, base_color)]))
-    if metallic < 1.0:
+    if isinstance(metallic, Tex) or metallic < 1.0:
         layers = list(coat)
-        if specular_level > 0.0:
-            layers.append(reflect_layer(kappa, specular_tint, ior=specular_ior(ior, specular_level), fresnel=True))
-        if transmission > 0.0:
+        if _present(specular_level):
+            level_ior = constant_of(ior)
+            if isinstance(ior, Tex) and isinstance(specular_level, Tex):
+                ctx.warn(f"'{node.name}': with Specular IOR Level textured, the specular layer takes IOR's own value")
+            layers.append(
+                reflect_layer(kappa, specular_tint, ior=specular_ior(level_ior, specular_level), fresnel=True)
+            )
+        if _present(transmission):
             layers.append(transmit_layer(kappa, base_color, ior=ior, weight=transmission))
         layers.append(reflect_layer(0.0, base_color))
         components.append((1.0 - metallic, layers))
-    dispersion = node_dispersion(node, groups, ctx) if transmission > 0.0 and metallic < 1.0 else 0.0
+    refracts = _present(transmission) and (isinstance(metallic, Tex) or metallic < 1.0)
+    dispersion = node_dispersion(node, groups, ctx) if refracts else 0.0
     return Shader(components, emission, dispersion)
 
 
 def _warn_unsupported_principled_inputs(node, groups, ctx):
     label = f"'{node.name}'"
-    if input_float(node, "Alpha", groups, ctx, 1.0) < 1.0:
+    if constant_of(float_input(node, "Alpha", groups, ctx, 1.0)) < 1.0:
         ctx.warn(f"{label}: Alpha below 1 is not supported; rendered opaque")
     for name in ("Normal", "Coat Normal"):
         if input_is_linked(node, name, groups):
@@ -331,28 +433,28 @@ def _warn_unsupported_principled_inputs(node, groups, ctx):
         ("Thin Film Thickness", "thin film interference is ignored"),
     )
     for name, message in checks:
-        if node.inputs.get(name) is not None and input_float(node, name, groups, ctx) > 0.0:
+        if node.inputs.get(name) is not None and constant_input(node, name, groups, ctx) > 0.0:
             ctx.warn(f"{label}: {message}")
 
 
 def convert_diffuse(node, groups, ctx):
-    return Shader.single(reflect_layer(0.0, input_color(node, "Color", groups, ctx)))
+    return Shader.single(reflect_layer(0.0, color_input(node, "Color", groups, ctx)))
 
 
 def convert_glossy(node, groups, ctx):
-    kappa = kappa_from_roughness(input_float(node, "Roughness", groups, ctx, 0.5))
-    return Shader.single(reflect_layer(kappa, input_color(node, "Color", groups, ctx)))
+    kappa = kappa_from_roughness(float_input(node, "Roughness", groups, ctx, 0.5))
+    return Shader.single(reflect_layer(kappa, color_input(node, "Color", groups, ctx)))
 
 
 def convert_metallic(node, groups, ctx):
-    kappa = kappa_from_roughness(input_float(node, "Roughness", groups, ctx, 0.5))
-    return Shader.single(reflect_layer(kappa, input_color(node, "Base Color", groups, ctx)))
+    kappa = kappa_from_roughness(float_input(node, "Roughness", groups, ctx, 0.5))
+    return Shader.single(reflect_layer(kappa, color_input(node, "Base Color", groups, ctx)))
 
 
 def convert_glass(node, groups, ctx):
-    color = input_color(node, "Color", groups, ctx, (1.0, 1.0, 1.0))
-    kappa = kappa_from_roughness(input_float(node, "Roughness", groups, ctx, 0.0))
-    ior = input_float(node, "IOR", groups, ctx, 1.5)
+    color = color_input(node, "Color", groups, ctx, (1.0, 1.0, 1.0))
+    kappa = kappa_from_roughness(float_input(node, "Roughness", groups, ctx, 0.0))
+    ior = float_input(node, "IOR", groups, ctx, 1.5)
     return Shader.single(
         reflect_layer(kappa, color, ior=ior, fresnel=True),
         transmit_layer(kappa, color, ior=ior),
@@ -361,24 +463,24 @@ def convert_glass(node, groups, ctx):
 
 
 def convert_refraction(node, groups, ctx):
-    color = input_color(node, "Color", groups, ctx, (1.0, 1.0, 1.0))
-    kappa = kappa_from_roughness(input_float(node, "Roughness", groups, ctx, 0.0))
-    ior = input_float(node, "IOR", groups, ctx, 1.5)
+    color = color_input(node, "Color", groups, ctx, (1.0, 1.0, 1.0))
+    kappa = kappa_from_roughness(float_input(node, "Roughness", groups, ctx, 0.0))
+    ior = float_input(node, "IOR", groups, ctx, 1.5)
     return Shader.single(transmit_layer(kappa, color, ior=ior), dispersion=node_dispersion(node, groups, ctx))
 
 
 def convert_translucent(node, groups, ctx):
-    return Shader.single(transmit_layer(0.0, input_color(node, "Color", groups, ctx), ior=1.0))
+    return Shader.single(transmit_layer(0.0, color_input(node, "Color", groups, ctx), ior=1.0))
 
 
 def convert_transparent(node, groups, ctx):
-    color = input_color(node, "Color", groups, ctx, (1.0, 1.0, 1.0))
+    color = color_input(node, "Color", groups, ctx, (1.0, 1.0, 1.0))
     return Shader.single(transmit_layer(1.0, color, ior=1.0))
 
 
 def convert_subsurface(node, groups, ctx):
     ctx.warn(f"'{node.name}': subsurface scattering is rendered as diffuse")
-    return Shader.single(reflect_layer(0.0, input_color(node, "Color", groups, ctx)))
+    return Shader.single(reflect_layer(0.0, color_input(node, "Color", groups, ctx)))
 
 
 def convert_holdout(node, groups, ctx):
@@ -391,7 +493,7 @@ def convert_emission(node, groups, ctx):
 
 
 def convert_mix_shader(node, groups, ctx):
-    fac = _clamp01(input_float(node, "Fac", groups, ctx, 0.5))
+    fac = _weight(float_input(node, "Fac", groups, ctx, 0.5))
     first = shader_from_socket(node.inputs[1], groups, ctx)
     second = shader_from_socket(node.inputs[2], groups, ctx)
     _warn_mixed_dispersion(node, first, second, ctx)
@@ -406,8 +508,8 @@ def convert_add_shader(node, groups, ctx):
     weight = total.total_weight()
     if weight > 1.0:
         ctx.warn(f"'{node.name}': Add Shader is approximated by a mix with weights scaled to sum to 1")
-        components = [(w / weight, layers) for w, layers in total.components]
-        return Shader(components, total.emission, total.dispersion)
+        components = [(w * (1.0 / weight), layers) for w, layers in total.components]
+        return Shader(components, total.emission, total.dispersion, total.holdout)
     return total
 
 
@@ -465,10 +567,10 @@ def is_volume_only(material):
     return unlinked and output_input_is_linked(output, "Volume")
 
 
-def convert_material(material, warnings):
-    """One Blender material -> a dial_core material dict."""
+def convert_material(material, warnings, surface_inputs=None):
+    """One Blender material -> a dial_core material dict (its textures read ``surface_inputs``)."""
     name = material.name
-    ctx = NodeContext(name, warnings)
+    ctx = NodeContext(name, warnings, surface_inputs)
     tree = material.node_tree
     if tree is None or not uses_nodes(material):
         return diffuse_material_dict(name, tuple(material.diffuse_color)[:3])
@@ -483,7 +585,7 @@ def convert_material(material, warnings):
         shader = Shader.single(reflect_layer(0.0, DEFAULT_GREY))
     # The nodes' Dispersion input where it exists and is set, else the material's Dial setting.
     dispersion = shader.dispersion or material_setting_dispersion(material)
-    return material_dict(name, shader, dispersion)
+    return material_dict(name, shader, dispersion, ctx.compiler.program)
 
 
 PASS_THROUGH = -1  # MaterialTable.index_of for surfaces that are left out
@@ -492,8 +594,11 @@ PASS_THROUGH = -1  # MaterialTable.index_of for surfaces that are left out
 class MaterialTable:
     """Global material indices for the triangles, each Blender material converted once."""
 
-    def __init__(self, warnings):
+    def __init__(self, warnings, surface_inputs=None):
         self.warnings = warnings
+        # What the materials' textures read: the geometry export writes the UV maps and
+        # attributes it names for every triangle, and the images go to the core.
+        self.surface_inputs = surface_inputs if surface_inputs is not None else SurfaceInputs(ImageTable(warnings))
         self.materials = []
         self._index_by_key = {}
 
@@ -530,11 +635,24 @@ class MaterialTable:
             if material is None:
                 converted = default_material_dict()
             else:
-                converted = convert_material(material, self.warnings)
+                converted = convert_material(material, self.warnings, self.surface_inputs)
             index = len(self.materials)
             self.materials.append(converted)
             self._index_by_key[key] = index
         return index
+
+    def slots_read(self, indices):
+        """(UV slots, attribute slots) the textures of the materials at ``indices`` read."""
+        uv, attributes = set(), set()
+        for index in indices:
+            if index == PASS_THROUGH:
+                continue
+            for op in self.materials[index].get("textures", {}).get("ops", ()):
+                if op["op"] == "uv":
+                    uv.add(op["map"])
+                elif op["op"] == "attribute":
+                    attributes.add(op["attribute"])
+        return sorted(uv), sorted(attributes)
 
     def __len__(self):
         return len(self.materials)
@@ -545,8 +663,10 @@ class MaterialTable:
 
 
 def _emission(node, color_name, strength_name, groups, ctx):
-    color = input_color(node, color_name, groups, ctx, (1.0, 1.0, 1.0))
-    strength = input_float(node, strength_name, groups, ctx, 0.0)
+    color = color_input(node, color_name, groups, ctx, (1.0, 1.0, 1.0))
+    strength = float_input(node, strength_name, groups, ctx, 0.0)
+    if isinstance(color, Tex) or isinstance(strength, Tex):
+        return scale_color(color, strength)  # the core holds a textured emission to >= 0
     return tuple(max(c, 0.0) * max(strength, 0.0) for c in color)
 
 

@@ -4,6 +4,12 @@ All objects are concatenated into flat arrays (see ``Geometry``). Positions are
 transformed by the instance's matrix, shading normals by its inverse transpose; under a
 mirroring matrix (negative determinant) the corner order is reversed so that the
 geometric normal (from the winding) still agrees with the shading normals.
+
+UV maps and attributes are read only where the materials' textures name them
+(``SurfaceInputs``): each named map becomes one (T, 3, 2) array over all triangles, each
+attribute one (T, 3, 4), at the triangle's corners; a triangle whose mesh lacks the map or
+attribute gets zeros there (with a warning when its own material reads it). Name "" is the
+mesh's active render UV map, or its default colour attribute.
 """
 
 import numpy as np
@@ -18,12 +24,14 @@ MESH_LIKE_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 class Geometry:
     """Flat, C-contiguous arrays in the layout dial_core.Scene takes."""
 
-    def __init__(self, positions, triangles, normals, material_ids, object_count):
+    def __init__(self, positions, triangles, normals, material_ids, object_count, uv_maps=(), attributes=()):
         self.positions = positions  # float32 (V, 3)
         self.triangles = triangles  # uint32 (T, 3)
         self.normals = normals  # float32 (T, 3, 3) per-corner shading normals
         self.material_ids = material_ids  # uint32 (T,)
         self.object_count = object_count
+        self.uv_maps = list(uv_maps)  # float32 (T, 3, 2) per SurfaceInputs.uv_names entry
+        self.attributes = list(attributes)  # float32 (T, 3, 4) per SurfaceInputs.attribute_names entry
 
     @property
     def triangle_count(self):
@@ -33,14 +41,16 @@ class Geometry:
 class _LocalMesh:
     """One evaluated mesh in object space, read once and reused by all its instances."""
 
-    __slots__ = ("positions", "triangles", "normals", "slot_ids", "slot_materials")
+    __slots__ = ("positions", "triangles", "normals", "slot_ids", "slot_materials", "uv", "attributes")
 
-    def __init__(self, positions, triangles, normals, slot_ids, slot_materials):
+    def __init__(self, positions, triangles, normals, slot_ids, slot_materials, uv=None, attributes=None):
         self.positions = positions  # float64 (V, 3)
         self.triangles = triangles  # int64 (T, 3)
         self.normals = normals  # float64 (T, 3, 3)
         self.slot_ids = slot_ids  # int64 (T,) material slot per triangle
         self.slot_materials = slot_materials  # list of bpy Material or None, one per slot
+        self.uv = uv or {}  # UV slot -> float32 (T, 3, 2)
+        self.attributes = attributes or {}  # attribute slot -> float32 (T, 3, 4)
 
 
 def _slot_materials(obj, mesh):
@@ -57,8 +67,10 @@ def _slot_materials(obj, mesh):
     return result
 
 
-def _read_local_mesh(obj):
-    """Evaluate ``obj`` to a mesh and copy what Dial needs; None when it has no triangles."""
+def _read_local_mesh(obj, material_table, warnings):
+    """Evaluate ``obj`` to a mesh and copy what Dial needs; None when it has no triangles.
+    Its materials are converted here, so that the UV maps and attributes their textures
+    read are known and copied too."""
     try:
         mesh = obj.to_mesh()
     except RuntimeError:
@@ -81,18 +93,109 @@ def _read_local_mesh(obj):
         corner_normals = np.empty(len(mesh.loops) * 3, dtype=np.float32)
         mesh.corner_normals.foreach_get("vector", corner_normals)
         slot_materials = _slot_materials(obj, mesh)
+        uv_slots, attribute_slots = material_table.slots_read(
+            [material_table.index_of(m) for m in slot_materials or [None]]
+        )
+        names = material_table.surface_inputs
+        corners = corners.reshape(-1, 3)
+        uv = {slot: _read_uv(mesh, names.uv_names[slot], corners) for slot in uv_slots}
+        topology = _Topology(mesh, triangles.reshape(-1, 3), corners)
+        attributes = {slot: _read_attribute(mesh, names.attribute_names[slot], topology) for slot in attribute_slots}
     finally:
         obj.to_mesh_clear()
 
+    _warn_missing(obj, names.uv_names, uv, "UV map", warnings)
+    _warn_missing(obj, names.attribute_names, attributes, "attribute", warnings)
     positions = positions.reshape(-1, 3).astype(np.float64)
     triangles = triangles.reshape(-1, 3).astype(np.int64)
-    normals = corner_normals.reshape(-1, 3)[corners.reshape(-1, 3)].astype(np.float64)
+    normals = corner_normals.reshape(-1, 3)[corners].astype(np.float64)
     slot_ids = slot_ids.astype(np.int64)
-    return _LocalMesh(positions, triangles, normals, slot_ids, slot_materials)
+    uv = {slot: array for slot, array in uv.items() if array is not None}
+    attributes = {slot: array for slot, array in attributes.items() if array is not None}
+    return _LocalMesh(positions, triangles, normals, slot_ids, slot_materials, uv, attributes)
+
+
+class _Topology:
+    """How a mesh's triangle corners index its point, corner and face domains."""
+
+    def __init__(self, mesh, vertices, corners):
+        self.mesh = mesh
+        self.vertices = vertices  # (T, 3) point indices
+        self.corners = corners  # (T, 3) corner (loop) indices
+        self._faces = None
+
+    @property
+    def faces(self):
+        if self._faces is None:
+            faces = np.empty(len(self.mesh.loop_triangles), dtype=np.int32)
+            self.mesh.loop_triangles.foreach_get("polygon_index", faces)
+            self._faces = np.repeat(faces[:, None], 3, axis=1)
+        return self._faces
+
+
+def _read_uv(mesh, name, corners):
+    """A UV map's (u, v) at the triangles' corners, float32 (T, 3, 2); None without it."""
+    if name:
+        layer = mesh.uv_layers.get(name)
+    else:
+        layer = next((layer for layer in mesh.uv_layers if layer.active_render), None)
+    if layer is None:
+        return None
+    values = np.empty(len(mesh.loops) * 2, dtype=np.float32)
+    layer.uv.foreach_get("vector", values)
+    return values.reshape(-1, 2)[corners]
+
+
+# Attribute data types -> (foreach_get property, components).
+ATTRIBUTE_TYPES = {
+    "FLOAT_COLOR": ("color", 4),
+    "BYTE_COLOR": ("color", 4),
+    "FLOAT_VECTOR": ("vector", 3),
+    "FLOAT2": ("vector", 2),
+    "FLOAT": ("value", 1),
+    "INT": ("value", 1),
+    "INT8": ("value", 1),
+    "BOOLEAN": ("value", 1),
+}
+
+
+def _read_attribute(mesh, name, topology):
+    """An attribute as RGBA at the triangles' corners, float32 (T, 3, 4) (colours linear; a
+    scalar repeated in RGB; alpha 1 where it has none); None without it."""
+    if not name:
+        name = mesh.color_attributes.default_color_name
+    attribute = mesh.attributes.get(name) if name else None
+    if attribute is None or attribute.data_type not in ATTRIBUTE_TYPES:
+        return None
+    index = {"POINT": topology.vertices, "CORNER": topology.corners}.get(attribute.domain)
+    if index is None and attribute.domain == "FACE":
+        index = topology.faces
+    if index is None:
+        return None
+    key, width = ATTRIBUTE_TYPES[attribute.data_type]
+    values = np.empty(len(attribute.data) * width, dtype=np.float32)
+    attribute.data.foreach_get(key, values)
+    values = values.reshape(-1, width)
+    rgba = np.ones((len(values), 4), dtype=np.float32)
+    if width == 1:
+        rgba[:, :3] = values
+    else:
+        rgba[:, :3] = 0.0
+        rgba[:, : min(width, 4)] = values[:, :4]
+    return rgba[index]
+
+
+def _warn_missing(obj, names, arrays, what, warnings):
+    for slot, array in arrays.items():
+        name = names[slot]
+        if array is None:
+            label = f"{what} '{name}'" if name else f"active render {what}" if what == "UV map" else "colour attribute"
+            warnings.add(f"Object '{obj.name}' has no {label} that a texture reads; it reads 0 there")
 
 
 def _transform(local, matrix):
-    """World-space positions, corner order and normals of one instance."""
+    """World-space positions, corner order and normals of one instance, and whether its matrix
+    mirrors (the corner order is then reversed)."""
     m = np.array(matrix, dtype=np.float64)
     linear, translation = m[:3, :3], m[:3, 3]
     positions = local.positions @ linear.T + translation
@@ -107,7 +210,7 @@ def _transform(local, matrix):
     if det < 0.0:
         triangles = triangles[:, ::-1]
         normals = normals[:, ::-1, :]
-    return positions, triangles, normals
+    return positions, triangles, normals, det < 0.0
 
 
 def _normalize_normals(normals, positions, triangles):
@@ -187,6 +290,7 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
     cache = {}
     holdout_names = holdout_objects(depsgraph.view_layer)
     pos_parts, tri_parts, nrm_parts, mat_parts = [], [], [], []
+    uv_parts, attribute_parts = [], []  # per object: slot -> corner values
     vertex_offset = 0
     object_count = 0
 
@@ -197,7 +301,7 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         key = (obj.as_pointer(), data.as_pointer() if data is not None else 0)
         if key not in cache:
             try:
-                cache[key] = _read_local_mesh(obj)
+                cache[key] = _read_local_mesh(obj, material_table, warnings)
             except Exception as error:  # one odd object must not stop the render
                 warnings.add(
                     f"Object '{obj.name}': could not read its geometry ({type(error).__name__}: {error}); skipped"
@@ -207,7 +311,10 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         if local is None:
             continue
 
-        positions, triangles, normals = _transform(local, matrix)
+        positions, triangles, normals, mirrored = _transform(local, matrix)
+        corner_order = slice(None, None, -1) if mirrored else slice(None)
+        uv = {slot: values[:, corner_order] for slot, values in local.uv.items()}
+        attributes = {slot: values[:, corner_order] for slot, values in local.attributes.items()}
         with np.errstate(over="ignore", invalid="ignore"):
             positions = positions.astype(np.float32).astype(np.float64)  # what dial_core will see
 
@@ -225,6 +332,7 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         if not keep.any():
             continue
         triangles, normals, slot_ids = triangles[keep], normals[keep], local.slot_ids[keep]
+        uv, attributes = _select(uv, keep), _select(attributes, keep)
         normals = _normalize_normals(normals, positions, triangles)
 
         slot_materials = local.slot_materials or [None]
@@ -236,6 +344,7 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         rendered = slot_to_global[slot_ids] != PASS_THROUGH
         if not rendered.all():
             triangles, normals, slot_ids = triangles[rendered], normals[rendered], slot_ids[rendered]
+            uv, attributes = _select(uv, rendered), _select(attributes, rendered)
             if not len(triangles):
                 continue
 
@@ -243,9 +352,12 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         tri_parts.append((triangles + vertex_offset).astype(np.uint32))
         nrm_parts.append(normals.astype(np.float32))
         mat_parts.append(slot_to_global[slot_ids].astype(np.uint32))
+        uv_parts.append(uv)
+        attribute_parts.append(attributes)
         vertex_offset += len(positions)
         object_count += 1
 
+    names = material_table.surface_inputs
     if not tri_parts:
         return Geometry(
             np.zeros((0, 3), dtype=np.float32),
@@ -253,11 +365,27 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
             np.zeros((0, 3, 3), dtype=np.float32),
             np.zeros((0,), dtype=np.uint32),
             0,
+            [np.zeros((0, 3, 2), dtype=np.float32) for _ in names.uv_names],
+            [np.zeros((0, 3, 4), dtype=np.float32) for _ in names.attribute_names],
         )
+    counts = [len(part) for part in tri_parts]
     return Geometry(
         np.ascontiguousarray(np.concatenate(pos_parts), dtype=np.float32),
         np.ascontiguousarray(np.concatenate(tri_parts), dtype=np.uint32),
         np.ascontiguousarray(np.concatenate(nrm_parts), dtype=np.float32),
         np.ascontiguousarray(np.concatenate(mat_parts), dtype=np.uint32),
         object_count,
+        [_gather(uv_parts, counts, slot, 2) for slot in range(len(names.uv_names))],
+        [_gather(attribute_parts, counts, slot, 4) for slot in range(len(names.attribute_names))],
     )
+
+
+def _select(arrays, mask):
+    return {slot: values[mask] for slot, values in arrays.items()}
+
+
+def _gather(parts, counts, slot, width):
+    """One slot's corner values over all objects' triangles, zeros where an object has none."""
+    pieces = [part.get(slot) for part in parts]
+    pieces = [p if p is not None else np.zeros((n, 3, width), dtype=np.float32) for p, n in zip(pieces, counts)]
+    return np.ascontiguousarray(np.concatenate(pieces), dtype=np.float32)

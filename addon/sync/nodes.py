@@ -4,8 +4,7 @@
 reroutes, muted nodes (their internal links), node groups and their Group Input nodes.
 ``input_value`` reads an input whose value Dial can know without evaluating nodes: its own
 value (or the group node input it leads to) when nothing drives it, else the output of a
-constant node (Value, RGB). ``input_color`` and ``input_float`` add the materials' policy
-for inputs driven by anything else: a warning, and the input's own value.
+constant node (Value, RGB). Materials compile what else drives an input (``texture.py``).
 """
 
 import warnings as _py_warnings
@@ -134,51 +133,3 @@ def input_value(socket, groups=(), constant_nodes=CONSTANT_NODES):
     if source.bl_idname in constant_nodes and hasattr(out_socket, "default_value"):
         return out_socket.default_value, None
     return None, source
-
-
-def _as_tuple(value):
-    try:
-        return tuple(float(v) for v in value)
-    except TypeError:
-        return (float(value),)
-
-
-def _to_color(values):
-    if len(values) >= 3:
-        return values[:3]
-    return (values[0],) * 3
-
-
-def _to_float(values):
-    if len(values) >= 3:
-        return sum(w * c for w, c in zip(LUMA, values[:3]))
-    return values[0]
-
-
-def _input_values(node, name, groups, ctx):
-    """The value of ``node.inputs[name]`` as a tuple of floats, warning (``ctx.warn``) when a node
-    Dial cannot evaluate drives it; None when the node has no such input or it holds no value."""
-    socket = node.inputs.get(name)
-    if socket is None:
-        return None
-    value, source = input_value(socket, groups)
-    if source is None:
-        return None if value is None else _as_tuple(value)
-    ctx.warn(
-        f"input '{name}' of '{node.name}' is driven by the {source.bl_label} node '{source.name}', which Dial "
-        f"cannot evaluate; using the input's own value"
-    )
-    value = own_value(socket)
-    return None if value is None else _as_tuple(value)
-
-
-def input_color(node, name, groups, ctx, default=(0.8, 0.8, 0.8)):
-    """An input as RGB (a scalar repeated); ``default`` when the node has no such input."""
-    values = _input_values(node, name, groups, ctx)
-    return default if values is None else _to_color(values)
-
-
-def input_float(node, name, groups, ctx, default=0.0):
-    """An input as a float (a colour's luminance); ``default`` when the node has no such input."""
-    values = _input_values(node, name, groups, ctx)
-    return default if values is None else _to_float(values)

@@ -3,6 +3,7 @@ use crate::convert::{f32_rows, u32_rows, Fields};
 use crate::texture;
 use crate::{detached, InvalidSceneError};
 use dial::camera::SensorFit;
+use dial::emitter::EnvironmentDesc;
 use dial::scene::SceneTextures;
 use dial::texture::Image;
 use dial::{ApertureDesc, Border, CameraDesc, Component, Layer, LayerKind, LightDesc, LightShape, Material, Projection, SceneDesc};
@@ -19,7 +20,7 @@ pub struct Scene {
 #[pymethods]
 impl Scene {
     #[new]
-    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None, specular_threshold=None, transparent_background=false, uv_maps=None, color_attributes=None, images=None))]
+    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None, specular_threshold=None, transparent_background=false, uv_maps=None, color_attributes=None, images=None, environment=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -36,10 +37,12 @@ impl Scene {
         uv_maps: Option<&Bound<'_, PyAny>>,
         color_attributes: Option<&Bound<'_, PyAny>>,
         images: Option<&Bound<'_, PyAny>>,
+        environment: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Scene> {
         let uv_maps = texture::uv_maps(uv_maps)?;
         let color_attributes = texture::color_attributes(color_attributes)?;
         let images = texture::images(images)?;
+        let environment = texture::environment(environment)?;
         let desc = SceneDesc {
             positions: f32_rows::<3>(positions, "positions", &[3])?,
             triangles: u32_rows::<3>(triangles, "triangles", &[3])?,
@@ -59,10 +62,12 @@ impl Scene {
             specular_threshold: specular_threshold.unwrap_or(dial::material::SPECULAR_THRESHOLD),
             transparent_background,
             textures: Default::default(),
+            environment: None,
         };
         let inner = detached(py, move || {
             let mut desc = desc;
             desc.textures = build_textures(uv_maps, color_attributes, images)?;
+            desc.environment = environment.map(build_environment).transpose()?;
             dial::Scene::build(desc)
         })?;
         Ok(Scene { inner: Arc::new(inner) })
@@ -112,6 +117,12 @@ fn build_textures(
         .map(|(i, d)| Image::new(d.width, d.height, d.texels).ok_or_else(|| dial::DialError::InvalidScene(format!("images[{i}] is empty"))))
         .collect::<dial::error::Result<Vec<_>>>()?;
     Ok(SceneTextures { uv_maps, color_attributes, images })
+}
+
+fn build_environment(e: texture::EnvironmentData) -> dial::error::Result<EnvironmentDesc> {
+    let image = Image::new(e.image.width, e.image.height, e.image.texels)
+        .ok_or_else(|| dial::DialError::InvalidScene("environment['image'] is empty".to_string()))?;
+    Ok(EnvironmentDesc { image, strength: e.strength, to_map: e.to_map, interpolation: e.interpolation })
 }
 
 fn list<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py, PyList>> {

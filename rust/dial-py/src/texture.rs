@@ -5,7 +5,7 @@ use crate::InvalidSceneError;
 use dial::material::textured::{Input, Textures};
 use dial::texture::program::{Blend, ColorRamp, MathOp, Op, Program, RampInterpolation, VectorOp};
 use dial::texture::{Extension, Interpolation, Texels};
-use glam::{Mat4, Vec4};
+use glam::{Mat3, Mat4, Vec3, Vec4};
 use numpy::{PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
@@ -50,16 +50,52 @@ fn maps<T>(obj: Option<&Bound<'_, PyAny>>, name: &str, read: impl Fn(&Bound<'_, 
 /// `images`: a list of dicts {"pixels": (H, W, 4) array, "colorspace": ...}, bottom row first.
 pub fn images(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<ImageData>> {
     let Some(obj) = obj.filter(|o| !o.is_none()) else { return Ok(Vec::new()) };
-    list(obj, "images")?.iter().enumerate().map(|(i, item)| image(&item, i)).collect()
+    list(obj, "images")?.iter().enumerate().map(|(i, item)| image(&item, &format!("images[{i}]"))).collect()
 }
 
-fn image(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<ImageData> {
-    let f = Fields::new(obj, format!("images[{index}]"))?;
+/// The world's Environment Texture as received (`Scene(environment=)`).
+pub struct EnvironmentData {
+    pub image: ImageData,
+    pub strength: Vec3,
+    pub to_map: Mat3,
+    pub interpolation: Interpolation,
+}
+
+/// `environment`: {"image": an image dict (float32 or uint8 RGBA, bottom row first), "strength":
+/// (r, g, b), "rotation": 9 floats row-major (world direction -> the image's frame),
+/// "interpolation"}.
+pub fn environment(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<EnvironmentData>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else { return Ok(None) };
+    let f = Fields::new(obj, "environment")?;
+    let image_dict = f.item("image")?.ok_or_else(|| err("environment has no 'image'".to_string()))?;
+    let image = image(&image_dict, "environment['image']")?;
+    let strength: (f32, f32, f32) = f.get_or("strength", (1.0, 1.0, 1.0))?;
+    let strength = Vec3::new(strength.0, strength.1, strength.2);
+    if !strength.is_finite() || strength.min_element() < 0.0 {
+        return Err(err(format!("environment: strength {strength} must be finite and non-negative")));
+    }
+    let rotation: Vec<f32> = f.get_or("rotation", vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])?;
+    if rotation.len() != 9 || rotation.iter().any(|v| !v.is_finite()) {
+        return Err(err("environment: rotation must be 9 finite numbers (a row-major 3x3 matrix)".to_string()));
+    }
+    let to_map = Mat3::from_cols_array(&rotation.try_into().unwrap()).transpose();
+    let interpolation = match f.get_or("interpolation", "linear".to_string())?.as_str() {
+        "closest" => Interpolation::Closest,
+        "linear" => Interpolation::Linear,
+        "cubic" => Interpolation::Cubic,
+        other => return Err(err(format!("environment: interpolation '{other}' is not closest, linear or cubic"))),
+    };
+    f.no_unknown_keys()?;
+    Ok(Some(EnvironmentData { image, strength, to_map, interpolation }))
+}
+
+fn image(obj: &Bound<'_, PyAny>, label: &str) -> PyResult<ImageData> {
+    let f = Fields::new(obj, label.to_string())?;
     let colorspace: String = f.get_or("colorspace", "linear".to_string())?;
-    let pixels = f.item("pixels")?.ok_or_else(|| err(format!("images[{index}] has no 'pixels'")))?;
+    let pixels = f.item("pixels")?.ok_or_else(|| err(format!("{label} has no 'pixels'")))?;
     f.item("name")?;
     f.no_unknown_keys()?;
-    let shape_error = |shape: &[usize]| err(format!("images[{index}]['pixels'] must have shape (H, W, 4), got {shape:?}"));
+    let shape_error = |shape: &[usize]| err(format!("{label}['pixels'] must have shape (H, W, 4), got {shape:?}"));
     if let Ok(arr) = pixels.extract::<PyReadonlyArrayDyn<u8>>() {
         let shape = arr.shape().to_vec();
         if shape.len() != 3 || shape[2] != 4 || shape[0] == 0 || shape[1] == 0 {
@@ -70,18 +106,18 @@ fn image(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<ImageData> {
         let texels = match colorspace.as_str() {
             "srgb" => Texels::Srgb8(texels),
             "linear" => Texels::Linear8(texels),
-            other => return Err(err(format!("images[{index}]: colorspace '{other}' is neither 'srgb' nor 'linear'"))),
+            other => return Err(err(format!("{label}: colorspace '{other}' is neither 'srgb' nor 'linear'"))),
         };
         return Ok(ImageData { width: shape[1] as u32, height: shape[0] as u32, texels });
     }
     let arr: PyReadonlyArrayDyn<f32> =
-        pixels.extract().map_err(|_| err(format!("images[{index}]['pixels'] must be a uint8 or float32 numpy array")))?;
+        pixels.extract().map_err(|_| err(format!("{label}['pixels'] must be a uint8 or float32 numpy array")))?;
     let shape = arr.shape().to_vec();
     if shape.len() != 3 || shape[2] != 4 || shape[0] == 0 || shape[1] == 0 {
         return Err(shape_error(&shape));
     }
     if colorspace != "linear" {
-        return Err(err(format!("images[{index}]: float pixels must be linear (colorspace 'linear'), not '{colorspace}'")));
+        return Err(err(format!("{label}: float pixels must be linear (colorspace 'linear'), not '{colorspace}'")));
     }
     let floats: Vec<f32> = arr.as_array().iter().copied().collect();
     let texels = floats.chunks_exact(4).map(|c| Vec4::new(c[0], c[1], c[2], c[3])).collect();
@@ -116,6 +152,7 @@ fn binding(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Input, u16)> {
         "layer_weight" => Input::LayerWeight { component, layer },
         "layer_ior" => Input::LayerIor { component, layer },
         "layer_specular_level" => Input::LayerSpecularLevel { component, layer, ior: f.finite("ior", None)? },
+        "emission" => Input::Emission,
         other => return Err(err(format!("{what}: unknown input '{other}'"))),
     };
     let value: u16 = f.get("value")?;

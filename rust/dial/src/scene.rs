@@ -2,15 +2,15 @@
 //! [`Scene::build`] validates them and builds the BVH, the shading data and the emitters.
 use crate::accel::{Accel, Hit, TriangleVerts};
 use crate::camera::{Camera, CameraDesc};
-use crate::emitter::{Emitters, LightDesc};
+use crate::emitter::{EmissionPoint, EmissiveSurfaces, LightSample};
+use crate::emitter::{Emitters, EnvironmentDesc, LightDesc};
 use crate::error::{DialError, Result};
 use crate::limits::MAX_COORDINATE;
 use crate::material::textured::Input;
+pub use crate::material::textured::{Footprint, SceneTextures, TrianglePoint};
 use crate::material::Material;
 use crate::ray::{offset_origin, spawn_offset, Ray};
-use crate::texture::program::{uv_at, ShadingInputs, Value};
-use crate::texture::Image;
-use glam::{Vec2, Vec3, Vec4};
+use glam::{Vec2, Vec3};
 use std::borrow::Cow;
 use std::sync::Arc;
 
@@ -33,25 +33,8 @@ pub struct SceneDesc {
     pub specular_threshold: f32,
     /// What the materials' texture programs read; empty for a scene without textures.
     pub textures: SceneTextures,
-}
-
-/// Texture coordinates, colour attributes and images, which materials' texture programs name
-/// by index (`crate::texture::program`).
-#[derive(Clone, Debug, Default)]
-pub struct SceneTextures {
-    /// Per UV map, the (u, v) of each triangle's three corners.
-    pub uv_maps: Vec<Vec<[[f32; 2]; 3]>>,
-    /// Per colour attribute, the linear RGBA of each triangle's three corners.
-    pub color_attributes: Vec<Vec<[[f32; 4]; 3]>>,
-    pub images: Vec<Image>,
-}
-
-/// A shading point's extent on its surface per pixel step (from the eye ray's differentials),
-/// which texture lookups filter over; zero for points no camera ray found (light paths).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Footprint {
-    pub dpdx: Vec3,
-    pub dpdy: Vec3,
+    /// The world's Environment Texture, lighting the scene beside (added to) `world`.
+    pub environment: Option<EnvironmentDesc>,
 }
 
 /// Geometry and shading data at a ray hit.
@@ -146,7 +129,7 @@ impl Scene {
 
 impl SceneShared {
     /// The shared part and the camera, checked in this order: the arrays, the camera, the emitters.
-    fn build(desc: SceneDesc) -> Result<(SceneShared, Camera)> {
+    fn build(mut desc: SceneDesc) -> Result<(SceneShared, Camera)> {
         validate(&desc)?;
         let pos = |i: u32| Vec3::from(desc.positions[i as usize]);
         let tris: Vec<TriangleVerts> =
@@ -155,11 +138,15 @@ impl SceneShared {
             desc.normals.as_ref().map(|ns| ns.iter().map(|c| c.map(|n| Vec3::from(n).try_normalize().unwrap_or(Vec3::ZERO))).collect());
         let (bounds_center, bounds_radius) = bounding_sphere(&tris);
         let camera = Camera::new(&desc.camera)?;
-        let emitters = Emitters::build(&tris, &desc.material_ids, &desc.materials, &desc.lights, desc.world, bounds_center, bounds_radius)?;
         let mut materials = desc.materials;
         for m in &mut materials {
+            if let Some(folded) = m.textures.as_ref().and_then(|t| t.fold_constant(m)) {
+                *m = folded;
+            }
             m.specular_threshold = desc.specular_threshold;
         }
+        let surfaces = EmissiveSurfaces { tris: &tris, material_ids: &desc.material_ids, materials: &materials, textures: &desc.textures };
+        let emitters = Emitters::build(&surfaces, &desc.lights, desc.world, desc.environment.take(), bounds_center, bounds_radius)?;
         // A layer whose κ a texture drives may be specular somewhere.
         let is_specular: Vec<bool> =
             materials.iter().map(|m| m.layers().any(|l| m.is_specular_layer(l)) || has_textured_kappa(m)).collect();
@@ -254,29 +241,35 @@ impl SceneShared {
     /// The material a path shades the point with: the scene's, or for a textured material
     /// the one its textures make at the point, filtered over `footprint`.
     pub fn shading_material(&self, sp: &SurfacePoint, footprint: Footprint) -> Cow<'_, Material> {
-        let material = &self.materials[sp.material as usize];
-        let Some(textures) = &material.textures else { return Cow::Borrowed(material) };
-        let uv = self.uv_values(sp, footprint);
-        let colors = self.attribute_values(sp);
-        let mut scratch = Vec::with_capacity(textures.program.ops().len());
-        let values = textures.program.eval(&ShadingInputs { uv: &uv, colors: &colors }, &self.textures.images, &mut scratch);
-        Cow::Owned(textures.resolve(material, values))
+        let at = TrianglePoint { prim: sp.prim, b1: sp.b1, b2: sp.b2 };
+        self.textures.shade(&self.materials[sp.material as usize], self.accel.triangle(sp.prim), at, footprint)
     }
 
-    fn uv_values(&self, sp: &SurfacePoint, footprint: Footprint) -> Vec<Value> {
-        let tri = self.accel.triangle(sp.prim);
-        let edges = (tri.p1 - tri.p0, tri.p2 - tri.p0);
-        let corners = |map: &Vec<[[f32; 2]; 3]>| map[sp.prim as usize].map(Vec2::from);
-        self.textures.uv_maps.iter().map(|map| uv_at(corners(map), sp.b1, sp.b2, edges, footprint.dpdx, footprint.dpdy)).collect()
+    /// Picks a light by power and samples a direction to it from `p` (`Emitters::sample_li`),
+    /// with a textured emitter's radiance at the point sampled.
+    pub fn sample_li(&self, p: Vec3, u_select: f32, u: Vec2) -> Option<LightSample> {
+        let mut ls = self.emitters.sample_li(p, u_select, u)?;
+        if let Some(at) = ls.textured_at {
+            ls.li = self.emission_at(at);
+        }
+        (ls.li.max_element() > 0.0).then_some(ls)
     }
 
-    fn attribute_values(&self, sp: &SurfacePoint) -> Vec<Vec4> {
-        let b0 = 1.0 - sp.b1 - sp.b2;
-        let at = |map: &Vec<[[f32; 4]; 3]>| {
-            let [c0, c1, c2] = map[sp.prim as usize].map(Vec4::from);
-            c0 * b0 + c1 * sp.b1 + c2 * sp.b2
-        };
-        self.textures.color_attributes.iter().map(at).collect()
+    /// A point on the emitters by area × power (`Emitters::sample_emission_point`), with a
+    /// textured emitter's radiance at the point sampled.
+    pub fn sample_emission_point(&self, u_light: f32, u: Vec2) -> Option<EmissionPoint> {
+        let mut point = self.emitters.sample_emission_point(u_light, u)?;
+        if let EmissionPoint::Surface { radiance, textured_at: Some(at), .. } = &mut point {
+            *radiance = self.emission_at(*at);
+        }
+        Some(point)
+    }
+
+    /// The radiance a textured emissive triangle emits at a point (read at mip level 0, as
+    /// light paths read textures).
+    fn emission_at(&self, at: TrianglePoint) -> Vec3 {
+        let material = &self.materials[self.material_ids[at.prim as usize] as usize];
+        self.textures.shade(material, self.accel.triangle(at.prim), at, Footprint::default()).emission
     }
 
     /// `Material::constant_diffuse` of `material`, the point's material or (dispersive) that

@@ -105,6 +105,7 @@ impl Builder {
             specular_threshold: crate::material::SPECULAR_THRESHOLD,
             transparent_background: false,
             textures: Default::default(),
+            environment: None,
         };
         Scene::build(desc).expect("valid test scene")
     }

@@ -45,6 +45,7 @@ pub fn scene(
         specular_threshold: dial::material::SPECULAR_THRESHOLD,
         transparent_background: false,
         textures: Default::default(),
+        environment: None,
     }
 }
 

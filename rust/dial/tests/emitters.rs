@@ -2,7 +2,8 @@
 //! angle (so mean(1/pdf) is the subtended solid angle), agrees with the pdf a BSDF-sampled
 //! ray is weighted with, and lights are chosen in proportion to power.
 mod common;
-use dial::emitter::{Emitters, LightDesc, LightShape};
+use dial::emitter::{EmissiveSurfaces, Emitters, LightDesc, LightShape};
+use dial::material::textured::SceneTextures;
 use dial::math::{rng::Purpose, Sampler};
 use glam::Vec3;
 use std::f32::consts::PI;
@@ -12,7 +13,9 @@ fn light(shape: LightShape, power: f32, position: Vec3) -> LightDesc {
 }
 
 fn emitters(lights: &[LightDesc]) -> Emitters {
-    Emitters::build(&[], &[], &[], lights, None, Vec3::ZERO, 1.0).unwrap()
+    let textures = SceneTextures::default();
+    let surfaces = EmissiveSurfaces { tris: &[], material_ids: &[], materials: &[], textures: &textures };
+    Emitters::build(&surfaces, lights, None, None, Vec3::ZERO, 1.0).unwrap()
 }
 
 /// mean(1/pdf) over n samples with its standard error.
@@ -54,7 +57,10 @@ fn area_light_pdf_integrates_to_its_solid_angle() {
 fn triangle_light_pdf_integrates_to_its_solid_angle() {
     let verts = dial::accel::TriangleVerts { p0: Vec3::new(-1.0, -1.0, 1.0), p1: Vec3::new(1.0, -1.0, 1.0), p2: Vec3::new(0.0, 1.0, 1.0) };
     let mat = common::lambert("glow", 0.0, 2.0);
-    let e = Emitters::build(&[verts], &[0], &[mat], &[], None, Vec3::ZERO, 1.0).unwrap();
+    let textures = SceneTextures::default();
+    let (tris, materials) = ([verts], [mat]);
+    let surfaces = EmissiveSurfaces { tris: &tris, material_ids: &[0], materials: &materials, textures: &textures };
+    let e = Emitters::build(&surfaces, &[], None, None, Vec3::ZERO, 1.0).unwrap();
     let (omega, se) = solid_angle_estimate(&e, Vec3::ZERO, 200_000);
     // Van Oosterom & Strackee's solid angle of a triangle.
     let (r1, r2, r3) = (verts.p0.as_dvec3(), verts.p1.as_dvec3(), verts.p2.as_dvec3());

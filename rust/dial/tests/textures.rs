@@ -109,3 +109,75 @@ fn scenes_refuse_textures_that_read_what_they_do_not_have() {
     let err = Scene::build(nan_uv).err().expect("a NaN uv").to_string();
     assert!(err.contains("not finite"), "{err}");
 }
+
+/// A diffuse floor under a downward emitter quad (at z = 1, 1 m square), seen from above
+/// through a gap beside the emitter: the floor's image is lit by the emitter only.
+fn lamp_scene(emitter: dial::Material, half_width: f32, offset_x: f32) -> SceneDesc {
+    let mut b = Builder::default();
+    let floor = b.material(lambert("floor", 0.8, 0.0));
+    let lamp = b.material(emitter);
+    b.quad(Vec3::ZERO, Vec3::X * 2.0, Vec3::Y * 2.0, floor);
+    b.quad(Vec3::new(offset_x, 0.0, 1.0), Vec3::X * half_width, -Vec3::Y * 0.5, lamp);
+    let mut camera = look_at(Vec3::new(0.0, -3.0, 3.0), Vec3::ZERO);
+    camera.lens = 35.0;
+    let mut desc = b.build(camera);
+    let corner = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+    let lamp_uv = vec![[corner[0], corner[1], corner[2]], [corner[0], corner[2], corner[3]]];
+    desc.textures.uv_maps = vec![[vec![[[0.0; 2]; 3]; 2], lamp_uv].concat()];
+    desc
+}
+
+/// An emitter whose emission is an image (radiance per texel, Closest).
+fn textured_emitter(texels: Vec<Vec4>, width: u32) -> (dial::Material, Image) {
+    let mut material = layered("lamp", vec![], Vec3::ONE);
+    let program = Program::new(image_texture(0, Interpolation::Closest)).unwrap();
+    material.textures = Some(Arc::new(Textures { program, bindings: vec![(Input::Emission, 1)] }));
+    (material, Image::new(width, 1, Texels::Float(texels)).unwrap())
+}
+
+#[test]
+fn a_one_colour_emission_texture_renders_as_its_constant_emission_to_the_bit() {
+    for integrator in [IntegratorKind::Path, IntegratorKind::Dial] {
+        let (material, image) = textured_emitter(vec![Vec4::new(3.0, 2.0, 1.0, 1.0)], 1);
+        let mut textured = lamp_scene(material, 0.5, 0.0);
+        textured.textures.images = vec![image];
+        let constant = lamp_scene(layered("lamp", vec![], Vec3::new(3.0, 2.0, 1.0)), 0.5, 0.0);
+        let (a, b) = (render(textured, integrator, 4), render(constant, integrator, 4));
+        let differ: Vec<_> = a.iter().zip(&b).enumerate().filter(|(_, (x, y))| x != y).map(|(i, (x, y))| (i, *x, *y)).collect();
+        assert!(differ.is_empty(), "{integrator:?}: {} pixels differ, first {:?}", differ.len(), differ.first());
+    }
+}
+
+#[test]
+fn an_emission_texture_lights_as_the_part_of_the_emitter_it_lights() {
+    // The lamp's left half emits 4 (texel 0), its right half nothing (texel 1): the floor must
+    // be lit as by a constant lamp of the left half alone. Light is sampled over the whole
+    // quad by its mean radiance, so half the samples find black: noisier, not biased.
+    for integrator in [IntegratorKind::Path, IntegratorKind::Dial] {
+        let mut means = [Vec::new(), Vec::new()];
+        for seed in 0..8u64 {
+            let (material, image) = textured_emitter(vec![Vec4::new(4.0, 4.0, 4.0, 1.0), Vec4::ZERO], 2);
+            let mut textured = lamp_scene(material, 0.5, 0.0);
+            textured.textures.images = vec![image];
+            let half = lamp_scene(layered("lamp", vec![], Vec3::splat(4.0)), 0.25, -0.25);
+            for (k, desc) in [textured, half].into_iter().enumerate() {
+                let scene = Arc::new(Scene::build(desc).unwrap());
+                let settings = RenderSettings { seed, max_passes: 8, max_bounces: 1, ..RenderSettings::new(SIZE, SIZE, integrator) };
+                let mut s = Session::new(scene, settings).unwrap();
+                s.start().unwrap();
+                assert!(s.wait(None).unwrap());
+                let image = s.with_film(|f| f.mean());
+                means[k].push(image.iter().map(|c| c.x as f64).sum::<f64>() / image.len() as f64);
+            }
+        }
+        let stats = |v: &Vec<f64>| {
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            (m, v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() as f64 - 1.0) / v.len() as f64)
+        };
+        let ((a, va), (b, vb)) = (stats(&means[0]), stats(&means[1]));
+        // Eight seeds each: the difference of the means within 5 standard errors (a t statistic
+        // of 14 degrees of freedom: a false alarm about once in 5 000 runs).
+        assert!((a - b).abs() < 5.0 * (va + vb).sqrt(), "{integrator:?}: textured {a} ± {} vs half lamp {b} ± {}", va.sqrt(), vb.sqrt());
+        assert!(b > 0.01, "the floor is lit: {b}");
+    }
+}

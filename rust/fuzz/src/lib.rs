@@ -315,6 +315,7 @@ pub fn decode(data: &[u8]) -> Result<Case> {
         specular_threshold,
         transparent_background: false,
         textures: Default::default(),
+        environment: None,
     };
 
     let defaults = DialSettings::default();

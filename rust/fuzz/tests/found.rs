@@ -28,6 +28,7 @@ fn quad() -> SceneDesc {
         specular_threshold: 0.2,
         transparent_background: false,
         textures: Default::default(),
+        environment: None,
     }
 }
 

@@ -67,6 +67,7 @@ impl AreaLight {
             li: self.radiance(),
             pdf: dist2 / (cos_light * self.area),
             delta: false,
+            textured_at: None,
         })
     }
 

@@ -4,6 +4,7 @@
 //! (`EmissionPoint::sample_le`): one per light path, and one per caustic photon.
 use super::point::Spot;
 use super::{Emitters, Light};
+use crate::material::textured::TrianglePoint;
 use crate::math::sampling::{concentric_disk, cosine_hemisphere, uniform_cone, uniform_sphere};
 use crate::math::Frame;
 use crate::ray::{offset_origin, spawn_offset, Ray};
@@ -13,8 +14,9 @@ use std::f32::consts::PI;
 /// A point sampled on the emitters, its value already divided by its pdf.
 #[derive(Clone, Copy, Debug)]
 pub enum EmissionPoint {
-    /// A point on an emitting surface (emissive triangle: both faces; area light: front).
-    Surface { p: Vec3, n: Vec3, radiance: Vec3, area_over_pdf: f32, two_sided: bool },
+    /// A point on an emitting surface (emissive triangle: both faces; area light: front);
+    /// `textured_at`: where on a textured emissive triangle, whose radiance the caller reads.
+    Surface { p: Vec3, n: Vec3, radiance: Vec3, area_over_pdf: f32, two_sided: bool, textured_at: Option<TrianglePoint> },
     /// A point or spot light (a sphere of `radius`, soft falloff or not), intensity over pmf;
     /// `light` is its index in `Emitters::lights`.
     Point { p: Vec3, radius: f32, soft: bool, intensity: Vec3, spot: Option<Spot>, light: usize },
@@ -30,19 +32,17 @@ impl Emitters {
     pub fn sample_emission_point(&self, u_light: f32, u: Vec2) -> Option<EmissionPoint> {
         let (i, pmf) = self.sample_light(u_light)?;
         Some(match &self.lights[i] {
-            Light::Triangle(t) => EmissionPoint::Surface {
-                p: t.sample_point(u),
-                n: t.normal,
-                radiance: t.radiance,
-                area_over_pdf: t.area / pmf,
-                two_sided: true,
-            },
+            Light::Triangle(t) => {
+                let (p, textured_at) = t.sample_point(u);
+                EmissionPoint::Surface { p, n: t.normal, radiance: t.radiance, area_over_pdf: t.area / pmf, two_sided: true, textured_at }
+            }
             Light::Area(a) => EmissionPoint::Surface {
                 p: a.sample_point(u),
                 n: a.normal,
                 radiance: a.radiance(),
                 area_over_pdf: a.area / pmf,
                 two_sided: false,
+                textured_at: None,
             },
             Light::Point(l) => EmissionPoint::Point {
                 p: l.center,
@@ -60,6 +60,10 @@ impl Emitters {
             Light::World { radiance } => {
                 EmissionPoint::Directional { to_light: uniform_sphere(u), irradiance: *radiance * (4.0 * PI) / pmf, pdf: pmf / (4.0 * PI) }
             }
+            Light::Environment(env) => {
+                let (to_light, pdf) = env.sample(u)?;
+                EmissionPoint::Directional { to_light, irradiance: env.le(to_light) / (pdf * pmf), pdf: pdf * pmf }
+            }
         })
     }
 }
@@ -68,8 +72,8 @@ impl EmissionPoint {
     /// The same point with its emission multiplied by `k`.
     pub fn scaled(self, k: f32) -> EmissionPoint {
         match self {
-            EmissionPoint::Surface { p, n, radiance, area_over_pdf, two_sided } => {
-                EmissionPoint::Surface { p, n, radiance, area_over_pdf: area_over_pdf * k, two_sided }
+            EmissionPoint::Surface { p, n, radiance, area_over_pdf, two_sided, textured_at } => {
+                EmissionPoint::Surface { p, n, radiance, area_over_pdf: area_over_pdf * k, two_sided, textured_at }
             }
             EmissionPoint::Point { p, radius, soft, intensity, spot, light } => {
                 EmissionPoint::Point { p, radius, soft, intensity: intensity * k, spot, light }
@@ -85,7 +89,7 @@ impl EmissionPoint {
     /// (`bounds_center`, `bounds_radius`), facing the light, outside the scene.
     pub fn sample_le(&self, bounds_center: Vec3, bounds_radius: f32, u1: Vec2, u2: Vec2) -> Option<(Ray, Vec3)> {
         match *self {
-            EmissionPoint::Surface { p, n, radiance, area_over_pdf, two_sided } => {
+            EmissionPoint::Surface { p, n, radiance, area_over_pdf, two_sided, .. } => {
                 let (side, flip) = if two_sided {
                     if u1.x < 0.5 {
                         (n, 2.0)

@@ -11,20 +11,24 @@
 //! (built once per scene: the paper's area × intensity PDF for triangles, extended to lights).
 pub mod area;
 pub mod emission;
+pub mod environment;
 pub mod point;
 pub mod sun;
 pub mod triangle;
 
 use crate::accel::TriangleVerts;
 use crate::error::{DialError, Result};
+use crate::material::textured::{Footprint, SceneTextures, TrianglePoint};
 use crate::material::Material;
-use crate::math::{luminance, sampling::Distribution1D};
+use crate::math::luminance;
+use crate::math::sampling::{uniform_triangle, Distribution1D};
 use crate::ray::Ray;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
 pub use area::AreaLight;
 pub use emission::EmissionPoint;
+pub use environment::{EnvironmentDesc, EnvironmentLight};
 pub use point::PointLight;
 pub use sun::SunLight;
 pub use triangle::TriangleLight;
@@ -112,6 +116,8 @@ pub enum Light {
     World {
         radiance: Vec3,
     },
+    /// The world's Environment Texture.
+    Environment(Box<EnvironmentLight>),
 }
 
 /// A sampled connection from a shading point to a light.
@@ -132,6 +138,44 @@ pub struct LightSample {
     /// selection probability alone.
     pub pdf: f32,
     pub delta: bool,
+    /// For an emissive triangle with a textured emission: the point sampled, whose radiance
+    /// the caller reads from the texture (`li` is then the triangle's mean).
+    pub textured_at: Option<TrianglePoint>,
+}
+
+/// The scene's triangles with what makes them emit: their materials and what those
+/// materials' textures read.
+pub struct EmissiveSurfaces<'a> {
+    pub tris: &'a [TriangleVerts],
+    pub material_ids: &'a [u32],
+    pub materials: &'a [Material],
+    pub textures: &'a SceneTextures,
+}
+
+/// Texture lookups per emissive triangle whose mean radiance sets its power (a 4 × 4 grid).
+const EMISSION_ESTIMATE_GRID: u32 = 4;
+
+impl EmissiveSurfaces<'_> {
+    /// Triangle `prim`'s radiance: its material's, or for a textured emission the mean over a
+    /// grid of points, each lookup filtered over its cell of the triangle, so that a feature
+    /// smaller than the grid still counts.
+    fn radiance(&self, prim: usize) -> (Vec3, bool) {
+        let material = &self.materials[self.material_ids[prim] as usize];
+        if !material.textures.as_ref().is_some_and(|t| t.emission_varies()) {
+            return (material.emission, false);
+        }
+        let t = &self.tris[prim];
+        let n = EMISSION_ESTIMATE_GRID;
+        let footprint = Footprint { dpdx: (t.p1 - t.p0) / n as f32, dpdy: (t.p2 - t.p0) / n as f32 };
+        let mut sum = Vec3::ZERO;
+        for i in 0..n * n {
+            let cell = Vec2::new((i % n) as f32 + 0.5, (i / n) as f32 + 0.5) / n as f32;
+            let (b1, b2) = uniform_triangle(cell);
+            let at = TrianglePoint { prim: prim as u32, b1, b2 };
+            sum += self.textures.shade(material, t, at, footprint).emission;
+        }
+        (sum / (n * n) as f32, true)
+    }
 }
 
 /// Where a ray met an analytic light (point spheres and area lights are not in the BVH).
@@ -147,7 +191,6 @@ pub struct Emitters {
     /// Light index of each emissive triangle (by primitive id), for MIS when a ray hits it.
     triangle_light: Vec<u32>,
     selection: Distribution1D,
-    world: Option<usize>,
     distant: Vec<usize>,
     analytic_surfaces: Vec<usize>,
     /// Some light has an area or a solid angle that a ray can find: an emissive triangle, an
@@ -159,22 +202,21 @@ const NO_LIGHT: u32 = u32::MAX;
 
 impl Emitters {
     pub fn build(
-        tris: &[TriangleVerts],
-        material_ids: &[u32],
-        materials: &[Material],
+        surfaces: &EmissiveSurfaces,
         descs: &[LightDesc],
         world: Option<Vec3>,
+        environment: Option<EnvironmentDesc>,
         scene_center: Vec3,
         scene_radius: f32,
     ) -> Result<Emitters> {
         let mut lights = Vec::new();
-        let mut triangle_light = vec![NO_LIGHT; tris.len()];
-        for (prim, t) in tris.iter().enumerate() {
-            let radiance = materials[material_ids[prim] as usize].emission;
+        let mut triangle_light = vec![NO_LIGHT; surfaces.tris.len()];
+        for (prim, t) in surfaces.tris.iter().enumerate() {
+            let (radiance, textured) = surfaces.radiance(prim);
             if radiance.max_element() <= 0.0 {
                 continue;
             }
-            if let Some(l) = TriangleLight::new(prim as u32, t, radiance) {
+            if let Some(l) = TriangleLight::new(prim as u32, t, radiance, textured) {
                 triangle_light[prim] = lights.len() as u32;
                 lights.push(Light::Triangle(l));
             }
@@ -196,18 +238,22 @@ impl Emitters {
             };
             lights.push(light);
         }
-        let world_index = match world {
-            Some(w) if w.max_element() > 0.0 => {
-                lights.push(Light::World { radiance: w });
-                Some(lights.len() - 1)
-            }
-            _ => None,
-        };
+        if let Some(radiance) = world.filter(|w| w.max_element() > 0.0) {
+            lights.push(Light::World { radiance });
+        }
+        if let Some(light) = environment.and_then(EnvironmentLight::new) {
+            lights.push(Light::Environment(Box::new(light)));
+        }
         let weights: Vec<f32> = lights.iter().map(|l| selection_weight(l, scene_radius)).collect();
         if weights.iter().any(|w| !w.is_finite()) {
             return Err(DialError::InvalidScene("an emitter's power is not finite (absurdly large strength?)".into()));
         }
-        let distant = lights.iter().enumerate().filter(|(_, l)| matches!(l, Light::Sun(_) | Light::World { .. })).map(|(i, _)| i).collect();
+        let distant = lights
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| matches!(l, Light::Sun(_) | Light::World { .. } | Light::Environment(_)))
+            .map(|(i, _)| i)
+            .collect();
         let analytic_surfaces = lights
             .iter()
             .enumerate()
@@ -216,12 +262,12 @@ impl Emitters {
             .collect();
         let _ = scene_center;
         let extended = lights.iter().any(|l| match l {
-            Light::Triangle(_) | Light::Area(_) | Light::World { .. } => true,
+            Light::Triangle(_) | Light::Area(_) | Light::World { .. } | Light::Environment(_) => true,
             Light::Sun(s) => !s.is_delta(),
             Light::Point(_) => false,
         });
         let selection = Distribution1D::new(&weights);
-        Ok(Emitters { lights, triangle_light, selection, world: world_index, distant, analytic_surfaces, extended })
+        Ok(Emitters { lights, triangle_light, selection, distant, analytic_surfaces, extended })
     }
 
     pub fn is_empty(&self) -> bool {
@@ -237,13 +283,6 @@ impl Emitters {
 
     pub fn len(&self) -> usize {
         self.lights.len()
-    }
-
-    pub fn world_radiance(&self) -> Vec3 {
-        match self.world.map(|i| &self.lights[i]) {
-            Some(Light::World { radiance }) => *radiance,
-            _ => Vec3::ZERO,
-        }
     }
 
     /// Probability that next-event estimation picks light `i`.
@@ -277,7 +316,20 @@ impl Emitters {
             Light::Area(l) => l.sample_li(p, u)?,
             Light::World { radiance } => {
                 let wi = crate::math::sampling::uniform_sphere(u);
-                LightSample { wi, p: Vec3::ZERO, n: Vec3::ZERO, distant: true, li: *radiance, pdf: 1.0 / (4.0 * PI), delta: false }
+                LightSample {
+                    wi,
+                    p: Vec3::ZERO,
+                    n: Vec3::ZERO,
+                    distant: true,
+                    li: *radiance,
+                    pdf: 1.0 / (4.0 * PI),
+                    delta: false,
+                    textured_at: None,
+                }
+            }
+            Light::Environment(env) => {
+                let (wi, pdf) = env.sample(u)?;
+                LightSample { wi, p: Vec3::ZERO, n: Vec3::ZERO, distant: true, li: env.le(wi), pdf, delta: false, textured_at: None }
             }
         };
         s.pdf *= pmf;
@@ -336,6 +388,7 @@ impl Emitters {
                 let pmf = self.selection_pmf(i);
                 match &self.lights[i] {
                     Light::World { radiance } => Some((*radiance, pmf / (4.0 * PI))),
+                    Light::Environment(env) => Some((env.le(dir), pmf * env.pdf(dir))),
                     Light::Sun(s) if lights_visible => s.le(dir).map(|(l, pdf)| (l, pmf * pdf)),
                     _ => None,
                 }
@@ -352,6 +405,7 @@ fn selection_weight(light: &Light, scene_radius: f32) -> f32 {
         Light::Sun(l) => luminance(l.irradiance) * disc,
         Light::Area(l) => luminance(l.power()),
         Light::World { radiance } => luminance(*radiance) * PI * disc,
+        Light::Environment(env) => luminance(env.mean_radiance()) * PI * disc,
     }
     .max(0.0)
 }

@@ -101,13 +101,23 @@ impl PointLight {
                 li: self.intensity() * mask / d2,
                 pdf: 1.0,
                 delta: true,
+                textured_at: None,
             });
         }
         let cos_max = self.cone_cos(d)?;
         let axis = to_center / d;
         let wi = Frame::from_normal(axis).to_world(uniform_cone(u, cos_max));
         let (t, n) = self.surface_along(p, wi, axis, d);
-        Some(LightSample { wi, p: p + wi * t, n, distant: false, li: self.radiance() * mask, pdf: uniform_cone_pdf(cos_max), delta: false })
+        Some(LightSample {
+            wi,
+            p: p + wi * t,
+            n,
+            distant: false,
+            li: self.radiance() * mask,
+            pdf: uniform_cone_pdf(cos_max),
+            delta: false,
+            textured_at: None,
+        })
     }
 
     /// Cosine of the half-angle of the cone of directions the light fills from distance `d`;

@@ -39,6 +39,7 @@ impl SunLight {
                 li: self.irradiance,
                 pdf: 1.0,
                 delta: true,
+                textured_at: None,
             });
         }
         let wi = Frame::from_normal(self.to_sun).to_world(uniform_cone(u, self.cos_half_angle));
@@ -50,6 +51,7 @@ impl SunLight {
             li: self.radiance(),
             pdf: uniform_cone_pdf(self.cos_half_angle),
             delta: false,
+            textured_at: None,
         })
     }
 

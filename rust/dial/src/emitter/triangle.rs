@@ -1,6 +1,9 @@
-//! An emissive triangle: uniform radiance from both faces, as Cycles' mesh emission.
+//! An emissive triangle: radiance from both faces, as Cycles' mesh emission; uniform, or for a
+//! textured emission read at each sampled point (the triangle's power, which picks it, is
+//! then its mean).
 use super::LightSample;
 use crate::accel::TriangleVerts;
+use crate::material::textured::TrianglePoint;
 use crate::math::sampling::uniform_triangle;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
@@ -11,15 +14,17 @@ pub struct TriangleLight {
     pub verts: TriangleVerts,
     pub normal: Vec3,
     pub area: f32,
-    /// W/(m² sr).
+    /// W/(m² sr); for a textured emission, the mean over the triangle.
     pub radiance: Vec3,
+    /// The emission is textured: samples name their point (`LightSample::textured_at`).
+    pub textured: bool,
 }
 
 impl TriangleLight {
-    pub fn new(prim: u32, verts: &TriangleVerts, radiance: Vec3) -> Option<TriangleLight> {
+    pub fn new(prim: u32, verts: &TriangleVerts, radiance: Vec3, textured: bool) -> Option<TriangleLight> {
         let cross = (verts.p1 - verts.p0).cross(verts.p2 - verts.p0);
         let area = 0.5 * cross.length();
-        (area > 0.0 && area.is_finite()).then(|| TriangleLight { prim, verts: *verts, normal: cross.normalize(), area, radiance })
+        (area > 0.0 && area.is_finite()).then(|| TriangleLight { prim, verts: *verts, normal: cross.normalize(), area, radiance, textured })
     }
 
     /// Emitted power in watts: both faces, π · area · radiance each.
@@ -27,13 +32,15 @@ impl TriangleLight {
         2.0 * PI * self.area * self.radiance
     }
 
-    pub fn sample_point(&self, u: Vec2) -> Vec3 {
+    /// A point uniform over the area, and where it is for a textured emission.
+    pub fn sample_point(&self, u: Vec2) -> (Vec3, Option<TrianglePoint>) {
         let (b1, b2) = uniform_triangle(u);
-        self.verts.p0 * (1.0 - b1 - b2) + self.verts.p1 * b1 + self.verts.p2 * b2
+        let q = self.verts.p0 * (1.0 - b1 - b2) + self.verts.p1 * b1 + self.verts.p2 * b2;
+        (q, self.textured.then_some(TrianglePoint { prim: self.prim, b1, b2 }))
     }
 
     pub fn sample_li(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
-        let q = self.sample_point(u);
+        let (q, textured_at) = self.sample_point(u);
         let d = q - p;
         let dist2 = d.length_squared();
         let wi = d / dist2.sqrt();
@@ -42,7 +49,7 @@ impl TriangleLight {
             return None;
         }
         let pdf = dist2 / (cos_light * self.area);
-        Some(LightSample { wi, p: q, n: self.normal, distant: false, li: self.radiance, pdf, delta: false })
+        Some(LightSample { wi, p: q, n: self.normal, distant: false, li: self.radiance, pdf, delta: false, textured_at })
     }
 
     /// Solid-angle pdf of `sample_li` from `p` landing on `q` (a point of this triangle).

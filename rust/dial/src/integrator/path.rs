@@ -131,7 +131,7 @@ fn next_event(
 ) -> Vec3 {
     let u_select = s.next_f32();
     let u = s.next_2d();
-    let Some(ls) = scene.emitters.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };
+    let Some(ls) = scene.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };
     if !same_side(ls.wi, sp.ng, sp.ns) {
         return Vec3::ZERO;
     }

@@ -959,3 +959,22 @@ fn light_paths_carry_what_the_lobes_reflect() {
         }
     }
 }
+
+#[test]
+fn a_program_of_constants_is_folded_into_the_material_and_a_uv_program_is_not() {
+    use super::textured::{Input, Textures};
+    use crate::texture::program::{MathOp, Op, Program};
+    use glam::Vec4;
+    let base_material = material("m", vec![(1.0, vec![base(LayerKind::Reflect, 0.0, Vec3::splat(0.8), 1.5, 1.0)])]);
+    let half = Op::Math { op: MathOp::Multiply, a: 0, b: 1, c: 0, clamp: false };
+    let constant =
+        Program::new(vec![Op::Constant(Vec4::splat(0.25)), Op::Constant(Vec4::splat(2.0)), half, Op::Combine { x: 2, y: 2, z: 0 }])
+            .unwrap();
+    let bindings = vec![(Input::LayerColor { component: 0, layer: 0 }, 3)];
+    let folded = Textures { program: constant, bindings: bindings.clone() }.fold_constant(&base_material).unwrap();
+    assert!(folded.textures.is_none());
+    assert_eq!(folded.components[0].layers[0].color, Vec3::new(0.5, 0.5, 0.25));
+    let varying =
+        Program::new(vec![Op::Uv(0), Op::Combine { x: 0, y: 0, z: 0 }, Op::Constant(Vec4::ONE), Op::Constant(Vec4::ONE)]).unwrap();
+    assert!(Textures { program: varying, bindings }.fold_constant(&base_material).is_none());
+}

@@ -6,11 +6,18 @@
 //! point [`Textures::resolve`] evaluates the program once and writes each bound result into a
 //! copy of the material, held to the range the input takes (a colour is an albedo in [0, 1],
 //! weights non-negative, an index of refraction positive). Roughness and Specular IOR Level
-//! are mapped to κ and an index as the add-on maps constant ones. Emission is not among
-//! the inputs: the emitters' light distribution is built from constant emission.
+//! are mapped to κ and an index as the add-on maps constant ones. A textured emission makes
+//! its triangles emitters whose power is the texture's mean over each (`crate::emitter`);
+//! the radiance at a sampled point is read from the texture there.
+//!
+//! [`SceneTextures`] holds what programs read (UV maps, colour attributes, images) and
+//! [`SceneTextures::shade`] resolves a material at a point of a triangle.
 use super::{kappa_from_roughness, specular_ior, Material, MAX_IOR};
-use crate::texture::program::{Program, Reg, Value};
-use glam::Vec3;
+use crate::accel::TriangleVerts;
+use crate::texture::program::{uv_at, Program, Reg, ShadingInputs, Value};
+use crate::texture::Image;
+use glam::{Vec2, Vec3, Vec4};
+use std::borrow::Cow;
 
 /// A value of the material a texture result can drive.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -43,6 +50,8 @@ pub enum Input {
         layer: u16,
         ior: f32,
     },
+    /// The emitted radiance (RGB, W/(m² sr)): Emission Color × Strength.
+    Emission,
 }
 
 /// A material's texture program and the inputs its results drive.
@@ -61,6 +70,7 @@ impl Textures {
                 return Err(format!("{input:?} is bound to operation {reg}, but the program has {ops}"));
             }
             let (component, layer) = match input {
+                Input::Emission => continue,
                 Input::ComponentWeight { component } => (component, None),
                 Input::LayerColor { component, layer }
                 | Input::LayerRoughness { component, layer }
@@ -76,6 +86,23 @@ impl Textures {
             }
         }
         Ok(())
+    }
+
+    /// Whether the emitted radiance varies over the surface.
+    pub fn emission_varies(&self) -> bool {
+        self.bindings.iter().any(|(input, _)| *input == Input::Emission)
+    }
+
+    /// `material` with a constant program's results written in once (and no textures left),
+    /// so that a graph of constants costs nothing per shading point; None for a program that
+    /// varies over the surface.
+    pub fn fold_constant(&self, material: &Material) -> Option<Material> {
+        if !self.program.is_constant() {
+            return None;
+        }
+        let mut scratch = Vec::with_capacity(self.program.ops().len());
+        let values = self.program.eval(&ShadingInputs::default(), &[], &mut scratch);
+        Some(self.resolve(material, values))
     }
 
     /// `material` with the bound inputs set from the program's `values` at a shading point.
@@ -96,6 +123,7 @@ fn apply(m: &mut Material, input: Input, v: Vec3) {
         &mut m.components[component as usize].layers[layer as usize]
     }
     match input {
+        Input::Emission => m.emission = v.max(Vec3::ZERO),
         Input::ComponentWeight { component } => m.components[component as usize].weight = x.max(0.0),
         Input::LayerColor { component, layer: l } => layer(m, component, l).color = v.clamp(Vec3::ZERO, Vec3::ONE),
         Input::LayerRoughness { component, layer: l } => layer(m, component, l).kappa = kappa_from_roughness(x),
@@ -103,4 +131,59 @@ fn apply(m: &mut Material, input: Input, v: Vec3) {
         Input::LayerIor { component, layer: l } => layer(m, component, l).ior = x.clamp(1.0 / MAX_IOR, MAX_IOR),
         Input::LayerSpecularLevel { component, layer: l, ior } => layer(m, component, l).ior = specular_ior(x, ior),
     }
+}
+
+/// Texture coordinates, colour attributes and images, which materials' texture programs name
+/// by index (`crate::texture::program`).
+#[derive(Clone, Debug, Default)]
+pub struct SceneTextures {
+    /// Per UV map, the (u, v) of each triangle's three corners.
+    pub uv_maps: Vec<Vec<[[f32; 2]; 3]>>,
+    /// Per colour attribute, the linear RGBA of each triangle's three corners.
+    pub color_attributes: Vec<Vec<[[f32; 4]; 3]>>,
+    pub images: Vec<Image>,
+}
+
+/// A point of a triangle by its barycentric weights of the second and third corners.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrianglePoint {
+    pub prim: u32,
+    pub b1: f32,
+    pub b2: f32,
+}
+
+impl SceneTextures {
+    /// `material` as its textures make it at point `at` of triangle `tri`, filtered over
+    /// `footprint`; borrowed unchanged for a material without textures.
+    pub fn shade<'m>(&self, material: &'m Material, tri: &TriangleVerts, at: TrianglePoint, footprint: Footprint) -> Cow<'m, Material> {
+        let Some(textures) = &material.textures else { return Cow::Borrowed(material) };
+        let uv = self.uv_values(tri, at, footprint);
+        let colors = self.attribute_values(at);
+        let mut scratch = Vec::with_capacity(textures.program.ops().len());
+        let values = textures.program.eval(&ShadingInputs { uv: &uv, colors: &colors }, &self.images, &mut scratch);
+        Cow::Owned(textures.resolve(material, values))
+    }
+
+    fn uv_values(&self, tri: &TriangleVerts, at: TrianglePoint, footprint: Footprint) -> Vec<Value> {
+        let edges = (tri.p1 - tri.p0, tri.p2 - tri.p0);
+        let corners = |map: &Vec<[[f32; 2]; 3]>| map[at.prim as usize].map(Vec2::from);
+        self.uv_maps.iter().map(|map| uv_at(corners(map), at.b1, at.b2, edges, footprint.dpdx, footprint.dpdy)).collect()
+    }
+
+    fn attribute_values(&self, at: TrianglePoint) -> Vec<Vec4> {
+        let b0 = 1.0 - at.b1 - at.b2;
+        let value = |map: &Vec<[[f32; 4]; 3]>| {
+            let [c0, c1, c2] = map[at.prim as usize].map(Vec4::from);
+            c0 * b0 + c1 * at.b1 + c2 * at.b2
+        };
+        self.color_attributes.iter().map(value).collect()
+    }
+}
+
+/// A shading point's extent on its surface per pixel step (from the eye ray's differentials),
+/// which texture lookups filter over; zero for points no camera ray found (light paths).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Footprint {
+    pub dpdx: Vec3,
+    pub dpdy: Vec3,
 }

@@ -143,6 +143,11 @@ impl Image {
         self.levels[0].height
     }
 
+    /// Texel (x, y) of level 0, linear (x < width, y < height; row 0 at the bottom).
+    pub fn texel(&self, x: u32, y: u32) -> Vec4 {
+        self.levels[0].texel(x, y)
+    }
+
     /// Memory the texels of every level hold, bytes.
     pub fn bytes(&self) -> usize {
         self.levels.iter().map(|l| l.texels.bytes()).sum()

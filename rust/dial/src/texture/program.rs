@@ -252,6 +252,12 @@ impl Program {
         scratch
     }
 
+    /// Whether every result is the same over the whole surface: the program reads no UV map,
+    /// colour attribute or image (a graph of Value, RGB and Math nodes alone).
+    pub fn is_constant(&self) -> bool {
+        !self.ops.iter().any(|op| matches!(op, Op::Uv(_) | Op::Attribute(_) | Op::Image { .. }))
+    }
+
     /// The largest UV map and attribute index the program reads and every image it looks up.
     pub fn uses(&self) -> (Option<u32>, Option<u32>, Vec<u32>) {
         let uv = self.ops.iter().filter_map(|op| if let Op::Uv(i) = op { Some(*i) } else { None }).max();

@@ -398,6 +398,7 @@ mod tests {
             radiance: Vec3::ONE,
             area_over_pdf: 1.0,
             two_sided: false,
+            textured_at: None,
         });
         assert_conservative(&scene, &area, 400_000);
         let mut b = Builder::default();

@@ -21,7 +21,7 @@ use crate::integrator::PassContext;
 use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
 use crate::math::Sampler;
-use crate::scene::Scene;
+use crate::scene::{Footprint, Scene};
 use glam::Vec3;
 
 /// Whether the pass combines its primary VPLs with BSDF samples.
@@ -74,7 +74,10 @@ fn bsdf_direct(scene: &Scene, v: &EyeVertex, paths: u32, s: &mut Sampler, rays: 
         }
     }
     match hit {
-        Some((_, sp)) => emission::add_surface(scene, Some(&prev), &sp, scene.material(&sp), beta, &mut light),
+        Some((_, sp)) => {
+            let material = scene.shading_material(&sp, Footprint::default());
+            emission::add_surface(scene, Some(&prev), &sp, &material, beta, &mut light)
+        }
         None => emission::add_escaped(scene, Some(&prev), wi, beta, &mut light),
     }
     light

@@ -44,7 +44,7 @@ pub struct EyeVertex {
     /// The path passed through at least one specular layer (specular gathering).
     pub specular: bool,
     pub spectrum: PathSpectrum,
-    /// The half-pixel footprint the vertex's textures are filtered over.
+    /// The footprint the vertex's textures are filtered over (`texture_footprint`).
     pub footprint: Footprint,
 }
 
@@ -294,10 +294,7 @@ fn trace_pixel(
         if camera.holdout(scene.material(&sp), beta) {
             return (direct, None, camera.alpha(None));
         }
-        // Textures are filtered over the half-pixel footprint the bins use: the passes' pixel
-        // jitter averages the rest of the pixel, so the image converges to Cycles' unfiltered
-        // lookups blurred by at most half a pixel.
-        let footprint = Footprint { dpdx: diff.dpdx, dpdy: diff.dpdy };
+        let footprint = texture_footprint(&diff, ctx.pass);
         let material = spectral::resolve(scene.shading_material(&sp, footprint), &mut spectrum, &mut beta, s.next_f32());
         emission::add_surface(scene, prev.as_ref(), &sp, &material, beta, &mut direct);
         let wo_world = -dir;
@@ -337,6 +334,16 @@ fn trace_pixel(
         ray = scene.spawn_ray(&sp, wi_world);
     }
     (direct, None, camera.alpha(None))
+}
+
+/// The footprint a pass filters textures over: the bins' half pixel, shrunk by 1/√(pass + 1).
+/// The passes' pixel jitter already averages a texture over the pixel; the filter only keeps
+/// the first passes from aliasing. Shrunk so, its blur vanishes as passes grow (the image
+/// converges to the unfiltered lookups Cycles and `path` average, as pbrt-v4 scales its
+/// differentials by 1/√spp), and the blur left in an average of N passes falls as 1/√N.
+fn texture_footprint(diff: &RayDifferential, pass: u64) -> Footprint {
+    let scale = 1.0 / ((pass as f32) + 1.0).sqrt();
+    Footprint { dpdx: diff.dpdx * scale, dpdy: diff.dpdy * scale }
 }
 
 /// Bins stay between a millionth and a hundredth of the scene's size: a grazing footprint
@@ -391,7 +398,7 @@ fn glossy_next_event(
     if specular_mass <= 0.0 || !material.layers().any(|l| material.is_specular_layer(l) && !l.is_delta()) {
         return Vec3::ZERO;
     }
-    let Some(ls) = scene.emitters.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };
+    let Some(ls) = scene.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };
     let wi = frame.to_local(ls.wi);
     if (wi.z > 0.0) != (ls.wi.dot(sp.ng) > 0.0) {
         return Vec3::ZERO;

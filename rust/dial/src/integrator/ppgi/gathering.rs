@@ -197,7 +197,7 @@ pub fn connect_run(
         let connect_one =
             |i: usize, u: Vec2| vpl::connect_primary(&shadings[i], primary, u).map(|c| Connection { value: c.value * per_primary, ..c });
         match *primary {
-            PrimaryVpl::Emitter(EmissionPoint::Surface { p, n, radiance, area_over_pdf, two_sided }) => {
+            PrimaryVpl::Emitter(EmissionPoint::Surface { p, n, radiance, area_over_pdf, two_sided, .. }) => {
                 let light = radiance * (area_over_pdf * per_primary);
                 receivers.constant_values(p, n, n, [light, if two_sided { light } else { Vec3::ZERO }], f32::INFINITY, &mut values);
                 primaries.extend((0..run.len()).map(|i| connection_at(&values, i, || ShadowTarget::Point { p, n })));

@@ -72,7 +72,7 @@ impl PrimaryVpl {
     /// uniformly on the chosen one).
     pub fn sample(scene: &Scene, s: &mut Sampler) -> Option<PrimaryVpl> {
         let u_light = s.next_f32();
-        scene.emitters.sample_emission_point(u_light, s.next_2d()).map(PrimaryVpl::Emitter)
+        scene.sample_emission_point(u_light, s.next_2d()).map(PrimaryVpl::Emitter)
     }
 
     /// Samples a particle leaving this primary VPL: its ray and its flux (watts).
@@ -207,7 +207,7 @@ pub fn illuminate_primary(scene: &Scene, shading: &VertexShading, vpl: &PrimaryV
 pub fn connect_primary(shading: &VertexShading, vpl: &PrimaryVpl, u: Vec2) -> Option<Connection> {
     let v = shading.vertex;
     match *vpl {
-        PrimaryVpl::Emitter(EmissionPoint::Surface { p, n, radiance, area_over_pdf, two_sided }) => {
+        PrimaryVpl::Emitter(EmissionPoint::Surface { p, n, radiance, area_over_pdf, two_sided, .. }) => {
             let d = p - v.sp.p;
             let dist2 = d.length_squared();
             let wi = d / dist2.sqrt();

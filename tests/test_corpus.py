@@ -1,0 +1,73 @@
+"""Public scenes nobody here made (blend_scenes/corpus/, built by blend_scenes/corpus_scenes.py
+with Blender's importers) rendered by Dial and by Cycles inside the same bpy, compared on
+block means with the tolerance from both renders' noise (cycles_reference.assert_runs_agree:
+Bonferroni bound on max |z| and a 4-standard-error bound on the mean z, as in
+tests/test_cycles.py). Four independent seeds each, not two: the box's edges against the
+flat, noiseless world leave blocks with only a few noisy pixels, whose variance estimate
+from two runs has 2-3 degrees of freedom (max |z| reached 5.1 on an unbiased block at 256
+passes; with four runs each block's estimate has three times the degrees of freedom).
+
+The textured box's surface is Lambertian in both (Specular IOR Level 0) and convex, so it
+has no inter-reflection: both integrators estimate the same direct light from the sun and
+the world, and only the texture lookup can tell the images apart.
+"""
+
+import os
+import sys
+
+import numpy as np
+
+import cycles_reference
+import helpers
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "blend_scenes"))
+import corpus_scenes  # noqa: E402
+
+SIZE = 64
+BOUNCES = 12
+SEEDS = (11, 12, 13, 14)
+
+
+def render_pair(scene, integrator, passes, samples):
+    helpers.ensure_registered()
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, passes, seed, integrator, BOUNCES) for seed in SEEDS]
+    cycles_runs = [cycles_reference.render_cycles(scene, samples, seed, BOUNCES) for seed in SEEDS]
+    return dial_runs, cycles_runs
+
+
+def test_the_textured_box_agrees_with_cycles_with_path():
+    scene = corpus_scenes.box_textured()
+    dial_runs, cycles_runs = render_pair(scene, "path", 256, 256)
+    cycles_reference.assert_runs_agree("BoxTextured, path", dial_runs, cycles_runs, SIZE)
+
+
+def test_the_textured_box_agrees_with_cycles_with_the_defaults():
+    """dial's error is block-correlated (the world's light reaches the box through a pass's
+    few VPL paths): its standard error comes from 16 seeds' spread, not from its pixels."""
+    scene = corpus_scenes.box_textured()
+    helpers.ensure_registered()
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "dial", BOUNCES) for seed in range(16)]
+    cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES) for seed in SEEDS]
+    cycles_reference.assert_seed_spread_agrees("BoxTextured, dial", dial_runs, cycles_runs)
+
+
+def test_the_textured_box_shows_its_texture():
+    """The gate above has power against a missing texture: the same box with Base Color
+    unlinked (its socket's grey) differs from Cycles' textured one by far more than the
+    bound."""
+    scene = corpus_scenes.box_textured()
+    textured = helpers.render_dial(scene, SIZE, SIZE, 64, 11, "path", BOUNCES)
+    for material in scene.objects["Mesh"].data.materials:
+        tree = material.node_tree
+        base = tree.nodes["Principled BSDF"].inputs["Base Color"]
+        for link in list(base.links):
+            tree.links.remove(link)
+    plain = helpers.render_dial(scene, SIZE, SIZE, 64, 11, "path", BOUNCES)
+    blocks = cycles_reference.block_means(np.abs(textured - plain), 8)
+    assert blocks.max() > 0.1, blocks.max()
+
+
+def test_the_textured_box_under_an_hdri_agrees_with_cycles_with_path():
+    scene = corpus_scenes.box_textured_hdri()
+    dial_runs, cycles_runs = render_pair(scene, "path", 256, 256)
+    cycles_reference.assert_runs_agree("BoxTextured under forest.exr, path", dial_runs, cycles_runs, SIZE)

@@ -1,0 +1,388 @@
+"""Image textures and the node graphs between them and a BSDF (addon/sync/texture.py,
+image.py, the UV and attribute export of mesh.py): what the export sends, and renders
+against Cycles where the physics is the same (Lambertian, so only the texture lookups can
+differ; block z-tests as in tests/test_cycles.py)."""
+
+import math
+
+import bpy
+import numpy as np
+import pytest
+
+import cycles_reference
+import helpers
+from dial.sync import SyncWarnings, sync_depsgraph
+from dial.sync.image import ImageTable
+from dial.sync.material import MaterialTable
+from dial.sync.texture import SurfaceInputs
+
+SIZE = 64
+SEEDS = (11, 12, 13, 14)
+
+
+def byte_image(name, rgba_rows, colorspace="sRGB"):
+    """An 8-bit image from rows of RGBA values (bottom row first), in memory."""
+    height, width = len(rgba_rows), len(rgba_rows[0])
+    image = bpy.data.images.new(name, width, height, alpha=True)
+    image.colorspace_settings.name = colorspace
+    image.pixels.foreach_set(np.asarray(rgba_rows, dtype=np.float32).ravel())
+    image.pack()  # kept in the file, as a user's packed texture (Cycles reads it from there too)
+    return image
+
+
+def checker(name="Checker", colorspace="sRGB"):
+    rows = [
+        [(0.9, 0.1, 0.1, 1.0), (0.1, 0.9, 0.1, 1.0), (0.1, 0.1, 0.9, 1.0), (0.9, 0.9, 0.1, 1.0)],
+        [(0.2, 0.2, 0.2, 1.0), (0.8, 0.8, 0.8, 1.0), (0.5, 0.1, 0.7, 1.0), (0.1, 0.6, 0.6, 1.0)],
+        [(0.6, 0.3, 0.0, 1.0), (0.0, 0.3, 0.6, 1.0), (1.0, 1.0, 1.0, 1.0), (0.05, 0.05, 0.05, 1.0)],
+        [(0.3, 0.9, 0.5, 1.0), (0.9, 0.5, 0.3, 1.0), (0.5, 0.3, 0.9, 1.0), (0.7, 0.7, 0.2, 1.0)],
+    ]
+    return byte_image(name, rows, colorspace)
+
+
+def textured_material(name, image, inputs="Base Color", bsdf="ShaderNodeBsdfPrincipled"):
+    material = bpy.data.materials.new(name)
+    tree = material.node_tree
+    for node in list(tree.nodes):
+        if node.bl_idname != "ShaderNodeOutputMaterial":
+            tree.nodes.remove(node)
+    shader = tree.nodes.new(bsdf)
+    tree.links.new(shader.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
+    texture = tree.nodes.new("ShaderNodeTexImage")
+    texture.image = image
+    texture.interpolation = "Closest"
+    for name_ in [inputs] if isinstance(inputs, str) else inputs:
+        tree.links.new(texture.outputs["Color"], shader.inputs[name_])
+    return material, shader, texture
+
+
+def uv_quad(name, center, material, uv_name="UVMap"):
+    """helpers.quad (2 m, facing +z) with a UV map spanning the texture once: (0, 0) at its
+    -x -y corner, (1, 1) at +x +y."""
+    obj = helpers.quad(name, center, 1.0, 1.0, materials=[material])
+    layer = obj.data.uv_layers.new(name=uv_name)
+    corners = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]
+    for loop in obj.data.loops:
+        layer.uv[loop.index].vector = corners[loop.vertex_index]
+    return obj
+
+
+def texture_warnings(data):
+    return [w for w in data.warnings if "no lights" not in w]
+
+
+def export(scene):
+    helpers.add_camera((0.0, 0.0, 5.0)) if scene.camera is None else None
+    return sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+
+
+# ---------------------------------------------------------------------------
+# What the export sends
+
+
+def test_an_image_on_base_color_binds_every_layer_that_takes_the_colour(clean_scene):
+    image = checker()
+    material, principled, _ = textured_material("Painted", image)
+    principled.inputs["Metallic"].default_value = 0.5
+    uv_quad("Floor", (0, 0, 0), material)
+    data = export(clean_scene)
+    (converted,) = [m for m in data.materials if m["name"] == "Painted"]
+    ops, bindings = converted["textures"]["ops"], converted["textures"]["bindings"]
+    assert [op["op"] for op in ops] == ["uv", "image"]
+    assert ops[1]["interpolation"] == "closest" and ops[1]["extension"] == "repeat"
+    colored = {(b["component"], b["layer"]) for b in bindings if b["input"] == "layer_color"}
+    # metal: its reflect layer; dielectric: the diffuse base (the specular layer is tinted white)
+    metal, dielectric = converted["components"]
+    assert colored == {(0, len(metal["layers"]) - 1), (1, len(dielectric["layers"]) - 1)}
+    assert all(b["value"] == 1 for b in bindings)
+    (sent,) = data.images
+    assert sent["colorspace"] == "srgb" and sent["pixels"].dtype == np.uint8 and sent["pixels"].shape == (4, 4, 4)
+    # bottom row first, as Blender holds it: texel (0, 0) is the first row's first colour
+    assert tuple(sent["pixels"][0, 0]) == (230, 26, 26, 255)
+    assert data.uv_maps[0].shape == (2, 3, 2) and data.uv_maps[0].dtype == np.float32
+    assert not texture_warnings(data)
+
+
+def test_an_image_used_by_two_materials_crosses_once(clean_scene):
+    image = checker()
+    first, _, _ = textured_material("A", image)
+    second, _, _ = textured_material("B", image, bsdf="ShaderNodeBsdfDiffuse", inputs="Color")
+    uv_quad("Left", (-1.5, 0, 0), first)
+    uv_quad("Right", (1.5, 0, 0), second)
+    data = export(clean_scene)
+    assert len(data.images) == 1
+    assert len(data.uv_maps) == 1 and data.uv_maps[0].shape == (4, 3, 2)
+
+
+def test_colour_spaces_and_float_images_are_sent_as_blender_holds_them(clean_scene):
+    warnings = SyncWarnings()
+    table = ImageTable(warnings)
+    data = checker("Data", colorspace="Non-Color")
+    hdr = bpy.data.images.new("HDR", 2, 1, alpha=True, float_buffer=True)
+    hdr.pixels.foreach_set(np.array([4.0, 2.0, 1.0, 1.0, 0.5, 0.25, 0.125, 0.5], dtype=np.float32))
+    assert table.index_of(data) == 0 and table.index_of(hdr) == 1 and table.index_of(data) == 0
+    assert table.images[0]["colorspace"] == "linear" and table.images[0]["pixels"].dtype == np.uint8
+    pixels = table.images[1]["pixels"]
+    assert table.images[1]["colorspace"] == "linear" and pixels.dtype == np.float32
+    assert pixels[0, 0] == pytest.approx((4.0, 2.0, 1.0, 1.0))
+    # Blender's float buffers hold premultiplied alpha; the core's images are straight
+    assert pixels[0, 1] == pytest.approx((1.0, 0.5, 0.25, 0.5))
+    assert table.has_alpha == [False, True]
+    assert not list(warnings)
+
+
+def test_an_image_without_pixels_is_magenta_with_a_warning(clean_scene):
+    missing = bpy.data.images.new("wood.png", 4, 4)
+    missing.source, missing.filepath = "FILE", "/nonexistent/wood.png"
+    material, _, _ = textured_material("Lost", missing)
+    uv_quad("Floor", (0, 0, 0), material)
+    data = export(clean_scene)
+    (converted,) = [m for m in data.materials if m["name"] == "Lost"]
+    assert "textures" not in converted
+    assert converted["components"][0]["layers"][-1]["color"] == pytest.approx((1.0, 0.0, 1.0))
+    assert any("Image 'wood.png'" in w and "magenta" in w for w in data.warnings), list(data.warnings)
+
+
+def test_metallic_and_roughness_from_a_packed_map_drive_weights_and_kappa(clean_scene):
+    """glTF's metal-roughness map: Separate Color's green to Roughness, blue to Metallic."""
+    image = checker("MetalRough", colorspace="Non-Color")
+    material, principled, texture = textured_material("Metal", image, inputs=())
+    tree = material.node_tree
+    separate = tree.nodes.new("ShaderNodeSeparateColor")
+    tree.links.new(texture.outputs["Color"], separate.inputs["Color"])
+    tree.links.new(separate.outputs["Green"], principled.inputs["Roughness"])
+    tree.links.new(separate.outputs["Blue"], principled.inputs["Metallic"])
+    uv_quad("Floor", (0, 0, 0), material)
+    data = export(clean_scene)
+    (converted,) = [m for m in data.materials if m["name"] == "Metal"]
+    ops, bindings = converted["textures"]["ops"], converted["textures"]["bindings"]
+    weights = {b["component"]: b["value"] for b in bindings if b["input"] == "component_weight"}
+    assert set(weights) == {0, 1}
+    # dielectric weight = 1 - metallic, metallic held to [0, 1]
+    one_minus = ops[weights[1]]
+    assert one_minus["op"] == "math" and one_minus["operation"] == "subtract" and one_minus["b"] == weights[0]
+    assert ops[weights[0]]["clamp"] is True
+    rough = [(b["component"], b["layer"]) for b in bindings if b["input"] == "layer_roughness"]
+    assert rough == [(0, 0), (1, 0)]  # the metal layer, the specular layer (the diffuse base has none)
+    blue = ops[ops[weights[0]]["a"]]
+    assert blue == {"op": "channel", "input": 1, "channel": 2}
+
+
+def test_a_texture_of_constants_compiles_and_a_procedural_one_warns(clean_scene):
+    material = bpy.data.materials.new("Maths")
+    tree = material.node_tree
+    principled = tree.nodes["Principled BSDF"]
+    value = tree.nodes.new("ShaderNodeValue")
+    value.outputs[0].default_value = 0.25
+    math_node = tree.nodes.new("ShaderNodeMath")
+    math_node.operation = "MULTIPLY"
+    math_node.inputs[1].default_value = 2.0
+    tree.links.new(value.outputs[0], math_node.inputs[0])
+    tree.links.new(math_node.outputs[0], principled.inputs["Roughness"])
+    noise = tree.nodes.new("ShaderNodeTexNoise")
+    tree.links.new(noise.outputs["Fac"], principled.inputs["Metallic"])
+    warnings = SyncWarnings()
+    table = MaterialTable(warnings, SurfaceInputs(ImageTable(warnings)))
+    converted = table.materials[table.index_of(material)]
+    ops = converted["textures"]["ops"]
+    assert ops[-1] == {"op": "math", "operation": "multiply", "a": 0, "b": 1, "c": 2, "clamp": False}
+    assert [op["value"][0] for op in ops[:3]] == [0.25, 2.0, 0.5]  # the third input, unused by Multiply
+    (warning,) = list(warnings)
+    assert "'Metallic'" in warning and "Noise Texture" in warning
+
+
+def test_a_missing_named_uv_map_reads_zero_with_a_warning(clean_scene):
+    image = checker()
+    material, _, texture = textured_material("Named", image)
+    uv = material.node_tree.nodes.new("ShaderNodeUVMap")
+    uv.uv_map = "Decals"
+    material.node_tree.links.new(uv.outputs["UV"], texture.inputs["Vector"])
+    uv_quad("Floor", (0, 0, 0), material)
+    data = export(clean_scene)
+    assert np.all(data.uv_maps[0] == 0.0)
+    assert any("Object 'Floor' has no UV map 'Decals'" in w for w in data.warnings), list(data.warnings)
+
+
+# ---------------------------------------------------------------------------
+# Renders against Cycles
+
+
+def by_identifier(sockets, identifier):
+    return next(socket for socket in sockets if socket.identifier == identifier)
+
+
+def graph_scene():
+    """Two Lambertian quads under a uniform world: one shows a checker through Mapping
+    (Texture type, rotated and scaled), Separate/Combine, Math, a Color Ramp and a Mix with a
+    colour attribute; the other is the same quad mirrored (scale -1), so its UV corners are
+    reversed with its winding."""
+    scene = helpers.factory_empty_scene()
+    world = bpy.data.worlds.new("World")
+    world.node_tree.nodes["Background"].inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    scene.world = world
+    image = checker()
+    material, diffuse, texture = textured_material("Graph", image, inputs=(), bsdf="ShaderNodeBsdfDiffuse")
+    tree = material.node_tree
+    nodes, links = tree.nodes, tree.links
+    coords = nodes.new("ShaderNodeTexCoord")
+    mapping = nodes.new("ShaderNodeMapping")
+    mapping.vector_type = "TEXTURE"
+    mapping.inputs["Location"].default_value = (0.1, -0.2, 0.0)
+    mapping.inputs["Rotation"].default_value = (0.0, 0.0, math.radians(20.0))
+    mapping.inputs["Scale"].default_value = (0.7, 0.5, 1.0)
+    links.new(coords.outputs["UV"], mapping.inputs["Vector"])
+    links.new(mapping.outputs["Vector"], texture.inputs["Vector"])
+    separate = nodes.new("ShaderNodeSeparateColor")
+    links.new(texture.outputs["Color"], separate.inputs["Color"])
+    boost = nodes.new("ShaderNodeMath")
+    boost.operation, boost.use_clamp = "MULTIPLY", True
+    boost.inputs[1].default_value = 1.6
+    links.new(separate.outputs["Red"], boost.inputs[0])
+    ramp = nodes.new("ShaderNodeValToRGB")
+    ramp.color_ramp.elements[0].color = (0.05, 0.2, 0.6, 1.0)
+    ramp.color_ramp.elements[1].color = (0.9, 0.8, 0.3, 1.0)
+    ramp.color_ramp.elements[1].position = 0.8
+    links.new(boost.outputs[0], ramp.inputs["Fac"])
+    combine = nodes.new("ShaderNodeCombineColor")
+    links.new(separate.outputs["Green"], combine.inputs["Red"])
+    links.new(separate.outputs["Blue"], combine.inputs["Green"])
+    links.new(ramp.outputs["Color"], combine.inputs["Blue"])  # colour into a scalar: its luminance
+    attribute = nodes.new("ShaderNodeVertexColor")
+    mix = nodes.new("ShaderNodeMix")
+    mix.data_type, mix.blend_type = "RGBA", "MULTIPLY"
+    by_identifier(mix.inputs, "Factor_Float").default_value = 0.6
+    links.new(combine.outputs["Color"], by_identifier(mix.inputs, "A_Color"))
+    links.new(attribute.outputs["Color"], by_identifier(mix.inputs, "B_Color"))
+    overlay = nodes.new("ShaderNodeMix")
+    overlay.data_type, overlay.blend_type = "RGBA", "OVERLAY"
+    links.new(by_identifier(mix.outputs, "Result_Color"), by_identifier(overlay.inputs, "A_Color"))
+    links.new(ramp.outputs["Color"], by_identifier(overlay.inputs, "B_Color"))
+    links.new(separate.outputs["Red"], by_identifier(overlay.inputs, "Factor_Float"))
+    links.new(by_identifier(overlay.outputs, "Result_Color"), diffuse.inputs["Color"])
+    for name, scale in (("Plain", 1.0), ("Mirrored", -1.0)):
+        obj = uv_quad(name, (-1.05, 0.0, 0.0), material)  # the mirrored one ends up at +1.05
+        obj.scale.x = scale
+        colors = obj.data.color_attributes.new("Col", "FLOAT_COLOR", "POINT")
+        for i, c in enumerate([(1.0, 0.3, 0.3, 1.0), (0.3, 1.0, 0.3, 1.0), (0.3, 0.3, 1.0, 1.0), (1.0, 1.0, 1.0, 1.0)]):
+            colors.data[i].color = c
+    helpers.add_camera((0.0, 0.0, 5.2), lens=40.0)
+    scene.view_settings.view_transform = "Standard"
+    return scene
+
+
+def test_a_node_graph_on_two_quads_agrees_with_cycles():
+    scene = graph_scene()
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert not data.warnings, list(data.warnings)
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 128, seed, "path", 4) for seed in SEEDS]
+    cycles_runs = [cycles_reference.render_cycles(scene, 128, seed, 4) for seed in SEEDS]
+    cycles_reference.assert_runs_agree("texture graph, path", dial_runs, cycles_runs, SIZE)
+    # The gate sees the graph: the plain checker (the image straight into Color) is far off.
+    tree = bpy.data.materials["Graph"].node_tree
+    tree.links.new(tree.nodes["Image Texture"].outputs["Color"], tree.nodes["Diffuse BSDF"].inputs["Color"])
+    plain = helpers.render_dial(scene, SIZE, SIZE, 32, 1, "path", 4)
+    assert cycles_reference.block_means(np.abs(plain - np.mean(cycles_runs, axis=0)), 8).max() > 0.1
+
+
+def emission_scene():
+    """A checker as Emission Color (Strength 6) on a quad tilted towards a diffuse floor: seen
+    by the camera and lighting the floor, in the dark."""
+    scene = helpers.factory_empty_scene()
+    material, principled, _ = textured_material("Screen", checker(), inputs="Emission Color")
+    principled.inputs["Emission Strength"].default_value = 6.0
+    principled.inputs["Base Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+    principled.inputs["Specular IOR Level"].default_value = 0.0
+    screen = uv_quad("Screen", (0.0, 0.0, 0.0), material)
+    screen.location, screen.rotation_euler = (0.0, 0.8, 1.0), (math.radians(-100.0), 0.0, 0.0)
+    floor = helpers.quad("Floor", (0.0, 0.0, 0.0), 3.0, 3.0, materials=[helpers.diffuse_material("Floor")])
+    floor.location.z = -0.2
+    camera = helpers.add_camera((0.0, -4.5, 2.2), lens=35.0)
+    camera.rotation_euler = (math.radians(68.0), 0.0, 0.0)
+    scene.view_settings.view_transform = "Standard"
+    return scene
+
+
+def test_an_emission_texture_is_sent_as_a_binding_and_not_warned_about(clean_scene):
+    scene = emission_scene()
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert not list(data.warnings), list(data.warnings)
+    (screen,) = [m for m in data.materials if m["name"] == "Screen"]
+    bindings = screen["textures"]["bindings"]
+    (emission,) = [b for b in bindings if b["input"] == "emission"]
+    scale = screen["textures"]["ops"][emission["value"]]
+    assert scale["op"] == "vector_math" and scale["operation"] == "scale"
+    assert scene is bpy.context.scene
+
+
+@pytest.mark.parametrize("integrator", ["path"])
+def test_an_emission_texture_agrees_with_cycles(integrator):
+    scene = emission_scene()
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 256, seed, integrator, 4) for seed in SEEDS]
+    cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, 4) for seed in SEEDS]
+    cycles_reference.assert_runs_agree(f"emission texture, {integrator}", dial_runs, cycles_runs, SIZE)
+
+
+# ---------------------------------------------------------------------------
+# The world's Environment Texture
+
+
+def hdri_scene(name="sunrise.exr", rotation_z=30.0):
+    """A diffuse sphere on a diffuse floor under one of the HDRIs bpy ships, turned by a
+    Mapping node (Generated coordinates, Point, rotation about z): its light, its shadow and
+    the background the camera sees all come from the image."""
+    scene = helpers.factory_empty_scene()
+    world = bpy.data.worlds.new("HDRI")
+    scene.world = world
+    nodes, links = world.node_tree.nodes, world.node_tree.links
+    environment = nodes.new("ShaderNodeTexEnvironment")
+    folder = bpy.utils.system_resource("DATAFILES", path="studiolights/world")
+    environment.image = bpy.data.images.load(f"{folder}/{name}")
+    coords, mapping = nodes.new("ShaderNodeTexCoord"), nodes.new("ShaderNodeMapping")
+    mapping.inputs["Rotation"].default_value = (0.0, 0.0, math.radians(rotation_z))
+    links.new(coords.outputs["Generated"], mapping.inputs["Vector"])
+    links.new(mapping.outputs["Vector"], environment.inputs["Vector"])
+    links.new(environment.outputs["Color"], nodes["Background"].inputs["Color"])
+    nodes["Background"].inputs["Strength"].default_value = 0.8
+    grey = helpers.diffuse_material("Grey", (0.7, 0.7, 0.7))
+    helpers.quad("Floor", (0.0, 0.0, 0.0), 3.0, 3.0, materials=[grey])
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=0.6, location=(0.0, 0.0, 0.6), segments=48, ring_count=24)
+    bpy.context.object.data.materials.append(grey)
+    bpy.ops.object.shade_smooth()
+    camera = helpers.add_camera((0.0, -4.0, 1.6), lens=30.0)
+    camera.rotation_euler = (math.radians(80.0), 0.0, 0.0)
+    scene.view_settings.view_transform = "Standard"
+    return scene
+
+
+def test_an_hdri_world_is_sent_as_an_environment_and_not_averaged():
+    hdri_scene()
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert not list(data.warnings), list(data.warnings)
+    assert data.world is None
+    environment = data.environment
+    assert environment["image"]["pixels"].shape == (512, 1024, 4) and environment["image"]["pixels"].dtype == np.float32
+    assert environment["strength"] == pytest.approx((0.8, 0.8, 0.8))
+    rotation = np.array(environment["rotation"]).reshape(3, 3)
+    c, s = math.cos(math.radians(30.0)), math.sin(math.radians(30.0))
+    assert rotation == pytest.approx(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), abs=1e-6)
+
+
+@pytest.mark.parametrize("hdri", ["sunrise.exr", "forest.exr"])
+def test_an_hdri_world_agrees_with_cycles(hdri):
+    """Light, shadows and background from the image, against Cycles: the shadow's direction
+    and the image's orientation are in every block's mean."""
+    scene = hdri_scene(hdri)
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 256, seed, "path", 4) for seed in SEEDS]
+    cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, 4) for seed in SEEDS]
+    cycles_reference.assert_runs_agree(f"HDRI {hdri}, path", dial_runs, cycles_runs, SIZE)
+    ratio = np.mean(dial_runs) / np.mean(cycles_runs)
+    assert abs(ratio - 1.0) < 0.01, ratio
+
+
+def test_an_hdri_world_agrees_with_cycles_with_the_defaults():
+    """dial's VPLs leave the environment by its distribution too (the floor lights the sphere
+    from below by them); its standard error from 16 seeds' spread (cycles_reference)."""
+    scene = hdri_scene("sunrise.exr")
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "dial", 4) for seed in range(16)]
+    cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, 4) for seed in SEEDS]
+    cycles_reference.assert_seed_spread_agrees("HDRI sunrise.exr, dial", dial_runs, cycles_runs)
