@@ -386,3 +386,73 @@ def test_an_hdri_world_agrees_with_cycles_with_the_defaults():
     dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "dial", 4) for seed in range(16)]
     cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, 4) for seed in SEEDS]
     cycles_reference.assert_seed_spread_agrees("HDRI sunrise.exr, dial", dial_runs, cycles_runs)
+
+
+# ---------------------------------------------------------------------------
+# Normal maps
+
+
+def normal_map_scene():
+    """Three Lambertian quads with one tangent-space normal map of stripes tilted 30 degrees
+    towards +u and -u in turn (8-bit Non-Color, Closest), lit by a low sun from +x: one quad as
+    built, one turned 90 degrees about z (its tangents turn with it), one mirrored in x."""
+    scene = helpers.factory_empty_scene()
+    tilt = math.radians(30.0)
+    left = (0.5 + 0.5 * math.sin(tilt), 0.5, 0.5 + 0.5 * math.cos(tilt), 1.0)
+    right = (0.5 - 0.5 * math.sin(tilt), 0.5, 0.5 + 0.5 * math.cos(tilt), 1.0)
+    stripes = byte_image("Stripes", [[left, right] * 2], colorspace="Non-Color")
+    material, diffuse, texture = textured_material("Bumpy", stripes, inputs=(), bsdf="ShaderNodeBsdfDiffuse")
+    normal_map = material.node_tree.nodes.new("ShaderNodeNormalMap")
+    material.node_tree.links.new(texture.outputs["Color"], normal_map.inputs["Color"])
+    material.node_tree.links.new(normal_map.outputs["Normal"], diffuse.inputs["Normal"])
+    uv_quad("Plain", (-2.2, 0.0, 0.0), material)
+    turned = uv_quad("Turned", (0.0, 0.0, 0.0), material)
+    turned.rotation_euler.z = math.radians(90.0)
+    mirrored = uv_quad("Mirrored", (-2.2, 0.0, 0.0), material)
+    mirrored.scale.x = -1.0  # ends up at +2.2
+    sun = helpers.add_light("Sun", "SUN", energy=3.0, rotation=(0.0, math.radians(60.0), 0.0))
+    sun.data.angle = math.radians(1.0)
+    helpers.add_camera((0.0, 0.0, 7.5), lens=30.0)
+    scene.view_settings.view_transform = "Standard"
+    return scene
+
+
+def test_a_normal_map_sends_world_space_tangents_of_its_uv_map():
+    normal_map_scene()
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert not list(data.warnings), list(data.warnings)
+    (material,) = [m for m in data.materials if m["name"] == "Bumpy"]
+    (normal,) = [b for b in material["textures"]["bindings"] if b["input"] == "normal"]
+    op = material["textures"]["ops"][normal["value"]]
+    assert op["op"] == "normal_map" and op["space"] == "tangent" and op["tangent"] == 0
+    (tangents,) = data.geometry.tangents
+    assert tangents.shape == (6, 3, 4) and tangents.dtype == np.float32
+    # uv's u runs along +x on the plain quad, along +y on the turned one, along -x mirrored.
+    np.testing.assert_allclose(tangents[0, :, :3], [[1.0, 0.0, 0.0]] * 3, atol=1e-5)
+    np.testing.assert_allclose(tangents[2, :, :3], [[0.0, 1.0, 0.0]] * 3, atol=1e-5)
+    np.testing.assert_allclose(tangents[4, :, :3], [[-1.0, 0.0, 0.0]] * 3, atol=1e-5)
+    assert np.all(tangents[:4, :, 3] == 1.0) and np.all(tangents[4:, :, 3] == -1.0)
+
+
+def test_a_normal_map_agrees_with_cycles():
+    scene = normal_map_scene()
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "path", 4) for seed in SEEDS]
+    cycles_runs = [cycles_reference.render_cycles(scene, 64, seed, 4) for seed in SEEDS]
+    # Cycles multiplies diffuse light on a normal-mapped surface by the GGX shadowing G1 of a
+    # microsurface with alpha^2 = tan^2(tilt) / 8 at the light's angle to the unmapped normal
+    # (Conty Estevez et al. 2019, Cycles' bump_shadowing_term); Dial does not model it. Here,
+    # tilt 30 and the sun 60 degrees from the normal: G1 = 2 / (1 + sqrt(1 + 3/24)) = 0.971, so
+    # Dial is up to 3 % brighter where the map tilts the normal (measured 0.970-0.963).
+    g1 = 2.0 / (1.0 + math.sqrt(1.0 + math.tan(math.radians(60.0)) ** 2 * math.tan(math.radians(30.0)) ** 2 / 8.0))
+    model_tolerance = 1.0 / g1 - 1.0 + 0.01  # and 1 % for the 8-bit texels' tilt (29.7-30.3 degrees)
+    cycles_reference.assert_runs_agree("normal map, path", dial_runs, cycles_runs, SIZE, model_tolerance)
+    # The image mean is brighter by that term, no more: the half of the quads the map leaves
+    # dark, and the turned quad's tilt away from the sun, are where the term acts too.
+    ratio = np.mean(dial_runs) / np.mean(cycles_runs)
+    assert 1.0 < ratio < 1.0 / g1 + 0.005, (ratio, 1.0 / g1)
+    # The gate sees the map: without it the quads are evenly lit and far from Cycles' stripes.
+    tree = bpy.data.materials["Bumpy"].node_tree
+    for link in list(tree.nodes["Diffuse BSDF"].inputs["Normal"].links):
+        tree.links.remove(link)
+    flat = helpers.render_dial(scene, SIZE, SIZE, 16, 1, "path", 4)
+    assert cycles_reference.block_means(np.abs(flat - np.mean(cycles_runs, axis=0)), 4).max() > 0.05

@@ -40,6 +40,7 @@ def build_core_scene(data, specular_threshold=None):
         transparent_background=bool(getattr(data, "transparent_background", False)),
         uv_maps=geometry.uv_maps,
         color_attributes=geometry.attributes,
+        tangents=geometry.tangents,
         images=data.images,
         environment=data.environment,
     )

@@ -75,7 +75,10 @@ where a node has the input and it is above 0, the node wins. Mixing shaders of d
 dispersions keeps the largest (with a warning). A material that refracts nowhere (no transmit
 layer with ior != 1) is exported with dispersion 0, so it never costs spectral sampling.
 
-Not represented (warned about when used): Alpha < 1, Normal/Coat Normal inputs (bump and
+A Normal Map on a BSDF's Normal input becomes the material's shading normal (one per
+material); Bump is not compiled (warned about, the surface keeps its normal).
+
+Not represented (warned about when used): Alpha < 1, Coat Normal inputs (bump and
 normal maps), Coat Tint, Sheen, Subsurface (treated as diffuse), Anisotropic, Thin Film.
 Materials without a node tree use their viewport ``diffuse_color`` as a Lambertian colour.
 """
@@ -187,13 +190,14 @@ def specular_ior(ior, level):
 class Shader:
     """What a shader socket carries: weighted components (each a list of layers) and emission."""
 
-    __slots__ = ("components", "emission", "dispersion", "holdout")
+    __slots__ = ("components", "emission", "dispersion", "holdout", "normal")
 
     def __init__(self, components=None, emission=(0.0, 0.0, 0.0), dispersion=0.0, holdout=0.0):
         self.components = components or []  # list of (weight: float or Tex, layers)
         self.emission = emission if isinstance(emission, Tex) else tuple(float(c) for c in emission)
         self.dispersion = _dispersion_value(dispersion)  # inverse Abbe number, 0 = none
         self.holdout = _clamp01(holdout)  # share of the surface that is a Holdout shader
+        self.normal = None  # a Tex: the shading normal a Normal Map gives (one per material)
 
     @classmethod
     def single(cls, *layers, emission=(0.0, 0.0, 0.0), dispersion=0.0):
@@ -208,7 +212,11 @@ class Shader:
             scale_color(self.emission, factor),
             self.dispersion if isinstance(factor, Tex) or constant > 0.0 else 0.0,
             self.holdout * constant,
-        )
+        ).with_normal(self.normal)
+
+    def with_normal(self, normal):
+        self.normal = normal
+        return self
 
     def plus(self, other):
         """Both shaders' components; the larger dispersion (a material has one)."""
@@ -217,7 +225,7 @@ class Shader:
             add_colors(self.emission, other.emission),
             max(self.dispersion, other.dispersion),
             self.holdout + other.holdout,
-        )
+        ).with_normal(self.normal or other.normal)
 
     def total_weight(self):
         return sum(constant_of(weight) for weight, _layers in self.components)
@@ -245,6 +253,8 @@ def material_dict(name, shader, dispersion=None, program=None):
     )
     if isinstance(shader.emission, Tex):
         bindings.append({"input": "emission", "value": shader.emission.reg})
+    if shader.normal is not None:
+        bindings.append({"input": "normal", "value": shader.normal.reg})
     result = {
         "name": name,
         "emission": tuple(max(c, 0.0) for c in constant_of(shader.emission)),
@@ -339,9 +349,17 @@ def shader_from_socket(socket, groups, ctx):
         return Shader.single(reflect_layer(0.0, DEFAULT_GREY))
     ctx.depth += 1
     try:
-        return converter(node, node_groups, ctx)
+        shader = converter(node, node_groups, ctx)
     finally:
         ctx.depth -= 1
+    if input_is_linked(node, "Normal", node_groups):
+        normal = material_input(node, "Normal", node_groups, ctx, "vector")
+        if isinstance(normal, Tex):
+            if shader.normal is not None and shader.normal.reg != normal.reg:
+                ctx.warn(f"'{node.name}': one normal map per material; the first one found is used")
+            else:
+                shader.normal = normal
+    return shader
 
 
 def color_input(node, name, groups, ctx, default=DEFAULT_GREY):
@@ -423,9 +441,8 @@ def _warn_unsupported_principled_inputs(node, groups, ctx):
     label = f"'{node.name}'"
     if constant_of(float_input(node, "Alpha", groups, ctx, 1.0)) < 1.0:
         ctx.warn(f"{label}: Alpha below 1 is not supported; rendered opaque")
-    for name in ("Normal", "Coat Normal"):
-        if input_is_linked(node, name, groups):
-            ctx.warn(f"{label}: the {name} input (bump or normal map) is ignored")
+    if input_is_linked(node, "Coat Normal", groups):
+        ctx.warn(f"{label}: the Coat Normal input is ignored (the coat takes the surface's normal)")
     checks = (
         ("Subsurface Weight", "subsurface scattering is rendered as diffuse"),
         ("Sheen Weight", "sheen is ignored"),
@@ -497,6 +514,8 @@ def convert_mix_shader(node, groups, ctx):
     first = shader_from_socket(node.inputs[1], groups, ctx)
     second = shader_from_socket(node.inputs[2], groups, ctx)
     _warn_mixed_dispersion(node, first, second, ctx)
+    if first.normal is not None and second.normal is not None and first.normal.reg != second.normal.reg:
+        ctx.warn(f"'{node.name}': mixes two normal maps; Dial uses one per material, the first")
     return first.scaled(1.0 - fac).plus(second.scaled(fac))
 
 
@@ -509,7 +528,7 @@ def convert_add_shader(node, groups, ctx):
     if weight > 1.0:
         ctx.warn(f"'{node.name}': Add Shader is approximated by a mix with weights scaled to sum to 1")
         components = [(w * (1.0 / weight), layers) for w, layers in total.components]
-        return Shader(components, total.emission, total.dispersion, total.holdout)
+        return Shader(components, total.emission, total.dispersion, total.holdout).with_normal(total.normal)
     return total
 
 
@@ -642,8 +661,8 @@ class MaterialTable:
         return index
 
     def slots_read(self, indices):
-        """(UV slots, attribute slots) the textures of the materials at ``indices`` read."""
-        uv, attributes = set(), set()
+        """(UV, attribute, tangent slots) the textures of the materials at ``indices`` read."""
+        uv, attributes, tangents = set(), set(), set()
         for index in indices:
             if index == PASS_THROUGH:
                 continue
@@ -652,7 +671,9 @@ class MaterialTable:
                     uv.add(op["map"])
                 elif op["op"] == "attribute":
                     attributes.add(op["attribute"])
-        return sorted(uv), sorted(attributes)
+                elif op["op"] == "normal_map" and op["space"] == "tangent":
+                    tangents.add(op["tangent"])
+        return sorted(uv), sorted(attributes), sorted(tangents)
 
     def __len__(self):
         return len(self.materials)

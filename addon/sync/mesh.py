@@ -9,7 +9,9 @@ UV maps and attributes are read only where the materials' textures name them
 (``SurfaceInputs``): each named map becomes one (T, 3, 2) array over all triangles, each
 attribute one (T, 3, 4), at the triangle's corners; a triangle whose mesh lacks the map or
 attribute gets zeros there (with a warning when its own material reads it). Name "" is the
-mesh's active render UV map, or its default colour attribute.
+mesh's active render UV map, or its default colour attribute. Normal maps read a UV map's
+tangents (Blender's MikkTSpace, ``Mesh.calc_tangents``): (T, 3, 4), the tangent in world space
+(turned by the instance's matrix) and the bitangent sign (negated under a mirroring matrix).
 """
 
 import numpy as np
@@ -24,7 +26,9 @@ MESH_LIKE_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 class Geometry:
     """Flat, C-contiguous arrays in the layout dial_core.Scene takes."""
 
-    def __init__(self, positions, triangles, normals, material_ids, object_count, uv_maps=(), attributes=()):
+    def __init__(
+        self, positions, triangles, normals, material_ids, object_count, uv_maps=(), attributes=(), tangents=()
+    ):
         self.positions = positions  # float32 (V, 3)
         self.triangles = triangles  # uint32 (T, 3)
         self.normals = normals  # float32 (T, 3, 3) per-corner shading normals
@@ -32,6 +36,7 @@ class Geometry:
         self.object_count = object_count
         self.uv_maps = list(uv_maps)  # float32 (T, 3, 2) per SurfaceInputs.uv_names entry
         self.attributes = list(attributes)  # float32 (T, 3, 4) per SurfaceInputs.attribute_names entry
+        self.tangents = list(tangents)  # float32 (T, 3, 4) per SurfaceInputs.tangent_names entry
 
     @property
     def triangle_count(self):
@@ -41,9 +46,11 @@ class Geometry:
 class _LocalMesh:
     """One evaluated mesh in object space, read once and reused by all its instances."""
 
-    __slots__ = ("positions", "triangles", "normals", "slot_ids", "slot_materials", "uv", "attributes")
+    __slots__ = ("positions", "triangles", "normals", "slot_ids", "slot_materials", "uv", "attributes", "tangents")
 
-    def __init__(self, positions, triangles, normals, slot_ids, slot_materials, uv=None, attributes=None):
+    def __init__(
+        self, positions, triangles, normals, slot_ids, slot_materials, uv=None, attributes=None, tangents=None
+    ):
         self.positions = positions  # float64 (V, 3)
         self.triangles = triangles  # int64 (T, 3)
         self.normals = normals  # float64 (T, 3, 3)
@@ -51,6 +58,7 @@ class _LocalMesh:
         self.slot_materials = slot_materials  # list of bpy Material or None, one per slot
         self.uv = uv or {}  # UV slot -> float32 (T, 3, 2)
         self.attributes = attributes or {}  # attribute slot -> float32 (T, 3, 4)
+        self.tangents = tangents or {}  # tangent slot -> float32 (T, 3, 4), object space
 
 
 def _slot_materials(obj, mesh):
@@ -93,7 +101,7 @@ def _read_local_mesh(obj, material_table, warnings):
         corner_normals = np.empty(len(mesh.loops) * 3, dtype=np.float32)
         mesh.corner_normals.foreach_get("vector", corner_normals)
         slot_materials = _slot_materials(obj, mesh)
-        uv_slots, attribute_slots = material_table.slots_read(
+        uv_slots, attribute_slots, tangent_slots = material_table.slots_read(
             [material_table.index_of(m) for m in slot_materials or [None]]
         )
         names = material_table.surface_inputs
@@ -101,18 +109,41 @@ def _read_local_mesh(obj, material_table, warnings):
         uv = {slot: _read_uv(mesh, names.uv_names[slot], corners) for slot in uv_slots}
         topology = _Topology(mesh, triangles.reshape(-1, 3), corners)
         attributes = {slot: _read_attribute(mesh, names.attribute_names[slot], topology) for slot in attribute_slots}
+        tangents = {slot: _read_tangents(mesh, names.tangent_names[slot], corners) for slot in tangent_slots}
     finally:
         obj.to_mesh_clear()
 
     _warn_missing(obj, names.uv_names, uv, "UV map", warnings)
     _warn_missing(obj, names.attribute_names, attributes, "attribute", warnings)
+    _warn_missing(obj, names.tangent_names, tangents, "UV map (for a normal map's tangents)", warnings)
     positions = positions.reshape(-1, 3).astype(np.float64)
     triangles = triangles.reshape(-1, 3).astype(np.int64)
     normals = corner_normals.reshape(-1, 3)[corners].astype(np.float64)
     slot_ids = slot_ids.astype(np.int64)
     uv = {slot: array for slot, array in uv.items() if array is not None}
     attributes = {slot: array for slot, array in attributes.items() if array is not None}
-    return _LocalMesh(positions, triangles, normals, slot_ids, slot_materials, uv, attributes)
+    tangents = {slot: array for slot, array in tangents.items() if array is not None}
+    return _LocalMesh(positions, triangles, normals, slot_ids, slot_materials, uv, attributes, tangents)
+
+
+def _read_tangents(mesh, name, corners):
+    """A UV map's MikkTSpace tangents and bitangent signs at the corners, float32 (T, 3, 4);
+    None without the map or where Blender cannot compute them (faces of more than 4 sides)."""
+    if not name:
+        layer = next((layer for layer in mesh.uv_layers if layer.active_render), None)
+        name = layer.name if layer is not None else ""
+    if not name or mesh.uv_layers.get(name) is None:
+        return None
+    try:
+        mesh.calc_tangents(uvmap=name)
+    except RuntimeError:
+        return None
+    count = len(mesh.loops)
+    tangent, sign = np.empty(count * 3, dtype=np.float32), np.empty(count, dtype=np.float32)
+    mesh.loops.foreach_get("tangent", tangent)
+    mesh.loops.foreach_get("bitangent_sign", sign)
+    values = np.concatenate([tangent.reshape(-1, 3), sign[:, None]], axis=1)
+    return values[corners]
 
 
 class _Topology:
@@ -290,7 +321,7 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
     cache = {}
     holdout_names = holdout_objects(depsgraph.view_layer)
     pos_parts, tri_parts, nrm_parts, mat_parts = [], [], [], []
-    uv_parts, attribute_parts = [], []  # per object: slot -> corner values
+    uv_parts, attribute_parts, tangent_parts = [], [], []  # per object: slot -> corner values
     vertex_offset = 0
     object_count = 0
 
@@ -315,6 +346,10 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         corner_order = slice(None, None, -1) if mirrored else slice(None)
         uv = {slot: values[:, corner_order] for slot, values in local.uv.items()}
         attributes = {slot: values[:, corner_order] for slot, values in local.attributes.items()}
+        tangents = {
+            slot: _transform_tangents(values[:, corner_order], matrix, mirrored)
+            for slot, values in local.tangents.items()
+        }
         with np.errstate(over="ignore", invalid="ignore"):
             positions = positions.astype(np.float32).astype(np.float64)  # what dial_core will see
 
@@ -332,7 +367,7 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         if not keep.any():
             continue
         triangles, normals, slot_ids = triangles[keep], normals[keep], local.slot_ids[keep]
-        uv, attributes = _select(uv, keep), _select(attributes, keep)
+        uv, attributes, tangents = _select(uv, keep), _select(attributes, keep), _select(tangents, keep)
         normals = _normalize_normals(normals, positions, triangles)
 
         slot_materials = local.slot_materials or [None]
@@ -345,6 +380,7 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         if not rendered.all():
             triangles, normals, slot_ids = triangles[rendered], normals[rendered], slot_ids[rendered]
             uv, attributes = _select(uv, rendered), _select(attributes, rendered)
+            tangents = _select(tangents, rendered)
             if not len(triangles):
                 continue
 
@@ -354,6 +390,7 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         mat_parts.append(slot_to_global[slot_ids].astype(np.uint32))
         uv_parts.append(uv)
         attribute_parts.append(attributes)
+        tangent_parts.append(tangents)
         vertex_offset += len(positions)
         object_count += 1
 
@@ -367,6 +404,7 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
             0,
             [np.zeros((0, 3, 2), dtype=np.float32) for _ in names.uv_names],
             [np.zeros((0, 3, 4), dtype=np.float32) for _ in names.attribute_names],
+            [np.zeros((0, 3, 4), dtype=np.float32) for _ in names.tangent_names],
         )
     counts = [len(part) for part in tri_parts]
     return Geometry(
@@ -377,7 +415,19 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         object_count,
         [_gather(uv_parts, counts, slot, 2) for slot in range(len(names.uv_names))],
         [_gather(attribute_parts, counts, slot, 4) for slot in range(len(names.attribute_names))],
+        [_gather(tangent_parts, counts, slot, 4) for slot in range(len(names.tangent_names))],
     )
+
+
+def _transform_tangents(values, matrix, mirrored):
+    """Object-space tangents and signs -> world space: the tangent by the instance's linear map
+    (a tangent is a direction on the surface, not a normal), the sign negated if it mirrors."""
+    linear = np.array(matrix, dtype=np.float64)[:3, :3]
+    out = values.astype(np.float64)
+    out[..., :3] = out[..., :3] @ linear.T
+    if mirrored:
+        out[..., 3] = -out[..., 3]
+    return out.astype(np.float32)
 
 
 def _select(arrays, mask):

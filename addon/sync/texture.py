@@ -25,6 +25,8 @@ Math nodes) compile too; the core evaluates those once when it builds the scene.
 | Separate/Combine Color (RGB),| channels                                                           |
 |   Separate/Combine XYZ       |                                                                    |
 | Invert, RGB to BW            | invert, Rec. 709 luminance                                         |
+| Normal Map (Tangent, World)  | the shading normal (on a BSDF's Normal input): Tangent space from  |
+|                              |   the UV map's MikkTSpace tangents, which the export then reads    |
 | Value, RGB                   | constants                                                          |
 
 Links between sockets of different types convert as Blender does: a colour into a scalar
@@ -78,9 +80,13 @@ class SurfaceInputs:
         self.images = images  # image.ImageTable
         self.uv_names = []
         self.attribute_names = []
+        self.tangent_names = []  # UV maps whose tangents normal maps read
 
     def uv_slot(self, name):
         return _slot(self.uv_names, name)
+
+    def tangent_slot(self, name):
+        return _slot(self.tangent_names, name)
 
     def attribute_slot(self, name):
         return _slot(self.attribute_names, name)
@@ -340,7 +346,7 @@ def material_input(node, name, groups, ctx, kind):
 
 
 def _as_kind(rgba, kind):
-    return tuple(rgba[:3]) if kind == "color" else float(rgba[0])
+    return tuple(rgba[:3]) if kind in ("color", "vector") else float(rgba[0])
 
 
 # ---------------------------------------------------------------------------
@@ -559,6 +565,16 @@ def compile_invert(c, node, output, groups):
     return c.emit("invert", factor=c.reg(factor), color=c.reg(color))
 
 
+def compile_normal_map(c, node, output, groups):
+    if node.space not in ("TANGENT", "WORLD"):
+        raise Unsupported(node, f"the {node.space.title().replace('_', ' ')} space")
+    color, strength = c.reg(c.input(node, "Color", groups)), c.reg(c.input(node, "Strength", groups))
+    if node.space == "WORLD":
+        return c.emit("normal_map", color=color, strength=strength, space="world")
+    tangent = c.inputs.tangent_slot(node.uv_map)
+    return c.emit("normal_map", color=color, strength=strength, space="tangent", tangent=tangent)
+
+
 def compile_rgb_to_bw(c, node, output, groups):
     return c.luminance(c.input(node, "Color", groups))
 
@@ -584,4 +600,5 @@ NODE_COMPILERS = {
     "ShaderNodeCombineXYZ": compile_combine,
     "ShaderNodeInvert": compile_invert,
     "ShaderNodeRGBToBW": compile_rgb_to_bw,
+    "ShaderNodeNormalMap": compile_normal_map,
 }

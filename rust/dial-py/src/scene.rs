@@ -20,7 +20,7 @@ pub struct Scene {
 #[pymethods]
 impl Scene {
     #[new]
-    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None, specular_threshold=None, transparent_background=false, uv_maps=None, color_attributes=None, images=None, environment=None))]
+    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None, specular_threshold=None, transparent_background=false, uv_maps=None, color_attributes=None, tangents=None, images=None, environment=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -36,11 +36,13 @@ impl Scene {
         transparent_background: bool,
         uv_maps: Option<&Bound<'_, PyAny>>,
         color_attributes: Option<&Bound<'_, PyAny>>,
+        tangents: Option<&Bound<'_, PyAny>>,
         images: Option<&Bound<'_, PyAny>>,
         environment: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Scene> {
         let uv_maps = texture::uv_maps(uv_maps)?;
         let color_attributes = texture::color_attributes(color_attributes)?;
+        let tangents = texture::tangents(tangents)?;
         let images = texture::images(images)?;
         let environment = texture::environment(environment)?;
         let desc = SceneDesc {
@@ -66,7 +68,7 @@ impl Scene {
         };
         let inner = detached(py, move || {
             let mut desc = desc;
-            desc.textures = build_textures(uv_maps, color_attributes, images)?;
+            desc.textures = build_textures(uv_maps, color_attributes, tangents, images)?;
             desc.environment = environment.map(build_environment).transpose()?;
             dial::Scene::build(desc)
         })?;
@@ -109,6 +111,7 @@ impl Scene {
 fn build_textures(
     uv_maps: Vec<Vec<[[f32; 2]; 3]>>,
     color_attributes: Vec<Vec<[[f32; 4]; 3]>>,
+    tangents: Vec<Vec<[[f32; 4]; 3]>>,
     images: Vec<texture::ImageData>,
 ) -> dial::error::Result<SceneTextures> {
     let images = images
@@ -116,7 +119,7 @@ fn build_textures(
         .enumerate()
         .map(|(i, d)| Image::new(d.width, d.height, d.texels).ok_or_else(|| dial::DialError::InvalidScene(format!("images[{i}] is empty"))))
         .collect::<dial::error::Result<Vec<_>>>()?;
-    Ok(SceneTextures { uv_maps, color_attributes, images })
+    Ok(SceneTextures { uv_maps, color_attributes, tangents, images })
 }
 
 fn build_environment(e: texture::EnvironmentData) -> dial::error::Result<EnvironmentDesc> {

@@ -3,7 +3,7 @@
 use crate::convert::Fields;
 use crate::InvalidSceneError;
 use dial::material::textured::{Input, Textures};
-use dial::texture::program::{Blend, ColorRamp, MathOp, Op, Program, RampInterpolation, VectorOp};
+use dial::texture::program::{Blend, ColorRamp, MathOp, NormalSpace, Op, Program, RampInterpolation, VectorOp};
 use dial::texture::{Extension, Interpolation, Texels};
 use glam::{Mat3, Mat4, Vec3, Vec4};
 use numpy::{PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -37,6 +37,15 @@ pub fn uv_maps(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<Vec<[[f32; 2]; 3]
 /// `color_attributes`: a list of float32 (T, 3, 4) arrays, linear RGBA at every triangle's corners.
 pub fn color_attributes(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<Vec<[[f32; 4]; 3]>>> {
     maps(obj, "color_attributes", |item, name| {
+        let rows = crate::convert::f32_rows::<12>(item, name, &[3, 4])?;
+        Ok(rows.into_iter().map(|r| [[r[0], r[1], r[2], r[3]], [r[4], r[5], r[6], r[7]], [r[8], r[9], r[10], r[11]]]).collect())
+    })
+}
+
+/// `tangents`: a list of float32 (T, 3, 4) arrays, each tangent map's tangent (xyz, world space)
+/// and bitangent sign (w) at every triangle's corners.
+pub fn tangents(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<Vec<[[f32; 4]; 3]>>> {
+    maps(obj, "tangents", |item, name| {
         let rows = crate::convert::f32_rows::<12>(item, name, &[3, 4])?;
         Ok(rows.into_iter().map(|r| [[r[0], r[1], r[2], r[3]], [r[4], r[5], r[6], r[7]], [r[8], r[9], r[10], r[11]]]).collect())
     })
@@ -153,6 +162,7 @@ fn binding(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Input, u16)> {
         "layer_ior" => Input::LayerIor { component, layer },
         "layer_specular_level" => Input::LayerSpecularLevel { component, layer, ior: f.finite("ior", None)? },
         "emission" => Input::Emission,
+        "normal" => Input::Normal,
         other => return Err(err(format!("{what}: unknown input '{other}'"))),
     };
     let value: u16 = f.get("value")?;
@@ -220,6 +230,15 @@ fn op(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Op> {
         "invert" => Op::Invert { factor: reg("factor")?, color: reg("color")? },
         "luminance" => Op::Luminance(reg("input")?),
         "vector_math" => Op::VectorMath { op: named(&f, "operation", VECTOR_OPS)?, a: reg("a")?, b: reg("b")? },
+        "normal_map" => Op::NormalMap {
+            color: reg("color")?,
+            strength: reg("strength")?,
+            space: match f.get::<String>("space")?.as_str() {
+                "tangent" => NormalSpace::Tangent(f.get("tangent")?),
+                "world" => NormalSpace::World,
+                other => return Err(err(format!("{what}: space '{other}' is neither 'tangent' nor 'world'"))),
+            },
+        },
         other => return Err(err(format!("{what}: unknown op '{other}'"))),
     };
     f.no_unknown_keys()?;

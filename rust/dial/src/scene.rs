@@ -224,6 +224,10 @@ impl SceneShared {
         }
         let err = tri.p0.abs().max(tri.p1.abs()).max(tri.p2.abs());
         let material = self.material_ids[hit.prim as usize];
+        let at = TrianglePoint { prim: hit.prim, b1: hit.b1, b2: hit.b2 };
+        if let Some(mapped) = self.textures.normal_at(&self.materials[material as usize], tri, at, ns) {
+            ns = above_surface(mapped, ng);
+        }
         SurfacePoint { p, ng, ns, prim: hit.prim, material, offset: spawn_offset(err.max(p.abs())), b1: hit.b1, b2: hit.b2 }
     }
 
@@ -290,6 +294,17 @@ impl SceneShared {
     pub fn spawn_ray(&self, sp: &SurfacePoint, dir: Vec3) -> Ray {
         Ray::new(offset_origin(sp.p, sp.ng, sp.offset, dir), dir)
     }
+}
+
+/// A normal-mapped shading normal kept on the geometric normal's side (bent to just above the
+/// surface where the map tilts it under), as the interpolated one is.
+fn above_surface(n: Vec3, ng: Vec3) -> Vec3 {
+    const LEAST_COSINE: f32 = 1e-3;
+    let cos = n.dot(ng);
+    if cos >= LEAST_COSINE {
+        return n;
+    }
+    (n + ng * (LEAST_COSINE - cos)).try_normalize().unwrap_or(ng)
 }
 
 fn has_textured_kappa(m: &Material) -> bool {
@@ -366,6 +381,14 @@ fn validate_textures(t: &SceneTextures, triangles: usize) -> Result<()> {
             return bad(format!("UV map {k}: triangle {i}'s coordinates are not finite"));
         }
     }
+    for (k, map) in t.tangents.iter().enumerate() {
+        if map.len() != triangles {
+            return bad(format!("tangent map {k} has {} triangles' corners for {triangles} triangles", map.len()));
+        }
+        if let Some(i) = map.iter().position(|c| !c.iter().flatten().all(|x| x.is_finite())) {
+            return bad(format!("tangent map {k}: triangle {i}'s tangents are not finite"));
+        }
+    }
     for (k, map) in t.color_attributes.iter().enumerate() {
         if map.len() != triangles {
             return bad(format!("colour attribute {k} has {} triangles' corners for {triangles} triangles", map.len()));
@@ -385,6 +408,9 @@ fn validate_material(m: &Material, scene_textures: &SceneTextures) -> std::resul
         let (uv, attribute, images) = t.program.uses();
         if let Some(k) = uv.filter(|&k| k as usize >= scene_textures.uv_maps.len()) {
             return Err(format!("its textures read UV map {k}, but the scene has {}", scene_textures.uv_maps.len()));
+        }
+        if let Some(k) = t.program.tangent_maps().filter(|&k| k as usize >= scene_textures.tangents.len()) {
+            return Err(format!("its textures read tangent map {k}, but the scene has {}", scene_textures.tangents.len()));
         }
         if let Some(k) = attribute.filter(|&k| k as usize >= scene_textures.color_attributes.len()) {
             return Err(format!("its textures read colour attribute {k}, but the scene has {}", scene_textures.color_attributes.len()));

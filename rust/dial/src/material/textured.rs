@@ -52,6 +52,9 @@ pub enum Input {
     },
     /// The emitted radiance (RGB, W/(m² sr)): Emission Color × Strength.
     Emission,
+    /// The shading normal (a unit world-space vector, a Normal Map's result): not a value of
+    /// the material, read where the hit's surface point is made (`SceneTextures::normal_at`).
+    Normal,
 }
 
 /// A material's texture program and the inputs its results drive.
@@ -70,7 +73,7 @@ impl Textures {
                 return Err(format!("{input:?} is bound to operation {reg}, but the program has {ops}"));
             }
             let (component, layer) = match input {
-                Input::Emission => continue,
+                Input::Emission | Input::Normal => continue,
                 Input::ComponentWeight { component } => (component, None),
                 Input::LayerColor { component, layer }
                 | Input::LayerRoughness { component, layer }
@@ -86,6 +89,11 @@ impl Textures {
             }
         }
         Ok(())
+    }
+
+    /// The operation whose result is the shading normal, if a normal map drives it.
+    pub fn normal(&self) -> Option<Reg> {
+        self.bindings.iter().find(|(input, _)| *input == Input::Normal).map(|(_, reg)| *reg)
     }
 
     /// Whether the emitted radiance varies over the surface.
@@ -124,6 +132,7 @@ fn apply(m: &mut Material, input: Input, v: Vec3) {
     }
     match input {
         Input::Emission => m.emission = v.max(Vec3::ZERO),
+        Input::Normal => {}
         Input::ComponentWeight { component } => m.components[component as usize].weight = x.max(0.0),
         Input::LayerColor { component, layer: l } => layer(m, component, l).color = v.clamp(Vec3::ZERO, Vec3::ONE),
         Input::LayerRoughness { component, layer: l } => layer(m, component, l).kappa = kappa_from_roughness(x),
@@ -141,6 +150,9 @@ pub struct SceneTextures {
     pub uv_maps: Vec<Vec<[[f32; 2]; 3]>>,
     /// Per colour attribute, the linear RGBA of each triangle's three corners.
     pub color_attributes: Vec<Vec<[[f32; 4]; 3]>>,
+    /// Per tangent map, each triangle's three corners' tangent (xyz, world space) and
+    /// bitangent sign (w), as Blender's MikkTSpace gives them for a UV map.
+    pub tangents: Vec<Vec<[[f32; 4]; 3]>>,
     pub images: Vec<Image>,
 }
 
@@ -159,9 +171,34 @@ impl SceneTextures {
         let Some(textures) = &material.textures else { return Cow::Borrowed(material) };
         let uv = self.uv_values(tri, at, footprint);
         let colors = self.attribute_values(at);
+        let inputs = ShadingInputs { uv: &uv, colors: &colors, tangents: &[], normal: Vec3::Z };
         let mut scratch = Vec::with_capacity(textures.program.ops().len());
-        let values = textures.program.eval(&ShadingInputs { uv: &uv, colors: &colors }, &self.images, &mut scratch);
+        let values = textures.program.eval(&inputs, &self.images, &mut scratch);
         Cow::Owned(textures.resolve(material, values))
+    }
+
+    /// The shading normal a normal map makes of the interpolated one, `ns`, at point `at`
+    /// (read at mip level 0); None for a material without one.
+    pub fn normal_at(&self, material: &Material, tri: &TriangleVerts, at: TrianglePoint, ns: Vec3) -> Option<Vec3> {
+        let textures = material.textures.as_ref()?;
+        let reg = textures.normal()?;
+        let uv = self.uv_values(tri, at, Footprint::default());
+        let colors = self.attribute_values(at);
+        let tangents = self.tangent_values(at);
+        let inputs = ShadingInputs { uv: &uv, colors: &colors, tangents: &tangents, normal: ns };
+        let mut scratch = Vec::with_capacity(textures.program.ops().len());
+        let values = textures.program.eval(&inputs, &self.images, &mut scratch);
+        values.get(reg as usize).and_then(|v| v.v.truncate().try_normalize())
+    }
+
+    fn tangent_values(&self, at: TrianglePoint) -> Vec<Vec4> {
+        let b0 = 1.0 - at.b1 - at.b2;
+        let value = |map: &Vec<[[f32; 4]; 3]>| {
+            let [c0, c1, c2] = map[at.prim as usize].map(Vec4::from);
+            // The sign is a corner's, not interpolated: MikkTSpace gives a triangle one sign.
+            (c0.truncate() * b0 + c1.truncate() * at.b1 + c2.truncate() * at.b2).extend(c0.w)
+        };
+        self.tangents.iter().map(value).collect()
     }
 
     fn uv_values(&self, tri: &TriangleVerts, at: TrianglePoint, footprint: Footprint) -> Vec<Value> {

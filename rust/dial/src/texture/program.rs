@@ -44,6 +44,18 @@ pub struct ShadingInputs<'a> {
     pub uv: &'a [Value],
     /// Each colour attribute's RGBA at the point (linear).
     pub colors: &'a [Vec4],
+    /// Each tangent map's interpolated tangent (xyz, world space) and bitangent sign (w).
+    pub tangents: &'a [Vec4],
+    /// The interpolated shading normal (world space, unit) a normal map perturbs.
+    pub normal: Vec3,
+}
+
+/// The space a Normal Map node's colour is in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NormalSpace {
+    /// Tangent space of this tangent map (Blender's MikkTSpace tangents of a UV map).
+    Tangent(u32),
+    World,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -194,6 +206,14 @@ pub enum Op {
         a: Reg,
         b: Reg,
     },
+    /// Blender's Normal Map node (Cycles' svm_node_normal_map): the shading normal from a
+    /// colour (2c − 1 in tangent or world space), blended towards the interpolated normal by
+    /// `strength` (x); a unit world-space vector.
+    NormalMap {
+        color: Reg,
+        strength: Reg,
+        space: NormalSpace,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -258,6 +278,11 @@ impl Program {
         !self.ops.iter().any(|op| matches!(op, Op::Uv(_) | Op::Attribute(_) | Op::Image { .. }))
     }
 
+    /// The largest tangent map index the program reads.
+    pub fn tangent_maps(&self) -> Option<u32> {
+        self.ops.iter().filter_map(|op| if let Op::NormalMap { space: NormalSpace::Tangent(k), .. } = op { Some(*k) } else { None }).max()
+    }
+
     /// The largest UV map and attribute index the program reads and every image it looks up.
     pub fn uses(&self) -> (Option<u32>, Option<u32>, Vec<u32>) {
         let uv = self.ops.iter().filter_map(|op| if let Op::Uv(i) = op { Some(*i) } else { None }).max();
@@ -279,6 +304,7 @@ impl Op {
             Op::Combine { x, y, z } => vec![*x, *y, *z],
             Op::Invert { factor, color } => vec![*factor, *color],
             Op::VectorMath { a, b, .. } => vec![*a, *b],
+            Op::NormalMap { color, strength, .. } => vec![*color, *strength],
         }
     }
 
@@ -335,8 +361,30 @@ impl Op {
             }
             Op::Luminance(input) => at(input).map(|c| Vec4::new(c.truncate().dot(LUMA), 0.0, 0.0, 1.0)),
             Op::VectorMath { op, a, b } => vector_math(*op, at(a), at(b)),
+            Op::NormalMap { color, strength, space } => {
+                Value::constant(normal_map(at(color).v.truncate(), at(strength).v.x, *space, inputs).extend(0.0))
+            }
         }
     }
+}
+
+/// The normal a Normal Map node gives; the interpolated normal where the map's frame is
+/// degenerate (a zero tangent: no UV map there).
+fn normal_map(color: Vec3, strength: f32, space: NormalSpace, inputs: &ShadingInputs) -> Vec3 {
+    let n = inputs.normal;
+    let c = color * 2.0 - Vec3::ONE;
+    let mapped = match space {
+        NormalSpace::World => c,
+        NormalSpace::Tangent(k) => {
+            let Some(t) = inputs.tangents.get(k as usize) else { return n };
+            // The tangent made orthogonal to the interpolated normal (Gram-Schmidt).
+            let Some(tangent) = (t.truncate() - n * n.dot(t.truncate())).try_normalize() else { return n };
+            let bitangent = n.cross(tangent) * if t.w < 0.0 { -1.0 } else { 1.0 };
+            tangent * c.x + bitangent * c.y + n * c.z
+        }
+    };
+    let Some(mapped) = mapped.try_normalize() else { return n };
+    (n + (mapped - n) * strength.max(0.0)).try_normalize().unwrap_or(n)
 }
 
 /// Rec. 709 luminance weights (Blender's default scene-linear space).
@@ -672,6 +720,47 @@ mod tests {
         assert_eq!(ramp(RampInterpolation::Constant).at(0.59), Vec4::ZERO);
         assert!((ramp(RampInterpolation::Ease).at(0.3).x - 0.15625).abs() < 1e-6);
         assert_eq!(linear.at(f32::NAN), Vec4::ZERO);
+    }
+
+    #[test]
+    fn a_normal_map_turns_the_normal_in_its_tangent_frame_as_blender_does() {
+        // Shading normal +z, tangent +x with sign +1: bitangent = n × t = +y.
+        let tangents = [Vec4::new(1.0, 0.0, 0.2, 1.0)]; // not orthogonal to n: made so
+        let inputs = ShadingInputs { tangents: &tangents, normal: Vec3::Z, ..Default::default() };
+        let normal = |color: Vec3, strength: f32, space: NormalSpace| {
+            let ops =
+                vec![Op::Constant(color.extend(1.0)), Op::Constant(Vec4::splat(strength)), Op::NormalMap { color: 0, strength: 1, space }];
+            run(ops, &inputs, &[]).v.truncate()
+        };
+        let flat = Vec3::new(0.5, 0.5, 1.0);
+        assert!((normal(flat, 1.0, NormalSpace::Tangent(0)) - Vec3::Z).length() < 1e-6);
+        let tilted = normal(Vec3::new(1.0, 0.5, 0.5), 1.0, NormalSpace::Tangent(0));
+        assert!((tilted - Vec3::X).length() < 1e-6, "{tilted}");
+        let up = normal(Vec3::new(0.5, 1.0, 0.5), 1.0, NormalSpace::Tangent(0));
+        assert!((up - Vec3::Y).length() < 1e-6, "{up}");
+        // A negative sign mirrors the bitangent.
+        let mirrored = [Vec4::new(1.0, 0.0, 0.0, -1.0)];
+        let inputs_mirrored = ShadingInputs { tangents: &mirrored, normal: Vec3::Z, ..Default::default() };
+        let ops = vec![
+            Op::Constant(Vec4::new(0.5, 1.0, 0.5, 1.0)),
+            Op::Constant(Vec4::ONE),
+            Op::NormalMap { color: 0, strength: 1, space: NormalSpace::Tangent(0) },
+        ];
+        assert!((run(ops, &inputs_mirrored, &[]).v.truncate() + Vec3::Y).length() < 1e-6);
+        // Strength 0 keeps the interpolated normal, 0.5 goes half way (then normalised).
+        assert!((normal(Vec3::new(1.0, 0.5, 0.5), 0.0, NormalSpace::Tangent(0)) - Vec3::Z).length() < 1e-6);
+        let half = normal(Vec3::new(1.0, 0.5, 0.5), 0.5, NormalSpace::Tangent(0));
+        assert!((half - Vec3::new(1.0, 0.0, 1.0).normalize()).length() < 1e-6, "{half}");
+        // World space reads the colour as the normal; no tangent map (a zero tangent) keeps it.
+        assert!((normal(Vec3::new(0.5, 1.0, 0.5), 1.0, NormalSpace::World) - Vec3::Y).length() < 1e-6);
+        let zero = [Vec4::ZERO];
+        let no_uv = ShadingInputs { tangents: &zero, normal: Vec3::Z, ..Default::default() };
+        let ops = vec![
+            Op::Constant(Vec4::new(1.0, 0.5, 0.5, 1.0)),
+            Op::Constant(Vec4::ONE),
+            Op::NormalMap { color: 0, strength: 1, space: NormalSpace::Tangent(0) },
+        ];
+        assert_eq!(run(ops, &no_uv, &[]).v.truncate(), Vec3::Z);
     }
 
     #[test]
