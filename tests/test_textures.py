@@ -456,3 +456,34 @@ def test_a_normal_map_agrees_with_cycles():
         tree.links.remove(link)
     flat = helpers.render_dial(scene, SIZE, SIZE, 16, 1, "path", 4)
     assert cycles_reference.block_means(np.abs(flat - np.mean(cycles_runs, axis=0)), 4).max() > 0.05
+
+
+def test_a_udim_image_reads_each_tile_from_its_file_and_agrees_with_cycles(tmp_path):
+    """Tiles 1001 and 1002 of a UDIM image (files on disk, as a user's), on a quad whose UV
+    spans u 0..2: the left half shows one tile, the right half the other, as in Cycles."""
+    scene = helpers.factory_empty_scene()
+    world = bpy.data.worlds.new("World")
+    scene.world = world
+    for number, rows in ((1001, [[(0.8, 0.2, 0.1, 1.0), (0.2, 0.8, 0.1, 1.0)]]), (1002, [[(0.1, 0.2, 0.9, 1.0)] * 2])):
+        tile = byte_image(f"tile{number}", rows)
+        tile.filepath_raw, tile.file_format = str(tmp_path / f"paint.{number}.png"), "PNG"
+        tile.save()
+    udim = bpy.data.images.load(str(tmp_path / "paint.1001.png"))
+    udim.source = "TILED"
+    assert [t.number for t in udim.tiles] == [1001, 1002]
+    material, _, texture = textured_material("Tiled", udim, bsdf="ShaderNodeBsdfDiffuse", inputs="Color")
+    quad = uv_quad("Floor", (0.0, 0.0, 0.0), material)
+    for loop in quad.data.loops:
+        quad.data.uv_layers["UVMap"].uv[loop.index].vector.x *= 2.0
+    helpers.add_camera((0.0, 0.0, 4.0), lens=40.0)
+    scene.view_settings.view_transform = "Standard"
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert not list(data.warnings), list(data.warnings)
+    (converted,) = [m for m in data.materials if m["name"] == "Tiled"]
+    (op,) = [op for op in converted["textures"]["ops"] if op["op"] == "tiled_image"]
+    assert [t[0] for t in op["tiles"]] == [1001, 1002] and len(data.images) == 2
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "path", 4) for seed in SEEDS]
+    cycles_runs = [cycles_reference.render_cycles(scene, 64, seed, 4) for seed in SEEDS]
+    cycles_reference.assert_runs_agree("UDIM, path", dial_runs, cycles_runs, SIZE)
+    image = np.mean(dial_runs, axis=0)
+    assert image[32, 40, 2] > 2.0 * image[32, 40, 0]  # the right half is tile 1002's blue

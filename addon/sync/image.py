@@ -16,8 +16,9 @@ row first as Blender holds them, and sent as Blender's buffers are:
 | 1, 2 or 3 channels                            | grey or RGB with alpha 1 (2: grey and alpha)      |
 
 An image without pixels (its file missing, a render result) is not sent: the node's colour
-is Cycles' missing-texture magenta, with a warning. UDIM (tiled) images send their first
-tile only, with a warning.
+is Cycles' missing-texture magenta, with a warning. A UDIM (tiled) image sends each tile as an
+image of its own, read from the tile's file (``tiles_of``); where the tiles cannot be read
+(packed, generated), its first tile stands for all, with a warning.
 """
 
 import numpy as np
@@ -50,23 +51,53 @@ class ImageTable:
         key = _identity(image)
         if key not in self._index:
             converted = self._convert(image)
-            index = None
-            if converted is not None:
-                index = len(self.images)
-                self.images.append(converted)
-                self.has_alpha.append(
-                    bool((converted["pixels"][..., 3] < (255 if converted["pixels"].dtype == np.uint8 else 1.0)).any())
-                )
+            index = None if converted is None else self._append(converted)
             self._index[key] = index
         return self._index[key]
+
+    def tiles_of(self, image):
+        """[(tile number, image index), ...] of a UDIM image, each tile read from its file
+        (the path's <UDIM> token replaced); None where they cannot be read."""
+        key = ("tiles", _identity(image))
+        if key not in self._index:
+            self._index[key] = self._read_tiles(image)
+        return self._index[key]
+
+    def _read_tiles(self, image):
+        import bpy
+
+        path = bpy.path.abspath(image.filepath_raw or image.filepath)
+        if "<UDIM>" not in path or image.packed_file is not None:
+            return None
+        tiles = []
+        for tile in image.tiles:
+            try:
+                loaded = bpy.data.images.load(path.replace("<UDIM>", str(tile.number)), check_existing=False)
+            except RuntimeError:
+                self._warn(image, f"tile {tile.number} could not be read; it renders transparent black")
+                continue
+            try:
+                loaded.colorspace_settings.name = image.colorspace_settings.name
+                loaded.alpha_mode = image.alpha_mode
+                converted = self._convert(loaded)
+            finally:
+                bpy.data.images.remove(loaded)
+            if converted is not None:
+                tiles.append((int(tile.number), self._append(converted)))
+        return sorted(tiles) or None
+
+    def _append(self, converted):
+        index = len(self.images)
+        self.images.append(converted)
+        pixels = converted["pixels"]
+        self.has_alpha.append(bool((pixels[..., 3] < (255 if pixels.dtype == np.uint8 else 1.0)).any()))
+        return index
 
     def _warn(self, image, message):
         self.warnings.add(f"Image '{image.name}': {message}")
 
     def _convert(self, image):
-        if image.source == "TILED":
-            self._warn(image, "UDIM tiles are not supported; only the first tile is used everywhere")
-        elif image.source in ("SEQUENCE", "MOVIE"):
+        if image.source in ("SEQUENCE", "MOVIE"):
             self._warn(image, "image sequences and movies are read at the frame Blender has loaded")
         pixels = read_pixels(image)
         if pixels is None:

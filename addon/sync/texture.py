@@ -10,6 +10,7 @@ Math nodes) compile too; the core evaluates those once when it builds the scene.
 | Node                         | compiled to                                                        |
 |------------------------------|--------------------------------------------------------------------|
 | Image Texture (Flat)         | image lookup at the Vector input (unlinked: the active render UV) |
+|                              |   (a UDIM image: each tile from its file, by the uv's tile)        |
 |                              |   with the node's interpolation (Smart: Cubic, as Cycles' SVM) and |
 |                              |   extension; Color has alpha associated (rgb x a) unless Alpha is  |
 |                              |   linked or the image is Channel Packed, as Cycles does            |
@@ -357,31 +358,44 @@ def compile_image(c, node, output, groups):
     image = node.image
     if node.projection != "FLAT":
         raise Unsupported(node, f"the {node.projection.title()} projection")
-    index = c.inputs.images.index_of(image) if image is not None else None
-    if index is None:
-        if image is None:
-            c.ctx.warn(f"the Image Texture node '{node.name}' has no image; rendered magenta, as Cycles does")
-        return _rgba(MISSING_TEXTURE_COLOR[3] if output == "Alpha" else MISSING_TEXTURE_COLOR)
+    if image is None:
+        c.ctx.warn(f"the Image Texture node '{node.name}' has no image; rendered magenta, as Cycles does")
+        return _missing(output)
+    images = c.inputs.images
+    tiles = images.tiles_of(image) if image.source == "TILED" else None
+    if image.source == "TILED" and tiles is None:
+        c.ctx.warn(f"the UDIM tiles of '{image.name}' cannot be read from files; its first tile is used everywhere")
+    tiled = tiles is not None
+    if tiles is None:
+        index = images.index_of(image)
+        if index is None:
+            return _missing(output)
+        tiles = [(1001, index)]
     linked = _by_identifier(node.inputs, "Vector")
-    vector = c.socket(linked, groups) if find_source(linked, groups)[0] is not None else c.uv("")
-    texel = c.emit(
-        "image",
-        vector=c.reg(vector),
-        image=index,
-        interpolation=INTERPOLATIONS.get(node.interpolation, "linear"),
-        extension=EXTENSIONS.get(node.extension, "repeat"),
-    )
+    vector = c.reg(c.socket(linked, groups) if find_source(linked, groups)[0] is not None else c.uv(""))
+    sampling = {
+        "interpolation": INTERPOLATIONS.get(node.interpolation, "linear"),
+        "extension": EXTENSIONS.get(node.extension, "repeat"),
+    }
+    if tiled:
+        texel = c.emit("tiled_image", vector=vector, tiles=[list(t) for t in tiles], **sampling)
+    else:
+        texel = c.emit("image", vector=vector, image=tiles[0][1], **sampling)
     if output == "Alpha":
         return c.channel(texel, 3)
-    if _associates_alpha(c, node, image, index):
+    if _associates_alpha(node, image, any(images.has_alpha[i] for _, i in tiles)):
         return c.emit("vector_math", operation="scale", a=texel, b=c.channel(texel, 3))
     return texel
 
 
-def _associates_alpha(c, node, image, index):
+def _missing(output):
+    return _rgba(MISSING_TEXTURE_COLOR[3] if output == "Alpha" else MISSING_TEXTURE_COLOR)
+
+
+def _associates_alpha(node, image, has_alpha):
     """Cycles' Color output is rgb x alpha unless the Alpha output is used or the alpha is not
     a coverage (Channel Packed, None, Non-Color data)."""
-    if not c.inputs.images.has_alpha[index] or node.outputs["Alpha"].is_linked:
+    if not has_alpha or node.outputs["Alpha"].is_linked:
         return False
     if image.alpha_mode in ("CHANNEL_PACKED", "NONE"):
         return False

@@ -201,16 +201,14 @@ fn op(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Op> {
         "image" => Op::Image {
             vector: reg("vector")?,
             image: f.get("image")?,
-            interpolation: named(
-                &f,
-                "interpolation",
-                &[("closest", Interpolation::Closest), ("linear", Interpolation::Linear), ("cubic", Interpolation::Cubic)],
-            )?,
-            extension: named(
-                &f,
-                "extension",
-                &[("repeat", Extension::Repeat), ("extend", Extension::Extend), ("clip", Extension::Clip), ("mirror", Extension::Mirror)],
-            )?,
+            interpolation: named(&f, "interpolation", INTERPOLATIONS)?,
+            extension: named(&f, "extension", EXTENSIONS)?,
+        },
+        "tiled_image" => Op::TiledImage {
+            vector: reg("vector")?,
+            tiles: tile_list(&f, what)?,
+            interpolation: named(&f, "interpolation", INTERPOLATIONS)?,
+            extension: named(&f, "extension", EXTENSIONS)?,
         },
         "math" => {
             Op::Math { op: named(&f, "operation", MATH_OPS)?, a: reg("a")?, b: reg("b")?, c: reg("c")?, clamp: f.get_or("clamp", false)? }
@@ -245,6 +243,18 @@ fn op(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Op> {
     Ok(op)
 }
 
+/// `tiles`: [(tile number, image index), ...] as tuples or two-item lists.
+fn tile_list(f: &Fields<'_, '_>, what: &str) -> PyResult<Vec<(u32, u32)>> {
+    let pairs: Vec<Vec<u32>> = f.get("tiles")?;
+    pairs
+        .into_iter()
+        .map(|p| match p[..] {
+            [number, image] => Ok((number, image)),
+            _ => Err(err(format!("{what}: each tile is [number, image]"))),
+        })
+        .collect()
+}
+
 fn ramp(f: &Fields<'_, '_>, what: &str) -> PyResult<ColorRamp> {
     let positions: Vec<f32> = f.get("positions")?;
     let colors: Vec<(f32, f32, f32, f32)> = f.get("colors")?;
@@ -267,6 +277,11 @@ fn named<T: Copy>(f: &Fields<'_, '_>, key: &str, table: &[(&str, T)]) -> PyResul
         err(format!("{}: {key} '{name}' is not one of {}", f.what(), names.join(", ")))
     })
 }
+
+const INTERPOLATIONS: &[(&str, Interpolation)] =
+    &[("closest", Interpolation::Closest), ("linear", Interpolation::Linear), ("cubic", Interpolation::Cubic)];
+const EXTENSIONS: &[(&str, Extension)] =
+    &[("repeat", Extension::Repeat), ("extend", Extension::Extend), ("clip", Extension::Clip), ("mirror", Extension::Mirror)];
 
 /// Blender's Math operations (their identifiers in lower case).
 const MATH_OPS: &[(&str, MathOp)] = &[

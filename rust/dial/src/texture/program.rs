@@ -154,6 +154,15 @@ pub enum Op {
         interpolation: Interpolation,
         extension: Extension,
     },
+    /// A UDIM image: the tile numbered 1001 + ⌊u⌋ + 10 ⌊v⌋ (0 ≤ u < 10, v ≥ 0), looked up at the
+    /// fractional part of (u, v); transparent black where the image has no such tile.
+    /// `tiles`: (tile number, image index), sorted by number.
+    TiledImage {
+        vector: Reg,
+        tiles: Vec<(u32, u32)>,
+        interpolation: Interpolation,
+        extension: Extension,
+    },
     /// Scalar maths on the inputs' x.
     Math {
         op: MathOp,
@@ -251,6 +260,11 @@ impl Program {
                     return Err(format!("operation {i}: a colour ramp needs stops in increasing position"));
                 }
             }
+            if let Op::TiledImage { tiles, .. } = op {
+                if tiles.is_empty() || tiles.windows(2).any(|w| w[0].0 >= w[1].0) || tiles.iter().any(|t| t.0 < 1001) {
+                    return Err(format!("operation {i}: UDIM tiles need numbers from 1001 up, each once, in increasing order"));
+                }
+            }
         }
         Ok(Program { ops })
     }
@@ -275,7 +289,7 @@ impl Program {
     /// Whether every result is the same over the whole surface: the program reads no UV map,
     /// colour attribute or image (a graph of Value, RGB and Math nodes alone).
     pub fn is_constant(&self) -> bool {
-        !self.ops.iter().any(|op| matches!(op, Op::Uv(_) | Op::Attribute(_) | Op::Image { .. }))
+        !self.ops.iter().any(|op| matches!(op, Op::Uv(_) | Op::Attribute(_) | Op::Image { .. } | Op::TiledImage { .. }))
     }
 
     /// The largest tangent map index the program reads.
@@ -287,7 +301,15 @@ impl Program {
     pub fn uses(&self) -> (Option<u32>, Option<u32>, Vec<u32>) {
         let uv = self.ops.iter().filter_map(|op| if let Op::Uv(i) = op { Some(*i) } else { None }).max();
         let attribute = self.ops.iter().filter_map(|op| if let Op::Attribute(i) = op { Some(*i) } else { None }).max();
-        let images = self.ops.iter().filter_map(|op| if let Op::Image { image, .. } = op { Some(*image) } else { None }).collect();
+        let images = self
+            .ops
+            .iter()
+            .flat_map(|op| match op {
+                Op::Image { image, .. } => vec![*image],
+                Op::TiledImage { tiles, .. } => tiles.iter().map(|t| t.1).collect(),
+                _ => vec![],
+            })
+            .collect();
         (uv, attribute, images)
     }
 }
@@ -296,7 +318,7 @@ impl Op {
     fn reads(&self) -> Vec<Reg> {
         match self {
             Op::Constant(_) | Op::Uv(_) | Op::Attribute(_) => vec![],
-            Op::Mapping { vector, .. } | Op::Image { vector, .. } => vec![*vector],
+            Op::Mapping { vector, .. } | Op::Image { vector, .. } | Op::TiledImage { vector, .. } => vec![*vector],
             Op::Math { a, b, c, .. } => vec![*a, *b, *c],
             Op::Mix { factor, a, b, .. } | Op::Lerp { factor, a, b, .. } => vec![*factor, *a, *b],
             Op::Ramp { factor, .. } => vec![*factor],
@@ -325,6 +347,19 @@ impl Op {
                     *interpolation,
                     *extension,
                 ))
+            }
+            Op::TiledImage { vector, tiles, interpolation, extension } => {
+                let p = at(vector);
+                let uv = p.v.truncate().truncate();
+                let cell = uv.floor();
+                if !(0.0..10.0).contains(&cell.x) || cell.y < 0.0 || cell.y > 1e6 {
+                    return Value::default();
+                }
+                let number = 1001 + cell.x as u32 + 10 * cell.y as u32;
+                let Ok(k) = tiles.binary_search_by_key(&number, |t| t.0) else { return Value::default() };
+                let Some(image) = images.get(tiles[k].1 as usize) else { return Value::default() };
+                let (dx, dy) = (p.dx.truncate().truncate(), p.dy.truncate().truncate());
+                Value::constant(image.lookup(uv - cell, dx, dy, *interpolation, *extension))
             }
             Op::Math { op, a, b, c, clamp } => math(*op, at(a), at(b), at(c), *clamp),
             Op::Mix { blend, factor, a, b, clamp_factor, clamp_result } => {
@@ -720,6 +755,29 @@ mod tests {
         assert_eq!(ramp(RampInterpolation::Constant).at(0.59), Vec4::ZERO);
         assert!((ramp(RampInterpolation::Ease).at(0.3).x - 0.15625).abs() < 1e-6);
         assert_eq!(linear.at(f32::NAN), Vec4::ZERO);
+    }
+
+    #[test]
+    fn a_udim_lookup_reads_the_tile_its_uv_falls_in() {
+        let solid = |c: Vec4| Image::new(1, 1, crate::texture::Texels::Float(vec![c])).unwrap();
+        let images = [solid(Vec4::X), solid(Vec4::Y), solid(Vec4::Z)];
+        let tiles = vec![(1001, 0), (1002, 1), (1011, 2)];
+        let at = |u: f32, v: f32| {
+            let ops = vec![
+                Op::Constant(Vec4::new(u, v, 0.0, 0.0)),
+                Op::TiledImage { vector: 0, tiles: tiles.clone(), interpolation: Interpolation::Closest, extension: Extension::Repeat },
+            ];
+            run(ops, &ShadingInputs::default(), &images).v
+        };
+        assert_eq!(at(0.5, 0.5), Vec4::X);
+        assert_eq!(at(1.5, 0.2), Vec4::Y);
+        assert_eq!(at(0.3, 1.7), Vec4::Z);
+        assert_eq!(at(2.5, 0.5), Vec4::ZERO); // tile 1003 is missing
+        assert_eq!(at(-0.5, 0.5), Vec4::ZERO);
+        assert_eq!(at(10.5, 0.5), Vec4::ZERO); // u beyond the tenth column is no tile
+        let unsorted = vec![(1002, 0), (1001, 1)];
+        let op = Op::TiledImage { vector: 0, tiles: unsorted, interpolation: Interpolation::Linear, extension: Extension::Repeat };
+        assert!(Program::new(vec![Op::Constant(Vec4::ZERO), op]).is_err());
     }
 
     #[test]
