@@ -18,19 +18,13 @@ sys.path.insert(0, os.path.join(HERE, "..", "tests"))
 import bpy  # noqa: E402
 
 import helpers  # noqa: E402
+from throughput import resident_mib  # noqa: E402
+
 from dial import sync  # noqa: E402
 from dial.engine.core import import_core  # noqa: E402
 from dial.engine.session import build_core_scene  # noqa: E402
 
 MILLION = "cornell_box + 1.3M-triangle sphere"
-
-
-def resident_mib():
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024.0
-    return float("nan")
 
 
 def open_scene(name):

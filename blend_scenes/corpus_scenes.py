@@ -75,7 +75,9 @@ def box_textured():
     return scene
 
 
-def _hdri_world(scene, name, rotation_z_degrees, strength=1.0):
+def hdri_world(scene, name, rotation_z_degrees, strength=1.0):
+    """One of the HDRIs bpy ships (studiolights/world/NAME) as the scene's world: an
+    Environment Texture on Generated coordinates through a Mapping node turned about z."""
     world = bpy.data.worlds.new("HDRI")
     scene.world = world
     nodes, links = world.node_tree.nodes, world.node_tree.links
@@ -95,7 +97,7 @@ def box_textured_hdri():
     scene = box_textured()
     for obj in [o for o in scene.objects if o.type == "LIGHT"]:
         bpy.data.objects.remove(obj)
-    _hdri_world(scene, "forest.exr", 60.0)
+    hdri_world(scene, "forest.exr", 60.0)
     return scene
 
 

@@ -4,6 +4,8 @@ against Cycles where the physics is the same (Lambertian, so only the texture lo
 differ; block z-tests as in tests/test_cycles.py)."""
 
 import math
+import os
+import sys
 
 import bpy
 import numpy as np
@@ -11,6 +13,9 @@ import pytest
 
 import cycles_reference
 import helpers
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "blend_scenes"))
+import corpus_scenes  # noqa: E402
 from dial.sync import SyncWarnings, sync_depsgraph
 from dial.sync.image import ImageTable
 from dial.sync.material import MaterialTable
@@ -331,18 +336,7 @@ def hdri_scene(name="sunrise.exr", rotation_z=30.0):
     Mapping node (Generated coordinates, Point, rotation about z): its light, its shadow and
     the background the camera sees all come from the image."""
     scene = helpers.factory_empty_scene()
-    world = bpy.data.worlds.new("HDRI")
-    scene.world = world
-    nodes, links = world.node_tree.nodes, world.node_tree.links
-    environment = nodes.new("ShaderNodeTexEnvironment")
-    folder = bpy.utils.system_resource("DATAFILES", path="studiolights/world")
-    environment.image = bpy.data.images.load(f"{folder}/{name}")
-    coords, mapping = nodes.new("ShaderNodeTexCoord"), nodes.new("ShaderNodeMapping")
-    mapping.inputs["Rotation"].default_value = (0.0, 0.0, math.radians(rotation_z))
-    links.new(coords.outputs["Generated"], mapping.inputs["Vector"])
-    links.new(mapping.outputs["Vector"], environment.inputs["Vector"])
-    links.new(environment.outputs["Color"], nodes["Background"].inputs["Color"])
-    nodes["Background"].inputs["Strength"].default_value = 0.8
+    corpus_scenes.hdri_world(scene, name, rotation_z, strength=0.8)
     grey = helpers.diffuse_material("Grey", (0.7, 0.7, 0.7))
     helpers.quad("Floor", (0.0, 0.0, 0.0), 3.0, 3.0, materials=[grey])
     bpy.ops.mesh.primitive_uv_sphere_add(radius=0.6, location=(0.0, 0.0, 0.6), segments=48, ring_count=24)
