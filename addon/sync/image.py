@@ -109,13 +109,20 @@ class ImageTable:
         return {"name": image.name, "pixels": pixels, "colorspace": colorspace}
 
     def _byte_colorspace(self, image):
-        settings = image.colorspace_settings
-        name = settings.name.lower()
-        if getattr(settings, "is_data", False) or name == "non-color" or name in LINEAR_SPACES:
-            return "linear"
-        if name != "srgb":
-            self._warn(image, f"colour space '{settings.name}' is read as sRGB")
-        return "srgb"
+        colorspace, unknown = byte_colorspace(image)
+        if unknown:
+            self._warn(image, f"colour space '{image.colorspace_settings.name}' is read as sRGB")
+        return colorspace
+
+
+def byte_colorspace(image):
+    """("srgb" | "linear", whether the image's colour space is one Dial reads as sRGB without
+    knowing it) for an 8-bit image's codes."""
+    settings = image.colorspace_settings
+    name = settings.name.lower()
+    if getattr(settings, "is_data", False) or name == "non-color" or name in LINEAR_SPACES:
+        return "linear", False
+    return "srgb", name != "srgb"
 
 
 def _identity(image):

@@ -14,7 +14,7 @@ colour, with a warning.
 import mathutils
 import numpy as np
 
-from .image import read_pixels
+from .image import byte_colorspace, read_pixels
 from .nodes import (
     MAX_SHADER_DEPTH,
     active_output,
@@ -104,9 +104,7 @@ def _environment(node, groups, ctx):
     if pixels is None:
         ctx.warn(f"the image of '{node.name}' has no pixels (is its file missing?)")
         return None
-    colorspace = "linear"
-    if pixels.dtype == np.uint8 and not node.image.colorspace_settings.is_data:
-        colorspace = "srgb" if node.image.colorspace_settings.name.lower() != "linear rec.709" else "linear"
+    colorspace = byte_colorspace(node.image)[0] if pixels.dtype == np.uint8 else "linear"
     interpolation = {"Closest": "closest", "Cubic": "cubic", "Smart": "cubic"}.get(node.interpolation, "linear")
     return {
         "image": {"name": node.image.name, "pixels": pixels, "colorspace": colorspace},
