@@ -24,11 +24,18 @@
 //! 1 / (F + (1 − F) E_T) gave 1.12× for a lone transmitting layer, docs/benchmarks.md). So the
 //! light lost leaving a rough dielectric is not given back: rough glass is darker than Cycles'.
 //!
+//! A rough dielectric (rough_dielectric.rs: reflection and refraction by the microfacets'
+//! Fresnel) loses light only to masking, and its albedo E_D(μo, α, η) is smooth on both sides
+//! of the interface (microfacets beyond the critical angle reflect). The lobe is scaled by
+//! 1 / E_D at `wo`, as Cycles' glass is by its table of the same albedo.
+//!
 //! E is tabulated on 32 × 32 nodes of (√α, μ) (`ggx_energy/table.rs`, each node the mean of
 //! 256 × 256 stratified visible-normal samples; `regenerate_the_table` below writes it) and
 //! read bilinearly; E_avg by the trapezoid rule over each row. E_T is tabulated on 16³ nodes of
 //! (η from 1 to 3, √α, μ) (`ggx_energy/transmission_table.rs`, 64 × 64 samples each;
-//! `regenerate_the_transmission_table`) and read trilinearly.
+//! `regenerate_the_transmission_table`) and read trilinearly; E_D on 16 × 16 × 32 nodes of (η or 1/η
+//! from 1 to 3, √α, μ), entering and leaving (`ggx_energy/dielectric_table.rs`, 64 × 64 samples
+//! each; `regenerate_the_dielectric_table`).
 #[cfg(test)]
 use glam::Vec2;
 use glam::Vec3;
@@ -44,6 +51,8 @@ use crate::math::reflect;
 mod table;
 #[rustfmt::skip]
 mod transmission_table;
+#[rustfmt::skip]
+mod dielectric_table;
 
 const NODES: usize = 32;
 #[cfg(test)]
@@ -159,19 +168,25 @@ const T_NODES: usize = 16;
 /// The largest index the transmission table covers; beyond it, its edge.
 const T_MAX_ETA: f32 = 3.0;
 
-/// The index of η node k.
+/// The index of η node k. Node 0 is evaluated at 1.001, where the lobes are still rough
+/// (closer to 1 a layer refracts as a delta, `layer::INDEX_MATCHED`); at 1 itself every half
+/// vector of refraction is degenerate and the quadrature finds no light.
 #[cfg(test)]
 fn node_eta(k: usize) -> f32 {
-    1.0 + (T_MAX_ETA - 1.0) * k as f32 / (T_NODES - 1) as f32
+    (1.0 + (T_MAX_ETA - 1.0) * k as f32 / (T_NODES - 1) as f32).max(1.001)
 }
 
 /// E_T(μo) of single-scattering GGX transmission into a denser medium (η ≥ 1) for width α,
 /// read from the table.
 pub fn transmission_albedo(cos_o: f32, alpha: f32, eta: f32) -> f32 {
-    let t = &transmission_table::GGX_TRANSMISSION_ALBEDO;
-    let (e, fe) = locate((eta - 1.0) / (T_MAX_ETA - 1.0), T_NODES);
+    read_table(&transmission_table::GGX_TRANSMISSION_ALBEDO, eta, alpha, cos_o)
+}
+
+/// A table by [η or 1/η from 1 to `T_MAX_ETA`][√α][μ], read trilinearly at (`ratio`, α, μ).
+fn read_table<const M: usize>(t: &[[[f32; M]; T_NODES]; T_NODES], ratio: f32, alpha: f32, cos_o: f32) -> f32 {
+    let (e, fe) = locate((ratio - 1.0) / (T_MAX_ETA - 1.0), T_NODES);
     let (r, fr) = locate(alpha.max(0.0).sqrt(), T_NODES);
-    let (m, fm) = locate(cos_o, T_NODES);
+    let (m, fm) = locate(cos_o, M);
     let at = |e: usize, r: usize| t[e][r][m] * (1.0 - fm) + t[e][r][m + 1] * fm;
     let plane = |e: usize| at(e, r) * (1.0 - fr) + at(e, r + 1) * fr;
     plane(e) * (1.0 - fe) + plane(e + 1) * fe
@@ -185,6 +200,58 @@ pub fn transmission_compensation(cos_o: f32, alpha: f32, eta: f32) -> f32 {
     } else {
         1.0
     }
+}
+
+/// Nodes of the dielectric tables along μ: twice those along η and √α, for the grazing
+/// angles where sharp lobes change fastest.
+#[cfg(test)]
+const D_COS_NODES: usize = 32;
+
+/// E_D(μo) of the rough dielectric lobe for width α and relative index η (< 1 leaving the
+/// denser medium), read from the tables.
+pub fn dielectric_albedo(cos_o: f32, alpha: f32, eta: f32) -> f32 {
+    if eta >= 1.0 {
+        read_table(&dielectric_table::GGX_DIELECTRIC_ALBEDO_ENTERING, eta, alpha, cos_o)
+    } else {
+        read_table(&dielectric_table::GGX_DIELECTRIC_ALBEDO_LEAVING, 1.0 / eta, alpha, cos_o)
+    }
+}
+
+/// The factor 1 / E_D that gives the rough dielectric lobe at `cos_o` the light single
+/// scattering loses. E_D is 0.4 or more at indices of 1.2 and above; the floor (a factor of
+/// at most 4) only matters at grazing angles with indices near 1.
+pub fn dielectric_compensation(cos_o: f32, alpha: f32, eta: f32) -> f32 {
+    1.0 / dielectric_albedo(cos_o, alpha, eta).max(0.25)
+}
+
+/// E_D(μ) by 64 × 64 stratified visible normals: per normal, the reflected share F × G2 / G1
+/// plus the refracted share (1 − F) × G2 / G1.
+#[cfg(test)]
+fn single_scattering_dielectric(cos_o: f32, alpha: f32, eta: f32) -> f64 {
+    use super::fresnel::fresnel_dielectric;
+    use super::{glossy_transmission, specular::refract};
+    let wo = direction_at(cos_o);
+    stratified_mean(64, |u| {
+        let h = sample_visible_half(wo, u, alpha);
+        let fresnel = fresnel_dielectric(wo.dot(h), eta) as f64;
+        let weight = |(f, pdf): (f32, f32), wi: Vec3| if pdf > 0.0 { (f * wi.z.abs() / pdf) as f64 } else { 0.0 };
+        let reflected = reflect(wo, h);
+        let mut sum = 0.0;
+        if reflected.z > 0.0 {
+            sum += fresnel * weight(super::ggx::reflection_eval_pdf(wo, reflected, alpha), reflected);
+        }
+        if let Some(refracted) = refract(wo, h, eta).filter(|wi| wi.z < 0.0) {
+            sum += (1.0 - fresnel) * weight(glossy_transmission::eval_pdf(wo, refracted, alpha, eta), refracted);
+        }
+        sum
+    })
+}
+
+/// Node (e, r, m) of the dielectric table entering (η = node e) or leaving (1/η = node e).
+#[cfg(test)]
+fn dielectric_cell(leaving: bool, e: usize, r: usize, m: usize) -> f32 {
+    let eta = if leaving { 1.0 / node_eta(e) } else { node_eta(e) };
+    single_scattering_dielectric(node_cos(m, D_COS_NODES), node_alpha(r, T_NODES), eta) as f32
 }
 
 /// E_T(μ) by 64 × 64 stratified visible normals: the mean of the sample weight G2 / G1.
@@ -282,6 +349,86 @@ mod tests {
         }
         out += "];\n";
         std::fs::write(concat!(env!("CARGO_MANIFEST_DIR"), "/src/material/ggx_energy/transmission_table.rs"), out).unwrap();
+    }
+
+    #[test]
+    fn the_dielectric_tables_are_the_quadrature_at_their_nodes() {
+        let (entering, leaving) = (&dielectric_table::GGX_DIELECTRIC_ALBEDO_ENTERING, &dielectric_table::GGX_DIELECTRIC_ALBEDO_LEAVING);
+        for (e, r, m) in [(3, 5, 31), (15, 15, 0), (3, 9, 14), (0, 2, 30), (7, 12, 6)] {
+            assert_eq!(entering[e][r][m], dielectric_cell(false, e, r, m), "entering node ({e}, {r}, {m})");
+            assert_eq!(leaving[e][r][m], dielectric_cell(true, e, r, m), "leaving node ({e}, {r}, {m})");
+        }
+    }
+
+    /// An independent estimate of E_D: the uncompensated dielectric lobe's f |cos θi|
+    /// integrated over uniform directions on the whole sphere (not the visible normals the
+    /// table uses), against the table between its nodes, entering and leaving.
+    #[test]
+    fn the_dielectric_table_is_the_albedo_of_the_lobe() {
+        use super::super::rough_dielectric;
+        let mut s = Sampler::new(5, 0, Purpose::Pixel, 0);
+        for (cos, alpha, eta) in [
+            (0.37f32, 0.21f32, 1.5f32),
+            (0.9, 0.55, 1.0 / 1.5),
+            (0.1, 0.64, 1.0 / 1.5),
+            (0.6, 0.3, 1.33),
+            (0.2, 1.0, 1.0 / 1.5),
+            (0.75, 0.09, 1.0 / 1.45),
+        ] {
+            let wo = direction_at(cos);
+            let n = 400_000;
+            let (mut sum, mut sum2) = (0.0f64, 0.0f64);
+            for _ in 0..n {
+                let wi = uniform_sphere(s.next_2d());
+                let x = (rough_dielectric::eval_pdf(wo, wi, alpha, eta).0 * wi.z.abs() * 4.0 * std::f32::consts::PI) as f64;
+                (sum, sum2) = (sum + x, sum2 + x * x);
+            }
+            let mean = sum / n as f64;
+            let error = ((sum2 / n as f64 - mean * mean) / n as f64).sqrt();
+            // 4 standard errors of the uniform estimate, plus 5e-3 for the trilinear reading
+            // between nodes 1/15 apart in √α and 2/15 in η.
+            let table = dielectric_albedo(cos, alpha, eta) as f64;
+            assert!((table - mean).abs() < 4.0 * error + 5e-3, "μ {cos} α {alpha} η {eta}: table {table} vs {mean} ± {error}");
+        }
+    }
+
+    /// A sharp dielectric keeps all the light on both sides of the interface, through the
+    /// critical angle (cos 0.745 leaving glass of index 1.5); rough ones lose some to masking
+    /// and keep more than half.
+    #[test]
+    fn a_dielectric_loses_light_only_to_masking() {
+        for cos in [0.05f32, 0.3, 0.7, 0.745, 0.8, 1.0] {
+            for eta in [1.5f32, 1.0 / 1.5] {
+                let e = single_scattering_dielectric(cos, 1e-3, eta);
+                assert!(e > 0.995, "cos {cos} η {eta}: {e}");
+            }
+        }
+        for (cos, alpha) in [(0.75f32, 0.09f32), (0.75, 0.64), (0.3, 0.64), (0.9, 1.0), (0.1, 1.0)] {
+            for eta in [1.5f32, 1.0 / 1.5] {
+                let e = dielectric_albedo(cos, alpha, eta);
+                assert!((0.4..=1.0).contains(&e), "cos {cos} α {alpha} η {eta}: {e}");
+            }
+        }
+    }
+
+    /// Writes `ggx_energy/dielectric_table.rs` (run with `--ignored`).
+    #[test]
+    #[ignore]
+    fn regenerate_the_dielectric_table() {
+        let mut out = String::from("//! E_D(μ) of the single-scattering rough dielectric lobe, entering a denser medium [η = 1 + 2k/15]\n//! and leaving it [1/η = 1 + 2k/15], by [√α = r / 15][μ = m / 31, 1e-6 in column 0]. Written by\n//! `ggx_energy::tests::regenerate_the_dielectric_table`.\n");
+        for (name, leaving) in [("ENTERING", false), ("LEAVING", true)] {
+            out += &format!("pub(super) static GGX_DIELECTRIC_ALBEDO_{name}: [[[f32; 32]; 16]; 16] = [\n");
+            for e in 0..T_NODES {
+                out += "  [\n";
+                for r in 0..T_NODES {
+                    let row: Vec<String> = (0..D_COS_NODES).map(|m| format!("{:?}", dielectric_cell(leaving, e, r, m))).collect();
+                    out += &format!("    [{}],\n", row.join(", "));
+                }
+                out += "  ],\n";
+            }
+            out += "];\n";
+        }
+        std::fs::write(concat!(env!("CARGO_MANIFEST_DIR"), "/src/material/ggx_energy/dielectric_table.rs"), out).unwrap();
     }
 
     /// Writes `ggx_energy/table.rs` (run with `--ignored` after changing the quadrature).

@@ -7,7 +7,7 @@
 use glam::{Vec2, Vec3};
 
 use super::fresnel::{fresnel_average, fresnel_dielectric, relative_eta, MAX_IOR};
-use super::{ggx, ggx_energy, glossy_transmission, lambert, specular, Layer, LayerKind};
+use super::{ggx, ggx_energy, glossy_transmission, lambert, rough_dielectric, specular, Layer, LayerKind};
 
 /// Closer to 1 than this, rough refraction has no usable half vector (every microfacet
 /// passes light straight through, so the lobe is a delta), and a transmitting layer is
@@ -32,10 +32,22 @@ pub struct LayerSample {
 enum Lobe {
     Diffuse,
     Translucent,
-    Glossy { alpha: f32 },
-    GlossyTransmission { alpha: f32, eta: f32 },
+    Glossy {
+        alpha: f32,
+    },
+    GlossyTransmission {
+        alpha: f32,
+        eta: f32,
+    },
+    /// A Fresnel layer over rough refraction, as one lobe (`rough_dielectric`).
+    Dielectric {
+        alpha: f32,
+        eta: f32,
+    },
     Mirror,
-    Refraction { eta: f32 },
+    Refraction {
+        eta: f32,
+    },
 }
 
 impl Lobe {
@@ -50,16 +62,20 @@ impl Lobe {
             Lobe::Translucent => lambert::eval_pdf(-wi.z),
             Lobe::Glossy { alpha } => ggx::reflection_eval_pdf(wo, wi, alpha),
             Lobe::GlossyTransmission { alpha, eta } => glossy_transmission::eval_pdf(wo, wi, alpha, eta),
+            Lobe::Dielectric { alpha, eta } => rough_dielectric::eval_pdf(wo, wi, alpha, eta),
             Lobe::Mirror | Lobe::Refraction { .. } => (0.0, 0.0),
         }
     }
 
-    fn sample(self, wo: Vec3, u: Vec2) -> Option<Vec3> {
+    /// A direction for `u`; `u_choice` (uniform in [0, 1)) picks between reflection and
+    /// refraction for the dielectric lobe.
+    fn sample(self, wo: Vec3, u: Vec2, u_choice: f32) -> Option<Vec3> {
         match self {
             Lobe::Diffuse => lambert::sample(u),
             Lobe::Translucent => lambert::sample(u).map(|w| Vec3::new(w.x, w.y, -w.z)),
             Lobe::Glossy { alpha } => ggx::sample_reflection(wo, u, alpha),
             Lobe::GlossyTransmission { alpha, eta } => glossy_transmission::sample(wo, u, alpha, eta),
+            Lobe::Dielectric { alpha, eta } => rough_dielectric::sample(wo, u, u_choice, alpha, eta),
             Lobe::Mirror => Some(specular::mirror(wo)),
             // Total internal reflection keeps the energy in the mirror direction; with a
             // Fresnel-weighted reflect layer above, this layer rarely gets mass there.
@@ -72,8 +88,12 @@ impl Lobe {
 #[derive(Clone, Copy, Debug)]
 pub(super) struct LayerAtWo {
     lobe: Lobe,
-    /// The layer's colour, for a GGX reflection with its energy compensation at `wo`.
+    /// The layer's colour, for a GGX lobe with its energy compensation at `wo`; for the
+    /// dielectric lobe, the colour of its refraction.
     albedo: Vec3,
+    /// The colour of the dielectric lobe's reflection (the reflecting layer's); `albedo`
+    /// for every other lobe.
+    reflect_albedo: Vec3,
     side: f32,
     /// `wo` on the lobe's side convention.
     wo: Vec3,
@@ -107,8 +127,9 @@ impl LayerAtWo {
         if !wi.is_finite() || wi.z == 0.0 {
             return NONE;
         }
-        let (f, pdf) = self.lobe.eval_pdf(self.wo, orient(wi, self.side));
-        let f = self.albedo * f;
+        let local = orient(wi, self.side);
+        let (f, pdf) = self.lobe.eval_pdf(self.wo, local);
+        let f = if local.z > 0.0 { self.reflect_albedo } else { self.albedo } * f;
         if f.is_finite() && pdf.is_finite() {
             (f, pdf)
         } else {
@@ -216,21 +237,23 @@ impl Layer {
 
     /// [`Layer::eval`] and [`Layer::pdf`] at once (they share the half vector).
     pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Vec3, f32) {
-        self.at(wo).map_or((Vec3::ZERO, 0.0), |at| at.eval_pdf(wi))
+        self.alone().eval_pdf(wo, wi)
     }
 
-    /// The layer for one `wo`, to evaluate for many `wi`: its lobe on `wo`'s side and its
-    /// colour, decided once. None where it has no response (degenerate `wo`, inert layer).
-    pub(super) fn at(&self, wo: Vec3) -> Option<LayerAtWo> {
-        let s = side(wo)?;
-        let lobe = self.lobe(s < 0.0)?;
-        let wo = orient(wo, s);
-        let albedo = match lobe {
-            Lobe::Glossy { alpha } => self.albedo() * ggx_energy::compensation(self.microfacet_reflectance(s), wo.z, alpha),
-            Lobe::GlossyTransmission { alpha, eta } => self.albedo() * ggx_energy::transmission_compensation(wo.z, alpha, eta),
-            _ => self.albedo(),
-        };
-        Some(LayerAtWo { lobe, albedo, side: s, wo })
+    /// The layer alone in its stack.
+    fn alone(&self) -> Stacked<'_> {
+        Stacked { layer: self, above: None }
+    }
+
+    /// Whether this layer and `below`, the next in its stack, are a rough dielectric's
+    /// surface: Fresnel-weighted glossy reflection right over rough refraction (see
+    /// [`Stacked`]).
+    pub(super) fn is_dielectric_over(&self, below: &Layer) -> bool {
+        self.kind == LayerKind::Reflect
+            && self.fresnel
+            && !below.fresnel
+            && matches!(self.lobe(false), Some(Lobe::Glossy { .. }))
+            && matches!(below.lobe(false), Some(Lobe::GlossyTransmission { .. }))
     }
 
     /// What light bouncing between this layer's microfacets keeps per bounce, seen from
@@ -245,8 +268,58 @@ impl Layer {
     /// A direction from this layer's lobe; `None` when the sample is lost (below the
     /// horizon, total internal reflection of a rough refraction) or the input degenerate.
     pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<LayerSample> {
+        self.alone().sample(wo, u, 0.5)
+    }
+}
+
+/// A layer in its component's stack, with the layer above it. A Fresnel-weighted glossy
+/// layer right over rough refraction (Glass BSDF, Principled transmission) is the surface of
+/// a rough dielectric, and for the refracting layer's weight the two are one
+/// `rough_dielectric` lobe, which reflects by the microfacets' Fresnel: the material moves
+/// that share of the reflecting layer's probability to the refracting layer
+/// (`Material::stacked_layers`), and the refracting layer, seeing the reflecting one above
+/// it, takes the dielectric lobe, with the reflecting layer's colour for its reflection.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Stacked<'a> {
+    pub layer: &'a Layer,
+    pub above: Option<&'a Layer>,
+}
+
+impl Stacked<'_> {
+    /// [`Layer::eval_pdf`] in the stack.
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Vec3, f32) {
+        self.at(wo).map_or((Vec3::ZERO, 0.0), |at| at.eval_pdf(wi))
+    }
+
+    /// The layer for one `wo`, to evaluate for many `wi`: its lobe on `wo`'s side and its
+    /// colour, decided once. None where it has no response (degenerate `wo`, inert layer).
+    pub fn at(&self, wo: Vec3) -> Option<LayerAtWo> {
+        let layer = self.layer;
+        let s = side(wo)?;
+        let mut lobe = layer.lobe(s < 0.0)?;
+        let wo = orient(wo, s);
+        let mut reflect_albedo = None;
+        let albedo = match lobe {
+            Lobe::Glossy { alpha } => layer.albedo() * ggx_energy::compensation(layer.microfacet_reflectance(s), wo.z, alpha),
+            Lobe::GlossyTransmission { alpha, eta } => match self.above.filter(|above| above.is_dielectric_over(layer)) {
+                Some(above) => {
+                    lobe = Lobe::Dielectric { alpha, eta };
+                    let compensation = ggx_energy::dielectric_compensation(wo.z, alpha, eta);
+                    reflect_albedo = Some(above.albedo() * compensation);
+                    layer.albedo() * compensation
+                }
+                None => layer.albedo() * ggx_energy::transmission_compensation(wo.z, alpha, eta),
+            },
+            _ => layer.albedo(),
+        };
+        Some(LayerAtWo { lobe, albedo, reflect_albedo: reflect_albedo.unwrap_or(albedo), side: s, wo })
+    }
+
+    /// [`Layer::sample`] in the stack; `u_choice` is the dielectric lobe's choice between
+    /// reflection and refraction.
+    pub fn sample(&self, wo: Vec3, u: Vec2, u_choice: f32) -> Option<LayerSample> {
         let at = self.at(wo)?;
-        let local_wi = at.lobe.sample(at.wo, u)?;
+        let local_wi = at.lobe.sample(at.wo, u, u_choice)?;
         if !local_wi.is_finite() {
             return None;
         }

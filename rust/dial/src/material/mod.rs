@@ -39,6 +39,7 @@ pub mod ggx_energy;
 mod glossy_transmission;
 mod lambert;
 mod layer;
+mod rough_dielectric;
 mod specular;
 pub mod textured;
 
@@ -49,7 +50,7 @@ mod tests;
 
 pub use fresnel::{fresnel_dielectric, relative_eta, MAX_IOR};
 pub use layer::LayerSample;
-use layer::ReflectLobe;
+use layer::{ReflectLobe, Stacked};
 pub use specular::{mirror, refract};
 
 /// Layers with κ above this are specular (the paper uses 0.2).
@@ -315,16 +316,31 @@ impl Material {
 
     /// Layers with their probabilities for `wo`, without allocating.
     fn weighted_layers(&self, wo: Vec3) -> impl Iterator<Item = (&Layer, f32)> + '_ {
+        self.stacked_layers(wo).map(|(l, p)| (l.layer, p))
+    }
+
+    /// [`Material::weighted_layers`] with the layer above each in its stack. Over a rough
+    /// dielectric's surface (`layer::Stacked`) the reflecting layer keeps its probability
+    /// only for the share the refracting layer's weight leaves, and the refracting layer,
+    /// the dielectric lobe, takes the rest.
+    fn stacked_layers(&self, wo: Vec3) -> impl Iterator<Item = (Stacked<'_>, f32)> + '_ {
         let usable = |w: f32| if w.is_finite() && w > 0.0 { w } else { 0.0 };
         let total: f32 = self.components.iter().map(|c| usable(c.weight)).sum();
         let valid = wo.is_finite() && wo.z != 0.0 && total.is_finite() && total > 0.0;
         let scale = if valid { 1.0 / total.max(1.0) } else { 0.0 };
         self.components.iter().flat_map(move |c| {
             let mut left = usable(c.weight) * scale;
-            c.layers.iter().map(move |l| {
+            let mut moved = 0.0;
+            c.layers.iter().enumerate().map(move |(i, l)| {
                 let p = if left > 0.0 { left * l.selection_fraction(wo) } else { 0.0 };
                 left = (left - p).max(0.0);
-                (l, p)
+                let mut share = p + std::mem::take(&mut moved);
+                if let Some(below) = c.layers.get(i + 1).filter(|below| l.is_dielectric_over(below)) {
+                    moved = p * below.selection_fraction(wo);
+                    share -= moved;
+                }
+                let above = i.checked_sub(1).map(|j| &c.layers[j]);
+                (Stacked { layer: l, above }, share.max(0.0))
             })
         })
     }
@@ -383,13 +399,14 @@ impl Material {
 
     /// BSDF and pdf in one pass over the layers (what next-event estimation needs).
     pub fn eval_pdf_filtered(&self, wo: Vec3, wi: Vec3, filter: LayerFilter) -> (Vec3, f32) {
-        mix(self.evaluated_layers(wo, filter).map(|(layer, p)| (p, layer.eval_pdf(wo, wi))))
+        mix(self.evaluated_layers(wo, filter).map(|(stacked, p)| (p, stacked.eval_pdf(wo, wi))))
     }
 
     /// The layers a filtered evaluation at `wo` sums, with their probabilities: those `filter`
     /// accepts that have a share there and are not deltas.
-    fn evaluated_layers(&self, wo: Vec3, filter: LayerFilter) -> impl Iterator<Item = (&Layer, f32)> + '_ {
-        self.weighted_layers(wo).filter(move |&(layer, p)| p > 0.0 && filter.accepts(layer, self.specular_threshold) && !layer.is_delta())
+    fn evaluated_layers(&self, wo: Vec3, filter: LayerFilter) -> impl Iterator<Item = (Stacked<'_>, f32)> + '_ {
+        self.stacked_layers(wo)
+            .filter(move |&(stacked, p)| p > 0.0 && filter.accepts(stacked.layer, self.specular_threshold) && !stacked.layer.is_delta())
     }
 
     /// The layers `filter` accepts at a fixed `wo` (an eye vertex's), their probabilities and
@@ -399,8 +416,8 @@ impl Material {
     pub fn at_wo(&self, wo: Vec3, filter: LayerFilter) -> Option<BsdfAtWo> {
         let mut out = BsdfAtWo { layers: [None; BsdfAtWo::CAPACITY] };
         let mut slots = out.layers.iter_mut();
-        for (layer, p) in self.evaluated_layers(wo, filter) {
-            if let Some(at) = layer.at(wo) {
+        for (stacked, p) in self.evaluated_layers(wo, filter) {
+            if let Some(at) = stacked.at(wo) {
                 *slots.next()? = Some((at, p));
             }
         }
@@ -419,12 +436,14 @@ impl Material {
     /// non-delta layers.
     pub fn sample_filtered(&self, wo: Vec3, u_layer: f32, u: Vec2, filter: LayerFilter) -> Option<BsdfSample> {
         let mut cumulative = 0.0;
-        let (layer, p) = self.weighted_layers(wo).filter(|(l, _)| filter.accepts(l, self.specular_threshold)).find(|&(_, p)| {
+        let (stacked, p) = self.stacked_layers(wo).filter(|(l, _)| filter.accepts(l.layer, self.specular_threshold)).find(|&(_, p)| {
             cumulative += p;
             p > 0.0 && u_layer < cumulative
         })?;
-        let chosen = layer.sample(wo, u)?;
-        let kappa = layer.clamped_kappa();
+        // Where u_layer fell within the chosen layer's share is uniform again.
+        let u_choice = ((u_layer - (cumulative - p)) / p).clamp(0.0, 1.0 - f32::EPSILON);
+        let chosen = stacked.sample(wo, u, u_choice)?;
+        let kappa = stacked.layer.clamped_kappa();
         // The side wi ended on, which differs from the layer's kind only when perfect
         // refraction falls back to the mirror direction under total internal reflection.
         let kind = if chosen.wi.z * wo.z > 0.0 { LayerKind::Reflect } else { LayerKind::Transmit };

@@ -259,18 +259,27 @@ fn all_layers() -> Vec<Layer> {
 /// compensation (`ggx_energy`), which single-scattering's G2 / G1 ≤ 1 scales.
 fn weight_bound(l: &Layer, wo: Vec3) -> f32 {
     let glossy = l.clamped_kappa() > 0.0 && !l.is_delta();
+    let alpha = super::ggx::alpha(l.clamped_kappa());
     match l.kind {
-        LayerKind::Reflect if glossy => super::ggx_energy::compensated_color(Vec3::ONE, wo.z.abs(), super::ggx::alpha(l.clamped_kappa())).x,
-        // `ggx_energy::transmission_compensation`'s cap.
-        LayerKind::Transmit if glossy => 2.0,
+        LayerKind::Reflect if glossy => super::ggx_energy::compensated_color(Vec3::ONE, wo.z.abs(), alpha).x,
+        LayerKind::Transmit if glossy => {
+            let eta = if wo.z < 0.0 { 1.0 / l.ior } else { l.ior };
+            super::ggx_energy::transmission_compensation(wo.z.abs(), alpha, eta)
+        }
         _ => 1.0,
     }
 }
 
-/// The largest [`weight_bound`] over a material's layers: the balance heuristic's weight is
-/// at most the largest of its layers' weights.
+/// The largest [`weight_bound`] over a material's layers, and over its rough dielectrics
+/// (`layer::Stacked`) their compensation: the balance heuristic's weight is at most the
+/// largest of its layers' weights.
 fn material_weight_bound(m: &Material, wo: Vec3) -> f32 {
-    m.layers().map(|l| weight_bound(l, wo)).fold(1.0, f32::max)
+    let dielectrics =
+        m.components.iter().flat_map(|c| c.layers.windows(2)).filter(|pair| pair[0].is_dielectric_over(&pair[1])).map(|pair| {
+            let eta = if wo.z < 0.0 { 1.0 / pair[1].ior } else { pair[1].ior };
+            super::ggx_energy::dielectric_compensation(wo.z.abs(), super::ggx::alpha(pair[1].clamped_kappa()), eta)
+        });
+    m.layers().map(|l| weight_bound(l, wo)).chain(dielectrics).fold(1.0, f32::max)
 }
 
 /// A layer sample's weight is its colour for the Lambertian and delta lobes; a GGX lobe's is
@@ -977,4 +986,79 @@ fn a_program_of_constants_is_folded_into_the_material_and_a_uv_program_is_not() 
     let varying =
         Program::new(vec![Op::Uv(0), Op::Combine { x: 0, y: 0, z: 0 }, Op::Constant(Vec4::ONE), Op::Constant(Vec4::ONE)]).unwrap();
     assert!(Textures { program: varying, bindings }.fold_constant(&base_material).is_none());
+}
+
+/// An independent rough dielectric: Walter et al. 2007 with the Fresnel of each microfacet,
+/// GGX's D and the height-correlated Smith G2 written out here, per unit colour, for `wo` on
+/// the +z side and `eta` = η_far / η_near.
+fn walter_dielectric(wo: Vec3, wi: Vec3, alpha: f32, eta: f32) -> f64 {
+    let (wo, wi, a2, eta) = (wo.as_dvec3(), wi.as_dvec3(), (alpha as f64).powi(2), eta as f64);
+    let d = |h: glam::DVec3| a2 / (std::f64::consts::PI * (h.z * h.z * (a2 - 1.0) + 1.0).powi(2));
+    let lambda = |c: f64| 0.5 * ((1.0 + a2 * (1.0 - c * c) / (c * c)).sqrt() - 1.0);
+    let g2 = 1.0 / (1.0 + lambda(wo.z) + lambda(wi.z.abs()));
+    let fresnel = |c: f64| {
+        let g2 = eta * eta - 1.0 + c * c;
+        if g2 < 0.0 {
+            return 1.0;
+        }
+        let g = g2.sqrt();
+        let (a, b) = ((g - c) / (g + c), (c * (g + c) - 1.0) / (c * (g - c) + 1.0));
+        0.5 * a * a * (1.0 + b * b)
+    };
+    if wi.z > 0.0 {
+        let h = (wo + wi).normalize();
+        return d(h) * g2 * fresnel(wo.dot(h)) / (4.0 * wo.z * wi.z);
+    }
+    let mut h = (wo + eta * wi).normalize();
+    if h.z < 0.0 {
+        h = -h;
+    }
+    let (oh, ih) = (wo.dot(h), wi.dot(h));
+    if oh <= 0.0 || ih >= 0.0 {
+        return 0.0;
+    }
+    (1.0 - fresnel(oh)) * d(h) * g2 * eta * eta * (oh * ih).abs() / (wo.z * wi.z.abs() * (oh + eta * ih).powi(2))
+}
+
+/// Rough glass (a Fresnel glossy layer over rough refraction) is the microfacet dielectric of
+/// Walter et al. scaled by 1 / E_D at `wo`, on both sides of the interface, with the
+/// reflection in the reflecting layer's colour and the refraction in the refracting layer's.
+#[test]
+fn rough_glass_is_the_microfacet_dielectric() {
+    let (tint, body) = (Vec3::new(1.0, 0.8, 0.6), Vec3::new(0.5, 0.9, 1.0));
+    let mut rng = Sampler::new(41, 0, Purpose::Pixel, 0);
+    let mut compared = 0;
+    for roughness in [0.3f32, 0.6, 1.0] {
+        let kappa = kappa_from_roughness(roughness);
+        let alpha = ggx::alpha(kappa);
+        let m = material(
+            "glass",
+            vec![(1.0, vec![Layer { color: tint, ..coat(kappa, 1.5, 1.0) }, base(LayerKind::Transmit, kappa, body, 1.5, 1.0)])],
+        );
+        for cos in [0.15f32, 0.5, 0.8, 1.0] {
+            for side in [1.0f32, -1.0] {
+                let eta = if side > 0.0 { 1.5 } else { 1.0 / 1.5 };
+                let wo = at_cosine(cos, 30.0) * Vec3::new(1.0, 1.0, side);
+                let scale = ggx_energy::dielectric_compensation(cos, alpha, eta) as f64;
+                for _ in 0..200 {
+                    let wi = crate::math::sampling::uniform_sphere(rng.next_2d());
+                    let local = wi * Vec3::new(1.0, 1.0, side);
+                    let expected = walter_dielectric(at_cosine(cos, 30.0), local, alpha, eta) * scale;
+                    let colour = if local.z > 0.0 { tint } else { body };
+                    let f = m.eval(wo, wi);
+                    for c in 0..3 {
+                        // Float rounding of the two evaluations.
+                        let want = expected * colour[c] as f64;
+                        assert!(
+                            (f[c] as f64 - want).abs() <= 2e-3 * want + 1e-6,
+                            "r {roughness} side {side} cos {cos} wi {wi}: {f} vs {want}"
+                        );
+                    }
+                    compared += (expected > 0.0) as u32;
+                }
+            }
+        }
+    }
+    // Of the 4 800 directions about 3 000 have light (the rest: no microfacet joins them).
+    assert!(compared > 2500, "{compared}");
 }
