@@ -129,6 +129,25 @@ def test_negative_scale_keeps_normals_outward_and_consistent(clean_scene, scale)
     assert cosines.min() > 0.9999, cosines.min()
 
 
+def test_a_flat_non_planar_quad_is_shaded_by_each_triangles_normal(clean_scene):
+    """Blender's corner normal on a flat face is the polygon's; Cycles shades each triangle of a
+    flat face by its own normal, which for a non-planar quad (a twisted one, as many of
+    Suzanne's are) is not the polygon's. Dial follows Cycles."""
+    scene = _scene_with_camera()
+    mesh = bpy.data.meshes.new("Twisted")
+    mesh.from_pydata([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.0, 1.0, 0.4), (0.0, 1.0, 0.0)], [], [(0, 1, 2, 3)])
+    mesh.shade_flat()
+    obj = bpy.data.objects.new("Twisted", mesh)
+    scene.collection.objects.link(obj)
+    data = export_through_render(scene)
+    assert data.geometry.triangle_count == 2
+    geometric = geometric_normals(data)
+    cosines = np.einsum("tij,tj->ti", data.normals.astype(np.float64), geometric)
+    assert cosines.min() > 0.9999, cosines
+    # The two triangles' normals differ (by 17 degrees here): the test sees the difference.
+    assert geometric[0].dot(geometric[1]) < 0.99
+
+
 def test_smooth_normals_follow_a_mirrored_sphere(clean_scene):
     import bmesh
 
@@ -241,7 +260,7 @@ def test_material_slots_map_to_the_right_materials(clean_scene):
         by_place.setdefault(key, set()).add(name)
     assert by_place[("first", "left")] == {"Blue"} and by_place[("first", "right")] == {"Red"}
     assert by_place[("override", "left")] == {"Blue"} and by_place[("override", "right")] == {"Gold"}
-    assert by_place[("none", "left")] == {"Dial Default"}  # no material: Dial's grey diffuse
+    assert by_place[("none", "left")] == {"Dial Default"}  # no material: Cycles' default surface
     assert empty_slot.name == "No Material"
     # Each Blender material is converted once, and keeps its colour.
     assert sorted(m["name"] for m in data.materials) == ["Blue", "Dial Default", "Gold", "Red"]

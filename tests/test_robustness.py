@@ -417,16 +417,23 @@ def test_esc_during_a_pass_keeps_the_passes_so_far(clean_scene, monkeypatch):
     np.testing.assert_array_equal(fake.results[0].combined.writes[-1][::-1, :, :3], outcome.image)
 
 
-def test_an_object_without_material_renders_as_the_default_grey(clean_scene):
+def test_an_object_without_material_renders_as_cycles_default_surface(clean_scene):
     helpers.add_camera()
     helpers.quad("Bare", (0.0, 0.0, -4.0), 4.0, 4.0)  # no material slot at all
     helpers.add_light("Lamp", "POINT", location=(0.0, 0.0, 1.0), energy=500.0)
     bare = helpers.render_outcome(bpy.context.scene, 16, 16, passes=4, seed=2, integrator="path").image
     assert np.isfinite(bare).all() and bare.mean() > 0.01
-    # The default is Blender's grey: the same image, sample for sample, as a Diffuse BSDF of 0.8.
-    bpy.data.objects["Bare"].data.materials.append(helpers.diffuse_material("Grey", (0.8, 0.8, 0.8)))
+    # The default is Cycles': the same image, sample for sample, as a Principled BSDF left at
+    # the node's defaults (grey 0.8, roughness 0.5, a specular layer of IOR 1.5).
+    principled = bpy.data.materials.new("Default Principled")
+    principled.use_nodes = True
+    bpy.data.objects["Bare"].data.materials.append(principled)
+    default = helpers.render_outcome(bpy.context.scene, 16, 16, passes=4, seed=2, integrator="path").image
+    np.testing.assert_array_equal(bare, default)
+    # Not a grey Lambertian surface: the specular layer takes its Fresnel share.
+    bpy.data.objects["Bare"].data.materials[0] = helpers.diffuse_material("Grey", (0.8, 0.8, 0.8))
     grey = helpers.render_outcome(bpy.context.scene, 16, 16, passes=4, seed=2, integrator="path").image
-    np.testing.assert_array_equal(bare, grey)
+    assert not np.array_equal(bare, grey)
 
 
 def test_a_resolution_dial_cannot_allocate_is_a_report_before_anything_is_allocated(clean_scene, monkeypatch):

@@ -313,7 +313,11 @@ def diffuse_material_dict(name, color):
 
 
 def default_material_dict():
-    return diffuse_material_dict(DEFAULT_MATERIAL_NAME, DEFAULT_GREY)
+    """What Cycles renders an object without a material with, its default surface: a Principled
+    BSDF with the node's defaults (Base Color 0.8, Roughness 0.5, IOR 1.5, Specular IOR Level
+    0.5; Cycles' ShaderManager::add_default), as ``convert_principled`` converts it."""
+    specular = reflect_layer(kappa_from_roughness(0.5), (1.0, 1.0, 1.0), ior=specular_ior(1.5, 0.5), fresnel=True)
+    return material_dict(DEFAULT_MATERIAL_NAME, Shader.single(specular, reflect_layer(0.0, DEFAULT_GREY)))
 
 
 # ---------------------------------------------------------------------------

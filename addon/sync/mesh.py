@@ -100,6 +100,8 @@ def _read_local_mesh(obj, material_table, warnings):
         mesh.loop_triangles.foreach_get("material_index", slot_ids)
         corner_normals = np.empty(len(mesh.loops) * 3, dtype=np.float32)
         mesh.corner_normals.foreach_get("vector", corner_normals)
+        smooth = np.empty(tri_count, dtype=bool)
+        mesh.loop_triangles.foreach_get("use_smooth", smooth)
         slot_materials = _slot_materials(obj, mesh)
         uv_slots, attribute_slots, tangent_slots = material_table.slots_read(
             [material_table.index_of(m) for m in slot_materials or [None]]
@@ -119,6 +121,10 @@ def _read_local_mesh(obj, material_table, warnings):
     positions = positions.reshape(-1, 3).astype(np.float64)
     triangles = triangles.reshape(-1, 3).astype(np.int64)
     normals = corner_normals.reshape(-1, 3)[corners].astype(np.float64)
+    # A flat face is shaded by each triangle's own normal, as Cycles shades it (Blender's corner
+    # normal there is the polygon's, which a non-planar quad's triangles do not share): zero
+    # normals, which _normalize_normals replaces by the triangle's.
+    normals[~smooth] = 0.0
     slot_ids = slot_ids.astype(np.int64)
     uv = {slot: array for slot, array in uv.items() if array is not None}
     attributes = {slot: array for slot, array in attributes.items() if array is not None}
