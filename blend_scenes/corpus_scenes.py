@@ -9,6 +9,10 @@ Blender's factory settings, builds one scene into the current file and returns i
     box_textured_hdri the same box lit only by an HDRI bpy ships (forest.exr, Strength 1,
                       turned 60 degrees about z by a Mapping node): the forest is the
                       background, the light and the reflections' colour.
+    damaged_helmet    Khronos' DamagedHelmet (glTF), as the importer makes it: a Principled
+                      BSDF with Base Color, metal/roughness (Separate Color), Normal Map and
+                      Emission Color textures on one UV map, seen from the front, lit only by
+                      bpy's courtyard.exr HDRI.
 """
 
 import math
@@ -101,4 +105,13 @@ def box_textured_hdri():
     return scene
 
 
-SCENES = {"box_textured": box_textured, "box_textured_hdri": box_textured_hdri}
+def damaged_helmet():
+    scene = _empty_scene()
+    bpy.ops.import_scene.gltf(filepath=corpus_file("DamagedHelmet.glb"))
+    _camera(scene, (0.0, -4.2, 0.3), (0.0, 0.0, 0.0), lens=50.0)
+    hdri_world(scene, "courtyard.exr", 0.0)
+    scene.view_settings.view_transform = "Standard"
+    return scene
+
+
+SCENES = {"box_textured": box_textured, "box_textured_hdri": box_textured_hdri, "damaged_helmet": damaged_helmet}

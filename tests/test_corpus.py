@@ -15,6 +15,7 @@ the world, and only the texture lookup can tell the images apart.
 import os
 import sys
 
+import bpy
 import numpy as np
 
 import cycles_reference
@@ -71,3 +72,37 @@ def test_the_textured_box_under_an_hdri_agrees_with_cycles_with_path():
     scene = corpus_scenes.box_textured_hdri()
     dial_runs, cycles_runs = render_pair(scene, "path", 256, 256)
     cycles_reference.assert_runs_agree("BoxTextured under forest.exr, path", dial_runs, cycles_runs, SIZE)
+
+
+def lambertian_helmet():
+    """The helmet with its Principled made Lambertian (Metallic and Roughness unlinked, Metallic
+    0, Specular IOR Level 0): its Base Color, Normal Map and Emission Color textures remain,
+    on physics Dial and Cycles share."""
+    scene = corpus_scenes.damaged_helmet()
+    tree = bpy.data.materials["Material_MR"].node_tree
+    principled = tree.nodes["Principled BSDF"]
+    for name in ("Metallic", "Roughness"):
+        for link in list(principled.inputs[name].links):
+            tree.links.remove(link)
+    principled.inputs["Metallic"].default_value = 0.0
+    principled.inputs["Specular IOR Level"].default_value = 0.0
+    return scene
+
+
+def test_the_damaged_helmets_textures_agree_with_cycles_with_path():
+    """Model tolerance 1 %: Cycles darkens light on shading normals that a normal map tilts
+    away from the geometric one (its bump_shadowing_term, tests/test_textures.py: 3 % at a
+    30 degree tilt), which Dial does not model; the helmet's normal map tilts most texels by
+    far less. Without it, one block of 64 reached |z| 4.0 with a difference of 0.6 %."""
+    scene = lambertian_helmet()
+    dial_runs, cycles_runs = render_pair(scene, "path", 256, 256)
+    name = "DamagedHelmet (Lambertian) under courtyard.exr, path"
+    cycles_reference.assert_runs_agree(name, dial_runs, cycles_runs, SIZE, model_tolerance=0.01)
+    # The gate has power against a texture dropped: the helmet with Base Color at its socket's
+    # grey differs from Cycles' textured helmet by far more than the tolerance.
+    tree = bpy.data.materials["Material_MR"].node_tree
+    for link in list(tree.nodes["Principled BSDF"].inputs["Base Color"].links):
+        tree.links.remove(link)
+    plain = helpers.render_dial(scene, SIZE, SIZE, 64, SEEDS[0], "path", BOUNCES)
+    blocks = cycles_reference.block_means(np.abs(plain - np.mean(cycles_runs, axis=0)), 8)
+    assert blocks.max() > 0.1, blocks.max()
