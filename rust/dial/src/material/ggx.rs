@@ -91,20 +91,27 @@ pub(super) fn sample_reflection(wo: Vec3, u: Vec2, alpha: f32) -> Option<Vec3> {
 /// The single-scattering reflection per unit colour, f_ss, and the solid-angle density of
 /// [`sample_reflection`], both directions on the +z side; zeros elsewhere.
 pub(super) fn reflection_eval_pdf(wo: Vec3, wi: Vec3, alpha: f32) -> (f32, f32) {
+    let (f, pdf, _) = reflection_eval_pdf_half(wo, wi, alpha);
+    (f, pdf)
+}
+
+/// [`reflection_eval_pdf`] and the half vector (zero where there is none), which the rough
+/// dielectric's Fresnel needs too.
+pub(super) fn reflection_eval_pdf_half(wo: Vec3, wi: Vec3, alpha: f32) -> (f32, f32, Vec3) {
     if wo.z <= 0.0 || wi.z <= 0.0 {
-        return (0.0, 0.0);
+        return (0.0, 0.0, Vec3::ZERO);
     }
     let Some(h) = (wo + wi).try_normalize() else {
-        return (0.0, 0.0);
+        return (0.0, 0.0, Vec3::ZERO);
     };
     let d = distribution(h, alpha);
     let (a_o, a_i) = (masking_root(wo.z, alpha), masking_root(wi.z, alpha));
     let f = d * 0.5 / (a_o * wi.z + a_i * wo.z);
     let pdf = d * 0.5 / (a_o + wo.z);
     if f.is_finite() && pdf.is_finite() && pdf > 0.0 {
-        (f, pdf)
+        (f, pdf, h)
     } else {
-        (0.0, 0.0)
+        (0.0, 0.0, Vec3::ZERO)
     }
 }
 

@@ -26,7 +26,14 @@ pub(super) fn sample(wo: Vec3, u: Vec2, alpha: f32, eta: f32) -> Option<Vec3> {
 
 /// f per unit colour and the solid-angle density of [`sample`]; zeros where there is none.
 pub(super) fn eval_pdf(wo: Vec3, wi: Vec3, alpha: f32, eta: f32) -> (f32, f32) {
-    const NONE: (f32, f32) = (0.0, 0.0);
+    let (f, pdf, _) = eval_pdf_half(wo, wi, alpha, eta);
+    (f, pdf)
+}
+
+/// [`eval_pdf`] and the half vector it found (zero where there is none), which the rough
+/// dielectric's Fresnel needs too.
+pub(super) fn eval_pdf_half(wo: Vec3, wi: Vec3, alpha: f32, eta: f32) -> (f32, f32, Vec3) {
+    const NONE: (f32, f32, Vec3) = (0.0, 0.0, Vec3::ZERO);
     if wo.z <= 0.0 || wi.z >= 0.0 {
         return NONE;
     }
@@ -53,7 +60,7 @@ pub(super) fn eval_pdf(wo: Vec3, wi: Vec3, alpha: f32, eta: f32) -> (f32, f32) {
     let g2 = 2.0 * wo.z * cos_i / (a_o * cos_i + a_i * wo.z);
     let f = pdf * g2 / (g1 * cos_i);
     if f.is_finite() && pdf.is_finite() && pdf > 0.0 {
-        (f, pdf)
+        (f, pdf, h)
     } else {
         NONE
     }

@@ -16,7 +16,7 @@
 use glam::{Vec2, Vec3};
 
 use super::fresnel::fresnel_dielectric;
-use super::ggx::{reflection_eval_pdf, sample_visible_half};
+use super::ggx::{reflection_eval_pdf_half, sample_visible_half};
 use super::glossy_transmission;
 use super::specular::refract;
 use crate::math::reflect;
@@ -37,22 +37,12 @@ pub(super) fn eval_pdf(wo: Vec3, wi: Vec3, alpha: f32, eta: f32) -> (f32, f32) {
     if wo.z <= 0.0 || wi.z == 0.0 {
         return (0.0, 0.0);
     }
-    let (f, pdf, h) = if wi.z > 0.0 {
-        let Some(h) = (wo + wi).try_normalize() else { return (0.0, 0.0) };
-        let (f, pdf) = reflection_eval_pdf(wo, wi, alpha);
-        (f, pdf, h)
-    } else {
-        let Some(h) = half_vector_of_refraction(wo, wi, eta) else { return (0.0, 0.0) };
-        let (f, pdf) = glossy_transmission::eval_pdf(wo, wi, alpha, eta);
-        (f, pdf, h)
-    };
+    let (f, pdf, h) =
+        if wi.z > 0.0 { reflection_eval_pdf_half(wo, wi, alpha) } else { glossy_transmission::eval_pdf_half(wo, wi, alpha, eta) };
+    if pdf <= 0.0 {
+        return (0.0, 0.0);
+    }
     let fresnel = fresnel_dielectric(wo.dot(h), eta);
     let share = if wi.z > 0.0 { fresnel } else { 1.0 - fresnel };
     (f * share, pdf * share)
-}
-
-/// The microfacet normal (z > 0) that refracts `wo` into `wi`: h ∝ ±(wo + η wi).
-fn half_vector_of_refraction(wo: Vec3, wi: Vec3, eta: f32) -> Option<Vec3> {
-    let h = (wo + eta * wi).try_normalize()?;
-    Some(if h.z < 0.0 { -h } else { h })
 }
