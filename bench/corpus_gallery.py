@@ -1,5 +1,6 @@
 """Renders each public corpus scene (blend_scenes/corpus_scenes.py) with Dial's defaults and with
-Cycles, and writes them side by side (Dial left, Cycles right, sRGB) to docs/corpus/NAME.png,
+Cycles, and writes them side by side (Dial left, Cycles right, sRGB) to docs/corpus/NAME.png
+(SIZE pixels high, as wide as the scene's ASPECT makes it),
 with the image means in docs/corpus/means.txt:
 
     .venv/bin/python bench/corpus_gallery.py [--size 128] [--passes 256] [--samples 512] [NAME ...]
@@ -46,13 +47,14 @@ def main():
     for name in args.names:
         scene = corpus_scenes.SCENES[name]()
         helpers.ensure_registered()
+        width = round(args.size * corpus_scenes.ASPECT.get(name, 1.0))
         start = time.monotonic()
-        dial_image = helpers.render_dial(scene, args.size, args.size, args.passes, 1, "dial", 12)
+        dial_image = helpers.render_dial(scene, width, args.size, args.passes, 1, "dial", 12)
         dial_seconds = time.monotonic() - start
         cycles_image, cycles_seconds = cycles_reference.render_cycles_timed(scene, args.samples, 1, 12)
         save_png(np.concatenate([dial_image, cycles_image], axis=1), os.path.join(OUT, f"{name}.png"))
         line = (
-            f"{name}: {args.size}², Dial defaults {args.passes} passes {dial_seconds:.1f} s, "
+            f"{name}: {width} x {args.size}, Dial defaults {args.passes} passes {dial_seconds:.1f} s, "
             f"Cycles {args.samples} samples {cycles_seconds:.1f} s; image mean Dial / Cycles "
             f"{dial_image.mean() / cycles_image.mean():.4f}"
         )

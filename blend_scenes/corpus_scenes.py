@@ -13,6 +13,14 @@ Blender's factory settings, builds one scene into the current file and returns i
                       BSDF with Base Color, metal/roughness (Separate Color), Normal Map and
                       Emission Color textures on one UV map, seen from the front, lit only by
                       bpy's courtyard.exr HDRI.
+    alpha_cutouts     Khronos' AlphaBlendModeTest (glTF): panels whose Base Color image has an
+                      alpha ramp, cut at 0.25, 0.5 and 0.75 (glTF alphaMode MASK, which the
+                      importer wires as Alpha = 1 - (alpha < cutoff)), one blended (Alpha from
+                      the image) and one opaque, on a textured bed; lit by a low sun from
+                      behind the camera's left, so the cut-outs' shadows fall on the bed, and a
+                      grey world. Metallic is unlinked and Specular IOR Level set to 0, so
+                      every surface is Lambertian in both Dial and Cycles (the bed keeps its
+                      Normal Map).
 """
 
 import math
@@ -114,4 +122,30 @@ def damaged_helmet():
     return scene
 
 
-SCENES = {"box_textured": box_textured, "box_textured_hdri": box_textured_hdri, "damaged_helmet": damaged_helmet}
+def alpha_cutouts():
+    scene = _empty_scene()
+    bpy.ops.import_scene.gltf(filepath=corpus_file("AlphaBlendModeTest.glb"))
+    for material in bpy.data.materials:
+        tree = material.node_tree
+        for node in tree.nodes:
+            if node.bl_idname == "ShaderNodeBsdfPrincipled":
+                for link in list(node.inputs["Metallic"].links):
+                    tree.links.remove(link)
+                node.inputs["Metallic"].default_value = 0.0
+                node.inputs["Specular IOR Level"].default_value = 0.0
+    _camera(scene, (0.75, -5.5, 1.6), (0.75, 0.0, 0.9), lens=35.0)
+    _world(scene, (0.5, 0.55, 0.6), 0.6)
+    _sun(scene, (math.radians(55.0), 0.0, math.radians(-25.0)), 3.0, angle_degrees=1.0)
+    scene.view_settings.view_transform = "Standard"
+    return scene
+
+
+# Width over height where a scene is wider than square (docs' gallery; the tests render 64²).
+ASPECT = {"alpha_cutouts": 2.0}
+
+SCENES = {
+    "box_textured": box_textured,
+    "box_textured_hdri": box_textured_hdri,
+    "damaged_helmet": damaged_helmet,
+    "alpha_cutouts": alpha_cutouts,
+}

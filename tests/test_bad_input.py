@@ -301,6 +301,17 @@ def test_a_holdout_outside_zero_to_one_is_refused(holdout):
         dial_core.Scene(positions, triangles, ids, materials, camera=CAMERA)
 
 
+@pytest.mark.parametrize("transparency", [-0.1, 1.5, float("nan"), float("inf")])
+def test_a_transparency_outside_zero_to_one_is_refused(transparency):
+    import dial_core
+    from test_binding import CAMERA, quad_scene
+
+    positions, triangles, ids, materials = quad_scene()
+    materials = [dict(m, transparency=transparency) for m in materials]
+    with pytest.raises(dial_core.InvalidSceneError, match="transparency|not finite"):
+        dial_core.Scene(positions, triangles, ids, materials, camera=CAMERA)
+
+
 def test_another_camera_that_is_bad_is_refused_and_the_scene_still_renders():
     import dial_core
     from test_binding import CAMERA, quad_scene

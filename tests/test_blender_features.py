@@ -151,15 +151,19 @@ def test_a_transparent_bsdf_in_front_of_the_world_is_partly_transparent(dial_add
     scene = helpers.factory_empty_scene()
     scene.render.film_transparent = True
     helpers.add_camera()
-    # Half the light passes straight through a 50 % grey Transparent BSDF: alpha 1 - 0.5.
+    # Half the camera rays pass a 50 % grey Transparent BSDF (a cut-out), the other half stop
+    # on the black rest of it: alpha 1 - 0.5 on average. Each pixel and pass is one such
+    # choice, so the mean over 8 x 8 pixels and 16 passes has a standard error of
+    # 0.5 / sqrt(1024) = 0.016: four of them.
     sheet = helpers.material_with("Sheet", "ShaderNodeBsdfTransparent", Color=(0.5, 0.5, 0.5))
     helpers.quad("Sheet", (0.0, 0.0, -2.0), 4.0, 4.0, [sheet])
     world = bpy.data.worlds.new("World")
     world.color = (0.2, 0.2, 0.2)
     scene.world = world
-    outcome = render(scene, width=8, height=8, passes=2, seed=0, integrator="path")
-    np.testing.assert_allclose(outcome.alpha, 0.5, atol=1e-6)
-    assert (outcome.image == 0.0).all(), "what the sheet lets through shows no world"
+    outcome = render(scene, width=8, height=8, passes=16, seed=0, integrator="path")
+    assert abs(outcome.alpha.mean() - 0.5) < 4 * 0.5 / np.sqrt(8 * 8 * 16), outcome.alpha.mean()
+    assert ((outcome.alpha >= 0.0) & (outcome.alpha <= 1.0)).all()
+    assert (outcome.image == 0.0).all(), "what the sheet lets through shows no world, the rest is black"
 
 
 def test_film_transparent_alpha_matches_cycles(dial_addon, tmp_path):

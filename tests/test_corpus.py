@@ -106,3 +106,32 @@ def test_the_damaged_helmets_textures_agree_with_cycles_with_path():
     plain = helpers.render_dial(scene, SIZE, SIZE, 64, SEEDS[0], "path", BOUNCES)
     blocks = cycles_reference.block_means(np.abs(plain - np.mean(cycles_runs, axis=0)), 8)
     assert blocks.max() > 0.1, blocks.max()
+
+
+def test_the_alpha_cut_outs_agree_with_cycles_with_path():
+    """Cut-outs at three thresholds and a blended panel, seen directly and in the shadows they
+    cast on the bed. Model tolerance 1 % for the bed's Normal Map, as for the helmet's."""
+    scene = corpus_scenes.alpha_cutouts()
+    dial_runs, cycles_runs = render_pair(scene, "path", 256, 256)
+    cycles_reference.assert_runs_agree("AlphaBlendModeTest, path", dial_runs, cycles_runs, SIZE, model_tolerance=0.01)
+    # The gate has power against alpha dropped: the panels made opaque differ from Cycles'
+    # cut-outs by far more than the tolerance.
+    for material in bpy.data.materials:
+        tree = material.node_tree
+        for node in tree.nodes:
+            if node.bl_idname == "ShaderNodeBsdfPrincipled":
+                for link in list(node.inputs["Alpha"].links):
+                    tree.links.remove(link)
+    opaque = helpers.render_dial(scene, SIZE, SIZE, 64, SEEDS[0], "path", BOUNCES)
+    blocks = cycles_reference.block_means(np.abs(opaque - np.mean(cycles_runs, axis=0)), 8)
+    assert blocks.max() > 0.1, blocks.max()
+
+
+def test_the_alpha_cut_outs_agree_with_cycles_with_the_defaults():
+    """Shadow rays, VPL paths and gathering's visibility cross the cut-outs too: 16 seeds of
+    dial against Cycles, as for the textured box."""
+    scene = corpus_scenes.alpha_cutouts()
+    helpers.ensure_registered()
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "dial", BOUNCES) for seed in range(16)]
+    cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES) for seed in SEEDS]
+    cycles_reference.assert_seed_spread_agrees("AlphaBlendModeTest, dial", dial_runs, cycles_runs)

@@ -128,7 +128,9 @@ def test_principled_emission_is_colour_times_strength():
             [("transmit", kappa_from_roughness(0.5), False)],
         ),
         ("ShaderNodeBsdfTranslucent", {"Color": (0.5, 0.5, 0.5)}, [("transmit", 0.0, False)]),
-        ("ShaderNodeBsdfTransparent", {"Color": (1.0, 1.0, 1.0)}, [("transmit", 1.0, False)]),
+        # A coloured Transparent BSDF tints what crosses it: a straight-through layer (a grey
+        # one is a cut-out, test_a_grey_transparent_bsdf_is_a_cut_out).
+        ("ShaderNodeBsdfTransparent", {"Color": (1.0, 0.5, 0.2)}, [("transmit", 1.0, False)]),
     ],
 )
 def test_single_bsdf_nodes_convert_as_the_table_says(node_type, inputs, expected_layers):
@@ -179,6 +181,47 @@ def test_mix_shader_weights_components_and_emission_by_fac():
     assert [c["weight"] for c in result["components"]] == pytest.approx([0.75])
     assert layer_summary(result["components"][0]) == [("reflect", False)]
     assert result["emission"] == pytest.approx((1.5, 1.5, 1.5))
+
+
+def test_a_grey_transparent_bsdf_is_a_cut_out():
+    result, warnings = convert(material_with("Clear", "ShaderNodeBsdfTransparent", Color=(0.6, 0.6, 0.6)))
+    assert not warnings
+    # 0.6 of the surface lets rays through; the rest of it absorbs (no components).
+    assert result["components"] == [] and result["transparency"] == pytest.approx(0.6)
+    opaque, _ = convert(material_with("Matte", "ShaderNodeBsdfDiffuse"))
+    assert "transparency" not in opaque
+
+
+def test_principled_alpha_scales_the_surface_and_makes_the_rest_transparent():
+    inputs = {"Alpha": 0.3, "Emission_Color": (1.0, 1.0, 1.0), "Emission_Strength": 2.0}
+    result, warnings = convert(material_with("Veil", "ShaderNodeBsdfPrincipled", **inputs))
+    assert not warnings
+    assert [c["weight"] for c in result["components"]] == pytest.approx([0.3])
+    assert result["emission"] == pytest.approx((0.6, 0.6, 0.6))
+    assert result["transparency"] == pytest.approx(0.7)
+
+
+def test_a_mix_with_a_transparent_bsdf_is_a_cut_out_of_its_factor():
+    material = bpy.data.materials.new("Leaf")
+    tree = material.node_tree
+    tree.nodes.remove(tree.nodes["Principled BSDF"])
+    mix = tree.nodes.new("ShaderNodeMixShader")
+    mix.inputs["Fac"].default_value = 0.25
+    tree.links.new(tree.nodes.new("ShaderNodeBsdfTransparent").outputs[0], mix.inputs[1])
+    tree.links.new(tree.nodes.new("ShaderNodeBsdfDiffuse").outputs[0], mix.inputs[2])
+    tree.links.new(mix.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
+    result, warnings = convert(material)
+    assert not warnings
+    assert [c["weight"] for c in result["components"]] == pytest.approx([0.25])
+    assert result["transparency"] == pytest.approx(0.75)
+    # Added to a Diffuse BSDF, the transparency counts in the Add Shader's total (2: halved).
+    add = tree.nodes.new("ShaderNodeAddShader")
+    tree.links.new(tree.nodes["Transparent BSDF"].outputs[0], add.inputs[0])
+    tree.links.new(tree.nodes["Diffuse BSDF"].outputs[0], add.inputs[1])
+    tree.links.new(add.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
+    result, warnings = convert(material)
+    assert [c["weight"] for c in result["components"]] == pytest.approx([0.5])
+    assert result["transparency"] == pytest.approx(0.5)
 
 
 def test_add_shader_over_one_is_rescaled_with_a_warning():

@@ -319,6 +319,65 @@ def test_an_emission_texture_is_sent_as_a_binding_and_not_warned_about(clean_sce
     assert scene is bpy.context.scene
 
 
+def fence_scene():
+    """A fence: a quad standing on a diffuse floor whose image's alpha (a 4 x 4 checker of 0
+    and 1) drives a Mix Shader between a Transparent BSDF and a Diffuse BSDF of the image's
+    colour, as a user wires a cut-out by hand; a low sun casts its shadow on the floor, a grey
+    world fills in."""
+    scene = helpers.factory_empty_scene()
+    world = bpy.data.worlds.new("World")
+    world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.4, 0.45, 0.5, 1.0)
+    scene.world = world
+    rows = [[(0.8, 0.5 + 0.1 * y, 0.2, float((x + y) % 2)) for x in range(4)] for y in range(4)]
+    material, diffuse, texture = textured_material(
+        "Fence", byte_image("Fence", rows), inputs="Color", bsdf="ShaderNodeBsdfDiffuse"
+    )
+    tree = material.node_tree
+    mix = tree.nodes.new("ShaderNodeMixShader")
+    tree.links.new(texture.outputs["Alpha"], mix.inputs["Fac"])
+    tree.links.new(tree.nodes.new("ShaderNodeBsdfTransparent").outputs[0], mix.inputs[1])
+    tree.links.new(diffuse.outputs[0], mix.inputs[2])
+    tree.links.new(mix.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
+    fence = uv_quad("Fence", (0.0, 0.0, 0.0), material)
+    fence.location, fence.rotation_euler = (0.0, 0.0, 1.0), (math.radians(90.0), 0.0, 0.0)
+    helpers.quad("Floor", (0.0, 0.0, 0.0), 4.0, 4.0, materials=[helpers.diffuse_material("Floor")])
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    sun.data.energy, sun.data.angle = 3.0, math.radians(1.0)
+    sun.rotation_euler = (math.radians(-50.0), 0.0, math.radians(20.0))
+    scene.collection.objects.link(sun)
+    camera = helpers.add_camera((0.0, -6.0, 3.0), lens=32.0)
+    camera.rotation_euler = (math.radians(70.0), 0.0, 0.0)
+    scene.view_settings.view_transform = "Standard"
+    return scene
+
+
+def test_a_fence_of_image_alpha_is_sent_as_a_textured_transparency(clean_scene):
+    fence_scene()
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert not list(data.warnings), list(data.warnings)
+    (fence,) = [m for m in data.materials if m["name"] == "Fence"]
+    inputs = [b["input"] for b in fence["textures"]["bindings"]]
+    assert "transparency" in inputs and "component_weight" in inputs, inputs
+    assert all(layer["kind"] == "reflect" for c in fence["components"] for layer in c["layers"]), "no see-through layer"
+
+
+@pytest.mark.parametrize("integrator", ["path", "dial"])
+def test_a_fence_of_image_alpha_and_its_shadow_agree_with_cycles(integrator):
+    scene = fence_scene()
+    helpers.ensure_registered()
+    # Dial first: render_dial sets the scene's resolution, which Cycles then renders at.
+    if integrator == "path":
+        dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 128, seed, integrator, 4) for seed in SEEDS]
+    else:
+        # dial's error is block-correlated (VPLs): the spread of 16 seeds, as in test_corpus.
+        dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, integrator, 4) for seed in range(16)]
+    cycles_runs = [cycles_reference.render_cycles(scene, 128, seed, 4) for seed in SEEDS]
+    if integrator == "path":
+        cycles_reference.assert_runs_agree("fence, path", dial_runs, cycles_runs, SIZE)
+    else:
+        cycles_reference.assert_seed_spread_agrees("fence, dial", dial_runs, cycles_runs)
+
+
 @pytest.mark.parametrize("integrator", ["path"])
 def test_an_emission_texture_agrees_with_cycles(integrator):
     scene = emission_scene()

@@ -43,13 +43,15 @@ Ashikhmin-Shirley) is not read: every rough layer is Multiscatter GGX.
 |                         |            weight = Transmission Weight) if Transmission Weight > 0             |
 |                         |   diffuse  reflect(0, Base Color)                                               |
 |                         | emission = Emission Color x Emission Strength                                   |
+|                         | Alpha < 1: all of the above x Alpha, transparency 1 - Alpha                     |
 | Diffuse BSDF            | reflect(0, Color)                                                               |
 | Glossy BSDF             | reflect(kappa_r, Color)                                                         |
 | Metallic BSDF           | reflect(kappa_r, Base Color)                                                    |
 | Glass BSDF              | reflect(kappa_r, Color, IOR, fresnel), transmit(kappa_r, Color, IOR)            |
 | Refraction BSDF         | transmit(kappa_r, Color, IOR)                                                   |
 | Translucent BSDF        | transmit(0, Color, ior 1)                                                       |
-| Transparent BSDF        | transmit(1, Color, ior 1) (straight through)                                    |
+| Transparent BSDF        | a grey Color c (white for cut-outs): transparency c, the rest absorbed;          |
+|                         |   a coloured or textured Color: transmit(1, Color, ior 1) (straight through)    |
 | Subsurface Scattering   | reflect(0, Color), with a warning (no subsurface transport)                     |
 | Emission                | no layers, emission = Color x Strength                                          |
 | Holdout                 | no layers, holdout 1: camera rays see nothing, the pixel's alpha drops          |
@@ -75,10 +77,17 @@ where a node has the input and it is above 0, the node wins. Mixing shaders of d
 dispersions keeps the largest (with a warning). A material that refracts nowhere (no transmit
 layer with ior != 1) is exported with dispersion 0, so it never costs spectral sampling.
 
+Transparency (cut-outs: leaves, fences, decals): the share of the surface light crosses
+unchanged, from Principled's Alpha and white or grey Transparent BSDFs mixed in (a Mix
+Shader's factor, as Blender's glTF importer wires alpha, textured or not). The core lets rays
+through that share of the surface, camera, shadow, VPL and photon rays alike
+(rust/dial/src/material/cutout.rs); a coloured Transparent BSDF stays a straight-through
+layer, which camera and path rays cross but shadow rays and VPLs' visibility do not.
+
 A Normal Map on a BSDF's Normal input becomes the material's shading normal (one per
 material); Bump is not compiled (warned about, the surface keeps its normal).
 
-Not represented (warned about when used): Alpha < 1, Coat Normal inputs (bump and
+Not represented (warned about when used): Coat Normal inputs (bump and
 normal maps), Coat Tint, Sheen, Subsurface (treated as diffuse), Anisotropic, Thin Film.
 Materials without a node tree use their viewport ``diffuse_color`` as a Lambertian colour.
 """
@@ -95,7 +104,17 @@ from .nodes import (
     output_input_is_linked,
     uses_nodes,
 )
-from .texture import GraphCompiler, Program, SurfaceInputs, Tex, add_colors, constant_of, material_input, scale_color
+from .texture import (
+    GraphCompiler,
+    Program,
+    SurfaceInputs,
+    Tex,
+    add_colors,
+    add_scalars,
+    constant_of,
+    material_input,
+    scale_color,
+)
 
 # ---------------------------------------------------------------------------
 # The material model handed to dial_core
@@ -190,13 +209,15 @@ def specular_ior(ior, level):
 class Shader:
     """What a shader socket carries: weighted components (each a list of layers) and emission."""
 
-    __slots__ = ("components", "emission", "dispersion", "holdout", "normal")
+    __slots__ = ("components", "emission", "dispersion", "holdout", "transparency", "normal")
 
-    def __init__(self, components=None, emission=(0.0, 0.0, 0.0), dispersion=0.0, holdout=0.0):
+    def __init__(self, components=None, emission=(0.0, 0.0, 0.0), dispersion=0.0, holdout=0.0, transparency=0.0):
         self.components = components or []  # list of (weight: float or Tex, layers)
         self.emission = emission if isinstance(emission, Tex) else tuple(float(c) for c in emission)
         self.dispersion = _dispersion_value(dispersion)  # inverse Abbe number, 0 = none
         self.holdout = _clamp01(holdout)  # share of the surface that is a Holdout shader
+        # Share of the surface light crosses unchanged (a float or a Tex; the core clamps it).
+        self.transparency = transparency if isinstance(transparency, Tex) else max(float(transparency), 0.0)
         self.normal = None  # a Tex: the shading normal a Normal Map gives (one per material)
 
     @classmethod
@@ -207,11 +228,15 @@ class Shader:
         """Weights and emission times ``factor`` (a float or a Tex); holdout, which is not
         textured, times its constant."""
         constant = constant_of(factor)
+        transparency = self.transparency
+        if isinstance(transparency, Tex) or transparency > 0.0:
+            transparency = transparency * factor
         return Shader(
             [(weight * factor, layers) for weight, layers in self.components],
             scale_color(self.emission, factor),
             self.dispersion if isinstance(factor, Tex) or constant > 0.0 else 0.0,
             self.holdout * constant,
+            transparency,
         ).with_normal(self.normal)
 
     def with_normal(self, normal):
@@ -225,10 +250,12 @@ class Shader:
             add_colors(self.emission, other.emission),
             max(self.dispersion, other.dispersion),
             self.holdout + other.holdout,
+            add_scalars(self.transparency, other.transparency),
         ).with_normal(self.normal or other.normal)
 
     def total_weight(self):
-        return sum(constant_of(weight) for weight, _layers in self.components)
+        """The components' and the transparency's weights (constants), which Blender adds."""
+        return sum(constant_of(weight) for weight, _layers in self.components) + constant_of(self.transparency)
 
 
 def material_dict(name, shader, dispersion=None, program=None):
@@ -255,6 +282,8 @@ def material_dict(name, shader, dispersion=None, program=None):
         bindings.append({"input": "emission", "value": shader.emission.reg})
     if shader.normal is not None:
         bindings.append({"input": "normal", "value": shader.normal.reg})
+    if isinstance(shader.transparency, Tex):
+        bindings.append({"input": "transparency", "value": shader.transparency.reg})
     result = {
         "name": name,
         "emission": tuple(max(c, 0.0) for c in constant_of(shader.emission)),
@@ -263,6 +292,9 @@ def material_dict(name, shader, dispersion=None, program=None):
     }
     if shader.holdout > 0.0:
         result["holdout"] = shader.holdout
+    transparency = _clamp01(constant_of(shader.transparency))
+    if transparency > 0.0 or isinstance(shader.transparency, Tex):
+        result["transparency"] = transparency
     if bindings:
         result["textures"] = program.as_dict(bindings)
     return result
@@ -438,13 +470,21 @@ def convert_principled(node, groups, ctx):
         components.append((1.0 - metallic, layers))
     refracts = _present(transmission) and (isinstance(metallic, Tex) or metallic < 1.0)
     dispersion = node_dispersion(node, groups, ctx) if refracts else 0.0
-    return Shader(components, emission, dispersion)
+    return _with_alpha(Shader(components, emission, dispersion), _weight(float_input(node, "Alpha", groups, ctx, 1.0)))
+
+
+def _with_alpha(shader, alpha):
+    """Principled's Alpha: the surface is the BSDF (and emission) times Alpha, and transparent
+    for the rest (a mix with a white Transparent BSDF, as Cycles builds it)."""
+    if not isinstance(alpha, Tex) and alpha >= 1.0:
+        return shader
+    opaque = shader.scaled(alpha)
+    opaque.transparency = add_scalars(opaque.transparency, 1.0 - alpha)
+    return opaque
 
 
 def _warn_unsupported_principled_inputs(node, groups, ctx):
     label = f"'{node.name}'"
-    if constant_of(float_input(node, "Alpha", groups, ctx, 1.0)) < 1.0:
-        ctx.warn(f"{label}: Alpha below 1 is not supported; rendered opaque")
     if input_is_linked(node, "Coat Normal", groups):
         ctx.warn(f"{label}: the Coat Normal input is ignored (the coat takes the surface's normal)")
     checks = (
@@ -495,7 +535,13 @@ def convert_translucent(node, groups, ctx):
 
 
 def convert_transparent(node, groups, ctx):
+    """A grey colour is a cut-out (transparency, the rest absorbed); other colours tint what
+    crosses, which a straight-through layer does for camera and path rays."""
     color = color_input(node, "Color", groups, ctx, (1.0, 1.0, 1.0))
+    if not isinstance(color, Tex):
+        grey = _reflectance(color)
+        if max(grey) - min(grey) <= 1e-6:
+            return Shader(transparency=grey[0])
     return Shader.single(transmit_layer(1.0, color, ior=1.0))
 
 
@@ -532,7 +578,10 @@ def convert_add_shader(node, groups, ctx):
     if weight > 1.0:
         ctx.warn(f"'{node.name}': Add Shader is approximated by a mix with weights scaled to sum to 1")
         components = [(w * (1.0 / weight), layers) for w, layers in total.components]
-        return Shader(components, total.emission, total.dispersion, total.holdout).with_normal(total.normal)
+        transparency = total.transparency * (1.0 / weight)
+        return Shader(components, total.emission, total.dispersion, total.holdout, transparency).with_normal(
+            total.normal
+        )
     return total
 
 

@@ -152,6 +152,18 @@ def add_colors(a, b):
     return Tex(program, reg, tuple(x + y for x, y in zip(constant_of(a), constant_of(b))))
 
 
+def add_scalars(a, b):
+    """The sum of two scalar constants or Tex values (transparency through Mix and Add Shaders)."""
+    if not isinstance(a, Tex) and not isinstance(b, Tex):
+        return a + b
+    if not isinstance(a, Tex) and a == 0.0:
+        return b
+    if not isinstance(b, Tex) and b == 0.0:
+        return a
+    program = (a if isinstance(a, Tex) else b).program
+    return Tex(program, program.math("ADD", program.reg_of(a), program.reg_of(b)), constant_of(a) + constant_of(b))
+
+
 def constant_of(value):
     """A value's constant: itself, or the fallback of a Tex (or of a value made from one)."""
     return getattr(value, "fallback", value)

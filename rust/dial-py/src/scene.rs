@@ -159,9 +159,19 @@ fn material(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<Material> {
     let dispersion = f.finite("dispersion", Some(0.0))?;
     let textures = f.item("textures")?.map(|t| texture::textures(&t, f.what())).transpose()?;
     let camera = dial::material::CameraResponse { holdout: f.finite("holdout", Some(0.0))?, visible: f.get_or("camera_visible", true)? };
+    let transparency = f.finite("transparency", Some(0.0))?;
     f.item("name")?;
     f.no_unknown_keys()?;
-    Ok(Material { name, components, emission, dispersion, specular_threshold: dial::material::SPECULAR_THRESHOLD, camera, textures })
+    Ok(Material {
+        name,
+        components,
+        emission,
+        dispersion,
+        specular_threshold: dial::material::SPECULAR_THRESHOLD,
+        camera,
+        transparency,
+        textures,
+    })
 }
 
 fn layer(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Layer> {

@@ -163,6 +163,7 @@ fn binding(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Input, u16)> {
         "layer_specular_level" => Input::LayerSpecularLevel { component, layer, ior: f.finite("ior", None)? },
         "emission" => Input::Emission,
         "normal" => Input::Normal,
+        "transparency" => Input::Transparency,
         other => return Err(err(format!("{what}: unknown input '{other}'"))),
     };
     let value: u16 = f.get("value")?;

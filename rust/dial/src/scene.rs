@@ -1,11 +1,12 @@
 //! The scene: [`SceneDesc`] holds plain owned arrays as the binding receives them;
 //! [`Scene::build`] validates them and builds the BVH, the shading data and the emitters.
-use crate::accel::{Accel, Hit, TriangleVerts};
+use crate::accel::{Accel, Hit, PacketScratch, TriangleVerts};
 use crate::camera::{Camera, CameraDesc};
 use crate::emitter::{EmissionPoint, EmissiveSurfaces, LightSample};
 use crate::emitter::{Emitters, EnvironmentDesc, LightDesc};
 use crate::error::{DialError, Result};
 use crate::limits::MAX_COORDINATE;
+use crate::material::cutout::{self, Opacity};
 use crate::material::textured::Input;
 pub use crate::material::textured::{Footprint, SceneTextures, TrianglePoint};
 use crate::material::Material;
@@ -92,6 +93,9 @@ pub struct SceneShared {
     constant_diffuse: Vec<Option<[Vec3; 2]>>,
     pub emitters: Emitters,
     textures: SceneTextures,
+    /// Per material, how much of its surface stops rays (`cutout`); None when every
+    /// triangle's material is opaque, and rays then take every triangle they cross.
+    cutouts: Option<Vec<Opacity>>,
     /// Film Transparent: camera rays that leave the scene, straight or through surfaces light
     /// crosses unchanged, see no world and make the pixel transparent (alpha); the world still
     /// lights the scene.
@@ -147,6 +151,8 @@ impl SceneShared {
         }
         let surfaces = EmissiveSurfaces { tris: &tris, material_ids: &desc.material_ids, materials: &materials, textures: &desc.textures };
         let emitters = Emitters::build(&surfaces, &desc.lights, desc.world, desc.environment.take(), bounds_center, bounds_radius)?;
+        // After the emitters, which take a cut-out's emission as the surface's mean.
+        let cutouts = cutouts(&mut materials, &desc.material_ids);
         // A layer whose κ a texture drives may be specular somewhere.
         let is_specular: Vec<bool> =
             materials.iter().map(|m| m.layers().any(|l| m.is_specular_layer(l)) || has_textured_kappa(m)).collect();
@@ -167,6 +173,7 @@ impl SceneShared {
             materials,
             emitters,
             textures: desc.textures,
+            cutouts,
             transparent_background: desc.transparent_background,
             has_camera_response,
             has_alpha: desc.transparent_background || has_holdout,
@@ -176,15 +183,54 @@ impl SceneShared {
         Ok((shared, camera))
     }
 
+    /// The closest surface along `ray` that stops it (cut-outs let some rays through).
     pub fn intersect(&self, ray: &Ray) -> Option<(Hit, SurfacePoint)> {
-        let hit = self.accel.intersect(ray)?;
+        let hit = match &self.cutouts {
+            None => self.accel.intersect(ray),
+            Some(opacity) => self.accel.intersect_filtered(ray, |r: &Ray, prim, b1, b2| self.stops(opacity, r, prim, b1, b2)),
+        }?;
         Some((hit, self.surface_point(&hit)))
+    }
+
+    /// Whether something that stops `ray` lies on it within (tmin, tmax).
+    pub fn ray_occluded(&self, ray: &Ray) -> bool {
+        match &self.cutouts {
+            None => self.accel.occluded(ray),
+            Some(opacity) => self.accel.occluded_filtered(ray, |r: &Ray, prim, b1, b2| self.stops(opacity, r, prim, b1, b2)),
+        }
+    }
+
+    /// For each ray of a packet of up to `crate::accel::PACKET`, whether something stops it
+    /// (bit k for ray k; `Accel::occluded_packet`).
+    pub fn packet_occluded(&self, packet: &[Ray], scratch: &mut PacketScratch) -> u64 {
+        match &self.cutouts {
+            None => self.accel.occluded_packet(packet, scratch),
+            Some(opacity) => {
+                self.accel.occluded_packet_filtered(packet, scratch, |r: &Ray, prim, b1, b2| self.stops(opacity, r, prim, b1, b2))
+            }
+        }
+    }
+
+    /// Whether `ray` stops where it crosses triangle `prim` at (b1, b2): always on an opaque
+    /// material, with probability its opacity there on a cut-out.
+    #[inline]
+    fn stops(&self, opacity: &[Opacity], ray: &Ray, prim: u32, b1: f32, b2: f32) -> bool {
+        let material = self.material_ids[prim as usize] as usize;
+        let alpha = match opacity[material] {
+            Opacity::Opaque => return true,
+            Opacity::Constant(alpha) => alpha,
+            Opacity::Textured => {
+                let at = TrianglePoint { prim, b1, b2 };
+                1.0 - self.textures.transparency_at(&self.materials[material], self.accel.triangle(prim), at)
+            }
+        };
+        cutout::crossing_u(ray, prim) < alpha
     }
 
     /// Whether the segment from `a` (on a surface with normal `na`) to `b` (normal `nb`, or
     /// zero for a point in space) is blocked. Both ends are offset off their surfaces.
     pub fn occluded(&self, a: &SurfacePoint, target: Vec3, target_normal: Vec3) -> bool {
-        self.accel.occluded(&Self::shadow_ray(a, target, target_normal))
+        self.ray_occluded(&Self::shadow_ray(a, target, target_normal))
     }
 
     /// The segment `occluded` tests: both ends pushed off their surfaces, t in (0, 1).
@@ -198,7 +244,7 @@ impl SceneShared {
 
     /// Whether anything lies from the surface point along `dir` (a direction to a distant light).
     pub fn occluded_dir(&self, a: &SurfacePoint, dir: Vec3) -> bool {
-        self.accel.occluded(&Self::shadow_ray_dir(a, dir))
+        self.ray_occluded(&Self::shadow_ray_dir(a, dir))
     }
 
     /// The ray `occluded_dir` tests: pushed off the surface, unbounded.
@@ -244,9 +290,14 @@ impl SceneShared {
 
     /// The material a path shades the point with: the scene's, or for a textured material
     /// the one its textures make at the point, filtered over `footprint`.
+    /// A cut-out's is its opaque part, which a ray that stopped there sees (`cutout`).
     pub fn shading_material(&self, sp: &SurfacePoint, footprint: Footprint) -> Cow<'_, Material> {
         let at = TrianglePoint { prim: sp.prim, b1: sp.b1, b2: sp.b2 };
-        self.textures.shade(&self.materials[sp.material as usize], self.accel.triangle(sp.prim), at, footprint)
+        let material = self.textures.shade(&self.materials[sp.material as usize], self.accel.triangle(sp.prim), at, footprint);
+        if material.transparency > 0.0 {
+            return Cow::Owned(cutout::opaque_part(&material));
+        }
+        material
     }
 
     /// Picks a light by power and samples a direction to it from `p` (`Emitters::sample_li`),
@@ -305,6 +356,19 @@ fn above_surface(n: Vec3, ng: Vec3) -> Vec3 {
         return n;
     }
     (n + ng * (LEAST_COSINE - cos)).try_normalize().unwrap_or(ng)
+}
+
+/// Each material's opacity, None when no triangle's material is a cut-out. Materials of
+/// constants are replaced by their opaque part once here (textured ones at each shading point).
+fn cutouts(materials: &mut [Material], material_ids: &[u32]) -> Option<Vec<Opacity>> {
+    let opacity: Vec<Opacity> = materials.iter().map(Opacity::of).collect();
+    if material_ids.iter().all(|&m| opacity[m as usize] == Opacity::Opaque) {
+        return None;
+    }
+    for m in materials.iter_mut().filter(|m| m.textures.is_none() && m.transparency > 0.0) {
+        *m = cutout::opaque_part(m);
+    }
+    Some(opacity)
 }
 
 fn has_textured_kappa(m: &Material) -> bool {
@@ -421,6 +485,9 @@ fn validate_material(m: &Material, scene_textures: &SceneTextures) -> std::resul
     }
     if !(0.0..=1.0).contains(&m.camera.holdout) {
         return Err(format!("holdout {} must be in [0, 1]", m.camera.holdout));
+    }
+    if !(0.0..=1.0).contains(&m.transparency) {
+        return Err(format!("transparency {} must be in [0, 1]", m.transparency));
     }
     if !m.dispersion.is_finite() || m.dispersion < 0.0 {
         return Err(format!("dispersion {} must be finite and non-negative", m.dispersion));

@@ -23,6 +23,7 @@ pub fn material(name: &str, layers: Vec<Layer>, emission: f32) -> Material {
         dispersion: 0.0,
         specular_threshold: crate::material::SPECULAR_THRESHOLD,
         camera: Default::default(),
+        transparency: 0.0,
         textures: None,
     }
 }

@@ -14,6 +14,7 @@ pub fn lambert(name: &str, albedo: f32, emission: f32) -> Material {
         dispersion: 0.0,
         specular_threshold: dial::material::SPECULAR_THRESHOLD,
         camera: Default::default(),
+        transparency: 0.0,
         textures: None,
     }
 }
@@ -57,6 +58,7 @@ pub fn layered(name: &str, layers: Vec<Layer>, emission: Vec3) -> Material {
         dispersion: 0.0,
         specular_threshold: dial::material::SPECULAR_THRESHOLD,
         camera: Default::default(),
+        transparency: 0.0,
         textures: None,
     }
 }

@@ -20,6 +20,7 @@ fn glass(ior: f32, dispersion: f32) -> Material {
         dispersion,
         specular_threshold: dial::material::SPECULAR_THRESHOLD,
         camera: Default::default(),
+        transparency: 0.0,
         textures: None,
     }
 }

@@ -185,6 +185,7 @@ fn material(u: &mut Unstructured, i: usize) -> Result<Material> {
         specular_threshold: any_f32(u)?,
         // Drawn last, from the bytes left (`camera_settings`), so that saved inputs decode as before.
         camera: dial::material::CameraResponse::default(),
+        transparency: 0.0,
         textures: None,
     })
 }
@@ -363,6 +364,18 @@ fn camera_settings(u: &mut Unstructured, scene: &mut SceneDesc, width: u32, heig
             (x + width + u.int_in_range(0..=4)?, y + height + u.int_in_range(0..=4)?)
         };
         scene.camera.border = Some(dial::camera::Border { full_width, full_height, x, y });
+    }
+    // Cut-outs, drawn after everything older inputs decode.
+    for m in &mut scene.materials {
+        if u.is_empty() {
+            break;
+        }
+        m.transparency = match u.int_in_range(0u8..=5)? {
+            0 => 1.0,
+            1 => 0.5,
+            2 if wild(u)? => any_f32_wild(u)?,
+            _ => 0.0,
+        };
     }
     Ok(())
 }

@@ -2,6 +2,11 @@
 //! closest hit and occlusion (stops at the first hit), the latter also for a packet of
 //! coherent segments at once (`packet.rs`, gathering's visibility rays).
 //!
+//! Each query has a form that takes a [`HitFilter`]: a triangle the ray crosses counts only
+//! where the filter says the ray stops there (cut-outs, `crate::material::cutout`). The plain
+//! forms accept every crossing, and being the filtered ones with a filter that is always true,
+//! compile to the same code as before.
+//!
 //! Triangles are intersected with the watertight algorithm of Woop, Benthin and Wald (2013),
 //! so rays through shared edges and vertices never slip between neighbouring triangles.
 use glam::{Vec3, Vec3A};
@@ -40,6 +45,33 @@ pub fn normal_differentials(tri: &TriangleVerts, normals: Option<[Vec3; 3]>, n: 
         dn_raw - n * dn_raw.dot(n)
     };
     (along(dpdx), along(dpdy))
+}
+
+/// Whether a ray stops where it crosses a triangle (false: it goes on through, as through a
+/// cut-out's transparent part). Closures `|ray, prim, b1, b2| -> bool` are filters.
+pub trait HitFilter {
+    /// Every crossing stops the ray: the queries then skip the call (and the triangle's index).
+    const EVERY_HIT: bool = false;
+    /// Whether `ray` stops where it crosses triangle `prim` at barycentrics (b1, b2).
+    fn stops(&self, ray: &Ray, prim: u32, b1: f32, b2: f32) -> bool;
+}
+
+impl<F: Fn(&Ray, u32, f32, f32) -> bool> HitFilter for F {
+    #[inline(always)]
+    fn stops(&self, ray: &Ray, prim: u32, b1: f32, b2: f32) -> bool {
+        self(ray, prim, b1, b2)
+    }
+}
+
+/// The filter of an opaque scene: every crossing stops the ray.
+pub(crate) struct EveryHit;
+
+impl HitFilter for EveryHit {
+    const EVERY_HIT: bool = true;
+    #[inline(always)]
+    fn stops(&self, _: &Ray, _: u32, _: f32, _: f32) -> bool {
+        true
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -214,55 +246,71 @@ impl Accel {
 
     /// Closest hit along the ray within (tmin, tmax).
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        self.intersect_filtered(ray, EveryHit)
+    }
+
+    /// Closest hit along the ray within (tmin, tmax) where `stops` says the ray stops.
+    pub fn intersect_filtered(&self, ray: &Ray, stops: impl HitFilter) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         match dominant_axis(ray.dir) {
-            0 => self.intersect_sheared(bvh, ray, ShearedRay::<0>::new(ray)),
-            1 => self.intersect_sheared(bvh, ray, ShearedRay::<1>::new(ray)),
-            _ => self.intersect_sheared(bvh, ray, ShearedRay::<2>::new(ray)),
+            0 => self.intersect_sheared(bvh, ray, ShearedRay::<0>::new(ray), stops),
+            1 => self.intersect_sheared(bvh, ray, ShearedRay::<1>::new(ray), stops),
+            _ => self.intersect_sheared(bvh, ray, ShearedRay::<2>::new(ray), stops),
         }
     }
 
-    fn intersect_sheared<const KZ: usize>(&self, bvh: &CwBvh, ray: &Ray, sheared: ShearedRay<KZ>) -> Option<Hit> {
+    fn intersect_sheared<const KZ: usize, S: HitFilter>(&self, bvh: &CwBvh, ray: &Ray, sheared: ShearedRay<KZ>, stops: S) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
         let mut hit = obvhs::ray::RayHit::none();
         bvh.ray_traverse(Self::bvh_ray(ray), &mut hit, |_r, slot| match sheared.intersect(&self.tris[slot], tmax) {
-            Some((t, b1, b2)) => {
+            Some((t, b1, b2)) if S::EVERY_HIT || stops.stops(ray, bvh.primitive_indices[slot], b1, b2) => {
                 tmax = t;
                 best = Some(Hit { t, prim: bvh.primitive_indices[slot], b1, b2 });
                 t
             }
-            None => f32::INFINITY,
+            _ => f32::INFINITY,
         });
         best
     }
 
     /// True when anything lies on the ray within (tmin, tmax).
     pub fn occluded(&self, ray: &Ray) -> bool {
-        self.blocker(ray).is_some()
+        self.blocker(ray, &EveryHit).is_some()
     }
 
-    /// The slot (in the BVH's leaf order) of a triangle on the ray within (tmin, tmax), the
-    /// first the traversal finds; None when nothing is in the way.
-    fn blocker(&self, ray: &Ray) -> Option<u32> {
+    /// True when something the ray stops at (by `stops`) lies on it within (tmin, tmax).
+    pub fn occluded_filtered(&self, ray: &Ray, stops: impl HitFilter) -> bool {
+        self.blocker(ray, &stops).is_some()
+    }
+
+    /// The slot (in the BVH's leaf order) of a triangle on the ray within (tmin, tmax) that
+    /// stops it, the first the traversal finds; None when nothing is in the way.
+    fn blocker(&self, ray: &Ray, stops: &impl HitFilter) -> Option<u32> {
         let bvh = self.bvh.as_ref()?;
         match dominant_axis(ray.dir) {
-            0 => Self::blocker_sheared(bvh, &self.tris, ray, ShearedRay::<0>::new(ray)),
-            1 => Self::blocker_sheared(bvh, &self.tris, ray, ShearedRay::<1>::new(ray)),
-            _ => Self::blocker_sheared(bvh, &self.tris, ray, ShearedRay::<2>::new(ray)),
+            0 => Self::blocker_sheared(bvh, &self.tris, ray, ShearedRay::<0>::new(ray), stops),
+            1 => Self::blocker_sheared(bvh, &self.tris, ray, ShearedRay::<1>::new(ray), stops),
+            _ => Self::blocker_sheared(bvh, &self.tris, ray, ShearedRay::<2>::new(ray), stops),
         }
     }
 
-    fn blocker_sheared<const KZ: usize>(bvh: &CwBvh, tris: &[TriangleVerts], ray: &Ray, sheared: ShearedRay<KZ>) -> Option<u32> {
+    fn blocker_sheared<const KZ: usize, S: HitFilter>(
+        bvh: &CwBvh,
+        tris: &[TriangleVerts],
+        ray: &Ray,
+        sheared: ShearedRay<KZ>,
+        stops: &S,
+    ) -> Option<u32> {
         let mut found = None;
         // Any value below the BVH ray's tmax says "hit" and ends the walk: the triangle test
         // already checked t.
         bvh.ray_traverse_miss(Self::bvh_ray(ray), |_r, slot| match sheared.intersect(&tris[slot], ray.tmax) {
-            Some(_) => {
+            Some((_, b1, b2)) if S::EVERY_HIT || stops.stops(ray, bvh.primitive_indices[slot], b1, b2) => {
                 found = Some(slot as u32);
                 0.0
             }
-            None => f32::INFINITY,
+            _ => f32::INFINITY,
         });
         found
     }
@@ -341,6 +389,16 @@ mod tests {
                     (a, b) => panic!("brute force {a:?} but BVH {b:?}"),
                 }
                 assert_eq!(accel.occluded(&ray), brute.is_some());
+                // With a filter that passes every other triangle: the closest of those it keeps.
+                let kept = |_: &Ray, prim: u32, _: f32, _: f32| prim.is_multiple_of(2);
+                let brute_kept = tris
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| i.is_multiple_of(2))
+                    .filter_map(|(i, t)| intersect_triangle(&ray, t).map(|h| (h.0, i)))
+                    .min_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+                assert_eq!(accel.intersect_filtered(&ray, kept).map(|h| h.prim as usize), brute_kept.map(|b| b.1));
+                assert_eq!(accel.occluded_filtered(&ray, kept), brute_kept.is_some());
                 let short = Ray { tmax: 0.5, ..ray };
                 assert_eq!(accel.occluded(&short), brute.is_some_and(|b| b.0 < 0.5));
             }

@@ -10,7 +10,7 @@
 //! A ray leaves the packet at its first blocker, and every ray that reaches a leaf tests its
 //! triangles there together, which does what a shadow cache would (a blocker shared by
 //! neighbouring rays is found for all of them at once).
-use super::{dominant_axis, Accel, Ray, ShearedRay, TriangleVerts};
+use super::{dominant_axis, Accel, EveryHit, HitFilter, Ray, ShearedRay, TriangleVerts};
 use glam::{Vec3A, Vec4};
 use obvhs::cwbvh::node::CwBvhNode;
 
@@ -53,12 +53,13 @@ impl AnySheared {
         }
     }
 
+    /// (t, b1, b2) where the ray crosses `tri` within (tmin, tmax).
     #[inline(always)]
-    fn hits(&self, tri: &TriangleVerts, tmax: f32) -> bool {
+    fn crossing(&self, tri: &TriangleVerts, tmax: f32) -> Option<(f32, f32, f32)> {
         match self {
-            AnySheared::X(s) => s.intersect(tri, tmax).is_some(),
-            AnySheared::Y(s) => s.intersect(tri, tmax).is_some(),
-            AnySheared::Z(s) => s.intersect(tri, tmax).is_some(),
+            AnySheared::X(s) => s.intersect(tri, tmax),
+            AnySheared::Y(s) => s.intersect(tri, tmax),
+            AnySheared::Z(s) => s.intersect(tri, tmax),
         }
     }
 }
@@ -168,6 +169,12 @@ impl Accel {
     /// bit k of the result for the k-th ray. The same answers as [`Accel::occluded`] ray by
     /// ray; faster when the rays are coherent (see the module doc).
     pub fn occluded_packet(&self, packet: &[Ray], scratch: &mut PacketScratch) -> u64 {
+        self.occluded_packet_filtered(packet, scratch, EveryHit)
+    }
+
+    /// [`Accel::occluded_packet`] counting only the triangles `stops` says each ray stops at
+    /// (the same answers as [`Accel::occluded_filtered`] ray by ray).
+    pub fn occluded_packet_filtered<S: HitFilter>(&self, packet: &[Ray], scratch: &mut PacketScratch, stops: S) -> u64 {
         let Some(bvh) = self.bvh.as_ref() else { return 0 };
         scratch.rays.clear();
         scratch.rays.extend(packet.iter().map(PacketRay::new));
@@ -179,11 +186,14 @@ impl Accel {
         // The first ray goes alone, and its blocker is tried on all the others before the
         // packet's walk: neighbouring rays to one VPL are often blocked by the same triangle,
         // which then costs them one triangle test each (Haines' shadow cache, within a packet).
-        if let Some(slot) = packet.first().and_then(|r| self.blocker(r)) {
-            let tri = &self.tris[slot as usize];
+        let stopped_by = |k: usize, slot: usize| match rays[k].sheared.crossing(&self.tris[slot], rays[k].tmax) {
+            Some((_, b1, b2)) => S::EVERY_HIT || stops.stops(&packet[k], bvh.primitive_indices[slot], b1, b2),
+            None => false,
+        };
+        if let Some(slot) = packet.first().and_then(|r| self.blocker(r, &stops)) {
             blocked = 1;
-            for (k, ray) in rays.iter().enumerate().skip(1) {
-                if ray.sheared.hits(tri, ray.tmax) {
+            for k in 1..count {
+                if stopped_by(k, slot as usize) {
                     blocked |= 1 << k;
                 }
             }
@@ -215,11 +225,10 @@ impl Accel {
                 }
                 let (first, prims) = node.child_primitives(c);
                 for slot in first..first + prims {
-                    let tri = &self.tris[slot as usize];
                     let mut todo = reached & !blocked;
                     while todo != 0 {
                         let k = pop_lowest(&mut todo);
-                        if rays[k].sheared.hits(tri, rays[k].tmax) {
+                        if stopped_by(k, slot as usize) {
                             blocked |= 1 << k;
                         }
                     }
@@ -275,9 +284,16 @@ mod tests {
                     })
                     .collect();
                 let mask = accel.occluded_packet(&rays, &mut scratch);
+                // A filter that lets each ray through about half of its crossings, differently
+                // per ray and triangle (as cut-outs do).
+                let half = |r: &Ray, prim: u32, b1: f32, _b2: f32| crate::material::cutout::crossing_u(r, prim) < b1 + 0.3;
+                let filtered = accel.occluded_packet_filtered(&rays, &mut scratch, half);
                 for (k, ray) in rays.iter().enumerate() {
                     let expected = accel.occluded(ray);
                     assert_eq!(mask >> k & 1 == 1, expected, "soup {seed}, packet {packet}, ray {k}");
+                    let expected_filtered = accel.occluded_filtered(ray, half);
+                    assert_eq!(filtered >> k & 1 == 1, expected_filtered, "soup {seed}, packet {packet}, ray {k}, filtered");
+                    assert!(expected || !expected_filtered, "a filter only removes blockers");
                     (blocked, total) = (blocked + expected as u32, total + 1);
                 }
                 assert_eq!(mask.checked_shr(size as u32).unwrap_or(0), 0, "no bits beyond the packet's rays");

@@ -33,6 +33,7 @@
 //! weights) are clamped or make a layer inert; no query returns NaN or infinity.
 use glam::{Vec2, Vec3};
 
+pub mod cutout;
 mod fresnel;
 pub mod ggx;
 pub mod ggx_energy;
@@ -100,6 +101,11 @@ pub struct Material {
     pub specular_threshold: f32,
     /// How camera rays see the material (Blender's holdout and camera visibility).
     pub camera: CameraResponse,
+    /// The share of the surface light crosses unchanged, as a cut-out (Principled Alpha below
+    /// 1, a white Transparent BSDF mixed in), in [0, 1]. The components and the emission are
+    /// the rest of the surface's, so their weights add up to at most 1 − transparency; rays
+    /// pass the transparent share by [`cutout`], not by a layer.
+    pub transparency: f32,
     /// Inputs driven by textures (`textured`); None for a material of constants. The values
     /// above are the fallback and what a textured input starts from.
     pub textures: Option<std::sync::Arc<textured::Textures>>,
@@ -266,6 +272,7 @@ impl Material {
             dispersion: 0.0,
             specular_threshold: SPECULAR_THRESHOLD,
             camera: CameraResponse::default(),
+            transparency: 0.0,
             textures: None,
         }
     }

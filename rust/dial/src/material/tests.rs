@@ -45,6 +45,7 @@ fn material(name: &str, components: Vec<(f32, Vec<Layer>)>) -> Material {
         dispersion: 0.0,
         specular_threshold: SPECULAR_THRESHOLD,
         camera: Default::default(),
+        transparency: 0.0,
         textures: None,
     }
 }

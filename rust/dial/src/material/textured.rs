@@ -55,6 +55,8 @@ pub enum Input {
     /// The shading normal (a unit world-space vector, a Normal Map's result): not a value of
     /// the material, read where the hit's surface point is made (`SceneTextures::normal_at`).
     Normal,
+    /// The share of the surface light crosses unchanged (x, held to [0, 1]; `super::cutout`).
+    Transparency,
 }
 
 /// A material's texture program and the inputs its results drive.
@@ -73,7 +75,7 @@ impl Textures {
                 return Err(format!("{input:?} is bound to operation {reg}, but the program has {ops}"));
             }
             let (component, layer) = match input {
-                Input::Emission | Input::Normal => continue,
+                Input::Emission | Input::Normal | Input::Transparency => continue,
                 Input::ComponentWeight { component } => (component, None),
                 Input::LayerColor { component, layer }
                 | Input::LayerRoughness { component, layer }
@@ -94,6 +96,11 @@ impl Textures {
     /// The operation whose result is the shading normal, if a normal map drives it.
     pub fn normal(&self) -> Option<Reg> {
         self.bindings.iter().find(|(input, _)| *input == Input::Normal).map(|(_, reg)| *reg)
+    }
+
+    /// The operation whose result is the transparency, if a texture drives it.
+    pub fn transparency(&self) -> Option<Reg> {
+        self.bindings.iter().find(|(input, _)| *input == Input::Transparency).map(|(_, reg)| *reg)
     }
 
     /// Whether the emitted radiance varies over the surface.
@@ -133,6 +140,7 @@ fn apply(m: &mut Material, input: Input, v: Vec3) {
     match input {
         Input::Emission => m.emission = v.max(Vec3::ZERO),
         Input::Normal => {}
+        Input::Transparency => m.transparency = x.clamp(0.0, 1.0),
         Input::ComponentWeight { component } => m.components[component as usize].weight = x.max(0.0),
         Input::LayerColor { component, layer: l } => layer(m, component, l).color = v.clamp(Vec3::ZERO, Vec3::ONE),
         Input::LayerRoughness { component, layer: l } => layer(m, component, l).kappa = kappa_from_roughness(x),
@@ -189,6 +197,19 @@ impl SceneTextures {
         let mut scratch = Vec::with_capacity(textures.program.ops().len());
         let values = textures.program.eval(&inputs, &self.images, &mut scratch);
         values.get(reg as usize).and_then(|v| v.v.truncate().try_normalize())
+    }
+
+    /// The transparency a texture gives `material` at point `at` (read at mip level 0, as rays
+    /// crossing the surface read it); the material's constant without one.
+    pub fn transparency_at(&self, material: &Material, tri: &TriangleVerts, at: TrianglePoint) -> f32 {
+        let Some(reg) = material.textures.as_ref().and_then(|t| t.transparency()) else { return material.transparency };
+        let textures = material.textures.as_ref().expect("a transparency binding is a texture's");
+        let uv = self.uv_values(tri, at, Footprint::default());
+        let colors = self.attribute_values(at);
+        let inputs = ShadingInputs { uv: &uv, colors: &colors, tangents: &[], normal: Vec3::Z };
+        let mut scratch = Vec::with_capacity(textures.program.ops().len());
+        let values = textures.program.eval(&inputs, &self.images, &mut scratch);
+        values.get(reg as usize).map_or(0.0, |v| v.v.x).clamp(0.0, 1.0)
     }
 
     fn tangent_values(&self, at: TrianglePoint) -> Vec<Vec4> {

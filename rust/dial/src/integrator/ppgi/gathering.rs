@@ -281,7 +281,7 @@ fn gather_run(
 ) -> u64 {
     let (mut packet, mut scratch, mut rays) = (Packet::default(), PacketScratch::default(), 0);
     connect_run(scene, run, vpls, prepared, g_bound, ctx).cast_packets(run, vpls, prepared, roulette, &mut packet, |packet| {
-        let blocked = scene.accel.occluded_packet(packet.rays(), &mut scratch);
+        let blocked = scene.packet_occluded(packet.rays(), &mut scratch);
         for (k, (value, i)) in packet.values().enumerate() {
             if blocked >> k & 1 == 0 {
                 total[i] += value;

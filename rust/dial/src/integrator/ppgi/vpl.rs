@@ -175,7 +175,7 @@ pub struct Connection {
 
 impl Connection {
     pub fn visible(&self, scene: &Scene, v: &EyeVertex) -> bool {
-        !scene.accel.occluded(&self.shadow_ray(v))
+        !scene.ray_occluded(&self.shadow_ray(v))
     }
 
     /// The visibility ray from the eye vertex `v` (`SceneShared::shadow_ray`, `Scene::occluded_dir`).
