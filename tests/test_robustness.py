@@ -196,31 +196,42 @@ def peak_resident():
 
 sys.path.insert(0, {tests!r})
 from test_binding import CAMERA, lambert
-size, integrator, passes = {size}, {integrator!r}, {passes}
-# A wall filling the view (an eye vertex in every pixel), lit by a point light.
-positions = np.array([[-100, 0, -100], [100, 0, -100], [100, 0, 100], [-100, 0, 100]], np.float32)
-scene = dial_core.Scene(positions, np.array([[0, 1, 2], [0, 2, 3]], np.uint32), np.zeros(2, np.uint32),
-                        [lambert("wall", (0.5, 0.5, 0.5))], camera=CAMERA,
+size, integrator, passes, mirror = {size}, {integrator!r}, {passes}, {mirror}
+# A wall filling the view (an eye vertex in every pixel), lit by a point light; with `mirror`,
+# a small mirror behind the camera sends the light back onto the wall (caustics, whose bins
+# are built for every eye vertex).
+positions = [[-100, 0, -100], [100, 0, -100], [100, 0, 100], [-100, 0, 100], [-0.3, -5, 0.7], [0.3, -5, 0.7], [0, -5, 1.3]]
+triangles, ids = [[0, 1, 2], [0, 2, 3]] + ([[4, 5, 6]] if mirror else []), [0, 0] + ([1] if mirror else [])
+shiny = lambert("mirror", (0.9, 0.9, 0.9))
+shiny["components"][0]["layers"][0]["kappa"] = 1.0
+scene = dial_core.Scene(np.array(positions, np.float32), np.array(triangles, np.uint32), np.array(ids, np.uint32),
+                        [lambert("wall", (0.5, 0.5, 0.5)), shiny], camera=CAMERA,
                         lights=[dict(type="point", power=(100, 100, 100), position=(0, -2, 1))])
 before = peak_resident()
 session = dial_core.Session(scene, size, size, integrator=integrator, max_passes=passes)
 session.start(); session.wait()
 image = session.image()
 assert np.isfinite(image).all() and image[..., :3].max() > 0
+assert session.stats()["techniques"].get("caustics_ran", False) == (mirror and integrator == "dial"), session.stats()
 after = peak_resident()
-print(after - before, dial_core.memory_estimate(size, size, integrator))
+print(after - before, dial_core.memory_estimate(size, size, integrator, caustics=mirror))
 """
 
 
-@pytest.mark.parametrize("size, integrator, passes", [(1024, "path", 2), (1024, "dial", 2), (4096, "dial", 2)])
-def test_the_memory_estimate_bounds_the_measured_peak(size, integrator, passes):
+@pytest.mark.parametrize(
+    "size, integrator, passes, mirror",
+    [(1024, "path", 2, False), (1024, "dial", 2, False), (4096, "dial", 2, False), (2048, "dial", 2, True)],
+)
+def test_the_memory_estimate_bounds_the_measured_peak(size, integrator, passes, mirror):
     # In a fresh process, so the peak resident size is this render's. Two passes
     # touch both half sums of the film.
-    code = MEMORY_PROBE.format(tests=helpers.TESTS, size=size, integrator=integrator, passes=passes)
+    code = MEMORY_PROBE.format(tests=helpers.TESTS, size=size, integrator=integrator, passes=passes, mirror=mirror)
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     measured, estimate = (int(v) for v in proc.stdout.split()[-2:])
-    print(f"{size}² {integrator}: peak {measured / 2**20:.0f} MiB, estimate {estimate / 2**20:.0f} MiB")
+    print(
+        f"{size}² {integrator} (mirror {mirror}): peak {measured / 2**20:.0f} MiB, estimate {estimate / 2**20:.0f} MiB"
+    )
     # An upper bound that is not wildly loose: the render never exceeds the estimate, and the
     # estimate is within 2x of what was used (plus 64 MiB for allocator and thread stacks).
     assert measured <= estimate, (

@@ -102,12 +102,13 @@ impl Session {
     }
 }
 
-/// Peak bytes of a render of this size besides the scene (`RenderSettings::memory_estimate`);
-/// a Session refuses one that exceeds the memory available.
+/// Peak bytes of a render of this size besides the scene (`RenderSettings::memory_estimate_for`),
+/// for a scene with caustics (specular layers) unless `caustics` is False; a Session refuses
+/// one that exceeds the memory available.
 #[pyfunction]
-#[pyo3(signature = (width, height, integrator=None, technique_passes=None))]
-pub fn memory_estimate(width: u32, height: u32, integrator: Option<&str>, technique_passes: Option<bool>) -> PyResult<u64> {
-    Ok(sized_settings(width, height, integrator, technique_passes)?.memory_estimate())
+#[pyo3(signature = (width, height, integrator=None, technique_passes=None, caustics=true))]
+pub fn memory_estimate(width: u32, height: u32, integrator: Option<&str>, technique_passes: Option<bool>, caustics: bool) -> PyResult<u64> {
+    Ok(sized_settings(width, height, integrator, technique_passes)?.memory_estimate_for(caustics))
 }
 
 /// The core's settings for a render of this size (None: the core's defaults).
@@ -126,7 +127,8 @@ fn sized_settings(width: u32, height: u32, integrator: Option<&str>, technique_p
 pub fn check_memory(width: u32, height: u32, integrator: Option<&str>, technique_passes: Option<bool>, host_bytes: u64) -> PyResult<()> {
     let settings = sized_settings(width, height, integrator, technique_passes)?;
     settings.validate().map_err(to_py_err)?;
-    dial::session::check_memory(&settings, host_bytes, dial::session::available_memory().map_err(to_py_err)?).map_err(to_py_err)
+    // Before the scene is known: the bound for a scene with caustics.
+    dial::session::check_memory(&settings, true, host_bytes, dial::session::available_memory().map_err(to_py_err)?).map_err(to_py_err)
 }
 
 /// Which optional techniques ran at all ("model only what the scene requires").

@@ -71,27 +71,39 @@ impl RenderSettings {
         }
     }
 
+    /// Bytes a render of this size holds at its peak besides the scene, an upper bound for
+    /// any scene ([`RenderSettings::memory_estimate_for`] with caustics).
+    pub fn memory_estimate(&self) -> u64 {
+        self.memory_estimate_for(true)
+    }
+
     /// Bytes a render of this size holds at its peak besides the scene, an upper bound: the
     /// film (two half sums, and four technique sums with technique passes), one pass's output,
     /// the RGBA image handed to the caller and its copy, and for `dial` one pass's per-pixel
-    /// work (eye vertices and their per-pixel results, each held twice while rows are
-    /// gathered into one buffer). `tests/test_robustness.py` checks it against the measured
-    /// peak at 1024² and 4096².
-    pub fn memory_estimate(&self) -> u64 {
+    /// work. That is the eye vertices (held once: `eye_paths::trace` writes them in place)
+    /// and, beside them, either the eye paths' direct light and alpha or one technique's
+    /// light per vertex (`pass.rs` adds each to the pass image and drops it), or, in a scene
+    /// with `caustics` (specular layers), the caustic histogram's bins while they are built
+    /// and gathered. `tests/test_robustness.py` checks it against the measured peak at 1024²
+    /// and 4096², with and without caustics.
+    pub fn memory_estimate_for(&self, caustics: bool) -> u64 {
         let pixels = self.width as u64 * self.height as u64;
         let v3 = std::mem::size_of::<glam::Vec3>() as u64;
+        let f32_size = std::mem::size_of::<f32>() as u64;
         let techniques = if self.technique_passes { 4 } else { 0 };
         // The alpha sums of film and output are counted whether the background is
         // transparent or not (4 bytes each): the estimate stays an upper bound.
-        let alpha = 2 * std::mem::size_of::<f32>() as u64;
+        let alpha = 2 * f32_size;
         let film = v3 * (2 + techniques) + alpha;
         let output = v3 * (1 + techniques);
-        let image = 2 * 4 * std::mem::size_of::<f32>() as u64;
+        let image = 2 * 4 * f32_size;
         let pass = match self.integrator {
             IntegratorKind::Path => 0,
-            // Vertices, direct light, gathered light and one more per-vertex result (caustics
-            // or compensation), each twice.
-            IntegratorKind::Dial => 2 * (std::mem::size_of::<crate::integrator::ppgi::eye_paths::EyeVertex>() as u64 + 3 * v3),
+            IntegratorKind::Dial => {
+                let vertex = std::mem::size_of::<crate::integrator::ppgi::eye_paths::EyeVertex>() as u64;
+                let beside = if caustics { crate::integrator::ppgi::caustic_histogram::BYTES_PER_VERTEX } else { v3 + f32_size };
+                vertex + beside
+            }
         };
         pixels * (film + output + image + pass)
     }
@@ -159,7 +171,7 @@ impl Session {
     pub fn new(scene: Arc<Scene>, settings: RenderSettings) -> Result<Session> {
         settings.validate()?;
         scene.camera.check_resolution(settings.width, settings.height)?;
-        check_memory(&settings, 0, available_memory()?)?;
+        check_memory(&settings, !scene.specular_prims.is_empty(), 0, available_memory()?)?;
         let shared = Arc::new(Shared {
             film: Mutex::new(Film::new(settings.width, settings.height).with_parts(settings.technique_parts()).with_alpha(scene.has_alpha)),
             stats: Mutex::new(SessionStats::default()),
@@ -237,11 +249,12 @@ impl Session {
     }
 }
 
-/// Refuses a render whose `memory_estimate` plus `host_bytes` (what the caller allocates for
-/// the same render: Blender's render result and its copies) exceeds the memory available
-/// (`None`: unknown, nothing is checked): an allocation that fails would abort the host process.
-pub fn check_memory(settings: &RenderSettings, host_bytes: u64, available: Option<u64>) -> Result<()> {
-    let needed = settings.memory_estimate().saturating_add(host_bytes);
+/// Refuses a render whose `memory_estimate_for(caustics)` plus `host_bytes` (what the caller
+/// allocates for the same render: Blender's render result and its copies) exceeds the memory
+/// available (`None`: unknown, nothing is checked): an allocation that fails would abort the
+/// host process.
+pub fn check_memory(settings: &RenderSettings, caustics: bool, host_bytes: u64, available: Option<u64>) -> Result<()> {
+    let needed = settings.memory_estimate_for(caustics).saturating_add(host_bytes);
     match available {
         Some(available) if needed > available => {
             let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
@@ -365,10 +378,10 @@ mod tests {
         let needed = settings.memory_estimate();
         // The film alone is 4096² × 2 × 12 bytes; one pass's eye vertices come on top.
         assert!(needed > 4096 * 4096 * 24 * 4, "{needed}");
-        let message = check_memory(&settings, 0, Some(needed - 1)).unwrap_err().to_string();
+        let message = check_memory(&settings, true, 0, Some(needed - 1)).unwrap_err().to_string();
         assert!(message.contains("4096x4096") && message.contains("GiB") && message.contains("lower the resolution"), "{message}");
-        assert!(check_memory(&settings, 0, Some(needed)).is_ok());
-        assert!(check_memory(&settings, 0, None).is_ok(), "unknown memory: nothing is refused");
+        assert!(check_memory(&settings, true, 0, Some(needed)).is_ok());
+        assert!(check_memory(&settings, true, 0, None).is_ok(), "unknown memory: nothing is refused");
     }
 
     #[test]

@@ -88,6 +88,13 @@ pub struct CausticStats {
     pub bins: u64,
 }
 
+/// Bytes per eye vertex that `gather` holds at most while its bins are built and gathered, an
+/// upper bound for `RenderSettings::memory_estimate`: the vertex's radiance (12), its bin as
+/// the builder's input and as kept (2 × 16) and level (4), and per grid cell the bin overlaps
+/// (at most 2 per axis, 8): its (hash, bin) pair with the collected vector's growth slack
+/// (2 × 8), its entry (4) and its share of the slot starts and their copy (2 × 2 × 4).
+pub const BYTES_PER_VERTEX: u64 = 12 + 2 * 16 + 4 + 8 * (2 * 8 + 4 + 2 * 2 * 4);
+
 /// Returns, per eye vertex (same order as `vertices`), the caustic radiance to add to its pixel.
 pub fn gather(
     scene: &Scene,

@@ -48,6 +48,21 @@ pub struct EyeVertex {
     pub footprint: Footprint,
 }
 
+impl EyeVertex {
+    /// A pixel's slot before its path is traced (pixel u32::MAX: no vertex), which `trace`
+    /// drops.
+    const EMPTY: EyeVertex = EyeVertex {
+        pixel: u32::MAX,
+        sp: SurfacePoint { p: Vec3::ZERO, ng: Vec3::Z, ns: Vec3::Z, prim: 0, material: 0, offset: 0.0, b1: 0.0, b2: 0.0 },
+        wo: Vec3::Z,
+        throughput: Vec3::ZERO,
+        radius: 0.0,
+        specular: false,
+        spectrum: PathSpectrum { wavelength: None },
+        footprint: Footprint { dpdx: Vec3::ZERO, dpdy: Vec3::ZERO },
+    };
+}
+
 /// A direction sampled from an eye vertex's diffuse layers (`EyeVertex::sample_diffuse`).
 pub struct DiffuseSample {
     /// Unit direction, world space.
@@ -209,48 +224,45 @@ pub struct EyePaths {
     pub rays: u64,
 }
 
+/// Traces every pixel's eye path. Each buffer is written in place, row by row, and held once:
+/// the vertices fill one slot per pixel and are then compacted (`Vec::retain`), so a pass
+/// never holds a second copy of them.
 pub fn trace(scene: &Scene, ctx: &PassContext) -> EyePaths {
     let vp = scene.camera.view_plane(ctx.width, ctx.height);
     let width = ctx.width as usize;
-    let transparent = scene.has_alpha;
-    // Per row: ES*L radiance, eye vertices, alpha (with alpha only), rays cast.
-    type Row = (Vec<Vec3>, Vec<EyeVertex>, Vec<f32>, u64);
-    let rows: Vec<Row> = (0..ctx.height as usize)
-        .into_par_iter()
-        .map(|y| {
-            let mut direct = Vec::with_capacity(width);
-            let mut vertices = Vec::with_capacity(width);
-            let mut alpha = Vec::with_capacity(if transparent { width } else { 0 });
+    let pixels = width * ctx.height as usize;
+    let mut direct = vec![Vec3::ZERO; pixels];
+    let mut vertices = vec![EyeVertex::EMPTY; pixels];
+    let mut alpha = scene.has_alpha.then(|| vec![1.0f32; pixels]);
+    let alpha_rows: Vec<Option<&mut [f32]>> = match alpha.as_mut() {
+        Some(a) => a.chunks_mut(width).map(Some).collect(),
+        None => (0..ctx.height).map(|_| None).collect(),
+    };
+    let rays = direct
+        .par_chunks_mut(width)
+        .zip(vertices.par_chunks_mut(width))
+        .zip(alpha_rows)
+        .enumerate()
+        .map(|(y, ((direct, vertices), mut alpha))| {
             let mut rays = 0;
             for x in 0..width {
                 let pixel = (y * width + x) as u32;
                 let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::Pixel, pixel as u64);
                 let (le, vertex, pixel_alpha) = trace_pixel(scene, ctx, &vp, x as u32, y as u32, pixel, &mut s, &mut rays);
-                direct.push(le);
-                vertices.extend(vertex);
-                if transparent {
-                    alpha.push(pixel_alpha);
+                direct[x] = le;
+                if let Some(v) = vertex {
+                    vertices[x] = v;
+                }
+                if let Some(a) = alpha.as_deref_mut() {
+                    a[x] = pixel_alpha;
                 }
             }
-            (direct, vertices, alpha, rays)
+            rays
         })
-        .collect();
-    let pixels = width * ctx.height as usize;
-    let mut out = EyePaths {
-        vertices: Vec::new(),
-        direct: Vec::with_capacity(pixels),
-        alpha: transparent.then(|| Vec::with_capacity(pixels)),
-        rays: 0,
-    };
-    for (direct, vertices, alpha, rays) in rows {
-        out.direct.extend(direct);
-        out.vertices.extend(vertices);
-        if let Some(a) = &mut out.alpha {
-            a.extend(alpha);
-        }
-        out.rays += rays;
-    }
-    out
+        .sum();
+    vertices.retain(|v| v.pixel != EyeVertex::EMPTY.pixel);
+    vertices.shrink_to_fit();
+    EyePaths { vertices, direct, alpha, rays }
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -4,7 +4,7 @@
 use super::caustic_histogram::{self, CausticSettings};
 use super::compensation::compensate_all;
 use super::direct_mis;
-use super::eye_paths::{self, EyeVertex};
+use super::eye_paths::{self, EyePaths, EyeVertex};
 use super::gathering::gather_all;
 use super::vpl::{self, PrimaryVpl, Vpls};
 use super::{DialSettings, Technique, TechniqueStats};
@@ -19,15 +19,18 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, ou
     let mut rays = RayCounts::default();
     let mut stats = TechniqueStats { spectral_ran: scene.has_dispersion, ..TechniqueStats::default() };
 
+    // Each per-pixel result goes into `out` as soon as it is made and is dropped, so a pass
+    // holds the eye vertices and one result per vertex at a time (`memory_estimate`).
     let start = Instant::now();
-    let eye = eye_paths::trace(scene, ctx);
-    rays.eye += eye.rays;
-    for (pixel, le) in eye.direct.iter().enumerate() {
+    let EyePaths { vertices, direct, alpha, rays: eye_rays } = eye_paths::trace(scene, ctx);
+    rays.eye += eye_rays;
+    for (pixel, le) in direct.iter().enumerate() {
         out.add(pixel, Technique::Direct.part(), *le);
     }
-    if let (Some(alpha), Some(out_alpha)) = (&eye.alpha, &mut out.alpha) {
+    if let (Some(alpha), Some(out_alpha)) = (&alpha, &mut out.alpha) {
         out_alpha.copy_from_slice(alpha);
     }
+    drop((direct, alpha));
     stats.eye_seconds = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
@@ -35,50 +38,49 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, ou
     rays.light_paths += vpls.rays;
     stats.vpls_stored = vpls.surface.len() as u64;
     if settings.culling {
-        let probes = culling_probes(&eye.vertices, ctx, settings.culling_probes);
+        let probes = culling_probes(&vertices, ctx, settings.culling_probes);
         rays.light_paths += vpl::cull(scene, &mut vpls, &probes, settings.min_acceptance, ctx.seed, ctx.pass);
     }
     stats.vpls_kept = vpls.surface.len() as u64;
     let g_bound = vpl::geometry_bound(scene, settings.clamp_distance);
     let gather_start = Instant::now();
-    let (gathered, gather_rays) = gather_all(scene, &eye.vertices, &vpls, g_bound, ctx, settings.shadow_roulette);
+    let (gathered, gather_rays) = gather_all(scene, &vertices, &vpls, g_bound, ctx, settings.shadow_roulette);
+    add_per_vertex(out, &vertices, gathered, Technique::Vpl);
     rays.visibility += gather_rays;
     stats.gather_seconds = gather_start.elapsed().as_secs_f64();
     stats.vpl_seconds = start.elapsed().as_secs_f64();
 
     if settings.bias_compensation {
         let start = Instant::now();
-        let (compensated, compensation_rays) = compensate_all(scene, &eye.vertices, &vpls, g_bound, ctx);
-        for (v, c) in eye.vertices.iter().zip(&compensated) {
-            out.add(v.pixel as usize, gathering_technique(v, Technique::Vpl).part(), *c);
-        }
+        let (compensated, compensation_rays) = compensate_all(scene, &vertices, &vpls, g_bound, ctx);
+        add_per_vertex(out, &vertices, compensated, Technique::Vpl);
         rays.compensation += compensation_rays;
         stats.compensation_ran = true;
         stats.compensation_seconds = start.elapsed().as_secs_f64();
     }
-    for (v, g) in eye.vertices.iter().zip(&gathered) {
-        out.add(v.pixel as usize, gathering_technique(v, Technique::Vpl).part(), *g);
-    }
     // With no light path (vpl_paths 0) the VPL technique, and its direct light, is off.
     if direct_mis::applies(scene) && vpls.paths > 0 {
         let start = Instant::now();
-        let (found, bsdf_rays) = direct_mis::bsdf_direct_all(scene, &eye.vertices, vpls.paths, ctx);
-        for (v, d) in eye.vertices.iter().zip(&found) {
-            out.add(v.pixel as usize, gathering_technique(v, Technique::Vpl).part(), *d);
-        }
+        let (found, bsdf_rays) = direct_mis::bsdf_direct_all(scene, &vertices, vpls.paths, ctx);
+        add_per_vertex(out, &vertices, found, Technique::Vpl);
         rays.visibility += bsdf_rays;
         stats.vpl_seconds += start.elapsed().as_secs_f64();
     }
 
     let start = Instant::now();
     let sources = photon_sources(&vpls, settings.indirect_caustic_depth);
-    if let Some(caustic) = caustics(scene, &eye.vertices, &sources, ctx, settings, &mut stats, &mut rays) {
-        for (v, c) in eye.vertices.iter().zip(&caustic) {
-            out.add(v.pixel as usize, gathering_technique(v, Technique::Caustic).part(), *c);
-        }
+    if let Some(caustic) = caustics(scene, &vertices, &sources, ctx, settings, &mut stats, &mut rays) {
+        add_per_vertex(out, &vertices, caustic, Technique::Caustic);
     }
     stats.caustic_seconds = start.elapsed().as_secs_f64();
     PassStats { rays, ppgi: stats }
+}
+
+/// Adds one technique's light per eye vertex to the vertices' pixels, and drops it.
+fn add_per_vertex(out: &mut PassImage, vertices: &[EyeVertex], light: Vec<Vec3>, technique: Technique) {
+    for (v, l) in vertices.iter().zip(&light) {
+        out.add(v.pixel as usize, gathering_technique(v, technique).part(), *l);
+    }
 }
 
 /// Light gathered at the end of a specular eye path belongs to specular gathering.
