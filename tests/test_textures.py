@@ -470,6 +470,60 @@ def normal_map_scene():
     return scene
 
 
+def bump_scene():
+    """A Lambertian floor whose Bump node reads its Height from an 8 x 8 float image (smooth
+    waves, Linear, Non-Color; Distance 0.15), lit by a low sun across it and a dim world."""
+    scene = helpers.factory_empty_scene()
+    world = bpy.data.worlds.new("World")
+    world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.1, 0.1, 0.1, 1.0)
+    scene.world = world
+    rows = [
+        [(h, h, h, 1.0) for h in (0.5 + 0.5 * math.sin(1.3 * x) * math.cos(0.9 * y) for x in range(8))]
+        for y in range(8)
+    ]
+    image = bpy.data.images.new("Height", 8, 8, alpha=True, float_buffer=True)
+    image.colorspace_settings.name = "Non-Color"
+    image.pixels.foreach_set(np.asarray(rows, dtype=np.float32).ravel())
+    image.pack()
+    material, diffuse, texture = textured_material("Bumpy", image, inputs=(), bsdf="ShaderNodeBsdfDiffuse")
+    texture.interpolation = "Linear"
+    tree = material.node_tree
+    bump = tree.nodes.new("ShaderNodeBump")
+    bump.inputs["Distance"].default_value = 0.15
+    tree.links.new(texture.outputs["Color"], bump.inputs["Height"])
+    tree.links.new(bump.outputs["Normal"], diffuse.inputs["Normal"])
+    uv_quad("Floor", (0.0, 0.0, 0.0), material)
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    sun.data.energy, sun.data.angle = 3.0, math.radians(1.0)
+    sun.rotation_euler = (math.radians(60.0), 0.0, math.radians(30.0))
+    scene.collection.objects.link(sun)
+    helpers.add_camera((0.0, 0.0, 2.4), lens=40.0)
+    scene.view_settings.view_transform = "Standard"
+    return scene
+
+
+def test_a_bump_node_is_compiled_and_agrees_with_cycles():
+    scene = bump_scene()
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert not texture_warnings(data), list(data.warnings)
+    (bumpy,) = [m for m in data.materials if m["name"] == "Bumpy"]
+    ops = bumpy["textures"]["ops"]
+    (normal,) = [b for b in bumpy["textures"]["bindings"] if b["input"] == "normal"]
+    assert ops[normal["value"]]["op"] == "bump"
+    # Model tolerance 1 %: Cycles differentiates the height over each camera ray's pixel
+    # footprint and darkens light on tilted shading normals (bump_shadowing_term), Dial takes
+    # the height's gradient along the surface (half a texel) for every ray.
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 128, seed, "path", 4) for seed in SEEDS]
+    cycles_runs = [cycles_reference.render_cycles(scene, 128, seed, 4) for seed in SEEDS]
+    cycles_reference.assert_runs_agree("bump, path", dial_runs, cycles_runs, SIZE, model_tolerance=0.01)
+    # The gate sees the bump: the flat floor is far off.
+    tree = bpy.data.materials["Bumpy"].node_tree
+    for link in list(tree.nodes["Diffuse BSDF"].inputs["Normal"].links):
+        tree.links.remove(link)
+    flat = helpers.render_dial(scene, SIZE, SIZE, 64, 1, "path", 4)
+    assert cycles_reference.block_means(np.abs(flat - np.mean(cycles_runs, axis=0)), 8).max() > 0.05
+
+
 def test_a_normal_map_sends_world_space_tangents_of_its_uv_map():
     normal_map_scene()
     data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())

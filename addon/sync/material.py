@@ -85,7 +85,8 @@ through that share of the surface, camera, shadow, VPL and photon rays alike
 layer, which camera and path rays cross but shadow rays and VPLs' visibility do not.
 
 A Normal Map on a BSDF's Normal input becomes the material's shading normal (one per
-material); Bump is not compiled (warned about, the surface keeps its normal).
+material), and so does a Bump node (its Height compiled like any input; the core
+differentiates it along the surface).
 
 Not represented (warned about when used): Coat Normal inputs (bump and
 normal maps), Coat Tint, Sheen, Subsurface (treated as diffuse), Anisotropic, Thin Film.

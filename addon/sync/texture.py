@@ -39,7 +39,7 @@ own value, with a warning naming the node.
 import mathutils
 
 from .image import MISSING_TEXTURE_COLOR
-from .nodes import LUMA, find_source, own_value
+from .nodes import LUMA, find_source, input_is_linked, own_value
 
 SCALAR_TYPES = ("VALUE", "INT", "BOOLEAN")
 
@@ -601,6 +601,20 @@ def compile_normal_map(c, node, output, groups):
     return c.emit("normal_map", color=color, strength=strength, space="tangent", tangent=tangent)
 
 
+def compile_bump(c, node, output, groups):
+    """The Bump node: the core differentiates the height's graph along the surface (Normal
+    input: a normal map under the bump, or the interpolated normal when unlinked)."""
+    fields = {
+        "height": c.reg(c.input(node, "Height", groups)),
+        "strength": c.reg(c.input(node, "Strength", groups)),
+        "distance": c.reg(c.input(node, "Distance", groups)),
+        "invert": bool(node.invert),
+    }
+    if input_is_linked(node, "Normal", groups):
+        fields["normal"] = c.reg(c.input(node, "Normal", groups))
+    return c.emit("bump", **fields)
+
+
 def compile_rgb_to_bw(c, node, output, groups):
     return c.luminance(c.input(node, "Color", groups))
 
@@ -627,4 +641,5 @@ NODE_COMPILERS = {
     "ShaderNodeInvert": compile_invert,
     "ShaderNodeRGBToBW": compile_rgb_to_bw,
     "ShaderNodeNormalMap": compile_normal_map,
+    "ShaderNodeBump": compile_bump,
 }

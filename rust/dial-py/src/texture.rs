@@ -238,6 +238,13 @@ fn op(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Op> {
                 other => return Err(err(format!("{what}: space '{other}' is neither 'tangent' nor 'world'"))),
             },
         },
+        "bump" => Op::Bump {
+            height: reg("height")?,
+            strength: reg("strength")?,
+            distance: reg("distance")?,
+            normal: f.get_or::<Option<u16>>("normal", None)?,
+            invert: f.get_or("invert", false)?,
+        },
         other => return Err(err(format!("{what}: unknown op '{other}'"))),
     };
     f.no_unknown_keys()?;

@@ -179,7 +179,7 @@ impl SceneTextures {
         let Some(textures) = &material.textures else { return Cow::Borrowed(material) };
         let uv = self.uv_values(tri, at, footprint);
         let colors = self.attribute_values(at);
-        let inputs = ShadingInputs { uv: &uv, colors: &colors, tangents: &[], normal: Vec3::Z };
+        let inputs = ShadingInputs { uv: &uv, colors: &colors, normal: Vec3::Z, ..Default::default() };
         let mut scratch = Vec::with_capacity(textures.program.ops().len());
         let values = textures.program.eval(&inputs, &self.images, &mut scratch);
         Cow::Owned(textures.resolve(material, values))
@@ -193,7 +193,8 @@ impl SceneTextures {
         let uv = self.uv_values(tri, at, Footprint::default());
         let colors = self.attribute_values(at);
         let tangents = self.tangent_values(at);
-        let inputs = ShadingInputs { uv: &uv, colors: &colors, tangents: &tangents, normal: ns };
+        let gradients = if textures.program.has_bump() { self.uv_gradients(tri, at) } else { Vec::new() };
+        let inputs = ShadingInputs { uv: &uv, colors: &colors, tangents: &tangents, normal: ns, uv_gradients: &gradients };
         let mut scratch = Vec::with_capacity(textures.program.ops().len());
         let values = textures.program.eval(&inputs, &self.images, &mut scratch);
         values.get(reg as usize).and_then(|v| v.v.truncate().try_normalize())
@@ -206,10 +207,36 @@ impl SceneTextures {
         let textures = material.textures.as_ref().expect("a transparency binding is a texture's");
         let uv = self.uv_values(tri, at, Footprint::default());
         let colors = self.attribute_values(at);
-        let inputs = ShadingInputs { uv: &uv, colors: &colors, tangents: &[], normal: Vec3::Z };
+        let inputs = ShadingInputs { uv: &uv, colors: &colors, normal: Vec3::Z, ..Default::default() };
         let mut scratch = Vec::with_capacity(textures.program.ops().len());
         let values = textures.program.eval(&inputs, &self.images, &mut scratch);
         values.get(reg as usize).map_or(0.0, |v| v.v.x).clamp(0.0, 1.0)
+    }
+
+    /// Each UV map's surface gradients (∇u, ∇v) over triangle `at.prim`: the vectors G in
+    /// its plane with G · e = the change of u (or v) along each edge e.
+    fn uv_gradients(&self, tri: &TriangleVerts, at: TrianglePoint) -> Vec<(Vec3, Vec3)> {
+        let (e1, e2) = (tri.p1 - tri.p0, tri.p2 - tri.p0);
+        let (a11, a12, a22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+        let det = a11 * a22 - a12 * a12;
+        let gradient = |d1: f32, d2: f32| {
+            if !(det.abs() > 1e-30) {
+                return Vec3::ZERO;
+            }
+            // G = α e1 + β e2 with [a11 a12; a12 a22] (α, β) = (d1, d2).
+            let g = e1 * ((a22 * d1 - a12 * d2) / det) + e2 * ((a11 * d2 - a12 * d1) / det);
+            if g.is_finite() {
+                g
+            } else {
+                Vec3::ZERO
+            }
+        };
+        let per_map = |map: &Vec<[[f32; 2]; 3]>| {
+            let [c0, c1, c2] = map[at.prim as usize].map(Vec2::from);
+            let (d1, d2) = (c1 - c0, c2 - c0);
+            (gradient(d1.x, d2.x), gradient(d1.y, d2.y))
+        };
+        self.uv_maps.iter().map(per_map).collect()
     }
 
     fn tangent_values(&self, at: TrianglePoint) -> Vec<Vec4> {

@@ -48,6 +48,10 @@ pub struct ShadingInputs<'a> {
     pub tangents: &'a [Vec4],
     /// The interpolated shading normal (world space, unit) a normal map perturbs.
     pub normal: Vec3,
+    /// Each UV map's surface gradients (∇u, ∇v): how u and v change per metre along the
+    /// surface (world space, in the triangle's plane), which a Bump node's height is
+    /// differentiated through; empty where no Bump is evaluated.
+    pub uv_gradients: &'a [(Vec3, Vec3)],
 }
 
 /// The space a Normal Map node's colour is in.
@@ -223,6 +227,20 @@ pub enum Op {
         strength: Reg,
         space: NormalSpace,
     },
+    /// Blender's Bump node (Cycles' svm_node_bump): the normal tilted by the surface gradient
+    /// ∇h of `height` (x) times `distance` (x, negated by `invert`), n' = normalize(n − d ∇h),
+    /// then blended towards n by `strength` (x); n is the earlier op `normal` (a normal map
+    /// under the bump) or the interpolated normal. ∇h is found by central differences along
+    /// the surface, the height's graph evaluated again at UVs moved by a sixteenth of a texel of
+    /// the finest image it reads ([`Program::eval`]): the same gradient for every ray, where
+    /// Cycles differentiates over the camera ray's pixel footprint.
+    Bump {
+        height: Reg,
+        strength: Reg,
+        distance: Reg,
+        normal: Option<Reg>,
+        invert: bool,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -277,19 +295,76 @@ impl Program {
     /// inputs are bound to); `scratch` is reused between calls. A non-finite result (a power
     /// overflowing, say) is read as 0 by what follows.
     pub fn eval<'s>(&self, inputs: &ShadingInputs, images: &[Image], scratch: &'s mut Vec<Value>) -> &'s [Value] {
+        self.eval_first(self.ops.len(), inputs, images, scratch)
+    }
+
+    /// The values of the first `count` operations (`eval`, stopped there).
+    fn eval_first<'s>(&self, count: usize, inputs: &ShadingInputs, images: &[Image], scratch: &'s mut Vec<Value>) -> &'s [Value] {
         scratch.clear();
-        for op in &self.ops {
-            let value = op.eval(scratch, inputs, images);
+        for op in &self.ops[..count] {
+            let value = match op {
+                Op::Bump { height, strength, distance, normal, invert } => {
+                    let at = |reg: &Reg| scratch[*reg as usize];
+                    let n = normal.map_or(inputs.normal, |r| at(&r).v.truncate().try_normalize().unwrap_or(inputs.normal));
+                    let d = if *invert { -at(distance).v.x } else { at(distance).v.x };
+                    let gradient = self.height_gradient(*height, inputs, images);
+                    Value::constant(bump(n, gradient * d, at(strength).v.x).extend(0.0))
+                }
+                _ => op.eval(scratch, inputs, images),
+            };
             let finite = value.v.is_finite() && value.dx.is_finite() && value.dy.is_finite();
             scratch.push(if finite { value } else { Value::default() });
         }
         scratch
     }
 
+    /// The surface gradient of operation `height`'s x (world space, per metre) at the shading
+    /// point, by central differences along two directions of the tangent plane; zero without
+    /// UV gradients.
+    fn height_gradient(&self, height: Reg, inputs: &ShadingInputs, images: &[Image]) -> Vec3 {
+        let fastest = inputs.uv_gradients.iter().map(|(du, dv)| du.length().max(dv.length())).fold(0.0f32, f32::max);
+        if inputs.uv_gradients.len() != inputs.uv.len() || !(fastest > 0.0 && fastest.is_finite()) {
+            return Vec3::ZERO;
+        }
+        let texels = self.ops[..=height as usize]
+            .iter()
+            .filter_map(|op| if let Op::Image { image, .. } = op { images.get(*image as usize) } else { None })
+            .map(|image| image.width().max(image.height()))
+            .max()
+            .unwrap_or(1000);
+        // A sixteenth of a texel of the finest image in uv, as a distance along the surface:
+        // small enough to give an interpolated image's own derivative (Linear: piecewise
+        // bilinear, as Cycles shades it) but at the texel's edges.
+        let step = TEXEL_FRACTION / texels as f32 / fastest;
+        let frame = crate::math::Frame::from_normal(inputs.normal);
+        let (t1, t2) = (frame.s, frame.t);
+        let mut scratch = Vec::with_capacity(height as usize + 1);
+        let mut h_at = |offset: Vec3| {
+            let uv: Vec<Value> = inputs
+                .uv
+                .iter()
+                .zip(inputs.uv_gradients)
+                .map(|(v, (du, dv))| Value { v: v.v + Vec4::new(du.dot(offset), dv.dot(offset), 0.0, 0.0), ..*v })
+                .collect();
+            let shifted = ShadingInputs { uv: &uv, ..*inputs };
+            self.eval_first(height as usize + 1, &shifted, images, &mut scratch)[height as usize].v.x
+        };
+        let mut gradient = Vec3::ZERO;
+        for t in [t1, t2] {
+            gradient += t * (h_at(t * step) - h_at(-t * step)) / (2.0 * step);
+        }
+        gradient
+    }
+
     /// Whether every result is the same over the whole surface: the program reads no UV map,
     /// colour attribute or image (a graph of Value, RGB and Math nodes alone).
     pub fn is_constant(&self) -> bool {
         !self.ops.iter().any(|op| matches!(op, Op::Uv(_) | Op::Attribute(_) | Op::Image { .. } | Op::TiledImage { .. }))
+    }
+
+    /// Whether the program holds a Bump node (which needs the UV maps' surface gradients).
+    pub fn has_bump(&self) -> bool {
+        self.ops.iter().any(|op| matches!(op, Op::Bump { .. }))
     }
 
     /// The largest tangent map index the program reads.
@@ -327,6 +402,7 @@ impl Op {
             Op::Invert { factor, color } => vec![*factor, *color],
             Op::VectorMath { a, b, .. } => vec![*a, *b],
             Op::NormalMap { color, strength, .. } => vec![*color, *strength],
+            Op::Bump { height, strength, distance, normal, .. } => [*height, *strength, *distance].into_iter().chain(*normal).collect(),
         }
     }
 
@@ -399,8 +475,21 @@ impl Op {
             Op::NormalMap { color, strength, space } => {
                 Value::constant(normal_map(at(color).v.truncate(), at(strength).v.x, *space, inputs).extend(0.0))
             }
+            // Evaluated by `Program::eval_first`, which can evaluate the height again.
+            Op::Bump { .. } => Value::default(),
         }
     }
+}
+
+/// The Bump node's difference step, in texels of the finest image its height reads.
+const TEXEL_FRACTION: f32 = 1.0 / 16.0;
+
+/// Cycles' bump: `n` tilted against `scaled_gradient` (distance × ∇h) and blended back to `n`
+/// by `strength`; `n` where the result degenerates.
+fn bump(n: Vec3, scaled_gradient: Vec3, strength: f32) -> Vec3 {
+    let Some(tilted) = (n - scaled_gradient).try_normalize() else { return n };
+    let strength = strength.max(0.0);
+    (tilted * strength + n * (1.0 - strength)).try_normalize().unwrap_or(n)
 }
 
 /// The normal a Normal Map node gives; the interpolated normal where the map's frame is
@@ -685,6 +774,44 @@ mod tests {
 
     fn scalar(x: f32) -> Op {
         Op::Constant(Vec4::new(x, 0.0, 0.0, 1.0))
+    }
+
+    #[test]
+    fn a_bump_tilts_the_normal_against_the_heights_surface_gradient() {
+        // h = 0.3 u + 0.1 v² on a plane where u grows 2 per metre along x and v 1 along y:
+        // ∇h = (0.6, 0.2 v, 0) at the point (v = 0.5: 0.1). Bump: normalize(n − d ∇h), then
+        // mixed back to n by the strength.
+        let ops = vec![
+            Op::Uv(0),
+            Op::Channel { input: 0, channel: 0 },
+            Op::Channel { input: 0, channel: 1 },
+            scalar(0.3),
+            Op::Math { op: MathOp::Multiply, a: 1, b: 3, c: 1, clamp: false },
+            Op::Math { op: MathOp::Multiply, a: 2, b: 2, c: 2, clamp: false },
+            scalar(0.1),
+            Op::Math { op: MathOp::MultiplyAdd, a: 5, b: 6, c: 4, clamp: false },
+            scalar(1.0),
+            scalar(2.5),
+            Op::Bump { height: 7, strength: 8, distance: 9, normal: None, invert: false },
+        ];
+        let uv = [Value::constant(Vec4::new(0.2, 0.5, 0.0, 0.0))];
+        let gradients = [(Vec3::X * 2.0, Vec3::Y)];
+        let inputs = ShadingInputs { uv: &uv, normal: Vec3::Z, uv_gradients: &gradients, ..Default::default() };
+        let n = run(ops.clone(), &inputs, &[]).v.truncate();
+        let expected = (Vec3::Z - Vec3::new(0.6, 0.1, 0.0) * 2.5).normalize();
+        assert!((n - expected).length() < 1e-3, "{n} vs {expected}");
+        // Inverted, the tilt turns the other way; at strength 0.5, halfway back to n; without
+        // UV gradients (no UV map), the normal is untouched.
+        let mut inverted = ops.clone();
+        inverted[10] = Op::Bump { height: 7, strength: 8, distance: 9, normal: None, invert: true };
+        let flipped = (Vec3::Z + Vec3::new(0.6, 0.1, 0.0) * 2.5).normalize();
+        assert!((run(inverted, &inputs, &[]).v.truncate() - flipped).length() < 1e-3);
+        let mut half = ops.clone();
+        half[8] = scalar(0.5);
+        let halfway = (expected * 0.5 + Vec3::Z * 0.5).normalize();
+        assert!((run(half, &inputs, &[]).v.truncate() - halfway).length() < 1e-3);
+        let flat = ShadingInputs { uv: &uv, normal: Vec3::Z, ..Default::default() };
+        assert_eq!(run(ops, &flat, &[]).v.truncate(), Vec3::Z);
     }
 
     #[test]
