@@ -220,7 +220,7 @@ impl SceneTextures {
         let (a11, a12, a22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
         let det = a11 * a22 - a12 * a12;
         let gradient = |d1: f32, d2: f32| {
-            if !(det.abs() > 1e-30) {
+            if det.is_nan() || det.abs() <= 1e-30 {
                 return Vec3::ZERO;
             }
             // G = α e1 + β e2 with [a11 a12; a12 a22] (α, β) = (d1, d2).
