@@ -1,0 +1,85 @@
+"""Export and build of a geometry-nodes scatter (issue 16, item 5): COUNT instances of one
+mesh of about 1 000 triangles (an icosphere, Blender's subdivision 4: 1 280) on a plane, lit by
+a sun. Times the add-on's export (sync_depsgraph) and the core's build (BVH, emitters), and
+Cycles' own sync and BVH build of the same scene (a 1-sample 16 × 16 render, whose time is
+almost all of that), and the process's resident memory after each:
+
+    .venv/bin/python bench/instances.py [--count 100000] [--skip-cycles]
+"""
+
+import argparse
+import os
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "tests"))
+import bpy  # noqa: E402
+
+import cycles_reference  # noqa: E402
+import helpers  # noqa: E402
+from throughput import resident_mib  # noqa: E402
+
+from dial import sync  # noqa: E402
+from dial.engine.session import build_core_scene  # noqa: E402
+
+
+def scatter_scene(count):
+    scene = helpers.factory_empty_scene()
+    bpy.ops.mesh.primitive_plane_add(size=100.0)
+    ground = bpy.context.active_object
+    tree = bpy.data.node_groups.new("Scatter", "GeometryNodeTree")
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    nodes, links = tree.nodes, tree.links
+    given, output = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
+    points = nodes.new("GeometryNodeDistributePointsOnFaces")
+    points.distribute_method = "RANDOM"
+    points.inputs["Density"].default_value = count / 100.0**2
+    sphere = nodes.new("GeometryNodeMeshIcoSphere")
+    sphere.inputs["Radius"].default_value = 0.2
+    sphere.inputs["Subdivisions"].default_value = 4
+    on_points = nodes.new("GeometryNodeInstanceOnPoints")
+    join = nodes.new("GeometryNodeJoinGeometry")
+    links.new(given.outputs[0], points.inputs["Mesh"])
+    links.new(points.outputs["Points"], on_points.inputs["Points"])
+    links.new(sphere.outputs["Mesh"], on_points.inputs["Instance"])
+    links.new(on_points.outputs["Instances"], join.inputs[0])
+    links.new(given.outputs[0], join.inputs[0])
+    links.new(join.outputs[0], output.inputs[0])
+    ground.modifiers.new("Scatter", "NODES").node_group = tree
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    scene.collection.objects.link(sun)
+    helpers.add_camera((0.0, -60.0, 30.0), lens=35.0).rotation_euler = (1.1, 0.0, 0.0)
+    return scene
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--count", type=int, default=100_000)
+    parser.add_argument("--skip-cycles", action="store_true")
+    args = parser.parse_args()
+    helpers.ensure_registered()
+    scene = scatter_scene(args.count)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    instances = sum(1 for inst in depsgraph.object_instances if inst.is_instance)
+    start = time.perf_counter()
+    data = sync.sync_depsgraph(depsgraph)
+    export = time.perf_counter() - start
+    after_export = resident_mib()
+    start = time.perf_counter()
+    core = build_core_scene(data)
+    build = time.perf_counter() - start
+    print(
+        f"{instances} instances, {data.geometry.triangle_count} triangles: export {export:.2f} s, "
+        f"build {build:.2f} s, resident {after_export:.0f} MiB after export, {resident_mib():.0f} MiB after build"
+    )
+    del core, data
+    if not args.skip_cycles:
+        scene.render.resolution_x = scene.render.resolution_y = 16
+        _, seconds = cycles_reference.render_cycles_timed(scene, 1, 0, 1)
+        print(f"Cycles 1 sample at 16 x 16 (sync, BVH build, render): {seconds:.2f} s, resident {resident_mib():.0f} MiB")
+
+
+if __name__ == "__main__":
+    main()
