@@ -78,7 +78,9 @@ def main():
     if not args.skip_cycles:
         scene.render.resolution_x = scene.render.resolution_y = 16
         _, seconds = cycles_reference.render_cycles_timed(scene, 1, 0, 1)
-        print(f"Cycles 1 sample at 16 x 16 (sync, BVH build, render): {seconds:.2f} s, resident {resident_mib():.0f} MiB")
+        print(
+            f"Cycles 1 sample at 16 x 16 (sync, BVH build, render): {seconds:.2f} s, resident {resident_mib():.0f} MiB"
+        )
 
 
 if __name__ == "__main__":
