@@ -470,6 +470,53 @@ def normal_map_scene():
     return scene
 
 
+def coordinates_scene(output):
+    """A cube seen from a corner under a uniform white world, whose Lambertian colour is the
+    checker looked up through the Texture Coordinate node's ``output`` (Generated, or Object
+    through a Mapping that moves -1..1 to 0..1), on a mesh with a modifier (Bevel), scaled
+    and turned: Generated follows the evaluated mesh's texture space, Object its own space."""
+    scene = helpers.factory_empty_scene()
+    world = bpy.data.worlds.new("World")
+    world.node_tree.nodes["Background"].inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    scene.world = world
+    material, diffuse, texture = textured_material("Coords", checker(), inputs="Color", bsdf="ShaderNodeBsdfDiffuse")
+    tree = material.node_tree
+    coords = tree.nodes.new("ShaderNodeTexCoord")
+    if output == "Object":
+        mapping = tree.nodes.new("ShaderNodeMapping")
+        mapping.inputs["Location"].default_value = (0.5, 0.5, 0.5)
+        mapping.inputs["Scale"].default_value = (0.5, 0.5, 0.5)
+        tree.links.new(coords.outputs["Object"], mapping.inputs["Vector"])
+        tree.links.new(mapping.outputs["Vector"], texture.inputs["Vector"])
+    else:
+        tree.links.new(coords.outputs["Generated"], texture.inputs["Vector"])
+    bpy.ops.mesh.primitive_cube_add(size=2.0)
+    cube = bpy.context.active_object
+    cube.data.materials.append(material)
+    cube.modifiers.new("Bevel", "BEVEL").width = 0.2
+    cube.scale, cube.rotation_euler = (1.0, 0.7, 1.3), (0.0, 0.0, math.radians(20.0))
+    camera = helpers.add_camera((4.0, -4.0, 3.5), lens=35.0)
+    camera.rotation_euler = (math.radians(60.0), 0.0, math.radians(45.0))
+    scene.view_settings.view_transform = "Standard"
+    return scene
+
+
+@pytest.mark.parametrize("output", ["Generated", "Object"])
+def test_generated_and_object_coordinates_agree_with_cycles(output):
+    scene = coordinates_scene(output)
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert not texture_warnings(data), list(data.warnings)
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "path", 4) for seed in SEEDS]
+    cycles_runs = [cycles_reference.render_cycles(scene, 64, seed, 4) for seed in SEEDS]
+    cycles_reference.assert_runs_agree(f"{output} coordinates, path", dial_runs, cycles_runs, SIZE)
+    # The gate sees the coordinates: read through the UV map instead, the cube is far off.
+    tree = bpy.data.materials["Coords"].node_tree
+    for link in list(tree.nodes["Image Texture"].inputs["Vector"].links):
+        tree.links.remove(link)
+    by_uv = helpers.render_dial(scene, SIZE, SIZE, 32, 1, "path", 4)
+    assert cycles_reference.block_means(np.abs(by_uv - np.mean(cycles_runs, axis=0)), 8).max() > 0.05
+
+
 def bump_scene():
     """A Lambertian floor whose Bump node reads its Height from an 8 x 8 float image (smooth
     waves, Linear, Non-Color; Distance 0.15), lit by a low sun across it and a dim world."""

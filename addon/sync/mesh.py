@@ -18,6 +18,7 @@ import numpy as np
 
 from .errors import SyncCancelled
 from .material import PASS_THROUGH
+from .texture import GENERATED, OBJECT
 
 # Object types whose evaluated form can be turned into a mesh with to_mesh().
 MESH_LIKE_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
@@ -198,7 +199,10 @@ ATTRIBUTE_TYPES = {
 
 def _read_attribute(mesh, name, topology):
     """An attribute as RGBA at the triangles' corners, float32 (T, 3, 4) (colours linear; a
-    scalar repeated in RGB; alpha 1 where it has none); None without it."""
+    scalar repeated in RGB; alpha 1 where it has none); None without it. The Texture
+    Coordinate node's Generated and Object coordinates are computed (``_texture_space``)."""
+    if name in (GENERATED, OBJECT):
+        return _texture_space(mesh, name, topology)
     if not name:
         name = mesh.color_attributes.default_color_name
     attribute = mesh.attributes.get(name) if name else None
@@ -220,6 +224,22 @@ def _read_attribute(mesh, name, topology):
         rgba[:, :3] = 0.0
         rgba[:, : min(width, 4)] = values[:, :4]
     return rgba[index]
+
+
+def _texture_space(mesh, name, topology):
+    """Object-space positions at the corners (Object), or mapped to 0..1 over the mesh's
+    texture space (Generated: (co - location + size) / (2 size), Blender's auto texture space
+    being the evaluated mesh's bounds), as RGBA with alpha 1."""
+    co = np.empty(len(mesh.vertices) * 3, dtype=np.float64)
+    mesh.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    if name == GENERATED:
+        location, size = np.array(mesh.texspace_location), np.array(mesh.texspace_size)
+        size = np.where(np.abs(size) > 1e-12, size, 1.0)
+        co = (co - location + size) / (2.0 * size)
+    rgba = np.ones((len(co), 4), dtype=np.float32)
+    rgba[:, :3] = co
+    return rgba[topology.vertices]
 
 
 def _warn_missing(obj, names, arrays, what, warnings):

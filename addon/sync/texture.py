@@ -14,7 +14,9 @@ Math nodes) compile too; the core evaluates those once when it builds the scene.
 |                              |   with the node's interpolation (Smart: Cubic, as Cycles' SVM) and |
 |                              |   extension; Color has alpha associated (rgb x a) unless Alpha is  |
 |                              |   linked or the image is Channel Packed, as Cycles does            |
-| UV Map, Texture Coordinate   | the UV map by name (Texture Coordinate: UV only)                   |
+| UV Map, Texture Coordinate   | the UV map by name; Texture Coordinate's UV, Generated (the mesh's |
+|                              |   texture space, 0..1 over its bounds) and Object (object space;   |
+|                              |   not another object's), which the export computes per corner      |
 | Color Attribute, Attribute   | a corner, point or face attribute by name (Geometry type only)     |
 | Mapping                      | its affine map (Location, Rotation, Scale constant)                |
 | Math, Vector Math, Clamp,    | the same operations (Vector Math: add to maximum and scale;        |
@@ -28,11 +30,13 @@ Math nodes) compile too; the core evaluates those once when it builds the scene.
 | Invert, RGB to BW            | invert, Rec. 709 luminance                                         |
 | Normal Map (Tangent, World)  | the shading normal (on a BSDF's Normal input): Tangent space from  |
 |                              |   the UV map's MikkTSpace tangents, which the export then reads    |
+| Bump                         | the shading normal tilted by the Height's gradient along the       |
+|                              |   surface (Strength, Distance, Invert, a Normal Map under it)      |
 | Value, RGB                   | constants                                                          |
 
 Links between sockets of different types convert as Blender does: a colour into a scalar
 gives its luminance, a vector its average, a scalar into a colour or vector repeats it. An
-input that any other node drives (a procedural texture, Generated coordinates, ...) keeps its
+input that any other node drives (a procedural texture, Camera or Window coordinates, ...) keeps its
 own value, with a warning naming the node.
 """
 
@@ -91,6 +95,12 @@ class SurfaceInputs:
 
     def attribute_slot(self, name):
         return _slot(self.attribute_names, name)
+
+
+# Attribute names the geometry export computes instead of reading (no Blender attribute name
+# starts with a NUL): the Texture Coordinate node's Generated and Object outputs, per corner.
+GENERATED = "\x00generated"
+OBJECT = "\x00object"
 
 
 def _slot(names, name):
@@ -419,9 +429,15 @@ def compile_uv_map(c, node, output, groups):
 
 
 def compile_texture_coordinate(c, node, output, groups):
-    if output != "UV":
-        raise Unsupported(node, f"its {output} output")
-    return c.uv("")
+    """UV: the active render UV map. Generated (the mesh's texture space, 0 to 1 over its
+    bounds) and Object (object-space position): attributes the geometry export computes."""
+    if output == "UV":
+        return c.uv("")
+    if output == "Generated" or (output == "Object" and node.object is None):
+        return c.emit("attribute", attribute=c.inputs.attribute_slot(GENERATED if output == "Generated" else OBJECT))
+    if output == "Object":
+        raise Unsupported(node, "its Object output in another object's space")
+    raise Unsupported(node, f"its {output} output")
 
 
 def compile_color_attribute(c, node, output, groups):
