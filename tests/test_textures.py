@@ -517,6 +517,50 @@ def test_generated_and_object_coordinates_agree_with_cycles(output):
     assert cycles_reference.block_means(np.abs(by_uv - np.mean(cycles_runs, axis=0)), 8).max() > 0.05
 
 
+def object_normal_map_scene():
+    """A Lambertian plane turned 35 degrees about x and scaled unevenly, whose Object-space
+    Normal Map reads a uniform Non-Color image: the object-space normal (0.35, 0.2, 0.915),
+    taken to world space by the plane's normal matrix; a sun and a dim world light it."""
+    scene = helpers.factory_empty_scene()
+    world = bpy.data.worlds.new("World")
+    world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.2, 0.2, 0.2, 1.0)
+    scene.world = world
+    n = np.array([0.35, 0.2, 0.915])
+    color = tuple(float(c) for c in (n / np.linalg.norm(n)) * 0.5 + 0.5)
+    image = byte_image("ObjectNormal", [[(*color, 1.0)] * 2] * 2, colorspace="Non-Color")
+    material, diffuse, texture = textured_material("Mapped", image, inputs=(), bsdf="ShaderNodeBsdfDiffuse")
+    tree = material.node_tree
+    normal_map = tree.nodes.new("ShaderNodeNormalMap")
+    normal_map.space = "OBJECT"
+    tree.links.new(texture.outputs["Color"], normal_map.inputs["Color"])
+    tree.links.new(normal_map.outputs["Normal"], diffuse.inputs["Normal"])
+    plane = uv_quad("Plane", (0.0, 0.0, 0.0), material)
+    plane.rotation_euler, plane.scale = (math.radians(35.0), 0.0, 0.0), (1.0, 0.6, 1.0)
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    sun.data.energy, sun.data.angle = 3.0, math.radians(1.0)
+    sun.rotation_euler = (math.radians(20.0), math.radians(-30.0), 0.0)
+    scene.collection.objects.link(sun)
+    helpers.add_camera((0.0, 0.0, 3.0), lens=35.0)
+    scene.view_settings.view_transform = "Standard"
+    return scene
+
+
+def test_an_object_space_normal_map_agrees_with_cycles():
+    scene = object_normal_map_scene()
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert not texture_warnings(data), list(data.warnings)
+    # Model tolerance 1 %, as for tangent-space maps (Cycles' shadowing term on tilted normals).
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "path", 4) for seed in SEEDS]
+    cycles_runs = [cycles_reference.render_cycles(scene, 64, seed, 4) for seed in SEEDS]
+    cycles_reference.assert_runs_agree(
+        "object-space normal map, path", dial_runs, cycles_runs, SIZE, model_tolerance=0.01
+    )
+    # The gate sees the map: read as World space instead, the plane is far off.
+    bpy.data.materials["Mapped"].node_tree.nodes["Normal Map"].space = "WORLD"
+    world_space = helpers.render_dial(scene, SIZE, SIZE, 32, 1, "path", 4)
+    assert cycles_reference.block_means(np.abs(world_space - np.mean(cycles_runs, axis=0)), 8).max() > 0.05
+
+
 def bump_scene():
     """A Lambertian floor whose Bump node reads its Height from an 8 x 8 float image (smooth
     waves, Linear, Non-Color; Distance 0.15), lit by a low sun across it and a dim world."""

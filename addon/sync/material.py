@@ -727,6 +727,8 @@ class MaterialTable:
                     attributes.add(op["attribute"])
                 elif op["op"] == "normal_map" and op["space"] == "tangent":
                     tangents.add(op["tangent"])
+                elif op["op"] == "normal_map" and op["space"] == "object":
+                    attributes.update(op["axes"])
         return sorted(uv), sorted(attributes), sorted(tangents)
 
     def __len__(self):

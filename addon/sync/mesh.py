@@ -18,7 +18,7 @@ import numpy as np
 
 from .errors import SyncCancelled
 from .material import PASS_THROUGH
-from .texture import GENERATED, OBJECT
+from .texture import GENERATED, OBJECT, OBJECT_AXES
 
 # Object types whose evaluated form can be turned into a mesh with to_mesh().
 MESH_LIKE_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
@@ -203,6 +203,8 @@ def _read_attribute(mesh, name, topology):
     Coordinate node's Generated and Object coordinates are computed (``_texture_space``)."""
     if name in (GENERATED, OBJECT):
         return _texture_space(mesh, name, topology)
+    if name in OBJECT_AXES:  # per instance: sync_geometry writes them (_object_axes)
+        return np.zeros(topology.vertices.shape + (4,), dtype=np.float32)
     if not name:
         name = mesh.color_attributes.default_color_name
     attribute = mesh.attributes.get(name) if name else None
@@ -376,6 +378,7 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
             slot: _transform_tangents(values[:, corner_order], matrix, mirrored)
             for slot, values in local.tangents.items()
         }
+        _object_axes(attributes, material_table.surface_inputs.attribute_names, matrix)
         with np.errstate(over="ignore", invalid="ignore"):
             positions = positions.astype(np.float32).astype(np.float64)  # what dial_core will see
 
@@ -443,6 +446,24 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         [_gather(attribute_parts, counts, slot, 4) for slot in range(len(names.attribute_names))],
         [_gather(tangent_parts, counts, slot, 4) for slot in range(len(names.tangent_names))],
     )
+
+
+def _object_axes(attributes, names, matrix):
+    """Fills the object-axis slots (an Object-space Normal Map's frame) with the instance's
+    normal matrix columns, the world-space image of each object axis for normals."""
+    slots = [slot for slot in attributes if names[slot] in OBJECT_AXES]
+    if not slots:
+        return
+    linear = np.array(matrix, dtype=np.float64)[:3, :3]
+    try:
+        normal_matrix = np.linalg.inv(linear).T
+    except np.linalg.LinAlgError:
+        normal_matrix = np.zeros((3, 3))
+    for slot in slots:
+        axis = OBJECT_AXES.index(names[slot])
+        values = np.ones(attributes[slot].shape, dtype=np.float32)
+        values[..., :3] = normal_matrix[:, axis]
+        attributes[slot] = values
 
 
 def _transform_tangents(values, matrix, mirrored):

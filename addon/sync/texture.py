@@ -28,8 +28,9 @@ Math nodes) compile too; the core evaluates those once when it builds the scene.
 | Separate/Combine Color (RGB),| channels                                                           |
 |   Separate/Combine XYZ       |                                                                    |
 | Invert, RGB to BW            | invert, Rec. 709 luminance                                         |
-| Normal Map (Tangent, World)  | the shading normal (on a BSDF's Normal input): Tangent space from  |
-|                              |   the UV map's MikkTSpace tangents, which the export then reads    |
+| Normal Map (Tangent, World,  | the shading normal (on a BSDF's Normal input): Tangent space from  |
+|   Object)                    |   the UV map's MikkTSpace tangents, which the export then reads;   |
+|                              |   Object space through each instance's normal matrix               |
 | Bump                         | the shading normal tilted by the Height's gradient along the       |
 |                              |   surface (Strength, Distance, Invert, a Normal Map under it)      |
 | Value, RGB                   | constants                                                          |
@@ -101,6 +102,9 @@ class SurfaceInputs:
 # starts with a NUL): the Texture Coordinate node's Generated and Object outputs, per corner.
 GENERATED = "\x00generated"
 OBJECT = "\x00object"
+# The world-space images of the object's x, y and z axes under its normal matrix, per corner
+# (an Object-space Normal Map's frame; written for each instance).
+OBJECT_AXES = ("\x00object axis x", "\x00object axis y", "\x00object axis z")
 
 
 def _slot(names, name):
@@ -608,11 +612,14 @@ def compile_invert(c, node, output, groups):
 
 
 def compile_normal_map(c, node, output, groups):
-    if node.space not in ("TANGENT", "WORLD"):
+    if node.space not in ("TANGENT", "WORLD", "OBJECT"):
         raise Unsupported(node, f"the {node.space.title().replace('_', ' ')} space")
     color, strength = c.reg(c.input(node, "Color", groups)), c.reg(c.input(node, "Strength", groups))
     if node.space == "WORLD":
         return c.emit("normal_map", color=color, strength=strength, space="world")
+    if node.space == "OBJECT":
+        axes = tuple(c.inputs.attribute_slot(name) for name in OBJECT_AXES)
+        return c.emit("normal_map", color=color, strength=strength, space="object", axes=axes)
     tangent = c.inputs.tangent_slot(node.uv_map)
     return c.emit("normal_map", color=color, strength=strength, space="tangent", tangent=tangent)
 

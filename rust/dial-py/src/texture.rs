@@ -235,7 +235,8 @@ fn op(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Op> {
             space: match f.get::<String>("space")?.as_str() {
                 "tangent" => NormalSpace::Tangent(f.get("tangent")?),
                 "world" => NormalSpace::World,
-                other => return Err(err(format!("{what}: space '{other}' is neither 'tangent' nor 'world'"))),
+                "object" => NormalSpace::Object(f.get("axes")?),
+                other => return Err(err(format!("{what}: space '{other}' is not 'tangent', 'world' or 'object'"))),
             },
         },
         "bump" => Op::Bump {

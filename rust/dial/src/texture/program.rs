@@ -60,6 +60,10 @@ pub enum NormalSpace {
     /// Tangent space of this tangent map (Blender's MikkTSpace tangents of a UV map).
     Tangent(u32),
     World,
+    /// The object's space: these three colour attributes hold, per corner, the world-space
+    /// images of the object's x, y and z axes under its normal matrix (the add-on writes
+    /// them for every instance), which take an object-space normal to world space.
+    Object([u32; 3]),
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -375,7 +379,15 @@ impl Program {
     /// The largest UV map and attribute index the program reads and every image it looks up.
     pub fn uses(&self) -> (Option<u32>, Option<u32>, Vec<u32>) {
         let uv = self.ops.iter().filter_map(|op| if let Op::Uv(i) = op { Some(*i) } else { None }).max();
-        let attribute = self.ops.iter().filter_map(|op| if let Op::Attribute(i) = op { Some(*i) } else { None }).max();
+        let attribute = self
+            .ops
+            .iter()
+            .flat_map(|op| match op {
+                Op::Attribute(i) => vec![*i],
+                Op::NormalMap { space: NormalSpace::Object(axes), .. } => axes.to_vec(),
+                _ => vec![],
+            })
+            .max();
         let images = self
             .ops
             .iter()
@@ -499,6 +511,10 @@ fn normal_map(color: Vec3, strength: f32, space: NormalSpace, inputs: &ShadingIn
     let c = color * 2.0 - Vec3::ONE;
     let mapped = match space {
         NormalSpace::World => c,
+        NormalSpace::Object(axes) => {
+            let axis = |k: u32| inputs.colors.get(k as usize).map_or(Vec3::ZERO, |a| a.truncate());
+            axis(axes[0]) * c.x + axis(axes[1]) * c.y + axis(axes[2]) * c.z
+        }
         NormalSpace::Tangent(k) => {
             let Some(t) = inputs.tangents.get(k as usize) else { return n };
             // The tangent made orthogonal to the interpolated normal (Gram-Schmidt).
@@ -938,6 +954,16 @@ mod tests {
         assert!((half - Vec3::new(1.0, 0.0, 1.0).normalize()).length() < 1e-6, "{half}");
         // World space reads the colour as the normal; no tangent map (a zero tangent) keeps it.
         assert!((normal(Vec3::new(0.5, 1.0, 0.5), 1.0, NormalSpace::World) - Vec3::Y).length() < 1e-6);
+        // Object space: the colour's normal through the object's axes (here turned 90° about
+        // z, x to y): the object's +x is the world's +y.
+        let axes = [Vec4::new(0.0, 1.0, 0.0, 1.0), Vec4::new(-1.0, 0.0, 0.0, 1.0), Vec4::new(0.0, 0.0, 1.0, 1.0)];
+        let inputs = ShadingInputs { colors: &axes, normal: Vec3::Z, ..Default::default() };
+        let ops = vec![
+            Op::Constant(Vec4::new(1.0, 0.5, 0.5, 1.0)),
+            scalar(1.0),
+            Op::NormalMap { color: 0, strength: 1, space: NormalSpace::Object([0, 1, 2]) },
+        ];
+        assert!((run(ops, &inputs, &[]).v.truncate() - Vec3::Y).length() < 1e-6);
         let zero = [Vec4::ZERO];
         let no_uv = ShadingInputs { tangents: &zero, normal: Vec3::Z, ..Default::default() };
         let ops = vec![
