@@ -4,7 +4,13 @@ a sun. Times the add-on's export (sync_depsgraph) and the core's build (BVH, emi
 Cycles' own sync and BVH build of the same scene (a 1-sample 16 × 16 render, whose time is
 almost all of that), and the process's resident memory after each:
 
-    .venv/bin/python bench/instances.py [--count 100000] [--skip-cycles]
+    .venv/bin/python bench/instances.py [--count 100000] [--skip-cycles] [--skip-dial]
+
+Until Dial keeps instances as instances, its export flattens them: 100 000 of these spheres are
+1.28e8 triangles, more than this machine's memory holds (`--skip-dial` then measures Cycles'
+side alone). The instance transforms themselves read in bulk: `Object.evaluated_geometry()
+.instances_pointcloud()`'s "instance_transform" attribute (4 x 4, column-major) by one
+foreach_get, printed here too.
 """
 
 import argparse
@@ -15,6 +21,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "tests"))
 import bpy  # noqa: E402
+import numpy as np  # noqa: E402
 
 import cycles_reference  # noqa: E402
 import helpers  # noqa: E402
@@ -58,23 +65,34 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, default=100_000)
     parser.add_argument("--skip-cycles", action="store_true")
+    parser.add_argument("--skip-dial", action="store_true")
     args = parser.parse_args()
     helpers.ensure_registered()
     scene = scatter_scene(args.count)
     depsgraph = bpy.context.evaluated_depsgraph_get()
+    start = time.perf_counter()
     instances = sum(1 for inst in depsgraph.object_instances if inst.is_instance)
+    loop = time.perf_counter() - start
     start = time.perf_counter()
-    data = sync.sync_depsgraph(depsgraph)
-    export = time.perf_counter() - start
-    after_export = resident_mib()
-    start = time.perf_counter()
-    core = build_core_scene(data)
-    build = time.perf_counter() - start
-    print(
-        f"{instances} instances, {data.geometry.triangle_count} triangles: export {export:.2f} s, "
-        f"build {build:.2f} s, resident {after_export:.0f} MiB after export, {resident_mib():.0f} MiB after build"
-    )
-    del core, data
+    geometry = bpy.data.objects["Plane"].evaluated_get(depsgraph).evaluated_geometry()  # owns the cloud
+    cloud = geometry.instances_pointcloud()
+    transforms = np.empty(len(cloud.points) * 16, dtype=np.float32)
+    cloud.attributes["instance_transform"].data.foreach_get("value", transforms)
+    bulk = time.perf_counter() - start
+    print(f"{instances} instances: depsgraph.object_instances loop {loop:.2f} s, bulk transform read {bulk:.3f} s")
+    if not args.skip_dial:
+        start = time.perf_counter()
+        data = sync.sync_depsgraph(depsgraph)
+        export = time.perf_counter() - start
+        after_export = resident_mib()
+        start = time.perf_counter()
+        core = build_core_scene(data)
+        build = time.perf_counter() - start
+        print(
+            f"Dial: {data.geometry.triangle_count} triangles: export {export:.2f} s, build {build:.2f} s, "
+            f"resident {after_export:.0f} MiB after export, {resident_mib():.0f} MiB after build"
+        )
+        del core, data
     if not args.skip_cycles:
         scene.render.resolution_x = scene.render.resolution_y = 16
         _, seconds = cycles_reference.render_cycles_timed(scene, 1, 0, 1)
