@@ -290,25 +290,15 @@ def test_a_border_larger_than_its_frame_is_refused_by_the_session():
     dial_core.Session(scene, 4, 8)  # exactly the rest of the frame: accepted
 
 
-@pytest.mark.parametrize("holdout", [-0.1, 1.5, float("nan"), float("inf")])
-def test_a_holdout_outside_zero_to_one_is_refused(holdout):
+@pytest.mark.parametrize("key", ["holdout", "transparency"])
+@pytest.mark.parametrize("value", [-0.1, 1.5, float("nan"), float("inf")])
+def test_a_share_of_the_surface_outside_zero_to_one_is_refused(key, value):
     import dial_core
     from test_binding import CAMERA, quad_scene
 
     positions, triangles, ids, materials = quad_scene()
-    materials = [dict(m, holdout=holdout) for m in materials]
-    with pytest.raises(dial_core.InvalidSceneError, match="holdout|not finite"):
-        dial_core.Scene(positions, triangles, ids, materials, camera=CAMERA)
-
-
-@pytest.mark.parametrize("transparency", [-0.1, 1.5, float("nan"), float("inf")])
-def test_a_transparency_outside_zero_to_one_is_refused(transparency):
-    import dial_core
-    from test_binding import CAMERA, quad_scene
-
-    positions, triangles, ids, materials = quad_scene()
-    materials = [dict(m, transparency=transparency) for m in materials]
-    with pytest.raises(dial_core.InvalidSceneError, match="transparency|not finite"):
+    materials = [dict(m, **{key: value}) for m in materials]
+    with pytest.raises(dial_core.InvalidSceneError, match=f"{key}|not finite"):
         dial_core.Scene(positions, triangles, ids, materials, camera=CAMERA)
 
 

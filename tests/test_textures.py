@@ -341,10 +341,9 @@ def fence_scene():
     fence = uv_quad("Fence", (0.0, 0.0, 0.0), material)
     fence.location, fence.rotation_euler = (0.0, 0.0, 1.0), (math.radians(90.0), 0.0, 0.0)
     helpers.quad("Floor", (0.0, 0.0, 0.0), 4.0, 4.0, materials=[helpers.diffuse_material("Floor")])
-    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    sun.data.energy, sun.data.angle = 3.0, math.radians(1.0)
-    sun.rotation_euler = (math.radians(-50.0), 0.0, math.radians(20.0))
-    scene.collection.objects.link(sun)
+    helpers.add_light(
+        "Sun", "SUN", energy=3.0, rotation=(math.radians(-50.0), 0.0, math.radians(20.0)), angle=math.radians(1.0)
+    )
     camera = helpers.add_camera((0.0, -6.0, 3.0), lens=32.0)
     camera.rotation_euler = (math.radians(70.0), 0.0, 0.0)
     scene.view_settings.view_transform = "Standard"
@@ -536,10 +535,9 @@ def object_normal_map_scene():
     tree.links.new(normal_map.outputs["Normal"], diffuse.inputs["Normal"])
     plane = uv_quad("Plane", (0.0, 0.0, 0.0), material)
     plane.rotation_euler, plane.scale = (math.radians(35.0), 0.0, 0.0), (1.0, 0.6, 1.0)
-    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    sun.data.energy, sun.data.angle = 3.0, math.radians(1.0)
-    sun.rotation_euler = (math.radians(20.0), math.radians(-30.0), 0.0)
-    scene.collection.objects.link(sun)
+    helpers.add_light(
+        "Sun", "SUN", energy=3.0, rotation=(math.radians(20.0), math.radians(-30.0), 0.0), angle=math.radians(1.0)
+    )
     helpers.add_camera((0.0, 0.0, 3.0), lens=35.0)
     scene.view_settings.view_transform = "Standard"
     return scene
@@ -584,10 +582,9 @@ def bump_scene():
     tree.links.new(texture.outputs["Color"], bump.inputs["Height"])
     tree.links.new(bump.outputs["Normal"], diffuse.inputs["Normal"])
     uv_quad("Floor", (0.0, 0.0, 0.0), material)
-    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
-    sun.data.energy, sun.data.angle = 3.0, math.radians(1.0)
-    sun.rotation_euler = (math.radians(60.0), 0.0, math.radians(30.0))
-    scene.collection.objects.link(sun)
+    helpers.add_light(
+        "Sun", "SUN", energy=3.0, rotation=(math.radians(60.0), 0.0, math.radians(30.0)), angle=math.radians(1.0)
+    )
     helpers.add_camera((0.0, 0.0, 2.4), lens=40.0)
     scene.view_settings.view_transform = "Standard"
     return scene

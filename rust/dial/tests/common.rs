@@ -50,6 +50,18 @@ pub fn scene(
     }
 }
 
+/// A sun of angle 0 (a delta directional light) shining straight down, `strength` W/m².
+pub fn sun_straight_down(strength: f32) -> dial::LightDesc {
+    dial::LightDesc {
+        shape: dial::LightShape::Sun { angle: 0.0 },
+        power: Vec3::splat(strength),
+        position: Vec3::ZERO,
+        direction: Vec3::NEG_Z,
+        axis_u: Vec3::X,
+        axis_v: Vec3::Y,
+    }
+}
+
 pub fn layered(name: &str, layers: Vec<Layer>, emission: Vec3) -> Material {
     Material {
         name: name.into(),

@@ -8,7 +8,7 @@ use dial::material::textured::{Input, Textures};
 use dial::session::{RenderSettings, Session};
 use dial::texture::program::{Op, Program};
 use dial::texture::{Extension, Image, Interpolation, Texels};
-use dial::{IntegratorKind, LightDesc, LightShape, Material, Scene, SceneDesc};
+use dial::{IntegratorKind, Material, Scene, SceneDesc};
 use glam::{Vec3, Vec4};
 use std::sync::Arc;
 
@@ -104,14 +104,7 @@ fn floor_under_a_sheet(t: f32) -> SceneDesc {
     let mut camera = look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO);
     camera.lens = 50.0;
     let mut desc = b.build(camera);
-    desc.lights.push(LightDesc {
-        shape: LightShape::Sun { angle: 0.0 },
-        power: Vec3::splat(3.0),
-        position: Vec3::ZERO,
-        direction: Vec3::NEG_Z,
-        axis_u: Vec3::X,
-        axis_v: Vec3::Y,
-    });
+    desc.lights.push(sun_straight_down(3.0));
     desc
 }
 

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use dial::film::PassImage;
 use dial::integrator::{render_pass, PassContext};
-use dial::{DialSettings, IntegratorKind, LightDesc, LightShape, Scene};
+use dial::{DialSettings, IntegratorKind, Scene};
 use glam::Vec3;
 use std::f32::consts::PI;
 
@@ -16,14 +16,7 @@ fn a_sun_of_angle_zero_lights_a_floor_facing_it_with_its_strength() {
     let floor = b.material(lambert("floor", 0.8, 0.0));
     b.quad(Vec3::ZERO, Vec3::X * 20.0, Vec3::Y * 20.0, floor);
     let mut desc = b.build(look_at(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO));
-    desc.lights.push(LightDesc {
-        shape: LightShape::Sun { angle: 0.0 },
-        power: Vec3::splat(3.0),
-        position: Vec3::ZERO,
-        direction: Vec3::NEG_Z,
-        axis_u: Vec3::X,
-        axis_v: Vec3::Y,
-    });
+    desc.lights.push(sun_straight_down(3.0));
     let scene = Scene::build(desc).unwrap();
     let expected = 0.8 / PI * 3.0;
     for kind in [IntegratorKind::Path, IntegratorKind::Dial] {
