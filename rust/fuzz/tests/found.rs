@@ -105,6 +105,23 @@ fn a_light_of_f32_max_watts() {
 }
 
 #[test]
+fn lights_so_small_their_radiance_overflows() {
+    // An ellipse 1.2e-38 m wide (f32::MIN_POSITIVE): radiance P/(π·area) was infinite, and a VPL
+    // connection to it an infinite pixel (found once cut-outs let eye paths reach the light's
+    // surroundings). It emits nothing, as a zero-size area light; a sphere light that small is
+    // the point light it shrinks to.
+    for shape in [
+        LightShape::Area { ellipse: true, size_u: 5.2, size_v: f32::MIN_POSITIVE },
+        LightShape::Point { radius: 1e-30, soft_falloff: false },
+    ] {
+        let mut s = quad();
+        s.lights = vec![LightDesc { power: Vec3::splat(9e3), ..light(shape.clone()) }];
+        let outcome = check(case(s));
+        assert!(outcome.built && outcome.passes == 2, "{shape:?}: {outcome:?}");
+    }
+}
+
+#[test]
 fn a_layer_colour_above_one() {
     // An albedo of 2e23 made the path tracer's throughput infinite in two bounces.
     let mut s = quad();

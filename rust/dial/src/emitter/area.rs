@@ -19,11 +19,19 @@ pub struct AreaLight {
     pub power: Vec3,
 }
 
+/// The largest radiance an area light may have, W/(m² sr): a kilowatt light 1e-27 m² in area
+/// (no Blender light is that thin), far below f32's 3.4e38 so that radiance × a BSDF × a
+/// geometry term stays finite.
+pub const MAX_RADIANCE: f32 = 1e30;
+
 impl AreaLight {
     pub fn new(d: &LightDesc, ellipse: bool, size_u: f32, size_v: f32) -> Option<AreaLight> {
         let area = if ellipse { PI * 0.25 * size_u * size_v } else { size_u * size_v };
-        #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN area is refused too
-        if !(area > 0.0) {
+        // A NaN area is refused too; and an area so small (a line, to f32) that the radiance
+        // P/(π·area) is not below MAX_RADIANCE, whose products with areas and pdfs would
+        // overflow: like a zero-size light, it emits nothing.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        if !(area > 0.0) || !(d.power.max_element() / (PI * area) < MAX_RADIANCE) {
             return None;
         }
         Some(AreaLight {

@@ -67,6 +67,10 @@ impl PointLight {
             let cos_half_angle = (0.5 * size.min(PI)).cos();
             Spot { axis: d.direction.normalize(), cos_half_angle, smooth: (1.0 - cos_half_angle) * blend.clamp(0.0, 1.0) }
         });
+        // A sphere so small that its radiance overflows is the point it shrinks to (the same
+        // light everywhere outside it).
+        let overflows = !(d.power.max_element() / (4.0 * PI * PI * radius * radius)).is_finite();
+        let radius = if overflows { 0.0 } else { radius };
         PointLight { center: d.position, radius, power: d.power, spot, soft_falloff }
     }
 
