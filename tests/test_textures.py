@@ -35,6 +35,14 @@ def byte_image(name, rgba_rows, colorspace="sRGB"):
     return image
 
 
+def uniform_world(scene, rgba):
+    """A world of one Background colour (Strength 1)."""
+    world = bpy.data.worlds.new("World")
+    world.node_tree.nodes["Background"].inputs["Color"].default_value = rgba
+    scene.world = world
+    return world
+
+
 def checker(name="Checker", colorspace="sRGB"):
     rows = [
         [(0.9, 0.1, 0.1, 1.0), (0.1, 0.9, 0.1, 1.0), (0.1, 0.1, 0.9, 1.0), (0.9, 0.9, 0.1, 1.0)],
@@ -222,9 +230,7 @@ def graph_scene():
     colour attribute; the other is the same quad mirrored (scale -1), so its UV corners are
     reversed with its winding."""
     scene = helpers.factory_empty_scene()
-    world = bpy.data.worlds.new("World")
-    world.node_tree.nodes["Background"].inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    scene.world = world
+    uniform_world(scene, (1.0, 1.0, 1.0, 1.0))
     image = checker()
     material, diffuse, texture = textured_material("Graph", image, inputs=(), bsdf="ShaderNodeBsdfDiffuse")
     tree = material.node_tree
@@ -325,9 +331,7 @@ def fence_scene():
     colour, as a user wires a cut-out by hand; a low sun casts its shadow on the floor, a grey
     world fills in."""
     scene = helpers.factory_empty_scene()
-    world = bpy.data.worlds.new("World")
-    world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.4, 0.45, 0.5, 1.0)
-    scene.world = world
+    uniform_world(scene, (0.4, 0.45, 0.5, 1.0))
     rows = [[(0.8, 0.5 + 0.1 * y, 0.2, float((x + y) % 2)) for x in range(4)] for y in range(4)]
     material, diffuse, texture = textured_material(
         "Fence", byte_image("Fence", rows), inputs="Color", bsdf="ShaderNodeBsdfDiffuse"
@@ -475,9 +479,7 @@ def coordinates_scene(output):
     through a Mapping that moves -1..1 to 0..1), on a mesh with a modifier (Bevel), scaled
     and turned: Generated follows the evaluated mesh's texture space, Object its own space."""
     scene = helpers.factory_empty_scene()
-    world = bpy.data.worlds.new("World")
-    world.node_tree.nodes["Background"].inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    scene.world = world
+    uniform_world(scene, (1.0, 1.0, 1.0, 1.0))
     material, diffuse, texture = textured_material("Coords", checker(), inputs="Color", bsdf="ShaderNodeBsdfDiffuse")
     tree = material.node_tree
     coords = tree.nodes.new("ShaderNodeTexCoord")
@@ -521,9 +523,7 @@ def object_normal_map_scene():
     Normal Map reads a uniform Non-Color image: the object-space normal (0.35, 0.2, 0.915),
     taken to world space by the plane's normal matrix; a sun and a dim world light it."""
     scene = helpers.factory_empty_scene()
-    world = bpy.data.worlds.new("World")
-    world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.2, 0.2, 0.2, 1.0)
-    scene.world = world
+    uniform_world(scene, (0.2, 0.2, 0.2, 1.0))
     n = np.array([0.35, 0.2, 0.915])
     color = tuple(float(c) for c in (n / np.linalg.norm(n)) * 0.5 + 0.5)
     image = byte_image("ObjectNormal", [[(*color, 1.0)] * 2] * 2, colorspace="Non-Color")
@@ -563,9 +563,7 @@ def bump_scene():
     """A Lambertian floor whose Bump node reads its Height from an 8 x 8 float image (smooth
     waves, Linear, Non-Color; Distance 0.15), lit by a low sun across it and a dim world."""
     scene = helpers.factory_empty_scene()
-    world = bpy.data.worlds.new("World")
-    world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.1, 0.1, 0.1, 1.0)
-    scene.world = world
+    uniform_world(scene, (0.1, 0.1, 0.1, 1.0))
     rows = [
         [(h, h, h, 1.0) for h in (0.5 + 0.5 * math.sin(1.3 * x) * math.cos(0.9 * y) for x in range(8))]
         for y in range(8)

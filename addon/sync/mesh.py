@@ -260,16 +260,23 @@ def _transform(local, matrix):
     positions = local.positions @ linear.T + translation
     triangles = local.triangles
     normals = local.normals
-    c0, c1, c2 = linear[:, 0], linear[:, 1], linear[:, 2]
-    det = float(np.dot(c0, np.cross(c1, c2)))
-    if det != 0.0 and np.isfinite(det):
-        # inverse transpose = cofactor matrix / det (np.linalg.inv is slow for many small calls)
-        normal_matrix = np.column_stack((np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1))) / det
+    normal_matrix, det = _normal_matrix(linear)
+    if normal_matrix is not None:
         normals = normals @ normal_matrix.T
     if det < 0.0:
         triangles = triangles[:, ::-1]
         normals = normals[:, ::-1, :]
     return positions, triangles, normals, det < 0.0
+
+
+def _normal_matrix(linear):
+    """(The inverse transpose of a 3 x 3 linear map, None when it is singular; its determinant),
+    as the cofactor matrix / det: np.linalg.inv is slow for many small calls."""
+    c0, c1, c2 = linear[:, 0], linear[:, 1], linear[:, 2]
+    det = float(np.dot(c0, np.cross(c1, c2)))
+    if det == 0.0 or not np.isfinite(det):
+        return None, det
+    return np.column_stack((np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1))) / det, det
 
 
 def _normalize_normals(normals, positions, triangles):
@@ -454,10 +461,8 @@ def _object_axes(attributes, names, matrix):
     slots = [slot for slot in attributes if names[slot] in OBJECT_AXES]
     if not slots:
         return
-    linear = np.array(matrix, dtype=np.float64)[:3, :3]
-    try:
-        normal_matrix = np.linalg.inv(linear).T
-    except np.linalg.LinAlgError:
+    normal_matrix, _det = _normal_matrix(np.array(matrix, dtype=np.float64)[:3, :3])
+    if normal_matrix is None:
         normal_matrix = np.zeros((3, 3))
     for slot in slots:
         axis = OBJECT_AXES.index(names[slot])

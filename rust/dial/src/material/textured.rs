@@ -14,7 +14,7 @@
 //! [`SceneTextures::shade`] resolves a material at a point of a triangle.
 use super::{kappa_from_roughness, specular_ior, Material, MAX_IOR};
 use crate::accel::TriangleVerts;
-use crate::texture::program::{uv_at, Program, Reg, ShadingInputs, Value};
+use crate::texture::program::{solve_edge_gram, uv_at, Program, Reg, ShadingInputs, Value};
 use crate::texture::Image;
 use glam::{Vec2, Vec3, Vec4};
 use std::borrow::Cow;
@@ -177,12 +177,8 @@ impl SceneTextures {
     /// `footprint`; borrowed unchanged for a material without textures.
     pub fn shade<'m>(&self, material: &'m Material, tri: &TriangleVerts, at: TrianglePoint, footprint: Footprint) -> Cow<'m, Material> {
         let Some(textures) = &material.textures else { return Cow::Borrowed(material) };
-        let uv = self.uv_values(tri, at, footprint);
-        let colors = self.attribute_values(at);
-        let inputs = ShadingInputs { uv: &uv, colors: &colors, normal: Vec3::Z, ..Default::default() };
-        let mut scratch = Vec::with_capacity(textures.program.ops().len());
-        let values = textures.program.eval(&inputs, &self.images, &mut scratch);
-        Cow::Owned(textures.resolve(material, values))
+        let values = self.evaluate(textures, None, tri, at, footprint, None);
+        Cow::Owned(textures.resolve(material, &values))
     }
 
     /// The shading normal a normal map makes of the interpolated one, `ns`, at point `at`
@@ -190,41 +186,56 @@ impl SceneTextures {
     pub fn normal_at(&self, material: &Material, tri: &TriangleVerts, at: TrianglePoint, ns: Vec3) -> Option<Vec3> {
         let textures = material.textures.as_ref()?;
         let reg = textures.normal()?;
-        let uv = self.uv_values(tri, at, Footprint::default());
-        let colors = self.attribute_values(at);
-        let tangents = self.tangent_values(at);
-        let gradients = if textures.program.has_bump() { self.uv_gradients(tri, at) } else { Vec::new() };
-        let inputs = ShadingInputs { uv: &uv, colors: &colors, tangents: &tangents, normal: ns, uv_gradients: &gradients };
-        let mut scratch = Vec::with_capacity(textures.program.ops().len());
-        let values = textures.program.eval(&inputs, &self.images, &mut scratch);
+        let values = self.evaluate(textures, Some(reg), tri, at, Footprint::default(), Some(ns));
         values.get(reg as usize).and_then(|v| v.v.truncate().try_normalize())
     }
 
     /// The transparency a texture gives `material` at point `at` (read at mip level 0, as rays
     /// crossing the surface read it); the material's constant without one.
     pub fn transparency_at(&self, material: &Material, tri: &TriangleVerts, at: TrianglePoint) -> f32 {
-        let Some(reg) = material.textures.as_ref().and_then(|t| t.transparency()) else { return material.transparency };
-        let textures = material.textures.as_ref().expect("a transparency binding is a texture's");
-        let uv = self.uv_values(tri, at, Footprint::default());
-        let colors = self.attribute_values(at);
-        let inputs = ShadingInputs { uv: &uv, colors: &colors, normal: Vec3::Z, ..Default::default() };
-        let mut scratch = Vec::with_capacity(textures.program.ops().len());
-        let values = textures.program.eval(&inputs, &self.images, &mut scratch);
+        let Some((textures, reg)) = material.textures.as_ref().and_then(|t| Some((t, t.transparency()?))) else {
+            return material.transparency;
+        };
+        let values = self.evaluate(textures, Some(reg), tri, at, Footprint::default(), None);
         values.get(reg as usize).map_or(0.0, |v| v.v.x).clamp(0.0, 1.0)
+    }
+
+    /// The program's values at point `at` (those up to operation `through`, or all). With the
+    /// interpolated normal `ns` (for the shading normal) the tangents and UV gradients normal
+    /// maps and Bump read are made too; without it they are left out, and those operations
+    /// give the +z axis cheaply, which no material value reads.
+    fn evaluate(
+        &self,
+        textures: &Textures,
+        through: Option<Reg>,
+        tri: &TriangleVerts,
+        at: TrianglePoint,
+        footprint: Footprint,
+        ns: Option<Vec3>,
+    ) -> Vec<Value> {
+        let program = &textures.program;
+        let uv = self.uv_values(tri, at, footprint);
+        let colors = self.attribute_values(at);
+        let (tangents, gradients) = match ns {
+            Some(_) => (self.tangent_values(at), if program.has_bump() { self.uv_gradients(tri, at) } else { Vec::new() }),
+            None => (Vec::new(), Vec::new()),
+        };
+        let normal = ns.unwrap_or(Vec3::Z);
+        let inputs = ShadingInputs { uv: &uv, colors: &colors, tangents: &tangents, normal, uv_gradients: &gradients };
+        let count = through.map_or(program.ops().len(), |r| r as usize + 1);
+        let mut values = Vec::with_capacity(count);
+        program.eval_first(count, &inputs, &self.images, &mut values);
+        values
     }
 
     /// Each UV map's surface gradients (∇u, ∇v) over triangle `at.prim`: the vectors G in
     /// its plane with G · e = the change of u (or v) along each edge e.
     fn uv_gradients(&self, tri: &TriangleVerts, at: TrianglePoint) -> Vec<(Vec3, Vec3)> {
         let (e1, e2) = (tri.p1 - tri.p0, tri.p2 - tri.p0);
-        let (a11, a12, a22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
-        let det = a11 * a22 - a12 * a12;
         let gradient = |d1: f32, d2: f32| {
-            if det.is_nan() || det.abs() <= 1e-30 {
-                return Vec3::ZERO;
-            }
-            // G = α e1 + β e2 with [a11 a12; a12 a22] (α, β) = (d1, d2).
-            let g = e1 * ((a22 * d1 - a12 * d2) / det) + e2 * ((a11 * d2 - a12 * d1) / det);
+            // G = α e1 + β e2 with G · e1 = d1 and G · e2 = d2.
+            let Some((alpha, beta)) = solve_edge_gram(e1, e2, d1, d2) else { return Vec3::ZERO };
+            let g = e1 * alpha + e2 * beta;
             if g.is_finite() {
                 g
             } else {

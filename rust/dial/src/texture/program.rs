@@ -302,8 +302,9 @@ impl Program {
         self.eval_first(self.ops.len(), inputs, images, scratch)
     }
 
-    /// The values of the first `count` operations (`eval`, stopped there).
-    fn eval_first<'s>(&self, count: usize, inputs: &ShadingInputs, images: &[Image], scratch: &'s mut Vec<Value>) -> &'s [Value] {
+    /// The values of the first `count` operations (`eval`, stopped there: what one bound
+    /// input needs).
+    pub fn eval_first<'s>(&self, count: usize, inputs: &ShadingInputs, images: &[Image], scratch: &'s mut Vec<Value>) -> &'s [Value] {
         scratch.clear();
         for op in &self.ops[..count] {
             let value = match op {
@@ -751,6 +752,18 @@ impl ColorRamp {
     }
 }
 
+/// (x, y) with [e1·e1 e1·e2; e1·e2 e2·e2] (x, y) = (r1, r2): the weights of a triangle's
+/// edges e1, e2 whose dot products with them are r1, r2 (a point's barycentric step, or a
+/// gradient in the triangle's plane); None for a degenerate triangle.
+pub fn solve_edge_gram(e1: Vec3, e2: Vec3, r1: f32, r2: f32) -> Option<(f32, f32)> {
+    let (a11, a12, a22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let det = a11 * a22 - a12 * a12;
+    if det.is_nan() || det.abs() <= 1e-30 {
+        return None;
+    }
+    Some(((a22 * r1 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det))
+}
+
 /// A UV map's value and derivatives at barycentrics (b1, b2) of a triangle whose corners have
 /// texture coordinates `uv` and whose position differentials per pixel step are `dpdx`,
 /// `dpdy` (zero for points no camera ray found): the uv Jacobian from the triangle's edges.
@@ -759,15 +772,11 @@ pub fn uv_at(uv: [Vec2; 3], b1: f32, b2: f32, edges: (Vec3, Vec3), dpdx: Vec3, d
     let value = uv[0] * b0 + uv[1] * b1 + uv[2] * b2;
     // Position differentials in barycentric terms: dp = e1·db1 + e2·db2, least squares.
     let (e1, e2) = edges;
-    let (a11, a12, a22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
-    let det = a11 * a22 - a12 * a12;
     let duv = |dp: Vec3| {
-        if det.is_nan() || det.abs() <= 1e-30 || !dp.is_finite() {
+        if !dp.is_finite() {
             return Vec2::ZERO;
         }
-        let (r1, r2) = (e1.dot(dp), e2.dot(dp));
-        let db1 = (a22 * r1 - a12 * r2) / det;
-        let db2 = (a11 * r2 - a12 * r1) / det;
+        let Some((db1, db2)) = solve_edge_gram(e1, e2, e1.dot(dp), e2.dot(dp)) else { return Vec2::ZERO };
         let d = (uv[1] - uv[0]) * db1 + (uv[2] - uv[0]) * db2;
         if d.is_finite() {
             d
