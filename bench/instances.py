@@ -4,13 +4,15 @@ a sun. Times the add-on's export (sync_depsgraph) and the core's build (BVH, emi
 Cycles' own sync and BVH build of the same scene (a 1-sample 16 × 16 render, whose time is
 almost all of that), and the process's resident memory after each:
 
-    .venv/bin/python bench/instances.py [--count 100000] [--skip-cycles] [--skip-dial]
+    .venv/bin/python bench/instances.py [--count 100000] [--skip-cycles] [--skip-dial] [--flatten]
 
-Until Dial keeps instances as instances, its export flattens them: 100 000 of these spheres are
-1.28e8 triangles, more than this machine's memory holds (`--skip-dial` then measures Cycles'
-side alone). The instance transforms themselves read in bulk: `Object.evaluated_geometry()
-.instances_pointcloud()`'s "instance_transform" attribute (4 x 4, column-major) by one
-foreach_get, printed here too.
+The add-on exports the sphere once with the instances' matrices, and the core keeps them as
+instances (a two-level BVH); the bytes per instance printed are the core's (transform, indices
+and the top-level BVH). `--flatten` exports every instance as world-space triangles instead, as
+the add-on did before: 100 000 of these spheres are then 1.28e8 triangles, more than this
+machine's memory holds. The instance transforms can also be read in bulk:
+`Object.evaluated_geometry().instances_pointcloud()`'s "instance_transform" attribute (4 x 4,
+column-major) by one foreach_get, timed here too.
 """
 
 import argparse
@@ -28,7 +30,10 @@ import helpers  # noqa: E402
 from throughput import resident_mib  # noqa: E402
 
 from dial import sync  # noqa: E402
+from dial.engine.core import import_core  # noqa: E402
 from dial.engine.session import build_core_scene  # noqa: E402
+
+dial_core = import_core()
 
 
 def scatter_scene(count):
@@ -66,6 +71,7 @@ def main():
     parser.add_argument("--count", type=int, default=100_000)
     parser.add_argument("--skip-cycles", action="store_true")
     parser.add_argument("--skip-dial", action="store_true")
+    parser.add_argument("--flatten", action="store_true", help="export every instance as world-space triangles")
     args = parser.parse_args()
     helpers.ensure_registered()
     scene = scatter_scene(args.count)
@@ -82,15 +88,20 @@ def main():
     print(f"{instances} instances: depsgraph.object_instances loop {loop:.2f} s, bulk transform read {bulk:.3f} s")
     if not args.skip_dial:
         start = time.perf_counter()
-        data = sync.sync_depsgraph(depsgraph)
+        data = sync.sync_depsgraph(depsgraph, instancing=not args.flatten)
         export = time.perf_counter() - start
         after_export = resident_mib()
         start = time.perf_counter()
         core = build_core_scene(data)
         build = time.perf_counter() - start
+        stats = dial_core.bvh_stats(core)
+        per_instance = stats["instance_bytes"] / max(stats["instances"], 1)
         print(
-            f"Dial: {data.geometry.triangle_count} triangles: export {export:.2f} s, build {build:.2f} s, "
-            f"resident {after_export:.0f} MiB after export, {resident_mib():.0f} MiB after build"
+            f"Dial: {data.geometry.triangle_count} world-space triangles and {data.geometry.instance_count} "
+            f"instances of {len(data.geometry.instanced_meshes)} meshes ({stats['triangles']} triangles placed): "
+            f"export {export:.2f} s, build {build:.2f} s (two-level BVH {stats['instanced_build_seconds']:.2f} s), "
+            f"resident {after_export:.0f} MiB after export, {resident_mib():.0f} MiB after build; "
+            f"instanced meshes {stats['instanced_mesh_bytes'] / 2**20:.2f} MiB, instances {per_instance:.1f} bytes each"
         )
         del core, data
     if not args.skip_cycles:

@@ -233,8 +233,9 @@ class FakeRenderEngine:
         return self.start is not None and time.monotonic() - self.start > self.stop_after
 
 
-def export_through_render(scene, width=4, height=4):
-    """The SceneData the add-on exported in a real (tiny, one-pass) render of ``scene``.
+def export_through_render(scene, width=4, height=4, instancing=True):
+    """The SceneData the add-on exported in a real (tiny, one-pass) render of ``scene``
+    (``instancing`` False: every instance as world-space triangles, sync_geometry).
 
     The render depsgraph differs from the viewport's (render levels of modifiers,
     hide_render, ...), so export details are tested on what a render really sees.
@@ -243,7 +244,7 @@ def export_through_render(scene, width=4, height=4):
     original = sync.sync_depsgraph
 
     def capture(depsgraph, should_stop=None):
-        data = original(depsgraph, should_stop)
+        data = original(depsgraph, should_stop, instancing)
         captured.append(data)
         return data
 
@@ -254,6 +255,17 @@ def export_through_render(scene, width=4, height=4):
         sync.sync_depsgraph = original
     assert len(captured) == 1, f"{len(captured)} view layers were rendered"
     return captured[0]
+
+
+def world_corners(geometry):
+    """float64 (T, 3, 3): every triangle's corners in world space, the world-space triangles'
+    first, then each instanced mesh's, instance by instance."""
+    parts = [geometry.positions.astype(np.float64)[geometry.triangles]]
+    for mesh in geometry.instanced_meshes:
+        local = mesh["positions"].astype(np.float64)[mesh["triangles"]]
+        for m in mesh["transforms"].astype(np.float64):
+            parts.append(local @ m[:, :3].T + m[:, 3])
+    return np.concatenate(parts)
 
 
 def viewport_export(scene=None):

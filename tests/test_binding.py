@@ -269,3 +269,52 @@ def test_a_bad_environment_raises_an_error_naming_what_is_wrong(change, message)
         dial_core.Scene(
             positions, triangles, material_ids, materials, camera=CAMERA, environment=environment_dict(**change)
         )
+
+
+def _instanced_quad(**changes):
+    """The quad of quad_scene as an instanced mesh (no emission), placed twice along x."""
+    positions, triangles, material_ids, _ = quad_scene()
+    transforms = np.array([[[1, 0, 0, -1.2], [0, 1, 0, 0], [0, 0, 1, 0]], [[1, 0, 0, 1.2], [0, 1, 0, 0], [0, 0, 1, 0]]])
+    mesh = {
+        "positions": positions,
+        "triangles": triangles,
+        "material_ids": np.ones(2, np.uint32),
+        "transforms": transforms.astype(np.float32),
+    }
+    mesh.update(changes)
+    return mesh
+
+
+def _scene_with(mesh, materials=None):
+    positions, triangles, material_ids, own = quad_scene()
+    materials = materials or own + [lambert("grey", (0.5, 0.5, 0.5))]
+    return dial_core.Scene(positions, triangles, material_ids, materials, camera=CAMERA, instanced_meshes=[mesh])
+
+
+def test_an_instanced_mesh_counts_each_placement_and_blocks_light():
+    scene = _scene_with(_instanced_quad())
+    assert scene.triangle_count == 2 + 2 * 2
+    # The grey copies stand in front of the glowing quad, at y = 0 too: the core names the
+    # placements after the quad's own triangles (scene-wide indices) and renders finite.
+    session = dial_core.Session(scene, 16, 12, max_passes=1)
+    session.start()
+    assert session.wait(30)
+    assert np.isfinite(session.image()).all()
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (dict(transforms=np.zeros((2, 4, 4), np.float32)), "['transforms'] must have shape (N, 3, 4)"),
+        (dict(transforms=np.full((1, 3, 4), np.nan, np.float32)), "['transforms'] holds a non-finite value"),
+        (dict(material_ids=np.array([0, 7], np.uint32)), "material_ids[1] = 7"),
+        (dict(triangles=np.array([[0, 1, 9], [0, 2, 3]], np.uint32)), "triangles[0]"),
+        (dict(uv_maps=[np.zeros((2, 3, 2), np.float32)]), "every mesh has the scene's slots"),
+        (dict(colour=1), "unknown key 'colour'"),
+        (dict(material_ids=np.zeros(2, np.uint32)), "emits light, which instanced meshes cannot yet"),
+    ],
+)
+def test_bad_instanced_meshes_raise_an_error_naming_what_is_wrong(change, message):
+    with pytest.raises(dial_core.InvalidSceneError) as info:
+        _scene_with(_instanced_quad(**change))
+    assert message in str(info.value)

@@ -35,21 +35,30 @@ def _material_names(data):
 # Instances
 
 
-def test_linked_duplicate_exports_its_mesh_twice(clean_scene):
+def test_linked_duplicates_export_their_mesh_once_or_twice_flattened(clean_scene):
     scene = _scene_with_camera()
     first = cube("First", [diffuse_material("Grey")])
     second = bpy.data.objects.new("Second", first.data)  # shares the mesh
     scene.collection.objects.link(second)
     second.location = (3.0, 0.0, 0.0)
-    data = export_through_render(scene)
-    assert data.geometry.triangle_count == 24 and data.geometry.object_count == 2
-    xs = data.positions[:, 0]
-    # Cube of half-size 1 at x = 0 and at x = 3: the two copies are placed by their own matrices.
-    assert np.isclose(xs.min(), -1.0) and np.isclose(xs.max(), 4.0)
-    assert len(data.positions) == 16
+    geometry = export_through_render(scene).geometry
+    # One mesh, the same materials: exported once with both objects' matrices.
+    assert geometry.triangle_count == 0 and geometry.object_count == 2
+    assert [len(m["transforms"]) for m in geometry.instanced_meshes] == [2]
+    flat = export_through_render(scene, instancing=False).geometry
+    assert flat.triangle_count == 24 and flat.object_count == 2
+    assert len(flat.positions) == 16
+    for exported in (geometry, flat):
+        xs = helpers.world_corners(exported)[..., 0]
+        # Cube of half-size 1 at x = 0 and at x = 3: the two copies are placed by their own matrices.
+        assert np.isclose(xs.min(), -1.0) and np.isclose(xs.max(), 4.0)
+    # With another material in its slot (linked to the object) the second is another mesh to Dial.
+    second.material_slots[0].link = "OBJECT"
+    second.material_slots[0].material = diffuse_material("Red", (0.8, 0.1, 0.1, 1.0))
+    assert export_through_render(scene).geometry.triangle_count == 24
 
 
-def test_collection_instances_export_each_instance(clean_scene):
+def test_collection_instances_export_the_mesh_once_with_each_instance_matrix(clean_scene):
     scene = _scene_with_camera()
     source = bpy.data.collections.new("Source")  # not linked to the scene: seen only through instances
     cube("Instanced Cube", [diffuse_material("Grey")], collection=source)
@@ -59,27 +68,39 @@ def test_collection_instances_export_each_instance(clean_scene):
         empty.instance_collection = source
         empty.location = (x, 0.0, 0.0)
         scene.collection.objects.link(empty)
-    data = export_through_render(scene)
-    assert data.geometry.triangle_count == 24
-    centroid_x = data.positions[data.triangles].mean(axis=1)[:, 0]
-    # Each instance's 12 triangles sit around its empty (x = -3 and x = 3), none at the origin.
-    assert (np.abs(centroid_x + 3.0) <= 1.0).sum() == 12 and (np.abs(centroid_x - 3.0) <= 1.0).sum() == 12
-    assert np.isclose(data.positions[:, 0].min(), -4.0) and np.isclose(data.positions[:, 0].max(), 4.0)
+    for instancing in (True, False):
+        geometry = export_through_render(scene, instancing=instancing).geometry
+        if instancing:
+            # One 12-triangle mesh in object space, placed by the two empties' matrices.
+            assert geometry.triangle_count == 0 and len(geometry.instanced_meshes) == 1
+            mesh = geometry.instanced_meshes[0]
+            assert len(mesh["triangles"]) == 12 and mesh["transforms"].shape == (2, 3, 4)
+            assert sorted(mesh["transforms"][:, 0, 3]) == [-3.0, 3.0]
+        else:
+            assert geometry.triangle_count == 24 and not geometry.instanced_meshes
+        centroid_x = helpers.world_corners(geometry).mean(axis=1)[:, 0]
+        # Each instance's 12 triangles sit around its empty (x = -3 and x = 3), none at the origin.
+        assert (np.abs(centroid_x + 3.0) <= 1.0).sum() == 12 and (np.abs(centroid_x - 3.0) <= 1.0).sum() == 12
+        corners_x = helpers.world_corners(geometry)[..., 0]
+        assert np.isclose(corners_x.min(), -4.0) and np.isclose(corners_x.max(), 4.0)
 
 
-def test_vertex_instancing_exports_one_copy_per_vertex(clean_scene):
+def test_vertex_instancing_places_one_copy_per_vertex(clean_scene):
     scene = _scene_with_camera()
     points = helpers.mesh_object("Points", [(-3, 0, 0), (0, 3, 0), (3, 0, 0)], [(0, 1, 2)])
     points.instance_type = "VERTS"
     child = cube("Child", [diffuse_material("Grey")], size=0.5)
     child.parent = points
-    data = export_through_render(scene)
-    # Three instances of the 12-triangle cube plus the parent's own triangle ("Show
-    # Instancer: Render" is on by default); the child itself is not rendered at its own place.
-    assert data.geometry.triangle_count == 36 + 1
-    assert np.isclose(data.positions[:, 0].min(), -3.5) and np.isclose(data.positions[:, 0].max(), 3.5)
+    for instancing in (True, False):
+        geometry = export_through_render(scene, instancing=instancing).geometry
+        # Three instances of the 12-triangle cube plus the parent's own triangle ("Show
+        # Instancer: Render" is on by default); the child itself is not rendered at its own place.
+        assert len(helpers.world_corners(geometry)) == 36 + 1
+        assert geometry.triangle_count == (1 if instancing else 37)
+        corners_x = helpers.world_corners(geometry)[..., 0]
+        assert np.isclose(corners_x.min(), -3.5) and np.isclose(corners_x.max(), 3.5)
     points.show_instancer_for_render = False  # the parent's triangle goes, the instances stay
-    assert export_through_render(scene).geometry.triangle_count == 36
+    assert len(helpers.world_corners(export_through_render(scene).geometry)) == 36
 
 
 def test_geometry_nodes_instances_are_exported(clean_scene):
@@ -99,11 +120,14 @@ def test_geometry_nodes_instances_are_exported(clean_scene):
     links.new(on_points.outputs["Instances"], output.inputs["Geometry"])
     modifier = holder.modifiers.new("Instancer", "NODES")
     modifier.node_group = tree
-    data = export_through_render(scene)
-    # Four instances of 12 triangles each (the holder's own quad is replaced by the output).
-    assert data.geometry.triangle_count == 48
-    xs = data.positions[:, 0]
-    assert np.isclose(xs.min(), -0.5) and np.isclose(xs.max(), 3 * 1.5 + 0.5)
+    for instancing in (True, False):
+        geometry = export_through_render(scene, instancing=instancing).geometry
+        # Four instances of 12 triangles each (the holder's own quad is replaced by the output),
+        # exported once when instancing.
+        assert len(helpers.world_corners(geometry)) == 48
+        assert len(geometry.instanced_meshes) == (1 if instancing else 0)
+        xs = helpers.world_corners(geometry)[..., 0]
+        assert np.isclose(xs.min(), -0.5) and np.isclose(xs.max(), 3 * 1.5 + 0.5)
 
 
 # ---------------------------------------------------------------------------

@@ -43,6 +43,7 @@ def build_core_scene(data, specular_threshold=None):
         tangents=geometry.tangents,
         images=data.images,
         environment=data.environment,
+        instanced_meshes=geometry.instanced_meshes,
     )
 
 

@@ -4,14 +4,12 @@
 ``SceneData``; nothing here imports dial_core, so the export can be inspected on its own.
 """
 
-import numpy as np
-
 from .camera import camera_for_view, sync_camera
 from .errors import SyncCancelled, SyncError
 from .features import sync_feature_warnings
 from .image import ImageTable
 from .light import sync_lights
-from .material import MaterialTable, default_material_dict
+from .material import MaterialTable, default_material_dict, emits
 from .mesh import sync_geometry
 from .texture import SurfaceInputs
 from .world import sync_world
@@ -85,31 +83,33 @@ class SceneData:
         return self.geometry.material_ids
 
     def is_empty_of_light(self):
-        used = set(int(i) for i in np.unique(self.geometry.material_ids))
-        emissive = any(_emits(self.materials[i]) for i in used)
+        emissive = any(emits(self.materials[i]) for i in self.geometry.used_material_ids())
         return not self.lights and self.world is None and self.environment is None and not emissive
 
     def summary(self):
+        geometry = self.geometry
+        instanced = (
+            f" and {geometry.instanced_triangle_count} in {geometry.instance_count} instances of "
+            f"{len(geometry.instanced_meshes)} meshes"
+            if geometry.instanced_meshes
+            else ""
+        )
         return (
-            f"{self.geometry.triangle_count} triangles from {self.geometry.object_count} objects, "
+            f"{geometry.triangle_count} triangles{instanced} from {geometry.object_count} objects, "
             f"{len(self.materials)} materials, {len(self.lights)} lights, "
             f"world {'black' if self.world is None else tuple(round(c, 4) for c in self.world)}"
             + (f", environment '{self.environment['image']['name']}'" if self.environment is not None else "")
         )
 
 
-def _emits(material):
-    bindings = material.get("textures", {}).get("bindings", ())
-    return any(c > 0.0 for c in material["emission"]) or any(b["input"] == "emission" for b in bindings)
-
-
-def sync_depsgraph(depsgraph, should_stop=None):
+def sync_depsgraph(depsgraph, should_stop=None, instancing=True):
     """Read the evaluated scene of ``depsgraph``. Raises SyncError when it cannot be rendered,
-    SyncCancelled when ``should_stop()`` turns True during the export."""
+    SyncCancelled when ``should_stop()`` turns True during the export. ``instancing`` False
+    exports every instance as world-space triangles (``sync_geometry``)."""
     warnings = SyncWarnings()
     camera = sync_camera(depsgraph, warnings)
     material_table = MaterialTable(warnings, SurfaceInputs(ImageTable(warnings)))
-    geometry = sync_geometry(depsgraph, material_table, warnings, should_stop)
+    geometry = sync_geometry(depsgraph, material_table, warnings, should_stop, instancing)
     lights = sync_lights(depsgraph, warnings)
     world, environment = sync_world(depsgraph, warnings)
     sync_feature_warnings(depsgraph, warnings)

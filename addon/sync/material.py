@@ -259,6 +259,12 @@ class Shader:
         return sum(constant_of(weight) for weight, _layers in self.components) + constant_of(self.transparency)
 
 
+def emits(material):
+    """Whether a material dict emits light (a constant or textured emission)."""
+    bindings = material.get("textures", {}).get("bindings", ())
+    return any(c > 0.0 for c in material["emission"]) or any(b["input"] == "emission" for b in bindings)
+
+
 def material_dict(name, shader, dispersion=None, program=None):
     """The dict dial_core reads; ``dispersion`` (1/V_d) overrides the shader's when not None.
     Textured values become bindings into ``program`` (the material's), under "textures"."""

@@ -14,11 +14,19 @@ tangents (Blender's MikkTSpace, ``Mesh.calc_tangents``): (T, 3, 4), the tangent 
 (turned by the instance's matrix) and the bitangent sign (negated under a mirroring matrix).
 """
 
+import itertools
+
 import numpy as np
 
 from .errors import SyncCancelled
-from .material import PASS_THROUGH
+from .material import PASS_THROUGH, emits
 from .texture import GENERATED, OBJECT, OBJECT_AXES
+
+# A mesh placed this many times or more is exported once, with its instances' matrices.
+INSTANCING_MIN_COUNT = 2
+
+# Instances between two questions to should_stop (Esc) during the export.
+STOP_CHECK_INTERVAL = 64
 
 # Object types whose evaluated form can be turned into a mesh with to_mesh().
 MESH_LIKE_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
@@ -28,7 +36,16 @@ class Geometry:
     """Flat, C-contiguous arrays in the layout dial_core.Scene takes."""
 
     def __init__(
-        self, positions, triangles, normals, material_ids, object_count, uv_maps=(), attributes=(), tangents=()
+        self,
+        positions,
+        triangles,
+        normals,
+        material_ids,
+        object_count,
+        uv_maps=(),
+        attributes=(),
+        tangents=(),
+        instanced_meshes=(),
     ):
         self.positions = positions  # float32 (V, 3)
         self.triangles = triangles  # uint32 (T, 3)
@@ -38,10 +55,27 @@ class Geometry:
         self.uv_maps = list(uv_maps)  # float32 (T, 3, 2) per SurfaceInputs.uv_names entry
         self.attributes = list(attributes)  # float32 (T, 3, 4) per SurfaceInputs.attribute_names entry
         self.tangents = list(tangents)  # float32 (T, 3, 4) per SurfaceInputs.tangent_names entry
+        # dicts of dial_core's instanced_meshes: a mesh in object space and its instances
+        self.instanced_meshes = list(instanced_meshes)
 
     @property
     def triangle_count(self):
+        """The world-space triangles' count (instanced meshes' not included)."""
         return len(self.triangles)
+
+    @property
+    def instance_count(self):
+        return sum(len(mesh["transforms"]) for mesh in self.instanced_meshes)
+
+    @property
+    def instanced_triangle_count(self):
+        """Triangles the instances place, each instance's counted."""
+        return sum(len(mesh["triangles"]) * len(mesh["transforms"]) for mesh in self.instanced_meshes)
+
+    def used_material_ids(self):
+        """Indices of the materials some triangle uses, instanced or not."""
+        parts = [self.material_ids] + [mesh["material_ids"] for mesh in self.instanced_meshes]
+        return set(int(i) for i in np.unique(np.concatenate(parts))) if parts else set()
 
 
 class _LocalMesh:
@@ -295,31 +329,41 @@ def _normalize_normals(normals, positions, triangles):
 
 
 def _iter_mesh_instances(depsgraph):
-    """(object, world matrix) for each visible mesh-like object instance in the depsgraph.
+    """(object, its original's address, world matrix) for each visible mesh-like object
+    instance in the depsgraph. The address names the object across instances: Blender hands
+    vertex and face instances over in temporary objects, which alternate between two.
 
     Blender presents the evaluated mesh of curve, text, surface and metaball objects as a
     separate MESH instance whose parent is that object (all of them in 5.0; in 4.x surfaces
     and metaballs were their own geometry). Such objects are converted with to_mesh() only
     when no MESH instance stands for them, so nothing is exported twice.
+
+    A scatter has one entry per instance, so the loop reads as little as it can of each.
     """
     presented = set()
-    for inst in depsgraph.object_instances:
-        if inst.is_instance and inst.object.type == "MESH" and inst.parent is not None:
-            if inst.parent.type in MESH_LIKE_TYPES and inst.parent.type != "MESH":
-                presented.add(inst.parent.original.name_full)
+    if any(o.type in MESH_LIKE_TYPES and o.type != "MESH" for o in depsgraph.objects):
+        for inst in depsgraph.object_instances:
+            if inst.is_instance and inst.object.type == "MESH" and inst.parent is not None:
+                if inst.parent.type in MESH_LIKE_TYPES and inst.parent.type != "MESH":
+                    presented.add(inst.parent.original.name_full)
 
+    hidden = {}  # original's address -> hide_render
     for inst in depsgraph.object_instances:
         if not inst.show_self:
             continue
         obj = inst.object
-        if obj.type not in MESH_LIKE_TYPES:
+        kind = obj.type
+        if kind not in MESH_LIKE_TYPES:
             continue
-        if obj.type != "MESH" and not inst.is_instance and obj.original.name_full in presented:
+        original = obj.original
+        if kind != "MESH" and not inst.is_instance and original.name_full in presented:
             continue
-        if getattr(obj.original, "hide_render", False):
+        address = original.as_pointer()
+        if address not in hidden:
+            hidden[address] = bool(getattr(original, "hide_render", False))
+        if hidden[address]:
             continue
-        matrix = [list(row) for row in inst.matrix_world]  # the instance item is reused: copy now
-        yield obj, matrix
+        yield obj, address, inst.matrix_world.copy()  # the instance item is reused: copy now
 
 
 def holdout_objects(view_layer):
@@ -347,24 +391,32 @@ def camera_settings(obj, holdout_names):
     return holdout, bool(getattr(obj, "visible_camera", True))
 
 
-def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
+def sync_geometry(depsgraph, material_table, warnings, should_stop=None, instancing=True):
     """Read all triangles of the depsgraph into one ``Geometry``.
 
-    ``should_stop()`` is asked before each object; when it answers True, SyncCancelled is
-    raised, so Esc during the export of a large scene ends it there.
-    """
-    cache = {}
-    holdout_names = holdout_objects(depsgraph.view_layer)
-    pos_parts, tri_parts, nrm_parts, mat_parts = [], [], [], []
-    uv_parts, attribute_parts, tangent_parts = [], [], []  # per object: slot -> corner values
-    vertex_offset = 0
-    object_count = 0
+    A mesh placed ``INSTANCING_MIN_COUNT`` times or more (the same object data in a
+    collection instance, a particle system or a geometry-nodes scatter) is exported once, in
+    object space, with its instances' matrices (``_instanced_mesh``), unless what its
+    materials need makes that impossible (``_instanceable``); everything else, and every mesh
+    when ``instancing`` is False, becomes world-space triangles.
 
-    for obj, matrix in _iter_mesh_instances(depsgraph):
-        if should_stop is not None and should_stop():
-            raise SyncCancelled()
+    ``should_stop()`` is asked before each mesh is read and every STOP_CHECK_INTERVAL
+    instances; when it answers True, SyncCancelled is raised, so Esc during the export of a
+    large scene ends it there.
+    """
+    cache = {}  # mesh key -> _LocalMesh, or None for an object without triangles
+    key_of = {}  # (original's address, evaluated data's address) -> mesh key
+    holdout_names = holdout_objects(depsgraph.view_layer)
+    placements = []  # (mesh key, object, world matrix) in the depsgraph's order
+    counts, first_object = {}, {}
+    for count, (obj, address, matrix) in enumerate(_iter_mesh_instances(depsgraph)):
         data = obj.data
-        key = (obj.as_pointer(), data.as_pointer() if data is not None else 0)
+        seen = (address, data.as_pointer() if data is not None else 0)
+        if seen not in key_of:
+            key_of[seen] = _mesh_key(obj, seen, holdout_names)
+        key = key_of[seen]
+        if should_stop is not None and (key not in cache or count % STOP_CHECK_INTERVAL == 0) and should_stop():
+            raise SyncCancelled()
         if key not in cache:
             try:
                 cache[key] = _read_local_mesh(obj, material_table, warnings)
@@ -373,10 +425,60 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
                     f"Object '{obj.name}': could not read its geometry ({type(error).__name__}: {error}); skipped"
                 )
                 cache[key] = None
-        local = cache[key]
-        if local is None:
+        if cache[key] is None:
             continue
+        placements.append((key, obj, matrix))
+        counts[key] = counts.get(key, 0) + 1
+        first_object.setdefault(key, obj)
 
+    slot_table = {}  # mesh key -> the mesh's material slots as global material indices
+    instanced = {}  # mesh key -> the instances' matrices
+    for key, obj in first_object.items():
+        local = cache[key]
+        holdout, camera_visible = camera_settings(obj, holdout_names)
+        slot_table[key] = np.array(
+            [material_table.index_for_object(m, holdout, camera_visible) for m in local.slot_materials or [None]],
+            dtype=np.int64,
+        )
+        if instancing and counts[key] >= INSTANCING_MIN_COUNT and _instanceable(local, slot_table[key], material_table):
+            instanced[key] = []
+
+    flat = _FlatParts()
+    for key, obj, matrix in placements:
+        if key in instanced:
+            instanced[key].append(matrix)
+        else:
+            flat.add(obj, cache[key], matrix, slot_table[key], material_table, warnings)
+    instanced_meshes = []
+    for key, matrices in instanced.items():
+        mesh = _instanced_mesh(first_object[key], cache[key], matrices, slot_table[key], material_table, warnings)
+        if mesh is not None:
+            instanced_meshes.append(mesh)
+    return flat.geometry(material_table.surface_inputs, instanced_meshes)
+
+
+def _mesh_key(obj, seen, holdout_names):
+    """What makes two object instances the same mesh to Dial: the same evaluated mesh (linked
+    duplicates without modifiers of their own share it, as do an object's vertex, face,
+    collection and geometry-nodes instances) with the same materials in its slots and the same
+    holdout and camera visibility. Other object types are converted per object."""
+    if obj.type != "MESH" or not seen[1]:
+        return ("object",) + seen
+    materials = _slot_materials(obj, obj.data)
+    addresses = tuple(m.as_pointer() if m is not None else 0 for m in materials)
+    return ("mesh", seen[1], addresses, camera_settings(obj, holdout_names))
+
+
+class _FlatParts:
+    """World-space triangles of the instances exported one by one, gathered into a Geometry."""
+
+    def __init__(self):
+        self.pos, self.tri, self.nrm, self.mat = [], [], [], []
+        self.uv, self.attributes, self.tangents = [], [], []  # per object: slot -> corner values
+        self.vertex_offset = 0
+        self.object_count = 0
+
+    def add(self, obj, local, matrix, slot_to_global, material_table, warnings):
         positions, triangles, normals, mirrored = _transform(local, matrix)
         corner_order = slice(None, None, -1) if mirrored else slice(None)
         uv = {slot: values[:, corner_order] for slot, values in local.uv.items()}
@@ -388,29 +490,14 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
         _object_axes(attributes, material_table.surface_inputs.attribute_names, matrix)
         with np.errstate(over="ignore", invalid="ignore"):
             positions = positions.astype(np.float32).astype(np.float64)  # what dial_core will see
-
-        finite_vertex = np.isfinite(positions).all(axis=1)
-        keep = finite_vertex[triangles].all(axis=1)
-        if not keep.all():
-            warnings.add(
-                f"Object '{obj.name}': {int((~keep).sum())} triangles with non-finite (NaN/Inf) "
-                f"vertex coordinates were skipped"
-            )
-            positions = np.where(finite_vertex[:, None], positions, 0.0)
-        p = positions[triangles]
-        area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
-        keep &= np.isfinite(area2) & (area2 > 0.0)  # zero-area triangles can never be hit
+        keep = _drawable_triangles(obj, positions, triangles, warnings)
         if not keep.any():
-            continue
+            return
+        positions = np.where(np.isfinite(positions), positions, 0.0)
         triangles, normals, slot_ids = triangles[keep], normals[keep], local.slot_ids[keep]
         uv, attributes, tangents = _select(uv, keep), _select(attributes, keep), _select(tangents, keep)
         normals = _normalize_normals(normals, positions, triangles)
 
-        slot_materials = local.slot_materials or [None]
-        holdout, camera_visible = camera_settings(obj, holdout_names)
-        slot_to_global = np.array(
-            [material_table.index_for_object(m, holdout, camera_visible) for m in slot_materials], dtype=np.int64
-        )
         slot_ids = np.clip(slot_ids, 0, len(slot_to_global) - 1)
         rendered = slot_to_global[slot_ids] != PASS_THROUGH
         if not rendered.all():
@@ -418,41 +505,111 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None):
             uv, attributes = _select(uv, rendered), _select(attributes, rendered)
             tangents = _select(tangents, rendered)
             if not len(triangles):
-                continue
+                return
 
-        pos_parts.append(positions.astype(np.float32))
-        tri_parts.append((triangles + vertex_offset).astype(np.uint32))
-        nrm_parts.append(normals.astype(np.float32))
-        mat_parts.append(slot_to_global[slot_ids].astype(np.uint32))
-        uv_parts.append(uv)
-        attribute_parts.append(attributes)
-        tangent_parts.append(tangents)
-        vertex_offset += len(positions)
-        object_count += 1
+        self.pos.append(positions.astype(np.float32))
+        self.tri.append((triangles + self.vertex_offset).astype(np.uint32))
+        self.nrm.append(normals.astype(np.float32))
+        self.mat.append(slot_to_global[slot_ids].astype(np.uint32))
+        self.uv.append(uv)
+        self.attributes.append(attributes)
+        self.tangents.append(tangents)
+        self.vertex_offset += len(positions)
+        self.object_count += 1
 
-    names = material_table.surface_inputs
-    if not tri_parts:
+    def geometry(self, names, instanced_meshes):
+        object_count = self.object_count + sum(len(m["transforms"]) for m in instanced_meshes)
+        if not self.tri:
+            return Geometry(
+                np.zeros((0, 3), dtype=np.float32),
+                np.zeros((0, 3), dtype=np.uint32),
+                np.zeros((0, 3, 3), dtype=np.float32),
+                np.zeros((0,), dtype=np.uint32),
+                object_count,
+                [np.zeros((0, 3, 2), dtype=np.float32) for _ in names.uv_names],
+                [np.zeros((0, 3, 4), dtype=np.float32) for _ in names.attribute_names],
+                [np.zeros((0, 3, 4), dtype=np.float32) for _ in names.tangent_names],
+                instanced_meshes,
+            )
+        counts = [len(part) for part in self.tri]
         return Geometry(
-            np.zeros((0, 3), dtype=np.float32),
-            np.zeros((0, 3), dtype=np.uint32),
-            np.zeros((0, 3, 3), dtype=np.float32),
-            np.zeros((0,), dtype=np.uint32),
-            0,
-            [np.zeros((0, 3, 2), dtype=np.float32) for _ in names.uv_names],
-            [np.zeros((0, 3, 4), dtype=np.float32) for _ in names.attribute_names],
-            [np.zeros((0, 3, 4), dtype=np.float32) for _ in names.tangent_names],
+            np.ascontiguousarray(np.concatenate(self.pos), dtype=np.float32),
+            np.ascontiguousarray(np.concatenate(self.tri), dtype=np.uint32),
+            np.ascontiguousarray(np.concatenate(self.nrm), dtype=np.float32),
+            np.ascontiguousarray(np.concatenate(self.mat), dtype=np.uint32),
+            object_count,
+            [_gather(self.uv, counts, slot, 2) for slot in range(len(names.uv_names))],
+            [_gather(self.attributes, counts, slot, 4) for slot in range(len(names.attribute_names))],
+            [_gather(self.tangents, counts, slot, 4) for slot in range(len(names.tangent_names))],
+            instanced_meshes,
         )
-    counts = [len(part) for part in tri_parts]
-    return Geometry(
-        np.ascontiguousarray(np.concatenate(pos_parts), dtype=np.float32),
-        np.ascontiguousarray(np.concatenate(tri_parts), dtype=np.uint32),
-        np.ascontiguousarray(np.concatenate(nrm_parts), dtype=np.float32),
-        np.ascontiguousarray(np.concatenate(mat_parts), dtype=np.uint32),
-        object_count,
-        [_gather(uv_parts, counts, slot, 2) for slot in range(len(names.uv_names))],
-        [_gather(attribute_parts, counts, slot, 4) for slot in range(len(names.attribute_names))],
-        [_gather(tangent_parts, counts, slot, 4) for slot in range(len(names.tangent_names))],
-    )
+
+
+def _drawable_triangles(obj, positions, triangles, warnings):
+    """Mask of the triangles that can be hit: finite corners (the others are reported) and a
+    non-zero area."""
+    finite_vertex = np.isfinite(positions).all(axis=1)
+    keep = finite_vertex[triangles].all(axis=1)
+    if not keep.all():
+        warnings.add(
+            f"Object '{obj.name}': {int((~keep).sum())} triangles with non-finite (NaN/Inf) "
+            f"vertex coordinates were skipped"
+        )
+    p = np.where(finite_vertex[:, None], positions, 0.0)[triangles]
+    with np.errstate(over="ignore", invalid="ignore"):
+        area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    return keep & np.isfinite(area2) & (area2 > 0.0)
+
+
+def _instanceable(local, slot_to_global, material_table):
+    """Whether a mesh can be exported once for all its instances: none of its materials emits
+    (emitters are world-space triangles in the core) and none reads an Object-space Normal
+    Map's axes (those differ per instance)."""
+    names = material_table.surface_inputs.attribute_names
+    if any(names[slot] in OBJECT_AXES for slot in local.attributes):
+        return False
+    used = set(int(i) for i in np.unique(slot_to_global[np.clip(local.slot_ids, 0, len(slot_to_global) - 1)]))
+    return not any(emits(material_table.materials[i]) for i in used if i != PASS_THROUGH)
+
+
+def _instanced_mesh(obj, local, matrices, slot_to_global, material_table, warnings):
+    """One dict of dial_core's ``instanced_meshes``: the mesh in object space (as float32, the
+    triangles that can be hit, the rendered slots') and its instances' matrices (3 x 4 rows,
+    float32; non-finite ones reported and left out). None when nothing of it is left."""
+    positions = local.positions.astype(np.float32).astype(np.float64)
+    keep = _drawable_triangles(obj, positions, local.triangles, warnings)
+    slot_ids = np.clip(local.slot_ids, 0, len(slot_to_global) - 1)
+    keep &= slot_to_global[slot_ids] != PASS_THROUGH
+    rows = itertools.chain.from_iterable(itertools.chain.from_iterable(matrices))  # mathutils rows
+    transforms = np.fromiter(rows, dtype=np.float64, count=16 * len(matrices)).reshape(-1, 4, 4)[:, :3, :]
+    finite = np.isfinite(transforms).all(axis=(1, 2))
+    if not finite.all():
+        warnings.add(f"Object '{obj.name}': {int((~finite).sum())} instances with non-finite matrices were skipped")
+        transforms = transforms[finite]
+    if not keep.any() or not len(transforms):
+        return None
+    positions = np.where(np.isfinite(positions), positions, 0.0)
+    triangles = local.triangles[keep]
+    names = material_table.surface_inputs
+
+    def slots(values, count, width):
+        return [
+            np.ascontiguousarray(
+                values[slot][keep] if slot in values else np.zeros((int(keep.sum()), 3, width)), dtype=np.float32
+            )
+            for slot in range(count)
+        ]
+
+    return {
+        "positions": positions.astype(np.float32),
+        "triangles": triangles.astype(np.uint32),
+        "normals": _normalize_normals(local.normals[keep], positions, triangles).astype(np.float32),
+        "material_ids": slot_to_global[slot_ids[keep]].astype(np.uint32),
+        "uv_maps": slots(local.uv, len(names.uv_names), 2),
+        "color_attributes": slots(local.attributes, len(names.attribute_names), 4),
+        "tangents": slots(local.tangents, len(names.tangent_names), 4),
+        "transforms": np.ascontiguousarray(transforms, dtype=np.float32),
+    }
 
 
 def _object_axes(attributes, names, matrix):

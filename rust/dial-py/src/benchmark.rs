@@ -10,7 +10,9 @@ use {
     dial_bench::visibility as core_benchmark,
 };
 
-/// The BVH of `scene`: build seconds, bytes of BVH and of triangles, triangle count.
+/// The BVH of `scene`: build seconds, bytes of BVH and of triangles, triangle count (each
+/// instance's counted); and of the instanced meshes: their bytes, the instances' (with their
+/// BVH) and the two-level build's seconds.
 #[pyfunction]
 pub fn bvh_stats<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, PyDict>> {
     let accel = &scene.inner.accel;
@@ -20,6 +22,12 @@ pub fn bvh_stats<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, PyD
     d.set_item("bvh_bytes", bvh_bytes)?;
     d.set_item("triangle_bytes", triangle_bytes)?;
     d.set_item("triangles", scene.inner.triangle_count())?;
+    let instanced = scene.inner.instanced_accel();
+    let (mesh_bytes, instance_bytes) = instanced.bytes();
+    d.set_item("instances", instanced.instances().len())?;
+    d.set_item("instanced_build_seconds", instanced.build_seconds())?;
+    d.set_item("instanced_mesh_bytes", mesh_bytes)?;
+    d.set_item("instance_bytes", instance_bytes)?;
     Ok(d)
 }
 

@@ -4,7 +4,7 @@ use crate::texture;
 use crate::{detached, InvalidSceneError};
 use dial::camera::SensorFit;
 use dial::emitter::EnvironmentDesc;
-use dial::scene::SceneTextures;
+use dial::scene::{InstancedMeshDesc, MeshAttributes, SceneTextures};
 use dial::texture::Image;
 use dial::{ApertureDesc, Border, CameraDesc, Component, Layer, LayerKind, LightDesc, LightShape, Material, Projection, SceneDesc};
 use glam::{Mat4, Vec2, Vec3};
@@ -20,7 +20,7 @@ pub struct Scene {
 #[pymethods]
 impl Scene {
     #[new]
-    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None, specular_threshold=None, transparent_background=false, uv_maps=None, color_attributes=None, tangents=None, images=None, environment=None))]
+    #[pyo3(signature = (positions, triangles, material_ids, materials, camera, normals=None, lights=None, world=None, specular_threshold=None, transparent_background=false, uv_maps=None, color_attributes=None, tangents=None, images=None, environment=None, instanced_meshes=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -39,12 +39,19 @@ impl Scene {
         tangents: Option<&Bound<'_, PyAny>>,
         images: Option<&Bound<'_, PyAny>>,
         environment: Option<&Bound<'_, PyAny>>,
+        instanced_meshes: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Scene> {
         let uv_maps = texture::uv_maps(uv_maps)?;
         let color_attributes = texture::color_attributes(color_attributes)?;
         let tangents = texture::tangents(tangents)?;
         let images = texture::images(images)?;
         let environment = texture::environment(environment)?;
+        let instanced_meshes = match instanced_meshes {
+            Some(l) if !l.is_none() => {
+                list(l, "instanced_meshes")?.iter().enumerate().map(|(i, m)| instanced_mesh(&m, i)).collect::<PyResult<_>>()?
+            }
+            _ => Vec::new(),
+        };
         let desc = SceneDesc {
             positions: f32_rows::<3>(positions, "positions", &[3])?,
             triangles: u32_rows::<3>(triangles, "triangles", &[3])?,
@@ -65,6 +72,7 @@ impl Scene {
             transparent_background,
             textures: Default::default(),
             environment: None,
+            instanced_meshes,
         };
         let inner = detached(py, move || {
             let mut desc = desc;
@@ -119,7 +127,38 @@ fn build_textures(
         .enumerate()
         .map(|(i, d)| Image::new(d.width, d.height, d.texels).ok_or_else(|| dial::DialError::InvalidScene(format!("images[{i}] is empty"))))
         .collect::<dial::error::Result<Vec<_>>>()?;
-    Ok(SceneTextures { uv_maps, color_attributes, tangents, images })
+    Ok(SceneTextures { attributes: MeshAttributes { uv_maps, color_attributes, tangents }, images })
+}
+
+/// One dict of `instanced_meshes`: a mesh in object space and its instances' transforms.
+fn instanced_mesh(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<InstancedMeshDesc> {
+    let f = Fields::new(obj, format!("instanced_meshes[{index}]"))?;
+    let name = |key: &str| format!("{}['{key}']", f.what());
+    let required = |key: &str| f.item(key)?.ok_or_else(|| InvalidSceneError::new_err(format!("{} is missing", name(key))));
+    let normals = f
+        .item("normals")?
+        .map(|n| f32_rows::<9>(&n, &name("normals"), &[3, 3]))
+        .transpose()?
+        .map(|rows| rows.into_iter().map(|r| [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]]).collect());
+    let transforms = f32_rows::<12>(&required("transforms")?, &name("transforms"), &[3, 4])?
+        .into_iter()
+        .map(|r| [[r[0], r[1], r[2], r[3]], [r[4], r[5], r[6], r[7]], [r[8], r[9], r[10], r[11]]])
+        .collect();
+    let attributes = MeshAttributes {
+        uv_maps: texture::uv_maps(f.item("uv_maps")?.as_ref())?,
+        color_attributes: texture::color_attributes(f.item("color_attributes")?.as_ref())?,
+        tangents: texture::tangents(f.item("tangents")?.as_ref())?,
+    };
+    let mesh = InstancedMeshDesc {
+        positions: f32_rows::<3>(&required("positions")?, &name("positions"), &[3])?,
+        triangles: u32_rows::<3>(&required("triangles")?, &name("triangles"), &[3])?,
+        normals,
+        material_ids: u32_rows::<1>(&required("material_ids")?, &name("material_ids"), &[])?.into_iter().map(|m| m[0]).collect(),
+        attributes,
+        transforms,
+    };
+    f.no_unknown_keys()?;
+    Ok(mesh)
 }
 
 fn build_environment(e: texture::EnvironmentData) -> dial::error::Result<EnvironmentDesc> {

@@ -107,6 +107,7 @@ impl Builder {
             transparent_background: false,
             textures: Default::default(),
             environment: None,
+            instanced_meshes: Vec::new(),
         };
         Scene::build(desc).expect("valid test scene")
     }
@@ -199,7 +200,7 @@ pub fn caustic_scene(subdiv: u32) -> Scene {
 
 /// A hand-made eye vertex seen from straight above on a floor triangle at z = 0.
 pub fn floor_vertex(scene: &Scene, prim: u32, p: Vec3, radius: f32, pixel: u32) -> EyeVertex {
-    let material = scene.material_ids[prim as usize];
+    let material = scene.material_of(prim);
     let diffuse_mass = scene.materials[material as usize].layer_mass(Vec3::Z, LayerFilter::Diffuse);
     let sp = SurfacePoint { p, ng: Vec3::Z, ns: Vec3::Z, prim, material, offset: spawn_offset(p), b1: 0.0, b2: 0.0 };
     EyeVertex {

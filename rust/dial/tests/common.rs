@@ -47,6 +47,7 @@ pub fn scene(
         transparent_background: false,
         textures: Default::default(),
         environment: None,
+        instanced_meshes: Vec::new(),
     }
 }
 

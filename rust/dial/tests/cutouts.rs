@@ -42,7 +42,7 @@ fn box_with_sheets(sheets: &[(f32, Material)]) -> SceneDesc {
     for k in 0..sheets.len() {
         uv.extend([[[0.25 + 0.5 * k as f32, 0.5]; 3]; 2]);
     }
-    desc.textures.uv_maps = vec![uv];
+    desc.textures.attributes.uv_maps = vec![uv];
     desc
 }
 
@@ -59,7 +59,7 @@ fn a_surface_transparent_by_a_constant_renders_as_if_it_were_not_there_to_the_bi
         let mut without = box_with_sheets(&[(0.0, clear.clone())]);
         without.triangles.truncate(without.triangles.len() - 2);
         without.material_ids.truncate(without.triangles.len());
-        without.textures.uv_maps[0].truncate(without.triangles.len());
+        without.textures.attributes.uv_maps[0].truncate(without.triangles.len());
         let without = render(without, integrator, 3);
         assert!(with.iter().zip(&without).all(|(a, b)| a == b), "{integrator:?}: the clear sheet changed the image");
         assert!(with.iter().any(|c| c.max_element() > 0.0));
@@ -81,7 +81,7 @@ fn a_surface_transparent_by_a_texture_renders_as_if_it_were_not_there_to_the_bit
         // The same scene with the hole's triangles left out and the opaque sheet plain white.
         let mut plain = box_with_sheets(&[(-0.35, white()), (0.35, white())]);
         let first = plain.triangles.len() - 4;
-        plain.textures.uv_maps[0].drain(first..first + 2);
+        plain.textures.attributes.uv_maps[0].drain(first..first + 2);
         plain.triangles.drain(first..first + 2);
         plain.material_ids.drain(first..first + 2);
         let without = render(plain, integrator, 3);

@@ -34,7 +34,7 @@ fn floor_scene(floor: dial::Material) -> SceneDesc {
     desc.world = Some(Vec3::ONE);
     // Builder::quad's corners are c − u − v, c + u − v, c + u + v, c − u + v.
     let corner = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
-    desc.textures.uv_maps = vec![vec![[corner[0], corner[1], corner[2]], [corner[0], corner[2], corner[3]]]];
+    desc.textures.attributes.uv_maps = vec![vec![[corner[0], corner[1], corner[2]], [corner[0], corner[2], corner[3]]]];
     desc
 }
 
@@ -100,12 +100,12 @@ fn scenes_refuse_textures_that_read_what_they_do_not_have() {
     let err = Scene::build(no_image).err().expect("image 0 is missing").to_string();
     assert!(err.contains("image 0"), "{err}");
     let mut no_uv = floor_scene(material);
-    no_uv.textures.uv_maps.clear();
+    no_uv.textures.attributes.uv_maps.clear();
     no_uv.textures.images = vec![Image::new(1, 1, Texels::Float(vec![Vec4::ONE])).unwrap()];
     let err = Scene::build(no_uv).err().expect("UV map 0 is missing").to_string();
     assert!(err.contains("UV map 0"), "{err}");
     let mut nan_uv = floor_scene(layered("plain", vec![reflect(0.0, Vec3::ONE)], Vec3::ZERO));
-    nan_uv.textures.uv_maps[0][1][2] = [f32::NAN, 0.0];
+    nan_uv.textures.attributes.uv_maps[0][1][2] = [f32::NAN, 0.0];
     let err = Scene::build(nan_uv).err().expect("a NaN uv").to_string();
     assert!(err.contains("not finite"), "{err}");
 }
@@ -123,7 +123,7 @@ fn lamp_scene(emitter: dial::Material, half_width: f32, offset_x: f32) -> SceneD
     let mut desc = b.build(camera);
     let corner = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
     let lamp_uv = vec![[corner[0], corner[1], corner[2]], [corner[0], corner[2], corner[3]]];
-    desc.textures.uv_maps = vec![[vec![[[0.0; 2]; 3]; 2], lamp_uv].concat()];
+    desc.textures.attributes.uv_maps = vec![[vec![[[0.0; 2]; 3]; 2], lamp_uv].concat()];
     desc
 }
 

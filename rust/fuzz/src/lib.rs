@@ -317,6 +317,7 @@ pub fn decode(data: &[u8]) -> Result<Case> {
         transparent_background: false,
         textures: Default::default(),
         environment: None,
+        instanced_meshes: Vec::new(),
     };
 
     let defaults = DialSettings::default();
@@ -377,6 +378,46 @@ fn camera_settings(u: &mut Unstructured, scene: &mut SceneDesc, width: u32, heig
             _ => 0.0,
         };
     }
+    instances(u, scene)
+}
+
+/// The scene's own triangles placed again as an instanced mesh by a few transforms (turns,
+/// scales, mirrors, singular ones and wild entries), from bytes older inputs do not reach.
+fn instances(u: &mut Unstructured, scene: &mut SceneDesc) -> Result<()> {
+    if u.is_empty() || !u.ratio(1u8, 3)? {
+        return Ok(());
+    }
+    let count = u.int_in_range(1..=3)?;
+    let mut transforms = Vec::with_capacity(count);
+    for _ in 0..count {
+        let mut rows = [[0.0f32; 4]; 3];
+        for (r, row) in rows.iter_mut().enumerate() {
+            for (c, x) in row.iter_mut().enumerate() {
+                *x = if u.ratio(1u8, 2)? {
+                    any_f32(u)?
+                } else if r == c {
+                    1.0
+                } else {
+                    0.0
+                };
+            }
+        }
+        transforms.push(rows);
+    }
+    // Instanced meshes cannot emit (the scene is refused): most instances get a material that
+    // does not, where the scene has one.
+    let emits = |m: &u32| scene.materials.get(*m as usize).is_some_and(|m| m.emission.max_element() > 0.0);
+    let calm = (0..scene.materials.len() as u32).find(|m| !emits(m));
+    let keep_emission = u.ratio(1u8, 8)?;
+    let material_ids = scene.material_ids.iter().map(|m| if emits(m) && !keep_emission { calm.unwrap_or(*m) } else { *m }).collect();
+    scene.instanced_meshes.push(dial::scene::InstancedMeshDesc {
+        positions: scene.positions.clone(),
+        triangles: scene.triangles.clone(),
+        normals: scene.normals.clone(),
+        material_ids,
+        attributes: Default::default(),
+        transforms,
+    });
     Ok(())
 }
 

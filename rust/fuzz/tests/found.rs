@@ -29,6 +29,7 @@ fn quad() -> SceneDesc {
         transparent_background: false,
         textures: Default::default(),
         environment: None,
+        instanced_meshes: Vec::new(),
     }
 }
 

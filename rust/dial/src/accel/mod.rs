@@ -12,7 +12,9 @@
 use glam::{Vec3, Vec3A};
 use obvhs::{cwbvh::builder::build_cwbvh, cwbvh::CwBvh, ray::Ray as BvhRay, BvhBuildParams};
 
+mod instances;
 mod packet;
+pub use instances::{world_bounds, Instance, InstancedAccel};
 pub use packet::{PacketScratch, PACKET};
 
 use crate::ray::Ray;
@@ -64,6 +66,7 @@ impl<F: Fn(&Ray, u32, f32, f32) -> bool> HitFilter for F {
 }
 
 /// The filter of an opaque scene: every crossing stops the ray.
+#[derive(Clone, Copy)]
 pub(crate) struct EveryHit;
 
 impl HitFilter for EveryHit {
@@ -211,6 +214,14 @@ impl Accel {
 
     pub fn triangle_count(&self) -> usize {
         self.slot_of_prim.len()
+    }
+
+    /// The corners (lo, hi) of the box around every triangle; None for an empty scene.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let first = self.tris.first()?;
+        Some(
+            self.tris.iter().fold((first.p0, first.p0), |(lo, hi), t| (lo.min(t.p0).min(t.p1).min(t.p2), hi.max(t.p0).max(t.p1).max(t.p2))),
+        )
     }
 
     /// Wall time of the BVH build (bounding boxes included), seconds.

@@ -18,7 +18,7 @@ pub mod triangle;
 
 use crate::accel::TriangleVerts;
 use crate::error::{DialError, Result};
-use crate::material::textured::{Footprint, SceneTextures, TrianglePoint};
+use crate::material::textured::{CornerData, Footprint, SceneTextures, TrianglePoint};
 use crate::material::Material;
 use crate::math::luminance;
 use crate::math::sampling::{uniform_triangle, Distribution1D};
@@ -172,7 +172,8 @@ impl EmissiveSurfaces<'_> {
             let cell = Vec2::new((i % n) as f32 + 0.5, (i / n) as f32 + 0.5) / n as f32;
             let (b1, b2) = uniform_triangle(cell);
             let at = TrianglePoint { prim: prim as u32, b1, b2 };
-            sum += self.textures.shade(material, t, at, footprint).emission;
+            let corners = CornerData { attributes: &self.textures.attributes, local: prim as u32, to_world: None };
+            sum += self.textures.shade(material, t, corners, at, footprint).emission;
         }
         (sum / (n * n) as f32, true)
     }

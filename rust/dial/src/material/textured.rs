@@ -16,7 +16,7 @@ use super::{kappa_from_roughness, specular_ior, Material, MAX_IOR};
 use crate::accel::TriangleVerts;
 use crate::texture::program::{solve_edge_gram, uv_at, Program, Reg, ShadingInputs, Value};
 use crate::texture::Image;
-use glam::{Vec2, Vec3, Vec4};
+use glam::{Mat3, Vec2, Vec3, Vec4};
 use std::borrow::Cow;
 
 /// A value of the material a texture result can drive.
@@ -154,14 +154,60 @@ fn apply(m: &mut Material, input: Input, v: Vec3) {
 /// by index (`crate::texture::program`).
 #[derive(Clone, Debug, Default)]
 pub struct SceneTextures {
+    /// The corner data of the scene's own (world-space) triangles; each instanced mesh has
+    /// its own, with as many maps of each kind (`crate::scene::InstancedMeshDesc`).
+    pub attributes: MeshAttributes,
+    pub images: Vec<Image>,
+}
+
+/// Per-corner data of a mesh's triangles that texture programs read, by slot.
+#[derive(Clone, Debug, Default)]
+pub struct MeshAttributes {
     /// Per UV map, the (u, v) of each triangle's three corners.
     pub uv_maps: Vec<Vec<[[f32; 2]; 3]>>,
     /// Per colour attribute, the linear RGBA of each triangle's three corners.
     pub color_attributes: Vec<Vec<[[f32; 4]; 3]>>,
-    /// Per tangent map, each triangle's three corners' tangent (xyz, world space) and
+    /// Per tangent map, each triangle's three corners' tangent (xyz, in the mesh's space:
+    /// world space for the scene's own triangles, object space for an instanced mesh) and
     /// bitangent sign (w), as Blender's MikkTSpace gives them for a UV map.
     pub tangents: Vec<Vec<[[f32; 4]; 3]>>,
-    pub images: Vec<Image>,
+}
+
+impl MeshAttributes {
+    /// Checks each map's length against the mesh's `triangles` and its values' finiteness.
+    pub fn validate(&self, triangles: usize) -> Result<(), String> {
+        fn check<const N: usize>(maps: &[Vec<[[f32; N]; 3]>], what: &str, triangles: usize) -> Result<(), String> {
+            for (k, map) in maps.iter().enumerate() {
+                if map.len() != triangles {
+                    return Err(format!("{what} {k} has {} triangles' corners for {triangles} triangles", map.len()));
+                }
+                if let Some(i) = map.iter().position(|c| !c.iter().flatten().all(|x| x.is_finite())) {
+                    return Err(format!("{what} {k}: triangle {i}'s values are not finite"));
+                }
+            }
+            Ok(())
+        }
+        check(&self.uv_maps, "UV map", triangles)?;
+        check(&self.tangents, "tangent map", triangles)?;
+        check(&self.color_attributes, "colour attribute", triangles)
+    }
+
+    /// Whether the mesh has as many maps of each kind as `other` (slots are the scene's).
+    pub fn same_slots(&self, other: &MeshAttributes) -> bool {
+        self.uv_maps.len() == other.uv_maps.len()
+            && self.tangents.len() == other.tangents.len()
+            && self.color_attributes.len() == other.color_attributes.len()
+    }
+}
+
+/// Where a point's per-corner data lives: its mesh's attributes and the triangle's index
+/// there, and for an instanced mesh the map of its object-space tangents to world space.
+#[derive(Clone, Copy, Debug)]
+pub struct CornerData<'a> {
+    pub attributes: &'a MeshAttributes,
+    pub local: u32,
+    /// The instance's linear map and whether it mirrors (the bitangent sign then flips).
+    pub to_world: Option<(Mat3, bool)>,
 }
 
 /// A point of a triangle by its barycentric weights of the second and third corners.
@@ -173,30 +219,38 @@ pub struct TrianglePoint {
 }
 
 impl SceneTextures {
-    /// `material` as its textures make it at point `at` of triangle `tri`, filtered over
-    /// `footprint`; borrowed unchanged for a material without textures.
-    pub fn shade<'m>(&self, material: &'m Material, tri: &TriangleVerts, at: TrianglePoint, footprint: Footprint) -> Cow<'m, Material> {
+    /// `material` as its textures make it at point `at` of triangle `tri` (world space, its
+    /// corner data `corners`), filtered over `footprint`; borrowed unchanged for a material
+    /// without textures.
+    pub fn shade<'m>(
+        &self,
+        material: &'m Material,
+        tri: &TriangleVerts,
+        corners: CornerData,
+        at: TrianglePoint,
+        footprint: Footprint,
+    ) -> Cow<'m, Material> {
         let Some(textures) = &material.textures else { return Cow::Borrowed(material) };
-        let values = self.evaluate(textures, None, tri, at, footprint, None);
+        let values = self.evaluate(textures, None, tri, corners, at, footprint, None);
         Cow::Owned(textures.resolve(material, &values))
     }
 
     /// The shading normal a normal map makes of the interpolated one, `ns`, at point `at`
     /// (read at mip level 0); None for a material without one.
-    pub fn normal_at(&self, material: &Material, tri: &TriangleVerts, at: TrianglePoint, ns: Vec3) -> Option<Vec3> {
+    pub fn normal_at(&self, material: &Material, tri: &TriangleVerts, corners: CornerData, at: TrianglePoint, ns: Vec3) -> Option<Vec3> {
         let textures = material.textures.as_ref()?;
         let reg = textures.normal()?;
-        let values = self.evaluate(textures, Some(reg), tri, at, Footprint::default(), Some(ns));
+        let values = self.evaluate(textures, Some(reg), tri, corners, at, Footprint::default(), Some(ns));
         values.get(reg as usize).and_then(|v| v.v.truncate().try_normalize())
     }
 
     /// The transparency a texture gives `material` at point `at` (read at mip level 0, as rays
     /// crossing the surface read it); the material's constant without one.
-    pub fn transparency_at(&self, material: &Material, tri: &TriangleVerts, at: TrianglePoint) -> f32 {
+    pub fn transparency_at(&self, material: &Material, tri: &TriangleVerts, corners: CornerData, at: TrianglePoint) -> f32 {
         let Some((textures, reg)) = material.textures.as_ref().and_then(|t| Some((t, t.transparency()?))) else {
             return material.transparency;
         };
-        let values = self.evaluate(textures, Some(reg), tri, at, Footprint::default(), None);
+        let values = self.evaluate(textures, Some(reg), tri, corners, at, Footprint::default(), None);
         values.get(reg as usize).map_or(0.0, |v| v.v.x).clamp(0.0, 1.0)
     }
 
@@ -204,20 +258,22 @@ impl SceneTextures {
     /// interpolated normal `ns` (for the shading normal) the tangents and UV gradients normal
     /// maps and Bump read are made too; without it they are left out, and those operations
     /// give the +z axis cheaply, which no material value reads.
+    #[allow(clippy::too_many_arguments)]
     fn evaluate(
         &self,
         textures: &Textures,
         through: Option<Reg>,
         tri: &TriangleVerts,
+        corners: CornerData,
         at: TrianglePoint,
         footprint: Footprint,
         ns: Option<Vec3>,
     ) -> Vec<Value> {
         let program = &textures.program;
-        let uv = self.uv_values(tri, at, footprint);
-        let colors = self.attribute_values(at);
+        let uv = uv_values(corners, tri, at, footprint);
+        let colors = attribute_values(corners, at);
         let (tangents, gradients) = match ns {
-            Some(_) => (self.tangent_values(at), if program.has_bump() { self.uv_gradients(tri, at) } else { Vec::new() }),
+            Some(_) => (tangent_values(corners, at), if program.has_bump() { uv_gradients(corners, tri) } else { Vec::new() }),
             None => (Vec::new(), Vec::new()),
         };
         let normal = ns.unwrap_or(Vec3::Z);
@@ -227,53 +283,59 @@ impl SceneTextures {
         program.eval_first(count, &inputs, &self.images, &mut values);
         values
     }
+}
 
-    /// Each UV map's surface gradients (∇u, ∇v) over triangle `at.prim`: the vectors G in
-    /// its plane with G · e = the change of u (or v) along each edge e.
-    fn uv_gradients(&self, tri: &TriangleVerts, at: TrianglePoint) -> Vec<(Vec3, Vec3)> {
-        let (e1, e2) = (tri.p1 - tri.p0, tri.p2 - tri.p0);
-        let gradient = |d1: f32, d2: f32| {
-            // G = α e1 + β e2 with G · e1 = d1 and G · e2 = d2.
-            let Some((alpha, beta)) = solve_edge_gram(e1, e2, d1, d2) else { return Vec3::ZERO };
-            let g = e1 * alpha + e2 * beta;
-            if g.is_finite() {
-                g
-            } else {
-                Vec3::ZERO
-            }
-        };
-        let per_map = |map: &Vec<[[f32; 2]; 3]>| {
-            let [c0, c1, c2] = map[at.prim as usize].map(Vec2::from);
-            let (d1, d2) = (c1 - c0, c2 - c0);
-            (gradient(d1.x, d2.x), gradient(d1.y, d2.y))
-        };
-        self.uv_maps.iter().map(per_map).collect()
-    }
+/// Each UV map's surface gradients (∇u, ∇v) over the triangle: the vectors G in its plane
+/// with G · e = the change of u (or v) along each edge e.
+fn uv_gradients(corners: CornerData, tri: &TriangleVerts) -> Vec<(Vec3, Vec3)> {
+    let (e1, e2) = (tri.p1 - tri.p0, tri.p2 - tri.p0);
+    let gradient = |d1: f32, d2: f32| {
+        // G = α e1 + β e2 with G · e1 = d1 and G · e2 = d2.
+        let Some((alpha, beta)) = solve_edge_gram(e1, e2, d1, d2) else { return Vec3::ZERO };
+        let g = e1 * alpha + e2 * beta;
+        if g.is_finite() {
+            g
+        } else {
+            Vec3::ZERO
+        }
+    };
+    let per_map = |map: &Vec<[[f32; 2]; 3]>| {
+        let [c0, c1, c2] = map[corners.local as usize].map(Vec2::from);
+        let (d1, d2) = (c1 - c0, c2 - c0);
+        (gradient(d1.x, d2.x), gradient(d1.y, d2.y))
+    };
+    corners.attributes.uv_maps.iter().map(per_map).collect()
+}
 
-    fn tangent_values(&self, at: TrianglePoint) -> Vec<Vec4> {
-        let b0 = 1.0 - at.b1 - at.b2;
-        let value = |map: &Vec<[[f32; 4]; 3]>| {
-            let [c0, c1, c2] = map[at.prim as usize].map(Vec4::from);
-            // The sign is a corner's, not interpolated: MikkTSpace gives a triangle one sign.
-            (c0.truncate() * b0 + c1.truncate() * at.b1 + c2.truncate() * at.b2).extend(c0.w)
-        };
-        self.tangents.iter().map(value).collect()
-    }
+/// Each tangent map's world-space tangent and bitangent sign at the point.
+fn tangent_values(corners: CornerData, at: TrianglePoint) -> Vec<Vec4> {
+    let b0 = 1.0 - at.b1 - at.b2;
+    let value = |map: &Vec<[[f32; 4]; 3]>| {
+        let [c0, c1, c2] = map[corners.local as usize].map(Vec4::from);
+        let tangent = c0.truncate() * b0 + c1.truncate() * at.b1 + c2.truncate() * at.b2;
+        // The sign is a corner's, not interpolated: MikkTSpace gives a triangle one sign.
+        match corners.to_world {
+            None => tangent.extend(c0.w),
+            Some((linear, mirrored)) => (linear * tangent).extend(if mirrored { -c0.w } else { c0.w }),
+        }
+    };
+    corners.attributes.tangents.iter().map(value).collect()
+}
 
-    fn uv_values(&self, tri: &TriangleVerts, at: TrianglePoint, footprint: Footprint) -> Vec<Value> {
-        let edges = (tri.p1 - tri.p0, tri.p2 - tri.p0);
-        let corners = |map: &Vec<[[f32; 2]; 3]>| map[at.prim as usize].map(Vec2::from);
-        self.uv_maps.iter().map(|map| uv_at(corners(map), at.b1, at.b2, edges, footprint.dpdx, footprint.dpdy)).collect()
-    }
+fn uv_values(corners: CornerData, tri: &TriangleVerts, at: TrianglePoint, footprint: Footprint) -> Vec<Value> {
+    let edges = (tri.p1 - tri.p0, tri.p2 - tri.p0);
+    let local = corners.local as usize;
+    let corner_uv = |map: &Vec<[[f32; 2]; 3]>| map[local].map(Vec2::from);
+    corners.attributes.uv_maps.iter().map(|map| uv_at(corner_uv(map), at.b1, at.b2, edges, footprint.dpdx, footprint.dpdy)).collect()
+}
 
-    fn attribute_values(&self, at: TrianglePoint) -> Vec<Vec4> {
-        let b0 = 1.0 - at.b1 - at.b2;
-        let value = |map: &Vec<[[f32; 4]; 3]>| {
-            let [c0, c1, c2] = map[at.prim as usize].map(Vec4::from);
-            c0 * b0 + c1 * at.b1 + c2 * at.b2
-        };
-        self.color_attributes.iter().map(value).collect()
-    }
+fn attribute_values(corners: CornerData, at: TrianglePoint) -> Vec<Vec4> {
+    let b0 = 1.0 - at.b1 - at.b2;
+    let value = |map: &Vec<[[f32; 4]; 3]>| {
+        let [c0, c1, c2] = map[corners.local as usize].map(Vec4::from);
+        c0 * b0 + c1 * at.b1 + c2 * at.b2
+    };
+    corners.attributes.color_attributes.iter().map(value).collect()
 }
 
 /// A shading point's extent on its surface per pixel step (from the eye ray's differentials),

@@ -380,8 +380,8 @@ fn scatter_differentials(
     transmits: bool,
 ) {
     let n = if d.dot(sp.ns) < 0.0 { sp.ns } else { -sp.ns };
-    let tri = scene.accel.triangle(sp.prim);
-    let (dndx, dndy) = normal_differentials(tri, scene.corner_normals(sp.prim), n, diff.dpdx, diff.dpdy);
+    let loc = scene.locate(sp.prim);
+    let (dndx, dndy) = normal_differentials(&loc.verts, loc.normals, n, diff.dpdx, diff.dpdy);
     if !transmits {
         diff.reflect(d, n, dndx, dndy);
         return;

@@ -205,9 +205,8 @@ const LEAF: usize = 2;
 
 impl SpecularClusters {
     pub fn new(scene: &Scene) -> SpecularClusters {
-        let accel = &scene.accel;
         let centroid = |prim: u32| {
-            let t = accel.triangle(prim);
+            let t = scene.triangle(prim);
             (t.p0 + t.p1 + t.p2) / 3.0
         };
         let (lo, hi) = scene
@@ -226,19 +225,19 @@ impl SpecularClusters {
         keyed.sort_unstable();
         let mut out = SpecularClusters { prims: keyed.into_iter().map(|(_, p)| p).collect(), nodes: Vec::new() };
         if !out.prims.is_empty() {
-            out.subtree(accel, 0, out.prims.len());
+            out.subtree(scene, 0, out.prims.len());
         }
         out
     }
 
     /// Appends the subtree over prims[start..end] and returns its bounding sphere.
-    fn subtree(&mut self, accel: &crate::accel::Accel, start: usize, end: usize) -> (Vec3, f32) {
+    fn subtree(&mut self, scene: &crate::scene::SceneShared, start: usize, end: usize) -> (Vec3, f32) {
         let index = self.nodes.len();
         self.nodes.push(SphereNode { center: Vec3::ZERO, radius: 0.0, start: start as u32, end: end as u32, skip: 0 });
         let (center, radius) = if end - start <= LEAF {
             let verts = || {
                 self.prims[start..end].iter().flat_map(|&p| {
-                    let t = accel.triangle(p);
+                    let t = scene.triangle(p);
                     [t.p0, t.p1, t.p2]
                 })
             };
@@ -247,7 +246,7 @@ impl SpecularClusters {
             (center, verts().map(|v| (v - center).length()).fold(0.0, f32::max))
         } else {
             let mid = (start + end) / 2;
-            let (a, b) = (self.subtree(accel, start, mid), self.subtree(accel, mid, end));
+            let (a, b) = (self.subtree(scene, start, mid), self.subtree(scene, mid, end));
             enclose(a, b)
         };
         // Rounding of the radius must not shrink the sphere below its contents.
@@ -295,7 +294,6 @@ pub fn build(scene: &Scene, clusters: &SpecularClusters, vpl: &PrimaryVpl) -> Co
         PrimaryVpl::Reflected { vpl, .. } => (vpl.sp.p, 2.0 * vpl.sp.offset, None),
         PrimaryVpl::Emitter(EmissionPoint::Directional { .. }) => return Coverage::Everything,
     };
-    let accel = &scene.accel;
     let mut map: Option<ProjectionMap> = None;
     let nodes = &clusters.nodes;
     let mut i = 0;
@@ -321,7 +319,7 @@ pub fn build(scene: &Scene, clusters: &SpecularClusters, vpl: &PrimaryVpl) -> Co
             continue;
         }
         for &prim in &clusters.prims[node.start as usize..node.end as usize] {
-            match footprint(accel.triangle(prim), p, origin_radius, one_sided) {
+            match footprint(&scene.triangle(prim), p, origin_radius, one_sided) {
                 Footprint::Unreachable => {}
                 Footprint::Everything => return Coverage::Everything,
                 Footprint::Cells(rows, cols) => map.get_or_insert_with(ProjectionMap::empty).mark(rows, cols),

@@ -1,6 +1,6 @@
 //! The scene: [`SceneDesc`] holds plain owned arrays as the binding receives them;
 //! [`Scene::build`] validates them and builds the BVH, the shading data and the emitters.
-use crate::accel::{Accel, Hit, PacketScratch, TriangleVerts};
+use crate::accel::{Accel, Hit, HitFilter, InstancedAccel, PacketScratch, TriangleVerts};
 use crate::camera::{Camera, CameraDesc};
 use crate::emitter::{EmissionPoint, EmissiveSurfaces, LightSample};
 use crate::emitter::{Emitters, EnvironmentDesc, LightDesc};
@@ -8,12 +8,16 @@ use crate::error::{DialError, Result};
 use crate::limits::MAX_COORDINATE;
 use crate::material::cutout::{self, Opacity};
 use crate::material::textured::Input;
-pub use crate::material::textured::{Footprint, SceneTextures, TrianglePoint};
+pub use crate::material::textured::{CornerData, Footprint, MeshAttributes, SceneTextures, TrianglePoint};
 use crate::material::Material;
 use crate::ray::{offset_origin, spawn_offset, Ray};
 use glam::{Vec2, Vec3};
 use std::borrow::Cow;
 use std::sync::Arc;
+
+mod instanced;
+pub use instanced::Located;
+use instanced::{validate_instanced_mesh, Instanced};
 
 #[derive(Clone, Debug)]
 pub struct SceneDesc {
@@ -36,6 +40,27 @@ pub struct SceneDesc {
     pub textures: SceneTextures,
     /// The world's Environment Texture, lighting the scene beside (added to) `world`.
     pub environment: Option<EnvironmentDesc>,
+    /// Meshes kept in object space and placed by transforms, beside the world-space
+    /// triangles above; empty for a scene without instancing.
+    pub instanced_meshes: Vec<InstancedMeshDesc>,
+}
+
+/// A mesh in object space and where its instances stand. Its triangles are named after the
+/// scene's own, instance by instance (`accel::InstancedAccel`).
+#[derive(Clone, Debug, Default)]
+pub struct InstancedMeshDesc {
+    /// Object-space vertex positions.
+    pub positions: Vec<[f32; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+    /// Optional per-corner shading normals (object space), one triple per triangle.
+    pub normals: Option<Vec<[[f32; 3]; 3]>>,
+    pub material_ids: Vec<u32>,
+    /// Corner data with as many maps of each kind as the scene's own
+    /// (`SceneTextures::attributes`); tangents in object space.
+    pub attributes: MeshAttributes,
+    /// Each instance's object-to-world matrix, row-major, without the last row (0, 0, 0, 1).
+    /// A singular one (a scale of 0) leaves nothing to see: that instance is not placed.
+    pub transforms: Vec<[[f32; 4]; 3]>,
 }
 
 /// Geometry and shading data at a ray hit.
@@ -113,6 +138,7 @@ pub struct SceneShared {
     /// Centre and radius of a sphere bounding all geometry (for distant lights).
     pub bounds_center: Vec3,
     pub bounds_radius: f32,
+    instanced: Instanced,
 }
 
 fn finite3(v: &[f32; 3]) -> bool {
@@ -135,12 +161,13 @@ impl SceneShared {
     /// The shared part and the camera, checked in this order: the arrays, the camera, the emitters.
     fn build(mut desc: SceneDesc) -> Result<(SceneShared, Camera)> {
         validate(&desc)?;
+        let instanced = Instanced::build(std::mem::take(&mut desc.instanced_meshes), desc.triangles.len(), &desc.materials)?;
         let pos = |i: u32| Vec3::from(desc.positions[i as usize]);
         let tris: Vec<TriangleVerts> =
             desc.triangles.iter().map(|t| TriangleVerts { p0: pos(t[0]), p1: pos(t[1]), p2: pos(t[2]) }).collect();
         let shading_normals =
             desc.normals.as_ref().map(|ns| ns.iter().map(|c| c.map(|n| Vec3::from(n).try_normalize().unwrap_or(Vec3::ZERO))).collect());
-        let (bounds_center, bounds_radius) = bounding_sphere(&tris);
+        let (bounds_center, bounds_radius) = bounding_sphere(&tris, instanced.world_bounds());
         let camera = Camera::new(&desc.camera)?;
         let mut materials = desc.materials;
         for m in &mut materials {
@@ -151,15 +178,20 @@ impl SceneShared {
         }
         let surfaces = EmissiveSurfaces { tris: &tris, material_ids: &desc.material_ids, materials: &materials, textures: &desc.textures };
         let emitters = Emitters::build(&surfaces, &desc.lights, desc.world, desc.environment.take(), bounds_center, bounds_radius)?;
+        let mut in_use = vec![false; materials.len()];
+        for &m in desc.material_ids.iter().chain(instanced.used_material_ids()) {
+            in_use[m as usize] = true;
+        }
         // After the emitters, which take a cut-out's emission as the surface's mean.
-        let cutouts = cutouts(&mut materials, &desc.material_ids);
+        let cutouts = cutouts(&mut materials, &in_use);
         // A layer whose κ a texture drives may be specular somewhere.
         let is_specular: Vec<bool> =
             materials.iter().map(|m| m.layers().any(|l| m.is_specular_layer(l)) || has_textured_kappa(m)).collect();
-        let specular_prims =
+        let mut specular_prims: Vec<u32> =
             desc.material_ids.iter().enumerate().filter(|(_, &m)| is_specular[m as usize]).map(|(i, _)| i as u32).collect();
-        let has_dispersion = desc.material_ids.iter().any(|&m| materials[m as usize].dispersion > 0.0);
-        let used = |f: &dyn Fn(&Material) -> bool| desc.material_ids.iter().any(|&m| f(&materials[m as usize]));
+        instanced.add_specular_prims(&is_specular, &mut specular_prims);
+        let used = |f: &dyn Fn(&Material) -> bool| materials.iter().zip(&in_use).any(|(m, &u)| u && f(m));
+        let has_dispersion = used(&|m| m.dispersion > 0.0);
         let has_holdout = used(&|m| m.camera.holdout > 0.0);
         let has_camera_response = has_holdout || used(&|m| !m.camera.visible);
         let constant_diffuse = materials.iter().map(Material::constant_diffuse).collect();
@@ -179,6 +211,7 @@ impl SceneShared {
             has_alpha: desc.transparent_background || has_holdout,
             bounds_center,
             bounds_radius,
+            instanced,
         };
         Ok((shared, camera))
     }
@@ -186,42 +219,72 @@ impl SceneShared {
     /// The closest surface along `ray` that stops it (cut-outs let some rays through).
     pub fn intersect(&self, ray: &Ray) -> Option<(Hit, SurfacePoint)> {
         let hit = match &self.cutouts {
-            None => self.accel.intersect(ray),
-            Some(opacity) => self.accel.intersect_filtered(ray, |r: &Ray, prim, b1, b2| self.stops(opacity, r, prim, b1, b2)),
+            None => self.closest_hit(ray, crate::accel::EveryHit),
+            Some(opacity) => self.closest_hit(ray, |r: &Ray, prim, b1, b2| self.stops(opacity, r, prim, b1, b2)),
         }?;
         Some((hit, self.surface_point(&hit)))
+    }
+
+    /// The closest of the scene's own triangles and the instances' that `stops` keeps.
+    fn closest_hit(&self, ray: &Ray, stops: impl HitFilter + Copy) -> Option<Hit> {
+        let own = self.accel.intersect_filtered(ray, stops);
+        if self.instanced.is_empty() {
+            return own;
+        }
+        let nearer = Ray { tmax: own.map_or(ray.tmax, |h| h.t), ..*ray };
+        self.instanced.accel.intersect_filtered(&nearer, &stops).or(own)
     }
 
     /// Whether something that stops `ray` lies on it within (tmin, tmax).
     pub fn ray_occluded(&self, ray: &Ray) -> bool {
         match &self.cutouts {
-            None => self.accel.occluded(ray),
-            Some(opacity) => self.accel.occluded_filtered(ray, |r: &Ray, prim, b1, b2| self.stops(opacity, r, prim, b1, b2)),
+            None => self.any_hit(ray, crate::accel::EveryHit),
+            Some(opacity) => self.any_hit(ray, |r: &Ray, prim, b1, b2| self.stops(opacity, r, prim, b1, b2)),
         }
     }
 
+    fn any_hit(&self, ray: &Ray, stops: impl HitFilter + Copy) -> bool {
+        self.accel.occluded_filtered(ray, stops) || (!self.instanced.is_empty() && self.instanced.accel.occluded_filtered(ray, &stops))
+    }
+
     /// For each ray of a packet of up to `crate::accel::PACKET`, whether something stops it
-    /// (bit k for ray k; `Accel::occluded_packet`).
+    /// (bit k for ray k; `Accel::occluded_packet`). Instances are tested ray by ray.
     pub fn packet_occluded(&self, packet: &[Ray], scratch: &mut PacketScratch) -> u64 {
-        match &self.cutouts {
+        let mut blocked = match &self.cutouts {
             None => self.accel.occluded_packet(packet, scratch),
             Some(opacity) => {
                 self.accel.occluded_packet_filtered(packet, scratch, |r: &Ray, prim, b1, b2| self.stops(opacity, r, prim, b1, b2))
             }
+        };
+        if !self.instanced.is_empty() {
+            for (k, ray) in packet.iter().enumerate() {
+                if blocked & (1u64 << k) != 0 {
+                    continue;
+                }
+                let hit = match &self.cutouts {
+                    None => self.instanced.accel.occluded_filtered(ray, &crate::accel::EveryHit),
+                    Some(opacity) => {
+                        self.instanced.accel.occluded_filtered(ray, &|r: &Ray, prim, b1, b2| self.stops(opacity, r, prim, b1, b2))
+                    }
+                };
+                blocked |= (hit as u64) << k;
+            }
         }
+        blocked
     }
 
     /// Whether `ray` stops where it crosses triangle `prim` at (b1, b2): always on an opaque
     /// material, with probability its opacity there on a cut-out.
     #[inline]
     fn stops(&self, opacity: &[Opacity], ray: &Ray, prim: u32, b1: f32, b2: f32) -> bool {
-        let material = self.material_ids[prim as usize] as usize;
+        let material = self.material_of(prim) as usize;
         let alpha = match opacity[material] {
             Opacity::Opaque => return true,
             Opacity::Constant(alpha) => alpha,
             Opacity::Textured => {
                 let at = TrianglePoint { prim, b1, b2 };
-                1.0 - self.textures.transparency_at(&self.materials[material], self.accel.triangle(prim), at)
+                let loc = self.locate(prim);
+                1.0 - self.textures.transparency_at(&self.materials[material], &loc.verts, loc.corners, at)
             }
         };
         cutout::crossing_u(ray, prim) < alpha
@@ -254,32 +317,64 @@ impl SceneShared {
     }
 
     pub fn surface_point(&self, hit: &Hit) -> SurfacePoint {
-        let tri = self.accel.triangle(hit.prim);
+        let loc = self.locate(hit.prim);
+        let tri = &loc.verts;
         let b0 = 1.0 - hit.b1 - hit.b2;
         // Interpolated from the vertices, not o + t·d: its error then scales with the
         // vertices' magnitude only, which is what the spawn offset assumes.
         let p = tri.p0 * b0 + tri.p1 * hit.b1 + tri.p2 * hit.b2;
         let cross = (tri.p1 - tri.p0).cross(tri.p2 - tri.p0);
-        let ng = cross.try_normalize().unwrap_or(Vec3::Z);
+        // The mesh's winding, which a mirroring instance reverses in world space.
+        // Scaled to its largest component first: beyond about 1e19 (edges of 1e10 m, as a
+        // large instance has) its squared length overflows f32.
+        let ng = (cross / cross.abs().max_element()).try_normalize().unwrap_or(Vec3::Z) * if loc.mirrored { -1.0 } else { 1.0 };
         let mut ns = ng;
-        if let Some(normals) = &self.shading_normals {
-            let n = normals[hit.prim as usize];
+        if let Some(n) = loc.normals {
             if let Some(interp) = (n[0] * b0 + n[1] * hit.b1 + n[2] * hit.b2).try_normalize() {
                 ns = if interp.dot(ng) < 0.0 { -interp } else { interp };
             }
         }
         let err = tri.p0.abs().max(tri.p1.abs()).max(tri.p2.abs());
-        let material = self.material_ids[hit.prim as usize];
         let at = TrianglePoint { prim: hit.prim, b1: hit.b1, b2: hit.b2 };
-        if let Some(mapped) = self.textures.normal_at(&self.materials[material as usize], tri, at, ns) {
+        if let Some(mapped) = self.textures.normal_at(&self.materials[loc.material as usize], tri, loc.corners, at, ns) {
             ns = above_surface(mapped, ng);
         }
-        SurfacePoint { p, ng, ns, prim: hit.prim, material, offset: spawn_offset(err.max(p.abs())), b1: hit.b1, b2: hit.b2 }
+        let offset = spawn_offset(err.max(p.abs()));
+        SurfacePoint { p, ng, ns, prim: hit.prim, material: loc.material, offset, b1: hit.b1, b2: hit.b2 }
     }
 
-    /// The triangle's per-corner shading normals, if the scene has them.
+    /// Triangle `prim` (scene-wide index) in world space, with its material, corner data and
+    /// shading normals.
+    pub fn locate(&self, prim: u32) -> Located<'_> {
+        if prim < self.instanced.first_prim {
+            return Located {
+                verts: *self.accel.triangle(prim),
+                material: self.material_ids[prim as usize],
+                corners: CornerData { attributes: &self.textures.attributes, local: prim, to_world: None },
+                normals: self.shading_normals.as_ref().map(|n| n[prim as usize]),
+                mirrored: false,
+            };
+        }
+        self.instanced.locate(prim)
+    }
+
+    /// Triangle `prim`'s material index.
+    #[inline]
+    pub fn material_of(&self, prim: u32) -> u32 {
+        if prim < self.instanced.first_prim {
+            return self.material_ids[prim as usize];
+        }
+        self.instanced.material_of(prim)
+    }
+
+    /// Triangle `prim` in world space.
+    pub fn triangle(&self, prim: u32) -> TriangleVerts {
+        self.locate(prim).verts
+    }
+
+    /// The triangle's per-corner shading normals in world space, if its mesh has them.
     pub fn corner_normals(&self, prim: u32) -> Option<[Vec3; 3]> {
-        self.shading_normals.as_ref().map(|n| n[prim as usize])
+        self.locate(prim).normals
     }
 
     /// The point's material as the scene holds it: its constants, textures not evaluated (what
@@ -292,8 +387,13 @@ impl SceneShared {
     /// the one its textures make at the point, filtered over `footprint`.
     /// A cut-out's is its opaque part, which a ray that stopped there sees (`cutout`).
     pub fn shading_material(&self, sp: &SurfacePoint, footprint: Footprint) -> Cow<'_, Material> {
+        let constants = &self.materials[sp.material as usize];
+        if constants.textures.is_none() {
+            return Cow::Borrowed(constants);
+        }
         let at = TrianglePoint { prim: sp.prim, b1: sp.b1, b2: sp.b2 };
-        let material = self.textures.shade(&self.materials[sp.material as usize], self.accel.triangle(sp.prim), at, footprint);
+        let loc = self.locate(sp.prim);
+        let material = self.textures.shade(constants, &loc.verts, loc.corners, at, footprint);
         if material.transparency > 0.0 {
             return Cow::Owned(cutout::opaque_part(&material));
         }
@@ -323,8 +423,8 @@ impl SceneShared {
     /// The radiance a textured emissive triangle emits at a point (read at mip level 0, as
     /// light paths read textures).
     fn emission_at(&self, at: TrianglePoint) -> Vec3 {
-        let material = &self.materials[self.material_ids[at.prim as usize] as usize];
-        self.textures.shade(material, self.accel.triangle(at.prim), at, Footprint::default()).emission
+        let loc = self.locate(at.prim);
+        self.textures.shade(&self.materials[loc.material as usize], &loc.verts, loc.corners, at, Footprint::default()).emission
     }
 
     /// `Material::constant_diffuse` of `material`, the point's material or (dispersive) that
@@ -337,8 +437,14 @@ impl SceneShared {
         }
     }
 
+    /// Triangles in the scene, each instance's counted: the scene-wide indices' range.
     pub fn triangle_count(&self) -> usize {
-        self.accel.triangle_count()
+        self.instanced.end_prim as usize
+    }
+
+    /// The two-level BVH of the instanced meshes (empty without instancing).
+    pub fn instanced_accel(&self) -> &InstancedAccel {
+        &self.instanced.accel
     }
 
     /// A ray leaving the surface point in `dir`, offset to the side `dir` points to.
@@ -360,9 +466,9 @@ fn above_surface(n: Vec3, ng: Vec3) -> Vec3 {
 
 /// Each material's opacity, None when no triangle's material is a cut-out. Materials of
 /// constants are replaced by their opaque part once here (textured ones at each shading point).
-fn cutouts(materials: &mut [Material], material_ids: &[u32]) -> Option<Vec<Opacity>> {
+fn cutouts(materials: &mut [Material], in_use: &[bool]) -> Option<Vec<Opacity>> {
     let opacity: Vec<Opacity> = materials.iter().map(Opacity::of).collect();
-    if material_ids.iter().all(|&m| opacity[m as usize] == Opacity::Opaque) {
+    if opacity.iter().zip(in_use).all(|(&o, &used)| !used || o == Opacity::Opaque) {
         return None;
     }
     for m in materials.iter_mut().filter(|m| m.textures.is_none() && m.transparency > 0.0) {
@@ -375,12 +481,12 @@ fn has_textured_kappa(m: &Material) -> bool {
     m.textures.as_ref().is_some_and(|t| t.bindings.iter().any(|(input, _)| matches!(input, Input::LayerRoughness { .. })))
 }
 
-fn bounding_sphere(tris: &[TriangleVerts]) -> (Vec3, f32) {
-    if tris.is_empty() {
+/// The sphere around the triangles and the box `instances` (lo, hi; None without instances).
+fn bounding_sphere(tris: &[TriangleVerts], instances: Option<(Vec3, Vec3)>) -> (Vec3, f32) {
+    if tris.is_empty() && instances.is_none() {
         return (Vec3::ZERO, 1.0);
     }
-    let mut lo = Vec3::splat(f32::INFINITY);
-    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    let (mut lo, mut hi) = instances.unwrap_or((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)));
     for t in tris {
         lo = lo.min(t.p0).min(t.p1).min(t.p2);
         hi = hi.max(t.p0).max(t.p1).max(t.p2);
@@ -417,7 +523,10 @@ fn validate(desc: &SceneDesc) -> Result<()> {
             return bad(format!("normals[{i}] is not finite"));
         }
     }
-    validate_textures(&desc.textures, desc.triangles.len())?;
+    desc.textures.attributes.validate(desc.triangles.len()).map_err(DialError::InvalidScene)?;
+    for (k, mesh) in desc.instanced_meshes.iter().enumerate() {
+        validate_instanced_mesh(mesh, desc).map_err(|e| DialError::InvalidScene(format!("instanced mesh {k}: {e}")))?;
+    }
     for m in &desc.materials {
         validate_material(m, &desc.textures).map_err(|e| DialError::InvalidScene(format!("material '{}': {e}", m.name)))?;
     }
@@ -435,49 +544,21 @@ fn validate(desc: &SceneDesc) -> Result<()> {
     Ok(())
 }
 
-fn validate_textures(t: &SceneTextures, triangles: usize) -> Result<()> {
-    let bad = |m: String| Err(DialError::InvalidScene(m));
-    for (k, map) in t.uv_maps.iter().enumerate() {
-        if map.len() != triangles {
-            return bad(format!("UV map {k} has {} triangles' corners for {triangles} triangles", map.len()));
-        }
-        if let Some(i) = map.iter().position(|c| !c.iter().flatten().all(|x| x.is_finite())) {
-            return bad(format!("UV map {k}: triangle {i}'s coordinates are not finite"));
-        }
-    }
-    for (k, map) in t.tangents.iter().enumerate() {
-        if map.len() != triangles {
-            return bad(format!("tangent map {k} has {} triangles' corners for {triangles} triangles", map.len()));
-        }
-        if let Some(i) = map.iter().position(|c| !c.iter().flatten().all(|x| x.is_finite())) {
-            return bad(format!("tangent map {k}: triangle {i}'s tangents are not finite"));
-        }
-    }
-    for (k, map) in t.color_attributes.iter().enumerate() {
-        if map.len() != triangles {
-            return bad(format!("colour attribute {k} has {} triangles' corners for {triangles} triangles", map.len()));
-        }
-        if let Some(i) = map.iter().position(|c| !c.iter().flatten().all(|x| x.is_finite())) {
-            return bad(format!("colour attribute {k}: triangle {i}'s colours are not finite"));
-        }
-    }
-    Ok(())
-}
-
 /// Rejects material values no lobe can work with (non-finite, negative), and texture
 /// programs that read UV maps, attributes or images the scene does not have.
 fn validate_material(m: &Material, scene_textures: &SceneTextures) -> std::result::Result<(), String> {
     if let Some(t) = &m.textures {
         t.validate(m)?;
         let (uv, attribute, images) = t.program.uses();
-        if let Some(k) = uv.filter(|&k| k as usize >= scene_textures.uv_maps.len()) {
-            return Err(format!("its textures read UV map {k}, but the scene has {}", scene_textures.uv_maps.len()));
+        let slots = &scene_textures.attributes;
+        if let Some(k) = uv.filter(|&k| k as usize >= slots.uv_maps.len()) {
+            return Err(format!("its textures read UV map {k}, but the scene has {}", slots.uv_maps.len()));
         }
-        if let Some(k) = t.program.tangent_maps().filter(|&k| k as usize >= scene_textures.tangents.len()) {
-            return Err(format!("its textures read tangent map {k}, but the scene has {}", scene_textures.tangents.len()));
+        if let Some(k) = t.program.tangent_maps().filter(|&k| k as usize >= slots.tangents.len()) {
+            return Err(format!("its textures read tangent map {k}, but the scene has {}", slots.tangents.len()));
         }
-        if let Some(k) = attribute.filter(|&k| k as usize >= scene_textures.color_attributes.len()) {
-            return Err(format!("its textures read colour attribute {k}, but the scene has {}", scene_textures.color_attributes.len()));
+        if let Some(k) = attribute.filter(|&k| k as usize >= slots.color_attributes.len()) {
+            return Err(format!("its textures read colour attribute {k}, but the scene has {}", slots.color_attributes.len()));
         }
         if let Some(k) = images.into_iter().find(|&k| k as usize >= scene_textures.images.len()) {
             return Err(format!("its textures read image {k}, but the scene has {}", scene_textures.images.len()));

@@ -1,0 +1,131 @@
+"""Instancing (addon/sync/mesh.py exports a mesh once with its instances' matrices; the core
+keeps them in a two-level BVH): what the export sends, renders of the instanced export against
+the flattened one (every instance as world-space triangles, as before), and against Cycles.
+
+The scene: one normal-mapped, image-textured quad and one textured cube in a source collection,
+placed by collection-instance empties as built, turned, scaled unevenly and mirrored; and
+linked duplicates of a third mesh. So tangents, UVs and shading normals cross instance
+transforms, and a mirroring one reverses the winding."""
+
+import math
+
+import bpy
+import numpy as np
+import pytest
+
+import cycles_reference
+import helpers
+from dial import sync
+from test_textures import byte_image, checker, textured_material, uv_quad
+
+SIZE = 48
+SEEDS = (21, 22, 23, 24)
+
+
+def instanced_scene():
+    scene = helpers.factory_empty_scene()
+    source = bpy.data.collections.new("Source")  # seen only through its instances
+    tilt = math.radians(30.0)
+    left = (0.5 + 0.5 * math.sin(tilt), 0.5, 0.5 + 0.5 * math.cos(tilt), 1.0)
+    right = (0.5 - 0.5 * math.sin(tilt), 0.5, 0.5 + 0.5 * math.cos(tilt), 1.0)
+    stripes = byte_image("Stripes", [[left, right] * 2], colorspace="Non-Color")
+    bumpy, diffuse, texture = textured_material("Bumpy", stripes, inputs=(), bsdf="ShaderNodeBsdfDiffuse")
+    normal_map = bumpy.node_tree.nodes.new("ShaderNodeNormalMap")
+    bumpy.node_tree.links.new(texture.outputs["Color"], normal_map.inputs["Color"])
+    bumpy.node_tree.links.new(normal_map.outputs["Normal"], diffuse.inputs["Normal"])
+    tile = uv_quad("Tile", (0.0, 0.0, 0.0), bumpy)
+    scene.collection.objects.unlink(tile)
+    source.objects.link(tile)
+    painted, _, _ = textured_material("Painted", checker(), inputs="Color", bsdf="ShaderNodeBsdfDiffuse")
+    box = helpers.cube("Box", [painted], collection=source, size=0.35, location=(0.0, 0.0, 0.35))
+    box.data.uv_layers.new(name="UVMap")  # Blender's cube UVs: each face spans part of the checker
+    placements = [
+        ((-2.2, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 1.0, 1.0)),
+        ((0.0, 0.0, 0.0), (0.0, 0.0, math.radians(90.0)), (1.0, 0.7, 1.0)),
+        ((2.2, 0.0, 0.0), (0.0, 0.0, 0.0), (-1.0, 1.0, 1.0)),  # mirrored
+    ]
+    for i, (location, rotation, scale) in enumerate(placements):
+        empty = bpy.data.objects.new(f"Placement {i}", None)
+        empty.instance_type = "COLLECTION"
+        empty.instance_collection = source
+        empty.location, empty.rotation_euler, empty.scale = location, rotation, scale
+        scene.collection.objects.link(empty)
+    grey = helpers.diffuse_material("Grey", (0.6, 0.6, 0.6, 1.0))
+    first = helpers.cube("Peg", [grey], size=0.15, location=(-1.1, 1.2, 0.15))
+    for k in range(1, 3):
+        duplicate = bpy.data.objects.new(f"Peg {k}", first.data)  # a linked duplicate (Alt+D)
+        duplicate.location = (-1.1 + 1.1 * k, 1.2, 0.15)
+        duplicate.rotation_euler.z = 0.4 * k
+        scene.collection.objects.link(duplicate)
+    # A floor under everything, its own mesh (world-space triangles): the instances' shadows fall on it.
+    helpers.quad("Floor", (0.0, 0.0, -0.01), 4.0, 3.0, [helpers.diffuse_material("Floor", (0.5, 0.5, 0.5, 1.0))])
+    sun = helpers.add_light("Sun", "SUN", energy=3.0, rotation=(0.0, math.radians(60.0), 0.0))
+    sun.data.angle = math.radians(1.0)
+    helpers.add_camera((0.0, -3.2, 3.6), rotation=(math.radians(42.0), 0.0, 0.0), lens=26.0)
+    scene.view_settings.view_transform = "Standard"
+    return scene
+
+
+def render(scene, integrator, passes, seed, instancing=True):
+    """helpers.render_dial with the add-on's export told whether to keep instances."""
+    original = sync.sync_depsgraph
+    sync.sync_depsgraph = lambda depsgraph, should_stop=None: original(depsgraph, should_stop, instancing)
+    try:
+        return helpers.render_dial(scene, SIZE, SIZE, passes, seed, integrator, 4)
+    finally:
+        sync.sync_depsgraph = original
+
+
+def test_each_source_mesh_is_exported_once_with_its_placements(clean_scene):
+    scene = instanced_scene()
+    geometry = helpers.export_through_render(scene).geometry
+    assert geometry.triangle_count == 2  # the floor
+    meshes = {len(m["triangles"]): m for m in geometry.instanced_meshes}
+    assert sorted(meshes) == [2, 12, 12] or sorted(meshes) == [2, 12]
+    tile = meshes[2]
+    assert tile["transforms"].shape == (3, 3, 4)
+    # The tile's tangents stay in object space (the core turns them): along +x, sign +1.
+    np.testing.assert_allclose(tile["tangents"][0][..., :3], np.tile([1.0, 0.0, 0.0], (2, 3, 1)), atol=1e-6)
+    assert {round(float(np.linalg.det(m[:, :3])), 3) for m in tile["transforms"]} == {1.0, 0.7, -1.0}
+    # The cube and the linked duplicates of the peg (one mesh, its own material): 3 placements each.
+    assert sum(len(m["transforms"]) for m in geometry.instanced_meshes) == 9
+    flat = helpers.export_through_render(scene, instancing=False).geometry
+    assert not flat.instanced_meshes and flat.triangle_count == 2 + 3 * 2 + 3 * 12 + 3 * 12
+    # The same world-space triangles, whatever their order and corner order (a mirroring
+    # placement's flattened corners are reversed).
+    np.testing.assert_allclose(triangle_set(geometry), triangle_set(flat), atol=1e-5)
+
+
+def triangle_set(geometry):
+    """Every world-space triangle as its corners in lexicographic order, the rows sorted."""
+    corners = np.round(helpers.world_corners(geometry), 4)
+    rows = [sorted(map(tuple, triangle)) for triangle in corners]
+    return np.array(sorted(tuple(np.ravel(r)) for r in rows))
+
+
+@pytest.mark.parametrize("integrator", ["path", "dial"])
+def test_the_instanced_export_renders_as_the_flattened_one(clean_scene, integrator):
+    # Points met in object space and in world space differ in their last bits, and a path that
+    # leaves from a point a bit away can turn elsewhere; such pixels are two independent samples
+    # of one estimate, so the image's sum of differences has a standard deviation of about
+    # sqrt(sum d^2): within four of them (tests/instancing.rs in the core, the same argument).
+    scene = instanced_scene()
+    a = render(scene, integrator, 8, 3, instancing=True)
+    b = render(scene, integrator, 8, 3, instancing=False)
+    d = (a - b).sum(axis=2).ravel().astype(np.float64)
+    differing = int((np.abs(a - b).max(axis=2) > 1e-4 * np.maximum(a.max(axis=2), 1.0)).sum())
+    spread = math.sqrt(float((d * d).sum()))
+    assert a.mean() > 0.1
+    assert differing < 0.1 * SIZE * SIZE, f"{differing} pixels differ"
+    assert abs(d.sum()) <= 4.0 * max(spread, 1e-12), (d.sum(), spread)
+
+
+def test_instances_agree_with_cycles(clean_scene):
+    scene = instanced_scene()
+    dial_runs = [render(scene, "path", 64, seed) for seed in SEEDS]
+    cycles_runs = [cycles_reference.render_cycles(scene, 64, seed, 4) for seed in SEEDS]
+    # As tests/test_textures.py's normal map against Cycles: Cycles darkens diffuse light on a
+    # normal-mapped surface by the shadowing term G1 of the map's tilt (30 degrees, the sun at
+    # 60), which Dial does not model: up to 1/G1 - 1 brighter there, and 1 % for 8-bit texels.
+    g1 = 2.0 / (1.0 + math.sqrt(1.0 + math.tan(math.radians(60.0)) ** 2 * math.tan(math.radians(30.0)) ** 2 / 8.0))
+    cycles_reference.assert_runs_agree("instances, path", dial_runs, cycles_runs, SIZE, 1.0 / g1 - 1.0 + 0.01)
