@@ -5,6 +5,7 @@ Cycles' own sync and BVH build of the same scene (a 1-sample 16 × 16 render, wh
 almost all of that), and the process's resident memory after each:
 
     .venv/bin/python bench/instances.py [--count 100000] [--skip-cycles] [--skip-dial] [--flatten]
+                                        [--passes N]
 
 The add-on exports the sphere once with the instances' matrices, and the core keeps them as
 instances (a two-level BVH); the bytes per instance printed are the core's (transform, indices
@@ -66,12 +67,30 @@ def scatter_scene(count):
     return scene
 
 
+# Instances past which the flattened scene is not rendered: 10 000 spheres flattened held 2.7 GiB
+# after their build, and the export of 100 000 was killed by the kernel at 24 GiB.
+FLATTENED_LIMIT = 20_000
+
+
+def render_passes(depsgraph, instancing, passes):
+    """Seconds and rays per second of ``passes`` passes of dial's defaults at 256 x 256."""
+    core = build_core_scene(sync.sync_depsgraph(depsgraph, instancing=instancing))
+    session = dial_core.Session(core, 256, 256, max_passes=passes)
+    session.start()
+    session.wait(3600)
+    stats = session.stats()
+    return stats["elapsed"], stats["rays_per_second"]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, default=100_000)
     parser.add_argument("--skip-cycles", action="store_true")
     parser.add_argument("--skip-dial", action="store_true")
     parser.add_argument("--flatten", action="store_true", help="export every instance as world-space triangles")
+    parser.add_argument(
+        "--passes", type=int, default=0, help="also render this many dial passes at 256 x 256, instanced and flattened"
+    )
     args = parser.parse_args()
     helpers.ensure_registered()
     scene = scatter_scene(args.count)
@@ -104,6 +123,18 @@ def main():
             f"instanced meshes {stats['instanced_mesh_bytes'] / 2**20:.2f} MiB, instances {per_instance:.1f} bytes each"
         )
         del core, data
+    if args.passes:
+        for instancing in (True, False):
+            if not instancing and args.count > FLATTENED_LIMIT:
+                print(
+                    f"Dial flattened: not rendered, {args.count} spheres flattened do not fit in this machine's memory"
+                )
+                continue
+            seconds, rays = render_passes(depsgraph, instancing, args.passes)
+            label = "instanced" if instancing else "flattened"
+            print(
+                f"Dial {label}: {args.passes} passes at 256 x 256: {seconds / args.passes:.3f} s/pass, {rays / 1e6:.2f} Mrays/s"
+            )
     if not args.skip_cycles:
         scene.render.resolution_x = scene.render.resolution_y = 16
         _, seconds = cycles_reference.render_cycles_timed(scene, 1, 0, 1)

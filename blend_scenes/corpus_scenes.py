@@ -21,6 +21,11 @@ Blender's factory settings, builds one scene into the current file and returns i
                       grey world. Metallic is unlinked and Specular IOR Level set to 0, so
                       every surface is Lambertian in both Dial and Cycles (the bed keeps its
                       Normal Map).
+    scattered_boxes   BoxTextured scattered 150 times over an 8 m grey ground by a
+                      geometry-nodes tree (Distribute Points on Faces, Object Info as instance,
+                      random turns about z and scales 0.2-0.45), the source box in a collection
+                      the view layer excludes; Lambertian as box_textured, lit by a sun and a
+                      grey world. Dial exports the box once with the 150 matrices.
 """
 
 import math
@@ -140,6 +145,78 @@ def alpha_cutouts():
     return scene
 
 
+def scattered_boxes():
+    scene = _empty_scene()
+    bpy.ops.import_scene.gltf(filepath=corpus_file("BoxTextured.glb"))
+    box = next(o for o in scene.objects if o.type == "MESH")
+    for material in bpy.data.materials:
+        for node in material.node_tree.nodes:
+            if node.bl_idname == "ShaderNodeBsdfPrincipled":
+                node.inputs["Specular IOR Level"].default_value = 0.0
+    # The imported box is the scatter's source, in a collection the view layer excludes, as
+    # a user keeps the originals of a scatter out of the render.
+    source = bpy.data.collections.new("Scatter source")
+    scene.collection.children.link(source)
+    for collection in list(box.users_collection):
+        collection.objects.unlink(box)
+    source.objects.link(box)
+    bpy.context.view_layer.layer_collection.children[source.name].exclude = True
+    ground_mesh = bpy.data.meshes.new("Ground")
+    ground_mesh.from_pydata([(-4, -4, 0), (4, -4, 0), (4, 4, 0), (-4, 4, 0)], [], [(0, 1, 2, 3)])
+    ground = bpy.data.objects.new("Ground", ground_mesh)
+    scene.collection.objects.link(ground)
+    grey = bpy.data.materials.new("Ground")
+    principled = grey.node_tree.nodes["Principled BSDF"]
+    principled.inputs["Base Color"].default_value = (0.5, 0.5, 0.5, 1.0)
+    principled.inputs["Specular IOR Level"].default_value = 0.0
+    ground_mesh.materials.append(grey)
+    ground.modifiers.new("Scatter", "NODES").node_group = _scatter_tree(box, count=150, seed=7)
+    _camera(scene, (0.0, -5.0, 3.2), (0.0, -0.2, 0.0), lens=35.0)
+    _world(scene, (0.6, 0.7, 0.8), 0.5)
+    _sun(scene, (math.radians(40.0), 0.0, math.radians(30.0)), 2.5)
+    scene.view_settings.view_transform = "Standard"
+    return scene
+
+
+def _scatter_tree(source, count, seed):
+    """Geometry nodes: the ground kept, and ``count`` instances of ``source`` on it at random
+    points (Distribute Points on Faces), turned about z at random and scaled 0.2-0.45 (the box
+    is 1 m)."""
+    tree = bpy.data.node_groups.new("Scatter", "GeometryNodeTree")
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    nodes, links = tree.nodes, tree.links
+    given, output = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
+    points = nodes.new("GeometryNodeDistributePointsOnFaces")
+    points.distribute_method = "RANDOM"
+    points.inputs["Density"].default_value = count / 64.0  # the ground is 8 m x 8 m
+    points.inputs["Seed"].default_value = seed
+    info = nodes.new("GeometryNodeObjectInfo")
+    info.inputs["Object"].default_value = source
+    info.inputs["As Instance"].default_value = True
+    angle = nodes.new("FunctionNodeRandomValue")
+    angle.data_type = "FLOAT_VECTOR"
+    angle.inputs["Min"].default_value = (0.0, 0.0, 0.0)
+    angle.inputs["Max"].default_value = (0.0, 0.0, 2.0 * math.pi)
+    angle.inputs["Seed"].default_value = seed + 1
+    size = nodes.new("FunctionNodeRandomValue")
+    size.data_type = "FLOAT"
+    size.inputs["Min"].default_value = 0.2
+    size.inputs["Max"].default_value = 0.45
+    size.inputs["Seed"].default_value = seed + 2
+    on_points = nodes.new("GeometryNodeInstanceOnPoints")
+    join = nodes.new("GeometryNodeJoinGeometry")
+    links.new(given.outputs[0], points.inputs["Mesh"])
+    links.new(points.outputs["Points"], on_points.inputs["Points"])
+    links.new(info.outputs["Geometry"], on_points.inputs["Instance"])
+    links.new(angle.outputs["Value"], on_points.inputs["Rotation"])
+    links.new(size.outputs["Value"], on_points.inputs["Scale"])
+    links.new(on_points.outputs["Instances"], join.inputs[0])
+    links.new(given.outputs[0], join.inputs[0])
+    links.new(join.outputs[0], output.inputs[0])
+    return tree
+
+
 # Width over height where a scene is wider than square (docs' gallery; the tests render 64²).
 ASPECT = {"alpha_cutouts": 2.0}
 
@@ -148,4 +225,5 @@ SCENES = {
     "box_textured_hdri": box_textured_hdri,
     "damaged_helmet": damaged_helmet,
     "alpha_cutouts": alpha_cutouts,
+    "scattered_boxes": scattered_boxes,
 }

@@ -135,3 +135,24 @@ def test_the_alpha_cut_outs_agree_with_cycles_with_the_defaults():
     dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "dial", BOUNCES) for seed in range(16)]
     cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES) for seed in SEEDS]
     cycles_reference.assert_seed_spread_agrees("AlphaBlendModeTest, dial", dial_runs, cycles_runs)
+
+
+def test_the_scattered_boxes_agree_with_cycles_with_path():
+    """A geometry-nodes scatter of the textured box: exported once with its 150 matrices, and
+    the instances' textures, shadows and inter-reflection against Cycles' (Lambertian)."""
+    scene = corpus_scenes.scattered_boxes()
+    geometry = helpers.export_through_render(scene).geometry
+    assert [len(m["transforms"]) for m in geometry.instanced_meshes] == [150]
+    assert geometry.triangle_count == 2  # the ground
+    dial_runs, cycles_runs = render_pair(scene, "path", 256, 256)
+    cycles_reference.assert_runs_agree("scattered BoxTextured, path", dial_runs, cycles_runs, SIZE)
+
+
+def test_the_scattered_boxes_agree_with_cycles_with_the_defaults():
+    """VPL paths, gathering (whose packets test instances ray by ray) and the emitters' world:
+    16 seeds of dial against Cycles, as for the textured box."""
+    scene = corpus_scenes.scattered_boxes()
+    helpers.ensure_registered()
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "dial", BOUNCES) for seed in range(16)]
+    cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES) for seed in SEEDS]
+    cycles_reference.assert_seed_spread_agrees("scattered BoxTextured, dial", dial_runs, cycles_runs)
