@@ -23,9 +23,11 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "tests"))
+sys.path.insert(0, os.path.join(HERE, "..", "blend_scenes"))
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
+import corpus_scenes  # noqa: E402
 import cycles_reference  # noqa: E402
 import helpers  # noqa: E402
 from throughput import resident_mib  # noqa: E402
@@ -41,25 +43,14 @@ def scatter_scene(count):
     scene = helpers.factory_empty_scene()
     bpy.ops.mesh.primitive_plane_add(size=100.0)
     ground = bpy.context.active_object
-    tree = bpy.data.node_groups.new("Scatter", "GeometryNodeTree")
-    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
-    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
-    nodes, links = tree.nodes, tree.links
-    given, output = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
-    points = nodes.new("GeometryNodeDistributePointsOnFaces")
-    points.distribute_method = "RANDOM"
-    points.inputs["Density"].default_value = count / 100.0**2
-    sphere = nodes.new("GeometryNodeMeshIcoSphere")
-    sphere.inputs["Radius"].default_value = 0.2
-    sphere.inputs["Subdivisions"].default_value = 4
-    on_points = nodes.new("GeometryNodeInstanceOnPoints")
-    join = nodes.new("GeometryNodeJoinGeometry")
-    links.new(given.outputs[0], points.inputs["Mesh"])
-    links.new(points.outputs["Points"], on_points.inputs["Points"])
-    links.new(sphere.outputs["Mesh"], on_points.inputs["Instance"])
-    links.new(on_points.outputs["Instances"], join.inputs[0])
-    links.new(given.outputs[0], join.inputs[0])
-    links.new(join.outputs[0], output.inputs[0])
+
+    def icosphere(nodes):
+        sphere = nodes.new("GeometryNodeMeshIcoSphere")
+        sphere.inputs["Radius"].default_value = 0.2
+        sphere.inputs["Subdivisions"].default_value = 4
+        return sphere.outputs["Mesh"]
+
+    tree = corpus_scenes.scatter_tree(count / 100.0**2, icosphere)
     ground.modifiers.new("Scatter", "NODES").node_group = tree
     sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
     scene.collection.objects.link(sun)

@@ -170,7 +170,9 @@ def scattered_boxes():
     principled.inputs["Base Color"].default_value = (0.5, 0.5, 0.5, 1.0)
     principled.inputs["Specular IOR Level"].default_value = 0.0
     ground_mesh.materials.append(grey)
-    ground.modifiers.new("Scatter", "NODES").node_group = _scatter_tree(box, count=150, seed=7)
+    # 150 boxes on the 8 m x 8 m ground, turned at random and scaled 0.2-0.45 (the box is 1 m).
+    tree = scatter_tree(150 / 64.0, _object_instance(box), seed=7, scale_range=(0.2, 0.45))
+    ground.modifiers.new("Scatter", "NODES").node_group = tree
     _camera(scene, (0.0, -5.0, 3.2), (0.0, -0.2, 0.0), lens=35.0)
     _world(scene, (0.6, 0.7, 0.8), 0.5)
     _sun(scene, (math.radians(40.0), 0.0, math.radians(30.0)), 2.5)
@@ -178,10 +180,11 @@ def scattered_boxes():
     return scene
 
 
-def _scatter_tree(source, count, seed):
-    """Geometry nodes: the ground kept, and ``count`` instances of ``source`` on it at random
-    points (Distribute Points on Faces), turned about z at random and scaled 0.2-0.45 (the box
-    is 1 m)."""
+def scatter_tree(density, instance, seed=0, scale_range=None):
+    """Geometry nodes: the mesh kept, and instances of the geometry ``instance(nodes)`` makes
+    (an output socket) at random points of it (Distribute Points on Faces, ``density`` per m²).
+    With ``scale_range`` (low, high) each is also turned about z at random and scaled within
+    it."""
     tree = bpy.data.node_groups.new("Scatter", "GeometryNodeTree")
     tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
     tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
@@ -189,32 +192,40 @@ def _scatter_tree(source, count, seed):
     given, output = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
     points = nodes.new("GeometryNodeDistributePointsOnFaces")
     points.distribute_method = "RANDOM"
-    points.inputs["Density"].default_value = count / 64.0  # the ground is 8 m x 8 m
+    points.inputs["Density"].default_value = density
     points.inputs["Seed"].default_value = seed
-    info = nodes.new("GeometryNodeObjectInfo")
-    info.inputs["Object"].default_value = source
-    info.inputs["As Instance"].default_value = True
-    angle = nodes.new("FunctionNodeRandomValue")
-    angle.data_type = "FLOAT_VECTOR"
-    angle.inputs["Min"].default_value = (0.0, 0.0, 0.0)
-    angle.inputs["Max"].default_value = (0.0, 0.0, 2.0 * math.pi)
-    angle.inputs["Seed"].default_value = seed + 1
-    size = nodes.new("FunctionNodeRandomValue")
-    size.data_type = "FLOAT"
-    size.inputs["Min"].default_value = 0.2
-    size.inputs["Max"].default_value = 0.45
-    size.inputs["Seed"].default_value = seed + 2
     on_points = nodes.new("GeometryNodeInstanceOnPoints")
     join = nodes.new("GeometryNodeJoinGeometry")
     links.new(given.outputs[0], points.inputs["Mesh"])
     links.new(points.outputs["Points"], on_points.inputs["Points"])
-    links.new(info.outputs["Geometry"], on_points.inputs["Instance"])
-    links.new(angle.outputs["Value"], on_points.inputs["Rotation"])
-    links.new(size.outputs["Value"], on_points.inputs["Scale"])
+    links.new(instance(nodes), on_points.inputs["Instance"])
+    if scale_range is not None:
+        angle = nodes.new("FunctionNodeRandomValue")
+        angle.data_type = "FLOAT_VECTOR"
+        angle.inputs["Max"].default_value = (0.0, 0.0, 2.0 * math.pi)
+        angle.inputs["Seed"].default_value = seed + 1
+        size = nodes.new("FunctionNodeRandomValue")
+        size.data_type = "FLOAT"
+        size.inputs["Min"].default_value, size.inputs["Max"].default_value = scale_range
+        size.inputs["Seed"].default_value = seed + 2
+        links.new(angle.outputs["Value"], on_points.inputs["Rotation"])
+        links.new(size.outputs["Value"], on_points.inputs["Scale"])
     links.new(on_points.outputs["Instances"], join.inputs[0])
     links.new(given.outputs[0], join.inputs[0])
     links.new(join.outputs[0], output.inputs[0])
     return tree
+
+
+def _object_instance(source):
+    """An Object Info node's geometry of ``source``, as an instance (scatter_tree's ``instance``)."""
+
+    def make(nodes):
+        info = nodes.new("GeometryNodeObjectInfo")
+        info.inputs["Object"].default_value = source
+        info.inputs["As Instance"].default_value = True
+        return info.outputs["Geometry"]
+
+    return make
 
 
 # Width over height where a scene is wider than square (docs' gallery; the tests render 64²).

@@ -16,7 +16,7 @@ import pytest
 import cycles_reference
 import helpers
 from dial import sync
-from test_textures import byte_image, checker, textured_material, uv_quad
+from test_textures import checker, striped_normal_map_material, textured_material, uv_quad
 
 SIZE = 48
 SEEDS = (21, 22, 23, 24)
@@ -25,15 +25,7 @@ SEEDS = (21, 22, 23, 24)
 def instanced_scene():
     scene = helpers.factory_empty_scene()
     source = bpy.data.collections.new("Source")  # seen only through its instances
-    tilt = math.radians(30.0)
-    left = (0.5 + 0.5 * math.sin(tilt), 0.5, 0.5 + 0.5 * math.cos(tilt), 1.0)
-    right = (0.5 - 0.5 * math.sin(tilt), 0.5, 0.5 + 0.5 * math.cos(tilt), 1.0)
-    stripes = byte_image("Stripes", [[left, right] * 2], colorspace="Non-Color")
-    bumpy, diffuse, texture = textured_material("Bumpy", stripes, inputs=(), bsdf="ShaderNodeBsdfDiffuse")
-    normal_map = bumpy.node_tree.nodes.new("ShaderNodeNormalMap")
-    bumpy.node_tree.links.new(texture.outputs["Color"], normal_map.inputs["Color"])
-    bumpy.node_tree.links.new(normal_map.outputs["Normal"], diffuse.inputs["Normal"])
-    tile = uv_quad("Tile", (0.0, 0.0, 0.0), bumpy)
+    tile = uv_quad("Tile", (0.0, 0.0, 0.0), striped_normal_map_material())
     scene.collection.objects.unlink(tile)
     source.objects.link(tile)
     painted, _, _ = textured_material("Painted", checker(), inputs="Color", bsdf="ShaderNodeBsdfDiffuse")

@@ -448,19 +448,26 @@ def test_an_hdri_world_agrees_with_cycles_with_the_defaults():
 # Normal maps
 
 
+def striped_normal_map_material(name="Bumpy"):
+    """A Diffuse BSDF whose Normal Map reads stripes tilted 30 degrees towards +u and -u in turn
+    (an 8-bit Non-Color image of 4 texels, Closest)."""
+    tilt = math.radians(30.0)
+    left = (0.5 + 0.5 * math.sin(tilt), 0.5, 0.5 + 0.5 * math.cos(tilt), 1.0)
+    right = (0.5 - 0.5 * math.sin(tilt), 0.5, 0.5 + 0.5 * math.cos(tilt), 1.0)
+    stripes = byte_image("Stripes", [[left, right] * 2], colorspace="Non-Color")
+    material, diffuse, texture = textured_material(name, stripes, inputs=(), bsdf="ShaderNodeBsdfDiffuse")
+    normal_map = material.node_tree.nodes.new("ShaderNodeNormalMap")
+    material.node_tree.links.new(texture.outputs["Color"], normal_map.inputs["Color"])
+    material.node_tree.links.new(normal_map.outputs["Normal"], diffuse.inputs["Normal"])
+    return material
+
+
 def normal_map_scene():
     """Three Lambertian quads with one tangent-space normal map of stripes tilted 30 degrees
     towards +u and -u in turn (8-bit Non-Color, Closest), lit by a low sun from +x: one quad as
     built, one turned 90 degrees about z (its tangents turn with it), one mirrored in x."""
     scene = helpers.factory_empty_scene()
-    tilt = math.radians(30.0)
-    left = (0.5 + 0.5 * math.sin(tilt), 0.5, 0.5 + 0.5 * math.cos(tilt), 1.0)
-    right = (0.5 - 0.5 * math.sin(tilt), 0.5, 0.5 + 0.5 * math.cos(tilt), 1.0)
-    stripes = byte_image("Stripes", [[left, right] * 2], colorspace="Non-Color")
-    material, diffuse, texture = textured_material("Bumpy", stripes, inputs=(), bsdf="ShaderNodeBsdfDiffuse")
-    normal_map = material.node_tree.nodes.new("ShaderNodeNormalMap")
-    material.node_tree.links.new(texture.outputs["Color"], normal_map.inputs["Color"])
-    material.node_tree.links.new(normal_map.outputs["Normal"], diffuse.inputs["Normal"])
+    material = striped_normal_map_material()
     uv_quad("Plain", (-2.2, 0.0, 0.0), material)
     turned = uv_quad("Turned", (0.0, 0.0, 0.0), material)
     turned.rotation_euler.z = math.radians(90.0)
