@@ -291,6 +291,11 @@ def _scene_with(mesh, materials=None):
     return dial_core.Scene(positions, triangles, material_ids, materials, camera=CAMERA, instanced_meshes=[mesh])
 
 
+def test_an_emitting_instanced_mesh_makes_each_placement_an_emitter():
+    scene = _scene_with(_instanced_quad(material_ids=np.zeros(2, np.uint32)))
+    assert scene.triangle_count == 6 and scene.emitter_count == 6
+
+
 def test_an_instanced_mesh_counts_each_placement_and_blocks_light():
     scene = _scene_with(_instanced_quad())
     assert scene.triangle_count == 2 + 2 * 2
@@ -311,7 +316,6 @@ def test_an_instanced_mesh_counts_each_placement_and_blocks_light():
         (dict(triangles=np.array([[0, 1, 9], [0, 2, 3]], np.uint32)), "triangles[0]"),
         (dict(uv_maps=[np.zeros((2, 3, 2), np.float32)]), "every mesh has the scene's slots"),
         (dict(colour=1), "unknown key 'colour'"),
-        (dict(material_ids=np.zeros(2, np.uint32)), "emits light, which instanced meshes cannot yet"),
     ],
 )
 def test_bad_instanced_meshes_raise_an_error_naming_what_is_wrong(change, message):

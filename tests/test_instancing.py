@@ -121,3 +121,27 @@ def test_instances_agree_with_cycles(clean_scene):
     # 60), which Dial does not model: up to 1/G1 - 1 brighter there, and 1 % for 8-bit texels.
     g1 = 2.0 / (1.0 + math.sqrt(1.0 + math.tan(math.radians(60.0)) ** 2 * math.tan(math.radians(30.0)) ** 2 / 8.0))
     cycles_reference.assert_runs_agree("instances, path", dial_runs, cycles_runs, SIZE, 1.0 / g1 - 1.0 + 0.01)
+
+
+def test_emitting_instances_stay_instances_and_light_as_their_flattened_copies(clean_scene):
+    """Three placements of a small emissive panel (the only light) over a grey floor: exported
+    once, each placed triangle an emitter in the core, and the image the flattened export's
+    (the argument of the test above)."""
+    scene = helpers.factory_empty_scene()
+    source = bpy.data.collections.new("Lamps")
+    helpers.quad("Panel", (0.0, 0.0, 0.0), 0.3, 0.3, [helpers.emission_material("Glow", 8.0)], collection=source)
+    for i, x in enumerate((-1.5, 0.0, 1.5)):
+        empty = bpy.data.objects.new(f"Lamp {i}", None)
+        empty.instance_type = "COLLECTION"
+        empty.instance_collection = source
+        empty.location, empty.rotation_euler = (x, 0.0, 1.2), (math.pi, 0.0, 0.4 * i)  # facing down
+        scene.collection.objects.link(empty)
+    helpers.quad("Floor", (0.0, 0.0, 0.0), 3.0, 2.0, [helpers.diffuse_material("Floor", (0.6, 0.6, 0.6, 1.0))])
+    helpers.add_camera((0.0, -3.5, 2.5), rotation=(math.radians(55.0), 0.0, 0.0), lens=28.0)
+    geometry = helpers.export_through_render(scene).geometry
+    assert [len(m["transforms"]) for m in geometry.instanced_meshes] == [3]
+    a = render(scene, "path", 8, 5, instancing=True)
+    b = render(scene, "path", 8, 5, instancing=False)
+    d = (a - b).sum(axis=2).ravel().astype(np.float64)
+    assert a.mean() > 0.05
+    assert abs(d.sum()) <= 4.0 * max(math.sqrt(float((d * d).sum())), 1e-12), d.sum()

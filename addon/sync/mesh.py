@@ -19,7 +19,7 @@ import itertools
 import numpy as np
 
 from .errors import SyncCancelled
-from .material import PASS_THROUGH, emits
+from .material import PASS_THROUGH
 from .texture import GENERATED, OBJECT, OBJECT_AXES
 
 # A mesh placed this many times or more is exported once, with its instances' matrices.
@@ -394,8 +394,8 @@ def camera_settings(obj, holdout_names):
 def sync_geometry(depsgraph, material_table, warnings, should_stop=None, instancing=True):
     """Read all triangles of the depsgraph into one ``Geometry``.
 
-    A mesh placed ``INSTANCING_MIN_COUNT`` times or more (the same object data in a
-    collection instance, a particle system or a geometry-nodes scatter) is exported once, in
+    A mesh placed ``INSTANCING_MIN_COUNT`` times or more (linked duplicates, collection,
+    vertex and face instances, a geometry-nodes scatter: ``_mesh_key``) is exported once, in
     object space, with its instances' matrices (``_instanced_mesh``), unless what its
     materials need makes that impossible (``_instanceable``); everything else, and every mesh
     when ``instancing`` is False, becomes world-space triangles.
@@ -440,7 +440,7 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None, instanc
             [material_table.index_for_object(m, holdout, camera_visible) for m in local.slot_materials or [None]],
             dtype=np.int64,
         )
-        if instancing and counts[key] >= INSTANCING_MIN_COUNT and _instanceable(local, slot_table[key], material_table):
+        if instancing and counts[key] >= INSTANCING_MIN_COUNT and _instanceable(local, material_table):
             instanced[key] = []
 
     flat = _FlatParts()
@@ -561,15 +561,11 @@ def _drawable_triangles(obj, positions, triangles, warnings):
     return keep & np.isfinite(area2) & (area2 > 0.0)
 
 
-def _instanceable(local, slot_to_global, material_table):
-    """Whether a mesh can be exported once for all its instances: none of its materials emits
-    (emitters are world-space triangles in the core) and none reads an Object-space Normal
-    Map's axes (those differ per instance)."""
+def _instanceable(local, material_table):
+    """Whether a mesh can be exported once for all its instances: none of its materials reads
+    an Object-space Normal Map's axes (the export fills those per instance)."""
     names = material_table.surface_inputs.attribute_names
-    if any(names[slot] in OBJECT_AXES for slot in local.attributes):
-        return False
-    used = set(int(i) for i in np.unique(slot_to_global[np.clip(local.slot_ids, 0, len(slot_to_global) - 1)]))
-    return not any(emits(material_table.materials[i]) for i in used if i != PASS_THROUGH)
+    return not any(names[slot] in OBJECT_AXES for slot in local.attributes)
 
 
 def _instanced_mesh(obj, local, matrices, slot_to_global, material_table, warnings):

@@ -14,7 +14,7 @@ fn light(shape: LightShape, power: f32, position: Vec3) -> LightDesc {
 
 fn emitters(lights: &[LightDesc]) -> Emitters {
     let textures = SceneTextures::default();
-    let surfaces = EmissiveSurfaces { tris: &[], material_ids: &[], materials: &[], textures: &textures };
+    let surfaces = EmissiveSurfaces { tris: &[], material_ids: &[], materials: &[], textures: &textures, instanced: Vec::new() };
     Emitters::build(&surfaces, lights, None, None, Vec3::ZERO, 1.0).unwrap()
 }
 
@@ -59,7 +59,7 @@ fn triangle_light_pdf_integrates_to_its_solid_angle() {
     let mat = common::lambert("glow", 0.0, 2.0);
     let textures = SceneTextures::default();
     let (tris, materials) = ([verts], [mat]);
-    let surfaces = EmissiveSurfaces { tris: &tris, material_ids: &[0], materials: &materials, textures: &textures };
+    let surfaces = EmissiveSurfaces { tris: &tris, material_ids: &[0], materials: &materials, textures: &textures, instanced: Vec::new() };
     let e = Emitters::build(&surfaces, &[], None, None, Vec3::ZERO, 1.0).unwrap();
     let (omega, se) = solid_angle_estimate(&e, Vec3::ZERO, 200_000);
     // Van Oosterom & Strackee's solid angle of a triangle.

@@ -2,7 +2,8 @@
 //! world-space triangles, as the add-on exported every instance before: the same hits, by the
 //! same scene-wide triangle indices, and the same images up to what float rounding moves.
 //! The instances turn, scale unevenly and mirror; their materials are textured through a UV
-//! map, glossy, glass (caustics and projection maps) and a half-transparent cut-out.
+//! map, glossy, glass (caustics and projection maps), a half-transparent cut-out, and light
+//! (a textured and a constant emission).
 mod common;
 use common::*;
 use dial::material::textured::{Input, Textures};
@@ -73,7 +74,20 @@ fn scene_with_instances() -> SceneDesc {
         rows(place(Vec3::splat(0.25), 0.3, Vec3::new(0.3, -0.2, 0.6))),
         rows(place(Vec3::new(0.15, 0.15, 0.3), 0.0, Vec3::new(-0.5, -0.1, 0.9))),
     ];
-    desc.instanced_meshes = vec![stones, drops];
+    // Small lamps under the ceiling, instanced emitters beside the box's own light: one
+    // textured (its emission from the image through the UV map), one of a constant.
+    let mut lamp_glow = lambert("lamp", 0.0, 0.0);
+    let ops = vec![Op::Uv(0), Op::Image { vector: 0, image: 0, interpolation: Interpolation::Closest, extension: Extension::Repeat }];
+    lamp_glow.textures = Some(Arc::new(Textures { program: Program::new(ops).unwrap(), bindings: vec![(Input::Emission, 1)] }));
+    let lit = desc.materials.len() as u32;
+    desc.materials.push(lamp_glow);
+    desc.materials.push(lambert("lamp white", 0.0, 3.0));
+    let mut lamps = ball(1, &[lit, lit + 1]);
+    lamps.transforms = vec![
+        rows(place(Vec3::splat(0.06), 0.0, Vec3::new(-0.6, 0.6, 1.7))),
+        rows(place(Vec3::new(0.08, 0.05, 0.05), 0.5, Vec3::new(0.6, 0.5, 1.6))),
+    ];
+    desc.instanced_meshes = vec![stones, drops, lamps];
     desc
 }
 
@@ -119,6 +133,12 @@ fn instances_are_hit_where_their_flattened_triangles_are() {
     let flat = Scene::build(flattened(&desc)).unwrap();
     assert_eq!(instanced.triangle_count(), flat.triangle_count());
     assert_eq!(instanced.specular_prims, flat.specular_prims);
+    // The box's light (2 triangles) and every triangle of both lamps.
+    assert_eq!(instanced.emitters.len(), flat.emitters.len());
+    assert_eq!(instanced.emitters.len(), 2 + 2 * 80);
+    for prim in 0..flat.triangle_count() as u32 {
+        assert_eq!(instanced.emitters.triangle_light(prim), flat.emitters.triangle_light(prim), "triangle {prim}");
+    }
     let mut s = dial::math::Sampler::new(5, 0, dial::math::rng::Purpose::Pixel, 0);
     let mut rnd = || Vec3::new(s.next_f32() * 2.0 - 1.0, s.next_f32() * 2.0 - 1.0, s.next_f32() * 2.0);
     let (rays, mut other_triangle, mut hits) = (20_000, 0, 0);
@@ -189,7 +209,7 @@ fn instances_beyond_the_supported_coordinates_are_refused_and_singular_ones_skip
     assert!(error.contains("instanced mesh 1: instance 2 reaches beyond"), "{error}");
     // The one singular placement of `scene_with_instances` is left out of the count.
     let scene = Scene::build(scene_with_instances()).unwrap();
-    let placed = 4 * 320 + 2 * 80;
+    let placed = 4 * 320 + 2 * 80 + 2 * 80;
     assert_eq!(scene.triangle_count(), 12 + placed);
 }
 

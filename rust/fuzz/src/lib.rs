@@ -404,17 +404,11 @@ fn instances(u: &mut Unstructured, scene: &mut SceneDesc) -> Result<()> {
         }
         transforms.push(rows);
     }
-    // Instanced meshes cannot emit (the scene is refused): most instances get a material that
-    // does not, where the scene has one.
-    let emits = |m: &u32| scene.materials.get(*m as usize).is_some_and(|m| m.emission.max_element() > 0.0);
-    let calm = (0..scene.materials.len() as u32).find(|m| !emits(m));
-    let keep_emission = u.ratio(1u8, 8)?;
-    let material_ids = scene.material_ids.iter().map(|m| if emits(m) && !keep_emission { calm.unwrap_or(*m) } else { *m }).collect();
     scene.instanced_meshes.push(dial::scene::InstancedMeshDesc {
         positions: scene.positions.clone(),
         triangles: scene.triangles.clone(),
         normals: scene.normals.clone(),
-        material_ids,
+        material_ids: scene.material_ids.clone(),
         attributes: Default::default(),
         transforms,
     });

@@ -144,12 +144,22 @@ pub struct LightSample {
 }
 
 /// The scene's triangles with what makes them emit: their materials and what those
-/// materials' textures read.
+/// materials' textures read; and the instanced triangles whose material emits, each placed.
 pub struct EmissiveSurfaces<'a> {
     pub tris: &'a [TriangleVerts],
     pub material_ids: &'a [u32],
     pub materials: &'a [Material],
     pub textures: &'a SceneTextures,
+    pub instanced: Vec<InstancedEmitter<'a>>,
+}
+
+/// An instanced triangle whose material emits: its scene-wide index, world-space corners,
+/// material and corner data.
+pub struct InstancedEmitter<'a> {
+    pub prim: u32,
+    pub verts: TriangleVerts,
+    pub material: u32,
+    pub corners: CornerData<'a>,
 }
 
 /// Texture lookups per emissive triangle whose mean radiance sets its power (a 4 × 4 grid).
@@ -160,19 +170,22 @@ impl EmissiveSurfaces<'_> {
     /// grid of points, each lookup filtered over its cell of the triangle, so that a feature
     /// smaller than the grid still counts.
     fn radiance(&self, prim: usize) -> (Vec3, bool) {
-        let material = &self.materials[self.material_ids[prim] as usize];
+        let corners = CornerData { attributes: &self.textures.attributes, local: prim as u32, to_world: None };
+        self.radiance_of(prim as u32, &self.tris[prim], self.material_ids[prim], corners)
+    }
+
+    fn radiance_of(&self, prim: u32, t: &TriangleVerts, material: u32, corners: CornerData) -> (Vec3, bool) {
+        let material = &self.materials[material as usize];
         if !material.textures.as_ref().is_some_and(|t| t.emission_varies()) {
             return (material.emission, false);
         }
-        let t = &self.tris[prim];
         let n = EMISSION_ESTIMATE_GRID;
         let footprint = Footprint { dpdx: (t.p1 - t.p0) / n as f32, dpdy: (t.p2 - t.p0) / n as f32 };
         let mut sum = Vec3::ZERO;
         for i in 0..n * n {
             let cell = Vec2::new((i % n) as f32 + 0.5, (i / n) as f32 + 0.5) / n as f32;
             let (b1, b2) = uniform_triangle(cell);
-            let at = TrianglePoint { prim: prim as u32, b1, b2 };
-            let corners = CornerData { attributes: &self.textures.attributes, local: prim as u32, to_world: None };
+            let at = TrianglePoint { prim, b1, b2 };
             sum += self.textures.shade(material, t, corners, at, footprint).emission;
         }
         (sum / (n * n) as f32, true)
@@ -189,8 +202,11 @@ pub struct LightHit {
 
 pub struct Emitters {
     pub lights: Vec<Light>,
-    /// Light index of each emissive triangle (by primitive id), for MIS when a ray hits it.
+    /// Light index of each of the scene's own triangles (by primitive id; NO_LIGHT where it
+    /// does not emit), for MIS when a ray hits it.
     triangle_light: Vec<u32>,
+    /// The same for the instanced triangles that emit (by scene-wide index).
+    instanced_light: std::collections::HashMap<u32, u32>,
     selection: Distribution1D,
     distant: Vec<usize>,
     analytic_surfaces: Vec<usize>,
@@ -219,6 +235,17 @@ impl Emitters {
             }
             if let Some(l) = TriangleLight::new(prim as u32, t, radiance, textured) {
                 triangle_light[prim] = lights.len() as u32;
+                lights.push(Light::Triangle(l));
+            }
+        }
+        let mut instanced_light = std::collections::HashMap::new();
+        for e in &surfaces.instanced {
+            let (radiance, textured) = surfaces.radiance_of(e.prim, &e.verts, e.material, e.corners);
+            if radiance.max_element() <= 0.0 {
+                continue;
+            }
+            if let Some(l) = TriangleLight::new(e.prim, &e.verts, radiance, textured) {
+                instanced_light.insert(e.prim, lights.len() as u32);
                 lights.push(Light::Triangle(l));
             }
         }
@@ -268,7 +295,7 @@ impl Emitters {
             Light::Point(_) => false,
         });
         let selection = Distribution1D::new(&weights);
-        Ok(Emitters { lights, triangle_light, selection, distant, analytic_surfaces, extended })
+        Ok(Emitters { lights, triangle_light, instanced_light, selection, distant, analytic_surfaces, extended })
     }
 
     pub fn is_empty(&self) -> bool {
@@ -339,7 +366,10 @@ impl Emitters {
 
     /// The emissive-triangle light of primitive `prim`, if it emits.
     pub fn triangle_light(&self, prim: u32) -> Option<usize> {
-        let i = *self.triangle_light.get(prim as usize)?;
+        let i = match self.triangle_light.get(prim as usize) {
+            Some(&i) => i,
+            None => *self.instanced_light.get(&prim)?,
+        };
         (i != NO_LIGHT).then_some(i as usize)
     }
 

@@ -3,6 +3,7 @@
 //! corner data). Triangles are named scene-wide (`crate::accel::InstancedAccel`).
 use super::{InstancedMeshDesc, SceneDesc};
 use crate::accel::{world_bounds, Instance, InstancedAccel, TriangleVerts};
+use crate::emitter::InstancedEmitter;
 use crate::error::{DialError, Result};
 use crate::limits::MAX_COORDINATE;
 use crate::material::textured::{CornerData, MeshAttributes};
@@ -44,7 +45,7 @@ pub struct Located<'a> {
 impl Instanced {
     /// The meshes (validated) placed after the scene's `own_triangles`. Instances with a
     /// singular transform are not placed, nor meshes without triangles.
-    pub(super) fn build(descs: Vec<InstancedMeshDesc>, own_triangles: usize, materials: &[Material]) -> Result<Instanced> {
+    pub(super) fn build(descs: Vec<InstancedMeshDesc>, own_triangles: usize) -> Result<Instanced> {
         let first_prim = own_triangles as u32;
         let mut next = own_triangles as u64;
         let (mut instances, mut local_meshes, mut meshes) = (Vec::new(), Vec::new(), Vec::new());
@@ -52,12 +53,6 @@ impl Instanced {
         for (k, desc) in descs.into_iter().enumerate() {
             if desc.triangles.is_empty() || desc.transforms.is_empty() {
                 continue;
-            }
-            if let Some(m) = desc.material_ids.iter().map(|&m| &materials[m as usize]).find(|m| emits(m)) {
-                return Err(DialError::InvalidScene(format!(
-                    "instanced mesh {k}: material '{}' emits light, which instanced meshes cannot yet; pass that mesh as world-space triangles",
-                    m.name
-                )));
             }
             let tris: Vec<TriangleVerts> = desc
                 .triangles
@@ -127,6 +122,24 @@ impl Instanced {
         for inst in self.accel.instances() {
             out.extend(locals[inst.mesh as usize].iter().map(|&local| inst.first_prim + local));
         }
+    }
+
+    /// Every placed triangle whose material (of `materials`, constants folded) emits, in world
+    /// space: the emitters' candidates, each instance's own.
+    pub(super) fn emitters(&self, materials: &[Material]) -> Vec<InstancedEmitter<'_>> {
+        let mut out = Vec::new();
+        for (index, inst) in self.accel.instances().iter().enumerate() {
+            let mesh = &self.meshes[inst.mesh as usize];
+            for (local, &material) in mesh.material_ids.iter().enumerate() {
+                if emits(&materials[material as usize]) {
+                    let prim = inst.first_prim + local as u32;
+                    let Located { verts, corners, .. } = self.locate(prim);
+                    debug_assert_eq!(self.accel.instance_of(prim), index);
+                    out.push(InstancedEmitter { prim, verts, material, corners });
+                }
+            }
+        }
+        out
     }
 
     /// Instanced triangle `prim` (scene-wide, at least `first_prim`).

@@ -161,7 +161,7 @@ impl SceneShared {
     /// The shared part and the camera, checked in this order: the arrays, the camera, the emitters.
     fn build(mut desc: SceneDesc) -> Result<(SceneShared, Camera)> {
         validate(&desc)?;
-        let instanced = Instanced::build(std::mem::take(&mut desc.instanced_meshes), desc.triangles.len(), &desc.materials)?;
+        let instanced = Instanced::build(std::mem::take(&mut desc.instanced_meshes), desc.triangles.len())?;
         let pos = |i: u32| Vec3::from(desc.positions[i as usize]);
         let tris: Vec<TriangleVerts> =
             desc.triangles.iter().map(|t| TriangleVerts { p0: pos(t[0]), p1: pos(t[1]), p2: pos(t[2]) }).collect();
@@ -176,7 +176,13 @@ impl SceneShared {
             }
             m.specular_threshold = desc.specular_threshold;
         }
-        let surfaces = EmissiveSurfaces { tris: &tris, material_ids: &desc.material_ids, materials: &materials, textures: &desc.textures };
+        let surfaces = EmissiveSurfaces {
+            tris: &tris,
+            material_ids: &desc.material_ids,
+            materials: &materials,
+            textures: &desc.textures,
+            instanced: instanced.emitters(&materials),
+        };
         let emitters = Emitters::build(&surfaces, &desc.lights, desc.world, desc.environment.take(), bounds_center, bounds_radius)?;
         let mut in_use = vec![false; materials.len()];
         for &m in desc.material_ids.iter().chain(instanced.used_material_ids()) {
