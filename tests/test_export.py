@@ -130,6 +130,21 @@ def test_geometry_nodes_instances_are_exported(clean_scene):
         assert np.isclose(xs.min(), -0.5) and np.isclose(xs.max(), 3 * 1.5 + 0.5)
 
 
+def test_particle_instances_are_one_mesh_with_each_particles_matrix(clean_scene):
+    scene = _scene_with_camera()
+    emitter = quad("Emitter", (0.0, 0.0, 0.0), 2.0, 2.0, [diffuse_material("Grey")])
+    pebble = cube("Pebble", [diffuse_material("Stone")], size=0.1, location=(0.0, 0.0, -5.0))
+    settings = emitter.modifiers.new("Scatter", "PARTICLE_SYSTEM").particle_system.settings
+    settings.type, settings.count = "HAIR", 40
+    settings.render_type, settings.instance_object = "OBJECT", pebble
+    geometry = export_through_render(scene).geometry
+    # The 40 particles' pebbles and the pebble object itself (the same mesh and material).
+    assert geometry.triangle_count == 2
+    assert [len(m["transforms"]) for m in geometry.instanced_meshes] == [41]
+    on_emitter = helpers.world_corners(geometry)[2:].reshape(41, -1, 3)[..., 2].mean(axis=1) > -1.0
+    assert on_emitter.sum() == 40
+
+
 # ---------------------------------------------------------------------------
 # Mirroring transforms
 
