@@ -16,7 +16,7 @@ import pytest
 import cycles_reference
 import helpers
 from dial import sync
-from test_textures import checker, striped_normal_map_material, textured_material, uv_quad
+from test_textures import checker, object_normal_map_scene, striped_normal_map_material, textured_material, uv_quad
 
 SIZE = 48
 SEEDS = (21, 22, 23, 24)
@@ -68,6 +68,20 @@ def render(scene, integrator, passes, seed, instancing=True):
         sync.sync_depsgraph = original
 
 
+def assert_same_up_to_rounding(a, b):
+    """Instanced and flattened renders agree: points met in object space and in world space
+    differ in their last bits, so most pixels are equal to float rounding (1e-4 relative),
+    and a path that leaves from a point a bit away can turn elsewhere. Those pixels (under a
+    tenth) are two independent samples of one estimate: their differences d sum to within
+    four of their standard deviation, about sqrt(sum d^2) (tests/instancing.rs in the core)."""
+    d = (a - b).sum(axis=2).ravel().astype(np.float64)
+    diverged = np.abs(a - b).max(axis=2).ravel() > 1e-4 * np.maximum(a.max(axis=2).ravel(), 1.0)
+    assert a.mean() > 0.05
+    assert diverged.sum() < 0.1 * diverged.size, f"{int(diverged.sum())} pixels differ"
+    d = d[diverged]
+    assert abs(d.sum()) <= 4.0 * max(math.sqrt(float((d * d).sum())), 1e-12), (d.sum(), len(d))
+
+
 def test_each_source_mesh_is_exported_once_with_its_placements(clean_scene):
     scene = instanced_scene()
     geometry = helpers.export_through_render(scene).geometry
@@ -97,19 +111,9 @@ def triangle_set(geometry):
 
 @pytest.mark.parametrize("integrator", ["path", "dial"])
 def test_the_instanced_export_renders_as_the_flattened_one(clean_scene, integrator):
-    # Points met in object space and in world space differ in their last bits, and a path that
-    # leaves from a point a bit away can turn elsewhere; such pixels are two independent samples
-    # of one estimate, so the image's sum of differences has a standard deviation of about
-    # sqrt(sum d^2): within four of them (tests/instancing.rs in the core, the same argument).
     scene = instanced_scene()
     a = render(scene, integrator, 8, 3, instancing=True)
-    b = render(scene, integrator, 8, 3, instancing=False)
-    d = (a - b).sum(axis=2).ravel().astype(np.float64)
-    differing = int((np.abs(a - b).max(axis=2) > 1e-4 * np.maximum(a.max(axis=2), 1.0)).sum())
-    spread = math.sqrt(float((d * d).sum()))
-    assert a.mean() > 0.1
-    assert differing < 0.1 * SIZE * SIZE, f"{differing} pixels differ"
-    assert abs(d.sum()) <= 4.0 * max(spread, 1e-12), (d.sum(), spread)
+    assert_same_up_to_rounding(a, render(scene, integrator, 8, 3, instancing=False))
 
 
 def test_instances_agree_with_cycles(clean_scene):
@@ -126,7 +130,7 @@ def test_instances_agree_with_cycles(clean_scene):
 def test_emitting_instances_stay_instances_and_light_as_their_flattened_copies(clean_scene):
     """Three placements of a small emissive panel (the only light) over a grey floor: exported
     once, each placed triangle an emitter in the core, and the image the flattened export's
-    (the argument of the test above)."""
+    (assert_same_up_to_rounding)."""
     scene = helpers.factory_empty_scene()
     source = bpy.data.collections.new("Lamps")
     helpers.quad("Panel", (0.0, 0.0, 0.0), 0.3, 0.3, [helpers.emission_material("Glow", 8.0)], collection=source)
@@ -140,8 +144,37 @@ def test_emitting_instances_stay_instances_and_light_as_their_flattened_copies(c
     helpers.add_camera((0.0, -3.5, 2.5), rotation=(math.radians(55.0), 0.0, 0.0), lens=28.0)
     geometry = helpers.export_through_render(scene).geometry
     assert [len(m["transforms"]) for m in geometry.instanced_meshes] == [3]
-    a = render(scene, "path", 8, 5, instancing=True)
-    b = render(scene, "path", 8, 5, instancing=False)
-    d = (a - b).sum(axis=2).ravel().astype(np.float64)
-    assert a.mean() > 0.05
-    assert abs(d.sum()) <= 4.0 * max(math.sqrt(float((d * d).sum())), 1e-12), d.sum()
+    assert_same_up_to_rounding(
+        render(scene, "path", 8, 5, instancing=True), render(scene, "path", 8, 5, instancing=False)
+    )
+
+
+def test_an_object_space_normal_map_turns_with_each_instance(clean_scene):
+    """tests/test_textures.py's plane with an Object-space Normal Map (checked against Cycles
+    there, one object) and a linked duplicate turned and mirrored: exported once, the map's
+    axes from each instance's matrix in the core; the image is the flattened export's, whose
+    axes the add-on fills per object."""
+    scene = object_normal_map_scene()
+    plane = scene.objects["Plane"]
+    twin = bpy.data.objects.new("Twin", plane.data)
+    scene.collection.objects.link(twin)
+    twin.location, twin.rotation_euler, twin.scale = (0.9, 0.3, -0.2), (0.0, math.radians(25.0), 1.0), (-0.5, 0.6, 1.0)
+    plane.location.x = -0.9
+    geometry = helpers.export_through_render(scene).geometry
+    assert [len(m["transforms"]) for m in geometry.instanced_meshes] == [2]
+    a = render(scene, "path", 16, 7, instancing=True)
+    assert_same_up_to_rounding(a, render(scene, "path", 16, 7, instancing=False))
+    # The gate sees the axes: the instances given the identity's axes (the map read as if in
+    # world space) move the image by far more.
+    assert np.abs(a - render_world_space_axes(scene)).max() > 0.05
+
+
+def render_world_space_axes(scene):
+    """The scene with its normal map set to World space: the axes every instance would have
+    if the core ignored the instances' matrices."""
+    normal_map = bpy.data.materials["Mapped"].node_tree.nodes["Normal Map"]
+    normal_map.space = "WORLD"
+    try:
+        return render(scene, "path", 16, 7, instancing=True)
+    finally:
+        normal_map.space = "OBJECT"

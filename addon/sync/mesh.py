@@ -396,9 +396,10 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None, instanc
 
     A mesh placed ``INSTANCING_MIN_COUNT`` times or more (linked duplicates, collection,
     vertex and face instances, a geometry-nodes scatter: ``_mesh_key``) is exported once, in
-    object space, with its instances' matrices (``_instanced_mesh``), unless what its
-    materials need makes that impossible (``_instanceable``); everything else, and every mesh
-    when ``instancing`` is False, becomes world-space triangles.
+    object space, with its instances' matrices (``_instanced_mesh``; an Object-space Normal
+    Map's axes then come from each instance's matrix in the core, not from the axis
+    attributes); everything else, and every mesh when ``instancing`` is False, becomes
+    world-space triangles.
 
     ``should_stop()`` is asked before each mesh is read and every STOP_CHECK_INTERVAL
     instances; when it answers True, SyncCancelled is raised, so Esc during the export of a
@@ -440,7 +441,7 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None, instanc
             [material_table.index_for_object(m, holdout, camera_visible) for m in local.slot_materials or [None]],
             dtype=np.int64,
         )
-        if instancing and counts[key] >= INSTANCING_MIN_COUNT and _instanceable(local, material_table):
+        if instancing and counts[key] >= INSTANCING_MIN_COUNT:
             instanced[key] = []
 
     flat = _FlatParts()
@@ -559,13 +560,6 @@ def _drawable_triangles(obj, positions, triangles, warnings):
     with np.errstate(over="ignore", invalid="ignore"):
         area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
     return keep & np.isfinite(area2) & (area2 > 0.0)
-
-
-def _instanceable(local, material_table):
-    """Whether a mesh can be exported once for all its instances: none of its materials reads
-    an Object-space Normal Map's axes (the export fills those per instance)."""
-    names = material_table.surface_inputs.attribute_names
-    return not any(names[slot] in OBJECT_AXES for slot in local.attributes)
 
 
 def _instanced_mesh(obj, local, matrices, slot_to_global, material_table, warnings):

@@ -11,7 +11,7 @@
 //! pixel jitter still averages). An operation reads only earlier results, so a program is
 //! evaluated front to back in one sweep and cannot loop.
 use super::image::{Extension, Image, Interpolation};
-use glam::{Mat4, Vec2, Vec3, Vec4};
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 
 /// Index of an earlier operation's result.
 pub type Reg = u16;
@@ -52,6 +52,10 @@ pub struct ShadingInputs<'a> {
     /// surface (world space, in the triangle's plane), which a Bump node's height is
     /// differentiated through; empty where no Bump is evaluated.
     pub uv_gradients: &'a [(Vec3, Vec3)],
+    /// An instanced triangle's object axes for normals (the columns of its instance's
+    /// inverse transpose, up to scale), which an Object-space Normal Map reads in place of
+    /// its axis attributes; None for the scene's own triangles, whose axes those attributes hold.
+    pub object_axes: Option<Mat3>,
 }
 
 /// The space a Normal Map node's colour is in.
@@ -512,10 +516,13 @@ fn normal_map(color: Vec3, strength: f32, space: NormalSpace, inputs: &ShadingIn
     let c = color * 2.0 - Vec3::ONE;
     let mapped = match space {
         NormalSpace::World => c,
-        NormalSpace::Object(axes) => {
-            let axis = |k: u32| inputs.colors.get(k as usize).map_or(Vec3::ZERO, |a| a.truncate());
-            axis(axes[0]) * c.x + axis(axes[1]) * c.y + axis(axes[2]) * c.z
-        }
+        NormalSpace::Object(axes) => match inputs.object_axes {
+            Some(m) => m * c,
+            None => {
+                let axis = |k: u32| inputs.colors.get(k as usize).map_or(Vec3::ZERO, |a| a.truncate());
+                axis(axes[0]) * c.x + axis(axes[1]) * c.y + axis(axes[2]) * c.z
+            }
+        },
         NormalSpace::Tangent(k) => {
             let Some(t) = inputs.tangents.get(k as usize) else { return n };
             // The tangent made orthogonal to the interpolated normal (Gram-Schmidt).
