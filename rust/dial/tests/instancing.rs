@@ -184,15 +184,18 @@ fn instances_render_as_their_flattened_triangles() {
     // The points met differ in their last bits (object space against world space), and a
     // path that leaves from a point a bit away can take another turn: the cut-out's crossing
     // hashes the ray's bits, a glass boundary picks another lobe. Such pixels are two
-    // independent samples of the same estimate, so their differences d have mean 0 and the
-    // image's sum of differences a standard deviation of about sqrt(Σ d²): within four of
-    // them. Everywhere else the images are the same to float rounding.
+    // independent samples of the same estimate, so their differences d have mean 0 and sum
+    // to within four of their standard deviation, about sqrt(Σ d²). Everywhere else the
+    // images are the same to float rounding (1e-4 relative), whose small differences are
+    // coherent and left out of the sum.
     let desc = scene_with_instances();
     for integrator in [IntegratorKind::Path, IntegratorKind::Dial] {
         let a = render(desc.clone(), integrator);
         let b = render(flattened(&desc), integrator);
-        let d: Vec<f64> = a.iter().zip(&b).map(|(x, y)| (x.element_sum() - y.element_sum()) as f64).collect();
-        let differing = a.iter().zip(&b).filter(|(x, y)| (**x - **y).abs().max_element() > 1e-4 * x.max_element().max(1.0)).count();
+        let diverged = |x: &Vec3, y: &Vec3| (*x - *y).abs().max_element() > 1e-4 * x.max_element().max(1.0);
+        let d: Vec<f64> =
+            a.iter().zip(&b).filter(|(x, y)| diverged(x, y)).map(|(x, y)| (x.element_sum() - y.element_sum()) as f64).collect();
+        let differing = d.len();
         let (sum, spread) = (d.iter().sum::<f64>(), d.iter().map(|x| x * x).sum::<f64>().sqrt());
         println!("{integrator:?}: {differing} of {} pixels differ, z = {:.2}", a.len(), sum / spread.max(1e-30));
         assert!(a.iter().any(|c| c.max_element() > 0.0));
