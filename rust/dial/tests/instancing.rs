@@ -231,3 +231,15 @@ fn an_instance_scaled_past_the_f32_determinant_range_is_still_hit() {
     assert!((hit.t / 2e13 - 1.0).abs() < 0.02, "t = {}", hit.t);
     assert!(sp.ng.dot(-Vec3::Y) > 0.9, "{sp:?}");
 }
+
+#[test]
+fn more_placed_triangles_than_a_u32_can_name_are_refused() {
+    // 52 430 placements of an icosphere of 81 920 triangles: 4.295e9 in all, one placement past
+    // u32::MAX. Refused while the placements are counted, before anything is built.
+    let mut desc = scene_with_instances();
+    let mut big = ball(6, &[0]);
+    big.transforms = (0..52_430).map(|i| rows(Affine3A::from_translation(Vec3::new(i as f32 * 3.0, 0.0, 0.0)))).collect();
+    desc.instanced_meshes = vec![big];
+    let error = Scene::build(desc).err().expect("4.3e9 placed triangles must be refused").to_string();
+    assert!(error.contains("more than 4294967295 triangles"), "{error}");
+}
