@@ -178,3 +178,18 @@ def render_world_space_axes(scene):
         return render(scene, "path", 16, 7, instancing=True)
     finally:
         normal_map.space = "OBJECT"
+
+
+def test_a_non_finite_vertex_of_an_instanced_mesh_is_dropped_with_a_warning(clean_scene):
+    scene = helpers.lit_test_scene()
+    first = helpers.cube("Cracked", [helpers.diffuse_material("Grey")], size=0.3)
+    first.data.vertices[0].co = (float("nan"), 0.0, 0.0)
+    second = bpy.data.objects.new("Cracked twin", first.data)
+    second.location = (0.8, 0.0, 0.0)
+    scene.collection.objects.link(second)
+    data = helpers.export_through_render(scene)
+    (mesh,) = [m for m in data.geometry.instanced_meshes if len(m["transforms"]) == 2]
+    assert np.isfinite(mesh["positions"]).all() and len(mesh["triangles"]) < 12
+    assert any("non-finite" in w for w in data.warnings), list(data.warnings)
+    image = helpers.render_dial(scene, 16, 16, 2, 1)
+    assert np.isfinite(image).all()

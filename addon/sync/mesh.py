@@ -75,7 +75,7 @@ class Geometry:
     def used_material_ids(self):
         """Indices of the materials some triangle uses, instanced or not."""
         parts = [self.material_ids] + [mesh["material_ids"] for mesh in self.instanced_meshes]
-        return set(int(i) for i in np.unique(np.concatenate(parts))) if parts else set()
+        return set(int(i) for i in np.unique(np.concatenate(parts)))
 
 
 class _LocalMesh:

@@ -30,28 +30,20 @@ impl Instance {
         Mat3::from_cols_slice(&self.to_world[..9])
     }
 
-    /// Whether the transform mirrors (negative determinant): the world winding is reversed.
-    pub fn mirrors(&self) -> bool {
-        self.linear().determinant() < 0.0
-    }
-
     /// World to object space. The linear part is inverted at unit scale and scaled back, so
     /// that a determinant beyond f32's range (a scale past about 7e12) does not spoil it.
     #[inline]
     pub fn to_local(&self) -> Affine3A {
-        let linear = self.linear();
-        let scale = linear.abs().to_cols_array().into_iter().fold(0.0f32, f32::max);
-        let inverse = (linear * (1.0 / scale)).inverse() * (1.0 / scale);
+        let (unit_inverse, scale) = inverse_at_unit_scale(self.linear());
+        let inverse = unit_inverse * (1.0 / scale);
         let translation = -(inverse * Vec3::from_slice(&self.to_world[9..]));
         Affine3A::from_mat3_translation(inverse, translation)
     }
 
     /// Whether rays can be carried into object space: a finite, non-singular inverse.
     pub fn invertible(&self) -> bool {
-        let m = self.to_local();
-        let linear = self.linear();
-        let scale = linear.abs().to_cols_array().into_iter().fold(0.0f32, f32::max);
-        (linear * (1.0 / scale)).determinant() != 0.0 && m.to_cols_array().iter().all(|x| x.is_finite())
+        let scale = inverse_at_unit_scale(self.linear()).1;
+        (self.linear() * (1.0 / scale)).determinant() != 0.0 && self.to_local().to_cols_array().iter().all(|x| x.is_finite())
     }
 
     /// `ray` (up to `tmax`) in the mesh's object space, and the object-space length of its
@@ -66,6 +58,14 @@ impl Instance {
         let origin = to_local.transform_point3(ray.origin);
         (Ray { origin, dir: dir / length, tmin: ray.tmin * length, tmax: tmax * length }, length)
     }
+}
+
+/// The inverse of `linear` divided by its largest entry, and that entry: `inverse / scale`
+/// is `linear`'s inverse, and the unit-scale one alone (up to a positive factor) is what
+/// directions, such as normals through its transpose, need.
+pub fn inverse_at_unit_scale(linear: Mat3) -> (Mat3, f32) {
+    let scale = linear.abs().to_cols_array().into_iter().fold(0.0f32, f32::max);
+    ((linear * (1.0 / scale)).inverse(), scale)
 }
 
 /// The instances and the meshes they place. Without instances every ray misses.
@@ -123,15 +123,10 @@ impl InstancedAccel {
         self.instances.partition_point(|i| i.first_prim <= prim).saturating_sub(1)
     }
 
-    /// Triangle `local` of instance `instance`'s mesh, in object space.
-    pub fn local_triangle(&self, instance: usize, local: u32) -> &TriangleVerts {
-        self.meshes[self.instances[instance].mesh as usize].triangle(local)
-    }
-
     /// Triangle `local` of instance `instance`'s mesh, in world space.
     pub fn triangle(&self, instance: usize, local: u32) -> TriangleVerts {
         let m = self.instances[instance].affine();
-        let t = self.local_triangle(instance, local);
+        let t = self.meshes[self.instances[instance].mesh as usize].triangle(local);
         TriangleVerts { p0: m.transform_point3(t.p0), p1: m.transform_point3(t.p1), p2: m.transform_point3(t.p2) }
     }
 

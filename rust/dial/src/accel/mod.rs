@@ -14,7 +14,7 @@ use obvhs::{cwbvh::builder::build_cwbvh, cwbvh::CwBvh, ray::Ray as BvhRay, BvhBu
 
 mod instances;
 mod packet;
-pub use instances::{world_bounds, Instance, InstancedAccel};
+pub use instances::{inverse_at_unit_scale, world_bounds, Instance, InstancedAccel};
 pub use packet::{PacketScratch, PACKET};
 
 use crate::ray::Ray;

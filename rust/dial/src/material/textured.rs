@@ -13,7 +13,7 @@
 //! [`SceneTextures`] holds what programs read (UV maps, colour attributes, images) and
 //! [`SceneTextures::shade`] resolves a material at a point of a triangle.
 use super::{kappa_from_roughness, specular_ior, Material, MAX_IOR};
-use crate::accel::TriangleVerts;
+use crate::accel::{inverse_at_unit_scale, TriangleVerts};
 use crate::texture::program::{solve_edge_gram, uv_at, Program, Reg, ShadingInputs, Value};
 use crate::texture::Image;
 use glam::{Mat3, Vec2, Vec3, Vec4};
@@ -277,7 +277,8 @@ impl SceneTextures {
             None => (Vec::new(), Vec::new()),
         };
         let normal = ns.unwrap_or(Vec3::Z);
-        let object_axes = corners.to_world.map(|(linear, _)| normal_axes(linear));
+        // Where object-space normals go: the inverse transpose, up to a positive factor.
+        let object_axes = corners.to_world.map(|(linear, _)| inverse_at_unit_scale(linear).0.transpose());
         let inputs = ShadingInputs { uv: &uv, colors: &colors, tangents: &tangents, normal, uv_gradients: &gradients, object_axes };
         let count = through.map_or(program.ops().len(), |r| r as usize + 1);
         let mut values = Vec::with_capacity(count);
@@ -306,13 +307,6 @@ fn uv_gradients(corners: CornerData, tri: &TriangleVerts) -> Vec<(Vec3, Vec3)> {
         (gradient(d1.x, d2.x), gradient(d1.y, d2.y))
     };
     corners.attributes.uv_maps.iter().map(per_map).collect()
-}
-
-/// The inverse transpose of `linear` up to a positive scale (inverted at unit scale, as
-/// `crate::accel::Instance::to_local` does): where object-space normals go in world space.
-fn normal_axes(linear: Mat3) -> Mat3 {
-    let scale = linear.abs().to_cols_array().into_iter().fold(0.0f32, f32::max);
-    (linear * (1.0 / scale)).inverse().transpose()
 }
 
 /// Each tangent map's world-space tangent and bitangent sign at the point.

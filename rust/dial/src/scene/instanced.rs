@@ -2,13 +2,13 @@
 //! what shading reads of an instanced triangle (its world-space corners, material, normals and
 //! corner data). Triangles are named scene-wide (`crate::accel::InstancedAccel`).
 use super::{InstancedMeshDesc, SceneDesc};
-use crate::accel::{world_bounds, Instance, InstancedAccel, TriangleVerts};
+use crate::accel::{inverse_at_unit_scale, world_bounds, Instance, InstancedAccel, TriangleVerts};
 use crate::emitter::InstancedEmitter;
 use crate::error::{DialError, Result};
 use crate::limits::MAX_COORDINATE;
 use crate::material::textured::{CornerData, MeshAttributes};
 use crate::material::Material;
-use glam::{Mat3, Vec3};
+use glam::Vec3;
 
 pub(super) struct Instanced {
     pub(super) accel: InstancedAccel,
@@ -128,13 +128,12 @@ impl Instanced {
     /// space: the emitters' candidates, each instance's own.
     pub(super) fn emitters(&self, materials: &[Material]) -> Vec<InstancedEmitter<'_>> {
         let mut out = Vec::new();
-        for (index, inst) in self.accel.instances().iter().enumerate() {
+        for inst in self.accel.instances() {
             let mesh = &self.meshes[inst.mesh as usize];
             for (local, &material) in mesh.material_ids.iter().enumerate() {
                 if emits(&materials[material as usize]) {
                     let prim = inst.first_prim + local as u32;
                     let Located { verts, corners, .. } = self.locate(prim);
-                    debug_assert_eq!(self.accel.instance_of(prim), index);
                     out.push(InstancedEmitter { prim, verts, material, corners });
                 }
             }
@@ -152,7 +151,7 @@ impl Instanced {
         let mirrored = linear.determinant() < 0.0;
         // Unit length per corner before they are interpolated, as the scene's own normals.
         let normals = mesh.normals.as_ref().map(|ns| {
-            let normal_matrix = Mat3::from(inst.to_local().matrix3).transpose();
+            let normal_matrix = inverse_at_unit_scale(linear).0.transpose();
             ns[local as usize].map(|n| (normal_matrix * n).try_normalize().unwrap_or(Vec3::ZERO))
         });
         Located {
@@ -162,6 +161,12 @@ impl Instanced {
             normals,
             mirrored,
         }
+    }
+
+    /// Instanced triangle `prim` in world space.
+    pub(super) fn triangle(&self, prim: u32) -> TriangleVerts {
+        let index = self.accel.instance_of(prim);
+        self.accel.triangle(index, prim - self.accel.instances()[index].first_prim)
     }
 
     /// Instanced triangle `prim`'s material index.

@@ -226,7 +226,7 @@ impl SceneShared {
     pub fn intersect(&self, ray: &Ray) -> Option<(Hit, SurfacePoint)> {
         let hit = match &self.cutouts {
             None => self.closest_hit(ray, crate::accel::EveryHit),
-            Some(opacity) => self.closest_hit(ray, |r: &Ray, prim, b1, b2| self.stops(opacity, r, prim, b1, b2)),
+            Some(opacity) => self.closest_hit(ray, CutoutFilter { scene: self, opacity }),
         }?;
         Some((hit, self.surface_point(&hit)))
     }
@@ -245,7 +245,7 @@ impl SceneShared {
     pub fn ray_occluded(&self, ray: &Ray) -> bool {
         match &self.cutouts {
             None => self.any_hit(ray, crate::accel::EveryHit),
-            Some(opacity) => self.any_hit(ray, |r: &Ray, prim, b1, b2| self.stops(opacity, r, prim, b1, b2)),
+            Some(opacity) => self.any_hit(ray, CutoutFilter { scene: self, opacity }),
         }
     }
 
@@ -256,24 +256,19 @@ impl SceneShared {
     /// For each ray of a packet of up to `crate::accel::PACKET`, whether something stops it
     /// (bit k for ray k; `Accel::occluded_packet`). Instances are tested ray by ray.
     pub fn packet_occluded(&self, packet: &[Ray], scratch: &mut PacketScratch) -> u64 {
-        let mut blocked = match &self.cutouts {
-            None => self.accel.occluded_packet(packet, scratch),
-            Some(opacity) => {
-                self.accel.occluded_packet_filtered(packet, scratch, |r: &Ray, prim, b1, b2| self.stops(opacity, r, prim, b1, b2))
-            }
-        };
+        match &self.cutouts {
+            None => self.packet_blocked(packet, scratch, crate::accel::EveryHit),
+            Some(opacity) => self.packet_blocked(packet, scratch, CutoutFilter { scene: self, opacity }),
+        }
+    }
+
+    fn packet_blocked(&self, packet: &[Ray], scratch: &mut PacketScratch, stops: impl HitFilter + Copy) -> u64 {
+        let mut blocked = self.accel.occluded_packet_filtered(packet, scratch, stops);
         if !self.instanced.is_empty() {
             for (k, ray) in packet.iter().enumerate() {
-                if blocked & (1u64 << k) != 0 {
-                    continue;
+                if blocked & (1u64 << k) == 0 && self.instanced.accel.occluded_filtered(ray, &stops) {
+                    blocked |= 1u64 << k;
                 }
-                let hit = match &self.cutouts {
-                    None => self.instanced.accel.occluded_filtered(ray, &crate::accel::EveryHit),
-                    Some(opacity) => {
-                        self.instanced.accel.occluded_filtered(ray, &|r: &Ray, prim, b1, b2| self.stops(opacity, r, prim, b1, b2))
-                    }
-                };
-                blocked |= (hit as u64) << k;
             }
         }
         blocked
@@ -375,12 +370,10 @@ impl SceneShared {
 
     /// Triangle `prim` in world space.
     pub fn triangle(&self, prim: u32) -> TriangleVerts {
-        self.locate(prim).verts
-    }
-
-    /// The triangle's per-corner shading normals in world space, if its mesh has them.
-    pub fn corner_normals(&self, prim: u32) -> Option<[Vec3; 3]> {
-        self.locate(prim).normals
+        if prim < self.instanced.first_prim {
+            return *self.accel.triangle(prim);
+        }
+        self.instanced.triangle(prim)
     }
 
     /// The point's material as the scene holds it: its constants, textures not evaluated (what
@@ -456,6 +449,20 @@ impl SceneShared {
     /// A ray leaving the surface point in `dir`, offset to the side `dir` points to.
     pub fn spawn_ray(&self, sp: &SurfacePoint, dir: Vec3) -> Ray {
         Ray::new(offset_origin(sp.p, sp.ng, sp.offset, dir), dir)
+    }
+}
+
+/// The scene's filter where some material is a cut-out: `SceneShared::stops` with its opacities.
+#[derive(Clone, Copy)]
+struct CutoutFilter<'a> {
+    scene: &'a SceneShared,
+    opacity: &'a [Opacity],
+}
+
+impl HitFilter for CutoutFilter<'_> {
+    #[inline(always)]
+    fn stops(&self, ray: &Ray, prim: u32, b1: f32, b2: f32) -> bool {
+        self.scene.stops(self.opacity, ray, prim, b1, b2)
     }
 }
 
