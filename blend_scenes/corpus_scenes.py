@@ -9,6 +9,12 @@ Blender's factory settings, builds one scene into the current file and returns i
     box_textured_hdri the same box lit only by an HDRI bpy ships (forest.exr, Strength 1,
                       turned 60 degrees about z by a Mapping node): the forest is the
                       background, the light and the reflections' colour.
+    box_textured_sky  the same box on a 100 m grey ground, lit only by Blender's Sky Texture
+                      (MODEL: Multiple Scattering, its default, or Single Scattering): a sun
+                      30 degrees high turned 60 degrees from +Y (with its disc), Background
+                      Strength 0.05 (a
+                      clear day's sky is about 20 times as bright as the grey world above), so
+                      the box casts its shadow on the ground towards the lower left.
     damaged_helmet    Khronos' DamagedHelmet (glTF), as the importer makes it: a Principled
                       BSDF with Base Color, metal/roughness (Separate Color), Normal Map and
                       Emission Color textures on one UV map, seen from the front, lit only by
@@ -118,6 +124,49 @@ def box_textured_hdri():
     return scene
 
 
+def sky_world(scene, model, sun_elevation_degrees, sun_rotation_degrees, strength=1.0):
+    """Blender's Sky Texture of type MODEL (its node's other settings at their defaults) as the
+    scene's world. (Blender 5 has no Vector input on the physical skies: the sun's rotation
+    turns them.)"""
+    world = bpy.data.worlds.new("Sky")
+    scene.world = world
+    nodes, links = world.node_tree.nodes, world.node_tree.links
+    sky = nodes.new("ShaderNodeTexSky")
+    sky.sky_type = model
+    sky.sun_elevation = math.radians(sun_elevation_degrees)
+    sky.sun_rotation = math.radians(sun_rotation_degrees)
+    links.new(sky.outputs["Color"], nodes["Background"].inputs["Color"])
+    nodes["Background"].inputs["Strength"].default_value = strength
+    return world
+
+
+def _grey_ground(scene, half_size):
+    mesh = bpy.data.meshes.new("Ground")
+    h = half_size
+    mesh.from_pydata([(-h, -h, 0), (h, -h, 0), (h, h, 0), (-h, h, 0)], [], [(0, 1, 2, 3)])
+    ground = bpy.data.objects.new("Ground", mesh)
+    scene.collection.objects.link(ground)
+    grey = bpy.data.materials.new("Ground")
+    principled = grey.node_tree.nodes["Principled BSDF"]
+    principled.inputs["Base Color"].default_value = (0.5, 0.5, 0.5, 1.0)
+    principled.inputs["Specular IOR Level"].default_value = 0.0
+    mesh.materials.append(grey)
+    return ground
+
+
+def box_textured_sky(model="MULTIPLE_SCATTERING"):
+    scene = box_textured()
+    for obj in [o for o in scene.objects if o.type == "LIGHT"]:
+        bpy.data.objects.remove(obj)
+    box = next(o for o in scene.objects if o.type == "MESH")
+    box.location.z = 0.5  # the 1 m box stands on the ground
+    # Wide enough that the camera sees no sky below the horizon beyond it.
+    _grey_ground(scene, 50.0)
+    _camera(scene, (2.1, -2.8, 1.8), (0.0, 0.0, 0.35), lens=35.0)
+    sky_world(scene, model, 30.0, 60.0, strength=0.05)
+    return scene
+
+
 def damaged_helmet():
     scene = _empty_scene()
     bpy.ops.import_scene.gltf(filepath=corpus_file("DamagedHelmet.glb"))
@@ -161,15 +210,7 @@ def scattered_boxes():
         collection.objects.unlink(box)
     source.objects.link(box)
     bpy.context.view_layer.layer_collection.children[source.name].exclude = True
-    ground_mesh = bpy.data.meshes.new("Ground")
-    ground_mesh.from_pydata([(-4, -4, 0), (4, -4, 0), (4, 4, 0), (-4, 4, 0)], [], [(0, 1, 2, 3)])
-    ground = bpy.data.objects.new("Ground", ground_mesh)
-    scene.collection.objects.link(ground)
-    grey = bpy.data.materials.new("Ground")
-    principled = grey.node_tree.nodes["Principled BSDF"]
-    principled.inputs["Base Color"].default_value = (0.5, 0.5, 0.5, 1.0)
-    principled.inputs["Specular IOR Level"].default_value = 0.0
-    ground_mesh.materials.append(grey)
+    ground = _grey_ground(scene, 4.0)
     # 150 boxes on the 8 m x 8 m ground, turned at random and scaled 0.2-0.45 (the box is 1 m).
     tree = scatter_tree(150 / 64.0, _object_instance(box), seed=7, scale_range=(0.2, 0.45))
     ground.modifiers.new("Scatter", "NODES").node_group = tree
@@ -234,6 +275,7 @@ ASPECT = {"alpha_cutouts": 2.0}
 SCENES = {
     "box_textured": box_textured,
     "box_textured_hdri": box_textured_hdri,
+    "box_textured_sky": box_textured_sky,
     "damaged_helmet": damaged_helmet,
     "alpha_cutouts": alpha_cutouts,
     "scattered_boxes": scattered_boxes,

@@ -1,5 +1,6 @@
 """The dial_core binding on its own: validation messages, panics, stop, stats."""
 
+import math
 import re
 import time
 
@@ -269,6 +270,45 @@ def test_a_bad_environment_raises_an_error_naming_what_is_wrong(change, message)
         dial_core.Scene(
             positions, triangles, material_ids, materials, camera=CAMERA, environment=environment_dict(**change)
         )
+
+
+@pytest.mark.parametrize(
+    "sky, message",
+    [
+        ({"model": "preetham"}, "model 'preetham'"),
+        ({"sun_size": -0.1}, "sun_size"),
+        ({"altitude": float("nan")}, "altitude"),
+        ({"ozone_density": 1e9}, "ozone_density"),
+        ({"sun_elevation": float("inf")}, "sun_elevation"),
+        ({"turbidity": 2.0}, "turbidity"),
+    ],
+)
+def test_a_bad_sky_raises_an_error_naming_what_is_wrong(sky, message):
+    positions, triangles, material_ids, materials = quad_scene()
+    environment = {"sky": sky, "strength": (1.0, 1.0, 1.0)}
+    with pytest.raises(dial_core.InvalidSceneError, match=re.escape(message)):
+        dial_core.Scene(positions, triangles, material_ids, materials, camera=CAMERA, environment=environment)
+    with pytest.raises(dial_core.InvalidSceneError, match=re.escape(message)):
+        dial_core.sky_texture(sky)
+
+
+def test_an_environment_is_an_image_or_a_sky_not_both():
+    positions, triangles, material_ids, materials = quad_scene()
+    both = environment_dict(sky={})
+    with pytest.raises(dial_core.InvalidSceneError, match="both an 'image' and a 'sky'"):
+        dial_core.Scene(positions, triangles, material_ids, materials, camera=CAMERA, environment=both)
+
+
+def test_a_sky_is_baked_to_a_finite_map_whose_sun_is_where_its_angles_say():
+    sky = {"sun_elevation": 0.5, "sun_rotation": 1.2}
+    pixels = dial_core.sky_texture(sky)
+    assert pixels.dtype == np.float32 and pixels.shape == (1024, 2048, 4), pixels.shape
+    assert np.all(np.isfinite(pixels)) and pixels.min() >= 0.0
+    # The map's u = (atan2(y, x) - pi) / -2pi, v = 1/2 + asin(z) / pi, bottom row first.
+    row, column = np.unravel_index(pixels[..., 1].argmax(), pixels.shape[:2])
+    sun = np.array([math.cos(0.5) * math.sin(1.2), math.cos(0.5) * math.cos(1.2), math.sin(0.5)])
+    u, v = (math.atan2(sun[1], sun[0]) - math.pi) / -(2 * math.pi), 0.5 + math.asin(sun[2]) / math.pi
+    assert abs(column + 0.5 - u * 2048) <= 1.5 and abs(row + 0.5 - v * 1024) <= 1.5, (row, column, u, v)
 
 
 def _instanced_quad(**changes):

@@ -12,11 +12,13 @@ has no inter-reflection: both integrators estimate the same direct light from th
 the world, and only the texture lookup can tell the images apart.
 """
 
+import math
 import os
 import sys
 
 import bpy
 import numpy as np
+import pytest
 
 import cycles_reference
 import helpers
@@ -72,6 +74,47 @@ def test_the_textured_box_under_an_hdri_agrees_with_cycles_with_path():
     scene = corpus_scenes.box_textured_hdri()
     dial_runs, cycles_runs = render_pair(scene, "path", 256, 256)
     cycles_reference.assert_runs_agree("BoxTextured under forest.exr, path", dial_runs, cycles_runs, SIZE)
+
+
+@pytest.mark.parametrize("model, tolerance", [("MULTIPLE_SCATTERING", 0.01), ("SINGLE_SCATTERING", 0.03)])
+def test_the_textured_box_under_a_sky_agrees_with_cycles_with_path(model, tolerance):
+    """The sky's light, its sun's shadow on the ground and the sky seen above the horizon, all
+    from Dial's own bake of Blender's models, against Cycles' (image mean within 1 %). The
+    camera's view of the sky is noiseless in both, so the bake's own difference from Cycles'
+    is a model tolerance: above the horizon its texels are within 0.9 % of Cycles' (multiple
+    scattering, the largest seen) and 2.8 % (single scattering, the 99th percentile) on three
+    panoramas each (docs/benchmarks.md, "Sky Texture")."""
+    scene = corpus_scenes.box_textured_sky(model)
+    dial_runs, cycles_runs = render_pair(scene, "path", 256, 256)
+    name = f"BoxTextured under a {model} sky, path"
+    cycles_reference.assert_runs_agree(name, dial_runs, cycles_runs, SIZE, model_tolerance=tolerance)
+    ratio = np.mean(dial_runs) / np.mean(cycles_runs)
+    assert abs(ratio - 1.0) < 0.01, ratio
+
+
+def test_the_textured_box_under_a_sky_agrees_with_cycles_with_the_defaults():
+    """dial's error is block-correlated (VPLs leave the sky by its distribution, and the sun's
+    few texels hold most of its power): its standard error from 16 seeds' spread."""
+    scene = corpus_scenes.box_textured_sky()
+    helpers.ensure_registered()
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "dial", BOUNCES) for seed in range(16)]
+    cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES) for seed in SEEDS]
+    cycles_reference.assert_seed_spread_agrees("BoxTextured under a sky, dial", dial_runs, cycles_runs)
+
+
+def test_the_sky_gate_sees_the_suns_direction():
+    """The gate above has power against a sun in the wrong place: with the sun turned by 90
+    degrees (the shadow falls elsewhere) Dial's blocks differ from Cycles' by more than four
+    times as much as with the sun where it is, at the same 64 samples."""
+    scene = corpus_scenes.box_textured_sky()
+    helpers.ensure_registered()
+    same = helpers.render_dial(scene, SIZE, SIZE, 64, 11, "path", BOUNCES)  # also sets the resolution
+    cycles = cycles_reference.render_cycles(scene, 64, 11, BOUNCES)
+    scene.world.node_tree.nodes["Sky Texture"].sun_rotation += math.radians(90.0)
+    turned = helpers.render_dial(scene, SIZE, SIZE, 64, 11, "path", BOUNCES)
+    bound = cycles_reference.block_means(np.abs(same - cycles), 8).max()
+    blocks = cycles_reference.block_means(np.abs(turned - cycles), 8)
+    assert blocks.max() > 4.0 * bound, (blocks.max(), bound)
 
 
 def lambertian_helmet():

@@ -235,6 +235,7 @@ def test_every_shader_node_in_the_world_renders_and_is_modelled_or_named(dial_ad
         "ShaderNodeAddShader",
         "ShaderNodeRGB",
         "ShaderNodeValue",
+        "ShaderNodeTexSky",  # its default, Multiple Scattering
     }
     record(f"world node {idname}", "modelled" if modelled and not note else f"warns: {note}")
     assert modelled or note, f"{idname} in the world was neither modelled nor named: {outcome.warnings}"

@@ -444,6 +444,42 @@ def test_an_hdri_world_agrees_with_cycles_with_the_defaults():
     cycles_reference.assert_seed_spread_agrees("HDRI sunrise.exr, dial", dial_runs, cycles_runs)
 
 
+def test_a_sky_world_is_sent_as_its_settings_for_the_core_to_bake():
+    scene = hdri_scene()
+    world = corpus_scenes.sky_world(scene, "SINGLE_SCATTERING", 20.0, 75.0, strength=0.3)
+    sky = world.node_tree.nodes["Sky Texture"]
+    sky.altitude, sky.air_density, sky.aerosol_density, sky.ozone_density = 1500.0, 1.5, 2.0, 0.5
+    sky.sun_size, sky.sun_intensity = math.radians(2.0), 3.0
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert not list(data.warnings), list(data.warnings)
+    assert data.world is None and "image" not in data.environment
+    assert data.environment["sky"] == pytest.approx(
+        {
+            "model": "single_scattering",
+            "sun_disc": True,
+            "sun_size": math.radians(2.0),
+            "sun_intensity": 3.0,
+            "sun_elevation": math.radians(20.0),
+            "sun_rotation": math.radians(75.0),
+            "altitude": 1500.0,
+            "air_density": 1.5,
+            "aerosol_density": 2.0,
+            "ozone_density": 0.5,
+        }
+    )
+    assert data.environment["strength"] == pytest.approx((0.3, 0.3, 0.3))
+    assert np.array(data.environment["rotation"]) == pytest.approx(np.eye(3).ravel())
+
+
+@pytest.mark.parametrize("model", ["PREETHAM", "HOSEK_WILKIE"])
+def test_an_analytic_sky_is_named_in_a_warning_and_falls_back_to_the_world_colour(model):
+    scene = hdri_scene()
+    corpus_scenes.sky_world(scene, model, 20.0, 0.0)
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert data.environment is None
+    assert any("sky of 'Sky Texture' is not supported" in w for w in data.warnings), list(data.warnings)
+
+
 # ---------------------------------------------------------------------------
 # Normal maps
 

@@ -98,8 +98,15 @@ class SceneData:
             f"{geometry.triangle_count} triangles{instanced} from {geometry.object_count} objects, "
             f"{len(self.materials)} materials, {len(self.lights)} lights, "
             f"world {'black' if self.world is None else tuple(round(c, 4) for c in self.world)}"
-            + (f", environment '{self.environment['image']['name']}'" if self.environment is not None else "")
+            + self._environment_summary()
         )
+
+    def _environment_summary(self):
+        if self.environment is None:
+            return ""
+        if "sky" in self.environment:
+            return f", {self.environment['sky']['model'].replace('_', ' ')} sky"
+        return f", environment '{self.environment['image']['name']}'"
 
 
 def sync_depsgraph(depsgraph, should_stop=None, instancing=True):

@@ -5,8 +5,12 @@ Color x Strength; Mix and Add Shader combine them. An Environment Texture (equir
 on the Color becomes the core's environment light (importance-sampled, seen by camera rays
 and lighting the scene): its image, Color x Strength as a scale, its interpolation, and the
 rotation of a Mapping node between it and the direction (Texture Coordinate Generated or
-Object, or nothing), as Cycles reads them. Anything else Dial cannot represent (a Sky
-texture, a Mirror Ball projection, a second environment, ...) becomes its average colour
+Object, or nothing), as Cycles reads them. A Sky Texture of type Multiple Scattering or
+Single Scattering (Nishita in Blender 4.x) becomes the same environment light, its settings
+passed to the core, which bakes the sky once per render (with a Mapping rotation on its
+Vector where Blender 4.x has one).
+Anything else Dial cannot represent (a Preetham or Hosek / Wilkie sky, a Mirror Ball
+projection, a second environment, ...) becomes its average colour
 where that can be worked out (an environment image's mean pixel) or the world's viewport
 colour, with a warning.
 """
@@ -115,6 +119,48 @@ def _environment(node, groups, ctx):
     }
 
 
+_SKY_MODELS = {
+    "MULTIPLE_SCATTERING": "multiple_scattering",
+    "SINGLE_SCATTERING": "single_scattering",
+    "NISHITA": "single_scattering",  # Blender 4.x's name for it
+}
+
+
+def _sky(node, groups, ctx):
+    """A Sky Texture node as the core's environment dict (its settings; the core bakes it), or
+    None (then warned)."""
+    model = _SKY_MODELS.get(node.sky_type)
+    if model is None:
+        kind = node.sky_type.title().replace("_", " ")
+        ctx.warn(f"the {kind} sky of '{node.name}' is not supported; using the world's viewport colour")
+        return None
+    # Blender 5's physical skies have no Vector input (the sun's rotation turns them); 4.x's do.
+    vector = node.inputs[0]
+    to_map = _direction_mapping(node, groups, ctx) if vector.enabled else mathutils.Matrix.Identity(3)
+    if to_map is None:
+        return None
+    aerosol = node.aerosol_density if hasattr(node, "aerosol_density") else node.dust_density
+    sky = {
+        "model": model,
+        "sun_disc": bool(node.sun_disc),
+        "sun_size": float(node.sun_size),
+        "sun_intensity": float(node.sun_intensity),
+        "sun_elevation": float(node.sun_elevation),
+        "sun_rotation": float(node.sun_rotation),
+        "altitude": float(node.altitude),
+        "air_density": float(node.air_density),
+        "aerosol_density": float(aerosol),
+        "ozone_density": float(node.ozone_density),
+    }
+    return {
+        "sky": sky,
+        "strength": np.ones(3),
+        "rotation": [float(v) for row in to_map for v in row],
+        "interpolation": "linear",
+        "pixels_mean": None,
+    }
+
+
 def _direction_mapping(node, groups, ctx):
     """World direction -> the image's frame: identity, or a Mapping node's rotation; None
     (warned) for a vector Dial cannot follow."""
@@ -163,6 +209,10 @@ def _color_input(node, name, groups, ctx):
         if average is not None:
             ctx.warn(f"'{source.name}' is rendered as the image's average colour")
             return Light(average)
+    if source.bl_idname == "ShaderNodeTexSky":
+        _node, _out, source_groups, _value = find_source(node.inputs[name], groups)
+        environment = _sky(source, source_groups, ctx)
+        return Light(ctx.fallback()) if environment is None else Light(np.zeros(3), environment)
     ctx.warn(
         f"the {source.bl_label} node '{source.name}' driving '{name}' is not supported; using the world's "
         f"viewport colour"

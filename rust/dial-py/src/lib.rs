@@ -49,6 +49,7 @@ fn dial_core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::Scene>()?;
     m.add_class::<session::Session>()?;
     m.add_function(wrap_pyfunction!(session::settings, m)?)?;
+    m.add_function(wrap_pyfunction!(texture::sky_texture, m)?)?;
     // The scene's default κ above which a layer is specular (Scene(specular_threshold=None)).
     m.add("SPECULAR_THRESHOLD", dial::material::SPECULAR_THRESHOLD)?;
     #[cfg(feature = "testing")]

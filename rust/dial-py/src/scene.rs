@@ -162,8 +162,11 @@ fn instanced_mesh(obj: &Bound<'_, PyAny>, index: usize) -> PyResult<InstancedMes
 }
 
 fn build_environment(e: texture::EnvironmentData) -> dial::error::Result<EnvironmentDesc> {
-    let image = Image::new(e.image.width, e.image.height, e.image.texels)
-        .ok_or_else(|| dial::DialError::InvalidScene("environment['image'] is empty".to_string()))?;
+    let image = match e.source {
+        texture::EnvironmentSource::Image(i) => Image::new(i.width, i.height, i.texels)
+            .ok_or_else(|| dial::DialError::InvalidScene("environment['image'] is empty".to_string()))?,
+        texture::EnvironmentSource::Sky(sky) => sky.bake()?,
+    };
     Ok(EnvironmentDesc { image, strength: e.strength, to_map: e.to_map, interpolation: e.interpolation })
 }
 

@@ -2,11 +2,12 @@
 //! `"textures"` dict (docs/binding-api.md) into the core's `SceneTextures` and `Textures`.
 use crate::convert::Fields;
 use crate::InvalidSceneError;
+use dial::emitter::{SkyDesc, SkyModel};
 use dial::material::textured::{Input, Textures};
 use dial::texture::program::{Blend, ColorRamp, MathOp, NormalSpace, Op, Program, RampInterpolation, VectorOp};
 use dial::texture::{Extension, Interpolation, Texels};
 use glam::{Mat3, Mat4, Vec3, Vec4};
-use numpy::{PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 use std::sync::Arc;
@@ -64,20 +65,30 @@ pub fn images(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<ImageData>> {
 
 /// The world's Environment Texture as received (`Scene(environment=)`).
 pub struct EnvironmentData {
-    pub image: ImageData,
+    pub source: EnvironmentSource,
     pub strength: Vec3,
     pub to_map: Mat3,
     pub interpolation: Interpolation,
 }
 
-/// `environment`: {"image": an image dict (float32 or uint8 RGBA, bottom row first), "strength":
-/// (r, g, b), "rotation": 9 floats row-major (world direction -> the image's frame),
-/// "interpolation"}.
+/// Where the environment's radiance comes from: an image, or a Sky Texture baked to one.
+pub enum EnvironmentSource {
+    Image(ImageData),
+    Sky(SkyDesc),
+}
+
+/// `environment`: {"image": an image dict (float32 or uint8 RGBA, bottom row first) or "sky": a
+/// sky dict, "strength": (r, g, b), "rotation": 9 floats row-major (world direction -> the
+/// image's frame), "interpolation"}.
 pub fn environment(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<EnvironmentData>> {
     let Some(obj) = obj.filter(|o| !o.is_none()) else { return Ok(None) };
     let f = Fields::new(obj, "environment")?;
-    let image_dict = f.item("image")?.ok_or_else(|| err("environment has no 'image'".to_string()))?;
-    let image = image(&image_dict, "environment['image']")?;
+    let source = match (f.item("image")?, f.item("sky")?) {
+        (Some(image_dict), None) => EnvironmentSource::Image(image(&image_dict, "environment['image']")?),
+        (None, Some(sky_dict)) => EnvironmentSource::Sky(sky(&sky_dict)?),
+        (Some(_), Some(_)) => return Err(err("environment has both an 'image' and a 'sky'".to_string())),
+        (None, None) => return Err(err("environment has neither an 'image' nor a 'sky'".to_string())),
+    };
     let strength: (f32, f32, f32) = f.get_or("strength", (1.0, 1.0, 1.0))?;
     let strength = Vec3::new(strength.0, strength.1, strength.2);
     if !strength.is_finite() || strength.min_element() < 0.0 {
@@ -95,7 +106,33 @@ pub fn environment(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Environmen
         other => return Err(err(format!("environment: interpolation '{other}' is not closest, linear or cubic"))),
     };
     f.no_unknown_keys()?;
-    Ok(Some(EnvironmentData { image, strength, to_map, interpolation }))
+    Ok(Some(EnvironmentData { source, strength, to_map, interpolation }))
+}
+
+/// A Sky Texture's settings: {"model": "multiple_scattering" | "single_scattering", "sun_disc",
+/// "sun_size", "sun_intensity", "sun_elevation", "sun_rotation", "altitude", "air_density",
+/// "aerosol_density", "ozone_density"}, in the node's units; Blender's defaults where absent.
+pub fn sky(obj: &Bound<'_, PyAny>) -> PyResult<SkyDesc> {
+    let f = Fields::new(obj, "environment['sky']")?;
+    let model = match f.get_or("model", "multiple_scattering".to_string())?.as_str() {
+        "multiple_scattering" => SkyModel::MultipleScattering,
+        "single_scattering" => SkyModel::SingleScattering,
+        other => return Err(err(format!("sky: model '{other}' is neither 'multiple_scattering' nor 'single_scattering'"))),
+    };
+    let desc = SkyDesc {
+        model,
+        sun_disc: f.get_or("sun_disc", true)?,
+        sun_size: f.get_or("sun_size", 0.009_512)?,
+        sun_intensity: f.get_or("sun_intensity", 1.0)?,
+        sun_elevation: f.get_or("sun_elevation", 15f32.to_radians())?,
+        sun_rotation: f.get_or("sun_rotation", 0.0)?,
+        altitude: f.get_or("altitude", 100.0)?,
+        air_density: f.get_or("air_density", 1.0)?,
+        aerosol_density: f.get_or("aerosol_density", 1.0)?,
+        ozone_density: f.get_or("ozone_density", 1.0)?,
+    };
+    f.no_unknown_keys()?;
+    Ok(desc)
 }
 
 fn image(obj: &Bound<'_, PyAny>, label: &str) -> PyResult<ImageData> {
@@ -360,3 +397,15 @@ const VECTOR_OPS: &[(&str, VectorOp)] = &[
     ("minimum", VectorOp::Minimum),
     ("maximum", VectorOp::Maximum),
 ];
+
+/// sky_texture(sky) -> float32 (H, W, 4): a Sky Texture (a sky dict as `environment['sky']`
+/// takes) baked as the environment light receives it: linear Rec. 709, equirectangular, bottom
+/// row first, the map's u = (atan2(y, x) - π) / -2π.
+#[pyfunction]
+pub fn sky_texture<'py>(py: Python<'py>, sky: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let desc = self::sky(sky)?;
+    let image = crate::detached(py, move || desc.bake())?;
+    let (w, h) = (image.width(), image.height());
+    let pixels: Vec<f32> = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).flat_map(|(x, y)| image.texel(x, y).to_array()).collect();
+    Ok(PyArray1::from_vec(py, pixels).reshape([h as usize, w as usize, 4])?.into_any())
+}

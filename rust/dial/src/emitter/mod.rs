@@ -13,6 +13,7 @@ pub mod area;
 pub mod emission;
 pub mod environment;
 pub mod point;
+pub mod sky;
 pub mod sun;
 pub mod triangle;
 
@@ -30,6 +31,7 @@ pub use area::AreaLight;
 pub use emission::EmissionPoint;
 pub use environment::{EnvironmentDesc, EnvironmentLight};
 pub use point::PointLight;
+pub use sky::{SkyDesc, SkyModel};
 pub use sun::SunLight;
 pub use triangle::TriangleLight;
 
