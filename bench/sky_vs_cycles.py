@@ -26,7 +26,11 @@ import numpy as np  # noqa: E402
 
 import cycles_reference  # noqa: E402
 
-BLENDER_TYPE = {"multiple_scattering": "MULTIPLE_SCATTERING", "single_scattering": "SINGLE_SCATTERING"}
+BLENDER_TYPE = {
+    "multiple_scattering": "MULTIPLE_SCATTERING",
+    "single_scattering": "SINGLE_SCATTERING",
+    "preetham": "PREETHAM",
+}
 
 CASES = {
     "multiple, sun 15 deg": {"model": "multiple_scattering", "sun_elevation": math.radians(15.0)},
@@ -78,6 +82,19 @@ CASES = {
         "ozone_density": 0.5,
         "sun_disc": False,
     },
+    "preetham, turbidity 2.2, sun 15 deg": {
+        "model": "preetham",
+        "sun_direction": (0.0, math.cos(math.radians(15.0)), math.sin(math.radians(15.0))),
+    },
+    "preetham, turbidity 6, sun 50 deg turned 1 rad": {
+        "model": "preetham",
+        "turbidity": 6.0,
+        "sun_direction": (
+            math.cos(math.radians(50.0)) * math.sin(1.0),
+            math.cos(math.radians(50.0)) * math.cos(1.0),
+            math.sin(math.radians(50.0)),
+        ),
+    },
 }
 
 
@@ -114,7 +131,8 @@ def main():
     weight = np.cos(np.pi * (rows - 0.5))[:, None, None]  # solid angle per pixel row
     horizon = height // 2
     for name, sky in CASES.items():
-        samples = args.sun_samples if sky.get("sun_disc", True) else args.samples
+        has_disc = sky["model"] != "preetham" and sky.get("sun_disc", True)
+        samples = args.sun_samples if has_disc else args.samples
         reference = cycles_panorama(sky, args.width, samples)
         start = time.monotonic()
         baked = dial_core.sky_texture(sky)[..., :3]

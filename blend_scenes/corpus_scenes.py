@@ -10,11 +10,11 @@ Blender's factory settings, builds one scene into the current file and returns i
                       turned 60 degrees about z by a Mapping node): the forest is the
                       background, the light and the reflections' colour.
     box_textured_sky  the same box on a 100 m grey ground, lit only by Blender's Sky Texture
-                      (MODEL: Multiple Scattering, its default, or Single Scattering): a sun
-                      30 degrees high turned 60 degrees from +Y (with its disc), Background
-                      Strength 0.05 (a
-                      clear day's sky is about 20 times as bright as the grey world above), so
-                      the box casts its shadow on the ground towards the lower left.
+                      (MODEL: Multiple Scattering, its default, Single Scattering or
+                      Preetham): a sun 30 degrees high turned 60 degrees from +Y (with its
+                      disc), Background Strength 0.05 (a clear day's sky is about 20 times as
+                      bright as the grey world above; Preetham, which has no disc, Strength 1),
+                      so the box casts its shadow on the ground towards the lower left.
     damaged_helmet    Khronos' DamagedHelmet (glTF), as the importer makes it: a Principled
                       BSDF with Base Color, metal/roughness (Separate Color), Normal Map and
                       Emission Color textures on one UV map, seen from the front, lit only by
@@ -133,8 +133,10 @@ def sky_world(scene, model, sun_elevation_degrees, sun_rotation_degrees, strengt
     nodes, links = world.node_tree.nodes, world.node_tree.links
     sky = nodes.new("ShaderNodeTexSky")
     sky.sky_type = model
-    sky.sun_elevation = math.radians(sun_elevation_degrees)
-    sky.sun_rotation = math.radians(sun_rotation_degrees)
+    e, r = math.radians(sun_elevation_degrees), math.radians(sun_rotation_degrees)
+    sky.sun_elevation, sky.sun_rotation = e, r
+    # The analytic skies take the sun as a vector: the same direction.
+    sky.sun_direction = (math.cos(e) * math.sin(r), math.cos(e) * math.cos(r), math.sin(e))
     links.new(sky.outputs["Color"], nodes["Background"].inputs["Color"])
     nodes["Background"].inputs["Strength"].default_value = strength
     return world
@@ -163,7 +165,8 @@ def box_textured_sky(model="MULTIPLE_SCATTERING"):
     # Wide enough that the camera sees no sky below the horizon beyond it.
     _grey_ground(scene, 50.0)
     _camera(scene, (2.1, -2.8, 1.8), (0.0, 0.0, 0.35), lens=35.0)
-    sky_world(scene, model, 30.0, 60.0, strength=0.05)
+    # Preetham has no sun disc and a sky about as bright as the grey world: Strength 1.
+    sky_world(scene, model, 30.0, 60.0, strength=1.0 if model == "PREETHAM" else 0.05)
     return scene
 
 

@@ -275,7 +275,10 @@ def test_a_bad_environment_raises_an_error_naming_what_is_wrong(change, message)
 @pytest.mark.parametrize(
     "sky, message",
     [
-        ({"model": "preetham"}, "model 'preetham'"),
+        ({"model": "hosek_wilkie"}, "model 'hosek_wilkie'"),
+        ({"model": "preetham", "turbidity": 0.5}, "turbidity"),
+        ({"model": "preetham", "sun_direction": (0.0, 0.0, 0.0)}, "sun_direction"),
+        ({"model": "preetham", "sun_size": 0.01}, "sun_size"),
         ({"sun_size": -0.1}, "sun_size"),
         ({"altitude": float("nan")}, "altitude"),
         ({"ozone_density": 1e9}, "ozone_density"),

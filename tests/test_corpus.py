@@ -76,14 +76,17 @@ def test_the_textured_box_under_an_hdri_agrees_with_cycles_with_path():
     cycles_reference.assert_runs_agree("BoxTextured under forest.exr, path", dial_runs, cycles_runs, SIZE)
 
 
-@pytest.mark.parametrize("model, tolerance", [("MULTIPLE_SCATTERING", 0.01), ("SINGLE_SCATTERING", 0.03)])
+@pytest.mark.parametrize(
+    "model, tolerance", [("MULTIPLE_SCATTERING", 0.01), ("SINGLE_SCATTERING", 0.03), ("PREETHAM", 0.01)]
+)
 def test_the_textured_box_under_a_sky_agrees_with_cycles_with_path(model, tolerance):
     """The sky's light, its sun's shadow on the ground and the sky seen above the horizon, all
     from Dial's own bake of Blender's models, against Cycles' (image mean within 1 %). The
     camera's view of the sky is noiseless in both, so the bake's own difference from Cycles'
     is a model tolerance: above the horizon its texels are within 0.25 % of Cycles' (multiple
-    scattering) and 2.8 % (single scattering) at the 99th percentile on four panoramas each
-    (docs/benchmarks.md, "Sky Texture"); block means average a few such texels."""
+    scattering), 2.8 % (single scattering) and 0.11 % (Preetham) at the 99th percentile on two
+    to four panoramas each (docs/benchmarks.md, "Sky Texture"); block means average a few such
+    texels."""
     scene = corpus_scenes.box_textured_sky(model)
     dial_runs, cycles_runs = render_pair(scene, "path", 256, 256)
     name = f"BoxTextured under a {model} sky, path"

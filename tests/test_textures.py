@@ -471,13 +471,45 @@ def test_a_sky_world_is_sent_as_its_settings_for_the_core_to_bake():
     assert np.array(data.environment["rotation"]) == pytest.approx(np.eye(3).ravel())
 
 
-@pytest.mark.parametrize("model", ["PREETHAM", "HOSEK_WILKIE"])
-def test_an_analytic_sky_is_named_in_a_warning_and_falls_back_to_the_world_colour(model):
+def test_a_sky_mixed_with_an_hdri_keeps_the_sky_and_averages_the_image():
+    scene = hdri_scene("forest.exr", rotation_z=0.0)
+    tree = scene.world.node_tree
+    image_background = tree.nodes["Background"]
+    sky_background = tree.nodes.new("ShaderNodeBackground")
+    sky = tree.nodes.new("ShaderNodeTexSky")
+    tree.links.new(sky.outputs["Color"], sky_background.inputs["Color"])
+    mix = tree.nodes.new("ShaderNodeMixShader")
+    mix.inputs["Fac"].default_value = 0.25
+    tree.links.new(image_background.outputs[0], mix.inputs[1])
+    tree.links.new(sky_background.outputs[0], mix.inputs[2])
+    tree.links.new(mix.outputs[0], tree.nodes["World Output"].inputs["Surface"])
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert data.environment["sky"]["model"] == "multiple_scattering"
+    assert data.environment["strength"] == pytest.approx((0.25, 0.25, 0.25))
+    assert data.world is not None and min(data.world) > 0.0  # the forest's mean, times 0.75 x 0.8
+    assert any("the other as its average colour" in w for w in data.warnings), list(data.warnings)
+
+
+def test_a_preetham_sky_is_sent_as_its_turbidity_and_sun_direction():
     scene = hdri_scene()
-    corpus_scenes.sky_world(scene, model, 20.0, 0.0)
+    world = corpus_scenes.sky_world(scene, "PREETHAM", 20.0, 75.0)
+    world.node_tree.nodes["Sky Texture"].turbidity = 4.0
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert not list(data.warnings), list(data.warnings)
+    sky = data.environment["sky"]
+    assert sky["model"] == "preetham" and set(sky) == {"model", "turbidity", "sun_direction"}
+    assert sky["turbidity"] == pytest.approx(4.0)
+    e, r = math.radians(20.0), math.radians(75.0)
+    expected = (math.cos(e) * math.sin(r), math.cos(e) * math.cos(r), math.sin(e))
+    assert sky["sun_direction"] == pytest.approx(expected, abs=1e-6)
+
+
+def test_a_hosek_wilkie_sky_is_named_in_a_warning_and_falls_back_to_the_world_colour():
+    scene = hdri_scene()
+    corpus_scenes.sky_world(scene, "HOSEK_WILKIE", 20.0, 0.0)
     data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
     assert data.environment is None
-    assert any("sky of 'Sky Texture' is not supported" in w for w in data.warnings), list(data.warnings)
+    assert any("Hosek Wilkie sky of 'Sky Texture' is not supported" in w for w in data.warnings), list(data.warnings)
 
 
 # ---------------------------------------------------------------------------

@@ -8,8 +8,8 @@ rotation of a Mapping node between it and the direction (Texture Coordinate Gene
 Object, or nothing), as Cycles reads them. A Sky Texture of type Multiple Scattering or
 Single Scattering (Nishita in Blender 4.x) becomes the same environment light, its settings
 passed to the core, which bakes the sky once per render (with a Mapping rotation on its
-Vector where Blender 4.x has one).
-Anything else Dial cannot represent (a Preetham or Hosek / Wilkie sky, a Mirror Ball
+Vector where Blender 4.x has one); so does a Preetham sky (its turbidity and sun direction).
+Anything else Dial cannot represent (a Hosek / Wilkie sky, a Mirror Ball
 projection, a second environment, ...) becomes its average colour
 where that can be worked out (an environment image's mean pixel) or the world's viewport
 colour, with a warning.
@@ -83,9 +83,14 @@ class Light:
     def plus(self, other, ctx):
         environment = self.environment or other.environment
         if self.environment is not None and other.environment is not None:
-            ctx.warn("mixes two environment textures; Dial renders one, the other as its average colour")
-            average = _image_average_of(other.environment)
-            return Light(self.constant + other.constant + average, self.environment)
+            # Keep a sky (whose average the export cannot know), and average an image.
+            kept, dropped = (other, self) if self.environment["pixels_mean"] is not None else (self, other)
+            if dropped.environment["pixels_mean"] is None:
+                ctx.warn("mixes two skies; Dial renders one and drops the other")
+            else:
+                ctx.warn("mixes two environment textures; Dial renders one, the other as its average colour")
+            average = _image_average_of(dropped.environment)
+            return Light(self.constant + other.constant + average, kept.environment)
         return Light(self.constant + other.constant, environment)
 
 
@@ -123,6 +128,7 @@ _SKY_MODELS = {
     "MULTIPLE_SCATTERING": "multiple_scattering",
     "SINGLE_SCATTERING": "single_scattering",
     "NISHITA": "single_scattering",  # Blender 4.x's name for it
+    "PREETHAM": "preetham",
 }
 
 
@@ -139,8 +145,31 @@ def _sky(node, groups, ctx):
     to_map = _direction_mapping(node, groups, ctx) if vector.enabled else mathutils.Matrix.Identity(3)
     if to_map is None:
         return None
+    if model == "preetham":
+        sky = {"model": model, "turbidity": float(node.turbidity), "sun_direction": _sun_vector(node, ctx)}
+    else:
+        sky = _physical_sky(node, model)
+    return {
+        "sky": sky,
+        "strength": np.ones(3),
+        "rotation": [float(v) for row in to_map for v in row],
+        "interpolation": "linear",
+        "pixels_mean": None,
+    }
+
+
+def _sun_vector(node, ctx):
+    """The Preetham sky's sun direction; straight up (warned) if it is no direction."""
+    sun = [float(c) for c in node.sun_direction]
+    if not all(np.isfinite(sun)) or not any(sun):
+        ctx.warn(f"'{node.name}': the sun direction {tuple(sun)} is no direction; using straight up")
+        return (0.0, 0.0, 1.0)
+    return tuple(sun)
+
+
+def _physical_sky(node, model):
     aerosol = node.aerosol_density if hasattr(node, "aerosol_density") else node.dust_density
-    sky = {
+    return {
         "model": model,
         "sun_disc": bool(node.sun_disc),
         "sun_size": float(node.sun_size),
@@ -151,13 +180,6 @@ def _sky(node, groups, ctx):
         "air_density": float(node.air_density),
         "aerosol_density": float(aerosol),
         "ozone_density": float(node.ozone_density),
-    }
-    return {
-        "sky": sky,
-        "strength": np.ones(3),
-        "rotation": [float(v) for row in to_map for v in row],
-        "interpolation": "linear",
-        "pixels_mean": None,
     }
 
 

@@ -2,7 +2,7 @@
 //! `"textures"` dict (docs/binding-api.md) into the core's `SceneTextures` and `Textures`.
 use crate::convert::Fields;
 use crate::InvalidSceneError;
-use dial::emitter::{SkyDesc, SkyModel};
+use dial::emitter::{PreethamSky, Sky, SkyDesc, SkyModel};
 use dial::material::textured::{Input, Textures};
 use dial::texture::program::{Blend, ColorRamp, MathOp, NormalSpace, Op, Program, RampInterpolation, VectorOp};
 use dial::texture::{Extension, Interpolation, Texels};
@@ -74,7 +74,7 @@ pub struct EnvironmentData {
 /// Where the environment's radiance comes from: an image, or a Sky Texture baked to one.
 pub enum EnvironmentSource {
     Image(ImageData),
-    Sky(SkyDesc),
+    Sky(Sky),
 }
 
 /// `environment`: {"image": an image dict (float32 or uint8 RGBA, bottom row first) or "sky": a
@@ -111,13 +111,23 @@ pub fn environment(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Environmen
 
 /// A Sky Texture's settings: {"model": "multiple_scattering" | "single_scattering", "sun_disc",
 /// "sun_size", "sun_intensity", "sun_elevation", "sun_rotation", "altitude", "air_density",
-/// "aerosol_density", "ozone_density"}, in the node's units; Blender's defaults where absent.
-pub fn sky(obj: &Bound<'_, PyAny>) -> PyResult<SkyDesc> {
+/// "aerosol_density", "ozone_density"} or {"model": "preetham", "turbidity", "sun_direction"},
+/// in the node's units; Blender's defaults where absent.
+pub fn sky(obj: &Bound<'_, PyAny>) -> PyResult<Sky> {
     let f = Fields::new(obj, "environment['sky']")?;
     let model = match f.get_or("model", "multiple_scattering".to_string())?.as_str() {
         "multiple_scattering" => SkyModel::MultipleScattering,
         "single_scattering" => SkyModel::SingleScattering,
-        other => return Err(err(format!("sky: model '{other}' is neither 'multiple_scattering' nor 'single_scattering'"))),
+        "preetham" => {
+            let sun: (f32, f32, f32) = f.get_or("sun_direction", (0.0, 0.0, 1.0))?;
+            let preetham = PreethamSky { turbidity: f.get_or("turbidity", 2.2)?, sun_direction: Vec3::new(sun.0, sun.1, sun.2) };
+            f.no_unknown_keys()?;
+            return Ok(Sky::Preetham(preetham));
+        }
+        other => {
+            let expected = "'multiple_scattering', 'single_scattering' or 'preetham'";
+            return Err(err(format!("sky: model '{other}' is not {expected}")));
+        }
     };
     let desc = SkyDesc {
         model,
@@ -132,7 +142,7 @@ pub fn sky(obj: &Bound<'_, PyAny>) -> PyResult<SkyDesc> {
         ozone_density: f.get_or("ozone_density", 1.0)?,
     };
     f.no_unknown_keys()?;
-    Ok(desc)
+    Ok(Sky::Physical(desc))
 }
 
 fn image(obj: &Bound<'_, PyAny>, label: &str) -> PyResult<ImageData> {

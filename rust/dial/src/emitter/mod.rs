@@ -31,7 +31,7 @@ pub use area::AreaLight;
 pub use emission::EmissionPoint;
 pub use environment::{EnvironmentDesc, EnvironmentLight};
 pub use point::PointLight;
-pub use sky::{SkyDesc, SkyModel};
+pub use sky::{PreethamSky, Sky, SkyDesc, SkyModel};
 pub use sun::SunLight;
 pub use triangle::TriangleLight;
 

@@ -1,6 +1,6 @@
 //! Blender's Sky Texture (types Single Scattering, the Nishita model, and Multiple
-//! Scattering, Blender 5's default) baked once per render into an equirectangular map that
-//! the environment light then samples like any HDRI.
+//! Scattering, Blender 5's default; and the analytic Preetham, in `preetham.rs`) baked once per
+//! render into an equirectangular map that the environment light then samples like any HDRI.
 //!
 //! Parameters are the node's, in its units: `sun_size` is the sun's angular diameter and
 //! `sun_elevation`, `sun_rotation` are radians (any value: the sun's direction is
@@ -39,6 +39,23 @@ use crate::texture::{Image, Texels};
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 use std::f32::consts::{FRAC_PI_2, PI, TAU};
+
+/// A Sky Texture of one of the types Dial bakes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Sky {
+    Physical(SkyDesc),
+    Preetham(PreethamSky),
+}
+
+impl Sky {
+    /// The sky as an equirectangular float RGBA map (see `SkyDesc::bake`).
+    pub fn bake(&self) -> Result<Image> {
+        match self {
+            Sky::Physical(desc) => desc.bake(),
+            Sky::Preetham(preetham) => preetham.bake(),
+        }
+    }
+}
 
 /// Which of Blender's physical sky models.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -103,8 +120,9 @@ impl SkyDesc {
             ("air_density", self.air_density, 0.0, 1000.0),
             ("aerosol_density", self.aerosol_density, 0.0, 1000.0),
             ("ozone_density", self.ozone_density, 0.0, 1000.0),
-            ("sun_elevation", self.sun_elevation, -1e6, 1e6),
-            ("sun_rotation", self.sun_rotation, -1e6, 1e6),
+            // Blender bounds the angles only by f32's range; any finite angle is a direction.
+            ("sun_elevation", self.sun_elevation, f32::MIN, f32::MAX),
+            ("sun_rotation", self.sun_rotation, f32::MIN, f32::MAX),
         ];
         for (name, value, low, high) in ranges {
             if !(low..=high).contains(&value) {
@@ -134,7 +152,7 @@ impl SkyDesc {
 
     /// The sun's unit direction (world space, Z up).
     pub fn sun_direction(&self) -> Vec3 {
-        let (e, r) = (self.sun_elevation, self.sun_rotation);
+        let (e, r) = (self.sun_elevation.rem_euclid(TAU), self.sun_rotation.rem_euclid(TAU));
         Vec3::new(e.cos() * r.sin(), e.cos() * r.cos(), e.sin())
     }
 }
@@ -386,6 +404,9 @@ fn midpoint_segment(k: usize, n: usize, length: f32) -> (f32, f32) {
 mod single;
 
 mod multiple;
+
+mod preetham;
+pub use preetham::PreethamSky;
 
 #[cfg(test)]
 mod tests;

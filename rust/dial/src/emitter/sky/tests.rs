@@ -55,6 +55,7 @@ fn maps_are_finite_and_non_negative_at_the_extremes() {
             SkyDesc { air_density: 1000.0, aerosol_density: 1000.0, ozone_density: 1000.0, ..base.clone() },
             SkyDesc { sun_size: FRAC_PI_2, sun_intensity: 1000.0, ..base.clone() },
             SkyDesc { sun_size: 0.0, ..base.clone() },
+            SkyDesc { sun_elevation: 3.0e38, sun_rotation: -3.0e38, ..base.clone() },
         ];
         for desc in extremes {
             let map = desc.bake().unwrap();
@@ -175,5 +176,35 @@ fn bakes_are_deterministic() {
     let b = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| desc.bake().unwrap());
     for (i, j) in [(0, 0), (100, 300), (511, 255), (1000, 400)] {
         assert_eq!(a.texel(i, j), b.texel(i, j));
+    }
+}
+
+/// Preetham: finite everywhere for the turbidity range and any sun (set ones too), brightest
+/// around the sun (its circumsolar term), lit below the horizon, and a bad turbidity or sun
+/// refused by name.
+#[test]
+fn preetham_is_finite_brightest_near_the_sun_and_refuses_bad_input() {
+    for turbidity in [1.0, 2.2, 10.0] {
+        for sun in [Vec3::new(0.0, 1.0, 0.3), Vec3::Z, Vec3::new(1.0, 0.0, -0.2), Vec3::new(0.0, 1.0, 0.0)] {
+            let map = PreethamSky { turbidity, sun_direction: sun }.bake().unwrap();
+            assert_finite_non_negative(&map, &format!("Preetham turbidity {turbidity}, sun {sun}"));
+        }
+    }
+    let sun = Vec3::new(0.3, 0.8, 0.5).normalize();
+    let map = PreethamSky { turbidity: 3.0, sun_direction: sun }.bake().unwrap();
+    let (w, h) = (map.width(), map.height());
+    let brightest = (0..w * h).max_by(|&a, &b| map.texel(a % w, a / w).y.total_cmp(&map.texel(b % w, b / w).y)).unwrap();
+    let dir = texel_direction((brightest % w) as f32 + 0.5, (brightest / w) as f32 + 0.5, w, h);
+    assert!(dir.angle_between(sun) < 0.05, "brightest at {dir}, the sun at {sun}");
+    // Below the horizon the view's zenith angle is held at the horizon's: never black.
+    assert!(map.texel(0, 0).truncate().min_element() > 0.0, "straight down: {}", map.texel(0, 0));
+    for (sky, name) in [
+        (PreethamSky { turbidity: 0.5, sun_direction: Vec3::Z }, "turbidity"),
+        (PreethamSky { turbidity: f32::NAN, sun_direction: Vec3::Z }, "turbidity"),
+        (PreethamSky { turbidity: 2.0, sun_direction: Vec3::ZERO }, "sun_direction"),
+        (PreethamSky { turbidity: 2.0, sun_direction: Vec3::new(f32::NAN, 0.0, 1.0) }, "sun_direction"),
+    ] {
+        let message = sky.bake().unwrap_err().to_string();
+        assert!(message.contains(name), "{name}: {message}");
     }
 }
