@@ -32,6 +32,17 @@ BLENDER_TYPE = {
     "preetham": "PREETHAM",
 }
 
+# Every setting away from its default: a sun 45 degrees high turned 1 rad, 2 km up, dense air.
+HAZY_HIGH_SUN = {
+    "sun_elevation": math.radians(45.0),
+    "sun_rotation": 1.0,
+    "altitude": 2000.0,
+    "air_density": 2.0,
+    "aerosol_density": 3.0,
+    "ozone_density": 0.5,
+    "sun_disc": False,
+}
+
 CASES = {
     "multiple, sun 15 deg": {"model": "multiple_scattering", "sun_elevation": math.radians(15.0)},
     "multiple, sun 15 deg, no disc": {
@@ -41,13 +52,7 @@ CASES = {
     },
     "multiple, sun 45 deg turned 1 rad, 2 km, densities 2/3/0.5, no disc": {
         "model": "multiple_scattering",
-        "sun_elevation": math.radians(45.0),
-        "sun_rotation": 1.0,
-        "altitude": 2000.0,
-        "air_density": 2.0,
-        "aerosol_density": 3.0,
-        "ozone_density": 0.5,
-        "sun_disc": False,
+        **HAZY_HIGH_SUN,
     },
     "multiple, sun 3 deg below the horizon, no disc": {
         "model": "multiple_scattering",
@@ -74,13 +79,7 @@ CASES = {
     },
     "single, sun 45 deg turned 1 rad, 2 km, densities 2/3/0.5, no disc": {
         "model": "single_scattering",
-        "sun_elevation": math.radians(45.0),
-        "sun_rotation": 1.0,
-        "altitude": 2000.0,
-        "air_density": 2.0,
-        "aerosol_density": 3.0,
-        "ozone_density": 0.5,
-        "sun_disc": False,
+        **HAZY_HIGH_SUN,
     },
     "preetham, turbidity 2.2, sun 15 deg": {
         "model": "preetham",

@@ -38,6 +38,15 @@ def render_pair(scene, integrator, passes, samples):
     return dial_runs, cycles_runs
 
 
+def assert_the_defaults_agree(name, scene):
+    """dial's defaults, 16 seeds of 64 passes, against 4 of Cycles' 256 samples: dial's error
+    is block-correlated, so its standard error comes from the seeds' spread, not its pixels."""
+    helpers.ensure_registered()
+    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "dial", BOUNCES) for seed in range(16)]
+    cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES) for seed in SEEDS]
+    cycles_reference.assert_seed_spread_agrees(name, dial_runs, cycles_runs)
+
+
 def test_the_textured_box_agrees_with_cycles_with_path():
     scene = corpus_scenes.box_textured()
     dial_runs, cycles_runs = render_pair(scene, "path", 256, 256)
@@ -48,10 +57,7 @@ def test_the_textured_box_agrees_with_cycles_with_the_defaults():
     """dial's error is block-correlated (the world's light reaches the box through a pass's
     few VPL paths): its standard error comes from 16 seeds' spread, not from its pixels."""
     scene = corpus_scenes.box_textured()
-    helpers.ensure_registered()
-    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "dial", BOUNCES) for seed in range(16)]
-    cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES) for seed in SEEDS]
-    cycles_reference.assert_seed_spread_agrees("BoxTextured, dial", dial_runs, cycles_runs)
+    assert_the_defaults_agree("BoxTextured, dial", scene)
 
 
 def test_the_textured_box_shows_its_texture():
@@ -99,10 +105,7 @@ def test_the_textured_box_under_a_sky_agrees_with_cycles_with_the_defaults():
     """dial's error is block-correlated (VPLs leave the sky by its distribution, and the sun's
     few texels hold most of its power): its standard error from 16 seeds' spread."""
     scene = corpus_scenes.box_textured_sky()
-    helpers.ensure_registered()
-    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "dial", BOUNCES) for seed in range(16)]
-    cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES) for seed in SEEDS]
-    cycles_reference.assert_seed_spread_agrees("BoxTextured under a sky, dial", dial_runs, cycles_runs)
+    assert_the_defaults_agree("BoxTextured under a sky, dial", scene)
 
 
 def test_the_sky_gate_sees_the_suns_direction():
@@ -177,10 +180,7 @@ def test_the_alpha_cut_outs_agree_with_cycles_with_the_defaults():
     """Shadow rays, VPL paths and gathering's visibility cross the cut-outs too: 16 seeds of
     dial against Cycles, as for the textured box."""
     scene = corpus_scenes.alpha_cutouts()
-    helpers.ensure_registered()
-    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "dial", BOUNCES) for seed in range(16)]
-    cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES) for seed in SEEDS]
-    cycles_reference.assert_seed_spread_agrees("AlphaBlendModeTest, dial", dial_runs, cycles_runs)
+    assert_the_defaults_agree("AlphaBlendModeTest, dial", scene)
 
 
 def test_the_scattered_boxes_agree_with_cycles_with_path():
@@ -198,7 +198,4 @@ def test_the_scattered_boxes_agree_with_cycles_with_the_defaults():
     """VPL paths, gathering (whose packets test instances ray by ray) and the emitters' world:
     16 seeds of dial against Cycles, as for the textured box."""
     scene = corpus_scenes.scattered_boxes()
-    helpers.ensure_registered()
-    dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "dial", BOUNCES) for seed in range(16)]
-    cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES) for seed in SEEDS]
-    cycles_reference.assert_seed_spread_agrees("scattered BoxTextured, dial", dial_runs, cycles_runs)
+    assert_the_defaults_agree("scattered BoxTextured, dial", scene)

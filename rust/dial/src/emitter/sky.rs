@@ -263,15 +263,24 @@ impl SkyTable {
 
     fn bilinear(&self, e: f32, azimuth: f32) -> Vec3 {
         let l = e.signum() * (e.abs() / FRAC_PI_2).sqrt();
-        let y = ((l + 1.0) * 0.5 * (TABLE_SIZE - 1) as f32).clamp(0.0, (TABLE_SIZE - 1) as f32);
-        let x = (azimuth / PI * (TABLE_SIZE - 1) as f32).clamp(0.0, (TABLE_SIZE - 1) as f32);
-        let (x0, y0) = ((x as usize).min(TABLE_SIZE - 2), (y as usize).min(TABLE_SIZE - 2));
-        let (fx, fy) = (x - x0 as f32, y - y0 as f32);
-        let at = |r: usize, c: usize| self.xyz[r * TABLE_SIZE + c];
-        let bottom = at(y0, x0).lerp(at(y0, x0 + 1), fx);
-        let top = at(y0 + 1, x0).lerp(at(y0 + 1, x0 + 1), fx);
-        bottom.lerp(top, fy)
+        bilinear(&self.xyz, TABLE_SIZE, (azimuth / PI).clamp(0.0, 1.0), ((l + 1.0) * 0.5).clamp(0.0, 1.0))
     }
+}
+
+/// Bilinear read of a row-major grid `columns` wide (at least 2 × 2) at (u, v) ∈ [0, 1]², the
+/// grid's corners at 0 and 1.
+fn bilinear<T>(grid: &[T], columns: usize, u: f32, v: f32) -> T
+where
+    T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
+{
+    let rows = grid.len() / columns;
+    let (x, y) = (u * (columns - 1) as f32, v * (rows - 1) as f32);
+    let (x0, y0) = ((x as usize).min(columns - 2), (y as usize).min(rows - 2));
+    let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+    let at = |r: usize, c: usize| grid[r * columns + c];
+    let bottom = at(y0, x0) * (1.0 - fx) + at(y0, x0 + 1) * fx;
+    let top = at(y0 + 1, x0) * (1.0 - fx) + at(y0 + 1, x0 + 1) * fx;
+    bottom * (1.0 - fy) + top * fy
 }
 
 /// Elevation of table row `row`: sign(l)·l²·π/2 for l evenly spaced in [−1, 1].

@@ -3,7 +3,7 @@
 //! and a fit of the atmosphere's higher orders), at four wavelengths whose radiance maps to XYZ
 //! by a fitted matrix. The sun's transmittance through the atmosphere is tabulated once
 //! (`TRANSMITTANCE_*`). Lengths in kilometres.
-use super::{hits_ground, midpoint_segment, sun_elevation, to_sphere, SkyDesc};
+use super::{bilinear, hits_ground, midpoint_segment, sun_elevation, to_sphere, SkyDesc};
 use glam::{Vec3, Vec4};
 use std::f32::consts::{FRAC_PI_2, PI};
 
@@ -114,14 +114,7 @@ impl Multiple {
 
     /// The tabulated `transmittance_to_sun`, bilinear.
     fn lookup_transmittance(&self, cos_zenith: f32, v: f32) -> Vec4 {
-        let x = (cos_zenith * 0.5 + 0.5).clamp(0.0, 1.0) * (TRANSMITTANCE_COLUMNS - 1) as f32;
-        let y = v.clamp(0.0, 1.0) * (TRANSMITTANCE_ROWS - 1) as f32;
-        let (x0, y0) = ((x as usize).min(TRANSMITTANCE_COLUMNS - 2), (y as usize).min(TRANSMITTANCE_ROWS - 2));
-        let (fx, fy) = (x - x0 as f32, y - y0 as f32);
-        let at = |r: usize, c: usize| self.transmittance[r * TRANSMITTANCE_COLUMNS + c];
-        let bottom = at(y0, x0).lerp(at(y0, x0 + 1), fx);
-        let top = at(y0 + 1, x0).lerp(at(y0 + 1, x0 + 1), fx);
-        bottom.lerp(top, fy)
+        bilinear(&self.transmittance, TRANSMITTANCE_COLUMNS, (cos_zenith * 0.5 + 0.5).clamp(0.0, 1.0), v.clamp(0.0, 1.0))
     }
 
     /// Radiance scattered more than once into a point at normalised altitude `v` and distance
