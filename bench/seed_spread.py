@@ -6,8 +6,9 @@ estimate compares with the error it estimates:
 
 --set: a dial setting by its core name (dial_core.settings()), e.g. --set bias_compensation=true.
 
-SCENE: a .blend of blend_scenes/ (name or path), or "startup" (Blender's startup file, the
-default cube; the default). For each pass count: the range over seeds of the image mean /
+SCENE: a .blend of blend_scenes/ (name or path), "startup" (Blender's startup file, the
+default cube; the default), or "corpus:NAME", a scene of blend_scenes/corpus_scenes.py built
+from the public corpus (e.g. corpus:box_textured_sky). For each pass count: the range over seeds of the image mean /
 the reference's, and of the estimate / the measured relMSE (Σ (x - r)² / Σ r²). The
 reference is four path renders of REFERENCE_PASSES each, averaged. VPL error is
 block-correlated and heavy-tailed: two seeds, or two halves of one render, hide a tail that
@@ -36,7 +37,7 @@ def main():
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     args = parser.parse_args()
     settings = dict(parse_setting(text) for text in args.set)
-    scene = helpers.factory_startup_scene() if args.scene == "startup" else helpers.open_blend(args.scene)
+    scene = open_scene(args.scene)
     core_scene = build_core_scene(helpers.export_through_render(scene))
     core = import_core()
 
@@ -68,6 +69,19 @@ def main():
             f"relMSE {min(errors):.1e}..{max(errors):.1e} (median {np.median(errors):.1e}), "
             f"noise estimate / relMSE {min(ratios):.2f}..{max(ratios):.2f}, {np.median(seconds) * 1e3:.1f} ms/pass"
         )
+
+
+def open_scene(name):
+    if name == "startup":
+        return helpers.factory_startup_scene()
+    if name.startswith("corpus:"):
+        sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "blend_scenes"))
+        import corpus_scenes
+
+        scene = corpus_scenes.SCENES[name.removeprefix("corpus:")]()  # from factory settings
+        helpers.ensure_registered()
+        return scene
+    return helpers.open_blend(name)
 
 
 def parse_setting(text):

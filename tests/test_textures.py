@@ -504,6 +504,15 @@ def test_a_preetham_sky_is_sent_as_its_turbidity_and_sun_direction():
     assert sky["sun_direction"] == pytest.approx(expected, abs=1e-6)
 
 
+def test_a_preetham_sun_of_zero_length_is_warned_and_points_straight_up():
+    scene = hdri_scene()
+    world = corpus_scenes.sky_world(scene, "PREETHAM", 20.0, 75.0)
+    world.node_tree.nodes["Sky Texture"].sun_direction = (0.0, 0.0, 0.0)
+    data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
+    assert data.environment["sky"]["sun_direction"] == (0.0, 0.0, 1.0)
+    assert any("is no direction; using straight up" in w for w in data.warnings), list(data.warnings)
+
+
 def test_a_hosek_wilkie_sky_is_named_in_a_warning_and_falls_back_to_the_world_colour():
     scene = hdri_scene()
     corpus_scenes.sky_world(scene, "HOSEK_WILKIE", 20.0, 0.0)

@@ -90,10 +90,7 @@ impl EnvironmentLight {
         // Uniform over the texel's solid angle: uniform in longitude and in z.
         let (z0, z1) = (row_z(j, h), row_z(j + 1, h));
         let z = z0 + (z1 - z0) * u_row;
-        let u_map = (i as f32 + u_column) / w as f32;
-        let phi = PI - 2.0 * PI * u_map;
-        let r = (1.0 - z * z).max(0.0).sqrt();
-        let dir = self.from_map * Vec3::new(r * phi.cos(), r * phi.sin(), z);
+        let dir = self.from_map * equirectangular_direction((i as f32 + u_column) / w as f32, z);
         let pdf = row_pmf * column_pmf / texel_solid_angle(j, w, h);
         (pdf > 0.0 && pdf.is_finite()).then_some((dir.normalize(), pdf))
     }
@@ -119,12 +116,21 @@ pub fn equirectangular(d: Vec3) -> Vec2 {
     Vec2::new(u, v)
 }
 
+/// The unit direction (map frame) at map coordinate `u` and height `z`: `equirectangular`'s
+/// inverse, with v given as z = sin(π (v − 1/2)).
+pub(crate) fn equirectangular_direction(u: f32, z: f32) -> Vec3 {
+    let phi = PI - 2.0 * PI * u;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
 /// z of the boundary below texel row `j` (row 0 at the bottom, z = −1).
-fn row_z(j: usize, h: usize) -> f32 {
+pub(crate) fn row_z(j: usize, h: usize) -> f32 {
     (PI * (j as f32 / h as f32 - 0.5)).sin()
 }
 
-fn texel_solid_angle(j: usize, w: usize, h: usize) -> f32 {
+/// Solid angle of a texel of row `j` in a w × h map.
+pub(crate) fn texel_solid_angle(j: usize, w: usize, h: usize) -> f32 {
     2.0 * PI / w as f32 * (row_z(j + 1, h) - row_z(j, h))
 }
 

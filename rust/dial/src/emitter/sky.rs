@@ -34,6 +34,7 @@
 //!   Its coefficient tables below are that model's data:
 //!   Copyright (c) 2022 Fernando García Liñán, MIT licence (permission is granted free of charge
 //!   to deal in the data without restriction, provided this notice is kept).
+use super::environment::{equirectangular, equirectangular_direction, row_z, texel_solid_angle};
 use crate::error::{DialError, Result};
 use crate::texture::{Image, Texels};
 use glam::{Vec3, Vec4};
@@ -100,16 +101,10 @@ impl SkyDesc {
         let sun = SunDisc::new(self, &sky);
         let width = self.map_width();
         let height = width / 2;
-        let texels: Vec<Vec4> = (0..width as usize * height as usize)
-            .into_par_iter()
-            .map(|k| {
-                let (i, j) = ((k % width as usize) as u32, (k / width as usize) as u32);
-                let xyz = table.lookup(texel_direction(i as f32 + 0.5, j as f32 + 0.5, width, height))
-                    + sun.as_ref().map_or(Vec3::ZERO, |s| s.texel_average(i, j, width, height));
-                xyz_to_rec709(xyz).extend(1.0)
-            })
-            .collect();
-        Image::new(width, height, Texels::Float(texels)).ok_or_else(|| DialError::InvalidScene("sky map is empty".into()))
+        bake_map(width, |i, j| {
+            table.lookup(texel_direction(i as f32 + 0.5, j as f32 + 0.5, width, height))
+                + sun.as_ref().map_or(Vec3::ZERO, |s| s.texel_average(i, j, width, height))
+        })
     }
 
     fn validate(&self) -> Result<()> {
@@ -157,13 +152,21 @@ impl SkyDesc {
     }
 }
 
+/// A `width` × `width`/2 equirectangular map of the XYZ radiance `xyz(i, j)` of each texel (row
+/// 0 at the bottom), in linear Rec. 709, texels computed in parallel.
+fn bake_map(width: u32, xyz: impl Fn(u32, u32) -> Vec3 + Sync) -> Result<Image> {
+    let height = width / 2;
+    let texels: Vec<Vec4> = (0..width as usize * height as usize)
+        .into_par_iter()
+        .map(|k| xyz_to_rec709(xyz((k % width as usize) as u32, (k / width as usize) as u32)).extend(1.0))
+        .collect();
+    Image::new(width, height, Texels::Float(texels)).ok_or_else(|| DialError::InvalidScene("sky map is empty".into()))
+}
+
 /// Unit direction through point (x, y) of a width × height equirectangular map (texel units,
 /// y from the bottom).
 fn texel_direction(x: f32, y: f32, width: u32, height: u32) -> Vec3 {
-    let phi = PI - TAU * x / width as f32;
-    let z = (PI * (y / height as f32 - 0.5)).sin();
-    let r = (1.0 - z * z).max(0.0).sqrt();
-    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    equirectangular_direction(x / width as f32, (PI * (y / height as f32 - 0.5)).sin())
 }
 
 /// Linear Rec. 709 from XYZ, negatives clamped (as Cycles does for the sky).
@@ -347,39 +350,36 @@ impl SunDisc {
         if centre.dot(self.direction) < (self.half_angle + texel_radius).min(PI).cos() {
             return Vec3::ZERO;
         }
-        let (z0, z1) = (texel_direction(0.0, j as f32, width, height).z, texel_direction(0.0, j as f32 + 1.0, width, height).z);
+        let (z0, z1) = (row_z(j as usize, height as usize), row_z(j as usize + 1, height as usize));
         let n = SUN_SUPERSAMPLES;
         // A disc narrower than a few sub-samples would be hit by chance: its power goes to the
         // texel holding its centre instead.
         if 2.0 * self.half_angle < 4.0 * TAU / (width as f32 * n as f32) {
-            return self.point_splat(i, j, width, height, z1 - z0);
+            return self.point_splat(i, j, width, height);
         }
         // Equal solid angle per sub-sample: uniform in longitude and in z within the texel.
         let mut sum = Vec3::ZERO;
         for a in 0..n {
             for b in 0..n {
-                let x = i as f32 + (a as f32 + 0.5) / n as f32;
+                let u = (i as f32 + (a as f32 + 0.5) / n as f32) / width as f32;
                 let z = z0 + (z1 - z0) * (b as f32 + 0.5) / n as f32;
-                let phi = PI - TAU * x / width as f32;
-                let r = (1.0 - z * z).max(0.0).sqrt();
-                sum += self.radiance(Vec3::new(r * phi.cos(), r * phi.sin(), z));
+                sum += self.radiance(equirectangular_direction(u, z));
             }
         }
         sum / (n * n) as f32
     }
 
-    /// The disc's irradiance spread over texel (i, j) if it holds the disc's centre, else zero;
-    /// `dz` is the texel's extent in z (its solid angle is dz · 2π / width).
-    fn point_splat(&self, i: u32, j: u32, width: u32, height: u32, dz: f32) -> Vec3 {
+    /// The disc's irradiance spread over texel (i, j) if it holds the disc's centre, else zero.
+    fn point_splat(&self, i: u32, j: u32, width: u32, height: u32) -> Vec3 {
         let d = self.direction;
-        let u = ((d.y.atan2(d.x) - PI) / -TAU).rem_euclid(1.0);
-        let v = 0.5 + d.z.clamp(-1.0, 1.0).asin() / PI;
-        let (ci, cj) = (((u * width as f32) as u32).min(width - 1), ((v * height as f32) as u32).min(height - 1));
+        let uv = equirectangular(d);
+        let ci = ((uv.x.rem_euclid(1.0) * width as f32) as u32).min(width - 1);
+        let cj = ((uv.y.clamp(0.0, 1.0) * height as f32) as u32).min(height - 1);
         let hidden = d.z.asin() <= self.lowest_elevation || (self.below_horizon_hidden && d.z < 0.0);
         if (ci, cj) != (i, j) || hidden {
             return Vec3::ZERO;
         }
-        self.irradiance() / (dz * TAU / width as f32)
+        self.irradiance() / texel_solid_angle(j as usize, width as usize, height as usize)
     }
 }
 

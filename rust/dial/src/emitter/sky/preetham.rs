@@ -3,11 +3,10 @@
 //! each scaled to the model's zenith value for the turbidity and the sun's zenith angle. As in
 //! Cycles: the zenith luminance carries a factor 0.06, the view's zenith angle is clamped just
 //! above the horizon (below it the horizon's colour shows), and there is no sun disc.
-use super::{texel_direction, xyz_to_rec709, BASE_WIDTH};
+use super::{bake_map, texel_direction, BASE_WIDTH};
 use crate::error::{DialError, Result};
-use crate::texture::{Image, Texels};
-use glam::{Vec3, Vec4};
-use rayon::prelude::*;
+use crate::texture::Image;
+use glam::Vec3;
 use std::f32::consts::{FRAC_PI_2, PI};
 
 /// A Preetham Sky Texture: `turbidity` (Blender's range, 1 to 10) and the sun's direction
@@ -52,18 +51,12 @@ impl PreethamSky {
         }
         let [luminance, x, y] = distributions(self.turbidity, sun.z.clamp(-1.0, 1.0).acos());
         let (width, height) = (BASE_WIDTH, BASE_WIDTH / 2);
-        let texels: Vec<Vec4> = (0..width as usize * height as usize)
-            .into_par_iter()
-            .map(|k| {
-                let (i, j) = ((k % width as usize) as f32, (k / width as usize) as f32);
-                let dir = texel_direction(i + 0.5, j + 0.5, width, height);
-                let gamma = dir.angle_between(sun);
-                let theta = dir.z.clamp(-1.0, 1.0).acos().min(FRAC_PI_2 - 0.001);
-                let xyy = Vec3::new(x.value(theta, gamma), y.value(theta, gamma), luminance.value(theta, gamma));
-                xyz_to_rec709(xyy_to_xyz(xyy)).extend(1.0)
-            })
-            .collect();
-        Image::new(width, height, Texels::Float(texels)).ok_or_else(|| DialError::InvalidScene("sky map is empty".into()))
+        bake_map(width, |i, j| {
+            let dir = texel_direction(i as f32 + 0.5, j as f32 + 0.5, width, height);
+            let gamma = dir.angle_between(sun);
+            let theta = dir.z.clamp(-1.0, 1.0).acos().min(FRAC_PI_2 - 0.001);
+            xyy_to_xyz(Vec3::new(x.value(theta, gamma), y.value(theta, gamma), luminance.value(theta, gamma)))
+        })
     }
 }
 

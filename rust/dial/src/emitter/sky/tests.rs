@@ -15,19 +15,13 @@ fn default_sky(model: SkyModel) -> SkyDesc {
     }
 }
 
-/// Solid angle of texel row `j` of a width × height equirectangular map.
-fn texel_solid_angle(j: u32, width: u32, height: u32) -> f32 {
-    let z = |y: f32| (PI * (y / height as f32 - 0.5)).sin();
-    (z(j as f32 + 1.0) - z(j as f32)) * TAU / width as f32
-}
-
 /// ∫ map dΩ in linear Rec. 709 (the map's irradiance on a sphere, per channel).
 fn integral(map: &Image) -> Vec3 {
     let (w, h) = (map.width(), map.height());
     let mut sum = Vec3::ZERO;
     for j in 0..h {
         let row: Vec3 = (0..w).map(|i| map.texel(i, j).truncate()).sum();
-        sum += row * texel_solid_angle(j, w, h);
+        sum += row * texel_solid_angle(j as usize, w as usize, h as usize);
     }
     sum
 }
