@@ -11,9 +11,10 @@ The add-on exports the sphere once with the instances' matrices, and the core ke
 instances (a two-level BVH); the bytes per instance printed are the core's (transform, indices
 and the top-level BVH). `--flatten` exports every instance as world-space triangles instead, as
 the add-on did before: 100 000 of these spheres are then 1.28e8 triangles, more than this
-machine's memory holds. The instance transforms can also be read in bulk:
-`Object.evaluated_geometry().instances_pointcloud()`'s "instance_transform" attribute (4 x 4,
-column-major) by one foreach_get, timed here too.
+machine's memory holds. The export reads the scatter in bulk (sync/instances.py:
+`Object.evaluated_geometry().instances_pointcloud()`'s "instance_transform" attribute, 4 x 4
+column-major, by one foreach_get, also timed alone here); it is timed again reading every
+instance through the loop over `depsgraph.object_instances`, as it does for other instancing.
 """
 
 import argparse
@@ -107,13 +108,20 @@ def main():
         stats = dial_core.bvh_stats(core)
         per_instance = stats["instance_bytes"] / max(stats["instances"], 1)
         print(
-            f"Dial: {data.geometry.triangle_count} world-space triangles and {data.geometry.instance_count} "
+            f"Dial ({data.instance_reader}): {data.geometry.triangle_count} world-space triangles and {data.geometry.instance_count} "
             f"instances of {len(data.geometry.instanced_meshes)} meshes ({stats['triangles']} triangles placed): "
             f"export {export:.2f} s, build {build:.2f} s (two-level BVH {stats['instanced_build_seconds']:.2f} s), "
             f"resident {after_export:.0f} MiB after export, {resident_mib():.0f} MiB after build; "
             f"instanced meshes {stats['instanced_mesh_bytes'] / 2**20:.2f} MiB, instances {per_instance:.1f} bytes each"
         )
         del core, data
+        start = time.perf_counter()
+        looped = sync.sync_depsgraph(depsgraph, instancing=not args.flatten, bulk_instances=False)
+        print(
+            f"Dial export by the object_instances loop instead of the bulk read: "
+            f"{time.perf_counter() - start:.2f} s ({looped.geometry.instance_count} instances)"
+        )
+        del looped
     if args.passes:
         for instancing in (True, False):
             if not instancing and args.count > FLATTENED_LIMIT:

@@ -13,6 +13,9 @@ import sys
 TESTS = os.path.dirname(os.path.abspath(__file__))
 if TESTS not in sys.path:
     sys.path.insert(0, TESTS)  # helpers.py and cycles_reference.py import as top-level modules
+BLEND_SCENES = os.path.join(TESTS, "..", "blend_scenes")
+if BLEND_SCENES not in sys.path:
+    sys.path.insert(0, BLEND_SCENES)  # the scene builders (corpus_scenes.py, ...)
 
 import bpy  # noqa: E402,F401  (first: the add-on imports bpy at import time)
 import pytest  # noqa: E402

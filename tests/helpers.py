@@ -233,9 +233,10 @@ class FakeRenderEngine:
         return self.start is not None and time.monotonic() - self.start > self.stop_after
 
 
-def export_through_render(scene, width=4, height=4, instancing=True):
+def export_through_render(scene, width=4, height=4, instancing=True, bulk_instances=True):
     """The SceneData the add-on exported in a real (tiny, one-pass) render of ``scene``
-    (``instancing`` False: every instance as world-space triangles, sync_geometry).
+    (``instancing`` False: every instance as world-space triangles, sync_geometry;
+    ``bulk_instances`` False: the instances read by the loop over object_instances).
 
     The render depsgraph differs from the viewport's (render levels of modifiers,
     hide_render, ...), so export details are tested on what a render really sees.
@@ -244,7 +245,7 @@ def export_through_render(scene, width=4, height=4, instancing=True):
     original = sync.sync_depsgraph
 
     def capture(depsgraph, should_stop=None):
-        data = original(depsgraph, should_stop, instancing)
+        data = original(depsgraph, should_stop, instancing, bulk_instances)
         captured.append(data)
         return data
 

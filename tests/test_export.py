@@ -16,6 +16,7 @@ from dial.engine import final
 from dial.sync import SyncWarnings
 from dial.sync.camera import sync_camera
 from dial.sync.errors import SyncError
+from dial.sync.instances import SceneInstances
 from dial.sync.light import sync_lights
 
 import helpers
@@ -415,7 +416,9 @@ def test_shift_moves_the_picture(clean_scene):
 
 def _light_dicts():
     warnings = SyncWarnings()
-    lights = sync_lights(bpy.context.evaluated_depsgraph_get(), warnings)
+    instances = SceneInstances(bpy.context.evaluated_depsgraph_get())
+    list(instances.meshes())  # reads the lights too
+    lights = sync_lights(instances, warnings)
     return {tuple(round(c, 3) for c in light["position"]): light for light in lights}, warnings
 
 

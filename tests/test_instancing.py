@@ -13,6 +13,7 @@ import bpy
 import numpy as np
 import pytest
 
+import corpus_scenes
 import cycles_reference
 import helpers
 from dial import sync
@@ -193,3 +194,173 @@ def test_a_non_finite_vertex_of_an_instanced_mesh_is_dropped_with_a_warning(clea
     assert any("non-finite" in w for w in data.warnings), list(data.warnings)
     image = helpers.render_dial(scene, 16, 16, 2, 1)
     assert np.isfinite(image).all()
+
+
+# ---------------------------------------------------------------------------
+# Geometry-nodes instances read in bulk (sync/instances.py) against the loop over
+# object_instances, on each kind of reference the bulk walk resolves.
+
+
+def geometry_nodes_scene(kind):
+    """A 4 m ground scattering ~20 instances (turned, scaled) of what ``kind`` names, lit by a sun:
+
+    - "geometry": an icosphere given a material by Set Material (a GeometrySet's mesh), the
+      same tree also on a second, mirrored ground;
+    - "object": a textured cube (UVs read) through Object Info, the cube itself also rendered;
+    - "collection": a collection (excluded from the view layer, with an instance offset) of a
+      cube, a point light and a cube hidden from renders;
+    - "nested": a row of three icospheres (instances of instances), and an object that
+      scatters cubes of its own through Object Info;
+    - "hidden": a cube hidden from renders through Object Info (its instances are rendered, as
+      Cycles renders them).
+    """
+    scene = helpers.factory_empty_scene()
+    ground = helpers.quad("Ground", (0.0, 0.0, 0.0), 2.0, 2.0, [helpers.diffuse_material("Ground", (0.5, 0.5, 0.5))])
+    red = helpers.diffuse_material("Red", (0.8, 0.1, 0.1))
+    if kind == "geometry":
+        instance = _set_material(_icosphere, helpers.diffuse_material("Blue", (0.1, 0.1, 0.8)))
+    elif kind in ("object", "hidden"):
+        painted, _, _ = textured_material("Painted", checker(), inputs="Color", bsdf="ShaderNodeBsdfDiffuse")
+        cube = helpers.cube("Source", [painted], size=0.1, location=(0.0, 0.0, 1.0))
+        cube.data.uv_layers.new(name="UVMap")
+        cube.hide_render = kind == "hidden"
+        instance = corpus_scenes._object_instance(cube)
+    elif kind == "collection":
+        kit = bpy.data.collections.new("Kit")
+        scene.collection.children.link(kit)
+        helpers.cube("Kit cube", [red], collection=kit, size=0.1, location=(0.3, 0.0, 0.1))
+        hidden = helpers.cube("Kit spare", [red], collection=kit, size=0.1, location=(0.5, 0.0, 0.1))
+        hidden.hide_render = True
+        lamp = bpy.data.objects.new("Kit lamp", bpy.data.lights.new("Kit lamp", "POINT"))
+        lamp.data.energy, lamp.location = 2.0, (0.3, 0.0, 0.4)
+        kit.objects.link(lamp)
+        kit.instance_offset = (0.3, 0.0, 0.0)
+        bpy.context.view_layer.layer_collection.children[kit.name].exclude = True
+        instance = _collection_instance(kit)
+    else:
+        instance = _row_of(_icosphere)
+        scatterer = helpers.quad("Scatterer", (0.0, 0.0, 0.02), 0.3, 0.3, [red], location=(0.0, 3.0, 0.0))
+        pebble = helpers.cube("Pebble", [red], size=0.05, location=(0.0, 0.0, 2.0))
+        inner = corpus_scenes.scatter_tree(8.0, corpus_scenes._object_instance(pebble), seed=3)
+        scatterer.modifiers.new("Scatter", "NODES").node_group = inner
+        ground.modifiers.new("Pebbles", "NODES").node_group = corpus_scenes.scatter_tree(
+            0.5, corpus_scenes._object_instance(scatterer), seed=4
+        )
+    tree = corpus_scenes.scatter_tree(20 / 16.0, instance, seed=1, scale_range=(0.5, 1.5))
+    ground.modifiers.new("Scatter", "NODES").node_group = tree
+    if kind == "geometry":
+        mirrored = helpers.quad("Mirrored", (0.0, 0.0, 0.0), 1.0, 1.0, [red], location=(5.0, 0.0, 0.0))
+        mirrored.scale.x = -1.0
+        mirrored.modifiers.new("Scatter", "NODES").node_group = tree
+    sun = helpers.add_light("Sun", "SUN", energy=3.0, rotation=(0.0, math.radians(40.0), 0.0))
+    sun.data.angle = math.radians(1.0)
+    helpers.add_camera((0.0, -5.0, 4.0), rotation=(math.radians(50.0), 0.0, 0.0), lens=30.0)
+    return scene
+
+
+def _icosphere(nodes):
+    sphere = nodes.new("GeometryNodeMeshIcoSphere")
+    sphere.inputs["Radius"].default_value = 0.08
+    return sphere.outputs["Mesh"]
+
+
+def _set_material(make, material):
+    def made(nodes):
+        node = nodes.new("GeometryNodeSetMaterial")
+        node.inputs["Material"].default_value = material
+        nodes.id_data.links.new(make(nodes), node.inputs["Geometry"])
+        return node.outputs["Geometry"]
+
+    return made
+
+
+def _collection_instance(collection):
+    def made(nodes):
+        info = nodes.new("GeometryNodeCollectionInfo")
+        info.inputs["Collection"].default_value = collection
+        return info.outputs[0]
+
+    return made
+
+
+def _row_of(make):
+    """Instances of ``make``'s geometry on three points along x: a GeometrySet of instances."""
+
+    def made(nodes):
+        line = nodes.new("GeometryNodeMeshLine")
+        line.inputs["Count"].default_value = 3
+        line.inputs["Offset"].default_value = (0.2, 0.0, 0.0)
+        on_points = nodes.new("GeometryNodeInstanceOnPoints")
+        nodes.id_data.links.new(line.outputs[0], on_points.inputs["Points"])
+        nodes.id_data.links.new(make(nodes), on_points.inputs["Instance"])
+        return on_points.outputs["Instances"]
+
+    return made
+
+
+def placed_triangles(data):
+    """Every exported triangle, whatever the triangles' and corners' order, as a feature row (its
+    centroid, the mean square of its corners' coordinates, its sorted edge lengths: continuous
+    in the corners, so float rounding moves it by as little), and its material's name."""
+    geometry = data.geometry
+    corners = helpers.world_corners(geometry)
+    edges = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2)
+    features = np.concatenate([corners.mean(axis=1), (corners**2).mean(axis=1), np.sort(edges, axis=1)], axis=1)
+    ids = [geometry.material_ids] + [
+        np.tile(m["material_ids"], len(m["transforms"])) for m in geometry.instanced_meshes
+    ]
+    return features, np.array([data.materials[i]["name"] for i in np.concatenate(ids)])
+
+
+def assert_same_triangles(a, b):
+    """The two exports place the same triangles with the same materials: each of ``a``'s has
+    one of ``b``'s within float rounding (1e-5 m on coordinates of a few metres), one to one."""
+    (fa, na), (fb, nb) = placed_triangles(a), placed_triangles(b)
+    assert len(fa) == len(fb) and len(fa) > 0
+    nearest, distance = np.empty(len(fa), dtype=np.int64), np.empty(len(fa))
+    for start in range(0, len(fa), 512):
+        d = np.abs(fa[start : start + 512, None, :] - fb[None, :, :]).max(axis=2)
+        nearest[start : start + 512] = d.argmin(axis=1)
+        distance[start : start + 512] = d.min(axis=1)
+    assert distance.max() < 1e-5, distance.max()
+    assert len(np.unique(nearest)) == len(fa)
+    assert (na == nb[nearest]).all()
+
+
+def light_set(data):
+    return sorted((tuple(np.round(light["position"], 4)), tuple(np.round(light["power"], 4))) for light in data.lights)
+
+
+@pytest.mark.parametrize("kind", ["geometry", "object", "collection", "nested", "hidden"])
+def test_geometry_nodes_instances_read_in_bulk_export_what_the_loop_does(clean_scene, kind):
+    scene = geometry_nodes_scene(kind)
+    bulk = helpers.export_through_render(scene)
+    loop = helpers.export_through_render(scene, bulk_instances=False)
+    assert bulk.instance_reader == sync.instances.BULK and loop.instance_reader == sync.instances.LOOP
+    assert bulk.geometry.instance_count == loop.geometry.instance_count
+    assert bulk.geometry.instance_count >= 15
+    assert_same_triangles(bulk, loop)
+    assert light_set(bulk) == light_set(loop)
+    assert set(bulk.warnings) == set(loop.warnings)
+    if kind == "object":  # the cube's UVs cross the bulk read as they cross the loop
+        uv = [np.concatenate([m["uv_maps"][0] for m in data.geometry.instanced_meshes]) for data in (bulk, loop)]
+        np.testing.assert_array_equal(np.sort(uv[0].ravel()), np.sort(uv[1].ravel()))
+
+
+def test_instancing_the_bulk_read_does_not_resolve_is_read_by_the_loop(clean_scene):
+    """Collection-instance empties (instanced_scene) are not geometry-nodes instances."""
+    data = helpers.export_through_render(instanced_scene())
+    assert data.instance_reader == sync.instances.LOOP
+    assert sum(len(m["transforms"]) for m in data.geometry.instanced_meshes) == 9
+
+
+@pytest.mark.parametrize("kind", ["hidden", "collection"])
+def test_geometry_nodes_instances_agree_with_cycles(clean_scene, kind):
+    """What the bulk read places is what Cycles renders: the instances of a source hidden from
+    renders (Cycles renders them; before, the export dropped them), and a collection's instanced
+    cube and point light without its hidden cube."""
+    scene = geometry_nodes_scene(kind)
+    assert helpers.export_through_render(scene).instance_reader == sync.instances.BULK
+    dial_runs = [render(scene, "path", 64, seed) for seed in SEEDS]
+    cycles_runs = [cycles_reference.render_cycles(scene, 64, seed, 4) for seed in SEEDS]
+    cycles_reference.assert_runs_agree(f"geometry-nodes instances ({kind}), path", dial_runs, cycles_runs, SIZE)

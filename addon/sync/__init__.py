@@ -8,6 +8,7 @@ from .camera import camera_for_view, sync_camera
 from .errors import SyncCancelled, SyncError
 from .features import sync_feature_warnings
 from .image import ImageTable
+from .instances import SceneInstances
 from .light import sync_lights
 from .material import MaterialTable, default_material_dict, emits
 from .mesh import sync_geometry
@@ -57,6 +58,7 @@ class SceneData:
         self.warnings = warnings
         self.images = []  # image dicts the materials' textures look up (sync/image.py)
         self.environment = None  # the world's Environment Texture for dial_core (sync/world.py)
+        self.instance_reader = None  # how the instances were read (sync/instances.py)
 
     @property
     def positions(self):
@@ -109,17 +111,20 @@ class SceneData:
         return f", environment '{self.environment['image']['name']}'"
 
 
-def sync_depsgraph(depsgraph, should_stop=None, instancing=True):
+def sync_depsgraph(depsgraph, should_stop=None, instancing=True, bulk_instances=True):
     """Read the evaluated scene of ``depsgraph``. Raises SyncError when it cannot be rendered,
     SyncCancelled when ``should_stop()`` turns True during the export. ``instancing`` False
-    exports every instance as world-space triangles (``sync_geometry``)."""
+    exports every instance as world-space triangles (``sync_geometry``); ``bulk_instances``
+    False reads every scene's instances by the loop over object_instances
+    (sync/instances.py), to compare the two readers."""
     warnings = SyncWarnings()
     camera = sync_camera(depsgraph, warnings)
     material_table = MaterialTable(warnings, SurfaceInputs(ImageTable(warnings)))
-    geometry = sync_geometry(depsgraph, material_table, warnings, should_stop, instancing)
-    lights = sync_lights(depsgraph, warnings)
+    instances = SceneInstances(depsgraph, bulk=bulk_instances)
+    geometry = sync_geometry(instances, material_table, warnings, should_stop, instancing)
+    lights = sync_lights(instances, warnings)
     world, environment = sync_world(depsgraph, warnings)
-    sync_feature_warnings(depsgraph, warnings)
+    sync_feature_warnings(depsgraph, instances, warnings)
     materials = material_table.materials
     if not materials:
         materials = [default_material_dict()]  # an empty scene still gets a valid table
@@ -128,6 +133,7 @@ def sync_depsgraph(depsgraph, should_stop=None, instancing=True):
     data = SceneData(geometry, materials, lights, world, camera, warnings, transparent)
     data.images = material_table.surface_inputs.images.images
     data.environment = environment
+    data.instance_reader = instances.reader
     if data.is_empty_of_light():
         warnings.add("The scene has no lights, no emissive materials and a black world: the image will be black")
     return data

@@ -82,18 +82,13 @@ def object_feature_warnings(obj):
     return messages
 
 
-def sync_feature_warnings(depsgraph, warnings):
-    """Adds a warning for each unmodelled feature the evaluated scene uses."""
+def sync_feature_warnings(depsgraph, instances, warnings):
+    """Adds a warning for each unmodelled feature the evaluated scene uses: its render settings,
+    and those of each object ``instances`` (sync/instances.py) met."""
     scene = depsgraph.scene_eval if hasattr(depsgraph, "scene_eval") else depsgraph.scene
     if scene.render.use_motion_blur:
         warnings.add("Motion blur is not modelled; objects are rendered at the frame's time")
     if getattr(scene.render, "use_freestyle", False):
         warnings.add("Freestyle lines are not drawn by Dial")
-    seen = set()
-    for instance in depsgraph.object_instances:
-        obj = instance.object
-        original = obj.original
-        if original.name_full in seen or getattr(original, "hide_render", False):
-            continue
-        seen.add(original.name_full)
+    for original in instances.originals.values():
         warnings.extend(object_feature_warnings(original))

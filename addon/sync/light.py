@@ -38,11 +38,12 @@ def _emitting_area(light, size_u, size_v):
     return 0.0
 
 
-def light_dict(obj, light, matrix_world, warnings):
-    """One light object instance -> a light dict, or None when it emits nothing."""
+def light_dict(name, light, matrix_world, warnings):
+    """One light object instance (its object's name, its evaluated Light) -> a light dict, or
+    None when it emits nothing."""
     m = np.array([list(row) for row in matrix_world], dtype=np.float64)
     if not np.all(np.isfinite(m)):
-        warnings.add(f"Light '{obj.name}': its transform is not finite (NaN/Inf); skipped")
+        warnings.add(f"Light '{name}': its transform is not finite (NaN/Inf); skipped")
         return None
     axis_u, scale_u = _unit(m[:3, 0])
     axis_v, scale_v = _unit(m[:3, 1])
@@ -54,10 +55,10 @@ def light_dict(obj, light, matrix_world, warnings):
 
     kind = light.type
     if kind == "AREA" and getattr(getattr(light, "cycles", None), "is_portal", False):
-        warnings.add(f"Light '{obj.name}': portals are not supported; skipped")
+        warnings.add(f"Light '{name}': portals are not supported; skipped")
         return None
     if getattr(light, "use_nodes", False) and light.node_tree is not None:
-        warnings.add(f"Light '{obj.name}': light nodes are ignored")
+        warnings.add(f"Light '{name}': light nodes are ignored")
 
     result = {"position": position, "direction": direction}
     if kind in ("POINT", "SPOT"):
@@ -70,7 +71,7 @@ def light_dict(obj, light, matrix_world, warnings):
             result.update(spot_size=float(light.spot_size), spot_blend=float(light.spot_blend))
             if not math.isclose(scale_u, scale_v, rel_tol=1e-3):
                 warnings.add(
-                    f"Light '{obj.name}': a non-uniformly scaled spot cone (scale {scale_u:g} x {scale_v:g}) "
+                    f"Light '{name}': a non-uniformly scaled spot cone (scale {scale_u:g} x {scale_v:g}) "
                     f"is not supported; rendered as a round cone"
                 )
         area = _emitting_area(light, 0.0, 0.0)
@@ -83,7 +84,7 @@ def light_dict(obj, light, matrix_world, warnings):
         size_u *= scale_u
         size_v *= scale_v
         if size_u <= 0.0 or size_v <= 0.0:
-            warnings.add(f"Light '{obj.name}': area light of zero size skipped")
+            warnings.add(f"Light '{name}': area light of zero size skipped")
             return None
         result.update(
             type="area",
@@ -96,44 +97,35 @@ def light_dict(obj, light, matrix_world, warnings):
         spread = float(getattr(light, "spread", math.pi))
         if spread < math.pi - 1e-3:
             warnings.add(
-                f"Light '{obj.name}': area light spread ({math.degrees(spread):.0f}°) is not supported; "
+                f"Light '{name}': area light spread ({math.degrees(spread):.0f}°) is not supported; "
                 f"it emits into the whole hemisphere"
             )
         area = _emitting_area(light, size_u, size_v)
     else:
-        warnings.add(f"Light '{obj.name}': light type {kind} is not supported; skipped")
+        warnings.add(f"Light '{name}': light type {kind} is not supported; skipped")
         return None
 
     if not getattr(light, "normalize", True) and area > 0.0:
         power = power * area
     if not np.all(np.isfinite(power)):
-        warnings.add(f"Light '{obj.name}': its power is not finite (energy {float(light.energy):g}); skipped")
+        warnings.add(f"Light '{name}': its power is not finite (energy {float(light.energy):g}); skipped")
         return None
     if np.any(power < 0.0):
-        warnings.add(
-            f"Light '{obj.name}': negative power (energy {float(light.energy):g}) is not supported; treated as 0"
-        )
+        warnings.add(f"Light '{name}': negative power (energy {float(light.energy):g}) is not supported; treated as 0")
     if not np.any(power > 0.0):
         return None
     result["power"] = tuple(float(max(c, 0.0)) for c in power)
     return result
 
 
-def sync_lights(depsgraph, warnings):
+def sync_lights(instances, warnings):
+    """The light dicts of ``instances.lights`` (sync/instances.py: read by its ``meshes()``)."""
     lights = []
-    for inst in depsgraph.object_instances:
-        if not inst.show_self:
-            continue
-        obj = inst.object
-        if obj.type != "LIGHT":
-            continue
-        if getattr(obj.original, "hide_render", False):
-            continue
-        matrix = [list(row) for row in inst.matrix_world]  # the instance item is reused: copy now
+    for name, light, matrix in instances.lights:
         try:
-            converted = light_dict(obj, obj.data, matrix, warnings)
+            converted = light_dict(name, light, matrix, warnings)
         except Exception as error:  # one odd light must not stop the render
-            warnings.add(f"Light '{obj.name}': could not be read ({type(error).__name__}: {error}); skipped")
+            warnings.add(f"Light '{name}': could not be read ({type(error).__name__}: {error}); skipped")
             continue
         if converted is not None:
             lights.append(converted)

@@ -28,9 +28,6 @@ INSTANCING_MIN_COUNT = 2
 # Instances between two questions to should_stop (Esc) during the export.
 STOP_CHECK_INTERVAL = 64
 
-# Object types whose evaluated form can be turned into a mesh with to_mesh().
-MESH_LIKE_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
-
 
 class Geometry:
     """Flat, C-contiguous arrays in the layout dial_core.Scene takes."""
@@ -96,26 +93,12 @@ class _LocalMesh:
         self.tangents = tangents or {}  # tangent slot -> float32 (T, 3, 4), object space
 
 
-def _slot_materials(obj, mesh):
-    """Materials of the object's slots (object-linked slots included), else the mesh's own list."""
-    slots = [slot.material for slot in obj.material_slots]
-    mesh_materials = list(mesh.materials)
-    count = max(len(slots), len(mesh_materials))
-    result = []
-    for i in range(count):
-        material = slots[i] if i < len(slots) else None
-        if material is None and i < len(mesh_materials):
-            material = mesh_materials[i]
-        result.append(material)
-    return result
-
-
-def _read_local_mesh(obj, material_table, warnings):
-    """Evaluate ``obj`` to a mesh and copy what Dial needs; None when it has no triangles.
-    Its materials are converted here, so that the UV maps and attributes their textures
-    read are known and copied too."""
+def _read_local_mesh(source, material_table, warnings):
+    """Read a placed mesh (sync/instances.py's ObjectMesh or GeometryMesh) and copy what Dial
+    needs; None when it has no triangles. Its materials are converted here, so that the UV maps
+    and attributes their textures read are known and copied too."""
     try:
-        mesh = obj.to_mesh()
+        mesh = source.open_mesh()
     except RuntimeError:
         return None
     if mesh is None:
@@ -137,7 +120,7 @@ def _read_local_mesh(obj, material_table, warnings):
         mesh.corner_normals.foreach_get("vector", corner_normals)
         smooth = np.empty(tri_count, dtype=bool)
         mesh.loop_triangles.foreach_get("use_smooth", smooth)
-        slot_materials = _slot_materials(obj, mesh)
+        slot_materials = source.slot_materials()
         uv_slots, attribute_slots, tangent_slots = material_table.slots_read(
             [material_table.index_of(m) for m in slot_materials or [None]]
         )
@@ -148,11 +131,11 @@ def _read_local_mesh(obj, material_table, warnings):
         attributes = {slot: _read_attribute(mesh, names.attribute_names[slot], topology) for slot in attribute_slots}
         tangents = {slot: _read_tangents(mesh, names.tangent_names[slot], corners) for slot in tangent_slots}
     finally:
-        obj.to_mesh_clear()
+        source.close_mesh()
 
-    _warn_missing(obj, names.uv_names, uv, "UV map", warnings)
-    _warn_missing(obj, names.attribute_names, attributes, "attribute", warnings)
-    _warn_missing(obj, names.tangent_names, tangents, "UV map (for a normal map's tangents)", warnings)
+    _warn_missing(source, names.uv_names, uv, "UV map", warnings)
+    _warn_missing(source, names.attribute_names, attributes, "attribute", warnings)
+    _warn_missing(source, names.tangent_names, tangents, "UV map (for a normal map's tangents)", warnings)
     positions = positions.reshape(-1, 3).astype(np.float64)
     triangles = triangles.reshape(-1, 3).astype(np.int64)
     normals = corner_normals.reshape(-1, 3)[corners].astype(np.float64)
@@ -328,44 +311,6 @@ def _normalize_normals(normals, positions, triangles):
     return normals
 
 
-def _iter_mesh_instances(depsgraph):
-    """(object, its original's address, world matrix) for each visible mesh-like object
-    instance in the depsgraph. The address names the object across instances: Blender hands
-    vertex and face instances over in temporary objects, which alternate between two.
-
-    Blender presents the evaluated mesh of curve, text, surface and metaball objects as a
-    separate MESH instance whose parent is that object (all of them in 5.0; in 4.x surfaces
-    and metaballs were their own geometry). Such objects are converted with to_mesh() only
-    when no MESH instance stands for them, so nothing is exported twice.
-
-    A scatter has one entry per instance, so the loop reads as little as it can of each.
-    """
-    presented = set()
-    if any(o.type in MESH_LIKE_TYPES and o.type != "MESH" for o in depsgraph.objects):
-        for inst in depsgraph.object_instances:
-            if inst.is_instance and inst.object.type == "MESH" and inst.parent is not None:
-                if inst.parent.type in MESH_LIKE_TYPES and inst.parent.type != "MESH":
-                    presented.add(inst.parent.original.name_full)
-
-    hidden = {}  # original's address -> hide_render
-    for inst in depsgraph.object_instances:
-        if not inst.show_self:
-            continue
-        obj = inst.object
-        kind = obj.type
-        if kind not in MESH_LIKE_TYPES:
-            continue
-        original = obj.original
-        if kind != "MESH" and not inst.is_instance and original.name_full in presented:
-            continue
-        address = original.as_pointer()
-        if address not in hidden:
-            hidden[address] = bool(getattr(original, "hide_render", False))
-        if hidden[address]:
-            continue
-        yield obj, address, inst.matrix_world.copy()  # the instance item is reused: copy now
-
-
 def holdout_objects(view_layer):
     """Names of the objects in collections set to Holdout in the view layer."""
     names = set()
@@ -391,8 +336,9 @@ def camera_settings(obj, holdout_names):
     return holdout, bool(getattr(obj, "visible_camera", True))
 
 
-def sync_geometry(depsgraph, material_table, warnings, should_stop=None, instancing=True):
-    """Read all triangles of the depsgraph into one ``Geometry``.
+def sync_geometry(instances, material_table, warnings, should_stop=None, instancing=True):
+    """Read all triangles that ``instances`` (sync/instances.py's SceneInstances) place into one
+    ``Geometry``.
 
     A mesh placed ``INSTANCING_MIN_COUNT`` times or more (linked duplicates, collection,
     vertex and face instances, a geometry-nodes scatter: ``_mesh_key``) is exported once, in
@@ -402,41 +348,40 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None, instanc
     world-space triangles.
 
     ``should_stop()`` is asked before each mesh is read and every STOP_CHECK_INTERVAL
-    instances; when it answers True, SyncCancelled is raised, so Esc during the export of a
+    placements; when it answers True, SyncCancelled is raised, so Esc during the export of a
     large scene ends it there.
     """
     cache = {}  # mesh key -> _LocalMesh, or None for an object without triangles
     key_of = {}  # (original's address, evaluated data's address) -> mesh key
-    holdout_names = holdout_objects(depsgraph.view_layer)
-    placements = []  # (mesh key, object, world matrix) in the depsgraph's order
-    counts, first_object = {}, {}
-    for count, (obj, address, matrix) in enumerate(_iter_mesh_instances(depsgraph)):
-        data = obj.data
-        seen = (address, data.as_pointer() if data is not None else 0)
+    holdout_names = holdout_objects(instances.depsgraph.view_layer)
+    placements = []  # (mesh key, source, world matrices) in the depsgraph's order
+    counts, first_source = {}, {}
+    for count, (source, matrices) in enumerate(instances.meshes()):
+        seen = source.identity
         if seen not in key_of:
-            key_of[seen] = _mesh_key(obj, seen, holdout_names)
+            key_of[seen] = _mesh_key(source, holdout_names)
         key = key_of[seen]
         if should_stop is not None and (key not in cache or count % STOP_CHECK_INTERVAL == 0) and should_stop():
             raise SyncCancelled()
         if key not in cache:
             try:
-                cache[key] = _read_local_mesh(obj, material_table, warnings)
+                cache[key] = _read_local_mesh(source, material_table, warnings)
             except Exception as error:  # one odd object must not stop the render
                 warnings.add(
-                    f"Object '{obj.name}': could not read its geometry ({type(error).__name__}: {error}); skipped"
+                    f"Object '{source.name}': could not read its geometry ({type(error).__name__}: {error}); skipped"
                 )
                 cache[key] = None
         if cache[key] is None:
             continue
-        placements.append((key, obj, matrix))
-        counts[key] = counts.get(key, 0) + 1
-        first_object.setdefault(key, obj)
+        placements.append((key, source, matrices))
+        counts[key] = counts.get(key, 0) + (len(matrices) if isinstance(matrices, np.ndarray) else 1)
+        first_source.setdefault(key, source)
 
     slot_table = {}  # mesh key -> the mesh's material slots as global material indices
     instanced = {}  # mesh key -> the instances' matrices
-    for key, obj in first_object.items():
+    for key, source in first_source.items():
         local = cache[key]
-        holdout, camera_visible = camera_settings(obj, holdout_names)
+        holdout, camera_visible = camera_settings(source.settings_object, holdout_names)
         slot_table[key] = np.array(
             [material_table.index_for_object(m, holdout, camera_visible) for m in local.slot_materials or [None]],
             dtype=np.int64,
@@ -445,29 +390,42 @@ def sync_geometry(depsgraph, material_table, warnings, should_stop=None, instanc
             instanced[key] = []
 
     flat = _FlatParts()
-    for key, obj, matrix in placements:
+    for key, source, matrices in placements:
         if key in instanced:
-            instanced[key].append(matrix)
-        else:
-            flat.add(obj, cache[key], matrix, slot_table[key], material_table, warnings)
+            instanced[key].append(matrices)
+            continue
+        for matrix in matrices if isinstance(matrices, np.ndarray) else [matrices]:
+            flat.add(source, cache[key], matrix, slot_table[key], material_table, warnings)
     instanced_meshes = []
     for key, matrices in instanced.items():
-        mesh = _instanced_mesh(first_object[key], cache[key], matrices, slot_table[key], material_table, warnings)
+        mesh = _instanced_mesh(
+            first_source[key], cache[key], _stacked(matrices), slot_table[key], material_table, warnings
+        )
         if mesh is not None:
             instanced_meshes.append(mesh)
     return flat.geometry(material_table.surface_inputs, instanced_meshes)
 
 
-def _mesh_key(obj, seen, holdout_names):
-    """What makes two object instances the same mesh to Dial: the same evaluated mesh (linked
+def _stacked(matrices):
+    """One float64 (N, 3, 4) array of the top rows of the world matrices in ``matrices``: mathutils
+    matrices (from the loop) and (n, 4, 4) arrays (from the bulk read)."""
+    singles = [m for m in matrices if not isinstance(m, np.ndarray)]
+    parts = [m[:, :3, :] for m in matrices if isinstance(m, np.ndarray)]
+    if singles:
+        rows = itertools.chain.from_iterable(itertools.chain.from_iterable(singles))  # mathutils rows
+        parts.insert(0, np.fromiter(rows, dtype=np.float64, count=16 * len(singles)).reshape(-1, 4, 4)[:, :3, :])
+    return np.concatenate(parts)
+
+
+def _mesh_key(source, holdout_names):
+    """What makes two placements the same mesh to Dial: the same evaluated mesh (linked
     duplicates without modifiers of their own share it, as do an object's vertex, face,
     collection and geometry-nodes instances) with the same materials in its slots and the same
     holdout and camera visibility. Other object types are converted per object."""
-    if obj.type != "MESH" or not seen[1]:
-        return ("object",) + seen
-    materials = _slot_materials(obj, obj.data)
-    addresses = tuple(m.as_pointer() if m is not None else 0 for m in materials)
-    return ("mesh", seen[1], addresses, camera_settings(obj, holdout_names))
+    if source.kind != "MESH" or not source.identity[1]:
+        return ("object",) + source.identity
+    addresses = tuple(m.as_pointer() if m is not None else 0 for m in source.slot_materials())
+    return ("mesh", source.identity[1], addresses, camera_settings(source.settings_object, holdout_names))
 
 
 class _FlatParts:
@@ -562,7 +520,7 @@ def _drawable_triangles(obj, positions, triangles, warnings):
     return keep & np.isfinite(area2) & (area2 > 0.0)
 
 
-def _instanced_mesh(obj, local, matrices, slot_to_global, material_table, warnings):
+def _instanced_mesh(obj, local, transforms, slot_to_global, material_table, warnings):
     """One dict of dial_core's ``instanced_meshes``: the mesh in object space (as float32, the
     triangles that can be hit, the rendered slots') and its instances' matrices (3 x 4 rows,
     float32; non-finite ones reported and left out). None when nothing of it is left."""
@@ -570,8 +528,6 @@ def _instanced_mesh(obj, local, matrices, slot_to_global, material_table, warnin
     keep = _drawable_triangles(obj, positions, local.triangles, warnings)
     slot_ids = np.clip(local.slot_ids, 0, len(slot_to_global) - 1)
     keep &= slot_to_global[slot_ids] != PASS_THROUGH
-    rows = itertools.chain.from_iterable(itertools.chain.from_iterable(matrices))  # mathutils rows
-    transforms = np.fromiter(rows, dtype=np.float64, count=16 * len(matrices)).reshape(-1, 4, 4)[:, :3, :]
     finite = np.isfinite(transforms).all(axis=(1, 2))
     if not finite.all():
         warnings.add(f"Object '{obj.name}': {int((~finite).sum())} instances with non-finite matrices were skipped")
