@@ -109,6 +109,18 @@ SETTINGS = (
         panel="sampling",
     ),
     Setting(
+        "stratified",
+        label="Stratified Sampling",
+        tooltip=(
+            "Draw the passes' pixel, lens, light and BSDF samples from scrambled Sobol sequences "
+            "(quasi-Monte Carlo, as Cycles' Sobol-Burley), so that successive passes fill them evenly: "
+            "less noise after the same passes. The noise estimate then overstates the remaining noise. "
+            "Off: independent random passes"
+        ),
+        help="stratified (quasi-Monte Carlo) samples (default {default}); off: independent random passes",
+        panel="sampling",
+    ),
+    Setting(
         "max_bounces",
         label="Max Bounces",
         tooltip="Maximum number of scattering events along a light path",

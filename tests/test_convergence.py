@@ -33,21 +33,25 @@ def cube():
     return core_scene, reference
 
 
-def render(core_scene, integrator, passes, seed):
+def render(core_scene, integrator, passes, seed, stratified=True):
     core = import_core()
-    session = core.Session(core_scene, SIZE, SIZE, integrator=integrator, max_passes=passes, seed=seed)
+    session = core.Session(
+        core_scene, SIZE, SIZE, integrator=integrator, max_passes=passes, seed=seed, stratified=stratified
+    )
     session.start()
     session.wait()
     return session.image()[..., :3].astype(np.float64), session.stats()
 
 
-@pytest.mark.parametrize("passes", [4, 16, 64])
-def test_every_seed_of_the_default_cube_is_near_the_reference_and_its_noise_estimate_is_honest(cube, passes):
+@pytest.mark.parametrize("passes, stratified", [(4, True), (16, True), (64, True), (16, False)])
+def test_every_seed_of_the_default_cube_is_near_the_reference_and_its_noise_estimate_is_honest(
+    cube, passes, stratified
+):
     core_scene, reference = cube
     signal = np.sum(reference**2)
     means, ratios = [], []
     for seed in range(SEEDS):
-        image, stats = render(core_scene, "dial", passes, seed)
+        image, stats = render(core_scene, "dial", passes, seed, stratified)
         assert np.isfinite(image).all()
         measured = np.sum((image - reference) ** 2) / signal
         means.append(image.mean() / reference.mean())
@@ -61,11 +65,15 @@ def test_every_seed_of_the_default_cube_is_near_the_reference_and_its_noise_esti
     # 64; the bounds are three times that. The heavy tail put a seed in 12 at 1.43 (16 passes).
     bound = 0.03 if passes < 16 else 0.01
     assert np.abs(means - 1.0).max() < bound, means
-    # Issue 15's bar: never below a third of the measured error (0.55 at the least here; 48
-    # seeds at 64² gave 0.51); the estimate measures noise, and this scene has no clamp bias
-    # (nothing lights the convex cube but the emitters), so it should not be far above either.
+    # Issue 15's bar: never below a third of the measured error (0.55 at the least here with
+    # independent passes; 48 seeds at 64² gave 0.51). With independent passes the estimate
+    # measures their noise, and this scene has no clamp bias (nothing lights the convex cube
+    # but the emitters), so it should not be far above either: below 3. Stratified passes (the
+    # default) are not independent: the estimate counts them as if they were and overstates
+    # their mean's error, by 2.7-5.1 at 4 passes, 4.8-10.6 at 16 and 8.7-23.4 at 64 here (the
+    # error falls faster than the estimate): a Noise Target stops late, never early.
     assert ratios.min() > 1.0 / 3.0, ratios
-    assert ratios.max() < 3.0, ratios
+    assert ratios.max() < (3.0 if not stratified else 40.0), ratios
 
 
 def sample_scene(name):

@@ -48,7 +48,7 @@ def assert_the_defaults_agree(name, scene):
 
 
 def test_the_textured_box_agrees_with_cycles_with_path():
-    scene = corpus_scenes.box_textured()
+    scene = cycles_reference.with_independent_passes(corpus_scenes.box_textured())
     dial_runs, cycles_runs = render_pair(scene, "path", 256, 256)
     cycles_reference.assert_runs_agree("BoxTextured, path", dial_runs, cycles_runs, SIZE)
 
@@ -56,7 +56,7 @@ def test_the_textured_box_agrees_with_cycles_with_path():
 def test_the_textured_box_agrees_with_cycles_with_the_defaults():
     """dial's error is block-correlated (the world's light reaches the box through a pass's
     few VPL paths): its standard error comes from 16 seeds' spread, not from its pixels."""
-    scene = corpus_scenes.box_textured()
+    scene = cycles_reference.with_independent_passes(corpus_scenes.box_textured())
     assert_the_defaults_agree("BoxTextured, dial", scene)
 
 
@@ -104,7 +104,7 @@ def test_the_textured_box_under_a_sky_agrees_with_cycles_with_path(model, tolera
 def test_the_textured_box_under_a_sky_agrees_with_cycles_with_the_defaults():
     """dial's error is block-correlated (VPLs leave the sky by its distribution, and the sun's
     few texels hold most of its power): its standard error from 16 seeds' spread."""
-    scene = corpus_scenes.box_textured_sky()
+    scene = cycles_reference.with_independent_passes(corpus_scenes.box_textured_sky())
     assert_the_defaults_agree("BoxTextured under a sky, dial", scene)
 
 

@@ -588,7 +588,7 @@ def coordinates_scene(output):
 
 @pytest.mark.parametrize("output", ["Generated", "Object"])
 def test_generated_and_object_coordinates_agree_with_cycles(output):
-    scene = coordinates_scene(output)
+    scene = cycles_reference.with_independent_passes(coordinates_scene(output))
     data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
     assert not texture_warnings(data), list(data.warnings)
     dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "path", 4) for seed in SEEDS]
@@ -628,7 +628,7 @@ def object_normal_map_scene():
 
 
 def test_an_object_space_normal_map_agrees_with_cycles():
-    scene = object_normal_map_scene()
+    scene = cycles_reference.with_independent_passes(object_normal_map_scene())
     data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
     assert not texture_warnings(data), list(data.warnings)
     # Model tolerance 1 %, as for tangent-space maps (Cycles' shadowing term on tilted normals).

@@ -129,7 +129,7 @@ pub fn segments_of_pass(scene: &Scene, ctx: &PassContext, dial: &DialSettings) -
 /// A pass's eye vertices and culled VPLs, as `dial` makes them.
 fn setup(scene: &Scene, ctx: &PassContext, dial: &DialSettings) -> (eye_paths::EyePaths, vpl::Vpls) {
     let eye = eye_paths::trace(scene, ctx);
-    let mut vpls = vpl::generate(scene, ctx.seed, ctx.pass, dial.vpl_paths, ctx.max_bounces);
+    let mut vpls = vpl::generate(scene, ctx, dial.vpl_paths);
     if dial.culling {
         let probes = culling_probes(&eye.vertices, ctx, dial.culling_probes);
         vpl::cull(scene, &mut vpls, &probes, dial.min_acceptance, ctx.seed, ctx.pass);

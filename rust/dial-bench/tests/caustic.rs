@@ -138,9 +138,9 @@ fn settings() -> CausticSettings {
 
 /// A pass's eye vertices at 256² and its 16 primary VPLs, seed 1.
 fn bench_pass(scene: &Scene, pass: u64) -> (Vec<EyeVertex>, Vec<PrimaryVpl>) {
-    let ctx = PassContext { width: 256, height: 256, seed: 1, pass, max_bounces: 12 };
+    let ctx = PassContext { width: 256, height: 256, seed: 1, pass, max_bounces: 12, sampling: Default::default() };
     let eye = eye_paths::trace(scene, &ctx);
-    (eye.vertices, vpl::generate(scene, 1, pass, 16, 12).primaries)
+    (eye.vertices, vpl::generate(scene, &light_ctx(pass, 12), 16).primaries)
 }
 
 /// The bins of a pass: (centre, radius) per eye vertex.
@@ -317,7 +317,7 @@ fn bench_caustic_projection_maps() {
 #[ignore]
 fn bench_caustic_map_build() {
     let scene = caustic_scene(4);
-    let vpls = vpl::generate(&scene, 1, 0, 16, 12).primaries;
+    let vpls = vpl::generate(&scene, &light_ctx(0, 12), 16).primaries;
     let (t_clusters, clusters) = best_of(5, || SpecularClusters::new(&scene));
     let (t_maps, maps) = best_of(5, || vpls.iter().map(|v| projection_map::build(&scene, &clusters, v)).collect::<Vec<_>>());
     let fraction: f32 = maps.iter().map(|m| m.solid_angle_fraction()).sum::<f32>() / maps.len() as f32;
@@ -408,4 +408,9 @@ fn bench_caustic_bin_overlap_share() {
         }
     }
     println!("caustic power over 8 passes: closest bin {closest:.4e}, every containing bin {every:.4e}, ratio {:.4}", closest / every);
+}
+
+/// The context `vpl::generate` draws a pass's light paths with (seed 1).
+fn light_ctx(pass: u64, max_bounces: u32) -> PassContext {
+    PassContext { width: 1, height: 1, seed: 1, pass, max_bounces, sampling: Default::default() }
 }

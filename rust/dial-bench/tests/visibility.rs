@@ -7,10 +7,11 @@ mod common;
 use common::*;
 use dial::accel::intersect_triangle;
 use dial::integrator::PassContext;
+use dial::math::Sampling;
 use dial::{DialSettings, Scene};
 use dial_bench::visibility as visibility_benchmark;
 
-const CONTEXT: PassContext = PassContext { width: 24, height: 24, seed: 3, pass: 1, max_bounces: 8 };
+const CONTEXT: PassContext = PassContext { width: 24, height: 24, seed: 3, pass: 1, max_bounces: 8, sampling: Sampling::Stratified };
 
 fn settings(shadow_roulette: f32) -> DialSettings {
     DialSettings { shadow_roulette, ..DialSettings::default() }

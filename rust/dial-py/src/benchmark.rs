@@ -52,7 +52,7 @@ pub fn visibility_benchmark<'py>(
     if width == 0 || height == 0 || width > 1 << 14 || height > 1 << 14 {
         return Err(crate::InvalidSettingsError::new_err(format!("benchmark size {width}×{height} must be 1..16384 on each side")));
     }
-    let ctx = PassContext { width, height, seed, pass: pass_index, max_bounces };
+    let ctx = PassContext { width, height, seed, pass: pass_index, max_bounces, sampling: render.sampling() };
     let inner = scene.inner.clone();
     let result = detached(py, move || core_benchmark::run_on_threads(&inner, &ctx, &dial, repeats, threads))?;
     let Some(b) = result else { return Ok(None) };

@@ -7,6 +7,7 @@ use crate::film::Film;
 use crate::film::PassImage;
 use crate::integrator::ppgi::{DialSettings, Technique};
 use crate::integrator::{render_pass, IntegratorKind, PassContext, PassStats};
+use crate::math::rng::Sampling;
 use crate::scene::Scene;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -37,6 +38,10 @@ pub struct RenderSettings {
     pub noise_target: f64,
     /// Keep a render pass per technique (direct, VPL, specular gathering, caustic).
     pub technique_passes: bool,
+    /// Draw the passes' samples from Owen-scrambled Sobol sequences (quasi-Monte Carlo:
+    /// successive passes fill the pixel, lens, light and BSDF samples evenly, `math::rng`);
+    /// false: independent pseudo-random passes, as before.
+    pub stratified: bool,
     /// Test hook: a worker thread panics at the start of this pass (tests of fault handling).
     #[cfg(feature = "testing")]
     pub panic_at_pass: Option<u32>,
@@ -57,8 +62,18 @@ impl RenderSettings {
             dial: DialSettings::default(),
             noise_target: 0.0,
             technique_passes: false,
+            stratified: true,
             #[cfg(feature = "testing")]
             panic_at_pass: None,
+        }
+    }
+
+    /// How the passes' random streams are drawn.
+    pub fn sampling(&self) -> Sampling {
+        if self.stratified {
+            Sampling::Stratified
+        } else {
+            Sampling::Independent
         }
     }
 
@@ -325,6 +340,7 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
             seed: settings.seed,
             pass: pass as u64,
             max_bounces: settings.max_bounces,
+            sampling: settings.sampling(),
         };
         #[cfg(feature = "testing")]
         if settings.panic_at_pass == Some(pass) {

@@ -28,7 +28,7 @@ fn render(desc: SceneDesc, kind: IntegratorKind, passes: u32) -> Vec<f32> {
     let mut film = Film::new(SIZE, SIZE).with_alpha(scene.has_alpha);
     let mut out = PassImage::new(pixels, 0).with_alpha(scene.has_alpha);
     for pass in 0..passes {
-        let ctx = PassContext { width: SIZE, height: SIZE, seed: 7, pass: pass as u64, max_bounces: 8 };
+        let ctx = PassContext { width: SIZE, height: SIZE, seed: 7, pass: pass as u64, max_bounces: 8, sampling: Default::default() };
         render_pass(kind, &scene, &ctx, &Default::default(), &mut out);
         film.add_pass_image(&out);
     }
@@ -79,9 +79,12 @@ fn camera_rays_pass_a_surface_invisible_to_them() {
     let invisible = render(box_with_a_screen(CameraResponse { holdout: 0.0, visible: false }), IntegratorKind::Path, 4);
     let visible = render(box_with_a_screen(CameraResponse::default()), IntegratorKind::Path, 4);
     // Equal within float rounding: the screen changes the BVH, and with it which of two
-    // triangles sharing an edge a ray on that edge reports.
+    // triangles sharing an edge a ray on that edge reports, and a camera ray continues from
+    // its point on the screen (its origin rounded there). 1e-4 held with independent
+    // samples; with stratified ones the worst pixel was 1.09e-4: 5e-4 is still far below the
+    // few per cent a sample taken differently would move a 4-pass pixel.
     let worst = invisible.iter().zip(&without).map(|(a, b)| (a - b).abs() / b.abs().max(1e-3)).fold(0.0f32, f32::max);
-    assert!(worst < 1e-4, "largest relative difference {worst}");
+    assert!(worst < 5e-4, "largest relative difference {worst}");
     let hidden = visible.chunks(4).zip(without.chunks(4)).filter(|(v, w)| v[..3] != w[..3]).count();
     assert!(hidden > 20, "the visible screen hides {hidden} pixels");
 }

@@ -56,7 +56,7 @@ fn image_mean(scene: &Scene, kind: IntegratorKind, settings: &DialSettings, seed
         .map(|seed| {
             let mut total = 0.0;
             for pass in 0..passes {
-                let ctx = PassContext { width: size, height: size, seed, pass, max_bounces: 8 };
+                let ctx = PassContext { width: size, height: size, seed, pass, max_bounces: 8, sampling: Default::default() };
                 render_pass(kind, scene, &ctx, settings, &mut out);
                 total += out.combined.iter().map(|c| c.element_sum() as f64).sum::<f64>();
             }

@@ -58,7 +58,8 @@ fn floor_vertex(pixel: u32, x: Vec3) -> EyeVertex {
 #[test]
 fn cull_keeps_a_vpl_no_probe_sees_by_chance_and_divides_its_flux_by_the_chance() {
     let scene = floor_and_wall();
-    let vpls = vpl::generate(&scene, 1, 0, 512, 4);
+    let vpls =
+        vpl::generate(&scene, &PassContext { width: 1, height: 1, seed: 1, pass: 0, max_bounces: 4, sampling: Default::default() }, 512);
     let probe = floor_vertex(0, Vec3::new(0.2, 0.4, 0.0));
     let on_floor = |v: &vpl::SurfaceVpl| v.sp.p.z.abs() < 1e-4;
     let unseen_flux: f64 = vpls.surface.iter().filter(|v| on_floor(v)).map(|v| v.flux.x as f64).sum();
@@ -113,7 +114,7 @@ fn culled_renders_average_to_the_unculled_image_where_unseen_vpls_light_the_view
     let unculled = DialSettings { culling: false, ..culled };
     let mut out = PassImage::new((size * size) as usize, 0);
     let mut render = |seed: u64, pass: u64, settings: &DialSettings| {
-        let ctx = PassContext { width: size, height: size, seed, pass, max_bounces: 4 };
+        let ctx = PassContext { width: size, height: size, seed, pass, max_bounces: 4, sampling: Default::default() };
         let stats = render_pass(IntegratorKind::Dial, &scene, &ctx, settings, &mut out);
         let total: f64 = out.combined.iter().map(|c| c.element_sum() as f64).sum();
         (total, stats.ppgi)
@@ -167,7 +168,7 @@ fn culling_probes_spread_over_the_image_and_move_on_each_pass() {
     let vertices: Vec<EyeVertex> = (0..width * height).map(|pixel| floor_vertex(pixel, Vec3::ZERO)).collect();
     let mut pixels = std::collections::HashSet::new();
     for pass in 0..4 {
-        let ctx = PassContext { width, height, seed: 1, pass, max_bounces: 4 };
+        let ctx = PassContext { width, height, seed: 1, pass, max_bounces: 4, sampling: Default::default() };
         let probes = culling_probes(&vertices, &ctx, 256);
         assert_eq!(probes.len(), 256, "pass {pass}");
         let mut blocks = [0u32; 12];

@@ -61,7 +61,14 @@ fn image_means(scene: &Scene, kind: IntegratorKind, passes: u32, seeds: u64) -> 
             let mut out = PassImage::new(n, 0);
             let mut sum = 0.0;
             for pass in 0..passes {
-                let ctx = PassContext { width: SIZE, height: SIZE, seed: 100 + seed, pass: pass as u64, max_bounces: 0 };
+                let ctx = PassContext {
+                    width: SIZE,
+                    height: SIZE,
+                    seed: 100 + seed,
+                    pass: pass as u64,
+                    max_bounces: 0,
+                    sampling: Default::default(),
+                };
                 render_pass(kind, scene, &ctx, &DialSettings::default(), &mut out);
                 assert!(out.combined.iter().all(|c| c.is_finite() && c.min_element() >= 0.0));
                 sum += out.combined.iter().map(|c| c.element_sum() as f64).sum::<f64>();

@@ -50,7 +50,7 @@ impl Raw {
 }
 
 fn ctx(width: u32, height: u32, pass: u32, max_bounces: u32, seed: u64) -> PassContext {
-    PassContext { width, height, seed, pass: pass as u64, max_bounces }
+    PassContext { width, height, seed, pass: pass as u64, max_bounces, sampling: Default::default() }
 }
 
 /// Renders `passes` passes, asserting that every estimate is finite and non-negative.

@@ -117,11 +117,23 @@ fn the_noise_estimate_tracks_the_measured_error() {
         b.build(cornell_camera())
     };
     for integrator in [IntegratorKind::Path, IntegratorKind::Dial] {
+        for stratified in [false, true] {
+            assert_noise_estimate_tracks_the_error(&desc, integrator, stratified);
+        }
+    }
+}
+
+/// With independent passes the estimate is the error's within a factor 1.5. With stratified
+/// ones (the default) the passes are no longer independent and the estimate from their groups
+/// overstates the error of their mean: never below it by more than 1.5, at most 4 above
+/// (2.1 for `path`, seen on this scene), so that a Noise Target stops late, never early.
+fn assert_noise_estimate_tracks_the_error(desc: &dial::SceneDesc, integrator: IntegratorKind, stratified: bool) {
+    {
         let scene = Arc::new(Scene::build(desc.clone()).unwrap());
         let run = |passes: u32, seed: u64| {
             let mut s = Session::new(
                 scene.clone(),
-                RenderSettings { seed, max_passes: passes, max_bounces: 8, ..RenderSettings::new(24, 24, integrator) },
+                RenderSettings { seed, max_passes: passes, max_bounces: 8, stratified, ..RenderSettings::new(24, 24, integrator) },
             )
             .unwrap();
             s.start().unwrap();
@@ -137,8 +149,13 @@ fn the_noise_estimate_tracks_the_measured_error() {
             measured += image.iter().zip(&reference).map(|(x, r)| (*x - *r).length_squared() as f64).sum::<f64>() / signal;
         }
         let ratio = estimate / measured;
-        eprintln!("{integrator:?}: estimate {:.3e} measured {:.3e} ratio {ratio:.2}", estimate / 6.0, measured / 6.0);
-        assert!((1.0 / 1.5..1.5).contains(&ratio), "{integrator:?}: estimate {estimate} vs measured {measured}");
+        eprintln!(
+            "{integrator:?} stratified {stratified}: estimate {:.3e} measured {:.3e} ratio {ratio:.2}",
+            estimate / 6.0,
+            measured / 6.0
+        );
+        let upper = if stratified { 4.0 } else { 1.5 };
+        assert!((1.0 / 1.5..upper).contains(&ratio), "{integrator:?} stratified {stratified}: estimate {estimate} vs measured {measured}");
     }
 }
 

@@ -18,10 +18,11 @@ use glam::Vec3;
 /// order of operations only (d·n/|d| against (d/|d|)·n; the glossy form's dot products in
 /// world space against the local frame's): ~1e-7 of each cosine. The GGX form takes sin²θh
 /// as a difference of squares, which loses digits next to the peak of a lobe: by up to
-/// 1/α² ≈ 130 for a diffuse-class lobe (κ ≤ 0.2, α ≥ 0.088).
+/// 1/α² ≈ 130 for a diffuse-class lobe (κ ≤ 0.2, α ≥ 0.088): a few ulps of each cosine
+/// (~2e-7 to 1e-6 after the products) become 3e-5 to 1.3e-4 (1.36e-4 seen on one pair).
 fn tolerance(scene: &Scene, v: &eye_paths::EyeVertex) -> f32 {
     if v.shading(scene).glossy_form().is_some() {
-        1e-4
+        3e-4
     } else {
         1e-5
     }
@@ -33,9 +34,9 @@ const TINY: f32 = 1e-30;
 /// Returns the lit pairs, those the clamp bounds, the connections to sphere lights and those
 /// to sun and world samples.
 fn assert_arrays_match_connect_surface(scene: &Scene) -> (u32, u32, u32, u32) {
-    let ctx = PassContext { width: 32, height: 32, seed: 5, pass: 2, max_bounces: 8 };
+    let ctx = PassContext { width: 32, height: 32, seed: 5, pass: 2, max_bounces: 8, sampling: Default::default() };
     let eye = eye_paths::trace(scene, &ctx);
-    let vpls = vpl::generate(scene, ctx.seed, ctx.pass, 32, ctx.max_bounces);
+    let vpls = vpl::generate(scene, &ctx, 32);
     let prepared = vpl::prepare(scene, &vpls);
     assert!(eye.vertices.len() > 200 && prepared.len() > 5, "{} vertices, {} VPLs", eye.vertices.len(), prepared.len());
     // A wide clamp (0.3 of the radius), so some pairs of a 32² pass fall inside it.
@@ -119,7 +120,7 @@ fn direction_dependent_diffuse_bsdfs_take_the_glossy_arrays_or_the_general_path_
     let (lit, _, _, _) = assert_arrays_match_connect_surface(&scene);
     assert!(lit > 10_000, "{lit} lit pairs");
     // Each kind of receiver was among the compared vertices.
-    let ctx = PassContext { width: 32, height: 32, seed: 5, pass: 2, max_bounces: 8 };
+    let ctx = PassContext { width: 32, height: 32, seed: 5, pass: 2, max_bounces: 8, sampling: Default::default() };
     let (mut glossy, mut lambertian_part, mut general) = (0, 0, 0);
     for v in eye_paths::trace(&scene, &ctx).vertices {
         let shading = v.shading(&scene);
@@ -209,7 +210,7 @@ fn a_vertex_at_a_point_lights_centre_gets_no_connection_on_either_path() {
             footprint: Default::default(),
         };
         assert!(vpl::connect_primary(&v.shading(&scene), &light, glam::Vec2::new(0.3, 0.7)).is_none(), "material {material}");
-        let ctx = PassContext { width: 1, height: 1, seed: 1, pass: 0, max_bounces: 8 };
+        let ctx = PassContext { width: 1, height: 1, seed: 1, pass: 0, max_bounces: 8, sampling: Default::default() };
         let vpls = vpl::Vpls { primaries: vec![light], paths: 1, ..Default::default() };
         let connections = connect_run(&scene, std::slice::from_ref(&v), &vpls, &[], 1.0, &ctx);
         assert!(connections.primaries[0].is_none(), "material {material}: {:?}", connections.primaries[0]);

@@ -23,7 +23,7 @@ fn a_sun_of_angle_zero_lights_a_floor_facing_it_with_its_strength() {
         let mut out = PassImage::new(64, 0);
         for pass in 0..4 {
             // Direct light only: the floor cannot light itself.
-            let ctx = PassContext { width: 8, height: 8, seed: 1, pass, max_bounces: 0 };
+            let ctx = PassContext { width: 8, height: 8, seed: 1, pass, max_bounces: 0, sampling: Default::default() };
             render_pass(kind, &scene, &ctx, &DialSettings::default(), &mut out);
             // Every connection to a delta light is exact: no noise to allow for, only rounding.
             for (i, c) in out.combined.iter().enumerate() {

@@ -4,6 +4,7 @@ mod common;
 use common::*;
 use dial::integrator::ppgi::eye_paths::EyeVertex;
 use dial::integrator::ppgi::vpl;
+use dial::integrator::PassContext;
 use dial::spectral::PathSpectrum;
 use dial::Scene;
 use glam::Vec3;
@@ -78,7 +79,8 @@ fn one_bounce_vpl_light_matches_the_closed_form_integral() {
     let passes = 4000;
     let (mut sum, mut sum2, mut rays) = (0.0f64, 0.0f64, 0);
     for pass in 0..passes {
-        let vpls = vpl::generate(&scene, 1, pass, 16, 1);
+        let vpls =
+            vpl::generate(&scene, &PassContext { width: 1, height: 1, seed: 1, pass, max_bounces: 1, sampling: Default::default() }, 16);
         let e: f64 = vpls
             .surface
             .iter()

@@ -18,6 +18,7 @@ use dial::camera::SensorFit;
 use dial::film::PassImage;
 use dial::integrator::ppgi::Technique;
 use dial::integrator::{render_pass, IntegratorKind, PassContext};
+use dial::math::Sampling;
 use dial::DialSettings;
 use dial::{
     ApertureDesc, CameraDesc, Component, Layer, LayerKind, LightDesc, LightShape, Material, Projection, RenderSettings, Scene, SceneDesc,
@@ -520,7 +521,16 @@ pub fn check(case: Case) -> Outcome {
         if Session::new(scene.clone(), settings.clone()).is_err() {
             continue;
         }
-        let ctx = PassContext { width: case.width, height: case.height, seed: case.seed, pass: case.pass, max_bounces: case.max_bounces };
+        // Both kinds of random streams: the seed's parity picks one.
+        let sampling = if case.seed % 2 == 0 { Sampling::Stratified } else { Sampling::Independent };
+        let ctx = PassContext {
+            width: case.width,
+            height: case.height,
+            seed: case.seed,
+            pass: case.pass,
+            max_bounces: case.max_bounces,
+            sampling,
+        };
         let pixels = (case.width * case.height) as usize;
         let parts = if case.technique_passes { Technique::ALL.len() } else { 0 };
         let mut out = PassImage::new(pixels, parts).with_alpha(scene.has_alpha);

@@ -10,6 +10,7 @@ pub(crate) use camera_path::CameraPath;
 
 use crate::error::{DialError, Result};
 use crate::film::PassImage;
+use crate::math::rng::Sampling;
 use crate::scene::Scene;
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -40,6 +41,8 @@ pub struct PassContext {
     pub pass: u64,
     /// Maximum scattering events after the camera hit (Cycles' "Total" bounces).
     pub max_bounces: u32,
+    /// How the pass's random streams are drawn (`math::rng`).
+    pub sampling: Sampling,
 }
 
 /// Rays a pass cast, by what they were for (the benchmark's rays per second by kind).

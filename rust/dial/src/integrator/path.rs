@@ -30,7 +30,7 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut [Vec3], alpha: Op
         let mut rays = 0u64;
         for (x, px) in row.iter_mut().enumerate() {
             let index = (y * width + x) as u64;
-            let mut sampler = Sampler::new(ctx.seed, ctx.pass, Purpose::Pixel, index);
+            let mut sampler = Sampler::for_pass(ctx.sampling, ctx.seed, ctx.pass, Purpose::Pixel, index);
             let (l, alpha) = pixel(scene, ctx, &vp, x as u32, y as u32, &mut sampler, &mut rays);
             *px = l;
             if let Some(a) = alpha_row.as_deref_mut() {

@@ -4,7 +4,7 @@ pub mod rng;
 pub mod sampling;
 
 pub use frame::Frame;
-pub use rng::{mix64, Sampler};
+pub use rng::{mix64, Sampler, Sampling};
 
 use glam::Vec3;
 

@@ -48,7 +48,7 @@ use super::projection_map::{self, Coverage, SpecularClusters};
 use super::vpl::PrimaryVpl;
 use super::DialSettings;
 use crate::material::LayerFilter;
-use crate::math::rng::Purpose;
+use crate::math::rng::{Purpose, Sampling};
 use crate::math::Sampler;
 use crate::scene::Scene;
 
@@ -67,12 +67,14 @@ pub struct CausticSettings {
     pub projection_maps: bool,
     /// Photon hits per path (see the module doc).
     pub max_bounces: u32,
+    /// How photons' random streams are drawn (`math::rng`).
+    pub sampling: Sampling,
 }
 
 impl CausticSettings {
     /// The caustic histogram's share of the renderer's settings.
     pub fn of(dial: &DialSettings, max_bounces: u32) -> CausticSettings {
-        CausticSettings { photons: dial.photons, projection_maps: dial.projection_maps, max_bounces }
+        CausticSettings { photons: dial.photons, projection_maps: dial.projection_maps, max_bounces, sampling: Sampling::default() }
     }
 }
 
@@ -204,7 +206,7 @@ impl<'a> PhotonTracer<'a> {
     /// specular bounce. Generic rather than `dyn`: it runs once per deposit.
     pub fn trace(&self, i: u32, counts: &mut PhotonCounts, mut deposit: impl FnMut(Vec3, Vec3, Vec3)) {
         let scene = self.scene;
-        let mut s = Sampler::new(self.seed, self.pass, Purpose::Photon, i as u64);
+        let mut s = Sampler::for_path(self.settings.sampling, self.seed, self.pass, Purpose::Photon, i, self.settings.photons);
         let n = self.primaries.len();
         let k = ((s.next_f32() * n as f32) as usize).min(n - 1);
         let Some((ray, flux)) = self.primaries[k].sample_emission(scene, &mut s) else { return };

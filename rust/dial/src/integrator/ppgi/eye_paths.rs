@@ -247,7 +247,7 @@ pub fn trace(scene: &Scene, ctx: &PassContext) -> EyePaths {
             let mut rays = 0;
             for x in 0..width {
                 let pixel = (y * width + x) as u32;
-                let mut s = Sampler::new(ctx.seed, ctx.pass, Purpose::Pixel, pixel as u64);
+                let mut s = Sampler::for_pass(ctx.sampling, ctx.seed, ctx.pass, Purpose::Pixel, pixel as u64);
                 let (le, vertex, pixel_alpha) = trace_pixel(scene, ctx, &vp, x as u32, y as u32, pixel, &mut s, &mut rays);
                 direct[x] = le;
                 if let Some(v) = vertex {
@@ -442,7 +442,7 @@ pub fn per_vertex(
         .par_iter()
         .map(|v| {
             let mut rays = 0;
-            let mut s = Sampler::new(ctx.seed, ctx.pass, purpose, v.pixel as u64);
+            let mut s = Sampler::for_pass(ctx.sampling, ctx.seed, ctx.pass, purpose, v.pixel as u64);
             (f(v, &mut s, &mut rays), rays)
         })
         .collect();

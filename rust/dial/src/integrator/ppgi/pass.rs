@@ -34,7 +34,7 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, ou
     stats.eye_seconds = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
-    let mut vpls = vpl::generate(scene, ctx.seed, ctx.pass, settings.vpl_paths, ctx.max_bounces);
+    let mut vpls = vpl::generate(scene, ctx, settings.vpl_paths);
     rays.light_paths += vpls.rays;
     stats.vpls_stored = vpls.surface.len() as u64;
     if settings.culling {
@@ -105,7 +105,7 @@ fn caustics(
     if scene.specular_prims.is_empty() || dial.photons == 0 {
         return None;
     }
-    let settings = CausticSettings::of(dial, ctx.max_bounces);
+    let settings = CausticSettings { sampling: ctx.sampling, ..CausticSettings::of(dial, ctx.max_bounces) };
     let (radiance, caustic) = caustic_histogram::gather(scene, vertices, primaries, &settings, ctx.seed, ctx.pass);
     stats.caustics_ran = true;
     rays.photon += caustic.rays;

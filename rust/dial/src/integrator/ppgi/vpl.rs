@@ -10,6 +10,7 @@
 //!
 //! Light paths (`particle_walk`): flux is carried per path; a pass with N paths gives each VPL flux/N.
 use crate::emitter::EmissionPoint;
+use crate::integrator::PassContext;
 use crate::material::{LayerFilter, Material};
 use crate::math::rng::Purpose;
 use crate::math::sampling::concentric_disk;
@@ -102,11 +103,12 @@ pub fn geometry_bound(scene: &Scene, clamp_distance: f32) -> f32 {
 /// Traces the pass's light paths: primary VPLs and the VPLs their walks store, one at every
 /// hit on a material with diffuse layers. A VPL at light depth k ends a path of k + 1
 /// scattering vertices, as many as `path` allows with max_bounces = k.
-pub fn generate(scene: &Scene, seed: u64, pass: u64, paths: u32, max_bounces: u32) -> Vpls {
+pub fn generate(scene: &Scene, ctx: &PassContext, paths: u32) -> Vpls {
+    let (seed, pass, max_bounces) = (ctx.seed, ctx.pass, ctx.max_bounces);
     let mut out = Vpls { paths, ..Vpls::default() };
     let scale = 1.0 / paths.max(1) as f32;
     for i in 0..paths {
-        let mut s = Sampler::new(seed, pass, Purpose::LightPath, i as u64);
+        let mut s = Sampler::for_path(ctx.sampling, seed, pass, Purpose::LightPath, i, paths);
         let Some(primary) = PrimaryVpl::sample(scene, &mut s) else { continue };
         out.primaries.push(primary);
         let Some((ray, flux)) = primary.sample_emission(scene, &mut s) else { continue };
