@@ -207,7 +207,7 @@ def assert_seed_spread_agrees(name, dial_runs, cycles_runs, block=8):
 def with_independent_passes(scene):
     """Dial set to independent random passes (Sampling > Stratified Sampling off) for a gate
     against Cycles whose differences stratified passes resolve: with them Dial's block noise
-    is 2-4 times smaller, and these gates see differences from Cycles of 0.3-4 % on a block
+    is 2-4 times smaller, and these gates see differences from Cycles of 0.3-1.4 % on a block
     or two (0.04-0.6 % in image mean) that their noise hid before; they are the same with
     independent passes, only hidden (docs/benchmarks.md, "Stratified sampling"). Not yet
     explained; the gates keep their earlier power until they are."""

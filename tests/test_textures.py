@@ -588,7 +588,7 @@ def coordinates_scene(output):
 
 @pytest.mark.parametrize("output", ["Generated", "Object"])
 def test_generated_and_object_coordinates_agree_with_cycles(output):
-    scene = cycles_reference.with_independent_passes(coordinates_scene(output))
+    scene = coordinates_scene(output)
     data = sync_depsgraph(bpy.context.evaluated_depsgraph_get())
     assert not texture_warnings(data), list(data.warnings)
     dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "path", 4) for seed in SEEDS]
