@@ -119,9 +119,8 @@ class SceneInstances:
     placement, matrices being one mathutils Matrix (the loop) or a float64 (N, 4, 4) array of
     world matrices (the bulk read); a source must be read while it is yielded, since the loop's
     temporary objects are reused. ``lights`` ((object name, evaluated Light, world matrix
-    rows)) and
-    ``originals`` (address -> original object, for feature warnings) are complete once
-    ``meshes()`` has been iterated to its end."""
+    rows)) and ``originals`` (address -> original object, for feature warnings) are complete
+    once ``meshes()`` has been iterated to its end."""
 
     def __init__(self, depsgraph, bulk=True):
         self.depsgraph = depsgraph
