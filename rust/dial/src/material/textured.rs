@@ -334,7 +334,7 @@ fn uv_values(corners: CornerData, tri: &TriangleVerts, at: TrianglePoint, footpr
 fn attribute_values(corners: CornerData, at: TrianglePoint) -> Vec<Vec4> {
     let value = |map: &Vec<[[f32; 4]; 3]>| {
         let [c0, c1, c2] = map[corners.local as usize].map(Vec4::from);
-        interpolate(c0, c1, c2, at.b1, at.b2)
+        crate::math::interpolate_corners(c0, c1, c2, at.b1, at.b2)
     };
     corners.attributes.color_attributes.iter().map(value).collect()
 }
@@ -345,37 +345,4 @@ fn attribute_values(corners: CornerData, at: TrianglePoint) -> Vec<Vec4> {
 pub struct Footprint {
     pub dpdx: Vec3,
     pub dpdy: Vec3,
-}
-
-/// A corner value at barycentrics (b1, b2), as c0 + b1 (c1 - c0) + b2 (c2 - c0): a value the
-/// three corners share comes out exactly, where the weighted sum c0 b0 + c1 b1 + c2 b2 moves
-/// it by an ulp or so. An Object coordinate of exactly 1 on a face (a cube's side) is mapped
-/// to a texture's edge, where Repeat turns an ulp above into the opposite row of texels.
-pub fn interpolate<T>(c0: T, c1: T, c2: T, b1: f32, b2: f32) -> T
-where
-    T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f32, Output = T>,
-{
-    c0 + (c1 - c0) * b1 + (c2 - c0) * b2
-}
-
-#[cfg(test)]
-mod interpolation_tests {
-    use super::interpolate;
-    use glam::Vec4;
-
-    #[test]
-    fn a_value_all_three_corners_share_is_read_exactly() {
-        let one = Vec4::new(1.0, -1.0, 0.3, 1.0);
-        let (mut exact, mut weighted) = (0, 0);
-        for i in 1..200 {
-            let (b1, b2) = (i as f32 * 0.00371 % 1.0, i as f32 * 0.00733 % 1.0);
-            let (b1, b2) = if b1 + b2 > 1.0 { (1.0 - b1, 1.0 - b2) } else { (b1, b2) };
-            exact += (interpolate(one, one, one, b1, b2) == one) as u32;
-            let b0 = 1.0 - b1 - b2;
-            weighted += (one * b0 + one * b1 + one * b2 == one) as u32;
-        }
-        assert_eq!(exact, 199);
-        assert!(weighted < 199, "the weighted sum rounds some of them: the test has power");
-        assert_eq!(interpolate(0.0f32, 1.0, 0.0, 0.25, 0.5), 0.25);
-    }
 }

@@ -775,7 +775,7 @@ pub fn solve_edge_gram(e1: Vec3, e2: Vec3, r1: f32, r2: f32) -> Option<(f32, f32
 /// texture coordinates `uv` and whose position differentials per pixel step are `dpdx`,
 /// `dpdy` (zero for points no camera ray found): the uv Jacobian from the triangle's edges.
 pub fn uv_at(uv: [Vec2; 3], b1: f32, b2: f32, edges: (Vec3, Vec3), dpdx: Vec3, dpdy: Vec3) -> Value {
-    let value = crate::material::textured::interpolate(uv[0], uv[1], uv[2], b1, b2);
+    let value = crate::math::interpolate_corners(uv[0], uv[1], uv[2], b1, b2);
     // Position differentials in barycentric terms: dp = e1·db1 + e2·db2, least squares.
     let (e1, e2) = edges;
     let duv = |dp: Vec3| {
