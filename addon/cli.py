@@ -46,6 +46,12 @@ def _integrator_ids():
     return INTEGRATOR_IDS
 
 
+def _technique_integrators():
+    from .properties import TECHNIQUE_INTEGRATORS
+
+    return TECHNIQUE_INTEGRATORS
+
+
 def _core_specular_threshold():
     from .engine.core import import_core
 
@@ -149,8 +155,8 @@ def validate(args):
         raise UsageError("--specular-threshold must be in [0, 1)")
     if args.technique_passes and extension == ".png":
         raise UsageError("--technique-passes needs .npy or .exr output (a .png holds one image)")
-    if args.technique_passes and args.integrator not in (None, "dial"):
-        raise UsageError("--technique-passes needs the dial integrator")
+    if args.technique_passes and args.integrator not in (None, *_technique_integrators()):
+        raise UsageError("--technique-passes needs the dial integrator (or auto, which then takes dial)")
     return resolution, output, extension
 
 
@@ -234,7 +240,7 @@ def render(args):
     if scene.camera is None:
         raise UsageError(f"scene {scene.name!r} has no active camera")
     apply_overrides(scene, args, resolution)
-    if args.technique_passes and scene.dial.integrator != "dial":
+    if args.technique_passes and scene.dial.integrator not in _technique_integrators():
         raise UsageError(f"--technique-passes needs the dial integrator (the file uses {scene.dial.integrator})")
 
     import bpy

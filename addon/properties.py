@@ -13,8 +13,15 @@ from .engine.core import import_core
 # (identifier passed to dial_core.Session, UI name, tooltip, number).
 # To add an integrator, add a row here; the CLI's --integrator choices follow this table.
 # The number is what a .blend file stores for the choice: never change or reuse one (files
-# that store 0 chose "path", files that store 1 chose "dial").
+# that store 0 chose "path", files that store 1 chose "dial", 2 "auto").
 INTEGRATORS = (
+    (
+        "auto",
+        "Auto",
+        "Dial's renderer where the scene needs it (mirrors or smooth glass, or much interreflection), "
+        "path tracing where it is lit directly; the stats line says which it chose",
+        2,
+    ),
     (
         "dial",
         "Dial (progressive point-light GI)",
@@ -26,7 +33,10 @@ INTEGRATORS = (
 )
 
 INTEGRATOR_IDS = tuple(row[0] for row in INTEGRATORS)
-DEFAULT_INTEGRATOR = "dial"
+# The integrators that render Technique Passes: dial's techniques, and auto, which takes dial
+# when they are asked for.
+TECHNIQUE_INTEGRATORS = ("dial", "auto")
+DEFAULT_INTEGRATOR = "auto"
 
 # Render passes per technique of the dial integrator, in dial_core's order:
 # (dial_core technique name, Blender pass name, path space it holds). Their sum is Combined.

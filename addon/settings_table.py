@@ -216,6 +216,19 @@ SETTINGS = (
         cli_group="dial",
         ui=dict(soft_max=16),
     ),
+    Setting(
+        "next_event_direct",
+        flag="--per-pixel-direct",
+        label="Per-Pixel Direct Light",
+        tooltip=(
+            "Light surfaces seen by the camera directly from the lamps with a light sample and a BSDF "
+            "sample per pixel, as a path tracer does. Off: from the pass's primary VPLs, which every "
+            "pixel shares (the paper's), slower to a clean image"
+        ),
+        help="direct light by a light and a BSDF sample per pixel (default {default}; the paper's: off)",
+        panel="light_transport",
+        cli_group="dial",
+    ),
     # --- Render passes --------------------------------------------------------------------
     Setting(
         "technique_passes",

@@ -4,7 +4,7 @@ import bpy
 from bpy.types import Panel
 
 from . import settings_table
-from .properties import TECHNIQUE_PASSES
+from .properties import TECHNIQUE_INTEGRATORS, TECHNIQUE_PASSES
 
 ENGINE = "DIAL"
 
@@ -105,7 +105,8 @@ class RENDER_PT_dial_light_transport(DialPanel, Panel):
 
     @classmethod
     def poll(cls, context):
-        return super().poll(context) and context.scene.dial.integrator == "dial"
+        # Auto renders with these settings whenever it chooses Dial.
+        return super().poll(context) and context.scene.dial.integrator in ("dial", "auto")
 
     def draw(self, context):
         layout = self.layout
@@ -177,10 +178,10 @@ class VIEWLAYER_PT_dial_passes(DialPanel, Panel):
         layout.use_property_decorate = False
         dial = context.scene.dial
         col = layout.column(heading="Dial")
-        col.active = dial.integrator == "dial"
+        col.active = dial.integrator in TECHNIQUE_INTEGRATORS
         col.prop(dial, "technique_passes")
-        if dial.integrator != "dial":
-            col.label(text="Only with the Dial integrator")
+        if dial.integrator not in TECHNIQUE_INTEGRATORS:
+            col.label(text="Only with the Dial or Auto integrator")
         elif dial.technique_passes:
             for _name, pass_name, _what in TECHNIQUE_PASSES:
                 col.label(text=pass_name)

@@ -41,6 +41,7 @@ DEFAULTS = dict(
     culling=True,
     projection_maps=True,
     indirect_caustic_depth=12,
+    next_event_direct=True,
 )
 
 # The technique images sum to the combined one up to float32 rounding only: the core adds
@@ -60,16 +61,16 @@ def run(args):
 # The default integrator and its settings
 
 
-def test_a_new_scene_uses_the_dial_integrator_with_the_papers_defaults(clean_scene):
+def test_a_new_scene_uses_the_auto_integrator_with_the_papers_defaults(clean_scene):
     settings = clean_scene.dial
-    assert settings.integrator == "dial"
-    assert properties.INTEGRATOR_IDS[0] == "dial" and "path" in properties.INTEGRATOR_IDS
+    assert settings.integrator == "auto"
+    assert properties.INTEGRATOR_IDS[0] == "auto" and {"dial", "path"} <= set(properties.INTEGRATOR_IDS)
     names = {item.identifier: item.name for item in settings.bl_rna.properties["integrator"].enum_items}
-    assert names == {"dial": "Dial (progressive point-light GI)", "path": "Path Tracing (reference)"}
+    assert names == {"auto": "Auto", "dial": "Dial (progressive point-light GI)", "path": "Path Tracing (reference)"}
     for key, value in DEFAULTS.items():
         assert getattr(settings, key) == pytest.approx(value), key
     assert settings.technique_passes is False
-    assert RenderSettings().integrator == "dial"
+    assert RenderSettings().integrator == "auto"
     tooltip = settings.bl_rna.properties["clamp_distance"].description
     assert "fraction of the scene size" in tooltip
     assert "sum is the Combined pass" in settings.bl_rna.properties["technique_passes"].description
@@ -115,7 +116,7 @@ def test_the_papers_defaults_reach_the_session(clean_scene, recorded_sessions):
     scene = helpers.lit_test_scene()
     render_outcome(scene, 8, 8, passes=1)
     (kwargs,) = recorded_sessions
-    assert kwargs["integrator"] == "dial"
+    assert kwargs["integrator"] == "auto"
     for key, value in DEFAULTS.items():
         assert kwargs[key] == pytest.approx(value), key
     assert kwargs["technique_passes"] is False
@@ -394,9 +395,11 @@ def _npy_passes(cli_passes):
     return path, proc, combined, parts
 
 
-def test_cli_default_integrator_is_dial_and_progress_shows_technique_shares(cli_passes):
+def test_cli_default_integrator_is_auto_and_progress_shows_technique_shares(cli_passes):
     _path, proc, _combined, _parts = _npy_passes(cli_passes)
-    assert "integrator dial" in proc.stdout and "technique passes" in proc.stdout
+    assert "integrator auto" in proc.stdout and "technique passes" in proc.stdout
+    # Auto takes dial for the technique passes, and says so.
+    assert "auto: dial: technique passes" in proc.stdout
     # "Dial: pass 3/3 ... | caustic 62% VPL 20% bias comp. 9% eye 1% | 23 VPLs": eye paths, VPLs
     # and bias compensation (on by default) always run, caustics because the scene has glass.
     last = re.findall(r"^Dial: pass 3/3 .*$", proc.stdout, flags=re.M)[-1]
@@ -556,13 +559,29 @@ def test_stats_line_of_the_path_integrator_has_no_techniques(clean_scene):
 
 def test_stats_line_of_a_dial_render_has_the_technique_shares(clean_scene):
     scene = helpers.lit_test_scene()
-    outcome = render_outcome(scene, 8, 8, passes=2)
+    outcome = render_outcome(scene, 8, 8, passes=2, integrator="dial")
     line = stats_line(outcome.stats, 2)
     assert re.fullmatch(
         r"Dial \| Pass 2/2 \| [\d.]+ s/pass \| [\d.]+ M rays/s \| noise [\d.]+e[-+]\d+ \| "
         r"(VPL|eye|bias comp\.) \d+% (VPL|eye|bias comp\.) \d+% (VPL|eye|bias comp\.) \d+% \| \d+ VPLs",
         line,
     ), line
+
+
+@pytest.mark.parametrize(
+    "name, chosen",
+    [
+        ("floor_contact", "path: lit directly"),
+        ("cornell_box", "dial: interreflection"),
+        ("caustic", "dial: mirror or smooth glass"),
+    ],
+)
+def test_stats_line_says_what_auto_chose(open_blend, name, chosen):
+    scene = open_blend(name)
+    outcome = render_outcome(scene, 16, 16, passes=1)
+    line = stats_line(outcome.stats, 1)
+    assert f"| auto: {chosen}" in line, line
+    assert ("VPLs" in line) == chosen.startswith("dial"), line
 
 
 def test_a_noise_target_stops_the_render_there(clean_scene):

@@ -193,7 +193,7 @@ def test_every_sample_scene_has_a_check():
     assert found == set(SCENE_NAMES), f"blend_scenes/ holds {sorted(found)}"
 
 
-# The scenes render with their own integrator (dial, the default); a check that needed light
+# The scenes render with their own integrator (auto, the default); a check that needed light
 # transport dial lacks would name the integrator it runs on here.
 SCENE_INTEGRATORS = {}
 
@@ -202,7 +202,7 @@ SCENE_INTEGRATORS = {}
 def test_sample_scene_renders_and_is_lit_where_light_falls(open_blend, name):
     scene = open_blend(name)
     assert scene.render.engine == "DIAL"
-    assert scene.dial.integrator == "dial"  # the sample scenes keep the default
+    assert scene.dial.integrator == "auto"  # the sample scenes keep the default
     outcome = render_outcome(scene, W, H, passes=PASSES, seed=1, integrator=SCENE_INTEGRATORS.get(name))
     image = outcome.image
     assert image.shape == (H, W, 3) and image.dtype == np.float32

@@ -4,7 +4,7 @@ covers (frame and render border), the views it makes, and whether it fits in mem
 from dataclasses import dataclass
 
 from .. import settings_table
-from ..properties import DEFAULT_INTEGRATOR
+from ..properties import DEFAULT_INTEGRATOR, TECHNIQUE_INTEGRATORS
 from .core import import_core
 
 
@@ -69,7 +69,7 @@ class RenderSettings:
         """Keyword arguments of dial_core.Session after (scene, width, height): the integrator and
         every setting of the table by the core's name, max_passes aside (run_session decides it)."""
         arguments = {row.name: getattr(self, row.attr) for row in settings_table.rows() if row.name != "max_passes"}
-        arguments["technique_passes"] = bool(arguments["technique_passes"]) and self.integrator == "dial"
+        arguments["technique_passes"] = bool(arguments["technique_passes"]) and self.integrator in TECHNIQUE_INTEGRATORS
         return dict(integrator=self.integrator, **arguments)
 
     def has_halt_condition(self):
@@ -79,7 +79,7 @@ class RenderSettings:
 def uses_technique_passes(scene):
     """Whether renders of ``scene`` have Dial's per-technique passes (the dial integrator only)."""
     dial = scene.dial
-    return bool(dial.technique_passes) and dial.integrator == "dial"
+    return bool(dial.technique_passes) and dial.integrator in TECHNIQUE_INTEGRATORS
 
 
 def render_resolution(scene):
@@ -145,7 +145,7 @@ def check_render_memory(frame, settings, views=1):
     """Refuses, before anything is allocated, a render that would not fit in memory
     (dial_core.InvalidSettingsError naming the size needed)."""
     dial_core = import_core()
-    techniques = settings.technique_passes and settings.integrator == "dial"
+    techniques = settings.technique_passes and settings.integrator in TECHNIQUE_INTEGRATORS
     per_pixel = HOST_BYTES_PER_PIXEL + (4 * HOST_BYTES_PER_TECHNIQUE_PIXEL if techniques else 0)
     host = frame.width * frame.height * per_pixel * max(views, 1)
     dial_core.check_memory(frame.width, frame.height, settings.integrator, techniques, host)

@@ -47,13 +47,19 @@ def dial_stats_parts(stats):
     return parts
 
 
+def auto_parts(stats):
+    """What the auto integrator chose for the scene and why, once it has chosen."""
+    reason = stats.get("auto_reason")
+    return [f"auto: {reason}"] if reason else []
+
+
 def stats_line(stats, max_passes):
     passes = int(stat(stats, "passes"))
     seconds = float(stat(stats, "seconds_per_pass", 0.0))
     mrays = float(stat(stats, "rays_per_second", 0.0)) / 1e6
     of = f"/{max_passes}" if max_passes > 0 else ""
     parts = ["Dial", f"Pass {passes}{of}", f"{seconds:.2f} s/pass", f"{mrays:.1f} M rays/s"] + noise_parts(stats)
-    return " | ".join(parts + dial_stats_parts(stats))
+    return " | ".join(parts + auto_parts(stats) + dial_stats_parts(stats))
 
 
 def console_progress_line(stats, max_passes):
@@ -62,7 +68,7 @@ def console_progress_line(stats, max_passes):
     mrays = float(stat(stats, "rays_per_second", 0.0)) / 1e6
     of = f"/{max_passes}" if max_passes > 0 else ""
     line = f"Dial: pass {passes}{of} {seconds:.2f} s/pass {mrays:.1f} Mrays/s"
-    return " | ".join([line] + noise_parts(stats) + dial_stats_parts(stats))
+    return " | ".join([line] + noise_parts(stats) + auto_parts(stats) + dial_stats_parts(stats))
 
 
 def noise_parts(stats):

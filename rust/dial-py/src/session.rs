@@ -16,7 +16,7 @@ pub struct Session {
 
 #[pymethods]
 impl Session {
-    /// A session rendering `scene` at `width` × `height` with `integrator` ("dial" or "path";
+    /// A session rendering `scene` at `width` × `height` with `integrator` ("auto", "dial" or "path";
     /// None: the core's default). Every other setting is a keyword argument named as in
     /// `dial_core.settings()`, which also gives its default (the core's) and its limits.
     #[new]
@@ -98,6 +98,11 @@ impl Session {
         d.set_item("error", s.error)?;
         d.set_item("rejected_samples", s.rejected_samples)?;
         d.set_item("noise", s.noise)?;
+        // What `auto` chose for the scene, and why (None for another integrator or before it chose).
+        let choice = s.choice.as_ref();
+        d.set_item("auto_integrator", choice.map(|c| c.integrator.name()))?;
+        d.set_item("auto_reason", choice.map(|c| c.reason.clone()))?;
+        d.set_item("auto_indirect_share", choice.and_then(|c| c.indirect_share))?;
         Ok(d)
     }
 }

@@ -5,6 +5,7 @@
 use crate::error::{DialError, Result};
 use crate::film::Film;
 use crate::film::PassImage;
+use crate::integrator::choice::{self, Choice};
 use crate::integrator::ppgi::{DialSettings, Technique};
 use crate::integrator::{render_pass, IntegratorKind, PassContext, PassStats};
 use crate::math::rng::Sampling;
@@ -114,7 +115,7 @@ impl RenderSettings {
         let image = 2 * 4 * f32_size;
         let pass = match self.integrator {
             IntegratorKind::Path => 0,
-            IntegratorKind::Dial => {
+            IntegratorKind::Dial | IntegratorKind::Auto => {
                 let vertex = std::mem::size_of::<crate::integrator::ppgi::eye_paths::EyeVertex>() as u64;
                 let beside = if caustics { crate::integrator::ppgi::caustic_histogram::BYTES_PER_VERTEX } else { v3 + f32_size };
                 vertex + beside
@@ -167,6 +168,8 @@ pub struct SessionStats {
     pub noise: Option<f64>,
     /// Totals over the passes so far (for `dial`: which techniques ran, their time, VPLs kept).
     pub totals: PassStats,
+    /// What `auto` chose for the scene (None for another integrator, or before the first pass).
+    pub choice: Option<Choice>,
 }
 
 struct Shared {
@@ -326,6 +329,19 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
     let mut output =
         PassImage::new(settings.width as usize * settings.height as usize, settings.technique_parts()).with_alpha(scene.has_alpha);
     let mut totals = PassStats::default();
+    let integrator = match settings.integrator {
+        IntegratorKind::Auto => {
+            let chosen = if settings.technique_passes {
+                Choice::for_technique_passes()
+            } else {
+                choice::choose(scene, settings.width, settings.height, settings.max_bounces, settings.seed)
+            };
+            let integrator = chosen.integrator;
+            shared.stats.lock().unwrap_or_else(|e| e.into_inner()).choice = Some(chosen);
+            integrator
+        }
+        other => other,
+    };
     let mut pass = 0u32;
     loop {
         if shared.stop.load(Ordering::SeqCst) || (settings.max_passes > 0 && pass >= settings.max_passes) {
@@ -346,7 +362,7 @@ fn run(scene: &Scene, settings: &RenderSettings, shared: &Shared) {
         if settings.panic_at_pass == Some(pass) {
             crate::testing::inject_worker_panic(pass);
         }
-        let stats = render_pass(settings.integrator, scene, &ctx, &settings.dial, &mut output);
+        let stats = render_pass(integrator, scene, &ctx, &settings.dial, &mut output);
         totals.accumulate(&stats);
         let (rejected, noise) = {
             let mut film = shared.film.lock().unwrap_or_else(|e| e.into_inner());

@@ -72,6 +72,7 @@ pub fn table() -> Vec<SettingInfo> {
         flag("projection_maps", p.projection_maps),
         int("indirect_caustic_depth", p.indirect_caustic_depth as u64, (0, u32::MAX as u64)),
         float("shadow_roulette", p.shadow_roulette as f64, (0.0, 1.0), true),
+        flag("next_event_direct", p.next_event_direct),
     ]
 }
 
@@ -119,6 +120,7 @@ impl RenderSettings {
             "projection_maps" => p.projection_maps = flag,
             "indirect_caustic_depth" => p.indirect_caustic_depth = int() as u32,
             "shadow_roulette" => p.shadow_roulette = number as f32,
+            "next_event_direct" => p.next_event_direct = flag,
             _ => unreachable!("every name in table() is applied above"),
         }
         Ok(())

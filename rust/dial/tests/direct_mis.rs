@@ -1,5 +1,6 @@
-//! Direct light at glossy eye vertices (`ppgi::direct_mis`): the primary VPLs and a BSDF
-//! sample combined by MIS. The scene has direct light only (a convex glossy sphere under a
+//! Direct light at glossy eye vertices, both ways `dial` makes it: per pixel by next-event
+//! estimation (`ppgi::next_event`, the default) and from the primary VPLs with a BSDF sample
+//! combined by MIS (`ppgi::direct_mis`, the paper's with Dial's MIS). The scene has direct light only (a convex glossy sphere under a
 //! uniform world and beside an emissive quad that reflects nothing; `max_bounces` 0), so
 //! `dial` and `path` estimate the same image: it must agree with `path`, and its error must
 //! not be the heavy tail that 16 world directions a pass gave a glossy lobe before (the default
@@ -54,7 +55,7 @@ fn glossy_cube_scene(kappa: f32, quad_lamp: bool) -> Scene {
 }
 
 /// The image means (over pixels and channels) of `seeds` renders of `passes` passes.
-fn image_means(scene: &Scene, kind: IntegratorKind, passes: u32, seeds: u64) -> Vec<f64> {
+fn image_means(scene: &Scene, kind: IntegratorKind, settings: &DialSettings, passes: u32, seeds: u64) -> Vec<f64> {
     let n = (SIZE * SIZE) as usize;
     (0..seeds)
         .map(|seed| {
@@ -69,7 +70,7 @@ fn image_means(scene: &Scene, kind: IntegratorKind, passes: u32, seeds: u64) -> 
                     max_bounces: 0,
                     sampling: Default::default(),
                 };
-                render_pass(kind, scene, &ctx, &DialSettings::default(), &mut out);
+                render_pass(kind, scene, &ctx, settings, &mut out);
                 assert!(out.combined.iter().all(|c| c.is_finite() && c.min_element() >= 0.0));
                 sum += out.combined.iter().map(|c| c.element_sum() as f64).sum::<f64>();
             }
@@ -86,24 +87,32 @@ fn mean_and_spread(x: &[f64]) -> (f64, f64) {
 
 /// Dial's and path's image means over `seeds` independent renders: dial's mean, its spread
 /// over seeds, path's spread, and the difference in standard errors of the difference.
-fn compare(scene: &Scene, seeds: u64, passes: u32) -> (f64, f64, f64, f64) {
-    let (dial_mean, dial_spread) = mean_and_spread(&image_means(scene, IntegratorKind::Dial, passes, seeds));
-    let (path_mean, path_spread) = mean_and_spread(&image_means(scene, IntegratorKind::Path, passes, seeds));
+fn compare(scene: &Scene, settings: &DialSettings, seeds: u64, passes: u32) -> (f64, f64, f64, f64) {
+    let (dial_mean, dial_spread) = mean_and_spread(&image_means(scene, IntegratorKind::Dial, settings, passes, seeds));
+    let (path_mean, path_spread) = mean_and_spread(&image_means(scene, IntegratorKind::Path, settings, passes, seeds));
     let sigma = ((dial_spread.powi(2) + path_spread.powi(2)) / seeds as f64).sqrt();
     let z = (dial_mean - path_mean) / sigma;
     eprintln!("dial {dial_mean:.5} (spread {dial_spread:.2e}), path {path_mean:.5} (spread {path_spread:.2e}), z {z:.2}");
     (dial_mean, dial_spread, path_spread, z)
 }
 
+/// Both ways of making direct light: per pixel (the default) and from the primary VPLs.
+fn both_direct_lights() -> [DialSettings; 2] {
+    [DialSettings::default(), DialSettings { next_event_direct: false, ..DialSettings::default() }]
+}
+
 #[test]
 fn a_world_beside_a_bright_point_light_has_no_heavy_tail() {
-    let (_, dial_spread, path_spread, z) = compare(&glossy_cube_scene(0.03, false), 24, 16);
-    // Same integrand, no clamp (primary VPLs are never clamped): only noise separates them.
-    // 4 σ of the seeds' spread: a false alarm once in 16 000 runs.
-    assert!(z.abs() < 4.0, "{z:.2} σ");
-    // The tail: without the BSDF sample the spread of dial's image means over seeds was 28×
-    // path's here (4.8e-3 against 1.7e-4); with it they are level (1.70e-4).
-    assert!(dial_spread < 1.5 * path_spread, "spread of image means: dial {dial_spread:.2e} vs path {path_spread:.2e}");
+    for settings in both_direct_lights() {
+        let (_, dial_spread, path_spread, z) = compare(&glossy_cube_scene(0.03, false), &settings, 24, 16);
+        // Same integrand, no clamp (primary VPLs are never clamped): only noise separates them.
+        // 4 σ of the seeds' spread: a false alarm once in 16 000 runs.
+        assert!(z.abs() < 4.0, "{z:.2} σ, per-pixel direct {}", settings.next_event_direct);
+        // The tail: with primary VPLs and without the BSDF sample, the spread of dial's image
+        // means over seeds was 28× path's here (4.8e-3 against 1.7e-4); with it they are level
+        // (1.70e-4). Per pixel, dial's direct light is path's first vertex's.
+        assert!(dial_spread < 1.5 * path_spread, "spread of image means: dial {dial_spread:.2e} vs path {path_spread:.2e}");
+    }
 }
 
 #[test]
@@ -111,6 +120,40 @@ fn mis_weights_of_an_emissive_quad_and_a_sharp_lobe_keep_dial_equal_to_path() {
     // κ 0.15 (Blinn-Phong exponent 155): the BSDF sample takes most of the lobe's light from
     // the quad, the quad's samples most of the Lambertian base's; a wrong weight on either
     // side shows as a difference in the mean.
-    let (_, _, _, z) = compare(&glossy_cube_scene(0.15, true), 24, 16);
-    assert!(z.abs() < 4.0, "{z:.2} σ");
+    for settings in both_direct_lights() {
+        let (_, _, _, z) = compare(&glossy_cube_scene(0.15, true), &settings, 24, 16);
+        assert!(z.abs() < 4.0, "{z:.2} σ, per-pixel direct {}", settings.next_event_direct);
+    }
+}
+
+#[test]
+fn per_pixel_direct_light_from_area_spot_and_sun_lights_equals_paths() {
+    // Blender's light types that the pilot scenes above lack: a rectangle area light (found
+    // by BSDF rays, `emission::add_analytic`), a spot of radius 0 (delta) and a sun of 2°.
+    let scene_desc = |shape: LightShape, position: Vec3, power: f32| {
+        let mut b = Builder::default();
+        let grey = b.material(lambert("grey", 0.5, 0.0));
+        b.quad(Vec3::ZERO, Vec3::X * 3.0, Vec3::Y * 3.0, grey);
+        b.sphere(Vec3::new(0.0, 0.0, 0.6), 0.6, 2, grey);
+        let mut desc = b.build(look_at(Vec3::new(3.0, -3.0, 2.5), Vec3::ZERO));
+        desc.lights.push(LightDesc {
+            shape,
+            power: Vec3::splat(power),
+            position,
+            direction: Vec3::NEG_Z,
+            axis_u: Vec3::X,
+            axis_v: Vec3::Y,
+        });
+        Scene::build(desc).unwrap()
+    };
+    let scenes = [
+        scene_desc(LightShape::Area { ellipse: false, size_u: 1.0, size_v: 0.5 }, Vec3::new(0.5, 0.0, 2.0), 200.0),
+        scene_desc(LightShape::Spot { radius: 0.0, spot_size: 1.0, blend: 0.3, soft_falloff: false }, Vec3::new(0.0, 0.0, 3.0), 500.0),
+        scene_desc(LightShape::Sun { angle: 2f32.to_radians() }, Vec3::ZERO, 3.0),
+    ];
+    for scene in &scenes {
+        let (_, _, _, z) = compare(scene, &DialSettings::default(), 16, 16);
+        // As above: the same integrand (max_bounces 0), so a z of 4 is a false alarm once in 16 000.
+        assert!(z.abs() < 4.0, "{z:.2} σ");
+    }
 }

@@ -315,6 +315,11 @@ impl Emitters {
         self.lights.len()
     }
 
+    /// Whether some light is a surface a ray can hit (an area light, a point light of radius > 0).
+    pub fn has_analytic_surfaces(&self) -> bool {
+        !self.analytic_surfaces.is_empty()
+    }
+
     /// Probability that next-event estimation picks light `i`.
     pub fn selection_pmf(&self, i: usize) -> f32 {
         if self.selection.is_empty() {

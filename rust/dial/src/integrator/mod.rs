@@ -1,7 +1,9 @@
 //! Integrators: each computes one pass, i.e. one estimate per pixel.
 //! - `path`: unidirectional path tracing, the ground truth the other is tested against;
-//! - `ppgi`: the paper's progressive point-light-based renderer (the integrator users call "dial").
+//! - `ppgi`: the paper's progressive point-light-based renderer (the integrator users call "dial");
+//! - `choice`: `auto`, the default, which takes one of the two for the scene.
 mod camera_path;
+pub mod choice;
 pub mod emission;
 pub mod path;
 pub mod ppgi;
@@ -18,16 +20,27 @@ pub enum IntegratorKind {
     /// Unbiased path tracing with next-event estimation and MIS: the ground truth.
     Path,
     /// The paper's progressive renderer: VPLs, specular gathering, caustic histograms.
-    #[default]
     Dial,
+    /// The default: `Dial` or `Path`, chosen for the scene when the render starts (`choice`).
+    #[default]
+    Auto,
 }
 
 impl IntegratorKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorKind::Path => "path",
+            IntegratorKind::Dial => "dial",
+            IntegratorKind::Auto => "auto",
+        }
+    }
+
     pub fn parse(name: &str) -> Result<IntegratorKind> {
         match name {
             "path" => Ok(IntegratorKind::Path),
             "dial" => Ok(IntegratorKind::Dial),
-            other => Err(DialError::InvalidSettings(format!("unknown integrator '{other}' (known: dial, path)"))),
+            "auto" => Ok(IntegratorKind::Auto),
+            other => Err(DialError::InvalidSettings(format!("unknown integrator '{other}' (known: auto, dial, path)"))),
         }
     }
 }
@@ -90,7 +103,8 @@ impl PassStats {
 }
 
 /// Renders one pass into `out` (top row first); `dial` holds the paper's renderer's settings.
-/// `out`'s parts, if any, are the paper's techniques (`ppgi::Technique::ALL`).
+/// `out`'s parts, if any, are the paper's techniques (`ppgi::Technique::ALL`). `Auto` is the
+/// session's to resolve (`choice::choose`) before the first pass; given here, it renders as `Dial`.
 pub fn render_pass(kind: IntegratorKind, scene: &Scene, ctx: &PassContext, dial: &ppgi::DialSettings, out: &mut PassImage) -> PassStats {
     out.clear();
     match kind {
@@ -99,6 +113,6 @@ pub fn render_pass(kind: IntegratorKind, scene: &Scene, ctx: &PassContext, dial:
             let rays = path::render_pass(scene, ctx, &mut out.combined, out.alpha.as_deref_mut());
             PassStats { rays: RayCounts { eye: rays, ..RayCounts::default() }, ..PassStats::default() }
         }
-        IntegratorKind::Dial => ppgi::render_pass(scene, ctx, dial, out),
+        IntegratorKind::Dial | IntegratorKind::Auto => ppgi::render_pass(scene, ctx, dial, out),
     }
 }

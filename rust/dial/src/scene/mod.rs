@@ -135,6 +135,9 @@ pub struct SceneShared {
     pub specular_prims: Vec<u32>,
     /// Some material is dispersive and used by a triangle (lazy spectral work is needed).
     pub has_dispersion: bool,
+    /// Some material used by a triangle has a perfect mirror or perfect refraction layer, or a
+    /// κ a texture drives (which may reach 1): light a path tracer finds poorly (`choice`).
+    pub has_delta_layers: bool,
     /// Centre and radius of a sphere bounding all geometry (for distant lights).
     pub bounds_center: Vec3,
     pub bounds_radius: f32,
@@ -198,6 +201,7 @@ impl SceneShared {
         instanced.add_specular_prims(&is_specular, &mut specular_prims);
         let used = |f: &dyn Fn(&Material) -> bool| materials.iter().zip(&in_use).any(|(m, &u)| u && f(m));
         let has_dispersion = used(&|m| m.dispersion > 0.0);
+        let has_delta_layers = used(&|m| m.layers().any(|l| l.is_delta()) || has_textured_kappa(m));
         let has_holdout = used(&|m| m.camera.holdout > 0.0);
         let has_camera_response = has_holdout || used(&|m| !m.camera.visible);
         let constant_diffuse = materials.iter().map(Material::constant_diffuse).collect();
@@ -205,6 +209,7 @@ impl SceneShared {
             constant_diffuse,
             specular_prims,
             has_dispersion,
+            has_delta_layers,
             accel: Accel::build(tris),
             shading_normals,
             material_ids: desc.material_ids,

@@ -23,6 +23,7 @@ mod compensation;
 pub mod direct_mis;
 pub mod eye_paths;
 pub mod gathering;
+pub mod next_event;
 pub mod particle_walk;
 mod pass;
 pub mod projection_map;

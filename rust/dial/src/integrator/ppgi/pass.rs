@@ -3,10 +3,10 @@
 //! into its part of the pass image.
 use super::caustic_histogram::{self, CausticSettings};
 use super::compensation::compensate_all;
-use super::direct_mis;
 use super::eye_paths::{self, EyePaths, EyeVertex};
 use super::gathering::gather_all;
 use super::vpl::{self, PrimaryVpl, Vpls};
+use super::{direct_mis, next_event};
 use super::{DialSettings, Technique, TechniqueStats};
 use crate::film::PassImage;
 use crate::integrator::{PassContext, PassStats, RayCounts};
@@ -44,7 +44,13 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, ou
     stats.vpls_kept = vpls.surface.len() as u64;
     let g_bound = vpl::geometry_bound(scene, settings.clamp_distance);
     let gather_start = Instant::now();
+    // Per-pixel direct light leaves the primary VPLs out of gathering (`next_event`).
+    let per_pixel_direct = settings.next_event_direct && vpls.paths > 0;
+    let primaries = if per_pixel_direct { std::mem::take(&mut vpls.primaries) } else { Vec::new() };
     let (gathered, gather_rays) = gather_all(scene, &vertices, &vpls, g_bound, ctx, settings.shadow_roulette);
+    if per_pixel_direct {
+        vpls.primaries = primaries;
+    }
     add_per_vertex(out, &vertices, gathered, Technique::Vpl);
     rays.visibility += gather_rays;
     stats.gather_seconds = gather_start.elapsed().as_secs_f64();
@@ -59,7 +65,13 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, ou
         stats.compensation_seconds = start.elapsed().as_secs_f64();
     }
     // With no light path (vpl_paths 0) the VPL technique, and its direct light, is off.
-    if direct_mis::applies(scene) && vpls.paths > 0 {
+    if per_pixel_direct {
+        let start = Instant::now();
+        let (found, direct_rays) = next_event::direct_all(scene, &vertices, ctx);
+        add_per_vertex(out, &vertices, found, Technique::Vpl);
+        rays.visibility += direct_rays;
+        stats.vpl_seconds += start.elapsed().as_secs_f64();
+    } else if direct_mis::applies(scene) && vpls.paths > 0 {
         let start = Instant::now();
         let (found, bsdf_rays) = direct_mis::bsdf_direct_all(scene, &vertices, vpls.paths, ctx);
         add_per_vertex(out, &vertices, found, Technique::Vpl);

@@ -32,6 +32,11 @@ pub struct DialSettings {
     /// a room lit through glass or mirrors converges to its light (Dial's default); only scenes
     /// with specular layers shoot photons, and projection maps keep them to VPLs that see those.
     pub indirect_caustic_depth: u32,
+    /// Direct light at eye vertices by next-event estimation per pixel (`next_event`) instead of
+    /// from the pass's primary VPLs (the paper's, with a BSDF sample by MIS: `direct_mis`). On
+    /// (Dial's default): it is faster to a given error on every sample scene (docs/benchmarks.md,
+    /// "Direct light per pixel").
+    pub next_event_direct: bool,
     /// Russian roulette on gathering's visibility rays of connections worth less than this share
     /// of a vertex's unoccluded light, except those to point, spot, sun and world light; 0 casts
     /// every ray. Dial's, not the paper's: it trades a little noise for much time (docs/benchmarks.md).
@@ -51,6 +56,7 @@ impl Default for DialSettings {
             projection_maps: true,
             shadow_roulette: 0.2,
             indirect_caustic_depth: 12,
+            next_event_direct: true,
         }
     }
 }
