@@ -2,7 +2,7 @@
 its default) and from the paper's primary VPLs, and `path`, at equal pass counts:
 
     .venv/bin/python bench/direct_light.py [SCENE,...] [--passes 16,64,256] [--seeds 6] [--size 64]
-                                           [--reference-passes 4096]
+                                           [--reference-passes 4096] [--variants LABEL,...]
 
 For each scene of blend_scenes/ (default floor_contact, cornell_box, roughness_spheres,
 lights_room) and each pass count: the median over seeds of the relMSE (Σ (x - r)² / Σ r²) per
@@ -38,7 +38,9 @@ def main():
     parser.add_argument("--seeds", type=int, default=6)
     parser.add_argument("--size", type=int, default=64)
     parser.add_argument("--reference-passes", type=int, default=4096)
+    parser.add_argument("--variants", default="", help="comma-separated labels of VARIANTS to run (default all)")
     args = parser.parse_args()
+    chosen = [v for v in VARIANTS if not args.variants or v[0] in args.variants.split(",")]
     core = import_core()
     size = args.size
 
@@ -56,7 +58,7 @@ def main():
             session.start()
             session.wait()
             stats = session.stats()
-            if integrator == "auto" and seed == 0 and passes == first_passes:
+            if integrator in ("auto", "dial") and seed == 0 and passes == first_passes and stats["auto_reason"]:
                 print(f"  auto chose {stats['auto_reason']}", flush=True)
             return session.image()[..., :3].astype(np.float64), stats["seconds_per_pass"]
 
@@ -68,7 +70,7 @@ def main():
             f"{name} at {size}², {args.seeds} seeds; reference 2 × {args.reference_passes} path passes, own relMSE {own:.1e}"
         )
         for passes in [int(p) for p in args.passes.split(",")]:
-            for label, integrator, settings in VARIANTS:
+            for label, integrator, settings in chosen:
                 errors, box_errors, seconds, means = [], [], [], []
                 for seed in range(args.seeds):
                     image, per_pass = render(integrator, passes, seed, settings)

@@ -1,4 +1,4 @@
-"""The speed–accuracy benchmark: Dial (`dial`, defaults), Dial `path` and Cycles over
+"""The speed–accuracy benchmark: Dial's default (`auto`), `dial`, `path` and Cycles over
 doubling budgets against a converged reference, per scene, plus the throughput and memory
 figures. Writes results.json and PNG plots into --out, and with --doc the tables of
 docs/benchmarks.md (between its generated-section markers).
@@ -59,7 +59,8 @@ CYCLES_SHARES = {
     "floor_contact",
     "closed_room",
 }
-RENDERERS = ["dial", "path", "cycles"]
+# auto: the default integrator (dial or path, chosen for the scene; its stats say which).
+RENDERERS = ["auto", "dial", "path", "cycles"]
 TARGETS = (3e-3, 1e-3)
 # Errors measured per pixel and on 4×4-pixel box means (metrics.rel_mse_boxes), the issue's two.
 MEASURES = {"pixels": "rel_mse", "boxes": "rel_mse_boxes"}
@@ -122,7 +123,7 @@ def convergence(config, blend, name, reference, ref_noise):
                 continue
             render = scenes.render(renderer, budget, 1, config.size)
             point = measure(render, reference, ref_noise)
-            if renderer == "dial":
+            if renderer in ("auto", "dial"):
                 point["stats"] = summarize_stats(render.stats)
             points.append(point)
             images[(renderer, budget)] = render.image
@@ -152,6 +153,7 @@ def summarize_stats(stats):
         "photons_stored_per_pass": stats.get("photons_stored", 0) / passes,
         "rays_per_second_by_kind": {k: rate for k, (_, rate) in throughput.rays_by_kind(stats).items()},
         "rays_per_second": stats.get("rays_per_second"),
+        "auto_reason": stats.get("auto_reason"),
     }
 
 

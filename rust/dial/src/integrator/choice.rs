@@ -12,10 +12,10 @@
 //!    beats the pass's shared VPLs).
 //!
 //! The threshold lies between the sample scenes' measured shares (bench/direct_light.py,
-//! docs/benchmarks.md "The default integrator"): `path` is as fast or faster, per pixel and on
+//! docs/benchmarks.md "Direct light per pixel, and `auto`"): `path` is faster, per pixel and on
 //! 4×4-pixel boxes, on all four below 0.10 (floor_contact 0.04, depth_of_field 0.06,
-//! roughness_sweep 0.06, roughness_spheres 0.10), and `dial` faster per pixel on the Cornell
-//! box (0.21).
+//! roughness_sweep 0.06, roughness_spheres 0.09), and `dial` faster per pixel on the Cornell
+//! box (0.22).
 use super::{path, IntegratorKind, PassContext};
 use crate::math::rng::Sampling;
 use crate::scene::Scene;

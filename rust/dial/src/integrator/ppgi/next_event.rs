@@ -10,7 +10,8 @@
 //! by one sample in sixteen) that averages away only over passes, and each costs every pixel a
 //! visibility ray. A sample per pixel costs two rays, its error is independent from pixel to
 //! pixel, and stratified passes spread each pixel's samples over its lights (docs/benchmarks.md,
-//! "Direct light per pixel"). The VPLs keep what they are fast for: diffuse inter-reflection.
+//! "Direct light per pixel, and `auto`": faster on eight of nine sample scenes, slower on a room
+//! lit mostly by its walls, where 16 shared samples give each pixel less variance than one). The VPLs keep what they are fast for: diffuse inter-reflection.
 use super::eye_paths::{self, EyeVertex, VertexShading};
 use crate::integrator::emission::{self, PreviousVertex};
 use crate::integrator::PassContext;

@@ -34,8 +34,8 @@ pub struct DialSettings {
     pub indirect_caustic_depth: u32,
     /// Direct light at eye vertices by next-event estimation per pixel (`next_event`) instead of
     /// from the pass's primary VPLs (the paper's, with a BSDF sample by MIS: `direct_mis`). On
-    /// (Dial's default): it is faster to a given error on every sample scene (docs/benchmarks.md,
-    /// "Direct light per pixel").
+    /// (Dial's default): faster to a given error on eight of the nine sample scenes measured,
+    /// slower on closed_room (docs/benchmarks.md, "Direct light per pixel, and `auto`").
     pub next_event_direct: bool,
     /// Russian roulette on gathering's visibility rays of connections worth less than this share
     /// of a vertex's unoccluded light, except those to point, spot, sun and world light; 0 casts
