@@ -304,7 +304,9 @@ def summary_table(results, prefix=""):
         cells = []
         for target in ("0.003", "0.001"):
             key = prefix + target
-            cells += [_seconds(t.get(x, {}).get(key)) for x in ("auto", "dial", "path", "cycles")] + [_ratio(t, "auto", key)]
+            cells += [_seconds(t.get(x, {}).get(key)) for x in ("auto", "dial", "path", "cycles")] + [
+                _ratio(t, "auto", key)
+            ]
         lines.append(f"| {r['scene']} | {shared} | " + " | ".join(cells) + " |")
     return lines
 
