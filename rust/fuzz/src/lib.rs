@@ -17,7 +17,7 @@ use arbitrary::{Result, Unstructured};
 use dial::camera::SensorFit;
 use dial::film::PassImage;
 use dial::integrator::ppgi::Technique;
-use dial::integrator::{render_pass, IntegratorKind, PassContext};
+use dial::integrator::{choice, render_pass, IntegratorKind, PassContext};
 use dial::math::Sampling;
 use dial::DialSettings;
 use dial::{
@@ -333,6 +333,8 @@ pub fn decode(data: &[u8]) -> Result<Case> {
         projection_maps: u.arbitrary()?,
         indirect_caustic_depth: u.int_in_range(0..=3)?,
         shadow_roulette: if u.ratio(1u8, 4)? { unit_f32(u)? } else { defaults.shadow_roulette },
+        // Set from the seed in `run`, so that saved inputs decode as before.
+        next_event_direct: defaults.next_event_direct,
     };
     let (width, height) = (u.int_in_range(1..=6)?, u.int_in_range(1..=6)?);
     let (seed, pass, max_bounces) = (u.arbitrary()?, u.int_in_range(0..=3)?, *u.choose(&[0, 1, 2, 4, 12])?);
@@ -506,12 +508,17 @@ pub fn check(case: Case) -> Outcome {
     outcome.built = true;
     // What the binding reads back.
     let _ = (scene.triangle_count(), scene.emitters.len(), scene.materials.iter().map(|m| m.name.len()).sum::<usize>());
+    // Auto's pilot on this scene: a share in [0, 1] whatever the scene (it renders `path`).
+    let chosen = pool().install(|| choice::choose(&scene, case.width, case.height, case.max_bounces, case.seed));
+    assert!(chosen.indirect_share.is_none_or(|s| (0.0..=1.0).contains(&s)), "auto: {chosen:?}");
+    // Both ways of making dial's direct light: the seed's second bit picks one.
+    let dial = DialSettings { next_event_direct: case.seed & 2 == 0, ..case.dial };
     for kind in [IntegratorKind::Path, IntegratorKind::Dial] {
         let settings = RenderSettings {
             max_passes: 1,
             threads: 1,
             max_bounces: case.max_bounces,
-            dial: case.dial,
+            dial,
             technique_passes: case.technique_passes,
             seed: case.seed,
             ..RenderSettings::new(case.width, case.height, kind)
@@ -534,7 +541,7 @@ pub fn check(case: Case) -> Outcome {
         let pixels = (case.width * case.height) as usize;
         let parts = if case.technique_passes { Technique::ALL.len() } else { 0 };
         let mut out = PassImage::new(pixels, parts).with_alpha(scene.has_alpha);
-        pool().install(|| render_pass(kind, &scene, &ctx, &case.dial, &mut out));
+        pool().install(|| render_pass(kind, &scene, &ctx, &dial, &mut out));
         outcome.passes += 1;
         if let Some(alpha) = &out.alpha {
             // A pass's alpha may leave [0, 1] (the film clamps the average) but never be NaN.
