@@ -51,24 +51,27 @@ pub fn primary_weight(shading: &VertexShading, primary: &PrimaryVpl, paths: u32)
 
 /// Each vertex's light found by its BSDF sample (in vertex order), MIS-weighted, and the rays cast.
 pub fn bsdf_direct_all(scene: &Scene, vertices: &[EyeVertex], paths: u32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
-    eye_paths::per_vertex(vertices, ctx, Purpose::DirectBsdf, |v, s, rays| bsdf_direct(scene, v, paths, s, rays))
+    eye_paths::per_vertex(vertices, ctx, Purpose::DirectBsdf, |v, s, rays| bsdf_direct(scene, v, paths as f32, false, s, rays))
 }
 
-/// One direction from the vertex's diffuse layers, and the extended emitters its ray meets.
-fn bsdf_direct(scene: &Scene, v: &EyeVertex, paths: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+/// One direction from the vertex's diffuse layers, and the extended emitters its ray meets,
+/// MIS-weighted against `light_share` light samples of the same density as `sample_li`'s.
+/// Sphere lights count only with `sphere_lights` (the primary VPLs stand for them by their
+/// centre; per-pixel light samples sample their surface).
+pub(super) fn bsdf_direct(scene: &Scene, v: &EyeVertex, light_share: f32, sphere_lights: bool, s: &mut Sampler, rays: &mut u64) -> Vec3 {
     let Some(sample) = v.sample_diffuse(scene, s) else { return Vec3::ZERO };
     if sample.delta {
         return Vec3::ZERO;
     }
     let (wi, beta) = (sample.wi, sample.beta);
-    let prev = PreviousVertex { p: v.sp.p, pdf: sample.pdf, delta: false, light_share: paths as f32 };
+    let prev = PreviousVertex { p: v.sp.p, pdf: sample.pdf, delta: false, light_share };
     let ray = scene.spawn_ray(&v.sp, wi);
     *rays += 1;
     let hit = scene.intersect(&ray);
     let mut light = Vec3::ZERO;
     let t_surface = hit.as_ref().map_or(ray.tmax, |h| h.0.t);
     if let Some(lh) = scene.emitters.intersect_analytic(&ray, t_surface) {
-        if matches!(scene.emitters.lights[lh.light], Light::Area(_)) {
+        if sphere_lights || matches!(scene.emitters.lights[lh.light], Light::Area(_)) {
             let pdf_light = scene.emitters.pdf_li_analytic(&lh, v.sp.p, wi);
             light += beta * lh.radiance * power_heuristic(prev.pdf, prev.light_share * pdf_light);
         }

@@ -12,13 +12,13 @@
 //! pixel, and stratified passes spread each pixel's samples over its lights (docs/benchmarks.md,
 //! "Direct light per pixel, and `auto`": faster on eight of nine sample scenes, slower on a room
 //! lit mostly by its walls, where 16 shared samples give each pixel less variance than one). The VPLs keep what they are fast for: diffuse inter-reflection.
+use super::direct_mis;
 use super::eye_paths::{self, EyeVertex, VertexShading};
-use crate::integrator::emission::{self, PreviousVertex};
 use crate::integrator::PassContext;
 use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
 use crate::math::Sampler;
-use crate::scene::{Footprint, Scene};
+use crate::scene::Scene;
 use glam::Vec3;
 
 /// Each vertex's direct light (in vertex order) and the rays cast.
@@ -29,7 +29,7 @@ pub fn direct_all(scene: &Scene, vertices: &[EyeVertex], ctx: &PassContext) -> (
         let shading = v.shading(scene);
         let mut light = light_sample(scene, &shading, s, rays);
         if bsdf_finds_lights {
-            light += bsdf_sample(scene, v, s, rays);
+            light += direct_mis::bsdf_direct(scene, v, 1.0, true, s, rays);
         }
         light
     })
@@ -48,28 +48,4 @@ fn light_sample(scene: &Scene, shading: &VertexShading, s: &mut Sampler, rays: &
     }
     let w = if ls.delta { 1.0 } else { power_heuristic(ls.pdf, shading.diffuse_pdf(ls.wi)) };
     f * cos.abs() * ls.li * (w / ls.pdf)
-}
-
-/// One direction from the diffuse layers, and the emitters its ray meets, MIS-weighted against
-/// the light sample.
-fn bsdf_sample(scene: &Scene, v: &EyeVertex, s: &mut Sampler, rays: &mut u64) -> Vec3 {
-    let Some(sample) = v.sample_diffuse(scene, s) else { return Vec3::ZERO };
-    if sample.delta {
-        return Vec3::ZERO;
-    }
-    let prev = PreviousVertex { p: v.sp.p, pdf: sample.pdf, delta: false, light_share: 1.0 };
-    let ray = scene.spawn_ray(&v.sp, sample.wi);
-    *rays += 1;
-    let hit = scene.intersect(&ray);
-    let mut light = Vec3::ZERO;
-    let t_surface = hit.as_ref().map_or(ray.tmax, |h| h.0.t);
-    emission::add_analytic(scene, Some(&prev), &ray, t_surface, sample.beta, &mut light);
-    match hit {
-        Some((_, sp)) => {
-            let material = scene.shading_material(&sp, Footprint::default());
-            emission::add_surface(scene, Some(&prev), &sp, &material, sample.beta, &mut light)
-        }
-        None => emission::add_escaped(scene, Some(&prev), sample.wi, sample.beta, &mut light),
-    }
-    light
 }
