@@ -16,8 +16,8 @@
 //! - a triangle closer to the VPL than twice that origin radius (or touching it) makes the
 //!   whole sphere admissible: the map is dropped and every photon is traced.
 //!
-//! Groups of triangles that look smaller than a cell from the VPL are marked at once as the
-//! cone around their bounding sphere (`SpecularClusters`, a sphere tree over the triangles'
+//! Groups of triangles that look smaller than `CAP_CELLS` cells from the VPL are marked at once
+//! as the cone around their bounding sphere (`SpecularClusters`, a sphere tree over the triangles'
 //! Morton order), so a finely tessellated object costs a few hundred caps per VPL. The
 //! per-photon lookup uses polynomial acos/atan2 whose error is a small part of the slack.
 //!
@@ -42,6 +42,13 @@ const D_PHI: f32 = 2.0 * PI / PHI_CELLS as f32;
 /// Angular slack for the rounding of normalisation, acos and atan2, radians: acos loses up
 /// to ~5e-4 rad next to ±1 in f32, so this is four times that and still a twelfth of a cell.
 const SLACK: f32 = 2e-3;
+/// Largest angular radius, in cells, of a sphere-tree node marked as one cap instead of its
+/// triangles. A cap marks more cells than the triangles inside it (extra photons traced, the
+/// estimate unchanged) but costs one row sweep instead of a projection per triangle: from 1 to
+/// 6 cells, maps of the glass and mirror rooms went from ~1.4 ms to ~0.2 ms each while the
+/// photons traced rose from 14 % to 23 % of those emitted (docs/benchmarks.md, "Projection
+/// maps and photons per pass").
+const CAP_CELLS: f32 = 6.0;
 
 /// A bitmap of the cells marked for one VPL (4 KiB).
 #[derive(Clone)]
@@ -124,10 +131,12 @@ impl ProjectionMap {
             match cols {
                 None => words.fill(!0),
                 Some((c0, c1)) => {
-                    for c in c0..=c1 {
-                        let c = c.rem_euclid(PHI_CELLS as i32) as usize;
-                        words[c / 64] |= 1 << (c % 64);
-                    }
+                    // At most one wrap: a run of fewer than PHI_CELLS columns from c0.
+                    let first = c0.rem_euclid(PHI_CELLS as i32) as usize;
+                    let count = ((c1 - c0 + 1).max(0) as usize).min(PHI_CELLS);
+                    let to_end = count.min(PHI_CELLS - first);
+                    mark_run(words, first, to_end);
+                    mark_run(words, 0, count - to_end);
                 }
             }
         }
@@ -146,6 +155,18 @@ impl ProjectionMap {
             total += n as f32 * D_PHI * band;
         }
         total / (4.0 * PI)
+    }
+}
+
+/// Sets bits [first, first + count) of a row's words (first + count ≤ PHI_CELLS), a word at a time.
+fn mark_run(words: &mut [u64], first: usize, count: usize) {
+    let (mut c, end) = (first, first + count);
+    while c < end {
+        let bit = c % 64;
+        let n = (64 - bit).min(end - c);
+        let mask = if n == 64 { !0 } else { ((1u64 << n) - 1) << bit };
+        words[c / 64] |= mask;
+        c += n;
     }
 }
 
@@ -183,7 +204,7 @@ enum Footprint {
 }
 
 /// The specular triangles in a tree of bounding spheres over their Morton order (centroids):
-/// a subtree that looks smaller than a cell from the VPL is marked as its bounding cone in
+/// a subtree that looks smaller than `CAP_CELLS` cells from the VPL is marked as its bounding cone in
 /// one go, so a finely tessellated object costs a few hundred caps per VPL rather than one
 /// projection per triangle.
 pub struct SpecularClusters {
@@ -305,9 +326,9 @@ pub fn build(scene: &Scene, clusters: &SpecularClusters, vpl: &PrimaryVpl) -> Co
             i = node.skip as usize; // the whole subtree lies behind the emitting side
             continue;
         }
-        // Seen under less than a cell (and far enough for the origin slack): one cap.
+        // Seen under less than CAP_CELLS cells (and far enough for the origin slack): one cap.
         let reach = node.radius + origin_radius;
-        if d > 2.0 * reach && reach / d < D_THETA {
+        if d > 2.0 * reach && reach / d < CAP_CELLS * D_THETA {
             let alpha = (reach / d).asin() + SLACK;
             let (rows, cols) = cap_cells(to_center / d, alpha);
             map.get_or_insert_with(ProjectionMap::empty).mark(rows, cols);
@@ -487,6 +508,27 @@ fn closest_point_on_triangle(q: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn caustic_map_marks_exactly_the_cells_of_a_run_of_columns() {
+        // Word-at-a-time marking against one bit per cell, for runs that start and end inside
+        // and on word edges, wrap past φ = 2π, start below 0 and cover every column.
+        let runs = [(0, 0), (3, 70), (63, 64), (64, 127), (200, 300), (-5, 5), (-300, -250), (0, 255), (10, 265), (-1, 300)];
+        for (rows, cols) in [((2, 4), None), ((0, 0), Some((1, 1)))].into_iter().chain(runs.iter().map(|&c| ((5, 6), Some(c)))) {
+            let mut fast = ProjectionMap::empty();
+            fast.mark(rows, cols);
+            for row in 0..THETA_CELLS {
+                for col in 0..PHI_CELLS {
+                    let in_rows = (rows.0..=rows.1).contains(&row);
+                    let in_cols = match cols {
+                        None => true,
+                        Some((c0, c1)) => (c0..=c1).any(|c| c.rem_euclid(PHI_CELLS as i32) as usize == col),
+                    };
+                    assert_eq!(fast.is_marked(row, col), in_rows && in_cols, "rows {rows:?} cols {cols:?} at ({row}, {col})");
+                }
+            }
+        }
+    }
 
     #[test]
     fn caustic_map_lookup_trig_is_within_the_slack() {
