@@ -146,16 +146,18 @@ SETTINGS = (
         ui=dict(soft_min=1, soft_max=256),
     ),
     Setting(
-        "photons",
-        label="Caustic Photons",
+        "photons_per_pixel",
+        label="Caustic Photons per Pixel",
         tooltip=(
-            "Photons shot per pass from the primary VPLs towards specular surfaces for the caustic "
-            "histograms; used only when the scene has specular surfaces. 0 disables caustics"
+            "Photons shot per pass, per pixel of the image, from the primary VPLs towards specular "
+            "surfaces for the caustic histograms (at 256 x 256, one per pixel is 65 536 a pass); used "
+            "only when the scene has specular surfaces. 0 disables caustics"
         ),
-        help="caustic photons per pass (paper: {default})",
+        help="caustic photons per pass per pixel of the image (default {default}; 0 = no caustics)",
+        metavar="F",
         panel="light_transport",
         cli_group="dial",
-        ui=dict(soft_max=1_000_000, step=1000),
+        ui=dict(soft_max=16.0, precision=2, step=10),
     ),
     Setting(
         "clamp_distance",

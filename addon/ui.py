@@ -98,7 +98,7 @@ class RENDER_PT_dial_light_transport(DialPanel, Panel):
         "culling",
         "clamp_distance",
         "bias_compensation",
-        "photons",
+        "photons_per_pixel",
         "projection_maps",
         "indirect_caustic_depth",
     )
@@ -123,9 +123,9 @@ class RENDER_PT_dial_light_transport(DialPanel, Panel):
         col.prop(dial, "bias_compensation")
 
         col = layout.column(heading="Caustics")
-        col.prop(dial, "photons")
+        col.prop(dial, "photons_per_pixel")
         sub = col.column()
-        sub.active = dial.photons > 0
+        sub.active = dial.photons_per_pixel > 0
         sub.prop(dial, "projection_maps")
         sub.prop(dial, "indirect_caustic_depth")
         layout.prop(dial, "specular_threshold")

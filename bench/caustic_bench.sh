@@ -8,7 +8,7 @@
 #   bench_caustic_bin_overlap_share  how much of its disc the closest-bin rule leaves a bin
 # Data: the caustic sample scene rebuilt in Rust (dial::testing::caustic_scene: 5120-triangle
 # smooth glass sphere on a diffuse plane, small emissive quad), its eye vertices at 256x256
-# from eye_paths::trace, the 16 primary VPLs of vpl::generate, 100 000 photons per pass.
+# from eye_paths::trace, the 16 primary VPLs of vpl::generate, 98 304 photons per pass (the default 1.5 per pixel).
 #
 #   bench/caustic_bench.sh                 # all four
 #   bench/caustic_bench.sh bench_caustic_bin_search

@@ -3,13 +3,15 @@ its default) and from the paper's primary VPLs, and `path`, at equal pass counts
 
     .venv/bin/python bench/direct_light.py [SCENE,...] [--passes 16,64,256] [--seeds 6] [--size 64]
                                            [--reference-passes 4096] [--variants LABEL,...]
+                                           [--sweep SETTING=V1,V2,...]
 
 For each scene of blend_scenes/ (default floor_contact, cornell_box, roughness_spheres,
 lights_room) and each pass count: the median over seeds of the relMSE (Σ (x - r)² / Σ r²) per
 pixel and on 4 × 4-pixel box means, the median time per pass, the image mean over the
 reference's, and the work-normalised error relMSE × seconds (lower is faster to a given error,
 for an estimator whose error falls as 1/time). The reference is two `path` renders of
-REFERENCE_PASSES passes each (seeds 1000 and 1001), averaged.
+REFERENCE_PASSES passes each (seeds 1000 and 1001), averaged. `--sweep` replaces the variants by
+`dial` at each value of one of its settings (e.g. `photons_per_pixel=0.375,1.5,6`), and `path`.
 """
 
 import argparse
@@ -39,8 +41,14 @@ def main():
     parser.add_argument("--size", type=int, default=64)
     parser.add_argument("--reference-passes", type=int, default=4096)
     parser.add_argument("--variants", default="", help="comma-separated labels of VARIANTS to run (default all)")
+    parser.add_argument("--sweep", default="", help="SETTING=V1,V2,...: dial at each value, and path")
     args = parser.parse_args()
     chosen = [v for v in VARIANTS if not args.variants or v[0] in args.variants.split(",")]
+    if args.sweep:
+        setting, values = args.sweep.split("=")
+        number = lambda v: int(v) if v.isdigit() else float(v)  # noqa: E731
+        chosen = [(f"dial, {setting} {v}", "dial", {setting: number(v)}) for v in values.split(",")]
+        chosen.append(("path", "path", {}))
     core = import_core()
     size = args.size
 

@@ -92,9 +92,9 @@ def test_bad_settings_raise():
         dial_core.Session(scene, 0, 8)
     # The dial integrator's own settings.
     with pytest.raises(
-        dial_core.InvalidSettingsError, match=r"photons 1073741824 is outside its limits \[0, 268435456\]"
+        dial_core.InvalidSettingsError, match=r"photons per pixel 1000000 is outside its limits \[0, 65536\]"
     ):
-        dial_core.Session(scene, 8, 8, photons=1 << 30)
+        dial_core.Session(scene, 8, 8, photons_per_pixel=1e6)
     with pytest.raises(dial_core.InvalidSettingsError, match="unknown setting 'vpl_path'"):
         dial_core.Session(scene, 8, 8, vpl_path=3)
     with pytest.raises(dial_core.InvalidSettingsError, match="clamp distance"):

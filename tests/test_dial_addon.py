@@ -35,7 +35,7 @@ PASS_NAMES = ("Dial Direct", "Dial VPL", "Dial Specular Gathering", "Dial Causti
 # Dial's choice (the default image converges to path's: docs/benchmarks.md).
 DEFAULTS = dict(
     vpl_paths=16,
-    photons=100_000,
+    photons_per_pixel=1.5,
     clamp_distance=0.1,
     bias_compensation=True,
     culling=True,
@@ -126,7 +126,7 @@ def test_changed_settings_reach_the_session(clean_scene, recorded_sessions):
     scene = helpers.lit_test_scene()
     changed = dict(
         vpl_paths=7,
-        photons=1234,
+        photons_per_pixel=2.25,
         clamp_distance=0.05,
         bias_compensation=False,
         culling=False,
@@ -160,7 +160,7 @@ def test_cli_options_set_the_scene_settings(clean_scene):
             "x.npy",
             "--vpl-paths",
             "5",
-            "--photons",
+            "--photons-per-pixel",
             "0",
             "--clamp-distance",
             "0.1",
@@ -174,7 +174,7 @@ def test_cli_options_set_the_scene_settings(clean_scene):
     )
     cli.apply_overrides(clean_scene, args, None)
     settings = clean_scene.dial
-    assert (settings.vpl_paths, settings.photons) == (5, 0)
+    assert (settings.vpl_paths, settings.photons_per_pixel) == (5, 0)
     assert settings.clamp_distance == pytest.approx(0.1)
     assert not settings.bias_compensation and not settings.culling and not settings.projection_maps
     assert settings.technique_passes and settings.indirect_caustic_depth == 3
@@ -194,7 +194,7 @@ def test_cli_options_set_the_scene_settings(clean_scene):
     "extra, message",
     [
         (["--vpl-paths", "-1"], "--vpl-paths must be between 0 and 1048576"),
-        (["--photons", "-1"], "--photons must be between 0 and"),
+        (["--photons-per-pixel", "-1"], "--photons-per-pixel must be"),
         (["--clamp-distance", "-0.5"], "--clamp-distance must be 0 or more"),
         (["--clamp-distance", "nan"], "--clamp-distance must be a finite number"),
         (["--technique-passes", "--integrator", "path"], "--technique-passes needs the dial integrator"),

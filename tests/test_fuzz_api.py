@@ -392,7 +392,7 @@ session_args = st.fixed_dictionaries(
         "seed": st.integers(0, 2**64 - 1),
         "max_bounces": st.sampled_from([0, 1, 3, 12]),
         "vpl_paths": st.integers(0, 4),
-        "photons": st.sampled_from([0, 1, 100, 1000]),
+        "photons_per_pixel": st.sampled_from([0.0, 0.05, 3.0, 30.0]),
         "clamp_distance": st.sampled_from([0.1, 0.0, 1.0]),
         "bias_compensation": st.booleans(),
         "culling": st.booleans(),

@@ -225,8 +225,8 @@ def test_a_cli_option_takes_what_the_property_and_the_core_take(clean_scene, row
 def test_options_left_out_keep_the_files_settings(clean_scene):
     dial = clean_scene.dial
     dial.vpl_paths, dial.passes, dial.culling, dial.clamp_distance = 5, 9, False, 0.25
-    cli.apply_overrides(clean_scene, parse("--photons", "12"), None)
-    assert (dial.vpl_paths, dial.passes, dial.culling, dial.photons) == (5, 9, False, 12)
+    cli.apply_overrides(clean_scene, parse("--photons-per-pixel", "12"), None)
+    assert (dial.vpl_paths, dial.passes, dial.culling, dial.photons_per_pixel) == (5, 9, False, 12)
     assert dial.clamp_distance == pytest.approx(0.25)
 
 

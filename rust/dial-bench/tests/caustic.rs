@@ -6,7 +6,7 @@
 //! Benchmark data: the caustic sample scene rebuilt in Rust (`dial::testing::caustic_scene(4)`,
 //! a 5120-triangle smooth glass sphere on a diffuse plane, a small emissive quad), its eye
 //! vertices at 256² from `eye_paths::trace`, the 16 primary VPLs of `vpl::generate`, the
-//! default settings' 100 000 photons per pass.
+//! default settings' 1.5 photons per pixel, 98 304 per pass.
 use dial::integrator::ppgi::caustic_bins::Bins;
 use dial::integrator::ppgi::caustic_histogram::{gather, CausticSettings, PhotonCounts, PhotonTracer};
 use dial::integrator::ppgi::eye_paths::{self, EyeVertex};
@@ -133,7 +133,7 @@ fn kd_tree_agrees_with_brute_force() {
 }
 
 fn settings() -> CausticSettings {
-    CausticSettings::of(&DialSettings::default(), 12)
+    CausticSettings::of(&DialSettings::default(), 256 * 256, 12)
 }
 
 /// A pass's eye vertices at 256² and its 16 primary VPLs, seed 1.

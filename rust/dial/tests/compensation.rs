@@ -74,7 +74,8 @@ fn image_mean(scene: &Scene, kind: IntegratorKind, settings: &DialSettings, seed
 /// check accepts, so that it can see the bugs it is for); without, it is 10 % dark.
 fn assert_compensation_agrees_with_path(white: Material, noise: f64) {
     let scene = corner(white);
-    let clamped = DialSettings { clamp_distance: 0.5, culling: false, photons: 0, bias_compensation: false, ..DialSettings::default() };
+    let clamped =
+        DialSettings { clamp_distance: 0.5, culling: false, photons_per_pixel: 0.0, bias_compensation: false, ..DialSettings::default() };
     let compensated = DialSettings { bias_compensation: true, ..clamped };
     let (reference, reference_se) = image_mean(&scene, IntegratorKind::Path, &clamped, 32, 64);
     let (with, with_se) = image_mean(&scene, IntegratorKind::Dial, &compensated, 32, 32);

@@ -110,7 +110,7 @@ fn cull_keeps_a_vpl_no_probe_sees_by_chance_and_divides_its_flux_by_the_chance()
 fn culled_renders_average_to_the_unculled_image_where_unseen_vpls_light_the_view() {
     let scene = floor_and_wall();
     let (size, passes, seeds) = (16u32, 16u64, 384u64);
-    let culled = DialSettings { culling_probes: 1, photons: 0, ..DialSettings::default() };
+    let culled = DialSettings { culling_probes: 1, photons_per_pixel: 0.0, ..DialSettings::default() };
     let unculled = DialSettings { culling: false, ..culled };
     let mut out = PassImage::new((size * size) as usize, 0);
     let mut render = |seed: u64, pass: u64, settings: &DialSettings| {

@@ -127,7 +127,7 @@ fn busy_box() -> Builder {
 }
 
 fn few_photons() -> DialSettings {
-    DialSettings { photons: 20_000, ..DialSettings::default() }
+    DialSettings { photons_per_pixel: 20_000.0 / 256.0, ..DialSettings::default() }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -683,7 +683,7 @@ fn zero_vpl_paths_leave_the_direct_light_only() {
 /// the same seed, whose photons were traced and all ended at a diffuse first hit.
 #[test]
 fn zero_photons_turn_the_caustics_off() {
-    let none = DialSettings { photons: 0, ..DialSettings::default() };
+    let none = DialSettings { photons_per_pixel: 0.0, ..DialSettings::default() };
     assert!(none.validate().is_ok());
     let busy = build(busy_box().build(cornell_camera()));
     let without = raw(&busy, IntegratorKind::Dial, (16, 16), 4, 8, none, 41);
@@ -702,7 +702,7 @@ fn zero_photons_turn_the_caustics_off() {
     // Direct caustics only: the surface VPLs' photons (indirect caustics) do find the mirror.
     let direct_only = DialSettings { indirect_caustic_depth: 0, ..DialSettings::default() };
     let normal = raw(&shaded, IntegratorKind::Dial, (16, 16), 4, 8, direct_only, 41);
-    let without = raw(&shaded, IntegratorKind::Dial, (16, 16), 4, 8, DialSettings { photons: 0, ..direct_only }, 41);
+    let without = raw(&shaded, IntegratorKind::Dial, (16, 16), 4, 8, DialSettings { photons_per_pixel: 0.0, ..direct_only }, 41);
     assert!(normal.stats.ppgi.caustics_ran && normal.stats.ppgi.photons_emitted > 0 && normal.mean() > 0.01);
     assert_eq!(normal.stats.ppgi.photons_stored, 0);
     assert_eq!(without.film.rgba(), normal.film.rgba());

@@ -88,7 +88,8 @@ fn assert_blocks_agree(what: &str, a: &Render, b: &Render, block: u32, z_max: f3
 }
 
 fn compensated() -> DialSettings {
-    DialSettings { bias_compensation: true, photons: 20_000, ..DialSettings::default() }
+    // 20 000 photons a pass on the 32² image it renders.
+    DialSettings { bias_compensation: true, photons_per_pixel: 20_000.0 / 1024.0, ..DialSettings::default() }
 }
 
 /// 64 blocks per image: a family-wise false alarm of 1e-3 over them is |z| < 4.
@@ -178,7 +179,7 @@ fn technique_passes_sum_to_the_combined_image() {
 #[test]
 fn vpl_paths_per_pass_culling_and_shadow_roulette_do_not_change_the_converged_image() {
     let desc = cornell_box().build(cornell_camera());
-    let base = DialSettings { photons: 0, ..DialSettings::default() };
+    let base = DialSettings { photons_per_pixel: 0.0, ..DialSettings::default() };
     let sixteen = render(&desc, IntegratorKind::Dial, 128, 16, base, 1);
     let one = render(&desc, IntegratorKind::Dial, 2048, 16, DialSettings { vpl_paths: 1, ..base }, 2);
     let unculled = render(&desc, IntegratorKind::Dial, 128, 16, DialSettings { culling: false, ..base }, 3);
@@ -201,7 +202,7 @@ fn kappa_either_side_of_the_threshold_converges_to_the_same_image() {
     };
     // Photons on: light the glossy sphere reflects onto the walls is a caustic (EDSL) once
     // the sphere is specular, and VPL light (EDDL) while it is diffuse.
-    let settings = DialSettings { photons: 20_000, ..DialSettings::default() };
+    let settings = DialSettings { photons_per_pixel: 20_000.0 / 256.0, ..DialSettings::default() };
     let below = render(&make(0.1999), IntegratorKind::Dial, 512, 16, settings, 1);
     let above = render(&make(0.2001), IntegratorKind::Dial, 512, 16, settings, 2);
     assert!(sum_technique(&above, Technique::SpecularGathering) > 0.0 && sum_technique(&below, Technique::SpecularGathering) == 0.0);
@@ -211,7 +212,8 @@ fn kappa_either_side_of_the_threshold_converges_to_the_same_image() {
 }
 
 fn everything() -> DialSettings {
-    DialSettings { bias_compensation: true, indirect_caustic_depth: 4, photons: 20_000, ..DialSettings::default() }
+    // 20 000 photons a pass on the 24² images it renders.
+    DialSettings { bias_compensation: true, indirect_caustic_depth: 4, photons_per_pixel: 20_000.0 / 576.0, ..DialSettings::default() }
 }
 
 /// The box with a mirror and a glass sphere: with compensation and indirect caustics (light
@@ -258,9 +260,9 @@ fn photons_per_pass_and_projection_maps_do_not_change_the_converged_image() {
     let glass = b.material(glass(1.0, 1.5));
     b.sphere(Vec3::new(0.0, 0.0, 0.5), 0.5, 3, glass);
     let desc = b.build(cornell_camera());
-    let base = DialSettings { photons: 100_000, ..DialSettings::default() };
+    let base = DialSettings { photons_per_pixel: 100_000.0 / 256.0, ..DialSettings::default() };
     let many = render(&desc, IntegratorKind::Dial, 48, 16, base, 1);
-    let few = render(&desc, IntegratorKind::Dial, 480, 16, DialSettings { photons: 10_000, ..base }, 2);
+    let few = render(&desc, IntegratorKind::Dial, 480, 16, DialSettings { photons_per_pixel: 10_000.0 / 256.0, ..base }, 2);
     let unmapped = render(&desc, IntegratorKind::Dial, 48, 16, DialSettings { projection_maps: false, ..base }, 3);
     // Photon noise is heavy-tailed (a few photons through the glass carry most of a bin's
     // light), so σ from two halves underestimates it: the caustic technique's total varied
@@ -303,7 +305,14 @@ fn a_floor_lit_only_through_a_mirror_has_only_caustic_light() {
     b.quad(Vec3::new(0.0, 0.0, 0.98), Vec3::X * 0.3, Vec3::Y * 0.3, black);
     let mut camera = look_at(Vec3::new(0.0, -0.5, 0.5), Vec3::new(0.0, 0.5, 0.0));
     camera.lens = 60.0;
-    let r = render(&b.build(camera), IntegratorKind::Dial, 8, 16, DialSettings { photons: 20_000, ..DialSettings::default() }, 1);
+    let r = render(
+        &b.build(camera),
+        IntegratorKind::Dial,
+        8,
+        16,
+        DialSettings { photons_per_pixel: 20_000.0 / 256.0, ..DialSettings::default() },
+        1,
+    );
     assert!(sum_technique(&r, Technique::Caustic) > 0.0);
     for t in [Technique::Direct, Technique::Vpl, Technique::SpecularGathering] {
         assert_eq!(sum_technique(&r, t), 0.0, "{t:?}");
@@ -373,7 +382,7 @@ fn the_kappa_threshold_moves_a_lobe_between_techniques() {
     let glossy = b.material(layered("glossy", vec![reflect(0.3, Vec3::splat(0.8))], Vec3::ZERO));
     b.sphere(Vec3::new(0.0, 0.0, 0.6), 0.6, 2, glossy);
     let mut desc = b.build(cornell_camera());
-    let settings = DialSettings { photons: 0, ..DialSettings::default() };
+    let settings = DialSettings { photons_per_pixel: 0.0, ..DialSettings::default() };
     let paper = render(&desc, IntegratorKind::Dial, 2, 16, settings, 1);
     desc.specular_threshold = 0.5;
     let raised = render(&desc, IntegratorKind::Dial, 2, 16, settings, 1);

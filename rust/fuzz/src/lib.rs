@@ -324,7 +324,7 @@ pub fn decode(data: &[u8]) -> Result<Case> {
     let defaults = DialSettings::default();
     let dial = DialSettings {
         vpl_paths: u.int_in_range(0..=8)?,
-        photons: *u.choose(&[0, 1, 64, 500, 2000])?,
+        photons_per_pixel: *u.choose(&[0.0, 0.05, 2.0, 16.0, 64.0])?,
         clamp_distance: if u.ratio(1u8, 4)? { any_f32(u)?.abs() } else { defaults.clamp_distance },
         bias_compensation: u.arbitrary()?,
         culling: u.arbitrary()?,

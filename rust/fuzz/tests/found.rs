@@ -57,7 +57,7 @@ fn case(scene: SceneDesc) -> Case {
         seed: 1,
         pass: 0,
         max_bounces: 4,
-        dial: DialSettings { photons: 500, vpl_paths: 4, ..DialSettings::default() },
+        dial: DialSettings { photons_per_pixel: 500.0 / 12.0, vpl_paths: 4, ..DialSettings::default() },
         technique_passes: true,
     }
 }

@@ -25,7 +25,7 @@
 //! `PrimaryVpl::Reflected` surface VPLs for indirect caustics (the paper's Section 8), which
 //! this module treats like any other source.
 //!
-//! Settings (`CausticSettings`, the renderer's `photons` and `projection_maps` and the pass's
+//! Settings (`CausticSettings`, the renderer's `photons_per_pixel` and `projection_maps` and the pass's
 //! `max_bounces`): photon hits per path as in `vpl::generate`, so a deposit after k specular
 //! bounces is a path of k + 1 scattering events, Dial's total bounce count.
 //!
@@ -72,9 +72,14 @@ pub struct CausticSettings {
 }
 
 impl CausticSettings {
-    /// The caustic histogram's share of the renderer's settings.
-    pub fn of(dial: &DialSettings, max_bounces: u32) -> CausticSettings {
-        CausticSettings { photons: dial.photons, projection_maps: dial.projection_maps, max_bounces, sampling: Sampling::default() }
+    /// The caustic histogram's share of the renderer's settings, for an image of `pixels` pixels.
+    pub fn of(dial: &DialSettings, pixels: u64, max_bounces: u32) -> CausticSettings {
+        CausticSettings {
+            photons: dial.photons_per_pass(pixels),
+            projection_maps: dial.projection_maps,
+            max_bounces,
+            sampling: Sampling::default(),
+        }
     }
 }
 
@@ -267,7 +272,7 @@ mod tests {
         assert!(scene.specular_prims.is_empty());
         let vertices = floor_grid(&scene);
         let vpls = primaries(&scene, 1, 0, 16);
-        let (out, stats) = gather(&scene, &vertices, &vpls, &CausticSettings::of(&DialSettings::default(), 12), 1, 0);
+        let (out, stats) = gather(&scene, &vertices, &vpls, &CausticSettings::of(&DialSettings::default(), 65_536, 12), 1, 0);
         assert_eq!(out.len(), vertices.len());
         assert!(out.iter().all(|v| *v == Vec3::ZERO));
         assert_eq!((stats.photons_emitted, stats.photons_traced, stats.rays, stats.bins, stats.projection_map_seconds), (0, 0, 0, 0, 0.0));
@@ -275,10 +280,10 @@ mod tests {
         // No bins or no primaries: nothing traced either, even with glass in the scene.
         let glass_scene = caustic_scene(1);
         let vpls = primaries(&glass_scene, 1, 0, 16);
-        let (out, stats) = gather(&glass_scene, &[], &vpls, &CausticSettings::of(&DialSettings::default(), 12), 1, 0);
+        let (out, stats) = gather(&glass_scene, &[], &vpls, &CausticSettings::of(&DialSettings::default(), 65_536, 12), 1, 0);
         assert!(out.is_empty() && stats.rays == 0 && stats.photons_traced == 0);
         let vertices = floor_grid(&glass_scene);
-        let (out, stats) = gather(&glass_scene, &vertices, &[], &CausticSettings::of(&DialSettings::default(), 12), 1, 0);
+        let (out, stats) = gather(&glass_scene, &vertices, &[], &CausticSettings::of(&DialSettings::default(), 65_536, 12), 1, 0);
         assert!(out.iter().all(|v| *v == Vec3::ZERO) && stats.rays == 0);
     }
 
@@ -286,7 +291,7 @@ mod tests {
     fn caustic_projection_maps_do_not_change_the_estimate() {
         let scene = caustic_scene(2);
         let vertices = floor_grid(&scene);
-        let on = CausticSettings { photons: 40_000, ..CausticSettings::of(&DialSettings::default(), 12) };
+        let on = CausticSettings { photons: 40_000, ..CausticSettings::of(&DialSettings::default(), 65_536, 12) };
         let off = CausticSettings { projection_maps: false, ..on };
 
         // Same seed: rejection draws no random number and only drops photons whose first hit
@@ -446,7 +451,7 @@ mod tests {
                 vertices.push(floor_vertex(&scene, 0, Vec3::new(x, y, 0.0), radius, vertices.len() as u32));
             }
         }
-        let settings = CausticSettings { photons: 250_000, ..CausticSettings::of(&DialSettings::default(), 12) };
+        let settings = CausticSettings { photons: 250_000, ..CausticSettings::of(&DialSettings::default(), 65_536, 12) };
         let passes = 4;
         let mut sum = vec![0.0f64; vertices.len()];
         for pass in 0..passes {
@@ -501,7 +506,7 @@ mod tests {
         let scene = caustic_scene(1);
         let vertices = floor_grid(&scene);
         let vpls = primaries(&scene, 4, 2, 16);
-        let settings = CausticSettings { photons: 3 * CHUNK + 17, ..CausticSettings::of(&DialSettings::default(), 12) };
+        let settings = CausticSettings { photons: 3 * CHUNK + 17, ..CausticSettings::of(&DialSettings::default(), 65_536, 12) };
         let run = |threads: usize| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)

@@ -114,10 +114,11 @@ fn caustics(
     rays: &mut RayCounts,
 ) -> Option<Vec<Vec3>> {
     // Model only what the scene requires: no specular layer, no caustic photon.
-    if scene.specular_prims.is_empty() || dial.photons == 0 {
+    let pixels = ctx.width as u64 * ctx.height as u64;
+    if scene.specular_prims.is_empty() || dial.photons_per_pass(pixels) == 0 {
         return None;
     }
-    let settings = CausticSettings { sampling: ctx.sampling, ..CausticSettings::of(dial, ctx.max_bounces) };
+    let settings = CausticSettings { sampling: ctx.sampling, ..CausticSettings::of(dial, pixels, ctx.max_bounces) };
     let (radiance, caustic) = caustic_histogram::gather(scene, vertices, primaries, &settings, ctx.seed, ctx.pass);
     stats.caustics_ran = true;
     rays.photon += caustic.rays;

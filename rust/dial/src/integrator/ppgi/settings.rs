@@ -2,6 +2,8 @@
 /// Most light paths per pass, photons per pass and culling probes accepted (absurd already).
 pub const MAX_VPL_PATHS: u32 = 1 << 20;
 pub const MAX_PHOTONS: u32 = 1 << 28;
+/// Most caustic photons per pixel accepted (absurd already; a pass shoots at most MAX_PHOTONS).
+pub const MAX_PHOTONS_PER_PIXEL: f32 = 65_536.0;
 pub const MAX_CULLING_PROBES: u32 = 1 << 16;
 
 /// The paper's renderer's settings. Their defaults are set in `Default` only, the paper's where
@@ -10,8 +12,14 @@ pub const MAX_CULLING_PROBES: u32 = 1 << 16;
 pub struct DialSettings {
     /// Light paths per pass that place VPLs (the paper's 16).
     pub vpl_paths: u32,
-    /// Caustic photons per pass (the paper's 100 000); only scenes with specular layers shoot any.
-    pub photons: u32,
+    /// Caustic photons per pass per pixel of the image (`photons_per_pass`); only scenes with
+    /// specular layers shoot any, and 0 shoots none. The paper shoots a fixed 100 000 a pass at
+    /// 0.26 to 1 megapixel. A pass's eye paths, and so the bins the photons land in, grow with
+    /// the pixels; so, to keep the caustic's share of a pass's noise and time whatever the
+    /// resolution, do the photons. 1.5 is the fastest to a given error of those measured on the
+    /// glass and mirror sample scenes at 64² and 128² (docs/benchmarks.md, "Projection maps and
+    /// photons per pass"), and gives the paper's 100 000 at 256².
+    pub photons_per_pixel: f32,
     /// Geometry-term clamp of reflected VPLs: G ≤ 1/(clamp_distance · scene radius)². The paper
     /// names no value; the default is the fastest to a given error on the Cornell box
     /// (docs/benchmarks.md).
@@ -47,7 +55,7 @@ impl Default for DialSettings {
     fn default() -> Self {
         DialSettings {
             vpl_paths: 16,
-            photons: 100_000,
+            photons_per_pixel: 1.5,
             clamp_distance: 0.1,
             bias_compensation: true,
             culling: true,
@@ -62,13 +70,22 @@ impl Default for DialSettings {
 }
 
 impl DialSettings {
+    /// Caustic photons shot per pass for an image of `pixels` pixels: `photons_per_pixel` of
+    /// them per pixel, rounded, at most MAX_PHOTONS; at least one unless the setting is 0.
+    pub fn photons_per_pass(&self, pixels: u64) -> u32 {
+        if self.photons_per_pixel <= 0.0 {
+            return 0;
+        }
+        (self.photons_per_pixel as f64 * pixels as f64).round().clamp(1.0, MAX_PHOTONS as f64) as u32
+    }
+
     pub fn validate(&self) -> crate::error::Result<()> {
         let bad = |m: String| Err(crate::error::DialError::InvalidSettings(m));
-        if self.vpl_paths > MAX_VPL_PATHS || self.photons > MAX_PHOTONS || self.culling_probes > MAX_CULLING_PROBES {
-            return bad(format!(
-                "VPL paths {}, photons {} or culling probes {} is absurdly large",
-                self.vpl_paths, self.photons, self.culling_probes
-            ));
+        if self.vpl_paths > MAX_VPL_PATHS || self.culling_probes > MAX_CULLING_PROBES {
+            return bad(format!("VPL paths {} or culling probes {} is absurdly large", self.vpl_paths, self.culling_probes));
+        }
+        if !(self.photons_per_pixel >= 0.0 && self.photons_per_pixel <= MAX_PHOTONS_PER_PIXEL) {
+            return bad(format!("photons per pixel {} must be in [0, {MAX_PHOTONS_PER_PIXEL}]", self.photons_per_pixel));
         }
         if !(self.clamp_distance.is_finite() && self.clamp_distance >= 0.0) {
             return bad(format!("clamp distance {} must be ≥ 0", self.clamp_distance));
