@@ -46,8 +46,9 @@ def main():
     chosen = [v for v in VARIANTS if not args.variants or v[0] in args.variants.split(",")]
     if args.sweep:
         setting, values = args.sweep.split("=")
-        number = lambda v: int(v) if v.isdigit() else float(v)  # noqa: E731
-        chosen = [(f"dial, {setting} {v}", "dial", {setting: number(v)}) for v in values.split(",")]
+        chosen = [
+            (f"dial, {setting} {v}", "dial", {setting: int(v) if v.isdigit() else float(v)}) for v in values.split(",")
+        ]
         chosen.append(("path", "path", {}))
     core = import_core()
     size = args.size

@@ -115,10 +115,10 @@ fn caustics(
 ) -> Option<Vec<Vec3>> {
     // Model only what the scene requires: no specular layer, no caustic photon.
     let pixels = ctx.width as u64 * ctx.height as u64;
-    if scene.specular_prims.is_empty() || dial.photons_per_pass(pixels) == 0 {
+    let settings = CausticSettings { sampling: ctx.sampling, ..CausticSettings::of(dial, pixels, ctx.max_bounces) };
+    if scene.specular_prims.is_empty() || settings.photons == 0 {
         return None;
     }
-    let settings = CausticSettings { sampling: ctx.sampling, ..CausticSettings::of(dial, pixels, ctx.max_bounces) };
     let (radiance, caustic) = caustic_histogram::gather(scene, vertices, primaries, &settings, ctx.seed, ctx.pass);
     stats.caustics_ran = true;
     rays.photon += caustic.rays;

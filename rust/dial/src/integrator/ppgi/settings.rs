@@ -17,8 +17,8 @@ pub struct DialSettings {
     /// 0.26 to 1 megapixel. A pass's eye paths, and so the bins the photons land in, grow with
     /// the pixels; so, to keep the caustic's share of a pass's noise and time whatever the
     /// resolution, do the photons. 1.5 is the fastest to a given error of those measured on the
-    /// glass and mirror sample scenes at 64² and 128² (docs/benchmarks.md, "Projection maps and
-    /// photons per pass"), and gives the paper's 100 000 at 256².
+    /// glass and mirror sample scenes at 64², 128² and 256² (docs/benchmarks.md, "Projection maps
+    /// and photons per pass"), and gives 98 304 at 256², about the paper's 100 000.
     pub photons_per_pixel: f32,
     /// Geometry-term clamp of reflected VPLs: G ≤ 1/(clamp_distance · scene radius)². The paper
     /// names no value; the default is the fastest to a given error on the Cornell box
@@ -97,5 +97,22 @@ impl DialSettings {
             return bad(format!("culling acceptance floor {} must be in (0, 1]", self.min_acceptance));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn photons_per_pass_scale_with_the_pixels_round_and_stay_within_their_limits() {
+        let at =
+            |per_pixel: f32, pixels: u64| DialSettings { photons_per_pixel: per_pixel, ..DialSettings::default() }.photons_per_pass(pixels);
+        assert_eq!(at(1.5, 256 * 256), 98_304);
+        assert_eq!(at(1.5, 64 * 64), 6_144);
+        assert_eq!(at(0.0, 1 << 20), 0, "0 turns the caustics off");
+        assert_eq!(at(0.05, 1), 1, "a positive density shoots at least one photon");
+        assert_eq!(at(0.3, 5), 2, "rounded: 1.5 → 2");
+        assert_eq!(at(MAX_PHOTONS_PER_PIXEL, 1 << 30), MAX_PHOTONS, "at most MAX_PHOTONS a pass");
     }
 }
