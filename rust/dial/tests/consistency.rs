@@ -7,7 +7,7 @@ use common::*;
 use dial::session::{RenderSettings, Session};
 use dial::{DialSettings, IntegratorKind, Scene};
 use glam::Vec3;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 const SIZE: u32 = 24;
 /// Block means of 4×4 pixels: the clamp's darkening is smooth over a block, the noise of
@@ -51,15 +51,30 @@ fn rel_mse(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, r)| (x - r).powi(2)).sum::<f64>() / b.iter().map(|r| r * r).sum::<f64>()
 }
 
-/// dial's block relMSE against path's reference at 1024 and 4096 passes (two seeds each,
-/// averaged), less the reference's own (from its two halves).
-fn errors(scene: &Arc<Scene>, dial: DialSettings) -> (f64, f64) {
-    let halves = [1, 2].map(|seed| render(scene, IntegratorKind::Path, 16384, seed, DialSettings::default()));
-    let reference: Vec<f64> = halves[0].iter().zip(&halves[1]).map(|(a, b)| 0.5 * (a + b)).collect();
-    // E[(h0 - h1)²] = 2 var(half) and var(reference) = var(half) / 2: a quarter of the halves' relMSE.
-    let own = 0.25 * rel_mse(&halves[0], &halves[1]);
+/// path's reference at 2 × 16384 passes (block means) and its own relMSE (from its two halves),
+/// rendered once for all the tests.
+fn reference() -> &'static (Vec<f64>, f64) {
+    static REFERENCE: OnceLock<(Vec<f64>, f64)> = OnceLock::new();
+    REFERENCE.get_or_init(|| {
+        let scene = floor_contact();
+        let halves = [1, 2].map(|seed| render(&scene, IntegratorKind::Path, 16384, seed, DialSettings::default()));
+        let mean = halves[0].iter().zip(&halves[1]).map(|(a, b)| 0.5 * (a + b)).collect();
+        // E[(h0 - h1)²] = 2 var(half) and var(reference) = var(half) / 2: a quarter of the halves' relMSE.
+        (mean, 0.25 * rel_mse(&halves[0], &halves[1]))
+    })
+}
+
+/// Independent seeds per pass count: VPL error is heavy-tailed across seeds (one seed's
+/// block relMSE at 1024 passes ranged 2.6e-6 to 3.1e-5 over twelve), so the test takes their mean.
+const SEEDS: u64 = 6;
+
+/// dial's block relMSE against path's reference at 1024 and 4096 passes (the mean over
+/// `SEEDS` seeds), less the reference's own.
+fn errors(dial: DialSettings) -> (f64, f64) {
+    let scene = floor_contact();
+    let (reference, own) = reference();
     let at = |passes| {
-        [3, 4].map(|seed| rel_mse(&render(scene, IntegratorKind::Dial, passes, seed, dial), &reference) - own).iter().sum::<f64>() / 2.0
+        (0..SEEDS).map(|i| rel_mse(&render(&scene, IntegratorKind::Dial, passes, 3 + i, dial), reference) - own).sum::<f64>() / SEEDS as f64
     };
     let (e1024, e4096) = (at(1024), at(4096));
     eprintln!(
@@ -71,10 +86,22 @@ fn errors(scene: &Arc<Scene>, dial: DialSettings) -> (f64, f64) {
 
 #[test]
 fn the_default_error_keeps_falling_from_1024_to_4096_passes() {
-    let (e1024, e4096) = errors(&floor_contact(), DialSettings::default());
+    let (e1024, e4096) = errors(DialSettings::default());
     // Without a floor the error of a 4× longer render is a quarter (1/passes); allow half, so
-    // that two seeds' noise in the error itself does not fail it. Measured: 1.68e-5 → 6.44e-6
-    // (ratio 0.38). With the clamp uncompensated (the paper's default, Dial's before issue 15)
-    // it was 6.11e-4 → 6.25e-4 (ratio 1.02): the darkened contact regions stay.
+    // that the seeds' noise in the error itself does not fail it. Measured, six seeds:
+    // 9.63e-6 → 2.27e-6 (ratio 0.24).
+    // With the clamp uncompensated (the paper's default, Dial's before issue 15) it was
+    // 6.11e-4 → 6.25e-4 (ratio 1.02, two seeds, clamp 0.1): the darkened contact regions stay.
+    assert!(e4096 < 0.5 * e1024, "relMSE {e1024:.2e} at 1024 passes, {e4096:.2e} at 4096");
+}
+
+#[test]
+fn a_wide_clamp_is_compensated_however_many_short_connections_chain() {
+    // At 0.4 of the scene's radius the clamp binds over the spheres and the floor around
+    // them, so the compensation's walk often makes several short connections in a row; one
+    // stopped at a fixed depth leaves their light out for good. Measured, six seeds:
+    // 1.23e-6 → 2.52e-7 (ratio 0.20); with the walk stopped after 3 connections, 5.14e-6 → 3.92e-6
+    // (0.76, a failure).
+    let (e1024, e4096) = errors(DialSettings { clamp_distance: 0.4, ..DialSettings::default() });
     assert!(e4096 < 0.5 * e1024, "relMSE {e1024:.2e} at 1024 passes, {e4096:.2e} at 4096");
 }

@@ -5,76 +5,81 @@ use super::eye_paths::{self, EyeVertex};
 use super::vpl::{self, PreparedVpl, Vpls};
 use crate::integrator::PassContext;
 use crate::math::rng::Purpose;
-use crate::math::Sampler;
+use crate::math::{roulette, Sampler};
 use crate::scene::{Footprint, Scene};
 use glam::Vec3;
 
-fn gather(scene: &Scene, v: &EyeVertex, vpls: &Vpls, prepared: &[PreparedVpl], g_bound: f32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
-    let shading = v.shading(scene);
-    let mut direct = Vec3::ZERO;
-    for primary in &vpls.primaries {
-        direct += vpl::illuminate_primary(scene, &shading, primary, s.next_2d(), rays);
+/// What the walk gathers from at each surface it reaches: one pass's VPLs under the clamp.
+struct ClampedVpls<'a> {
+    scene: &'a Scene,
+    vpls: &'a Vpls,
+    prepared: &'a [PreparedVpl<'a>],
+    g_bound: f32,
+}
+
+impl ClampedVpls<'_> {
+    /// The light `v`'s diffuse layers send towards `v.wo` from the VPLs, clamped as at an eye vertex.
+    fn gather(&self, v: &EyeVertex, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+        let shading = v.shading(self.scene);
+        let mut direct = Vec3::ZERO;
+        for primary in &self.vpls.primaries {
+            direct += vpl::illuminate_primary(self.scene, &shading, primary, s.next_2d(), rays);
+        }
+        let mut total = direct / self.vpls.paths.max(1) as f32;
+        for surface in self.prepared {
+            total += vpl::illuminate_surface(self.scene, &shading, surface, self.g_bound, rays);
+        }
+        total
     }
-    let mut total = direct / vpls.paths.max(1) as f32;
-    for surface in prepared {
-        total += vpl::illuminate_surface(scene, &shading, surface, g_bound, rays);
+
+    /// The walk from `v`: at each level the light the clamp removed from the connection just
+    /// made, weighted by the walk's throughput. It stops where the clamp no longer binds.
+    fn compensate(&self, v: &EyeVertex, max_depth: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+        let scene = self.scene;
+        if !self.g_bound.is_finite() {
+            return Vec3::ZERO;
+        }
+        let (mut total, mut throughput, mut x) = (Vec3::ZERO, Vec3::ONE, *v);
+        for depth in 0..max_depth {
+            let Some(sample) = x.sample_diffuse(scene, s) else { break };
+            let wi = sample.wi;
+            let ray = scene.spawn_ray(&x.sp, wi);
+            *rays += 1;
+            let Some((hit, sp)) = scene.intersect(&ray) else { break };
+            let sp = sp.facing(-wi, scene.material(&sp));
+            let fraction = residual(self.g_bound, wi.dot(x.sp.ns).abs(), wi.dot(sp.ns).abs(), hit.t);
+            if fraction <= 0.0 {
+                break;
+            }
+            throughput *= sample.beta * fraction;
+            // The light y's diffuse layers send back along -wi, gathered as at an eye vertex.
+            x = EyeVertex { sp, wo: -wi, throughput: Vec3::ONE, footprint: Footprint::default(), ..x };
+            total += throughput * self.gather(&x, s, rays);
+            if depth + 1 >= RR_START && !roulette(&mut throughput, s.next_f32()) {
+                break;
+            }
+        }
+        total
     }
-    total
 }
 
 /// Kollig and Keller's compensation of the clamped geometry term: a direction sampled from
 /// the vertex's diffuse layers finds the surface y it faces; where G(x, y) exceeds the bound,
 /// the fraction 1 - bound/G of the light y's diffuse layers reflect (what they gather from
 /// the VPLs, compensated in turn) is what the clamp removed, and is added back. y's own
-/// emission is not: primary VPLs are never clamped.
+/// emission is not: primary VPLs are never clamped. Each level corrects the clamp one bounce
+/// further; the walk goes on while the clamp binds, up to `max_bounces` levels (the bound of
+/// every path in a render): a shallower fixed depth leaves a floor where short connections
+/// chain, as in contact shadows under a wide clamp (docs/benchmarks.md, "Compensation to
+/// max_bounces").
 pub(super) fn compensate_all(scene: &Scene, vertices: &[EyeVertex], vpls: &Vpls, g_bound: f32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
     let prepared = vpl::prepare(scene, vpls);
-    eye_paths::per_vertex(vertices, ctx, Purpose::Compensation, |v, s, rays| {
-        compensate(scene, v, vpls, &prepared, g_bound, COMPENSATION_DEPTH, s, rays)
-    })
+    let lights = ClampedVpls { scene, vpls, prepared: &prepared, g_bound };
+    eye_paths::per_vertex(vertices, ctx, Purpose::Compensation, |v, s, rays| lights.compensate(v, ctx.max_bounces, s, rays))
 }
 
-/// How many times the compensation recurses (each level corrects the clamp one bounce further).
-const COMPENSATION_DEPTH: u32 = 3;
-
-#[allow(clippy::too_many_arguments)]
-fn compensate(
-    scene: &Scene,
-    v: &EyeVertex,
-    vpls: &Vpls,
-    prepared: &[PreparedVpl],
-    g_bound: f32,
-    depth: u32,
-    s: &mut Sampler,
-    rays: &mut u64,
-) -> Vec3 {
-    if depth == 0 || !g_bound.is_finite() {
-        return Vec3::ZERO;
-    }
-    let Some(sample) = v.sample_diffuse(scene, s) else { return Vec3::ZERO };
-    let (wi, weight) = (sample.wi, sample.beta);
-    let ray = scene.spawn_ray(&v.sp, wi);
-    *rays += 1;
-    let Some((hit, sp)) = scene.intersect(&ray) else { return Vec3::ZERO };
-    let sp = sp.facing(-wi, scene.material(&sp));
-    let fraction = residual(g_bound, wi.dot(v.sp.ns).abs(), wi.dot(sp.ns).abs(), hit.t);
-    if fraction <= 0.0 {
-        return Vec3::ZERO;
-    }
-    // The light y's diffuse layers send back along -wi, gathered as at an eye vertex.
-    let y = EyeVertex {
-        pixel: v.pixel,
-        sp,
-        wo: -wi,
-        throughput: Vec3::ONE,
-        radius: v.radius,
-        specular: v.specular,
-        spectrum: v.spectrum,
-        footprint: Footprint::default(),
-    };
-    let leaving = gather(scene, &y, vpls, prepared, g_bound, s, rays) + compensate(scene, &y, vpls, prepared, g_bound, depth - 1, s, rays);
-    weight * leaving * fraction
-}
+/// Depth from which Russian roulette may end the compensation's walk (as `path`'s).
+const RR_START: u32 = 3;
 
 /// The part of a connection the clamp removed: 1 - bound/G where G exceeds the bound.
 fn residual(g_bound: f32, cos_x: f32, cos_y: f32, distance: f32) -> f32 {
