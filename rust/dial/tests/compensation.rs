@@ -88,12 +88,11 @@ fn assert_compensation_agrees_with_path(white: Material, noise: f64) {
     // Tolerances from the spread of the per-seed means, not from per-pixel variances: one pass's
     // 16 light paths light the whole view together, so pixel errors are correlated (and VPL
     // errors heavy-tailed). Each seed averages 32 passes (path: 64), the 32 seeds are
-    // independent, which makes the t statistic nearly normal: |z| < 4.5, after a 0.1 % allowance
-    // for what the compensation's depth limit (three bounces) leaves at albedo 0.5 (measured
-    // on six sets of seeds: 0.05 % low, ± 0.03 %).
-    let excess = ((with - reference).abs() - 0.001 * reference).max(0.0);
-    let z = excess / (with_se.powi(2) + reference_se.powi(2)).sqrt();
-    assert!(z < 4.5, "compensated dial {with} ± {with_se} vs path {reference} ± {reference_se}: {z:.2} σ beyond 0.1 %");
+    // independent, which makes the t statistic nearly normal: |z| < 4.5. (Measured: z -0.51 and
+    // 0.07 for the two tests. While the compensation stopped after three connections the check
+    // needed a 0.1 % allowance: it was 0.05 % low, ± 0.03 %, over six sets of seeds.)
+    let z = (with - reference).abs() / (with_se.powi(2) + reference_se.powi(2)).sqrt();
+    assert!(z < 4.5, "compensated dial {with} ± {with_se} vs path {reference} ± {reference_se}: {z:.2} σ");
     assert!(with_se < noise * reference && reference_se < noise * reference, "noise {with_se}, {reference_se} against {reference}");
     let dark = (reference - without) / (without_se.powi(2) + reference_se.powi(2)).sqrt();
     assert!(
@@ -104,7 +103,8 @@ fn assert_compensation_agrees_with_path(white: Material, noise: f64) {
 
 /// The residual's cosines and the recursion. Planted in a scratch copy, each fails (image mean
 /// against path's): cos_x for both cosines of the residual +1.4 % (22 σ), cos_y for both
-/// -0.9 % (13 σ), the compensation's recursion dropped -1.3 % (21 σ). The noise bound, 0.1 %,
+/// -0.9 % (13 σ), the compensation's recursion dropped -1.3 % (21 σ), each measured against a
+/// check that allowed 0.1 % more than this one. The noise bound, 0.1 %,
 /// keeps the smallest of them over 6 σ. (At the default clamp distance, 0.1, the clamp removes
 /// under 2 % of this view, and a 7 % error in the compensation would hide in the noise.)
 #[test]
