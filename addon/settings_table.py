@@ -160,6 +160,21 @@ SETTINGS = (
         ui=dict(soft_max=16.0, precision=2, step=10),
     ),
     Setting(
+        "caustic_radius_alpha",
+        label="Caustic Radius Alpha",
+        tooltip=(
+            "Progressive photon mapping's alpha: each pass gathers caustic photons within a radius "
+            "that shrinks with the pass count from half a pixel's footprint (its square as the pass "
+            "count to the power alpha minus one), so caustics sharpen to the converged image as passes grow, at some noise. At the maximum the radius "
+            "stays fixed (a blur of about a pixel that stays)"
+        ),
+        help="progressive photon mapping's alpha for the caustic bins' radius (default {default}; the maximum keeps it fixed)",
+        metavar="A",
+        panel="light_transport",
+        cli_group="dial",
+        ui=dict(soft_min=0.5, precision=3, step=1),
+    ),
+    Setting(
         "clamp_distance",
         label="Clamp Distance",
         tooltip=(
@@ -171,7 +186,7 @@ SETTINGS = (
         metavar="F",
         panel="light_transport",
         cli_group="dial",
-        ui=dict(soft_max=0.1, precision=3, step=0.1),
+        ui=dict(soft_max=0.5, precision=3, step=0.1),
     ),
     Setting(
         "bias_compensation",

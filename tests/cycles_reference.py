@@ -167,13 +167,15 @@ def student_t_quantile(q, dof):
     return 0.5 * (lo + hi)
 
 
-def assert_seed_spread_agrees(name, dial_runs, cycles_runs, block=8):
+def assert_seed_spread_agrees(name, dial_runs, cycles_runs, block=8, mean_tolerance=0.0):
     """Dial's VPL estimator against Cycles on block means, with Dial's standard error from the
     spread of its block means over independent seeds (one seed's VPLs light the whole image
     together, so its pixels are not independent samples) and Cycles' from its per-pixel
     noise (a path tracer's pixels are). z is then near a Student t with (seeds - 1) degrees of
     freedom; the gate is that distribution's Bonferroni bound for a family-wise false-alarm
-    rate of FAMILY_FALSE_ALARM over all blocks and channels."""
+    rate of FAMILY_FALSE_ALARM over all blocks and channels. `mean_tolerance`: a model
+    difference (relative) the image mean may have beyond its noise, where the physics is not
+    exactly shared (Dial's sky bake)."""
     for image in list(dial_runs) + list(cycles_runs):
         assert np.isfinite(image).all()
     dial_blocks = np.stack([block_means(image, block) for image in dial_runs])
@@ -198,7 +200,8 @@ def assert_seed_spread_agrees(name, dial_runs, cycles_runs, block=8):
     # A pixel's channels are correlated: dividing by the pixels, not pixels x 3, is conservative.
     cycles_image_var = block_noise_variance(cycles_runs, 1).mean() / pixels
     mean_error = math.sqrt(dial_means.var(ddof=1) / len(dial_means) + cycles_image_var)
-    mean_z = (dial_means.mean() - np.mean(cycles_runs)) / max(mean_error, 1e-12)
+    excess = max(abs(dial_means.mean() - np.mean(cycles_runs)) - mean_tolerance * np.mean(cycles_runs), 0.0)
+    mean_z = math.copysign(excess, dial_means.mean() - np.mean(cycles_runs)) / max(mean_error, 1e-12)
     mean_bound = student_t_quantile(1.0 - FAMILY_FALSE_ALARM / 2, len(dial_runs) - 1)
     assert abs(mean_z) < mean_bound, f"{detail}; image mean z {mean_z:.2f} (bound {mean_bound:.2f})"
     return ratio

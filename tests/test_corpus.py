@@ -38,13 +38,13 @@ def render_pair(scene, integrator, passes, samples):
     return dial_runs, cycles_runs
 
 
-def assert_the_defaults_agree(name, scene):
+def assert_the_defaults_agree(name, scene, mean_tolerance=0.0):
     """dial's defaults, 16 seeds of 64 passes, against 4 of Cycles' 256 samples: dial's error
     is block-correlated, so its standard error comes from the seeds' spread, not its pixels."""
     helpers.ensure_registered()
     dial_runs = [helpers.render_dial(scene, SIZE, SIZE, 64, seed, "dial", BOUNCES) for seed in range(16)]
     cycles_runs = [cycles_reference.render_cycles(scene, 256, seed, BOUNCES) for seed in SEEDS]
-    cycles_reference.assert_seed_spread_agrees(name, dial_runs, cycles_runs)
+    cycles_reference.assert_seed_spread_agrees(name, dial_runs, cycles_runs, mean_tolerance=mean_tolerance)
 
 
 def test_the_textured_box_agrees_with_cycles_with_path():
@@ -103,9 +103,12 @@ def test_the_textured_box_under_a_sky_agrees_with_cycles_with_path(model, tolera
 
 def test_the_textured_box_under_a_sky_agrees_with_cycles_with_the_defaults():
     """dial's error is block-correlated (VPLs leave the sky by its distribution, and the sun's
-    few texels hold most of its power): its standard error from 16 seeds' spread."""
+    few texels hold most of its power): its standard error from 16 seeds' spread. The image
+    mean may differ from Cycles' by the sky bake's texel tolerance (0.25 %, the path test's
+    docstring): `path` itself is 1.0014 ± 0.0004 of Cycles here (8 seeds of 256 passes), the
+    defaults 1.0017 ± 0.0004 (16 seeds of 64), which failed the gate without the allowance."""
     scene = cycles_reference.with_independent_passes(corpus_scenes.box_textured_sky())
-    assert_the_defaults_agree("BoxTextured under a sky, dial", scene)
+    assert_the_defaults_agree("BoxTextured under a sky, dial", scene, mean_tolerance=0.0025)
 
 
 def test_the_sky_gate_sees_the_suns_direction():

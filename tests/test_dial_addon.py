@@ -31,12 +31,13 @@ DIAL = os.path.join(helpers.VENV_BIN, "dial")
 TIMEOUT = 120
 TECHNIQUES = ("direct", "vpl", "specular", "caustic")
 PASS_NAMES = ("Dial Direct", "Dial VPL", "Dial Specular Gathering", "Dial Caustic")
-# The paper's settings where it gives them; bias compensation and indirect caustics are on by
-# Dial's choice (the default image converges to path's: docs/benchmarks.md).
+# The paper's settings where it gives them; bias compensation and indirect caustics are on, and
+# the clamp distance 0.2, by Dial's choice (docs/benchmarks.md).
 DEFAULTS = dict(
     vpl_paths=16,
     photons_per_pixel=1.5,
-    clamp_distance=0.1,
+    caustic_radius_alpha=1.0,
+    clamp_distance=0.2,
     bias_compensation=True,
     culling=True,
     projection_maps=True,
@@ -127,6 +128,7 @@ def test_changed_settings_reach_the_session(clean_scene, recorded_sessions):
     changed = dict(
         vpl_paths=7,
         photons_per_pixel=2.25,
+        caustic_radius_alpha=0.8,
         clamp_distance=0.05,
         bias_compensation=False,
         culling=False,
@@ -164,6 +166,8 @@ def test_cli_options_set_the_scene_settings(clean_scene):
             "0",
             "--clamp-distance",
             "0.1",
+            "--caustic-radius-alpha",
+            "0.7",
             "--no-bias-compensation",
             "--no-culling",
             "--no-projection-maps",
@@ -176,6 +180,7 @@ def test_cli_options_set_the_scene_settings(clean_scene):
     settings = clean_scene.dial
     assert (settings.vpl_paths, settings.photons_per_pixel) == (5, 0)
     assert settings.clamp_distance == pytest.approx(0.1)
+    assert settings.caustic_radius_alpha == pytest.approx(0.7)
     assert not settings.bias_compensation and not settings.culling and not settings.projection_maps
     assert settings.technique_passes and settings.indirect_caustic_depth == 3
     args = cli.build_parser().parse_args(["render", SPHERES, "-o", "x.npy", "--specular-threshold", "0.5"])

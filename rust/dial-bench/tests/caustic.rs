@@ -133,7 +133,7 @@ fn kd_tree_agrees_with_brute_force() {
 }
 
 fn settings() -> CausticSettings {
-    CausticSettings::of(&DialSettings::default(), 256 * 256, 12)
+    CausticSettings::of(&DialSettings::default(), 256 * 256, 12, 0)
 }
 
 /// A pass's eye vertices at 256² and its 16 primary VPLs, seed 1.

@@ -335,6 +335,7 @@ pub fn decode(data: &[u8]) -> Result<Case> {
         shadow_roulette: if u.ratio(1u8, 4)? { unit_f32(u)? } else { defaults.shadow_roulette },
         // Set from the seed in `run`, so that saved inputs decode as before.
         next_event_direct: defaults.next_event_direct,
+        caustic_radius_alpha: defaults.caustic_radius_alpha,
     };
     let (width, height) = (u.int_in_range(1..=6)?, u.int_in_range(1..=6)?);
     let (seed, pass, max_bounces) = (u.arbitrary()?, u.int_in_range(0..=3)?, *u.choose(&[0, 1, 2, 4, 12])?);
@@ -512,7 +513,10 @@ pub fn check(case: Case) -> Outcome {
     let chosen = pool().install(|| choice::choose(&scene, case.width, case.height, case.max_bounces, case.seed));
     assert!(chosen.indirect_share.is_none_or(|s| (0.0..=1.0).contains(&s)), "auto: {chosen:?}");
     // Both ways of making dial's direct light: the seed's second bit picks one.
-    let dial = DialSettings { next_event_direct: case.seed & 2 == 0, ..case.dial };
+    // From the seed too: a shrinking caustic radius on half the inputs (pass ≤ 3, so the
+    // schedule's smallest scale is 4^-0.45 at α = 0.1).
+    let alpha = if case.seed & 4 == 0 { case.dial.caustic_radius_alpha } else { 0.1 };
+    let dial = DialSettings { next_event_direct: case.seed & 2 == 0, caustic_radius_alpha: alpha, ..case.dial };
     for kind in [IntegratorKind::Path, IntegratorKind::Dial] {
         let settings = RenderSettings {
             max_passes: 1,

@@ -3,7 +3,7 @@
 //! the end of specular eye paths are bins too, which gives specular gathering its caustics.)
 //!
 //! Each pass: the bins are the pass's eye vertices, a sphere of the vertex's `radius` (the
-//! ray-differential footprint of half a pixel) around its position. `photons` photons leave
+//! ray-differential footprint of half a pixel) times the pass's `radius_scale` around its position. `photons` photons leave
 //! the pass's primary VPLs: photon i picks a primary uniformly and samples its emission, with
 //! flux Φ_vpl / photons (so the photons' mean flux is the primary set's power estimate). The
 //! first hit must continue through a specular layer (`scatter_particle` with
@@ -16,7 +16,8 @@
 //!   L_v = Σ_{photons k inside v's sphere} f_v(w_in,k) · Φ_k / (π r²)
 //!
 //! with f_v = `EyeVertex::diffuse_response` (eye throughput × diffuse-layer BSDF): the mean
-//! irradiance over the bin's disc, biased only by the bin's size (half a pixel's footprint).
+//! irradiance over the bin's disc, biased only by the bin's size (half a pixel's footprint,
+//! shrinking with passes when `caustic_radius_alpha` < 1).
 //! The paper deposits into the single closest containing bin instead, so that bins never
 //! overlap; but each bin still divides by its whole disc, so where bins overlap that loses the
 //! part of the disc a closer bin takes (about half the caustic on the caustic sample scene:
@@ -25,9 +26,12 @@
 //! `PrimaryVpl::Reflected` surface VPLs for indirect caustics (the paper's Section 8), which
 //! this module treats like any other source.
 //!
-//! Settings (`CausticSettings`, the renderer's `photons_per_pixel` and `projection_maps` and the pass's
-//! `max_bounces`): photon hits per path as in `vpl::generate`, so a deposit after k specular
-//! bounces is a path of k + 1 scattering events, Dial's total bounce count.
+//! Settings (`CausticSettings`, the renderer's `photons_per_pixel`, `projection_maps` and
+//! `caustic_radius_alpha`, and the pass's `max_bounces`). The bins' radius is the footprint's
+//! times `radius_scale`, which shrinks pass by pass when `caustic_radius_alpha` < 1 (progressive
+//! photon mapping's schedule), so that the bins' blur vanishes in the limit. Photon hits per
+//! path as in `vpl::generate`, so a deposit after k specular bounces is a path of k + 1
+//! scattering events, Dial's total bounce count.
 //!
 //! Projection maps (`projection_map`): per primary VPL with a position, the directions in
 //! which specular triangles can be met first; a photon sampled outside them is rejected
@@ -69,16 +73,21 @@ pub struct CausticSettings {
     pub max_bounces: u32,
     /// How photons' random streams are drawn (`math::rng`).
     pub sampling: Sampling,
+    /// The bins' radius over the eye vertex's footprint radius, this pass
+    /// (`DialSettings::caustic_radius_scale`).
+    pub radius_scale: f32,
 }
 
 impl CausticSettings {
-    /// The caustic histogram's share of the renderer's settings, for an image of `pixels` pixels.
-    pub fn of(dial: &DialSettings, pixels: u64, max_bounces: u32) -> CausticSettings {
+    /// The caustic histogram's share of the renderer's settings, for pass `pass` of an image of
+    /// `pixels` pixels.
+    pub fn of(dial: &DialSettings, pixels: u64, max_bounces: u32, pass: u64) -> CausticSettings {
         CausticSettings {
             photons: dial.photons_per_pass(pixels),
             projection_maps: dial.projection_maps,
             max_bounces,
             sampling: Sampling::default(),
+            radius_scale: dial.caustic_radius_scale(pass),
         }
     }
 }
@@ -128,7 +137,7 @@ pub fn gather(
             });
             (maps, start.elapsed().as_secs_f64())
         },
-        || Bins::build(&vertices.iter().map(|v| v.sp.p.extend(v.radius)).collect::<Vec<_>>()),
+        || Bins::build(&vertices.iter().map(|v| v.sp.p.extend(v.radius * settings.radius_scale)).collect::<Vec<_>>()),
     );
     if coverage.is_some() {
         stats.projection_map_seconds = map_seconds;
@@ -149,7 +158,8 @@ pub fn gather(
                     deposited += !containing.is_empty() as u64;
                     for &b in &containing {
                         let v = &vertices[b as usize];
-                        let value = v.diffuse_response(scene, w_in) * flux / (PI * v.radius * v.radius);
+                        let r = v.radius * settings.radius_scale;
+                        let value = v.diffuse_response(scene, w_in) * flux / (PI * r * r);
                         if value.max_element() > 0.0 {
                             deposits.push((b, value));
                         }
@@ -272,7 +282,7 @@ mod tests {
         assert!(scene.specular_prims.is_empty());
         let vertices = floor_grid(&scene);
         let vpls = primaries(&scene, 1, 0, 16);
-        let (out, stats) = gather(&scene, &vertices, &vpls, &CausticSettings::of(&DialSettings::default(), 65_536, 12), 1, 0);
+        let (out, stats) = gather(&scene, &vertices, &vpls, &CausticSettings::of(&DialSettings::default(), 65_536, 12, 0), 1, 0);
         assert_eq!(out.len(), vertices.len());
         assert!(out.iter().all(|v| *v == Vec3::ZERO));
         assert_eq!((stats.photons_emitted, stats.photons_traced, stats.rays, stats.bins, stats.projection_map_seconds), (0, 0, 0, 0, 0.0));
@@ -280,10 +290,10 @@ mod tests {
         // No bins or no primaries: nothing traced either, even with glass in the scene.
         let glass_scene = caustic_scene(1);
         let vpls = primaries(&glass_scene, 1, 0, 16);
-        let (out, stats) = gather(&glass_scene, &[], &vpls, &CausticSettings::of(&DialSettings::default(), 65_536, 12), 1, 0);
+        let (out, stats) = gather(&glass_scene, &[], &vpls, &CausticSettings::of(&DialSettings::default(), 65_536, 12, 0), 1, 0);
         assert!(out.is_empty() && stats.rays == 0 && stats.photons_traced == 0);
         let vertices = floor_grid(&glass_scene);
-        let (out, stats) = gather(&glass_scene, &vertices, &[], &CausticSettings::of(&DialSettings::default(), 65_536, 12), 1, 0);
+        let (out, stats) = gather(&glass_scene, &vertices, &[], &CausticSettings::of(&DialSettings::default(), 65_536, 12, 0), 1, 0);
         assert!(out.iter().all(|v| *v == Vec3::ZERO) && stats.rays == 0);
     }
 
@@ -291,7 +301,7 @@ mod tests {
     fn caustic_projection_maps_do_not_change_the_estimate() {
         let scene = caustic_scene(2);
         let vertices = floor_grid(&scene);
-        let on = CausticSettings { photons: 40_000, ..CausticSettings::of(&DialSettings::default(), 65_536, 12) };
+        let on = CausticSettings { photons: 40_000, ..CausticSettings::of(&DialSettings::default(), 65_536, 12, 0) };
         let off = CausticSettings { projection_maps: false, ..on };
 
         // Same seed: rejection draws no random number and only drops photons whose first hit
@@ -451,7 +461,7 @@ mod tests {
                 vertices.push(floor_vertex(&scene, 0, Vec3::new(x, y, 0.0), radius, vertices.len() as u32));
             }
         }
-        let settings = CausticSettings { photons: 250_000, ..CausticSettings::of(&DialSettings::default(), 65_536, 12) };
+        let settings = CausticSettings { photons: 250_000, ..CausticSettings::of(&DialSettings::default(), 65_536, 12, 0) };
         let passes = 4;
         let mut sum = vec![0.0f64; vertices.len()];
         for pass in 0..passes {
@@ -506,7 +516,7 @@ mod tests {
         let scene = caustic_scene(1);
         let vertices = floor_grid(&scene);
         let vpls = primaries(&scene, 4, 2, 16);
-        let settings = CausticSettings { photons: 3 * CHUNK + 17, ..CausticSettings::of(&DialSettings::default(), 65_536, 12) };
+        let settings = CausticSettings { photons: 3 * CHUNK + 17, ..CausticSettings::of(&DialSettings::default(), 65_536, 12, 0) };
         let run = |threads: usize| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)

@@ -115,7 +115,7 @@ fn caustics(
 ) -> Option<Vec<Vec3>> {
     // Model only what the scene requires: no specular layer, no caustic photon.
     let pixels = ctx.width as u64 * ctx.height as u64;
-    let settings = CausticSettings { sampling: ctx.sampling, ..CausticSettings::of(dial, pixels, ctx.max_bounces) };
+    let settings = CausticSettings { sampling: ctx.sampling, ..CausticSettings::of(dial, pixels, ctx.max_bounces, ctx.pass) };
     if scene.specular_prims.is_empty() || settings.photons == 0 {
         return None;
     }

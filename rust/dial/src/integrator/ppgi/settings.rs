@@ -20,9 +20,17 @@ pub struct DialSettings {
     /// glass and mirror sample scenes at 64², 128² and 256² (docs/benchmarks.md, "Projection maps
     /// and photons per pass"), and gives 98 304 at 256², about the paper's 100 000.
     pub photons_per_pixel: f32,
+    /// Progressive photon mapping's α for the caustic bins (`caustic_radius_scale`): pass n
+    /// (from 1) gathers photons in a bin of radius² r₀² · n^(α−1), r₀ the ray footprint of half
+    /// a pixel, so the caustic's blur vanishes as passes grow (consistency) at a cost in noise:
+    /// the bins shrink, and fewer photons land in each. 1 keeps r₀ (the paper's fixed bins).
+    /// Knaus and Zwicker's schedule has the same exponent.
+    pub caustic_radius_alpha: f32,
     /// Geometry-term clamp of reflected VPLs: G ≤ 1/(clamp_distance · scene radius)². The paper
-    /// names no value; the default is the fastest to a given error on the Cornell box
-    /// (docs/benchmarks.md).
+    /// names no value. With the compensation on, a wider clamp moves noise from VPL splotches
+    /// to the compensation's per-pixel samples; 0.2 was 1.5–1.9× faster to a given error than
+    /// 0.1 on lights_room, 2.5× on floor_contact with `dial`, level to 6 % slower on the glass
+    /// and mirror scenes (docs/benchmarks.md, "Clamp distance 0.2, adopted").
     pub clamp_distance: f32,
     /// Kollig and Keller's compensation of the clamp (`compensation`): on, so that the default
     /// image converges to the unclamped one (Dial's default; the paper has it as an option). It
@@ -56,7 +64,8 @@ impl Default for DialSettings {
         DialSettings {
             vpl_paths: 16,
             photons_per_pixel: 1.5,
-            clamp_distance: 0.1,
+            caustic_radius_alpha: 1.0,
+            clamp_distance: 0.2,
             bias_compensation: true,
             culling: true,
             culling_probes: 256,
@@ -79,6 +88,12 @@ impl DialSettings {
         (self.photons_per_pixel as f64 * pixels as f64).round().clamp(1.0, MAX_PHOTONS as f64) as u32
     }
 
+    /// The caustic bins' radius in pass `pass` (from 0) over the first pass's: n^((α−1)/2) for
+    /// n = pass + 1.
+    pub fn caustic_radius_scale(&self, pass: u64) -> f32 {
+        ((pass + 1) as f64).powf((self.caustic_radius_alpha as f64 - 1.0) / 2.0) as f32
+    }
+
     pub fn validate(&self) -> crate::error::Result<()> {
         let bad = |m: String| Err(crate::error::DialError::InvalidSettings(m));
         if self.vpl_paths > MAX_VPL_PATHS || self.culling_probes > MAX_CULLING_PROBES {
@@ -86,6 +101,9 @@ impl DialSettings {
         }
         if !(self.photons_per_pixel >= 0.0 && self.photons_per_pixel <= MAX_PHOTONS_PER_PIXEL) {
             return bad(format!("photons per pixel {} must be in [0, {MAX_PHOTONS_PER_PIXEL}]", self.photons_per_pixel));
+        }
+        if !(self.caustic_radius_alpha > 0.0 && self.caustic_radius_alpha <= 1.0) {
+            return bad(format!("caustic radius α {} must be in (0, 1]", self.caustic_radius_alpha));
         }
         if !(self.clamp_distance.is_finite() && self.clamp_distance >= 0.0) {
             return bad(format!("clamp distance {} must be ≥ 0", self.clamp_distance));
@@ -114,5 +132,19 @@ mod tests {
         assert_eq!(at(0.05, 1), 1, "a positive density shoots at least one photon");
         assert_eq!(at(0.3, 5), 2, "rounded: 1.5 → 2");
         assert_eq!(at(MAX_PHOTONS_PER_PIXEL, 1 << 30), MAX_PHOTONS, "at most MAX_PHOTONS a pass");
+    }
+
+    #[test]
+    fn the_caustic_radius_shrinks_as_pass_to_the_half_of_alpha_minus_one() {
+        let scale =
+            |alpha: f32, pass: u64| DialSettings { caustic_radius_alpha: alpha, ..DialSettings::default() }.caustic_radius_scale(pass);
+        assert_eq!(scale(0.5, 0), 1.0, "the first pass gathers with the footprint's radius");
+        assert!((scale(0.5, 15) - 0.5).abs() < 1e-6, "pass 16 at α = 0.5: r² = 16^-0.5 = 1/4");
+        assert!((scale(2.0 / 3.0, 7) - 8f32.powf(-1.0 / 6.0)).abs() < 1e-6);
+        assert_eq!(scale(1.0, 1 << 40), 1.0, "α = 1 keeps the radius");
+        assert!(scale(0.01, u64::MAX) > 0.0, "positive after any number of passes");
+        for bad in [0.0, -0.5, 1.5, f32::NAN] {
+            assert!(DialSettings { caustic_radius_alpha: bad, ..DialSettings::default() }.validate().is_err(), "α {bad}");
+        }
     }
 }
