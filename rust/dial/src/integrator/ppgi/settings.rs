@@ -24,7 +24,10 @@ pub struct DialSettings {
     /// (from 1) gathers photons in a bin of radius² r₀² · n^(α−1), r₀ the ray footprint of half
     /// a pixel, so the caustic's blur vanishes as passes grow (consistency) at a cost in noise:
     /// the bins shrink, and fewer photons land in each. 1 keeps r₀ (the paper's fixed bins).
-    /// Knaus and Zwicker's schedule has the same exponent.
+    /// Knaus and Zwicker's schedule has the same exponent. 0.95 (at 64², against 1): level on
+    /// the caustic scene to 256 passes and 1.4× less error at 1024; 12–21 % more on lamp_in_glass
+    /// from 64 to 1024 passes, whose blur had not shown by then (docs/benchmarks.md, "Caustic
+    /// bins that shrink").
     pub caustic_radius_alpha: f32,
     /// Geometry-term clamp of reflected VPLs: G ≤ 1/(clamp_distance · scene radius)². The paper
     /// names no value. With the compensation on, a wider clamp moves noise from VPL splotches
@@ -64,7 +67,7 @@ impl Default for DialSettings {
         DialSettings {
             vpl_paths: 16,
             photons_per_pixel: 1.5,
-            caustic_radius_alpha: 1.0,
+            caustic_radius_alpha: 0.95,
             clamp_distance: 0.2,
             bias_compensation: true,
             culling: true,
