@@ -77,6 +77,16 @@ pub fn table() -> Vec<SettingInfo> {
     ]
 }
 
+/// A limit as a person reads it: plain for everyday magnitudes, in exponent form for the
+/// extremes (f32::MIN_POSITIVE, f32::MAX), which plain notation writes out in 40 digits.
+fn readable(limit: f64) -> String {
+    if limit == 0.0 || (1e-4..1e16).contains(&limit.abs()) {
+        limit.to_string()
+    } else {
+        format!("{limit:e}")
+    }
+}
+
 impl RenderSettings {
     /// Sets the setting `name` (one of `table()`'s) to `value`, refusing a wrong kind, a value
     /// outside its limits and an unknown name. `validate` still checks the whole.
@@ -96,7 +106,11 @@ impl RenderSettings {
         if !number.is_finite() || number < info.min || above {
             let close = if info.max_exclusive { ")" } else { "]" };
             let label = name.replace('_', " ");
-            return Err(DialError::InvalidSettings(format!("{label} {number} is outside its limits [{}, {}{close}", info.min, info.max)));
+            return Err(DialError::InvalidSettings(format!(
+                "{label} {number} is outside its limits [{}, {}{close}",
+                readable(info.min),
+                readable(info.max)
+            )));
         }
         let int = || match value {
             Value::Int(i) => i,
