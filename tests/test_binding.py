@@ -101,6 +101,14 @@ def test_bad_settings_raise():
         dial_core.Session(scene, 8, 8, clamp_distance=float("nan"))
     with pytest.raises(dial_core.InvalidSettingsError, match="noise target"):
         dial_core.Session(scene, 8, 8, noise_target=-1.0)
+    # Progressive photon mapping's alpha lies in (0, 1]: 0 would shrink the bins to nothing at
+    # once, above 1 they would grow. The lower limit is printed in exponent form, not 40 digits.
+    for alpha in (0.0, -0.5, 1.5, float("nan")):
+        with pytest.raises(
+            dial_core.InvalidSettingsError, match=r"caustic radius alpha .* is outside its limits \[1\.17\d*e-38, 1\]"
+        ):
+            dial_core.Session(scene, 8, 8, caustic_radius_alpha=alpha)
+    dial_core.Session(scene, 8, 8, caustic_radius_alpha=1.0)
     with pytest.raises(dial_core.InvalidSceneError, match="specular threshold"):
         dial_core.Scene(*quad_scene(), camera=CAMERA, specular_threshold=1.5)
 
