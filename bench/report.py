@@ -150,17 +150,19 @@ def _ratio(times, renderer, target):
 
 
 def with_floor(result):
-    """dial's times made floor-aware: a target at or below its error floor (with the defaults:
-    bias compensation on) is never reached, and above it the extrapolation is
-    (error − floor) ∝ 1/time from the last point. Keys are "0.003" (per pixel) or
+    """dial's times (and auto's, where it chose dial) made floor-aware: a target at or below
+    its error floor (with the defaults: bias compensation on) is never reached, and above it the
+    extrapolation is (error − floor) ∝ 1/time from the last point. Keys are "0.003" (per pixel) or
     "boxes 0.003" (on box means), each against its own floor."""
     times = result["times"]
     floors = result.get("floor", {}).get("on", {})
-    dial = times.get("dial", {})
-    for key, entry in dial.items():
+    # auto renders with dial or path; where it chose dial, dial's floor is its floor too.
+    chosen = [p["stats"].get("auto_reason", "") for p in result["points"] if p["renderer"] == "auto" and "stats" in p]
+    renderers = ["dial"] + (["auto"] if chosen and chosen[-1].startswith("dial") else [])
+    for renderer, key, entry in [(r, k, e) for r in renderers for k, e in times.get(r, {}).items()]:
         boxes = key.startswith("boxes ")
         field = "rel_mse_boxes" if boxes else "rel_mse"
-        points = [(p["seconds"], p[field]) for p in result["points"] if p["renderer"] == "dial" and field in p]
+        points = [(p["seconds"], p[field]) for p in result["points"] if p["renderer"] == renderer and field in p]
         if entry["seconds"] is not None or not points:
             continue
         floor = max(floors.get("floor_boxes" if boxes else "floor", 0.0), 0.0)
@@ -322,7 +324,7 @@ def generated_section(results):
             "",
             "## Summary",
             "",
-            'Times to reach each relMSE; "≈ extrapolated" as in the method; for `dial`, a target at or below its error floor (with its defaults, bias compensation on) is never reached, and above it the extrapolation is (error − floor) ∝ 1/time.',
+            'Times to reach each relMSE; "≈ extrapolated" as in the method; for `dial` (and `auto` where it chose `dial`), a target at or below its error floor (with its defaults, bias compensation on) is never reached, and above it the extrapolation is (error − floor) ∝ 1/time.',
             "",
             "Per pixel:",
             "",
