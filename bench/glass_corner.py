@@ -17,8 +17,10 @@ import numpy as np
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))
+sys.path.insert(0, str(HERE))
 
 import helpers  # noqa: E402
+import metrics  # noqa: E402
 from dial.engine.core import import_core  # noqa: E402
 from dial.engine.session import build_core_scene  # noqa: E402
 
@@ -38,12 +40,10 @@ def cached(renderer):
     return np.load(newest)["image"][..., :3].astype(np.float64)
 
 
-def blocks(image, size=8):
-    n = image.shape[0] // size
-    return image.reshape(n, size, n, size, 3).mean(axis=(1, 3, 4))
-
-
 def edge_ratio(image, reference):
+    def blocks(x):
+        return metrics.box_average(x, 8).mean(axis=2)
+
     return (blocks(image) / blocks(reference))[3, 3:13].mean()
 
 

@@ -149,6 +149,13 @@ def _ratio(times, renderer, target):
     return f"{approx}{ta / tb:.2f}"
 
 
+def auto_choice(result):
+    """What auto chose on the scene, as its stats line says (e.g. "dial: interreflection
+    (indirect 21 %)"), from its last render; "" if it has none."""
+    chosen = [p["stats"].get("auto_reason") for p in result["points"] if p["renderer"] == "auto" and "stats" in p]
+    return (chosen[-1] or "") if chosen else ""
+
+
 def with_floor(result):
     """dial's times (and auto's, where it chose dial) made floor-aware: a target at or below
     its error floor (with the defaults: bias compensation on) is never reached, and above it the
@@ -157,8 +164,7 @@ def with_floor(result):
     times = result["times"]
     floors = result.get("floor", {}).get("on", {})
     # auto renders with dial or path; where it chose dial, dial's floor is its floor too.
-    chosen = [p["stats"].get("auto_reason", "") for p in result["points"] if p["renderer"] == "auto" and "stats" in p]
-    renderers = ["dial"] + (["auto"] if chosen and chosen[-1].startswith("dial") else [])
+    renderers = ["dial"] + (["auto"] if auto_choice(result).startswith("dial") else [])
     for renderer, key, entry in [(r, k, e) for r in renderers for k, e in times.get(r, {}).items()]:
         boxes = key.startswith("boxes ")
         field = "rel_mse_boxes" if boxes else "rel_mse"
@@ -234,9 +240,8 @@ def scene_section(result):
             else "."
         ),
     ]
-    chosen = [p["stats"].get("auto_reason") for p in result["points"] if p["renderer"] == "auto" and "stats" in p]
-    if chosen and chosen[-1]:
-        lines += ["", f"auto chose {chosen[-1]}."]
+    if auto_choice(result):
+        lines += ["", f"auto chose {auto_choice(result)}."]
     stats = [p["stats"] for p in result["points"] if p["renderer"] == "dial" and "stats" in p]
     if stats:
         s = stats[-1]
