@@ -199,13 +199,17 @@ from test_binding import CAMERA, lambert
 size, integrator, passes, mirror = {size}, {integrator!r}, {passes}, {mirror}
 # A wall filling the view (an eye vertex in every pixel), lit by a point light; with `mirror`,
 # a small mirror behind the camera sends the light back onto the wall (caustics, whose bins
-# are built for every eye vertex).
-positions = [[-100, 0, -100], [100, 0, -100], [100, 0, 100], [-100, 0, 100], [-0.3, -5, 0.7], [0.3, -5, 0.7], [0, -5, 1.3]]
-triangles, ids = [[0, 1, 2], [0, 2, 3]] + ([[4, 5, 6]] if mirror else []), [0, 0] + ([1] if mirror else [])
+# are built for every eye vertex), and a dark wall behind it faces the first 7 m away, where
+# the clamp binds on nearly every connection: nearly every eye vertex's compensation walk
+# makes a caustic bin too, the most a pass holds.
+positions = [[-100, 0, -100], [100, 0, -100], [100, 0, 100], [-100, 0, 100], [-0.3, -5, 0.7], [0.3, -5, 0.7], [0, -5, 1.3],
+             [-100, -7, -100], [100, -7, -100], [100, -7, 100], [-100, -7, 100]]
+triangles = [[0, 1, 2], [0, 2, 3]] + ([[4, 5, 6], [7, 9, 8], [7, 10, 9]] if mirror else [])
+ids = [0, 0] + ([1, 2, 2] if mirror else [])
 shiny = lambert("mirror", (0.9, 0.9, 0.9))
 shiny["components"][0]["layers"][0]["kappa"] = 1.0
 scene = dial_core.Scene(np.array(positions, np.float32), np.array(triangles, np.uint32), np.array(ids, np.uint32),
-                        [lambert("wall", (0.5, 0.5, 0.5)), shiny], camera=CAMERA,
+                        [lambert("wall", (0.5, 0.5, 0.5)), shiny, lambert("dark", (0.1, 0.1, 0.1))], camera=CAMERA,
                         lights=[dict(type="point", power=(100, 100, 100), position=(0, -2, 1))])
 before = peak_resident()
 session = dial_core.Session(scene, size, size, integrator=integrator, max_passes=passes)

@@ -280,7 +280,7 @@ fn bench_caustic_projection_maps() {
         let (vertices, vpls) = bench_pass(&scene, pass);
         let mut images = Vec::new();
         for (k, settings) in [on, off].iter().enumerate() {
-            let (seconds, (image, stats)) = best_of(3, || gather(&scene, &vertices, &vpls, settings, 1, pass));
+            let (seconds, (image, stats)) = best_of(3, || gather(&scene, &[&vertices], &vpls, settings, 1, pass));
             let share = stats.photons_traced as f64 / stats.photons_emitted as f64;
             println!(
                 "| {pass} | {} | {} | {} | {:.4} | {} | {} | {:.3} | {:.1} |",

@@ -100,8 +100,10 @@ impl RenderSettings {
     /// and, beside them, either the eye paths' direct light and alpha or one technique's
     /// light per vertex (`pass.rs` adds each to the pass image and drops it), or, in a scene
     /// with `caustics` (specular layers), the caustic histogram's bins while they are built
-    /// and gathered. `tests/test_robustness.py` checks it against the measured peak at 1024²
-    /// and 4096², with and without caustics.
+    /// and gathered: one per eye vertex and one per compensation walk (at most one per eye
+    /// vertex, `compensation::WalkBin`), with the walk bins themselves.
+    /// `tests/test_robustness.py` checks it against the measured peak at 1024² and 4096²
+    /// without caustics, and at 2048² with caustics and a walk bin for nearly every eye vertex.
     pub fn memory_estimate_for(&self, caustics: bool) -> u64 {
         let pixels = self.width as u64 * self.height as u64;
         let v3 = std::mem::size_of::<glam::Vec3>() as u64;
@@ -117,8 +119,12 @@ impl RenderSettings {
             IntegratorKind::Path => 0,
             IntegratorKind::Dial | IntegratorKind::Auto => {
                 let vertex = std::mem::size_of::<crate::integrator::ppgi::eye_paths::EyeVertex>() as u64;
-                let beside = if caustics { crate::integrator::ppgi::caustic_histogram::BYTES_PER_VERTEX } else { v3 + f32_size };
-                vertex + beside
+                let bin = crate::integrator::ppgi::caustic_histogram::BYTES_PER_BIN;
+                if caustics {
+                    vertex + bin + (vertex + bin)
+                } else {
+                    vertex + v3 + f32_size
+                }
             }
         };
         pixels * (film + output + image + pass)

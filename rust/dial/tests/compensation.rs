@@ -120,3 +120,56 @@ fn compensation_gives_back_what_the_clamp_removed_where_it_binds_hard() {
 fn compensation_samples_within_the_diffuse_layers_and_weights_by_their_mass() {
     assert_compensation_agrees_with_path(half_absorbing_white(), 0.003);
 }
+
+/// The corner of `corner`, lit only by way of a mirror: a 0.8 × 0.8 m emissive quad (behind and
+/// above the camera, a black quad just under it so that its lower face lights nothing) faces a
+/// mirror 0.6 m above it that covers the corner. All the light that reaches the corner came by
+/// the mirror (L S y), which only the caustic histogram's photons carry: the primary VPLs cannot
+/// reach y past the mirror.
+fn corner_lit_by_a_mirror() -> Scene {
+    let mut b = Builder::default();
+    let white = b.material(lambert("white", 0.5, 0.0));
+    let black = b.material(lambert("black", 0.0, 0.0));
+    let mirror = b.material(layered("mirror", vec![reflect(1.0, Vec3::ONE)], Vec3::ZERO));
+    let lamp = b.material(lambert("lamp", 0.0, 20.0));
+    b.quad(Vec3::new(0.0, 0.5, 0.0), Vec3::X * 1.5, Vec3::Y * 1.5, white);
+    b.quad(Vec3::new(0.0, 2.0, 1.5), Vec3::Z * 1.5, Vec3::X * 1.5, white);
+    b.quad(Vec3::new(0.0, 1.0, 2.2), Vec3::Y * 1.0, Vec3::X * 1.5, mirror);
+    b.quad(Vec3::new(0.0, 0.6, 1.6), Vec3::X * 0.4, Vec3::Y * 0.4, lamp);
+    b.quad(Vec3::new(0.0, 0.6, 1.59), Vec3::Y * 0.41, Vec3::X * 0.41, black);
+    let junction = Vec3::new(0.0, 2.0, 0.0);
+    let mut camera = look_at(Vec3::new(0.0, 1.0, 0.8), junction);
+    camera.lens = 60.0;
+    Scene::build(b.build(camera)).unwrap()
+}
+
+/// Where the light came by a mirror, the compensation's walk must gather the caustic photons at
+/// the surfaces it reaches (`compensation::WalkBin`): their VPLs were lit through the mirror, so
+/// the clamp removed caustic light from them, and gathering VPLs and primary lights at the walk's
+/// vertices gives none of it back. Measured (32 seeds each): path 0.4592 ± 0.0016; compensated
+/// dial 1.0085 of it (z 0.8), clamped 0.900. With the walk gathering only VPLs and primary
+/// lights, as before, compensated dial was 0.911 (z −9.3): it gave back a tenth of what the
+/// clamp removed.
+#[test]
+fn compensation_gives_back_light_that_came_by_a_mirror() {
+    let scene = corner_lit_by_a_mirror();
+    let clamped = DialSettings { clamp_distance: 0.5, photons_per_pixel: 16.0, bias_compensation: false, ..DialSettings::default() };
+    let compensated = DialSettings { bias_compensation: true, ..clamped };
+    let (reference, reference_se) = image_mean(&scene, IntegratorKind::Path, &clamped, 32, 256);
+    let (with, with_se) = image_mean(&scene, IntegratorKind::Dial, &compensated, 32, 32);
+    let (without, without_se) = image_mean(&scene, IntegratorKind::Dial, &clamped, 32, 32);
+    eprintln!(
+        "path {reference:.5} ± {reference_se:.5}; dial compensated {with:.5} ± {with_se:.5} ({:.4}), clamped {without:.5} ± {without_se:.5} ({:.4})",
+        with / reference,
+        without / reference
+    );
+    // Tolerances as in `assert_compensation_agrees_with_path`: 32 independent seeds, |z| < 4.5.
+    let z = (with - reference).abs() / (with_se.powi(2) + reference_se.powi(2)).sqrt();
+    assert!(z < 4.5, "compensated dial {with} ± {with_se} vs path {reference} ± {reference_se}: {z:.2} σ");
+    // The clamp removes enough here that the check can see the caustic's share missing.
+    let dark = (reference - without) / (without_se.powi(2) + reference_se.powi(2)).sqrt();
+    assert!(
+        dark > 6.0 && without < 0.95 * reference,
+        "without compensation {without} ± {without_se} vs path {reference}: {dark:.1} σ darker"
+    );
+}

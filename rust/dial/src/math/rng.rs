@@ -36,6 +36,9 @@ pub enum Purpose {
     Compensation,
     /// The BSDF sample of direct light at an eye vertex (`ppgi::direct_mis`; index: its pixel).
     DirectBsdf,
+    /// Which vertex of bias compensation's walk becomes a caustic bin (index: the eye vertex's
+    /// pixel); apart from the walk's own stream, so that the walk is the same with bins or without.
+    CompensationBin,
 }
 
 impl Purpose {
@@ -50,6 +53,7 @@ impl Purpose {
             Purpose::ShadowRoulette => 4 << 56 | 1 << 40,
             Purpose::Compensation => 4 << 56 | 2 << 40,
             Purpose::DirectBsdf => 5 << 56,
+            Purpose::CompensationBin => 6 << 56,
         }
     }
 }

@@ -104,27 +104,37 @@ pub struct CausticStats {
     pub bins: u64,
 }
 
-/// Bytes per eye vertex that `gather` holds at most while its bins are built and gathered, an
-/// upper bound for `RenderSettings::memory_estimate`: the vertex's radiance (12), its bin as
-/// the builder's input and as kept (2 × 16) and level (4), and per grid cell the bin overlaps
+/// Bytes per bin that `gather` holds at most while its bins are built and gathered, an upper
+/// bound for `RenderSettings::memory_estimate`: the bin's vertex reference (8) and radiance
+/// (12), its sphere as the builder's input and as kept (2 × 16) and level (4), and per grid
+/// cell the bin overlaps
 /// (at most 2 per axis, 8): its (hash, bin) pair with the collected vector's growth slack
 /// (2 × 8), its entry (4) and its share of the slot starts and their copy (2 × 2 × 4).
-pub const BYTES_PER_VERTEX: u64 = 12 + 2 * 16 + 4 + 8 * (2 * 8 + 4 + 2 * 2 * 4);
+pub const BYTES_PER_BIN: u64 = 8 + 12 + 2 * 16 + 4 + 8 * (2 * 8 + 4 + 2 * 2 * 4);
 
-/// Returns, per eye vertex (same order as `vertices`), the caustic radiance to add to its pixel.
+/// Whether a pass's caustic histogram has anything to do: specular layers to send photons
+/// through, and photons.
+pub fn runs(scene: &Scene, settings: &CausticSettings) -> bool {
+    !scene.specular_prims.is_empty() && settings.photons > 0
+}
+
+/// Returns, per bin, the caustic radiance to add to its pixel: the bins are the vertices of
+/// `groups` in order (a pass's eye vertices, then the compensation walk's bins:
+/// `compensation::WalkBin`), and so is the result.
 pub fn gather(
     scene: &Scene,
-    vertices: &[EyeVertex],
+    groups: &[&[EyeVertex]],
     primaries: &[PrimaryVpl],
     settings: &CausticSettings,
     seed: u64,
     pass: u64,
 ) -> (Vec<Vec3>, CausticStats) {
+    let vertices: Vec<&EyeVertex> = groups.iter().flat_map(|g| g.iter()).collect();
     let mut out = vec![Vec3::ZERO; vertices.len()];
     let mut stats = CausticStats::default();
     // Without specular geometry no photon can survive its first hit; with fewer than two
     // hits per path none can deposit.
-    if scene.specular_prims.is_empty() || vertices.is_empty() || primaries.is_empty() || settings.photons == 0 || settings.max_bounces < 2 {
+    if !runs(scene, settings) || vertices.is_empty() || primaries.is_empty() || settings.max_bounces < 2 {
         return (out, stats);
     }
     // Maps and bins are independent: built side by side (the bins' counting sort is serial).
@@ -157,7 +167,7 @@ pub fn gather(
                     bins.containing(p, &mut containing);
                     deposited += !containing.is_empty() as u64;
                     for &b in &containing {
-                        let v = &vertices[b as usize];
+                        let v = vertices[b as usize];
                         let r = v.radius * settings.radius_scale;
                         let value = v.diffuse_response(scene, w_in) * flux / (PI * r * r);
                         if value.max_element() > 0.0 {
@@ -282,7 +292,7 @@ mod tests {
         assert!(scene.specular_prims.is_empty());
         let vertices = floor_grid(&scene);
         let vpls = primaries(&scene, 1, 0, 16);
-        let (out, stats) = gather(&scene, &vertices, &vpls, &CausticSettings::of(&DialSettings::default(), 65_536, 12, 0), 1, 0);
+        let (out, stats) = gather(&scene, &[&vertices], &vpls, &CausticSettings::of(&DialSettings::default(), 65_536, 12, 0), 1, 0);
         assert_eq!(out.len(), vertices.len());
         assert!(out.iter().all(|v| *v == Vec3::ZERO));
         assert_eq!((stats.photons_emitted, stats.photons_traced, stats.rays, stats.bins, stats.projection_map_seconds), (0, 0, 0, 0, 0.0));
@@ -293,7 +303,7 @@ mod tests {
         let (out, stats) = gather(&glass_scene, &[], &vpls, &CausticSettings::of(&DialSettings::default(), 65_536, 12, 0), 1, 0);
         assert!(out.is_empty() && stats.rays == 0 && stats.photons_traced == 0);
         let vertices = floor_grid(&glass_scene);
-        let (out, stats) = gather(&glass_scene, &vertices, &[], &CausticSettings::of(&DialSettings::default(), 65_536, 12, 0), 1, 0);
+        let (out, stats) = gather(&glass_scene, &[&vertices], &[], &CausticSettings::of(&DialSettings::default(), 65_536, 12, 0), 1, 0);
         assert!(out.iter().all(|v| *v == Vec3::ZERO) && stats.rays == 0);
     }
 
@@ -307,8 +317,8 @@ mod tests {
         // Same seed: rejection draws no random number and only drops photons whose first hit
         // is diffuse, so the images are bit-identical.
         let vpls = primaries(&scene, 3, 0, 16);
-        let (a, stats_on) = gather(&scene, &vertices, &vpls, &on, 3, 0);
-        let (b, stats_off) = gather(&scene, &vertices, &vpls, &off, 3, 0);
+        let (a, stats_on) = gather(&scene, &[&vertices], &vpls, &on, 3, 0);
+        let (b, stats_off) = gather(&scene, &[&vertices], &vpls, &off, 3, 0);
         assert_eq!(a, b);
         assert!(total(&a) > 0.0, "the grid sees the caustic");
         assert_eq!(stats_on.photons_emitted, stats_off.photons_emitted);
@@ -321,7 +331,9 @@ mod tests {
         // σ = sqrt(s²_on/8 + s²_off/8) from the passes' sample variances.
         let passes = 8;
         let run = |settings: &CausticSettings, seed: u64| -> Vec<f64> {
-            (0..passes).map(|pass| total(&gather(&scene, &vertices, &primaries(&scene, seed, pass, 16), settings, seed, pass).0)).collect()
+            (0..passes)
+                .map(|pass| total(&gather(&scene, &[&vertices], &primaries(&scene, seed, pass, 16), settings, seed, pass).0))
+                .collect()
         };
         let (m_on, v_on) = mean_var(&run(&on, 10));
         let (m_off, v_off) = mean_var(&run(&off, 20));
@@ -467,7 +479,7 @@ mod tests {
         for pass in 0..passes {
             let vpls = primaries(&scene, 11, pass, 4);
             assert!(matches!(vpls[0], PrimaryVpl::Emitter(EmissionPoint::Point { .. })));
-            let (out, _) = gather(&scene, &vertices, &vpls, &settings, 11, pass);
+            let (out, _) = gather(&scene, &[&vertices], &vpls, &settings, 11, pass);
             for (s, v) in sum.iter_mut().zip(&out) {
                 *s += v.x as f64 / passes as f64;
             }
@@ -522,7 +534,7 @@ mod tests {
                 .num_threads(threads)
                 .build()
                 .unwrap()
-                .install(|| gather(&scene, &vertices, &vpls, &settings, 4, 2))
+                .install(|| gather(&scene, &[&vertices], &vpls, &settings, 4, 2))
         };
         let (a, sa) = run(1);
         let (b, sb) = run(3);

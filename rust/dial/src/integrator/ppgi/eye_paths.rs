@@ -432,13 +432,13 @@ fn glossy_next_event(
 /// Runs `f` for every vertex in parallel with a random stream of `purpose` keyed by its pixel,
 /// so that the result does not depend on threads; returns the values in vertex order and the
 /// rays `f` counted.
-pub fn per_vertex(
+pub fn per_vertex<T: Send>(
     vertices: &[EyeVertex],
     ctx: &PassContext,
     purpose: Purpose,
-    f: impl Fn(&EyeVertex, &mut Sampler, &mut u64) -> Vec3 + Sync,
-) -> (Vec<Vec3>, u64) {
-    let results: Vec<(Vec3, u64)> = vertices
+    f: impl Fn(&EyeVertex, &mut Sampler, &mut u64) -> T + Sync,
+) -> (Vec<T>, u64) {
+    let results: Vec<(T, u64)> = vertices
         .par_iter()
         .map(|v| {
             let mut rays = 0;

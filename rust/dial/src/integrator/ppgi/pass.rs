@@ -56,14 +56,6 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, ou
     stats.gather_seconds = gather_start.elapsed().as_secs_f64();
     stats.vpl_seconds = start.elapsed().as_secs_f64();
 
-    if settings.bias_compensation {
-        let start = Instant::now();
-        let (compensated, compensation_rays) = compensate_all(scene, &vertices, &vpls, g_bound, ctx);
-        add_per_vertex(out, &vertices, compensated, Technique::Vpl);
-        rays.compensation += compensation_rays;
-        stats.compensation_ran = true;
-        stats.compensation_seconds = start.elapsed().as_secs_f64();
-    }
     // With no light path (vpl_paths 0) the VPL technique, and its direct light, is off.
     if per_pixel_direct {
         let start = Instant::now();
@@ -79,10 +71,26 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, ou
         stats.vpl_seconds += start.elapsed().as_secs_f64();
     }
 
+    let caustic_settings = caustic_settings(scene, ctx, settings);
+    let mut walk_bins = Vec::new();
+    if settings.bias_compensation {
+        let start = Instant::now();
+        let (compensated, bins, compensation_rays) = compensate_all(scene, &vertices, &vpls, g_bound, ctx, caustic_settings.is_some());
+        add_per_vertex(out, &vertices, compensated, Technique::Vpl);
+        walk_bins = bins;
+        rays.compensation += compensation_rays;
+        stats.compensation_ran = true;
+        stats.compensation_seconds = start.elapsed().as_secs_f64();
+    }
+
     let start = Instant::now();
     let sources = photon_sources(&vpls, settings.indirect_caustic_depth);
-    if let Some(caustic) = caustics(scene, &vertices, &sources, ctx, settings, &mut stats, &mut rays) {
+    if let Some(caustic_settings) = caustic_settings {
+        let mut caustic = caustics(scene, &vertices, &walk_bins, &sources, ctx, &caustic_settings, &mut stats, &mut rays);
+        let at_walk = caustic.split_off(vertices.len());
         add_per_vertex(out, &vertices, caustic, Technique::Caustic);
+        // Caustic light at the compensation's walk vertices is light the clamp removed.
+        add_per_vertex(out, &walk_bins, at_walk, Technique::Vpl);
     }
     stats.caustic_seconds = start.elapsed().as_secs_f64();
     PassStats { rays, ppgi: stats }
@@ -104,28 +112,33 @@ fn gathering_technique(v: &EyeVertex, technique: Technique) -> Technique {
     }
 }
 
-fn caustics(
-    scene: &Scene,
-    vertices: &[EyeVertex],
-    primaries: &[PrimaryVpl],
-    ctx: &PassContext,
-    dial: &DialSettings,
-    stats: &mut TechniqueStats,
-    rays: &mut RayCounts,
-) -> Option<Vec<Vec3>> {
+/// The caustic histogram's settings for this pass, or None where it has nothing to do.
+fn caustic_settings(scene: &Scene, ctx: &PassContext, dial: &DialSettings) -> Option<CausticSettings> {
     // Model only what the scene requires: no specular layer, no caustic photon.
     let pixels = ctx.width as u64 * ctx.height as u64;
     let settings = CausticSettings { sampling: ctx.sampling, ..CausticSettings::of(dial, pixels, ctx.max_bounces, ctx.pass) };
-    if scene.specular_prims.is_empty() || settings.photons == 0 {
-        return None;
-    }
-    let (radiance, caustic) = caustic_histogram::gather(scene, vertices, primaries, &settings, ctx.seed, ctx.pass);
+    caustic_histogram::runs(scene, &settings).then_some(settings)
+}
+
+/// The caustic light per bin: the eye vertices', then the compensation walk's bins'.
+#[allow(clippy::too_many_arguments)]
+fn caustics(
+    scene: &Scene,
+    vertices: &[EyeVertex],
+    walk_bins: &[EyeVertex],
+    primaries: &[PrimaryVpl],
+    ctx: &PassContext,
+    settings: &CausticSettings,
+    stats: &mut TechniqueStats,
+    rays: &mut RayCounts,
+) -> Vec<Vec3> {
+    let (radiance, caustic) = caustic_histogram::gather(scene, &[vertices, walk_bins], primaries, settings, ctx.seed, ctx.pass);
     stats.caustics_ran = true;
     rays.photon += caustic.rays;
     stats.photons_emitted += caustic.photons_emitted;
     stats.photons_traced += caustic.photons_traced;
     stats.photons_stored += caustic.photons_deposited;
-    Some(radiance)
+    radiance
 }
 
 /// The photons' emitters. The caustic histogram picks one of K sources uniformly and divides
