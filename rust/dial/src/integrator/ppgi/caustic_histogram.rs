@@ -3,7 +3,10 @@
 //! the end of specular eye paths are bins too, which gives specular gathering its caustics.)
 //!
 //! Each pass: the bins are the pass's eye vertices, a sphere of the vertex's `radius` (the
-//! ray-differential footprint of half a pixel) times the pass's `radius_scale` around its position. `photons` photons leave
+//! ray-differential footprint of half a pixel) times the pass's `radius_scale` around its
+//! position, and with bias compensation one vertex of each eye vertex's compensation walk, with
+//! the eye vertex's radius (`compensation::WalkBin`: light through glass that the clamp
+//! removed from the VPLs there). `photons` photons leave
 //! the pass's primary VPLs: photon i picks a primary uniformly and samples its emission, with
 //! flux Φ_vpl / photons (so the photons' mean flux is the primary set's power estimate). The
 //! first hit must continue through a specular layer (`scatter_particle` with

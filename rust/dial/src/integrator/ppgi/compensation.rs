@@ -119,9 +119,9 @@ impl WalkBin {
 ///
 /// With `caustic_bins` (a pass whose caustic histogram runs) it also returns, per eye vertex,
 /// one walk vertex as a caustic bin (`WalkBin`), which keeps the eye vertex's pixel, footprint
-/// radius and `specular`, for the light y received through specular chains; without them the defaults
-/// were dark by up to 4 % along the room's edges of a lamp inside glass (docs/benchmarks.md,
-/// "The compensation misses light that came through glass").
+/// radius and `specular`, for the light y received through specular chains; without them a
+/// room lit by a lamp inside glass stays about 5 % dark along its edges (docs/benchmarks.md,
+/// "The compensation and light that came through glass").
 pub(super) fn compensate_all(
     scene: &Scene,
     vertices: &[EyeVertex],
