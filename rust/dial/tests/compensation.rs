@@ -76,29 +76,61 @@ fn assert_compensation_agrees_with_path(white: Material, noise: f64) {
     let scene = corner(white);
     let clamped =
         DialSettings { clamp_distance: 0.5, culling: false, photons_per_pixel: 0.0, bias_compensation: false, ..DialSettings::default() };
-    let compensated = DialSettings { bias_compensation: true, ..clamped };
-    let (reference, reference_se) = image_mean(&scene, IntegratorKind::Path, &clamped, 32, 64);
-    let (with, with_se) = image_mean(&scene, IntegratorKind::Dial, &compensated, 32, 32);
-    let (without, without_se) = image_mean(&scene, IntegratorKind::Dial, &clamped, 32, 32);
-    eprintln!(
-        "path {reference:.5} ± {reference_se:.5}; dial compensated {with:.5} ± {with_se:.5} ({:.4}), clamped {without:.5} ± {without_se:.5} ({:.4})",
-        with / reference,
-        without / reference
-    );
     // Tolerances from the spread of the per-seed means, not from per-pixel variances: one pass's
     // 16 light paths light the whole view together, so pixel errors are correlated (and VPL
     // errors heavy-tailed). Each seed averages 32 passes (path: 64), the 32 seeds are
     // independent, which makes the t statistic nearly normal: |z| < 4.5. (Measured: z -0.51 and
     // 0.07 for the two tests. While the compensation stopped after three connections the check
     // needed a 0.1 % allowance: it was 0.05 % low, ± 0.03 %, over six sets of seeds.)
-    let z = (with - reference).abs() / (with_se.powi(2) + reference_se.powi(2)).sqrt();
-    assert!(z < 4.5, "compensated dial {with} ± {with_se} vs path {reference} ± {reference_se}: {z:.2} σ");
+    let comparison = compare(&scene, clamped, 64);
+    comparison.assert_compensated_agrees();
+    let Comparison { reference, reference_se, with_se, .. } = comparison;
     assert!(with_se < noise * reference && reference_se < noise * reference, "noise {with_se}, {reference_se} against {reference}");
-    let dark = (reference - without) / (without_se.powi(2) + reference_se.powi(2)).sqrt();
-    assert!(
-        dark > 10.0 && without < 0.95 * reference,
-        "without compensation {without} ± {without_se} vs path {reference}: {dark:.1} σ darker"
+    comparison.assert_clamped_is_dark(10.0);
+}
+
+/// Image means (and their standard errors over 32 seeds) of path (`path_passes` passes a seed)
+/// and of dial with and without compensation (32 passes a seed), all with the clamp of `clamped`.
+struct Comparison {
+    reference: f64,
+    reference_se: f64,
+    with: f64,
+    with_se: f64,
+    without: f64,
+    without_se: f64,
+}
+
+fn compare(scene: &Scene, clamped: DialSettings, path_passes: u64) -> Comparison {
+    let compensated = DialSettings { bias_compensation: true, ..clamped };
+    let (reference, reference_se) = image_mean(scene, IntegratorKind::Path, &clamped, 32, path_passes);
+    let (with, with_se) = image_mean(scene, IntegratorKind::Dial, &compensated, 32, 32);
+    let (without, without_se) = image_mean(scene, IntegratorKind::Dial, &clamped, 32, 32);
+    eprintln!(
+        "path {reference:.5} ± {reference_se:.5}; dial compensated {with:.5} ± {with_se:.5} ({:.4}), clamped {without:.5} ± {without_se:.5} ({:.4})",
+        with / reference,
+        without / reference
     );
+    Comparison { reference, reference_se, with, with_se, without, without_se }
+}
+
+impl Comparison {
+    /// Compensated dial within 4.5 standard errors of path (`assert_compensation_agrees_with_path`).
+    fn assert_compensated_agrees(&self) {
+        let Comparison { reference, reference_se, with, with_se, .. } = *self;
+        let z = (with - reference).abs() / (with_se.powi(2) + reference_se.powi(2)).sqrt();
+        assert!(z < 4.5, "compensated dial {with} ± {with_se} vs path {reference} ± {reference_se}: {z:.2} σ");
+    }
+
+    /// Uncompensated dial more than `sigmas` standard errors and 5 % darker than path: the clamp
+    /// removes enough that the check can see the compensation missing.
+    fn assert_clamped_is_dark(&self, sigmas: f64) {
+        let Comparison { reference, reference_se, without, without_se, .. } = *self;
+        let dark = (reference - without) / (without_se.powi(2) + reference_se.powi(2)).sqrt();
+        assert!(
+            dark > sigmas && without < 0.95 * reference,
+            "without compensation {without} ± {without_se} vs path {reference}: {dark:.1} σ darker"
+        );
+    }
 }
 
 /// The residual's cosines and the recursion. Planted in a scratch copy, each fails (image mean
@@ -154,22 +186,8 @@ fn corner_lit_by_a_mirror() -> Scene {
 fn compensation_gives_back_light_that_came_by_a_mirror() {
     let scene = corner_lit_by_a_mirror();
     let clamped = DialSettings { clamp_distance: 0.5, photons_per_pixel: 16.0, bias_compensation: false, ..DialSettings::default() };
-    let compensated = DialSettings { bias_compensation: true, ..clamped };
-    let (reference, reference_se) = image_mean(&scene, IntegratorKind::Path, &clamped, 32, 256);
-    let (with, with_se) = image_mean(&scene, IntegratorKind::Dial, &compensated, 32, 32);
-    let (without, without_se) = image_mean(&scene, IntegratorKind::Dial, &clamped, 32, 32);
-    eprintln!(
-        "path {reference:.5} ± {reference_se:.5}; dial compensated {with:.5} ± {with_se:.5} ({:.4}), clamped {without:.5} ± {without_se:.5} ({:.4})",
-        with / reference,
-        without / reference
-    );
+    let comparison = compare(&scene, clamped, 256);
     // Tolerances as in `assert_compensation_agrees_with_path`: 32 independent seeds, |z| < 4.5.
-    let z = (with - reference).abs() / (with_se.powi(2) + reference_se.powi(2)).sqrt();
-    assert!(z < 4.5, "compensated dial {with} ± {with_se} vs path {reference} ± {reference_se}: {z:.2} σ");
-    // The clamp removes enough here that the check can see the caustic's share missing.
-    let dark = (reference - without) / (without_se.powi(2) + reference_se.powi(2)).sqrt();
-    assert!(
-        dark > 6.0 && without < 0.95 * reference,
-        "without compensation {without} ± {without_se} vs path {reference}: {dark:.1} σ darker"
-    );
+    comparison.assert_compensated_agrees();
+    comparison.assert_clamped_is_dark(6.0);
 }
