@@ -146,6 +146,19 @@ SETTINGS = (
         ui=dict(soft_min=1, soft_max=256),
     ),
     Setting(
+        "vpl_sets",
+        label="Interleaved VPL Sets",
+        tooltip=(
+            "Independent sets of VPL light paths traced per pass; each pixel gathers from one of "
+            "them, so neighbouring pixels see different VPLs and the VPLs' error is fine grain "
+            "instead of splotches. Light paths cost this many times as much; gathering costs the same"
+        ),
+        help="interleaved VPL sets per pass, each pixel gathering from one (default {default})",
+        panel="light_transport",
+        cli_group="dial",
+        ui=dict(soft_min=1, soft_max=64),
+    ),
+    Setting(
         "photons_per_pixel",
         label="Caustic Photons per Pixel",
         tooltip=(

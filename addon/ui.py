@@ -95,6 +95,7 @@ class RENDER_PT_dial_light_transport(DialPanel, Panel):
     SETTINGS_PANEL = "light_transport"
     LAID_OUT = (
         "vpl_paths",
+        "vpl_sets",
         "culling",
         "clamp_distance",
         "bias_compensation",
@@ -116,6 +117,7 @@ class RENDER_PT_dial_light_transport(DialPanel, Panel):
 
         col = layout.column()
         col.prop(dial, "vpl_paths")
+        col.prop(dial, "vpl_sets")
         col.prop(dial, "culling")
 
         col = layout.column()

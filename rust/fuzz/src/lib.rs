@@ -336,6 +336,7 @@ pub fn decode(data: &[u8]) -> Result<Case> {
         // Set from the seed in `run`, so that saved inputs decode as before.
         next_event_direct: defaults.next_event_direct,
         caustic_radius_alpha: defaults.caustic_radius_alpha,
+        vpl_sets: defaults.vpl_sets,
     };
     let (width, height) = (u.int_in_range(1..=6)?, u.int_in_range(1..=6)?);
     let (seed, pass, max_bounces) = (u.arbitrary()?, u.int_in_range(0..=3)?, *u.choose(&[0, 1, 2, 4, 12])?);
@@ -515,8 +516,10 @@ pub fn check(case: Case) -> Outcome {
     // Both ways of making dial's direct light: the seed's second bit picks one.
     // From the seed too: a shrinking caustic radius on half the inputs (pass ≤ 3, so the
     // schedule's smallest scale is 4^-0.45 at α = 0.1).
+    // And interleaved VPL sets on half: three sets over at most 36 pixels leave some empty.
     let alpha = if case.seed & 4 == 0 { case.dial.caustic_radius_alpha } else { 0.1 };
-    let dial = DialSettings { next_event_direct: case.seed & 2 == 0, caustic_radius_alpha: alpha, ..case.dial };
+    let vpl_sets = if case.seed & 8 == 0 { case.dial.vpl_sets } else { 3 };
+    let dial = DialSettings { next_event_direct: case.seed & 2 == 0, caustic_radius_alpha: alpha, vpl_sets, ..case.dial };
     for kind in [IntegratorKind::Path, IntegratorKind::Dial] {
         let settings = RenderSettings {
             max_passes: 1,

@@ -51,7 +51,7 @@ pub struct EyeVertex {
 impl EyeVertex {
     /// A pixel's slot before its path is traced (pixel u32::MAX: no vertex), which `trace`
     /// drops.
-    const EMPTY: EyeVertex = EyeVertex {
+    pub(super) const EMPTY: EyeVertex = EyeVertex {
         pixel: u32::MAX,
         sp: SurfacePoint { p: Vec3::ZERO, ng: Vec3::Z, ns: Vec3::Z, prim: 0, material: 0, offset: 0.0, b1: 0.0, b2: 0.0 },
         wo: Vec3::Z,

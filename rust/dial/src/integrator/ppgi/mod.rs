@@ -3,7 +3,8 @@
 //! 1. eye paths (Section 3.1, `eye_paths`): one per pixel, through specular layers to the first
 //!    diffuse vertex; ES*L is added on the way (`Technique::Direct`);
 //! 2. VPLs (Section 5.1, `vpl`): light paths (`particle_walk`), then stochastic culling against
-//!    Halton-chosen eye vertices;
+//!    Halton-chosen eye vertices; with interleaved VPL sets (`vpl_sets`, Dial's, not the
+//!    paper's), several independent sets, each pixel gathering from one;
 //! 3. gathering (`gathering`) at every stored eye vertex from every VPL, one visibility ray each
 //!    (EDL, EDD(S|D)*L: `Technique::Vpl`; at the end of specular eye paths, the specular
 //!    gathering of Section 5.2: `Technique::SpecularGathering`), with Kollig and Keller's
@@ -29,6 +30,7 @@ mod pass;
 pub mod projection_map;
 pub mod settings;
 pub mod vpl;
+pub mod vpl_sets;
 
 pub use pass::{culling_probes, render_pass};
 pub use settings::DialSettings;

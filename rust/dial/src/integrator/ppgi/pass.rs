@@ -3,15 +3,17 @@
 //! into its part of the pass image.
 use super::caustic_histogram::{self, CausticSettings};
 use super::compensation::compensate_all;
-use super::eye_paths::{self, EyePaths, EyeVertex};
+use super::eye_paths::{self, EyePaths, EyeVertex, VertexShading};
 use super::gathering::gather_all;
 use super::vpl::{self, PrimaryVpl, Vpls};
+use super::vpl_sets;
 use super::{direct_mis, next_event};
 use super::{DialSettings, Technique, TechniqueStats};
 use crate::film::PassImage;
 use crate::integrator::{PassContext, PassStats, RayCounts};
 use crate::scene::Scene;
 use glam::Vec3;
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// Renders one pass into `out`, whose parts (if any) are the techniques (`Technique::part`).
@@ -34,25 +36,35 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, ou
     stats.eye_seconds = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
-    let mut vpls = vpl::generate(scene, ctx, settings.vpl_paths);
-    rays.light_paths += vpls.rays;
-    stats.vpls_stored = vpls.surface.len() as u64;
-    if settings.culling {
-        let probes = culling_probes(&vertices, ctx, settings.culling_probes);
-        rays.light_paths += vpl::cull(scene, &mut vpls, &probes, settings.min_acceptance, ctx.seed, ctx.pass);
+    let mut vertices = vertices;
+    let set_ranges = vpl_sets::order_by_set(&mut vertices, settings.vpl_sets, ctx.seed);
+    let probes = if settings.culling { culling_probes(&vertices, ctx, settings.culling_probes) } else { Vec::new() };
+    let probes: Vec<_> = probes.iter().map(|p| p.shading(scene)).collect();
+    let mut sets: Vec<Vpls> = (0..set_ranges.len() as u32)
+        .into_par_iter()
+        .map(|set| light_paths(scene, &vpl_sets::context(ctx, set), settings, &probes))
+        .collect();
+    for vpls in &sets {
+        rays.light_paths += vpls.rays;
+        stats.vpls_kept += vpls.surface.len() as u64;
     }
-    stats.vpls_kept = vpls.surface.len() as u64;
+    stats.vpls_stored += sets.iter().map(|vpls| vpls.stored).sum::<u64>();
     let g_bound = vpl::geometry_bound(scene, settings.clamp_distance);
     let gather_start = Instant::now();
     // Per-pixel direct light leaves the primary VPLs out of gathering (`next_event`).
-    let per_pixel_direct = settings.next_event_direct && vpls.paths > 0;
-    let primaries = if per_pixel_direct { std::mem::take(&mut vpls.primaries) } else { Vec::new() };
-    let (gathered, gather_rays) = gather_all(scene, &vertices, &vpls, g_bound, ctx, settings.shadow_roulette);
-    if per_pixel_direct {
-        vpls.primaries = primaries;
+    let paths = settings.vpl_paths;
+    let per_pixel_direct = settings.next_event_direct && paths > 0;
+    let mut gathered = Vec::with_capacity(vertices.len());
+    for (vpls, range) in sets.iter_mut().zip(&set_ranges) {
+        let primaries = if per_pixel_direct { std::mem::take(&mut vpls.primaries) } else { Vec::new() };
+        let (light, gather_rays) = gather_all(scene, &vertices[range.clone()], vpls, g_bound, ctx, settings.shadow_roulette);
+        if per_pixel_direct {
+            vpls.primaries = primaries;
+        }
+        gathered.extend(light);
+        rays.visibility += gather_rays;
     }
     add_per_vertex(out, &vertices, gathered, Technique::Vpl);
-    rays.visibility += gather_rays;
     stats.gather_seconds = gather_start.elapsed().as_secs_f64();
     stats.vpl_seconds = start.elapsed().as_secs_f64();
 
@@ -63,9 +75,9 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, ou
         add_per_vertex(out, &vertices, found, Technique::Vpl);
         rays.visibility += direct_rays;
         stats.vpl_seconds += start.elapsed().as_secs_f64();
-    } else if direct_mis::applies(scene) && vpls.paths > 0 {
+    } else if direct_mis::applies(scene) && paths > 0 {
         let start = Instant::now();
-        let (found, bsdf_rays) = direct_mis::bsdf_direct_all(scene, &vertices, vpls.paths, ctx);
+        let (found, bsdf_rays) = direct_mis::bsdf_direct_all(scene, &vertices, paths, ctx);
         add_per_vertex(out, &vertices, found, Technique::Vpl);
         rays.visibility += bsdf_rays;
         stats.vpl_seconds += start.elapsed().as_secs_f64();
@@ -75,16 +87,21 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, ou
     let mut walk_bins = Vec::new();
     if settings.bias_compensation {
         let start = Instant::now();
-        let (compensated, bins, compensation_rays) = compensate_all(scene, &vertices, &vpls, g_bound, ctx, caustic_settings.is_some());
+        let mut compensated = Vec::with_capacity(vertices.len());
+        for (vpls, range) in sets.iter().zip(&set_ranges) {
+            let (light, bins, compensation_rays) =
+                compensate_all(scene, &vertices[range.clone()], vpls, g_bound, ctx, caustic_settings.is_some());
+            compensated.extend(light);
+            walk_bins.extend(bins);
+            rays.compensation += compensation_rays;
+        }
         add_per_vertex(out, &vertices, compensated, Technique::Vpl);
-        walk_bins = bins;
-        rays.compensation += compensation_rays;
         stats.compensation_ran = true;
         stats.compensation_seconds = start.elapsed().as_secs_f64();
     }
 
     let start = Instant::now();
-    let sources = photon_sources(&vpls, settings.indirect_caustic_depth);
+    let sources = photon_sources(&sets[0], settings.indirect_caustic_depth);
     if let Some(caustic_settings) = caustic_settings {
         let mut caustic = caustics(scene, &vertices, &walk_bins, &sources, ctx, &caustic_settings, &mut stats, &mut rays);
         let at_walk = caustic.split_off(vertices.len());
@@ -141,10 +158,12 @@ fn caustics(
     radiance
 }
 
-/// The photons' emitters. The caustic histogram picks one of K sources uniformly and divides
-/// by the photon count, so each source must carry K × its share of the pass: a primary's share
-/// is 1/paths of its emission (each is a whole estimate of the emitters), a surface VPL's is
-/// its flux (already divided by the paths).
+/// The photons' emitters: the first VPL set's (the caustic bins of every pixel gather them,
+/// so one set is a whole estimate, and the caustic stage costs what it does with one set).
+/// The caustic histogram picks one of K sources uniformly and divides by the photon count, so
+/// each source must carry K × its share of the pass: a primary's share is 1/paths of its
+/// emission (each is a whole estimate of the emitters), a surface VPL's is its flux (already
+/// divided by the paths).
 fn photon_sources(vpls: &Vpls, indirect_depth: u32) -> Vec<PrimaryVpl> {
     if indirect_depth == 0 {
         return vpls.primaries.clone();
@@ -157,6 +176,16 @@ fn photon_sources(vpls: &Vpls, indirect_depth: u32) -> Vec<PrimaryVpl> {
         .map(|p| p.scaled(per_primary))
         .chain(reflected.into_iter().map(|v| PrimaryVpl::Reflected { vpl: *v, scale: k }))
         .collect()
+}
+
+/// One set's light paths (`vpl::generate`) after stochastic culling against `probes` (none:
+/// culling off); their rays, culling's included, in `rays`.
+fn light_paths(scene: &Scene, ctx: &PassContext, settings: &DialSettings, probes: &[VertexShading]) -> Vpls {
+    let mut vpls = vpl::generate(scene, ctx, settings.vpl_paths);
+    if settings.culling {
+        vpls.rays += vpl::cull_shaded(scene, &mut vpls, probes, settings.min_acceptance, ctx.seed, ctx.pass);
+    }
+    vpls
 }
 
 /// The culling probes: eye vertices at pixels of a Halton sequence (bases 2, 3) over the

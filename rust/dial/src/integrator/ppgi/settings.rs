@@ -5,13 +5,18 @@ pub const MAX_PHOTONS: u32 = 1 << 28;
 /// Most caustic photons per pixel accepted (absurd already; a pass shoots at most MAX_PHOTONS).
 pub const MAX_PHOTONS_PER_PIXEL: f32 = 65_536.0;
 pub const MAX_CULLING_PROBES: u32 = 1 << 16;
+/// Most interleaved VPL sets accepted (absurd already: each costs a set of light paths a pass).
+pub const MAX_VPL_SETS: u32 = 1 << 12;
 
 /// The paper's renderer's settings. Their defaults are set in `Default` only, the paper's where
 /// it gives one; `crate::settings` names the user-facing ones and reports them with their limits.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DialSettings {
-    /// Light paths per pass that place VPLs (the paper's 16).
+    /// Light paths per pass that place VPLs (the paper's 16), in each VPL set.
     pub vpl_paths: u32,
+    /// Interleaved VPL sets (`vpl_sets`): each pass traces `vpl_paths` light paths per set and
+    /// each pixel gathers from one set; 1 is the paper's one set for all pixels.
+    pub vpl_sets: u32,
     /// Caustic photons per pass per pixel of the image (`photons_per_pass`); only scenes with
     /// specular layers shoot any, and 0 shoots none. The paper shoots a fixed 100 000 a pass at
     /// 0.26 to 1 megapixel. A pass's eye paths, and so the bins the photons land in, grow with
@@ -66,6 +71,7 @@ impl Default for DialSettings {
     fn default() -> Self {
         DialSettings {
             vpl_paths: 16,
+            vpl_sets: 1,
             photons_per_pixel: 1.5,
             caustic_radius_alpha: 0.95,
             clamp_distance: 0.2,
@@ -101,6 +107,13 @@ impl DialSettings {
         let bad = |m: String| Err(crate::error::DialError::InvalidSettings(m));
         if self.vpl_paths > MAX_VPL_PATHS || self.culling_probes > MAX_CULLING_PROBES {
             return bad(format!("VPL paths {} or culling probes {} is absurdly large", self.vpl_paths, self.culling_probes));
+        }
+        if !(1..=MAX_VPL_SETS).contains(&self.vpl_sets) {
+            return bad(format!("VPL sets {} must be in [1, {MAX_VPL_SETS}]", self.vpl_sets));
+        }
+        if self.vpl_paths as u64 * self.vpl_sets as u64 > MAX_VPL_PATHS as u64 {
+            let total = self.vpl_paths as u64 * self.vpl_sets as u64;
+            return bad(format!("VPL paths × VPL sets ({total}) is absurdly large: at most {MAX_VPL_PATHS} light paths a pass"));
         }
         if !(self.photons_per_pixel >= 0.0 && self.photons_per_pixel <= MAX_PHOTONS_PER_PIXEL) {
             return bad(format!("photons per pixel {} must be in [0, {MAX_PHOTONS_PER_PIXEL}]", self.photons_per_pixel));

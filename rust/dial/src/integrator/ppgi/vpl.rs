@@ -57,6 +57,8 @@ pub struct Vpls {
     /// Light paths started this pass (failed ones included), the primaries' divisor.
     pub paths: u32,
     pub surface: Vec<SurfaceVpl>,
+    /// Surface VPLs the light paths stored, before culling.
+    pub stored: u64,
     pub rays: u64,
 }
 
@@ -117,6 +119,7 @@ pub fn generate(scene: &Scene, ctx: &PassContext, paths: u32) -> Vpls {
             surface.push(SurfaceVpl { sp: hit.sp, w_in: hit.w_in, flux: hit.flux, spectrum: *hit.spectrum, depth: hit.depth });
         });
     }
+    out.stored = out.surface.len() as u64;
     out
 }
 
@@ -129,12 +132,17 @@ pub fn generate(scene: &Scene, ctx: &PassContext, paths: u32) -> Vpls {
 /// probes see (a floor seen by the probes on glossy spheres) keep their whole weight.
 /// Returns the rays traced.
 pub fn cull(scene: &Scene, vpls: &mut Vpls, probes: &[EyeVertex], min_acceptance: f32, seed: u64, pass: u64) -> u64 {
+    let probes: Vec<VertexShading> = probes.iter().map(|p| p.shading(scene)).collect();
+    cull_shaded(scene, vpls, &probes, min_acceptance, seed, pass)
+}
+
+/// `cull` with the probes' shading worked out already (shared by the pass's VPL sets).
+pub fn cull_shaded(scene: &Scene, vpls: &mut Vpls, probes: &[VertexShading], min_acceptance: f32, seed: u64, pass: u64) -> u64 {
     if probes.is_empty() {
         return 0;
     }
     let mut rays = 0;
     let mut s = Sampler::new(seed, pass, Purpose::Culling, 0);
-    let probes: Vec<VertexShading> = probes.iter().map(|p| p.shading(scene)).collect();
     vpls.surface.retain_mut(|vpl| {
         // The first probe that sees the VPL settles it: no more rays for this one.
         let seen = probes.iter().any(|probe| {
