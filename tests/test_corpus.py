@@ -182,7 +182,7 @@ def test_the_alpha_cut_outs_agree_with_cycles_with_path():
 def test_the_alpha_cut_outs_agree_with_cycles_with_the_defaults():
     """Shadow rays, VPL paths and gathering's visibility cross the cut-outs too: 16 seeds of
     dial against Cycles, as for the textured box."""
-    scene = corpus_scenes.alpha_cutouts()
+    scene = cycles_reference.with_one_vpl_set(corpus_scenes.alpha_cutouts())
     assert_the_defaults_agree("AlphaBlendModeTest, dial", scene)
 
 

@@ -31,10 +31,11 @@ DIAL = os.path.join(helpers.VENV_BIN, "dial")
 TIMEOUT = 120
 TECHNIQUES = ("direct", "vpl", "specular", "caustic")
 PASS_NAMES = ("Dial Direct", "Dial VPL", "Dial Specular Gathering", "Dial Caustic")
-# The paper's settings where it gives them; bias compensation and indirect caustics are on, and
-# the clamp distance 0.2, by Dial's choice (docs/benchmarks.md).
+# The paper's settings where it gives them; bias compensation and indirect caustics are on,
+# the clamp distance 0.2 and 16 interleaved VPL sets, by Dial's choice (docs/benchmarks.md).
 DEFAULTS = dict(
     vpl_paths=16,
+    vpl_sets=16,
     photons_per_pixel=1.5,
     caustic_radius_alpha=0.95,
     clamp_distance=0.2,
@@ -127,6 +128,7 @@ def test_changed_settings_reach_the_session(clean_scene, recorded_sessions):
     scene = helpers.lit_test_scene()
     changed = dict(
         vpl_paths=7,
+        vpl_sets=5,
         photons_per_pixel=2.25,
         caustic_radius_alpha=0.8,
         clamp_distance=0.05,

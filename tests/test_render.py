@@ -225,10 +225,14 @@ def test_render_size_follows_resolution_and_percentage(open_blend, width, height
     expected = (height * percentage // 100, width * percentage // 100, 3)
     assert outcome.image.shape == expected
     assert np.isfinite(outcome.image).all()
-    # Whatever the aspect, the ceiling light stays in the top middle of the frame: the
-    # brightest row of the image lies in its top third (the light is ~15, walls < 1).
-    brightest_row = int(np.argmax(outcome.image.max(axis=(1, 2))))
-    assert brightest_row < max(1, expected[0] // 3 + 1), f"brightest row {brightest_row} of {expected[0]}"
+    # Whatever the aspect, the image is upright: its top third (the ceiling round the light,
+    # which a wide frame crops out) is brighter than its bottom third (the floor's front, lit
+    # from above at a slant). Means, not the brightest pixel: at 40x24 the light is out of
+    # frame, and at 2 passes a pixel's noise on a wall can outshine the others (1.2 against
+    # 1.1 on the top rows).
+    third = max(1, expected[0] // 3)
+    top, bottom = outcome.image[:third].mean(), outcome.image[-third:].mean()
+    assert top > bottom, f"top third {top:.3f}, bottom third {bottom:.3f}"
 
 
 def test_render_dial_helper_is_deterministic_per_seed(open_blend):

@@ -207,7 +207,12 @@ def test_a_cli_option_takes_what_the_property_and_the_core_take(clean_scene, row
         args = parse(f"{row.option}={text}")
         cli.validate(args)
         halt = {"time_limit": 1.0}  # max_passes=0 alone has no halt condition
-        dial_core.Session(core_scene, 4, 4, **{**halt, row.name: getattr(args, row.attr)})  # not started
+        # The core also bounds the light paths of all VPL sets together (vpl_paths × vpl_sets
+        # at most 2^20, `test_vpl_paths_and_sets_are_bounded_together`): each one's ends are
+        # taken with the other at 1.
+        jointly = {"vpl_paths": "vpl_sets", "vpl_sets": "vpl_paths"}
+        other = {jointly[row.name]: 1} if row.name in jointly else {}
+        dial_core.Session(core_scene, 4, 4, **{**halt, **other, row.name: getattr(args, row.attr)})  # not started
         if row.prop is not None:
             cli.apply_overrides(clean_scene, args, None)
             held = getattr(clean_scene.dial, row.attr)
@@ -386,3 +391,14 @@ def test_each_panel_draws_its_rows_once(clean_scene, key):
     for row in settings_table.property_rows():
         assert drawn.count(row.attr) == (1 if row.panel == key else 0), (key, row.attr, drawn)
     assert set(panel.LAID_OUT) <= {row.attr for row in settings_table.property_rows() if row.panel == key}
+
+
+def test_vpl_paths_and_sets_are_bounded_together():
+    """Each VPL set traces vpl_paths light paths a pass: the core refuses more than 2^20 of
+    them in all (their VPLs would outgrow the memory), with a message naming both settings."""
+    info = {s["name"]: s for s in dial_core.settings()}
+    core_scene = dial_core.Scene(*quad_scene(), camera=CAMERA)
+    most = info["vpl_paths"]["max"]
+    dial_core.Session(core_scene, 4, 4, time_limit=1.0, vpl_paths=most // 16, vpl_sets=16)
+    with pytest.raises(dial_core.InvalidSettingsError, match="VPL paths × VPL sets"):
+        dial_core.Session(core_scene, 4, 4, time_limit=1.0, vpl_paths=most // 16 + 1, vpl_sets=16)

@@ -74,7 +74,7 @@ fn cull_keeps_a_vpl_no_probe_sees_by_chance_and_divides_its_flux_by_the_chance()
     let draws = 4096;
     let (mut kept_flux, mut kept_unseen) = (0.0f64, 0usize);
     for pass in 0..draws {
-        let mut culled = Vpls { primaries: Vec::new(), paths: vpls.paths, surface: vpls.surface.clone(), rays: 0 };
+        let mut culled = Vpls { primaries: Vec::new(), paths: vpls.paths, surface: vpls.surface.clone(), ..Vpls::default() };
         vpl::cull(&scene, &mut culled, std::slice::from_ref(&probe), a, 7, pass);
         // `cull` keeps the survivors in order: walk the two lists side by side.
         let mut kept = culled.surface.iter().peekable();

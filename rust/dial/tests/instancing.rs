@@ -12,7 +12,7 @@ use dial::scene::{InstancedMeshDesc, MeshAttributes};
 use dial::session::{RenderSettings, Session};
 use dial::texture::program::{Op, Program};
 use dial::texture::{Extension, Image, Interpolation, Texels};
-use dial::{IntegratorKind, Scene, SceneDesc};
+use dial::{DialSettings, IntegratorKind, Scene, SceneDesc};
 use glam::{Affine3A, Mat3, Quat, Vec3, Vec4};
 use std::sync::Arc;
 
@@ -172,7 +172,11 @@ fn instances_are_hit_where_their_flattened_triangles_are() {
 
 fn render(desc: SceneDesc, integrator: IntegratorKind) -> Vec<Vec3> {
     let scene = Arc::new(Scene::build(desc).unwrap());
-    let settings = RenderSettings { seed: 9, max_passes: 4, max_bounces: 6, ..RenderSettings::new(32, 32, integrator) };
+    // One VPL set: a light path that takes another turn changes the pixels of its set, and
+    // with the default 16 sets a pass traces 16 times the paths, so one of them does (108
+    // pixels, z −0.63): the count of differing pixels below is about eye paths.
+    let dial = DialSettings { vpl_sets: 1, ..DialSettings::default() };
+    let settings = RenderSettings { seed: 9, max_passes: 4, max_bounces: 6, dial, ..RenderSettings::new(32, 32, integrator) };
     let mut s = Session::new(scene, settings).unwrap();
     s.start().unwrap();
     assert!(s.wait(None).unwrap());

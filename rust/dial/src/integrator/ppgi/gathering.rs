@@ -1,6 +1,6 @@
 //! Gathering (the evaluation of Section 5.1): every stored eye vertex takes the light of every
-//! VPL of the pass, primary and surface, with one visibility ray each, in parallel and
-//! deterministic.
+//! VPL of its set (`vpl_sets`; the pass's one set in the paper), primary and surface, with one
+//! visibility ray each, in parallel and deterministic.
 //!
 //! Vertices are taken in runs of `GATHER_RUN` consecutive ones (neighbouring pixels of a
 //! scanline, which need no sort) and each VPL is gathered by

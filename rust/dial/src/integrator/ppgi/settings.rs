@@ -14,8 +14,12 @@ pub const MAX_VPL_SETS: u32 = 1 << 12;
 pub struct DialSettings {
     /// Light paths per pass that place VPLs (the paper's 16), in each VPL set.
     pub vpl_paths: u32,
-    /// Interleaved VPL sets (`vpl_sets`): each pass traces `vpl_paths` light paths per set and
-    /// each pixel gathers from one set; 1 is the paper's one set for all pixels.
+    /// Interleaved VPL sets (`vpl_sets`, Dial's, not the paper's): each pass traces `vpl_paths`
+    /// light paths per set and each pixel gathers from one set; 1 is the paper's one set for all
+    /// pixels. 16: at 128², against one set, 4.6–7.9× faster to a given error on 4×4-pixel box
+    /// means on the Cornell box and lights_room, 1.2–1.6× on cornell_spheres and closed_room,
+    /// level per pixel, 6–20 % more time per pass; 64 was no faster (docs/benchmarks.md,
+    /// "Interleaved VPL sets").
     pub vpl_sets: u32,
     /// Caustic photons per pass per pixel of the image (`photons_per_pass`); only scenes with
     /// specular layers shoot any, and 0 shoots none. The paper shoots a fixed 100 000 a pass at
@@ -71,7 +75,7 @@ impl Default for DialSettings {
     fn default() -> Self {
         DialSettings {
             vpl_paths: 16,
-            vpl_sets: 1,
+            vpl_sets: 16,
             photons_per_pixel: 1.5,
             caustic_radius_alpha: 0.95,
             clamp_distance: 0.2,
@@ -148,6 +152,18 @@ mod tests {
         assert_eq!(at(0.05, 1), 1, "a positive density shoots at least one photon");
         assert_eq!(at(0.3, 5), 2, "rounded: 1.5 → 2");
         assert_eq!(at(MAX_PHOTONS_PER_PIXEL, 1 << 30), MAX_PHOTONS, "at most MAX_PHOTONS a pass");
+    }
+
+    #[test]
+    fn vpl_sets_are_at_least_one_and_their_light_paths_stay_within_the_limit() {
+        let with = |vpl_paths, vpl_sets| DialSettings { vpl_paths, vpl_sets, ..DialSettings::default() }.validate();
+        assert!(with(16, 16).is_ok());
+        assert!(with(0, 16).is_ok(), "no light path in any set: direct light only");
+        assert!(with(16, 0).is_err(), "no set for the pixels to gather from");
+        assert!(with(1, MAX_VPL_SETS + 1).is_err());
+        assert!(with(MAX_VPL_PATHS, 1).is_ok());
+        let err = with(MAX_VPL_PATHS, 2).unwrap_err().to_string();
+        assert!(err.contains("VPL paths × VPL sets"), "{err}");
     }
 
     #[test]

@@ -4,8 +4,8 @@
 //! the light itself, a sun's and the world's are directional), then a particle-tracer random
 //! walk stores a VPL at every hit whose material has diffuse layers (their BSDF, both sides if
 //! a layer transmits diffusely, is the VPL's emission profile), through specular bounces,
-//! ended by Russian roulette. Every stored eye vertex gathers from every VPL with one
-//! visibility ray; the geometry term of reflected (surface) VPLs is clamped (`clamp_distance`,
+//! ended by Russian roulette. Every stored eye vertex gathers from every VPL of its set
+//! (`vpl_sets`) with one visibility ray; the geometry term of reflected (surface) VPLs is clamped (`clamp_distance`,
 //! a fraction of the scene's bounding radius: G ≤ 1/d_min²); primary VPLs are not.
 //!
 //! Light paths (`particle_walk`): flux is carried per path; a pass with N paths gives each VPL flux/N.
