@@ -2,13 +2,16 @@
 on 4×4-pixel box means, for several `vpl_sets` (docs/benchmarks.md, "Interleaved VPL sets"):
 
     .venv/bin/python bench/vpl_sets.py [--scenes cornell_box lights_room cornell_spheres closed_room]
-        [--sets 1,16,64] [--seconds 8] [--seeds 2]
+        [--sets 1,16,64] [--seconds 8] [--seeds 2] [--flip 8,32,128]
 
 Against the benchmark's newest cached `path` reference of each scene at 128² (bench/cache/, made
 by `bench/bench --doc`), less that reference's own noise (from its two halves, per pixel and on
 boxes). Budgets double from one pass until a render takes longer than --seconds or both errors
 are below 1e-3; each budget's error and time are means over seeds 1..--seeds, every render a
 fresh one. Times are interpolated as bench/bench's (`metrics.time_to_reach`).
+
+--flip P1,P2,...: instead, mean HDR-FLIP (`metrics.flip`) against the same references at those
+pass counts, for seeds 1..3, per scene and number of sets.
 """
 
 import argparse
@@ -54,13 +57,33 @@ def convergence(reference, noise, sets, seconds, seeds):
         budget *= 2
 
 
+def flip_table(args):
+    print("| scene | passes | " + " | ".join(f"FLIP, {k} sets (seeds 1-3)" for k in args.sets.split(",")) + " |")
+    print("|---|---|" + "---|" * len(args.sets.split(",")))
+    for scene in args.scenes:
+        reference, _ = cached_path_reference(scene)
+        scenes.open_scene(HERE.parent / "blend_scenes" / f"{scene}.blend", SIZE)
+        for passes in [int(p) for p in args.flip.split(",")]:
+            cells = []
+            for sets in [int(s) for s in args.sets.split(",")]:
+                flips = [
+                    metrics.flip(scenes.render_dial("dial", passes, seed, SIZE, vpl_sets=sets).image, reference)
+                    for seed in (1, 2, 3)
+                ]
+                cells.append(f"{np.mean(flips):.4f} ({', '.join(f'{f:.4f}' for f in flips)})")
+            print(f"| {scene} | {passes} | " + " | ".join(cells) + " |", flush=True)
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--scenes", nargs="+", default=["cornell_box", "lights_room", "cornell_spheres", "closed_room"])
     parser.add_argument("--sets", default="1,16,64")
     parser.add_argument("--seconds", type=float, default=8.0)
     parser.add_argument("--seeds", type=int, default=2)
+    parser.add_argument("--flip", default="", help="pass counts for mean FLIP instead of the times")
     args = parser.parse_args()
+    if args.flip:
+        return flip_table(args)
 
     def reached(points, target):
         t = metrics.time_to_reach(points, target)
