@@ -6,7 +6,6 @@ mod common;
 use common::*;
 use dial::session::{RenderSettings, Session};
 use dial::{DialSettings, IntegratorKind, Scene};
-use glam::Vec3;
 use std::sync::Arc;
 
 const SIZE: u32 = 64;

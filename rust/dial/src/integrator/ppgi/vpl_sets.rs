@@ -39,7 +39,7 @@ pub fn context(ctx: &PassContext, set: u32) -> PassContext {
 /// set's range. A counting sort: one hash per vertex, and 4 bytes a vertex besides them.
 pub fn order_by_set(vertices: &mut [EyeVertex], sets: u32, seed: u64) -> Vec<Range<usize>> {
     if sets <= 1 {
-        return vec![0..vertices.len()];
+        return std::iter::once(0..vertices.len()).collect();
     }
     // Each vertex's set, then, in the same array, its place in the ordered slice.
     let mut place: Vec<u32> = vertices.iter().map(|v| set_of(v.pixel, sets, seed)).collect();
