@@ -46,25 +46,24 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, ou
         .collect();
     for vpls in &sets {
         rays.light_paths += vpls.rays;
+        stats.vpls_stored += vpls.stored;
         stats.vpls_kept += vpls.surface.len() as u64;
     }
-    stats.vpls_stored += sets.iter().map(|vpls| vpls.stored).sum::<u64>();
     let g_bound = vpl::geometry_bound(scene, settings.clamp_distance);
     let gather_start = Instant::now();
     // Per-pixel direct light leaves the primary VPLs out of gathering (`next_event`).
     let paths = settings.vpl_paths;
     let per_pixel_direct = settings.next_event_direct && paths > 0;
-    let mut gathered = Vec::with_capacity(vertices.len());
     for (vpls, range) in sets.iter_mut().zip(&set_ranges) {
         let primaries = if per_pixel_direct { std::mem::take(&mut vpls.primaries) } else { Vec::new() };
-        let (light, gather_rays) = gather_all(scene, &vertices[range.clone()], vpls, g_bound, ctx, settings.shadow_roulette);
+        let of_set = &vertices[range.clone()];
+        let (light, gather_rays) = gather_all(scene, of_set, vpls, g_bound, ctx, settings.shadow_roulette);
         if per_pixel_direct {
             vpls.primaries = primaries;
         }
-        gathered.extend(light);
+        add_per_vertex(out, of_set, light, Technique::Vpl);
         rays.visibility += gather_rays;
     }
-    add_per_vertex(out, &vertices, gathered, Technique::Vpl);
     stats.gather_seconds = gather_start.elapsed().as_secs_f64();
     stats.vpl_seconds = start.elapsed().as_secs_f64();
 
@@ -87,15 +86,13 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, settings: &DialSettings, ou
     let mut walk_bins = Vec::new();
     if settings.bias_compensation {
         let start = Instant::now();
-        let mut compensated = Vec::with_capacity(vertices.len());
         for (vpls, range) in sets.iter().zip(&set_ranges) {
-            let (light, bins, compensation_rays) =
-                compensate_all(scene, &vertices[range.clone()], vpls, g_bound, ctx, caustic_settings.is_some());
-            compensated.extend(light);
+            let of_set = &vertices[range.clone()];
+            let (light, bins, compensation_rays) = compensate_all(scene, of_set, vpls, g_bound, ctx, caustic_settings.is_some());
+            add_per_vertex(out, of_set, light, Technique::Vpl);
             walk_bins.extend(bins);
             rays.compensation += compensation_rays;
         }
-        add_per_vertex(out, &vertices, compensated, Technique::Vpl);
         stats.compensation_ran = true;
         stats.compensation_seconds = start.elapsed().as_secs_f64();
     }
