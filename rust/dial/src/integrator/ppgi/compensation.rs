@@ -57,7 +57,7 @@ impl ClampedVpls<'_> {
             *rays += 1;
             let Some((hit, sp)) = scene.intersect(&ray) else { break };
             let sp = sp.facing(-wi, scene.material(&sp));
-            let fraction = residual(self.g_bound, wi.dot(x.sp.ns).abs(), wi.dot(sp.ns).abs(), hit.t);
+            let fraction = residual(self.g_bound, wi.dot(x.sp.ns).abs(), wi.dot(sp.ng).abs(), hit.t);
             if fraction <= 0.0 {
                 break;
             }
@@ -155,7 +155,8 @@ pub(super) fn compensate_all(
 /// Depth from which Russian roulette may end the compensation's walk (as `path`'s).
 const RR_START: u32 = 3;
 
-/// The part of a connection the clamp removed: 1 - bound/G where G exceeds the bound.
+/// The part of a connection the clamp removed: 1 - bound/G where G exceeds the bound; G as
+/// the gathering clamps it, `cos_y` to the far end's geometric normal (`vpl::connect_surface`).
 fn residual(g_bound: f32, cos_x: f32, cos_y: f32, distance: f32) -> f32 {
     let g = cos_x * cos_y / (distance * distance);
     if g > g_bound {

@@ -471,7 +471,9 @@ impl ConstantReceivers {
             // `&`, not `&&`: no branches, so the loop vectorises.
             let ok =
                 (dist2 > 0.0) & ((cos_x > 0.0) == (side_x > 0.0)) & (cos_x != 0.0) & ((cos_y > 0.0) == (side_y > 0.0)) & (cos_y != 0.0);
-            let g = ((cos_x * cos_y).abs() / dist2).min(g_bound);
+            // The light leaves with the geometric cosine at the source (`particle_walk`'s
+            // module doc; an emitter's normals are one).
+            let g = ((cos_x * side_y * inv).abs() / dist2).min(g_bound);
             let side = if cos_y > 0.0 { 0 } else { 1 };
             Lane {
                 w: [dx * inv, dy * inv, dz * inv],

@@ -6,6 +6,14 @@
 //! Adjoint sampling: the material's sampler is asked with the incoming light direction in the
 //! `wo` slot, and the sample is weighted with the BSDF evaluated the right way round
 //! (f(wo = outgoing, wi = incoming)·|cos| / pdf), so non-reciprocal lobes stay unbiased.
+//!
+//! Shading normals (smooth shading, normal maps) make transport non-symmetric (Veach 1997,
+//! 5.3): a particle's flux is density per area of the real surface, so it arrives with the
+//! geometric cosine, and the light the surface sends on is the shading normal's. A hit's flux
+//! is scaled by |w_in·ns| / |w_in·ng| as it arrives (`shading_arrival`: what a VPL or a
+//! photon deposit holds), and light leaving it by |w_out·ng| / |w_out·ns| (the departure's
+//! cosine is to the geometric normal: `scatter_particle` here, the VPL's connections in
+//! `vpl` and `gathering`). Together they are Veach's adjoint BSDF. Where ns = ng both are 1.
 use crate::material::{LayerFilter, LayerKind, Material};
 use crate::math::{max_component, Frame, Sampler};
 use crate::ray::Ray;
@@ -47,6 +55,10 @@ pub fn walk(
         let w_in = -ray.dir.normalize();
         let material = spectral::resolve(scene.shading_material(&sp, Footprint::default()), &mut spectrum, &mut flux, s.next_f32());
         let sp = sp.facing(w_in, &material);
+        flux *= shading_arrival(&sp, w_in);
+        if flux.max_element() <= 0.0 {
+            break;
+        }
         if material.has_diffuse_layer() {
             visit(DiffuseHit { depth, sp, w_in, flux, spectrum: &spectrum });
         }
@@ -87,12 +99,27 @@ pub fn scatter_particle(
     if transmits != (bs.kind == LayerKind::Transmit) || (bs.wi.z > 0.0) != (out.dot(sp.ng) > 0.0) {
         return None;
     }
+    // The departure's cosine is to the geometric normal (module doc).
+    let cos_out = out.dot(sp.ng).abs();
     let weight = if bs.delta {
-        bs.weight
+        bs.weight * (cos_out / bs.wi.z.abs())
     } else {
         // The BSDF the right way round: light leaves towards `out`, arrived from `w_in`.
-        material.eval_filtered(bs.wi, wi_local, filter) * bs.wi.z.abs() / bs.pdf
+        material.eval_filtered(bs.wi, wi_local, filter) * cos_out / bs.pdf
     };
     let specular = bs.kappa > material.specular_threshold;
     (weight.is_finite() && weight.max_element() > 0.0).then_some((out, weight, specular))
+}
+
+/// |w_in·ns| / |w_in·ng|: what light arriving from `w_in` at `sp` is worth to the shading
+/// normal's rendering equation, per unit of flux the geometric surface intercepts (module doc);
+/// 0 for light arriving along the geometric surface.
+#[inline]
+pub fn shading_arrival(sp: &SurfacePoint, w_in: Vec3) -> f32 {
+    let cos_g = w_in.dot(sp.ng).abs();
+    if cos_g > 0.0 {
+        w_in.dot(sp.ns).abs() / cos_g
+    } else {
+        0.0
+    }
 }

@@ -353,7 +353,9 @@ pub fn connect_surface(shading: &VertexShading, prepared: &PreparedVpl, g_bound:
     }
     let wi = d / dist2.sqrt();
     let (f_x, cos_x) = shading.response_cos(wi)?;
-    let (f_y, cos_y) = prepared.response_cos(-wi)?;
+    let (f_y, _) = prepared.response_cos(-wi)?;
+    // Light leaves the VPL with the geometric normal's cosine (`particle_walk`'s module doc).
+    let cos_y = wi.dot(vpl.sp.ng);
     let g = (cos_x.abs() * cos_y.abs() / dist2).min(g_bound);
     Some(Connection { value: f_x * f_y * vpl.flux * g, target: ShadowTarget::End(prepared.shadow_end(d)) })
 }
