@@ -47,7 +47,40 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut [Vec3], alpha: Op
     }
 }
 
+/// One pass's light summed over the image (the three channels added), all of it and the part
+/// the same paths bring with max_bounces 0 (`CameraSample::direct`); non-finite samples are
+/// left out. What `choice`'s pilot measures, from one set of paths rather than two renders.
+pub fn pass_light_split(scene: &Scene, ctx: &PassContext) -> (f64, f64) {
+    let vp = scene.camera.view_plane(ctx.width, ctx.height);
+    let width = ctx.width as usize;
+    let finite = |c: Vec3| {
+        let v = c.element_sum() as f64;
+        if v.is_finite() {
+            v
+        } else {
+            0.0
+        }
+    };
+    let row_sums = |y: usize| -> (f64, f64) {
+        let mut rays = 0u64;
+        (0..width).fold((0.0, 0.0), |(all, direct), x| {
+            let index = (y * width + x) as u64;
+            let mut sampler = Sampler::for_pass(ctx.sampling, ctx.seed, ctx.pass, Purpose::Pixel, index);
+            let sample = camera_sample(scene, ctx, &vp, x as u32, y as u32, &mut sampler, &mut rays);
+            (all + finite(sample.radiance), direct + finite(sample.direct))
+        })
+    };
+    // Rows in parallel, summed in row order: the same sums whatever the thread count.
+    let rows: Vec<(f64, f64)> = (0..ctx.height as usize).into_par_iter().map(row_sums).collect();
+    rows.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+}
+
 fn pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32, s: &mut Sampler, rays: &mut u64) -> (Vec3, f32) {
+    let sample = camera_sample(scene, ctx, vp, x, y, s, rays);
+    (sample.radiance, sample.alpha)
+}
+
+fn camera_sample(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32, s: &mut Sampler, rays: &mut u64) -> CameraSample {
     let raster = Vec2::new(x as f32, y as f32) + s.next_2d();
     let cam = scene.camera.generate_ray(vp, ctx.width, ctx.height, raster, s.next_2d());
     li_camera(scene, cam.ray, ctx.max_bounces, s, rays)
@@ -55,12 +88,29 @@ fn pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32, s: &m
 
 /// Radiance arriving along `ray` (its tmin/tmax are the clipping range).
 pub fn li(scene: &Scene, ray: Ray, max_bounces: u32, s: &mut Sampler, rays: &mut u64) -> Vec3 {
-    li_camera(scene, ray, max_bounces, s, rays).0
+    li_camera(scene, ray, max_bounces, s, rays).radiance
 }
 
-/// Radiance arriving along the camera ray `ray`, and the pixel's alpha from this path
-/// (`CameraPath`: holdouts, camera visibility, a transparent background).
-fn li_camera(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: &mut u64) -> (Vec3, f32) {
+/// What one camera path brings.
+struct CameraSample {
+    radiance: Vec3,
+    /// The pixel's alpha from this path (`CameraPath`: holdouts, camera visibility, a
+    /// transparent background).
+    alpha: f32,
+    /// The part of `radiance` the same path brings with max_bounces 0 (emission seen, and light
+    /// at the first hit): what `render_pass_split` calls direct.
+    direct: Vec3,
+}
+
+/// Radiance arriving along the camera ray `ray` (`CameraSample`).
+fn li_camera(scene: &Scene, ray: Ray, max_bounces: u32, s: &mut Sampler, rays: &mut u64) -> CameraSample {
+    let (radiance, alpha, direct) = li_camera_parts(scene, ray, max_bounces, s, rays);
+    CameraSample { radiance, alpha, direct: direct.unwrap_or(radiance) }
+}
+
+/// `li_camera`'s loop; `direct` is None when the path ended before it passed its first bounce.
+fn li_camera_parts(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, rays: &mut u64) -> (Vec3, f32, Option<Vec3>) {
+    let mut direct = None;
     let mut radiance = Vec3::ZERO;
     let mut beta = Vec3::ONE;
     let mut camera = CameraPath::new(scene);
@@ -74,17 +124,21 @@ fn li_camera(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, ray
         emission::add_analytic(scene, prev.as_ref(), &ray, t_surface, beta, &mut radiance);
         let Some((_, sp)) = hit else {
             if camera.hides_world() {
-                return (radiance, camera.alpha(Some(beta)));
+                return (radiance, camera.alpha(Some(beta)), direct);
             }
             let dir = ray.dir.normalize();
             emission::add_escaped(scene, prev.as_ref(), dir, beta, &mut radiance);
             break;
         };
         if camera.holdout(scene.material(&sp), beta) {
-            return (radiance, camera.alpha(None));
+            return (radiance, camera.alpha(None), direct);
         }
         let material = spectral::resolve(scene.shading_material(&sp, Footprint::default()), &mut spectrum, &mut beta, s.next_f32());
         emission::add_surface(scene, prev.as_ref(), &sp, &material, beta, &mut radiance);
+        if depth == 1 {
+            // Where the same path with max_bounces 0 would stop (its samples are the same so far).
+            direct = Some(radiance);
+        }
         if depth > max_bounces {
             break;
         }
@@ -111,7 +165,7 @@ fn li_camera(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sampler, ray
         }
         ray = scene.spawn_ray(&sp, wi_world);
     }
-    (radiance, camera.alpha(None))
+    (radiance, camera.alpha(None), direct)
 }
 
 /// Whether `w` is on the same side of the geometric and the shading normal.
