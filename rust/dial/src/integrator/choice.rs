@@ -20,7 +20,6 @@
 use super::{path, IntegratorKind, PassContext};
 use crate::math::rng::Sampling;
 use crate::scene::Scene;
-use glam::Vec3;
 
 /// Indirect share of the image's light from which `auto` takes the VPLs.
 pub const INDIRECT_SHARE_FOR_VPLS: f32 = 0.15;
