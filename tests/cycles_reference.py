@@ -207,18 +207,6 @@ def assert_seed_spread_agrees(name, dial_runs, cycles_runs, block=8, mean_tolera
     return ratio
 
 
-def with_one_vpl_set(scene):
-    """Dial set to one VPL set for all pixels (Interleaved VPL Sets 1, the paper's) for a gate
-    against Cycles whose difference the default 16 sets resolve: they cut the seeds' spread
-    of block means about 5 times on the alpha cut-outs, and that gate then sees Dial 0.5-0.7 %
-    above Cycles on one block (max |z| 8.3), as much with one set, only hidden (its mean there
-    0.6603 against 16 sets' 0.6598, 16 seeds each; `path` 0.6570, Cycles 0.6556). Not yet
-    explained; the gate keeps its earlier power until it is."""
-    helpers.ensure_registered()
-    scene.dial.vpl_sets = 1
-    return scene
-
-
 def with_independent_passes(scene):
     """Dial set to independent random passes (Sampling > Stratified Sampling off) for a gate
     against Cycles whose differences stratified passes resolve: with them Dial's block noise

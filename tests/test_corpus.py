@@ -181,9 +181,12 @@ def test_the_alpha_cut_outs_agree_with_cycles_with_path():
 
 def test_the_alpha_cut_outs_agree_with_cycles_with_the_defaults():
     """Shadow rays, VPL paths and gathering's visibility cross the cut-outs too: 16 seeds of
-    dial against Cycles, as for the textured box."""
-    scene = cycles_reference.with_one_vpl_set(corpus_scenes.alpha_cutouts())
-    assert_the_defaults_agree("AlphaBlendModeTest, dial", scene)
+    dial against Cycles, as for the textured box. Model tolerance 0.2 % on the image mean:
+    `path` itself is 1.0017 of Cycles there (4 renders of 1024 each, a mean's noise of
+    0.005 %; the same without the bed's Normal Map), a difference `path`'s own gate above
+    keeps within its block tolerance."""
+    scene = corpus_scenes.alpha_cutouts()
+    assert_the_defaults_agree("AlphaBlendModeTest, dial", scene, mean_tolerance=0.002)
 
 
 def test_the_scattered_boxes_agree_with_cycles_with_path():

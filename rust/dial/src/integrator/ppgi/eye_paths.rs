@@ -348,13 +348,15 @@ fn trace_pixel(
     (direct, None, camera.alpha(None))
 }
 
-/// The footprint a pass filters textures over: the bins' half pixel, shrunk by 1/√(pass + 1).
+/// The footprint a pass filters textures over: the bins' half pixel, shrunk by 1/(pass + 1).
 /// The passes' pixel jitter already averages a texture over the pixel; the filter only keeps
 /// the first passes from aliasing. Shrunk so, its blur vanishes as passes grow (the image
-/// converges to the unfiltered lookups Cycles and `path` average, as pbrt-v4 scales its
-/// differentials by 1/√spp), and the blur left in an average of N passes falls as 1/√N.
+/// converges to the unfiltered lookups Cycles and `path` average), and the blur left in an
+/// average of N passes falls as (ln N)/N. With 1/√(pass + 1) (pbrt-v4 scales its
+/// differentials by 1/√spp) it fell as 1/√N, and at 64 passes it still left a high-contrast
+/// textured block 0.5 % off `path` (docs/benchmarks.md, "The texture filter's residual blur").
 fn texture_footprint(diff: &RayDifferential, pass: u64) -> Footprint {
-    let scale = 1.0 / ((pass as f32) + 1.0).sqrt();
+    let scale = 1.0 / ((pass as f32) + 1.0);
     Footprint { dpdx: diff.dpdx * scale, dpdy: diff.dpdy * scale }
 }
 
