@@ -56,7 +56,8 @@ pub fn walk(
         let material = spectral::resolve(scene.shading_material(&sp, Footprint::default()), &mut spectrum, &mut flux, s.next_f32());
         let sp = sp.facing(w_in, &material);
         flux *= shading_arrival(&sp, w_in);
-        if flux.max_element() <= 0.0 {
+        // An arrival along the geometric surface: no light, or (in f32) an overflow.
+        if !flux.is_finite() || flux.max_element() <= 0.0 {
             break;
         }
         if material.has_diffuse_layer() {
