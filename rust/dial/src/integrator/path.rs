@@ -31,10 +31,10 @@ pub fn render_pass(scene: &Scene, ctx: &PassContext, out: &mut [Vec3], alpha: Op
         for (x, px) in row.iter_mut().enumerate() {
             let index = (y * width + x) as u64;
             let mut sampler = Sampler::for_pass(ctx.sampling, ctx.seed, ctx.pass, Purpose::Pixel, index);
-            let (l, alpha) = pixel(scene, ctx, &vp, x as u32, y as u32, &mut sampler, &mut rays);
-            *px = l;
+            let sample = camera_sample(scene, ctx, &vp, x as u32, y as u32, &mut sampler, &mut rays);
+            *px = sample.radiance;
             if let Some(a) = alpha_row.as_deref_mut() {
-                a[x] = alpha;
+                a[x] = sample.alpha;
             }
         }
         rays
@@ -75,11 +75,6 @@ pub fn pass_light_split(scene: &Scene, ctx: &PassContext) -> (f64, f64) {
     rows.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
 }
 
-fn pixel(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32, s: &mut Sampler, rays: &mut u64) -> (Vec3, f32) {
-    let sample = camera_sample(scene, ctx, vp, x, y, s, rays);
-    (sample.radiance, sample.alpha)
-}
-
 fn camera_sample(scene: &Scene, ctx: &PassContext, vp: &ViewPlane, x: u32, y: u32, s: &mut Sampler, rays: &mut u64) -> CameraSample {
     let raster = Vec2::new(x as f32, y as f32) + s.next_2d();
     let cam = scene.camera.generate_ray(vp, ctx.width, ctx.height, raster, s.next_2d());
@@ -98,7 +93,7 @@ struct CameraSample {
     /// transparent background).
     alpha: f32,
     /// The part of `radiance` the same path brings with max_bounces 0 (emission seen, and light
-    /// at the first hit): what `render_pass_split` calls direct.
+    /// at the first hit): what `pass_light_split` calls direct.
     direct: Vec3,
 }
 
