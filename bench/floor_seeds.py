@@ -20,7 +20,6 @@ sys.path.insert(0, str(HERE))
 import numpy as np  # noqa: E402
 
 import metrics  # noqa: E402
-import references  # noqa: E402
 import run  # noqa: E402
 import scenes  # noqa: E402
 
@@ -35,14 +34,7 @@ def main():
     config = run.Config(quick=False, size=args.size, seconds=None)
     blend = scenes.REPO / "blend_scenes" / f"{args.scene}.blend"
     scenes.open_scene(blend, args.size)
-    reference, info = references.reference(
-        blend,
-        "path",
-        args.size,
-        config.reference_budget,
-        target_noise=config.reference_noise,
-        max_seconds=config.reference_seconds,
-    )
+    reference, info = run.path_reference(config, blend)
     ref_noise = info["noise_rel_mse"]
     print(f"reference: path, {info['budget']} passes, own relMSE {ref_noise:.2e}")
     images = {}

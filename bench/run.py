@@ -242,12 +242,10 @@ def dial_reference(config, blend, path_reference, path_info, result):
     return image, info
 
 
-def bench_scene(config, blend, out_dir):
-    name = blend.stem
-    log(f"{name}:")
-    scenes.ensure_dial()
-    scenes.open_scene(blend, config.size)
-    reference, ref_info = references.reference(
+def path_reference(config, blend, log=log):
+    """(image, info): `path`'s converged reference of the open scene `blend` as the benchmark
+    makes and caches it (bench/cache/), so other scripts measure against the same image."""
+    return references.reference(
         blend,
         "path",
         config.size,
@@ -256,6 +254,14 @@ def bench_scene(config, blend, out_dir):
         target_noise=config.reference_noise,
         max_seconds=config.reference_seconds,
     )
+
+
+def bench_scene(config, blend, out_dir):
+    name = blend.stem
+    log(f"{name}:")
+    scenes.ensure_dial()
+    scenes.open_scene(blend, config.size)
+    reference, ref_info = path_reference(config, blend)
     result = {"scene": name, "size": config.size, "reference": ref_info}
     log(f"  reference: path, {ref_info['budget']} passes, own relMSE {ref_info['noise_rel_mse']:.1e}")
     if name in CYCLES_SHARES:
