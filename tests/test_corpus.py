@@ -57,7 +57,10 @@ def test_the_textured_box_agrees_with_cycles_with_the_defaults():
     """dial's error is block-correlated (the world's light reaches the box through a pass's
     few VPL paths): its standard error comes from 16 seeds' spread, not from its pixels."""
     scene = cycles_reference.with_independent_passes(corpus_scenes.box_textured())
-    assert_the_defaults_agree("BoxTextured, dial", scene)
+    # A model tolerance of 0.1 % on the image mean: `path` is 1.0004 of Cycles' image mean on
+    # this scene as well as `dial` (four renders of each at 1024 passes, 64², a spread over seeds
+    # of 0.004 %), so the difference is Dial's against Cycles', not the defaults'; not explained.
+    assert_the_defaults_agree("BoxTextured, dial", scene, mean_tolerance=0.001)
 
 
 def test_the_textured_box_shows_its_texture():

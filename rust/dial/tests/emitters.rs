@@ -2,7 +2,7 @@
 //! angle (so mean(1/pdf) is the subtended solid angle), agrees with the pdf a BSDF-sampled
 //! ray is weighted with, and lights are chosen in proportion to power.
 mod common;
-use dial::emitter::{EmissiveSurfaces, Emitters, LightDesc, LightShape};
+use dial::emitter::{EmissiveSurfaces, Emitters, LightChoice, LightDesc, LightShape};
 use dial::material::textured::SceneTextures;
 use dial::math::{rng::Purpose, Sampler};
 use glam::Vec3;
@@ -72,7 +72,7 @@ fn triangle_light_pdf_integrates_to_its_solid_angle() {
     let mut s = Sampler::new(5, 0, Purpose::Pixel, 1);
     for _ in 0..100 {
         let ls = e.sample_li(Vec3::ZERO, s.next_f32(), s.next_2d()).unwrap();
-        let pdf = e.pdf_li_triangle(0, Vec3::ZERO, ls.p);
+        let pdf = e.pdf_li_triangle(0, Vec3::ZERO, ls.p, LightChoice::AtPoint);
         assert!((pdf - ls.pdf).abs() < 1e-4 * ls.pdf);
     }
 }
@@ -86,8 +86,13 @@ fn sun_disc_pdf_and_radiance_give_its_irradiance() {
     let n = 20_000;
     let e_sum: f32 = (0..n).map(|_| e.sample_li(Vec3::ZERO, 0.5, s.next_2d()).map_or(0.0, |ls| ls.li.x * ls.wi.z / ls.pdf)).sum();
     assert!((e_sum / n as f32 - 3.0).abs() < 3e-3, "{}", e_sum / n as f32);
-    let (l, pdf) = e.escaped(Vec3::Z, true)[0];
-    assert!(l.x > 0.0 && pdf > 0.0 && e.escaped(Vec3::X, true).is_empty() && e.escaped(Vec3::Z, false).is_empty());
+    let (l, pdf) = e.escaped(Vec3::Z, Some((Vec3::ZERO, LightChoice::AtPoint)))[0];
+    assert!(
+        l.x > 0.0
+            && pdf > 0.0
+            && e.escaped(Vec3::X, Some((Vec3::ZERO, LightChoice::AtPoint))).is_empty()
+            && e.escaped(Vec3::Z, None).is_empty()
+    );
     let _ = PI;
 }
 

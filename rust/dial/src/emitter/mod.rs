@@ -7,12 +7,14 @@
 //! before its cone mask, an area light of P watts radiance P/(π·area) from its front);
 //! the sun takes irradiance in W/m² on a surface facing it.
 //!
-//! Next-event estimation picks one light with probability proportional to its power
-//! (built once per scene: the paper's area × intensity PDF for triangles, extended to lights).
+//! Next-event estimation picks one light by its estimated irradiance at the shading point
+//! (`selection`); the primary VPLs pick one by power (built once per scene: the paper's
+//! area × intensity PDF for triangles, extended to lights).
 pub mod area;
 pub mod emission;
 pub mod environment;
 pub mod point;
+pub mod selection;
 pub mod sky;
 pub mod sun;
 pub mod triangle;
@@ -31,6 +33,8 @@ pub use area::AreaLight;
 pub use emission::EmissionPoint;
 pub use environment::{EnvironmentDesc, EnvironmentLight};
 pub use point::PointLight;
+pub use selection::LightChoice;
+use selection::PointSelection;
 pub use sky::{PreethamSky, Sky, SkyDesc, SkyModel};
 pub use sun::SunLight;
 pub use triangle::TriangleLight;
@@ -210,6 +214,7 @@ pub struct Emitters {
     /// The same for the instanced triangles that emit (by scene-wide index).
     instanced_light: std::collections::HashMap<u32, u32>,
     selection: Distribution1D,
+    at_point: PointSelection,
     distant: Vec<usize>,
     analytic_surfaces: Vec<usize>,
     /// Some light has an area or a solid angle that a ray can find: an emissive triangle, an
@@ -297,7 +302,8 @@ impl Emitters {
             Light::Point(_) => false,
         });
         let selection = Distribution1D::new(&weights);
-        Ok(Emitters { lights, triangle_light, instanced_light, selection, distant, analytic_surfaces, extended })
+        let at_point = PointSelection::new(&lights, (1e-4 * scene_radius).max(1e-12));
+        Ok(Emitters { lights, triangle_light, instanced_light, selection, at_point, distant, analytic_surfaces, extended })
     }
 
     pub fn is_empty(&self) -> bool {
@@ -320,12 +326,20 @@ impl Emitters {
         !self.analytic_surfaces.is_empty()
     }
 
-    /// Probability that next-event estimation picks light `i`.
+    /// Probability that light `i` is picked by power (the primary VPLs' choice).
     pub fn selection_pmf(&self, i: usize) -> f32 {
         if self.selection.is_empty() {
             0.0
         } else {
             self.selection.pmf(i)
+        }
+    }
+
+    /// Probability that `choice` picks light `i` for a shading point at `p`.
+    pub fn choice_pmf(&self, i: usize, p: Vec3, choice: LightChoice) -> f32 {
+        match choice {
+            LightChoice::AtPoint => self.at_point.pmf(i, p),
+            LightChoice::ByPower => self.selection_pmf(i),
         }
     }
 
@@ -338,12 +352,10 @@ impl Emitters {
         Some((i, pmf))
     }
 
-    /// Picks a light by power and samples a direction to it from `p`.
+    /// Picks a light by its estimated irradiance at `p` (`LightChoice::AtPoint`) and samples a
+    /// direction to it from `p`.
     pub fn sample_li(&self, p: Vec3, u_select: f32, u: Vec2) -> Option<LightSample> {
-        if self.selection.is_empty() {
-            return None;
-        }
-        let (i, pmf, _) = self.selection.sample(u_select);
+        let (i, pmf) = self.at_point.sample(p, u_select)?;
         let mut s = match &self.lights[i] {
             Light::Triangle(t) => t.sample_li(p, u)?,
             Light::Point(l) => l.sample_li(p, u)?,
@@ -380,11 +392,11 @@ impl Emitters {
         (i != NO_LIGHT).then_some(i as usize)
     }
 
-    /// Solid-angle pdf (with selection) that `sample_li` from `p` produces the direction to the
-    /// point `hit_p` on emissive triangle light `light`.
-    pub fn pdf_li_triangle(&self, light: usize, p: Vec3, hit_p: Vec3) -> f32 {
+    /// Solid-angle pdf (with `choice`'s selection) that a light sample from `p` produces the
+    /// direction to the point `hit_p` on emissive triangle light `light`.
+    pub fn pdf_li_triangle(&self, light: usize, p: Vec3, hit_p: Vec3, choice: LightChoice) -> f32 {
         match &self.lights[light] {
-            Light::Triangle(t) => self.selection_pmf(light) * t.pdf_li(p, hit_p),
+            Light::Triangle(t) => self.choice_pmf(light, p, choice) * t.pdf_li(p, hit_p),
             _ => 0.0,
         }
     }
@@ -406,9 +418,9 @@ impl Emitters {
         best
     }
 
-    /// Pdf (with selection) of sampling the analytic light `hit.light` from `p` in `dir`.
-    pub fn pdf_li_analytic(&self, hit: &LightHit, p: Vec3, dir: Vec3) -> f32 {
-        let pmf = self.selection_pmf(hit.light);
+    /// Pdf (with `choice`'s selection) of sampling the analytic light `hit.light` from `p` in `dir`.
+    pub fn pdf_li_analytic(&self, hit: &LightHit, p: Vec3, dir: Vec3, choice: LightChoice) -> f32 {
+        let pmf = self.choice_pmf(hit.light, p, choice);
         pmf * match &self.lights[hit.light] {
             Light::Point(l) => l.pdf_li(p),
             Light::Area(l) => l.pdf_li(p, p + dir * hit.t),
@@ -416,14 +428,17 @@ impl Emitters {
         }
     }
 
-    /// Radiance from lights at infinity in unit direction `dir` (the world, and sun discs
-    /// when `lights_visible`: Blender's lights are invisible to camera rays), and the pdf
-    /// (with selection) `sample_li` has for that direction, for each such light.
-    pub fn escaped(&self, dir: Vec3, lights_visible: bool) -> Vec<(Vec3, f32)> {
+    /// Radiance from lights at infinity in unit direction `dir`, and for each such light the
+    /// pdf (with `choice`'s selection) that a light sample from `p` has for that direction,
+    /// where `from` is `Some((p, choice))`: a ray leaving a scattering vertex. A camera ray
+    /// (`from` None) sees the world but not sun discs (Blender's lights are invisible to camera
+    /// rays), and the pdf it gets is 0.
+    pub fn escaped(&self, dir: Vec3, from: Option<(Vec3, LightChoice)>) -> Vec<(Vec3, f32)> {
+        let lights_visible = from.is_some();
         self.distant
             .iter()
             .filter_map(|&i| {
-                let pmf = self.selection_pmf(i);
+                let pmf = from.map_or(0.0, |(p, choice)| self.choice_pmf(i, p, choice));
                 match &self.lights[i] {
                     Light::World { radiance } => Some((*radiance, pmf / (4.0 * PI))),
                     Light::Environment(env) => Some((env.le(dir), pmf * env.pdf(dir))),

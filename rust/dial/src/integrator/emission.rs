@@ -1,6 +1,7 @@
 //! Emission an eye path finds by BSDF sampling, weighted by multiple importance sampling
 //! (power heuristic) against the next-event estimate made at the vertex before; shared by
 //! `path` and the paper's eye paths. The first vertex (no previous one) sees emission whole.
+use crate::emitter::LightChoice;
 use crate::material::Material;
 use crate::math::sampling::power_heuristic;
 use crate::ray::Ray;
@@ -17,6 +18,8 @@ pub struct PreviousVertex {
     /// Probability that the vertex made a next-event estimate for this light (1 for `path`;
     /// the specular layers' mass on the paper's eye paths, which gather diffuse light by VPLs).
     pub light_share: f32,
+    /// How those light samples picked their light.
+    pub choice: LightChoice,
 }
 
 /// The BSDF sample's MIS weight for light whose next-event pdf (solid angle) is `pdf_light`.
@@ -33,14 +36,14 @@ pub fn add_analytic(scene: &Scene, prev: Option<&PreviousVertex>, ray: &Ray, t_s
     let emitters = &scene.emitters;
     if let Some(p) = prev {
         if let Some(lh) = emitters.intersect_analytic(ray, t_surface) {
-            *radiance += beta * lh.radiance * weight(prev, emitters.pdf_li_analytic(&lh, p.p, ray.dir.normalize()));
+            *radiance += beta * lh.radiance * weight(prev, emitters.pdf_li_analytic(&lh, p.p, ray.dir.normalize(), p.choice));
         }
     }
 }
 
 /// Adds to `radiance` the light met by a ray leaving the scene along unit `dir` (world, sun), times `beta`.
 pub fn add_escaped(scene: &Scene, prev: Option<&PreviousVertex>, dir: Vec3, beta: Vec3, radiance: &mut Vec3) {
-    for (le, pdf) in scene.emitters.escaped(dir, prev.is_some()) {
+    for (le, pdf) in scene.emitters.escaped(dir, prev.map(|p| (p.p, p.choice))) {
         *radiance += beta * le * weight(prev, pdf);
     }
 }
@@ -50,7 +53,7 @@ pub fn add_surface(scene: &Scene, prev: Option<&PreviousVertex>, sp: &SurfacePoi
     if material.is_emissive() {
         let emitters = &scene.emitters;
         let w = match (prev, emitters.triangle_light(sp.prim)) {
-            (Some(p), Some(light)) => weight(prev, emitters.pdf_li_triangle(light, p.p, sp.p)),
+            (Some(p), Some(light)) => weight(prev, emitters.pdf_li_triangle(light, p.p, sp.p, p.choice)),
             _ => 1.0,
         };
         *radiance += beta * material.emission * w;

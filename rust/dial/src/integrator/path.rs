@@ -8,6 +8,7 @@
 use super::emission::{self, PreviousVertex};
 use super::{CameraPath, PassContext};
 use crate::camera::ViewPlane;
+use crate::emitter::LightChoice;
 use crate::material::{LayerKind, Material};
 use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
@@ -154,7 +155,7 @@ fn li_camera_parts(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sample
         }
         camera.scattered(&bs, ray.dir, wi_world);
         beta *= bs.weight;
-        prev = Some(PreviousVertex { p: sp.p, pdf: bs.pdf, delta: bs.delta, light_share: 1.0 });
+        prev = Some(PreviousVertex { p: sp.p, pdf: bs.pdf, delta: bs.delta, light_share: 1.0, choice: LightChoice::AtPoint });
         if depth >= RR_START && !roulette(&mut beta, s.next_f32()) {
             break;
         }
@@ -178,8 +179,8 @@ fn next_event(
     s: &mut Sampler,
     rays: &mut u64,
 ) -> Vec3 {
-    let u_select = s.next_f32();
-    let u = s.next_2d();
+    let u3 = s.next_3d();
+    let (u_select, u) = (u3.x, glam::Vec2::new(u3.y, u3.z));
     let Some(ls) = scene.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };
     if !same_side(ls.wi, sp.ng, sp.ns) {
         return Vec3::ZERO;

@@ -142,6 +142,19 @@ impl Sampler {
             Kind::Sobol(stream) => stream.next_2d(),
         }
     }
+
+    /// Uniform in [0, 1)³: for a quasi-Monte Carlo stream the first three dimensions of one set,
+    /// stratified together. A light sample draws its choice of light and its point on that
+    /// light from one such triple, so that the samples which pick a light still cover it evenly
+    /// (with the choice drawn apart, the subset of passes that picks a light is a random subset
+    /// of the point set, and loses its stratification).
+    #[inline]
+    pub fn next_3d(&mut self) -> glam::Vec3 {
+        match &mut self.kind {
+            Kind::Random(_) => glam::Vec3::new(self.next_f32(), self.next_f32(), self.next_f32()),
+            Kind::Sobol(stream) => stream.next_3d(),
+        }
+    }
 }
 
 /// Streams drawn by `Sampler::stratified`: one Owen-scrambled Sobol sequence per stream
@@ -197,6 +210,16 @@ impl SobolStream {
         }
         self.used += 2;
         glam::Vec2::new(self.values[self.used - 2], self.values[self.used - 1])
+    }
+
+    /// The first three dimensions of a fresh set (of the current one if none is drawn yet).
+    #[inline]
+    fn next_3d(&mut self) -> glam::Vec3 {
+        if self.used != 0 {
+            self.refill();
+        }
+        self.used = 3;
+        glam::Vec3::new(self.values[0], self.values[1], self.values[2])
     }
 }
 

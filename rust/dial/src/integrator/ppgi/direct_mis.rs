@@ -15,7 +15,7 @@
 //! them. Only scenes with such extended lights (`Emitters::has_extended`) cast the BSDF rays.
 use super::eye_paths::{self, EyeVertex, VertexShading};
 use super::vpl::PrimaryVpl;
-use crate::emitter::{EmissionPoint, Light};
+use crate::emitter::{EmissionPoint, Light, LightChoice};
 use crate::integrator::emission::{self, PreviousVertex};
 use crate::integrator::PassContext;
 use crate::math::rng::Purpose;
@@ -51,20 +51,24 @@ pub fn primary_weight(shading: &VertexShading, primary: &PrimaryVpl, paths: u32)
 
 /// Each vertex's light found by its BSDF sample (in vertex order), MIS-weighted, and the rays cast.
 pub fn bsdf_direct_all(scene: &Scene, vertices: &[EyeVertex], paths: u32, ctx: &PassContext) -> (Vec<Vec3>, u64) {
-    eye_paths::per_vertex(vertices, ctx, Purpose::DirectBsdf, |v, s, rays| bsdf_direct(scene, v, paths as f32, false, s, rays))
+    eye_paths::per_vertex(vertices, ctx, Purpose::DirectBsdf, |v, s, rays| {
+        bsdf_direct(scene, v, paths as f32, LightChoice::ByPower, s, rays)
+    })
 }
 
 /// One direction from the vertex's diffuse layers, and the extended emitters its ray meets,
-/// MIS-weighted against `light_share` light samples of the same density as `sample_li`'s.
-/// Sphere lights count only with `sphere_lights` (the primary VPLs stand for them by their
-/// centre; per-pixel light samples sample their surface).
-pub(super) fn bsdf_direct(scene: &Scene, v: &EyeVertex, light_share: f32, sphere_lights: bool, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+/// MIS-weighted against `light_share` light samples picked by `choice`: per-pixel light samples
+/// (`AtPoint`, `sample_li`'s density) or the primary VPLs (`ByPower`). Sphere lights count only
+/// for per-pixel light samples, which sample their surface (the primary VPLs stand for them by
+/// their centre).
+pub(super) fn bsdf_direct(scene: &Scene, v: &EyeVertex, light_share: f32, choice: LightChoice, s: &mut Sampler, rays: &mut u64) -> Vec3 {
+    let sphere_lights = choice == LightChoice::AtPoint;
     let Some(sample) = v.sample_diffuse(scene, s) else { return Vec3::ZERO };
     if sample.delta {
         return Vec3::ZERO;
     }
     let (wi, beta) = (sample.wi, sample.beta);
-    let prev = PreviousVertex { p: v.sp.p, pdf: sample.pdf, delta: false, light_share };
+    let prev = PreviousVertex { p: v.sp.p, pdf: sample.pdf, delta: false, light_share, choice };
     let ray = scene.spawn_ray(&v.sp, wi);
     *rays += 1;
     let hit = scene.intersect(&ray);
@@ -72,7 +76,7 @@ pub(super) fn bsdf_direct(scene: &Scene, v: &EyeVertex, light_share: f32, sphere
     let t_surface = hit.as_ref().map_or(ray.tmax, |h| h.0.t);
     if let Some(lh) = scene.emitters.intersect_analytic(&ray, t_surface) {
         if sphere_lights || matches!(scene.emitters.lights[lh.light], Light::Area(_)) {
-            let pdf_light = scene.emitters.pdf_li_analytic(&lh, v.sp.p, wi);
+            let pdf_light = scene.emitters.pdf_li_analytic(&lh, v.sp.p, wi, choice);
             light += beta * lh.radiance * power_heuristic(prev.pdf, prev.light_share * pdf_light);
         }
     }

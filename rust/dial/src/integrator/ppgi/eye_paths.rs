@@ -16,6 +16,7 @@
 //! Settings: `max_bounces` (Dial's bounce limit), `SPECULAR_THRESHOLD` (κ = 0.2, in material).
 use crate::accel::normal_differentials;
 use crate::camera::ViewPlane;
+use crate::emitter::LightChoice;
 use crate::integrator::emission::{self, PreviousVertex};
 use crate::integrator::{CameraPath, PassContext};
 use crate::material::{BsdfAtWo, GlossyForm, LayerFilter, LayerKind, Material};
@@ -339,7 +340,7 @@ fn trace_pixel(
         scatter_differentials(scene, &mut diff, &sp, dir, wi_world, &material, transmits);
         camera.scattered(&bs, dir, wi_world);
         beta *= bs.weight;
-        prev = Some(PreviousVertex { p: sp.p, pdf: bs.pdf, delta: bs.delta, light_share: specular_mass });
+        prev = Some(PreviousVertex { p: sp.p, pdf: bs.pdf, delta: bs.delta, light_share: specular_mass, choice: LightChoice::AtPoint });
         if depth >= RR_START && !roulette(&mut beta, s.next_f32()) {
             break;
         }
@@ -408,7 +409,8 @@ fn glossy_next_event(
     s: &mut Sampler,
     rays: &mut u64,
 ) -> Vec3 {
-    let (u_select, u) = (s.next_f32(), s.next_2d());
+    let u3 = s.next_3d();
+    let (u_select, u) = (u3.x, glam::Vec2::new(u3.y, u3.z));
     if specular_mass <= 0.0 || !material.layers().any(|l| material.is_specular_layer(l) && !l.is_delta()) {
         return Vec3::ZERO;
     }

@@ -14,6 +14,7 @@
 //! lit mostly by its walls, where 16 shared samples give each pixel less variance than one). The VPLs keep what they are fast for: diffuse inter-reflection.
 use super::direct_mis;
 use super::eye_paths::{self, EyeVertex, VertexShading};
+use crate::emitter::LightChoice;
 use crate::integrator::PassContext;
 use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
@@ -29,7 +30,7 @@ pub fn direct_all(scene: &Scene, vertices: &[EyeVertex], ctx: &PassContext) -> (
         let shading = v.shading(scene);
         let mut light = light_sample(scene, &shading, s, rays);
         if bsdf_finds_lights {
-            light += direct_mis::bsdf_direct(scene, v, 1.0, true, s, rays);
+            light += direct_mis::bsdf_direct(scene, v, 1.0, LightChoice::AtPoint, s, rays);
         }
         light
     })
@@ -37,7 +38,8 @@ pub fn direct_all(scene: &Scene, vertices: &[EyeVertex], ctx: &PassContext) -> (
 
 /// One light sample, MIS-weighted against the diffuse layers' sampling.
 fn light_sample(scene: &Scene, shading: &VertexShading, s: &mut Sampler, rays: &mut u64) -> Vec3 {
-    let (u_select, u) = (s.next_f32(), s.next_2d());
+    let u3 = s.next_3d();
+    let (u_select, u) = (u3.x, glam::Vec2::new(u3.y, u3.z));
     let sp = &shading.vertex.sp;
     let Some(ls) = scene.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };
     let Some((f, cos)) = shading.response_cos(ls.wi) else { return Vec3::ZERO };

@@ -74,8 +74,8 @@ impl PrimaryVpl {
     /// Samples a point on the emitters by the area × power PDF (lights by power, then
     /// uniformly on the chosen one).
     pub fn sample(scene: &Scene, s: &mut Sampler) -> Option<PrimaryVpl> {
-        let u_light = s.next_f32();
-        scene.sample_emission_point(u_light, s.next_2d()).map(PrimaryVpl::Emitter)
+        let u3 = s.next_3d();
+        scene.sample_emission_point(u3.x, glam::Vec2::new(u3.y, u3.z)).map(PrimaryVpl::Emitter)
     }
 
     /// Samples a particle leaving this primary VPL: its ray and its flux (watts).
