@@ -5,7 +5,7 @@
 
 For each scene of blend_scenes/ (default floor_contact): `--seeds` renders of each renderer at
 `--samples` samples (passes), the variance over seeds of each pixel's luminance, and the
-relative variance Σ var / Σ mean² (the relMSE a render of that many samples has in expectation,
+relative variance Σ var / Σ mean² per pixel and on 4 × 4-pixel box means (the relMSE a render of that many samples has in expectation,
 its bias aside), Dial's and Cycles', their ratio, and the image means' ratio (a check that both
 converge to the same image). Both renderers take the same bounces (Cycles the benchmark's fair
 settings, bench/scenes.py). `--independent`: Dial's passes independent rather than stratified.
@@ -22,8 +22,12 @@ import numpy as np
 import scenes
 
 
-def relative_variance(images):
+def relative_variance(images, box=1):
+    """The image mean, and Σ var / Σ mean² over pixels (box 1) or over box × box means."""
     luminance = np.array(images, dtype=np.float64).mean(axis=3)
+    n, h, w = luminance.shape
+    luminance = luminance[:, : h // box * box, : w // box * box]
+    luminance = luminance.reshape(n, h // box, box, w // box, box).mean(axis=(2, 4))
     mean = luminance.mean(axis=0)
     return mean, luminance.var(axis=0, ddof=1).sum() / (mean**2).sum()
 
@@ -61,10 +65,11 @@ def main():
         ]
         cycles = [scenes.render("cycles", args.samples, s, args.size).image for s in seeds]
         (dial_mean, dial_var), (cycles_mean, cycles_var) = relative_variance(dial), relative_variance(cycles)
+        dial_boxes, cycles_boxes = relative_variance(dial, 4)[1], relative_variance(cycles, 4)[1]
         print(
             f"{name} at {args.size}², {args.samples} samples, {args.seeds} seeds, {args.bounces} bounces:"
             f" {args.integrator} {dial_var:.3e}, Cycles {cycles_var:.3e}, ratio {dial_var / cycles_var:.2f};"
-            f" image means {dial_mean.mean() / cycles_mean.mean():.4f}",
+            f" on 4×4 boxes ratio {dial_boxes / cycles_boxes:.2f}; image means {dial_mean.mean() / cycles_mean.mean():.4f}",
             flush=True,
         )
 
