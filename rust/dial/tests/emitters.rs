@@ -24,7 +24,7 @@ fn solid_angle_estimate(e: &Emitters, p: Vec3, n: usize) -> (f64, f64) {
     let mut sum = 0.0f64;
     let mut sum2 = 0.0f64;
     for _ in 0..n {
-        let x = e.sample_li(p, s.next_f32(), s.next_2d()).map_or(0.0, |ls| 1.0 / ls.pdf as f64);
+        let x = e.sample_li(p, Vec3::ZERO, s.next_f32(), s.next_2d()).map_or(0.0, |ls| 1.0 / ls.pdf as f64);
         sum += x;
         sum2 += x * x;
     }
@@ -46,11 +46,17 @@ fn area_light_pdf_integrates_to_its_solid_angle() {
     // Rectangle of half sides a, b at distance d on its axis: Ω = 4 asin(ab / √((a²+d²)(b²+d²))).
     let (a, b, d) = (0.5f64, 0.25f64, 1.0f64);
     let e = emitters(&[light(LightShape::Area { ellipse: false, size_u: 1.0, size_v: 0.5 }, 10.0, Vec3::new(0.0, 0.0, 1.0))]);
-    let (omega, se) = solid_angle_estimate(&e, Vec3::ZERO, 200_000);
     let exact = 4.0 * (a * b / ((a * a + d * d) * (b * b + d * d)).sqrt()).asin();
+    // Seen face on from here (sampled by area: its samples' weights vary by 1.5×) and from
+    // near its plane (by solid angle, where each sample gives Ω to the f32 pdf).
+    let (omega, se) = solid_angle_estimate(&e, Vec3::ZERO, 200_000);
     assert!((omega - exact).abs() < 5.0 * se, "{omega} ± {se} vs {exact}");
+    let p = Vec3::new(0.0, 0.0, 0.9);
+    let (omega, se) = solid_angle_estimate(&e, p, 1000);
+    let exact = 4.0 * (a * b / ((a * a + 0.01) * (b * b + 0.01)).sqrt()).asin();
+    assert!(se < 1e-6 * exact && (omega - exact).abs() < 1e-5 * exact, "{omega} ± {se} vs {exact}");
     // Behind the light (it is one-sided) nothing is sampled.
-    assert!(e.sample_li(Vec3::new(0.0, 0.0, 2.0), 0.5, glam::Vec2::splat(0.5)).is_none());
+    assert!(e.sample_li(Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO, 0.5, glam::Vec2::splat(0.5)).is_none());
 }
 
 #[test]
@@ -67,12 +73,14 @@ fn triangle_light_pdf_integrates_to_its_solid_angle() {
     let num = r1.dot(r2.cross(r3)).abs();
     let den = r1.length() * r2.length() * r3.length() + r1.dot(r2) * r3.length() + r1.dot(r3) * r2.length() + r2.dot(r3) * r1.length();
     let exact = 2.0 * num.atan2(den);
-    assert!((omega - exact).abs() < 5.0 * se, "{omega} ± {se} vs {exact}");
+    // Sampled by solid angle from here (each sample gives Ω to f32's precision); by area, 5
+    // standard errors.
+    assert!((omega - exact).abs() < 5.0 * se + 1e-5 * exact, "{omega} ± {se} vs {exact}");
     // The pdf a BSDF-sampled ray hitting the triangle is weighted with equals sample_li's.
     let mut s = Sampler::new(5, 0, Purpose::Pixel, 1);
     for _ in 0..100 {
-        let ls = e.sample_li(Vec3::ZERO, s.next_f32(), s.next_2d()).unwrap();
-        let pdf = e.pdf_li_triangle(0, Vec3::ZERO, ls.p, LightChoice::AtPoint);
+        let ls = e.sample_li(Vec3::ZERO, Vec3::Z, s.next_f32(), s.next_2d()).unwrap();
+        let pdf = e.pdf_li_triangle(0, Vec3::ZERO, Vec3::Z, ls.p, LightChoice::AtPoint);
         assert!((pdf - ls.pdf).abs() < 1e-4 * ls.pdf);
     }
 }
@@ -84,7 +92,7 @@ fn sun_disc_pdf_and_radiance_give_its_irradiance() {
     let mut s = Sampler::new(2, 0, Purpose::Pixel, 0);
     // Irradiance on a surface facing the sun: mean(L cos / pdf) = the sun's strength in W/m².
     let n = 20_000;
-    let e_sum: f32 = (0..n).map(|_| e.sample_li(Vec3::ZERO, 0.5, s.next_2d()).map_or(0.0, |ls| ls.li.x * ls.wi.z / ls.pdf)).sum();
+    let e_sum: f32 = (0..n).map(|_| e.sample_li(Vec3::ZERO, Vec3::Z, 0.5, s.next_2d()).map_or(0.0, |ls| ls.li.x * ls.wi.z / ls.pdf)).sum();
     assert!((e_sum / n as f32 - 3.0).abs() < 3e-3, "{}", e_sum / n as f32);
     let (l, pdf) = e.escaped(Vec3::Z, Some((Vec3::ZERO, LightChoice::AtPoint)))[0];
     assert!(
@@ -159,7 +167,7 @@ fn area_light_near_field_irradiance_matches_lamberts_formula() {
         let mut s = Sampler::new(9, 0, Purpose::Pixel, 0);
         let (mut nee, mut nee2, mut bsdf, mut bsdf2) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         for _ in 0..count {
-            let x = e.sample_li(p, s.next_f32(), s.next_2d()).map_or(0.0, |ls| (ls.li.x * ls.wi.dot(n).max(0.0) / ls.pdf) as f64);
+            let x = e.sample_li(p, n, s.next_f32(), s.next_2d()).map_or(0.0, |ls| (ls.li.x * ls.wi.dot(n).max(0.0) / ls.pdf) as f64);
             nee += x;
             nee2 += x * x;
             // Cosine-sampled directions: E = π · mean(L of the hit).
@@ -191,7 +199,7 @@ fn soft_falloff_point_light_gives_the_facing_disc_irradiance() {
         let mut hits = 0usize;
         let mut e_sum = 0.0f64;
         for _ in 0..n {
-            let ls = e.sample_li(p, 0.5, s.next_2d()).expect("soft lights light every point");
+            let ls = e.sample_li(p, Vec3::ZERO, 0.5, s.next_2d()).expect("soft lights light every point");
             e_sum += (ls.li.x * ls.wi.z / ls.pdf) as f64;
             // A ray along the sampled direction finds the light with the same radiance.
             if e.intersect_analytic(&dial::ray::Ray::new(p, ls.wi), f32::INFINITY).is_some() {

@@ -353,14 +353,15 @@ impl Emitters {
     }
 
     /// Picks a light by its estimated irradiance at `p` (`LightChoice::AtPoint`) and samples a
-    /// direction to it from `p`.
-    pub fn sample_li(&self, p: Vec3, u_select: f32, u: Vec2) -> Option<LightSample> {
+    /// direction to it from `p`, on a surface of shading normal `n` (zero for none: an area
+    /// light's samples are warped by the receiver's cosine, `AreaLight::sample_li`).
+    pub fn sample_li(&self, p: Vec3, n: Vec3, u_select: f32, u: Vec2) -> Option<LightSample> {
         let (i, pmf) = self.at_point.sample(p, u_select)?;
         let mut s = match &self.lights[i] {
-            Light::Triangle(t) => t.sample_li(p, u)?,
+            Light::Triangle(t) => t.sample_li(p, n, u)?,
             Light::Point(l) => l.sample_li(p, u)?,
             Light::Sun(l) => l.sample_li(u)?,
-            Light::Area(l) => l.sample_li(p, u)?,
+            Light::Area(l) => l.sample_li(p, n, u)?,
             Light::World { radiance } => {
                 let wi = crate::math::sampling::uniform_sphere(u);
                 LightSample {
@@ -392,11 +393,12 @@ impl Emitters {
         (i != NO_LIGHT).then_some(i as usize)
     }
 
-    /// Solid-angle pdf (with `choice`'s selection) that a light sample from `p` produces the
-    /// direction to the point `hit_p` on emissive triangle light `light`.
-    pub fn pdf_li_triangle(&self, light: usize, p: Vec3, hit_p: Vec3, choice: LightChoice) -> f32 {
+    /// Solid-angle pdf (with `choice`'s selection) that a light sample from `p` (shading
+    /// normal `n`, as given to `sample_li`) produces the direction to the point `hit_p` on
+    /// emissive triangle light `light`.
+    pub fn pdf_li_triangle(&self, light: usize, p: Vec3, n: Vec3, hit_p: Vec3, choice: LightChoice) -> f32 {
         match &self.lights[light] {
-            Light::Triangle(t) => self.choice_pmf(light, p, choice) * t.pdf_li(p, hit_p),
+            Light::Triangle(t) => self.choice_pmf(light, p, choice) * t.pdf_li(p, n, hit_p),
             _ => 0.0,
         }
     }
@@ -418,12 +420,13 @@ impl Emitters {
         best
     }
 
-    /// Pdf (with `choice`'s selection) of sampling the analytic light `hit.light` from `p` in `dir`.
-    pub fn pdf_li_analytic(&self, hit: &LightHit, p: Vec3, dir: Vec3, choice: LightChoice) -> f32 {
+    /// Pdf (with `choice`'s selection) of sampling the analytic light `hit.light` in `dir`
+    /// from `p` with shading normal `n` (as given to `sample_li`).
+    pub fn pdf_li_analytic(&self, hit: &LightHit, p: Vec3, n: Vec3, dir: Vec3, choice: LightChoice) -> f32 {
         let pmf = self.choice_pmf(hit.light, p, choice);
         pmf * match &self.lights[hit.light] {
             Light::Point(l) => l.pdf_li(p),
-            Light::Area(l) => l.pdf_li(p, p + dir * hit.t),
+            Light::Area(l) => l.pdf_li(p, n, p + dir * hit.t),
             _ => 0.0,
         }
     }

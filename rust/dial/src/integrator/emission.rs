@@ -12,6 +12,8 @@ use glam::Vec3;
 pub struct PreviousVertex {
     /// World-space position.
     pub p: Vec3,
+    /// The shading normal its light samples were taken with (`Emitters::sample_li`'s `n`).
+    pub n: Vec3,
     /// Solid-angle pdf of the sampled direction.
     pub pdf: f32,
     pub delta: bool,
@@ -36,7 +38,7 @@ pub fn add_analytic(scene: &Scene, prev: Option<&PreviousVertex>, ray: &Ray, t_s
     let emitters = &scene.emitters;
     if let Some(p) = prev {
         if let Some(lh) = emitters.intersect_analytic(ray, t_surface) {
-            *radiance += beta * lh.radiance * weight(prev, emitters.pdf_li_analytic(&lh, p.p, ray.dir.normalize(), p.choice));
+            *radiance += beta * lh.radiance * weight(prev, emitters.pdf_li_analytic(&lh, p.p, p.n, ray.dir.normalize(), p.choice));
         }
     }
 }
@@ -53,7 +55,7 @@ pub fn add_surface(scene: &Scene, prev: Option<&PreviousVertex>, sp: &SurfacePoi
     if material.is_emissive() {
         let emitters = &scene.emitters;
         let w = match (prev, emitters.triangle_light(sp.prim)) {
-            (Some(p), Some(light)) => weight(prev, emitters.pdf_li_triangle(light, p.p, sp.p, p.choice)),
+            (Some(p), Some(light)) => weight(prev, emitters.pdf_li_triangle(light, p.p, p.n, sp.p, p.choice)),
             _ => 1.0,
         };
         *radiance += beta * material.emission * w;

@@ -155,7 +155,7 @@ fn li_camera_parts(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sample
         }
         camera.scattered(&bs, ray.dir, wi_world);
         beta *= bs.weight;
-        prev = Some(PreviousVertex { p: sp.p, pdf: bs.pdf, delta: bs.delta, light_share: 1.0, choice: LightChoice::AtPoint });
+        prev = Some(PreviousVertex { p: sp.p, n: sp.ns, pdf: bs.pdf, delta: bs.delta, light_share: 1.0, choice: LightChoice::AtPoint });
         if depth >= RR_START && !roulette(&mut beta, s.next_f32()) {
             break;
         }
@@ -181,7 +181,7 @@ fn next_event(
 ) -> Vec3 {
     let u3 = s.next_3d();
     let (u_select, u) = (u3.x, glam::Vec2::new(u3.y, u3.z));
-    let Some(ls) = scene.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };
+    let Some(ls) = scene.sample_li(sp.p, sp.ns, u_select, u) else { return Vec3::ZERO };
     if !same_side(ls.wi, sp.ng, sp.ns) {
         return Vec3::ZERO;
     }

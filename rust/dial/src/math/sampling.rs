@@ -86,6 +86,38 @@ pub fn regular_polygon(u: Vec2, blades: u32, rotation: f32) -> Vec2 {
     p1 * b1 + p2 * b2
 }
 
+/// A point of [0, 1] with density proportional to the line from `a` at 0 to `b` at 1
+/// (a, b ≥ 0, not both 0), by inverting its CDF (pbrt-v4's `SampleLinear`).
+pub fn sample_linear(u: f32, a: f32, b: f32) -> f32 {
+    if u == 0.0 && a == 0.0 {
+        return 0.0;
+    }
+    let x = u * (a + b) / (a + (a * a + u * (b * b - a * a)).max(0.0).sqrt());
+    x.min(1.0 - f32::EPSILON / 2.0)
+}
+
+/// A point of the unit square with density proportional to the bilinear interpolation of
+/// `w` at its corners (0, 0), (1, 0), (0, 1), (1, 1) (pbrt-v4's `SampleBilinear`): v from the
+/// marginal, then u given v.
+pub fn sample_bilinear(u: Vec2, w: [f32; 4]) -> Vec2 {
+    let y = sample_linear(u.y, w[0] + w[1], w[2] + w[3]);
+    let x = sample_linear(u.x, w[0] + (w[2] - w[0]) * y, w[1] + (w[3] - w[1]) * y);
+    Vec2::new(x, y)
+}
+
+/// The density of `sample_bilinear` at `p` (over the unit square's area).
+pub fn bilinear_pdf(p: Vec2, w: [f32; 4]) -> f32 {
+    let total = w[0] + w[1] + w[2] + w[3];
+    if !(0.0..=1.0).contains(&p.x) || !(0.0..=1.0).contains(&p.y) {
+        return 0.0;
+    }
+    if total == 0.0 {
+        return 1.0;
+    }
+    let (x, y) = (p.x, p.y);
+    4.0 * ((1.0 - x) * (1.0 - y) * w[0] + x * (1.0 - y) * w[1] + (1.0 - x) * y * w[2] + x * y * w[3]) / total
+}
+
 /// Power heuristic (β = 2) weight of technique `a` against `b`.
 #[inline]
 pub fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
@@ -148,6 +180,32 @@ impl Distribution1D {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Stratified samples of the bilinear density fall into an 8 × 8 grid of cells in
+    /// proportion to the density's integral there (its value at the cell's centre times the
+    /// cell's area, exact for a bilinear function), also with a zero corner.
+    #[test]
+    fn bilinear_samples_follow_their_pdf() {
+        for w in [[1.0, 1.0, 1.0, 1.0], [0.01, 1.0, 0.5, 0.2], [0.0, 2.0, 3.0, 0.01]] {
+            let (grid, cells) = (256usize, 8usize);
+            let mut counts = vec![0usize; cells * cells];
+            for i in 0..grid {
+                for j in 0..grid {
+                    let u = Vec2::new((i as f32 + 0.5) / grid as f32, (j as f32 + 0.5) / grid as f32);
+                    let p = sample_bilinear(u, w);
+                    assert!((0.0..1.0).contains(&p.x) && (0.0..1.0).contains(&p.y), "{p}");
+                    counts[(p.y * cells as f32) as usize * cells + (p.x * cells as f32) as usize] += 1;
+                }
+            }
+            for (k, &count) in counts.iter().enumerate() {
+                let centre = Vec2::new(((k % cells) as f32 + 0.5) / cells as f32, ((k / cells) as f32 + 0.5) / cells as f32);
+                let expected = bilinear_pdf(centre, w) / (cells * cells) as f32;
+                let share = count as f32 / (grid * grid) as f32;
+                // A stratified grid's count error is about a row of a cell's samples: < 1e-3.
+                assert!((share - expected).abs() < 1e-3, "{w:?} cell {k}: {share} vs {expected}");
+            }
+        }
+    }
 
     #[test]
     fn distribution_samples_in_proportion_to_weights() {

@@ -404,10 +404,11 @@ impl SceneShared {
         material
     }
 
-    /// Picks a light by power and samples a direction to it from `p` (`Emitters::sample_li`),
-    /// with a textured emitter's radiance at the point sampled.
-    pub fn sample_li(&self, p: Vec3, u_select: f32, u: Vec2) -> Option<LightSample> {
-        let mut ls = self.emitters.sample_li(p, u_select, u)?;
+    /// Picks a light by its estimated irradiance at `p` and samples a direction to it from `p`
+    /// on a surface of shading normal `n` (`Emitters::sample_li`), with a textured emitter's
+    /// radiance at the point sampled.
+    pub fn sample_li(&self, p: Vec3, n: Vec3, u_select: f32, u: Vec2) -> Option<LightSample> {
+        let mut ls = self.emitters.sample_li(p, n, u_select, u)?;
         if let Some(at) = ls.textured_at {
             ls.li = self.emission_at(at);
         }

@@ -68,7 +68,7 @@ pub(super) fn bsdf_direct(scene: &Scene, v: &EyeVertex, light_share: f32, choice
         return Vec3::ZERO;
     }
     let (wi, beta) = (sample.wi, sample.beta);
-    let prev = PreviousVertex { p: v.sp.p, pdf: sample.pdf, delta: false, light_share, choice };
+    let prev = PreviousVertex { p: v.sp.p, n: v.sp.ns, pdf: sample.pdf, delta: false, light_share, choice };
     let ray = scene.spawn_ray(&v.sp, wi);
     *rays += 1;
     let hit = scene.intersect(&ray);
@@ -76,7 +76,7 @@ pub(super) fn bsdf_direct(scene: &Scene, v: &EyeVertex, light_share: f32, choice
     let t_surface = hit.as_ref().map_or(ray.tmax, |h| h.0.t);
     if let Some(lh) = scene.emitters.intersect_analytic(&ray, t_surface) {
         if sphere_lights || matches!(scene.emitters.lights[lh.light], Light::Area(_)) {
-            let pdf_light = scene.emitters.pdf_li_analytic(&lh, v.sp.p, wi, choice);
+            let pdf_light = scene.emitters.pdf_li_analytic(&lh, v.sp.p, v.sp.ns, wi, choice);
             light += beta * lh.radiance * power_heuristic(prev.pdf, prev.light_share * pdf_light);
         }
     }

@@ -340,7 +340,14 @@ fn trace_pixel(
         scatter_differentials(scene, &mut diff, &sp, dir, wi_world, &material, transmits);
         camera.scattered(&bs, dir, wi_world);
         beta *= bs.weight;
-        prev = Some(PreviousVertex { p: sp.p, pdf: bs.pdf, delta: bs.delta, light_share: specular_mass, choice: LightChoice::AtPoint });
+        prev = Some(PreviousVertex {
+            p: sp.p,
+            n: sp.ns,
+            pdf: bs.pdf,
+            delta: bs.delta,
+            light_share: specular_mass,
+            choice: LightChoice::AtPoint,
+        });
         if depth >= RR_START && !roulette(&mut beta, s.next_f32()) {
             break;
         }
@@ -414,7 +421,7 @@ fn glossy_next_event(
     if specular_mass <= 0.0 || !material.layers().any(|l| material.is_specular_layer(l) && !l.is_delta()) {
         return Vec3::ZERO;
     }
-    let Some(ls) = scene.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };
+    let Some(ls) = scene.sample_li(sp.p, sp.ns, u_select, u) else { return Vec3::ZERO };
     let wi = frame.to_local(ls.wi);
     if (wi.z > 0.0) != (ls.wi.dot(sp.ng) > 0.0) {
         return Vec3::ZERO;

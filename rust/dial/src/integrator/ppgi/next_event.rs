@@ -41,7 +41,7 @@ fn light_sample(scene: &Scene, shading: &VertexShading, s: &mut Sampler, rays: &
     let u3 = s.next_3d();
     let (u_select, u) = (u3.x, glam::Vec2::new(u3.y, u3.z));
     let sp = &shading.vertex.sp;
-    let Some(ls) = scene.sample_li(sp.p, u_select, u) else { return Vec3::ZERO };
+    let Some(ls) = scene.sample_li(sp.p, sp.ns, u_select, u) else { return Vec3::ZERO };
     let Some((f, cos)) = shading.response_cos(ls.wi) else { return Vec3::ZERO };
     *rays += 1;
     let blocked = if ls.distant { scene.occluded_dir(sp, ls.wi) } else { scene.occluded(sp, ls.p, ls.n) };
