@@ -6,12 +6,13 @@
 //! receiver's cosine towards its four corners (as pbrt-v4 samples its quads): uniform-area
 //! samples carry each point's 1/d² and the light's cosine as variance, and plain solid-angle
 //! samples the receiver's cosine, which varies most far below a light seen edge-on. Where
-//! uniform-area samples' weights vary by at most `AREA_SAMPLING_SPREAD` over the light, and
+//! uniform-area samples' weights vary by at most `solid_angle::AREA_SAMPLING_SPREAD` over the light, and
 //! for an ellipse (as in Cycles), a rectangle whose axes are not orthogonal (a sheared parent)
 //! or one subtending less than `MIN_SOLID_ANGLE`, samples are uniform by area. Figures:
 //! docs/benchmarks.md, "Area lights and emissive triangles sampled by solid angle".
+use super::solid_angle::{area_weights_vary, cosine_weight, warp};
 use super::{LightDesc, LightSample};
-use crate::math::sampling::{bilinear_pdf, concentric_disk, sample_bilinear};
+use crate::math::sampling::{bilinear_pdf, concentric_disk};
 use crate::ray::Ray;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
@@ -20,12 +21,6 @@ use std::f32::consts::PI;
 /// angle, four f32 angles less 2π, would be off by more than 1e-4 of itself, and so small a
 /// light (a 1 m² panel 10 m away) is close to uniform in solid angle when uniform in area.
 const MIN_SOLID_ANGLE: f32 = 1e-2;
-
-/// A rectangle is sampled by area from points where its uniform-area samples' weights differ by
-/// at most this factor over it (their relative variance is then at most about 0.04), and by
-/// solid angle elsewhere: sampled so everywhere, roughness_spheres' `path` passes took 10–13 %
-/// longer for 2 % less variance.
-const AREA_SAMPLING_SPREAD: f32 = 2.0;
 
 #[derive(Clone, Debug)]
 pub struct AreaLight {
@@ -107,38 +102,27 @@ impl AreaLight {
         SphericalRectangle::new(p, frame).filter(|r| r.solid_angle >= MIN_SOLID_ANGLE)
     }
 
-    /// Whether a uniform-area sample's weight, cos_light · |cos_receiver| / d², varies over
-    /// the light from `p` by more than `AREA_SAMPLING_SPREAD` (compared at the corners and at
-    /// the light's point nearest p, where the weight peaks). Where it does not (a light small
-    /// or far for its size, seen face on), area samples are nearly as good and far cheaper.
+    /// Whether uniform-area samples' weights vary over the light from `p`
+    /// (`solid_angle::area_weights_vary`), compared at the corners and at the light's point
+    /// nearest p, where the weight peaks. Where they do not (a light small or far for its
+    /// size, seen face on), area samples are nearly as good and far cheaper.
     fn area_sampling_varies(&self, frame: &RectangleFrame, p: Vec3, n: Vec3) -> bool {
         let d = p - frame.corner;
         let height = d.dot(frame.z).abs();
-        let (x, y) = (d.dot(frame.x), d.dot(frame.y));
-        let nearest = (x.clamp(0.0, frame.len_u), y.clamp(0.0, frame.len_v));
-        let weight = |(a, b): (f32, f32)| {
-            let to_light = frame.corner + frame.x * a + frame.y * b - p;
-            let d2 = to_light.length_squared();
-            let receiver = if n == Vec3::ZERO { 1.0 } else { (n.dot(to_light).abs() / d2.sqrt()).max(0.01) };
-            height * receiver / (d2 * d2.sqrt())
-        };
+        let at = |a: f32, b: f32| frame.corner + frame.x * a + frame.y * b;
         let (u, v) = (frame.len_u, frame.len_v);
-        let weights = [weight(nearest), weight((0.0, 0.0)), weight((u, 0.0)), weight((0.0, v)), weight((u, v))];
-        let (lo, hi) = weights.iter().fold((f32::INFINITY, 0.0f32), |(lo, hi), &w| (lo.min(w), hi.max(w)));
-        // NaN weights count as varying: the solid-angle map then refuses the point too.
-        let even = hi <= AREA_SAMPLING_SPREAD * lo;
-        !even
+        let nearest = at(d.dot(frame.x).clamp(0.0, u), d.dot(frame.y).clamp(0.0, v));
+        area_weights_vary(p, n, height, &[nearest, at(0.0, 0.0), at(u, 0.0), at(0.0, v), at(u, v)])
     }
 
     /// The bilinear warp's weights at the rectangle's corners (u, v) = (0, 0), (1, 0), (0, 1),
-    /// (1, 1): the receiver's |cos| towards each, at least 0.01 so that no direction of the
-    /// light is left out; `None` without a receiver normal (`n` zero).
+    /// (1, 1) (`solid_angle::cosine_weight`); `None` without a receiver normal (`n` zero).
     fn corner_weights(rect: &SphericalRectangle, n: Vec3) -> Option<[f32; 4]> {
         if n == Vec3::ZERO {
             return None;
         }
         let n = rect.to_local(n);
-        Some(rect.corner_directions().map(|d| (d.dot(n).abs() / d.length()).max(0.01)))
+        Some(rect.corner_directions().map(|d| cosine_weight(d / d.length(), n)))
     }
 
     /// A direction to the light from `p` on a surface of normal `n` (zero: no receiver
@@ -148,13 +132,7 @@ impl AreaLight {
             return None;
         }
         if let Some(rect) = self.spherical_rectangle(p, n) {
-            let (u, warp_pdf) = match Self::corner_weights(&rect, n) {
-                Some(w) => {
-                    let u = sample_bilinear(u, w);
-                    (u, bilinear_pdf(u, w))
-                }
-                None => (u, 1.0),
-            };
+            let (u, warp_pdf) = warp(u, Self::corner_weights(&rect, n));
             let q = rect.sample(u);
             let wi = (q - p).normalize();
             let positive = warp_pdf > 0.0;
@@ -341,6 +319,7 @@ fn rectangle_solid_angle(x0: f32, x1: f32, y0: f32, y1: f32, z: f32) -> f32 {
 
 #[cfg(test)]
 mod tests {
+    use super::super::solid_angle::exact::{polygon_cosine_integral, triangle_solid_angle};
     use super::*;
     use glam::DVec3;
 
@@ -358,25 +337,6 @@ mod tests {
 
     fn corners(l: &AreaLight) -> [DVec3; 4] {
         [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(a, b): (f32, f32)| (l.center + l.half_u * a + l.half_v * b).as_dvec3())
-    }
-
-    /// Solid angle of a triangle seen from the origin (Van Oosterom and Strackee).
-    fn triangle_solid_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
-        let (la, lb, lc) = (a.length(), b.length(), c.length());
-        let numerator = a.dot(b.cross(c)).abs();
-        let denominator = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
-        2.0 * numerator.atan2(denominator)
-    }
-
-    /// Lambert's irradiance factor ∫ max(cos, 0) dω of a polygon on a surface with normal n.
-    fn polygon_cosine_integral(corners: &[DVec3], n: DVec3) -> f64 {
-        let mut total = 0.0;
-        for i in 0..corners.len() {
-            let (a, b) = (corners[i], corners[(i + 1) % corners.len()]);
-            let theta = (a.dot(b) / (a.length() * b.length())).clamp(-1.0, 1.0).acos();
-            total += theta * n.dot(a.cross(b).normalize());
-        }
-        total.abs() / 2.0
     }
 
     /// Points near, far, off to the side and at grazing angles of a tilted rectangle.

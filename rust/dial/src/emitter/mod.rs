@@ -16,6 +16,7 @@ pub mod environment;
 pub mod point;
 pub mod selection;
 pub mod sky;
+mod solid_angle;
 pub mod sun;
 pub mod triangle;
 

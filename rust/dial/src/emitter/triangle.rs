@@ -5,13 +5,14 @@
 //! Light samples (`sample_li`) are uniform in the solid angle the triangle subtends (Arvo 1995,
 //! "Stratified Sampling of Spherical Triangles", in pbrt-v4's arrangement, `SphericalTriangle`),
 //! warped bilinearly by the receiver's |cos| towards its corners, where uniform-area samples'
-//! weights would vary by more than `AREA_SAMPLING_SPREAD` over it; elsewhere, and for a
+//! weights would vary by more than `solid_angle::AREA_SAMPLING_SPREAD` over it; elsewhere, and for a
 //! triangle under `MIN_SOLID_ANGLE` or near a hemisphere, uniform by area. As for a
 //! rectangle area light (`area.rs`, whose figures are in docs/benchmarks.md).
+use super::solid_angle::{area_weights_vary, cosine_weight, warp};
 use super::LightSample;
 use crate::accel::TriangleVerts;
 use crate::material::textured::TrianglePoint;
-use crate::math::sampling::{bilinear_pdf, sample_bilinear, uniform_triangle};
+use crate::math::sampling::{bilinear_pdf, uniform_triangle};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
@@ -20,9 +21,6 @@ use std::f32::consts::PI;
 const MIN_SOLID_ANGLE: f32 = 1e-2;
 /// Above this (near a hemisphere, 2π) Arvo's map loses its precision (pbrt-v4's bound).
 const MAX_SOLID_ANGLE: f32 = 6.22;
-/// As `area::AREA_SAMPLING_SPREAD`: where uniform-area samples' weights differ by at most this
-/// factor over the triangle, they are nearly as good as solid-angle ones and cheaper.
-const AREA_SAMPLING_SPREAD: f32 = 2.0;
 
 #[derive(Clone, Debug)]
 pub struct TriangleLight {
@@ -34,13 +32,28 @@ pub struct TriangleLight {
     pub radiance: Vec3,
     /// The emission is textured: samples name their point (`LightSample::textured_at`).
     pub textured: bool,
+    /// The centroid and the squared distance from it to the farthest corner, for the test of
+    /// whether sampling by solid angle pays (`area_sampling_varies`).
+    centroid: Vec3,
+    radius2: f32,
 }
 
 impl TriangleLight {
     pub fn new(prim: u32, verts: &TriangleVerts, radiance: Vec3, textured: bool) -> Option<TriangleLight> {
         let cross = (verts.p1 - verts.p0).cross(verts.p2 - verts.p0);
         let area = 0.5 * cross.length();
-        (area > 0.0 && area.is_finite()).then(|| TriangleLight { prim, verts: *verts, normal: cross.normalize(), area, radiance, textured })
+        let centroid = (verts.p0 + verts.p1 + verts.p2) / 3.0;
+        let radius2 = [verts.p0, verts.p1, verts.p2].iter().map(|&c| (c - centroid).length_squared()).fold(0.0, f32::max);
+        (area > 0.0 && area.is_finite()).then(|| TriangleLight {
+            prim,
+            verts: *verts,
+            normal: cross.normalize(),
+            area,
+            radiance,
+            textured,
+            centroid,
+            radius2,
+        })
     }
 
     /// Emitted power in watts: both faces, π · area · radiance each.
@@ -64,31 +77,19 @@ impl TriangleLight {
         SphericalTriangle::new(p, &self.verts).filter(|t| (MIN_SOLID_ANGLE..=MAX_SOLID_ANGLE).contains(&t.solid_angle))
     }
 
-    /// Whether a uniform-area sample's weight, cos_light · |cos_receiver| / d², varies over
-    /// the triangle from `p` by more than `AREA_SAMPLING_SPREAD` (compared at the corners and
-    /// the centroid: a triangle light is a small part of a lamp, seldom seen from its middle).
+    /// Whether uniform-area samples' weights vary over the triangle from `p`
+    /// (`solid_angle::area_weights_vary`), compared at the corners and the centroid: a triangle
+    /// light is a small part of a lamp, seldom seen from its middle.
     fn area_sampling_varies(&self, p: Vec3, n: Vec3) -> bool {
         let v = &self.verts;
-        let centroid = (v.p0 + v.p1 + v.p2) / 3.0;
-        let radius2 = (v.p0 - centroid).length_squared().max((v.p1 - centroid).length_squared()).max((v.p2 - centroid).length_squared());
-        if radius2 < 0.01 * (p - centroid).length_squared() {
+        if self.radius2 < 0.01 * (p - self.centroid).length_squared() {
             // Farther than ten times its size: the light's cosine over d² varies by under
             // (1.1/0.9)³ ≈ 1.8 over it and its directions by under 0.1 rad (the receiver's
             // cosine varies more only where it is small, at grazing angles); by area.
             return false;
         }
         let height = self.normal.dot(p - v.p0).abs();
-        let weight = |q: Vec3| {
-            let to_light = q - p;
-            let d2 = to_light.length_squared();
-            let receiver = if n == Vec3::ZERO { 1.0 } else { (n.dot(to_light).abs() / d2.sqrt()).max(0.01) };
-            height * receiver / (d2 * d2.sqrt())
-        };
-        let weights = [weight(v.p0), weight(v.p1), weight(v.p2), weight(centroid)];
-        let (lo, hi) = weights.iter().fold((f32::INFINITY, 0.0f32), |(lo, hi), &w| (lo.min(w), hi.max(w)));
-        // NaN weights count as varying: the solid-angle map then refuses the point too.
-        let even = hi <= AREA_SAMPLING_SPREAD * lo;
-        !even
+        area_weights_vary(p, n, height, &[v.p0, v.p1, v.p2, self.centroid])
     }
 
     /// The bilinear warp's weights at the unit square's corners, as Arvo's map sends them:
@@ -97,8 +98,7 @@ impl TriangleLight {
         if n == Vec3::ZERO {
             return None;
         }
-        let w = |d: Vec3| d.dot(n).abs().max(0.01);
-        let (w0, w1, w2) = (w(tri.a), w(tri.b), w(tri.c));
+        let (w0, w1, w2) = (cosine_weight(tri.a, n), cosine_weight(tri.b, n), cosine_weight(tri.c, n));
         Some([w1, w1, w0, w2])
     }
 
@@ -106,13 +106,7 @@ impl TriangleLight {
     /// cosine to warp by), with its solid-angle pdf.
     pub fn sample_li(&self, p: Vec3, n: Vec3, u: Vec2) -> Option<LightSample> {
         if let Some(tri) = self.spherical_triangle(p, n) {
-            let (u, warp_pdf) = match Self::corner_weights(&tri, n) {
-                Some(w) => {
-                    let u = sample_bilinear(u, w);
-                    (u, bilinear_pdf(u, w))
-                }
-                None => (u, 1.0),
-            };
+            let (u, warp_pdf) = warp(u, Self::corner_weights(&tri, n));
             let wi = tri.sample(u);
             // Where the direction meets the triangle's plane (it is one of the triangle's
             // directions); barycentrics only for a textured emission, which reads them.
@@ -266,6 +260,7 @@ impl SphericalTriangle {
 
 #[cfg(test)]
 mod tests {
+    use super::super::solid_angle::exact::{polygon_cosine_integral, triangle_solid_angle};
     use super::*;
     use glam::DVec3;
 
@@ -273,22 +268,8 @@ mod tests {
         TriangleLight::new(0, &TriangleVerts { p0, p1, p2 }, Vec3::ONE, false).unwrap()
     }
 
-    /// Solid angle of the triangle seen from p (Van Oosterom and Strackee), in f64.
-    fn solid_angle(t: &TriangleLight, p: Vec3) -> f64 {
-        let (a, b, c) = ((t.verts.p0 - p).as_dvec3(), (t.verts.p1 - p).as_dvec3(), (t.verts.p2 - p).as_dvec3());
-        let (la, lb, lc) = (a.length(), b.length(), c.length());
-        2.0 * a.dot(b.cross(c)).abs().atan2(la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la)
-    }
-
-    /// ∫ |cos| dω over the triangle for a receiver of normal n with all of it above its horizon.
-    fn cosine_integral(t: &TriangleLight, p: Vec3, n: DVec3) -> f64 {
-        let corners = [t.verts.p0, t.verts.p1, t.verts.p2].map(|c| (c - p).as_dvec3());
-        let mut total = 0.0;
-        for i in 0..3 {
-            let (a, b) = (corners[i], corners[(i + 1) % 3]);
-            total += (a.dot(b) / (a.length() * b.length())).clamp(-1.0, 1.0).acos() * n.dot(a.cross(b).normalize());
-        }
-        total.abs() / 2.0
+    fn corners_from(t: &TriangleLight, p: Vec3) -> [DVec3; 3] {
+        [t.verts.p0, t.verts.p1, t.verts.p2].map(|c| (c - p).as_dvec3())
     }
 
     /// Near, beside, grazing and behind (the triangle emits from both faces) a ceiling lamp.
@@ -307,7 +288,8 @@ mod tests {
     fn solid_angle_is_van_oosterom_and_strackees() {
         for (t, p) in cases() {
             let tri = SphericalTriangle::new(p, &t.verts).unwrap();
-            let exact = solid_angle(&t, p);
+            let [a, b, c] = corners_from(&t, p);
+            let exact = triangle_solid_angle(a, b, c);
             // f32: three angles less π.
             assert!((tri.solid_angle as f64 - exact).abs() < 4e-6 + 1e-4 * exact, "{p}: {} vs {exact}", tri.solid_angle);
         }
@@ -320,7 +302,7 @@ mod tests {
     fn samples_follow_their_pdf_and_the_map_inverts() {
         for (t, p) in cases() {
             let n = if p.z < 1.0 { Vec3::Z } else { Vec3::NEG_Z }; // a receiver facing the lamp
-            let exact = cosine_integral(&t, p, n.as_dvec3());
+            let exact = polygon_cosine_integral(&corners_from(&t, p), n.as_dvec3());
             for normal in [Vec3::ZERO, n] {
                 let grid = 128;
                 let mut sum = 0.0f64;
