@@ -212,3 +212,30 @@ fn soft_falloff_point_light_gives_the_facing_disc_irradiance() {
         assert_eq!(hits, n, "d {d}");
     }
 }
+
+/// Bad input at the shading point: a NaN position or normal gives no light sample or a finite
+/// one, and the pdf a BSDF hit is weighted with is finite for a NaN normal, for a rectangle
+/// light and a triangle light sampled by solid angle there.
+#[test]
+fn nan_shading_points_give_no_sample_or_a_finite_one() {
+    let rect = emitters(&[light(LightShape::Area { ellipse: false, size_u: 1.0, size_v: 0.5 }, 10.0, Vec3::new(0.0, 0.0, 1.0))]);
+    let verts = dial::accel::TriangleVerts { p0: Vec3::new(-1.0, -1.0, 1.0), p1: Vec3::new(1.0, -1.0, 1.0), p2: Vec3::new(0.0, 1.0, 1.0) };
+    let mat = common::lambert("glow", 0.0, 2.0);
+    let textures = SceneTextures::default();
+    let (tris, materials) = ([verts], [mat]);
+    let surfaces = EmissiveSurfaces { tris: &tris, material_ids: &[0], materials: &materials, textures: &textures, instanced: Vec::new() };
+    let tri = Emitters::build(&surfaces, &[], None, None, Vec3::ZERO, 1.0).unwrap();
+    let near = Vec3::new(0.1, 0.0, 0.9);
+    for e in [&rect, &tri] {
+        for (p, n) in [(Vec3::NAN, Vec3::Z), (near, Vec3::NAN), (Vec3::NAN, Vec3::NAN)] {
+            if let Some(ls) = e.sample_li(p, n, 0.5, glam::Vec2::new(0.3, 0.6)) {
+                assert!(ls.pdf.is_finite() && ls.pdf > 0.0 && ls.wi.is_finite() && ls.li.is_finite(), "{p} {n}: {ls:?}");
+            }
+        }
+    }
+    let q = Vec3::new(0.1, 0.0, 1.0);
+    assert!(tri.pdf_li_triangle(0, near, Vec3::NAN, q, LightChoice::AtPoint).is_finite());
+    let ray = dial::ray::Ray::new(near, Vec3::Z);
+    let hit = rect.intersect_analytic(&ray, f32::INFINITY).expect("the ray meets the rectangle");
+    assert!(rect.pdf_li_analytic(&hit, near, Vec3::NAN, Vec3::Z, LightChoice::AtPoint).is_finite());
+}
