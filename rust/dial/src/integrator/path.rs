@@ -9,7 +9,7 @@ use super::emission::{self, PreviousVertex};
 use super::{CameraPath, PassContext};
 use crate::camera::ViewPlane;
 use crate::emitter::LightChoice;
-use crate::material::{LayerKind, Material};
+use crate::material::{BsdfAtWo, LayerFilter, LayerKind, Material};
 use crate::math::rng::Purpose;
 use crate::math::sampling::power_heuristic;
 use crate::math::{roulette, Frame, Sampler};
@@ -145,9 +145,10 @@ fn li_camera_parts(scene: &Scene, mut ray: Ray, max_bounces: u32, s: &mut Sample
         if !same_side(wo_world, sp.ng, sp.ns) {
             break;
         }
-        radiance += beta * next_event(scene, &material, &sp, &frame, wo, s, rays);
+        let bsdf = VertexBsdf::new(&material, wo);
+        radiance += beta * next_event(scene, &bsdf, &sp, &frame, s, rays);
 
-        let Some(bs) = material.sample(wo, s.next_f32(), s.next_2d()) else { break };
+        let Some(bs) = material.sample_filtered_at(wo, s.next_f32(), s.next_2d(), LayerFilter::All, bsdf.at_wo.as_ref()) else { break };
         let wi_world = frame.to_world(bs.wi);
         let transmits = (wi_world.dot(sp.ng) > 0.0) != (wo_world.dot(sp.ng) > 0.0);
         if transmits != (bs.kind == LayerKind::Transmit) || !same_side(wi_world, sp.ng, sp.ns) {
@@ -169,16 +170,31 @@ fn same_side(w: Vec3, ng: Vec3, ns: Vec3) -> bool {
     (w.dot(ng) > 0.0) == (w.dot(ns) > 0.0)
 }
 
-/// One light sample from the surface point, MIS-weighted against BSDF sampling.
-fn next_event(
-    scene: &Scene,
-    material: &Material,
-    sp: &crate::scene::SurfacePoint,
-    frame: &Frame,
+/// A vertex's material at its `wo` (shading frame), with the layers' lobes there worked out
+/// once for the light sample's and the BSDF sample's evaluations (`at_wo` None past
+/// `BsdfAtWo::CAPACITY` layers: each evaluation then works them out anew).
+struct VertexBsdf<'a> {
+    material: &'a Material,
     wo: Vec3,
-    s: &mut Sampler,
-    rays: &mut u64,
-) -> Vec3 {
+    at_wo: Option<BsdfAtWo>,
+}
+
+impl<'a> VertexBsdf<'a> {
+    fn new(material: &'a Material, wo: Vec3) -> VertexBsdf<'a> {
+        VertexBsdf { material, wo, at_wo: material.at_wo(wo, LayerFilter::All) }
+    }
+
+    /// The BSDF and its sampling pdf (solid angle) towards `wi` (shading frame).
+    fn eval_pdf(&self, wi: Vec3) -> (Vec3, f32) {
+        match &self.at_wo {
+            Some(at) => at.eval_pdf(wi),
+            None => self.material.eval_pdf_filtered(self.wo, wi, LayerFilter::All),
+        }
+    }
+}
+
+/// One light sample from the surface point, MIS-weighted against BSDF sampling.
+fn next_event(scene: &Scene, bsdf: &VertexBsdf, sp: &crate::scene::SurfacePoint, frame: &Frame, s: &mut Sampler, rays: &mut u64) -> Vec3 {
     let u3 = s.next_3d();
     let (u_select, u) = (u3.x, glam::Vec2::new(u3.y, u3.z));
     let Some(ls) = scene.sample_li(sp.p, sp.ns, u_select, u) else { return Vec3::ZERO };
@@ -186,7 +202,8 @@ fn next_event(
         return Vec3::ZERO;
     }
     let wi = frame.to_local(ls.wi);
-    let f = material.eval(wo, wi) * wi.z.abs();
+    let (f, bsdf_pdf) = bsdf.eval_pdf(wi);
+    let f = f * wi.z.abs();
     if f.max_element() <= 0.0 {
         return Vec3::ZERO;
     }
@@ -195,6 +212,6 @@ fn next_event(
     if blocked {
         return Vec3::ZERO;
     }
-    let w = if ls.delta { 1.0 } else { power_heuristic(ls.pdf, material.pdf(wo, wi)) };
+    let w = if ls.delta { 1.0 } else { power_heuristic(ls.pdf, bsdf_pdf) };
     f * ls.li * (w / ls.pdf)
 }

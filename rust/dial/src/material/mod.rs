@@ -442,6 +442,13 @@ impl Material {
     /// samples are weighted by the one-sample MIS (balance heuristic) over the filter's
     /// non-delta layers.
     pub fn sample_filtered(&self, wo: Vec3, u_layer: f32, u: Vec2, filter: LayerFilter) -> Option<BsdfSample> {
+        self.sample_filtered_at(wo, u_layer, u, filter, None)
+    }
+
+    /// [`Material::sample_filtered`], the sampled direction's MIS sum over the layers taken from
+    /// `at` (this material's `at_wo(wo, filter)`) when given: the same sample to the bit, with
+    /// the layers' lobes at `wo` not worked out again.
+    pub fn sample_filtered_at(&self, wo: Vec3, u_layer: f32, u: Vec2, filter: LayerFilter, at: Option<&BsdfAtWo>) -> Option<BsdfSample> {
         let mut cumulative = 0.0;
         let (stacked, p) = self.stacked_layers(wo).filter(|(l, _)| filter.accepts(l.layer, self.specular_threshold)).find(|&(_, p)| {
             cumulative += p;
@@ -457,7 +464,10 @@ impl Material {
         if chosen.delta {
             return Some(BsdfSample { wi: chosen.wi, weight: chosen.weight, pdf: p, delta: true, kappa, kind });
         }
-        let (f, pdf) = self.eval_pdf_filtered(wo, chosen.wi, filter);
+        let (f, pdf) = match at {
+            Some(at) => at.eval_pdf(chosen.wi),
+            None => self.eval_pdf_filtered(wo, chosen.wi, filter),
+        };
         if pdf.is_nan() || pdf <= 0.0 {
             return None;
         }

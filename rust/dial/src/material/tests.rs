@@ -723,6 +723,30 @@ fn the_bsdf_at_a_fixed_wo_is_eval_filtered_to_the_bit() {
     assert!(nonzero > compared / 4, "{nonzero} of {compared} pairs had a response: not a test of the values");
 }
 
+#[test]
+fn a_sample_with_the_bsdf_at_its_wo_is_the_sample_without_it_to_the_bit() {
+    // `path` samples each vertex with `sample_filtered_at` and the vertex's `at_wo`: the
+    // direction, weight and pdf must be those of `sample_filtered`, on every test material
+    // and filter, at the test directions and a grid of random numbers.
+    let (mut compared, mut sampled) = (0, 0);
+    for m in &materials() {
+        for filter in [LayerFilter::All, LayerFilter::Diffuse, LayerFilter::Specular] {
+            for &wo in &test_directions() {
+                let Some(at) = m.at_wo(wo, filter) else { continue };
+                for i in 0..64 {
+                    let (u_layer, u) = ((i as f32 + 0.5) / 64.0, Vec2::new(((i * 37) % 64) as f32 / 64.0, ((i * 11) % 64) as f32 / 64.0 + 0.007));
+                    let bits = |b: Option<BsdfSample>| b.map(|b| (b.wi.to_array().map(f32::to_bits), b.weight.to_array().map(f32::to_bits), b.pdf.to_bits(), b.delta));
+                    let expected = m.sample_filtered(wo, u_layer, u, filter);
+                    assert_eq!(bits(expected), bits(m.sample_filtered_at(wo, u_layer, u, filter, Some(&at))), "{} {filter:?} at {wo}, u {u_layer} {u}", m.name);
+                    compared += 1;
+                    sampled += expected.is_some_and(|b| !b.delta) as u32;
+                }
+            }
+        }
+    }
+    assert!(sampled > compared / 4, "{sampled} of {compared} non-delta samples: not a test of the MIS sum");
+}
+
 // ---------------------------------------------------------------------------------------
 // Extremes (issue 5): κ at the ends and on either side of the specular threshold, indices
 // of refraction from matched to 3, and directions down to cos θ = 1e-7 on both sides.
