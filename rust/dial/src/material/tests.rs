@@ -734,10 +734,18 @@ fn a_sample_with_the_bsdf_at_its_wo_is_the_sample_without_it_to_the_bit() {
             for &wo in &test_directions() {
                 let Some(at) = m.at_wo(wo, filter) else { continue };
                 for i in 0..64 {
-                    let (u_layer, u) = ((i as f32 + 0.5) / 64.0, Vec2::new(((i * 37) % 64) as f32 / 64.0, ((i * 11) % 64) as f32 / 64.0 + 0.007));
-                    let bits = |b: Option<BsdfSample>| b.map(|b| (b.wi.to_array().map(f32::to_bits), b.weight.to_array().map(f32::to_bits), b.pdf.to_bits(), b.delta));
+                    let (u_layer, u) =
+                        ((i as f32 + 0.5) / 64.0, Vec2::new(((i * 37) % 64) as f32 / 64.0, ((i * 11) % 64) as f32 / 64.0 + 0.007));
+                    let bits = |b: Option<BsdfSample>| {
+                        b.map(|b| (b.wi.to_array().map(f32::to_bits), b.weight.to_array().map(f32::to_bits), b.pdf.to_bits(), b.delta))
+                    };
                     let expected = m.sample_filtered(wo, u_layer, u, filter);
-                    assert_eq!(bits(expected), bits(m.sample_filtered_at(wo, u_layer, u, filter, Some(&at))), "{} {filter:?} at {wo}, u {u_layer} {u}", m.name);
+                    assert_eq!(
+                        bits(expected),
+                        bits(m.sample_filtered_at(wo, u_layer, u, filter, Some(&at))),
+                        "{} {filter:?} at {wo}, u {u_layer} {u}",
+                        m.name
+                    );
                     compared += 1;
                     sampled += expected.is_some_and(|b| !b.delta) as u32;
                 }
