@@ -19,6 +19,19 @@ fn emitters(lights: &[LightDesc]) -> Emitters {
 }
 
 /// mean(1/pdf) over n samples with its standard error.
+/// A triangle 1 m above the origin, facing it.
+fn glowing_triangle_verts() -> dial::accel::TriangleVerts {
+    dial::accel::TriangleVerts { p0: Vec3::new(-1.0, -1.0, 1.0), p1: Vec3::new(1.0, -1.0, 1.0), p2: Vec3::new(0.0, 1.0, 1.0) }
+}
+
+/// The emitters of one emissive Lambertian triangle (strength 2) and nothing else.
+fn glowing_triangle(verts: dial::accel::TriangleVerts) -> Emitters {
+    let textures = SceneTextures::default();
+    let (tris, materials) = ([verts], [common::lambert("glow", 0.0, 2.0)]);
+    let surfaces = EmissiveSurfaces { tris: &tris, material_ids: &[0], materials: &materials, textures: &textures, instanced: Vec::new() };
+    Emitters::build(&surfaces, &[], None, None, Vec3::ZERO, 1.0).unwrap()
+}
+
 fn solid_angle_estimate(e: &Emitters, p: Vec3, n: usize) -> (f64, f64) {
     let mut s = Sampler::new(11, 0, Purpose::Pixel, 0);
     let mut sum = 0.0f64;
@@ -61,12 +74,8 @@ fn area_light_pdf_integrates_to_its_solid_angle() {
 
 #[test]
 fn triangle_light_pdf_integrates_to_its_solid_angle() {
-    let verts = dial::accel::TriangleVerts { p0: Vec3::new(-1.0, -1.0, 1.0), p1: Vec3::new(1.0, -1.0, 1.0), p2: Vec3::new(0.0, 1.0, 1.0) };
-    let mat = common::lambert("glow", 0.0, 2.0);
-    let textures = SceneTextures::default();
-    let (tris, materials) = ([verts], [mat]);
-    let surfaces = EmissiveSurfaces { tris: &tris, material_ids: &[0], materials: &materials, textures: &textures, instanced: Vec::new() };
-    let e = Emitters::build(&surfaces, &[], None, None, Vec3::ZERO, 1.0).unwrap();
+    let verts = glowing_triangle_verts();
+    let e = glowing_triangle(verts);
     let (omega, se) = solid_angle_estimate(&e, Vec3::ZERO, 200_000);
     // Van Oosterom & Strackee's solid angle of a triangle.
     let (r1, r2, r3) = (verts.p0.as_dvec3(), verts.p1.as_dvec3(), verts.p2.as_dvec3());
@@ -219,12 +228,7 @@ fn soft_falloff_point_light_gives_the_facing_disc_irradiance() {
 #[test]
 fn nan_shading_points_give_no_sample_or_a_finite_one() {
     let rect = emitters(&[light(LightShape::Area { ellipse: false, size_u: 1.0, size_v: 0.5 }, 10.0, Vec3::new(0.0, 0.0, 1.0))]);
-    let verts = dial::accel::TriangleVerts { p0: Vec3::new(-1.0, -1.0, 1.0), p1: Vec3::new(1.0, -1.0, 1.0), p2: Vec3::new(0.0, 1.0, 1.0) };
-    let mat = common::lambert("glow", 0.0, 2.0);
-    let textures = SceneTextures::default();
-    let (tris, materials) = ([verts], [mat]);
-    let surfaces = EmissiveSurfaces { tris: &tris, material_ids: &[0], materials: &materials, textures: &textures, instanced: Vec::new() };
-    let tri = Emitters::build(&surfaces, &[], None, None, Vec3::ZERO, 1.0).unwrap();
+    let tri = glowing_triangle(glowing_triangle_verts());
     let near = Vec3::new(0.1, 0.0, 0.9);
     for e in [&rect, &tri] {
         for (p, n) in [(Vec3::NAN, Vec3::Z), (near, Vec3::NAN), (Vec3::NAN, Vec3::NAN)] {

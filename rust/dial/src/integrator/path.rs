@@ -186,10 +186,7 @@ impl<'a> VertexBsdf<'a> {
 
     /// The BSDF and its sampling pdf (solid angle) towards `wi` (shading frame).
     fn eval_pdf(&self, wi: Vec3) -> (Vec3, f32) {
-        match &self.at_wo {
-            Some(at) => at.eval_pdf(wi),
-            None => self.material.eval_pdf_filtered(self.wo, wi, LayerFilter::All),
-        }
+        self.material.eval_pdf_filtered_at(self.wo, wi, LayerFilter::All, self.at_wo.as_ref())
     }
 }
 

@@ -409,6 +409,15 @@ impl Material {
         mix(self.evaluated_layers(wo, filter).map(|(stacked, p)| (p, stacked.eval_pdf(wo, wi))))
     }
 
+    /// [`Material::eval_pdf_filtered`], from `at` (this material's `at_wo(wo, filter)`) when
+    /// given: the same value to the bit.
+    pub fn eval_pdf_filtered_at(&self, wo: Vec3, wi: Vec3, filter: LayerFilter, at: Option<&BsdfAtWo>) -> (Vec3, f32) {
+        match at {
+            Some(at) => at.eval_pdf(wi),
+            None => self.eval_pdf_filtered(wo, wi, filter),
+        }
+    }
+
     /// The layers a filtered evaluation at `wo` sums, with their probabilities: those `filter`
     /// accepts that have a share there and are not deltas.
     fn evaluated_layers(&self, wo: Vec3, filter: LayerFilter) -> impl Iterator<Item = (Stacked<'_>, f32)> + '_ {
@@ -464,10 +473,7 @@ impl Material {
         if chosen.delta {
             return Some(BsdfSample { wi: chosen.wi, weight: chosen.weight, pdf: p, delta: true, kappa, kind });
         }
-        let (f, pdf) = match at {
-            Some(at) => at.eval_pdf(chosen.wi),
-            None => self.eval_pdf_filtered(wo, chosen.wi, filter),
-        };
+        let (f, pdf) = self.eval_pdf_filtered_at(wo, chosen.wi, filter, at);
         if pdf.is_nan() || pdf <= 0.0 {
             return None;
         }
